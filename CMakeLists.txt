@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.20)
+project(selective VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SELECTIVE_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+option(SELECTIVE_TESTS "Build the test suite" ON)
+option(SELECTIVE_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(SELECTIVE_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(glm REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(tinyobjloader REQUIRED)
+
+# One library per part, each linked only to what it may use, so the build keeps the design's
+# dependency direction: core <- tracer, snapshot, saliency <- app.
+file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
+add_library(sel_core STATIC ${CORE_SOURCES})
+target_include_directories(sel_core PUBLIC src)
+target_link_libraries(sel_core PUBLIC glm::glm PRIVATE tinyobjloader::tinyobjloader)
+
+add_library(sel_core_io STATIC src/core/image_io.cpp)
+target_link_libraries(sel_core_io PUBLIC sel_core PRIVATE OpenImageIO::OpenImageIO)
+
+file(GLOB TRACER_SOURCES CONFIGURE_DEPENDS tracer/*.cpp)
+add_library(sel_tracer STATIC ${TRACER_SOURCES})
+target_include_directories(sel_tracer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sel_tracer PUBLIC sel_core PRIVATE embree TBB::tbb)
+
+file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
+list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
+add_library(sel_app STATIC ${APP_SOURCES})
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer PRIVATE TBB::tbb)
+
+add_executable(selective src/app/main.cpp)
+target_link_libraries(selective PRIVATE sel_app)
+set_target_properties(selective PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(SELECTIVE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,37 @@
+// Image files through OpenImageIO. Kept apart from image.h so that code which only computes on
+// images does not link OpenImageIO (it costs ~0.5 s of start-up per binary).
+//
+// Every writer writes to a temporary file beside the target and renames it into place, so a
+// crash or a kill never leaves a half-written image under the final name.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "core/image.h"
+
+namespace sel {
+
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The sRGB transfer function (IEC 61966-2-1), not a 2.2 gamma.
+float srgb_encode(float linear);  // linear [0,1] -> encoded [0,1]
+float srgb_decode(float encoded);
+
+void write_exr(const std::string& path, const ImageRGB& image);  // linear float32 RGB
+void write_exr(const std::string& path, const ImageF& image);    // float32 single channel "Y"
+void write_png(const std::string& path, const ImageRGB& image);  // clamped, sRGB-encoded, 8 bit
+// Grey PNG of value * scale, clamped to [0,1], written without a transfer function (data, not light).
+void write_png(const std::string& path, const ImageF& image, float scale = 1.f);
+
+// EXR/HDR read as linear; 8-bit formats (PNG, JPEG) are decoded from sRGB to linear.
+ImageRGB read_rgb(const std::string& path);
+ImageF read_grey(const std::string& path);  // first channel
+
+// Creates the parent directory of `path` if needed; throws IoError naming the path if it cannot.
+void ensure_parent_dir(const std::string& path);
+
+}  // namespace sel

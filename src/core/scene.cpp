@@ -1,0 +1,128 @@
+#include "core/scene.h"
+
+#include <algorithm>
+#include <glm/gtc/matrix_transform.hpp>
+
+namespace sel {
+
+const char* material_type_name(MaterialType t) {
+  switch (t) {
+    case MaterialType::Plastic: return "plastic";
+    case MaterialType::Metal: return "metal";
+    case MaterialType::Glass: return "glass";
+    case MaterialType::Mirror: return "mirror";
+    case MaterialType::Light: return "light";
+  }
+  return "unknown";
+}
+
+mat4 Transform::matrix() const {
+  mat4 m = glm::translate(mat4(1.f), translate);
+  m = m * glm::mat4_cast(glm::normalize(rotate));
+  return glm::scale(m, scale);
+}
+
+namespace {
+
+// Index of the last key whose frame is <= t, and the blend weight towards the next key.
+template <class Key>
+std::pair<size_t, float> locate(const std::vector<Key>& keys, float t) {
+  if (keys.size() < 2 || t <= keys.front().frame) return {0, 0.f};
+  if (t >= keys.back().frame) return {keys.size() - 1, 0.f};
+  auto it = std::upper_bound(keys.begin(), keys.end(), t,
+                             [](float v, const Key& k) { return v < k.frame; });
+  const size_t i = static_cast<size_t>(it - keys.begin()) - 1;
+  const float span = keys[i + 1].frame - keys[i].frame;
+  return {i, (t - keys[i].frame) / span};
+}
+
+}  // namespace
+
+Transform TransformTrack::at(float frame) const {
+  if (keys.empty()) return {};
+  auto [i, w] = locate(keys, frame);
+  if (w == 0.f) return keys[i].transform;
+  const Transform& a = keys[i].transform;
+  const Transform& b = keys[i + 1].transform;
+  Transform r;
+  r.translate = glm::mix(a.translate, b.translate, w);
+  r.scale = glm::mix(a.scale, b.scale, w);
+  r.rotate = glm::slerp(glm::normalize(a.rotate), glm::normalize(b.rotate), w);
+  return r;
+}
+
+Camera CameraTrack::at(float frame) const {
+  if (keys.empty()) return {};
+  auto [i, w] = locate(keys, frame);
+  if (w == 0.f) return keys[i].camera;
+  const Camera& a = keys[i].camera;
+  const Camera& b = keys[i + 1].camera;
+  Camera c;
+  c.eye = glm::mix(a.eye, b.eye, w);
+  c.look_at = glm::mix(a.look_at, b.look_at, w);
+  c.up = glm::mix(a.up, b.up, w);
+  c.fov_deg = glm::mix(a.fov_deg, b.fov_deg, w);
+  return c;
+}
+
+CameraBasis::CameraBasis(const Camera& c, int w, int h) : eye(c.eye), width(w), height(h) {
+  forward = glm::normalize(c.look_at - c.eye);
+  right = glm::normalize(glm::cross(forward, c.up));
+  up = glm::cross(right, forward);
+  tan_half_fov = std::tan(glm::radians(c.fov_deg) * 0.5f);
+  aspect = float(w) / float(h);
+}
+
+vec2 CameraBasis::project(const vec3& p) const {
+  const vec3 d = p - eye;
+  const float z = glm::dot(d, forward);
+  const float sx = glm::dot(d, right) / (z * tan_half_fov * aspect);
+  const float sy = glm::dot(d, up) / (z * tan_half_fov);
+  return {(sx + 1.f) * 0.5f * float(width), (1.f - sy) * 0.5f * float(height)};
+}
+
+size_t Scene::triangle_count() const {
+  size_t n = 0;
+  for (const Object& o : objects) n += o.mesh.triangle_count();
+  return n;
+}
+
+size_t Scene::emissive_triangle_count() const {
+  size_t n = 0;
+  for (const Object& o : objects)
+    for (uint32_t m : o.mesh.material) n += materials[m].emissive() ? 1 : 0;
+  return n;
+}
+
+bool Scene::animated() const {
+  if (camera.animated()) return true;
+  return std::any_of(objects.begin(), objects.end(), [](const Object& o) { return o.animated(); });
+}
+
+Bounds Scene::bounds(int frame) const {
+  Bounds b;
+  for (const Object& o : objects) {
+    const mat4 m = o.track.at(float(frame)).matrix();
+    for (const vec3& p : o.mesh.positions) b.extend(vec3(m * vec4(p, 1.f)));
+  }
+  return b;
+}
+
+FrameView Scene::frame_view(int frame) const {
+  FrameView v;
+  v.frame = frame;
+  v.time_s = float(frame) / fps;
+  const float t = float(frame);
+  const float tp = frame > 0 ? float(frame - 1) : t;
+  v.camera = camera.at(t);
+  v.prev_camera = camera.at(tp);
+  v.object_to_world.reserve(objects.size());
+  v.prev_object_to_world.reserve(objects.size());
+  for (const Object& o : objects) {
+    v.object_to_world.push_back(o.track.at(t).matrix());
+    v.prev_object_to_world.push_back(o.track.at(tp).matrix());
+  }
+  return v;
+}
+
+}  // namespace sel

@@ -1,0 +1,46 @@
+// Loading scenes: the project's JSON scene format and bare OBJ files (see docs/scene-format.md).
+// Every problem found in a file is reported as a SceneError whose message starts with
+// "file:line:col: " (or "file: " when no position applies), ready to print as is.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/scene.h"
+
+namespace sel {
+
+class SceneError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Camera overrides from the command line (--eye, --look-at, --up, --fov). For a bare OBJ file,
+// what is not given is chosen so that the model's bounds fill the view.
+struct CameraOverrides {
+  std::optional<vec3> eye;
+  std::optional<vec3> look_at;
+  std::optional<vec3> up;
+  std::optional<float> fov_deg;
+  bool any() const { return eye || look_at || up || fov_deg; }
+};
+
+struct SceneLoadOptions {
+  CameraOverrides camera;
+};
+
+// Warnings (dropped degenerate triangles, a scene without emitters, ...) are appended to
+// `warnings` when given, each a full "file: ..." line.
+Scene load_scene(const std::string& path, const SceneLoadOptions& options = {},
+                 std::vector<std::string>* warnings = nullptr);
+
+// The JSON scene format from a string; `path` names the file in messages and anchors relative
+// mesh paths.
+Scene parse_scene_json(std::string_view text, const std::string& path,
+                       const SceneLoadOptions& options = {},
+                       std::vector<std::string>* warnings = nullptr);
+
+}  // namespace sel

@@ -1,0 +1,70 @@
+// The Embree path tracer: unidirectional path tracing with next-event estimation to area lights,
+// multiple importance sampling, Russian roulette and per-pixel sample counts (see docs/tracer.md).
+//
+// A Tracer is built once per scene (meshes go to Embree once); set_frame() moves animated objects
+// by updating instance transforms and re-committing the top level only.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "core/image.h"
+#include "core/scene.h"
+
+namespace sel {
+
+enum class LightSampling : uint8_t {
+  kNeeMis,    // next-event estimation + BSDF sampling, combined with the power heuristic
+  kBsdfOnly,  // emitters found only by BSDF-sampled rays (reference for tests)
+};
+
+struct TraceOptions {
+  int max_depth = 8;    // scattering events per path; 0 = emitters seen directly only
+  uint32_t seed = 0;    // with the frame index, fixes every random number
+  int threads = 0;      // 0 = all cores
+  LightSampling light_sampling = LightSampling::kNeeMis;
+  bool russian_roulette = true;
+};
+
+struct TraceStats {
+  double trace_s = 0;          // wall time of the render loop
+  uint64_t samples = 0;        // camera paths
+  uint64_t camera_rays = 0;
+  uint64_t extension_rays = 0; // bounce rays after the camera ray
+  uint64_t shadow_rays = 0;
+  uint64_t rays() const { return camera_rays + extension_rays + shadow_rays; }
+  double rays_per_s() const { return trace_s > 0 ? double(rays()) / trace_s : 0.0; }
+};
+
+// Called from one thread at a time with the number of samples finished so far.
+using ProgressFn = std::function<void(uint64_t samples_done, uint64_t samples_total)>;
+
+class Tracer {
+ public:
+  // Builds acceleration structures for `scene`, which must outlive the tracer.
+  explicit Tracer(const Scene& scene);
+  ~Tracer();
+  Tracer(const Tracer&) = delete;
+  Tracer& operator=(const Tracer&) = delete;
+
+  double build_s() const;  // time spent building BVHs and light tables in the constructor
+
+  // Places animated objects and the camera for a frame; cheap (top-level re-commit).
+  void set_frame(const FrameView& view);
+
+  // Renders the current frame; `spp` gives each pixel's sample count (0..255; 0 leaves the
+  // pixel black) and the image size. Deterministic for (seed, frame, counts) whatever `threads`.
+  ImageRGB render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats = nullptr,
+                  const ProgressFn& progress = {});
+
+  // Convenience: every pixel gets `spp` samples.
+  ImageRGB render_uniform(int width, int height, int spp, const TraceOptions& options,
+                          TraceStats* stats = nullptr, const ProgressFn& progress = {});
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sel
