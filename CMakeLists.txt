@@ -43,7 +43,7 @@ target_link_libraries(sel_tracer PUBLIC sel_core PRIVATE embree TBB::tbb)
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
 add_library(sel_app STATIC ${APP_SOURCES})
-target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer PRIVATE TBB::tbb)
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
 target_link_libraries(selective PRIVATE sel_app)

@@ -33,6 +33,7 @@ struct TraceStats {
   uint64_t camera_rays = 0;
   uint64_t extension_rays = 0; // bounce rays after the camera ray
   uint64_t shadow_rays = 0;
+  uint64_t nonfinite_samples = 0;  // samples dropped because they were NaN or infinite (a bug if > 0)
   uint64_t rays() const { return camera_rays + extension_rays + shadow_rays; }
   double rays_per_s() const { return trace_s > 0 ? double(rays()) / trace_s : 0.0; }
 };
@@ -62,8 +63,9 @@ class Tracer {
   ImageRGB render_uniform(int width, int height, int spp, const TraceOptions& options,
                           TraceStats* stats = nullptr, const ProgressFn& progress = {});
 
+ struct Impl;  // tracer/integrator.h
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,0 +1,273 @@
+// The path tracer against closed-form answers (white furnace, a diffuse plane under a square
+// light), against itself with a different estimator (NEE+MIS vs BSDF sampling only), and for
+// determinism. Tolerances come from the estimator's variance: each test checks its sample size
+// makes the stated tolerance at least a 4-sigma bound before comparing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "tracer/sampler.h"
+#include "tracer/tracer.h"
+#include "tracer_test_scenes.h"
+
+namespace sel {
+namespace {
+
+struct MeanAndError {
+  double mean = 0;
+  double stderr_ = 0;  // standard error of the mean, from the spread of independent pixels
+};
+
+// Mean of one channel over a region; pixels are independent estimates, so the spread of the
+// pixel values gives the standard error of their mean.
+MeanAndError region_mean(const ImageRGB& img, int channel, int x0, int y0, int x1, int y1) {
+  double s = 0, s2 = 0;
+  int n = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const double v = img.at(x, y)[channel];
+      s += v;
+      s2 += v * v;
+      ++n;
+    }
+  MeanAndError r;
+  r.mean = s / n;
+  r.stderr_ = std::sqrt(std::max(0.0, s2 / n - r.mean * r.mean) / (n - 1));
+  return r;
+}
+
+MeanAndError image_mean(const ImageRGB& img, int channel = 0) {
+  return region_mean(img, channel, 0, 0, img.width, img.height);
+}
+
+void expect_furnace(float albedo, int max_depth) {
+  const float le = 0.5f;
+  Scene scene = test::furnace_scene(albedo, le);
+  Tracer tracer(scene);
+  TraceOptions opt;
+  opt.max_depth = max_depth;
+  opt.seed = 17;
+  TraceStats stats;
+  const ImageRGB img = tracer.render_uniform(64, 64, 128, opt, &stats);
+  const double expected = le * (1 - std::pow(albedo, max_depth + 1)) / (1 - albedo);
+  const MeanAndError m = image_mean(img);
+  // The sample is big enough that 1 % is more than 4 standard errors...
+  ASSERT_LT(4 * m.stderr_, 0.01 * expected) << "too few samples for a 1 % test";
+  // ...and the estimate lands within 1 % of the closed form.
+  EXPECT_NEAR(m.mean, expected, 0.01 * expected) << "albedo " << albedo;
+  EXPECT_EQ(stats.nonfinite_samples, 0u);
+}
+
+TEST(WhiteFurnace, Albedo05) { expect_furnace(0.5f, 40); }
+TEST(WhiteFurnace, Albedo09) { expect_furnace(0.9f, 160); }
+
+TEST(WhiteFurnace, TruncatedSumAtMaxDepth) {
+  // Depth 3 without Russian roulette: exactly Le (1 + a + a^2 + a^3), with little noise.
+  Scene scene = test::furnace_scene(0.9f, 0.5f);
+  Tracer tracer(scene);
+  TraceOptions opt;
+  opt.max_depth = 3;
+  opt.russian_roulette = false;
+  const ImageRGB img = tracer.render_uniform(32, 32, 16, opt);
+  const double expected = 0.5 * (1 + 0.9 + 0.81 + 0.729);
+  const MeanAndError m = image_mean(img);
+  ASSERT_LT(4 * m.stderr_, 0.005 * expected);
+  EXPECT_NEAR(m.mean, expected, 0.005 * expected);
+}
+
+// Radiance leaving a diffuse floor point (px, 0, pz) under the light, from the point-to-
+// rectangle form factor of a parallel rectangle (sum of four corner rectangles).
+double corner_form_factor(double a, double b, double h) {
+  const double x = a / h, y = b / h;
+  const double sx = std::sqrt(1 + x * x), sy = std::sqrt(1 + y * y);
+  return (x / sx * std::atan(y / sx) + y / sy * std::atan(x / sy)) / (2 * M_PI);
+}
+
+double signed_corner(double u, double v, double h) {
+  const double s = (u < 0 ? -1 : 1) * (v < 0 ? -1 : 1);
+  return s * corner_form_factor(std::abs(u), std::abs(v), h);
+}
+
+double floor_radiance(const test::PlaneUnderLight& p, double px, double pz) {
+  const double a = p.light_half, h = p.light_height;
+  const double f = signed_corner(a - px, a - pz, h) - signed_corner(-a - px, a - pz, h) -
+                   signed_corner(a - px, -a - pz, h) + signed_corner(-a - px, -a - pz, h);
+  return p.albedo * p.radiance * f;  // (rho / pi) * E, E = pi L F
+}
+
+void expect_plane_matches_analytic(float scale) {
+  const test::PlaneUnderLight p = test::plane_under_light(scale);
+  Tracer tracer(p.scene);
+  TraceOptions opt;
+  opt.seed = 3;
+  const int w = 48, h = 48;
+  const ImageRGB img = tracer.render_uniform(w, h, 32, opt);
+  opt.seed = 4;
+  const ImageRGB img2 = tracer.render_uniform(w, h, 32, opt);
+  // Expected: the analytic radiance averaged over each pixel's footprint (4x4 points), where
+  // the camera ray meets the floor.
+  const CameraBasis cam(p.scene.camera.at(0), w, h);
+  double expected = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) {
+          const vec3 d = cam.direction(x + (i + 0.5f) / 4, y + (j + 0.5f) / 4);
+          const double t = -double(cam.eye.y) / d.y;
+          expected += floor_radiance(p, cam.eye.x + t * d.x, cam.eye.z + t * d.z) / 16;
+        }
+  expected /= w * h;
+  // The floor's radiance varies across the image, so the noise comes from two independent
+  // renders: their mean has standard error std(a - b) / (2 sqrt(P)).
+  double s = 0, d2 = 0;
+  for (size_t i = 0; i < img.size(); ++i) {
+    s += 0.5 * (img.pixels[i].x + img2.pixels[i].x);
+    const double d = img.pixels[i].x - img2.pixels[i].x;
+    d2 += d * d;
+  }
+  const double n = double(img.size());
+  const double mean = s / n, se = std::sqrt(d2 / n) / (2 * std::sqrt(n));
+  ASSERT_LT(4 * se, 0.01 * expected) << "too few samples for a 1 % test";
+  EXPECT_NEAR(mean, expected, 0.01 * expected) << "scene scale " << scale;
+}
+
+TEST(AnalyticDirectLight, DiffusePlaneUnderSquareLight) { expect_plane_matches_analytic(1.f); }
+
+// Self-intersection shows as darkening (shadow rays hitting their own surface): the same
+// scene at very different scales must give the same answer.
+TEST(AnalyticDirectLight, NoAcneAtSmallScale) { expect_plane_matches_analytic(1e-3f); }
+TEST(AnalyticDirectLight, NoAcneAtLargeScale) { expect_plane_matches_analytic(1e4f); }
+
+// A room with a large ceiling light and glossy objects: every estimator must agree.
+Scene glossy_room() {
+  Scene s;
+  Material wall;
+  wall.name = "wall";
+  wall.colour = vec3(0.7f, 0.6f, 0.5f);
+  Material glossy;
+  glossy.name = "glossy";
+  glossy.colour = vec3(0.3f, 0.5f, 0.7f);
+  glossy.specularity = 0.4f;
+  glossy.roughness = 0.25f;
+  Material metal;
+  metal.name = "metal";
+  metal.type = MaterialType::Metal;
+  metal.colour = vec3(0.9f, 0.8f, 0.5f);
+  metal.specularity = 0.9f;
+  metal.roughness = 0.15f;
+  Material lamp;
+  lamp.name = "lamp";
+  lamp.type = MaterialType::Light;
+  lamp.emission = vec3(2.f);
+  const uint32_t w = test::add_material(s, wall), g = test::add_material(s, glossy),
+                 mt = test::add_material(s, metal), l = test::add_material(s, lamp);
+  s.objects.push_back(test::make_object("room", test::inward_box(vec3(-1), vec3(1), w)));
+  Mesh light;
+  test::add_quad(light, {-0.7f, 0.99f, -0.7f}, {0.7f, 0.99f, -0.7f}, {0.7f, 0.99f, 0.7f},
+                 {-0.7f, 0.99f, 0.7f}, l);
+  s.objects.push_back(test::make_object("light", std::move(light)));
+  Mesh blocks = test::inward_box(vec3(-0.6f, -1.f, -0.2f), vec3(-0.1f, -0.3f, 0.3f), g);
+  for (glm::uvec3& t : blocks.triangles) std::swap(t.y, t.z);  // outward
+  Mesh b2 = test::inward_box(vec3(0.2f, -1.f, -0.4f), vec3(0.7f, -0.6f, 0.1f), mt);
+  s.objects.push_back(test::make_object("glossy", std::move(blocks)));
+  s.objects.push_back(test::make_object("metal", std::move(b2)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0.f, 0.f, -0.95f), vec3(0.f, -0.2f, 0.f),
+                                       vec3(0.f, 1.f, 0.f), 75.f}});
+  return s;
+}
+
+TEST(Estimators, NeeMisAgreesWithBsdfSamplingOnly) {
+  Scene scene = glossy_room();
+  Tracer tracer(scene);
+  TraceOptions a;
+  a.seed = 1;
+  a.max_depth = 4;
+  TraceOptions b = a;
+  b.seed = 2;
+  b.light_sampling = LightSampling::kBsdfOnly;
+  const ImageRGB ia = tracer.render_uniform(48, 48, 64, a);
+  const ImageRGB ib = tracer.render_uniform(48, 48, 64, b);
+  for (int c = 0; c < 3; ++c) {
+    const MeanAndError ma = image_mean(ia, c), mb = image_mean(ib, c);
+    // Pixel means vary with the image content as well as noise, so compare per pixel: the mean
+    // over pixels of the difference has a standard error from the differences' spread.
+    double s = 0, s2 = 0;
+    const int n = int(ia.size());
+    for (int i = 0; i < n; ++i) {
+      const double d = ia.pixels[i][c] - ib.pixels[i][c];
+      s += d;
+      s2 += d * d;
+    }
+    const double mean_d = s / n, se_d = std::sqrt((s2 / n - mean_d * mean_d) / (n - 1));
+    EXPECT_LT(std::abs(mean_d), 3 * se_d) << "channel " << c << ": " << ma.mean << " vs " << mb.mean;
+    EXPECT_GT(ma.mean, 0.01);
+  }
+}
+
+TEST(Determinism, SameImageWithOneAndTwoThreads) {
+  Scene scene = glossy_room();
+  Tracer tracer(scene);
+  TraceOptions one;
+  one.seed = 9;
+  one.threads = 1;
+  TraceOptions two = one;
+  two.threads = 2;
+  const ImageRGB a = tracer.render_uniform(40, 30, 4, one);
+  const ImageRGB b = tracer.render_uniform(40, 30, 4, two);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.size() * sizeof(vec3)), 0);
+  TraceOptions other = one;
+  other.seed = 10;
+  const ImageRGB c = tracer.render_uniform(40, 30, 4, other);
+  EXPECT_NE(std::memcmp(a.pixels.data(), c.pixels.data(), a.size() * sizeof(vec3)), 0)
+      << "a different seed must give different noise";
+}
+
+TEST(SampleCounts, PerPixelCountsAreHonoured) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Tracer tracer(p.scene);
+  ImageU8 counts(32, 32);
+  uint64_t total = 0;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      counts.at(x, y) = uint8_t(x < 4 ? 0 : 1 + (x + y) % 16);
+      total += counts.at(x, y);
+    }
+  TraceStats stats;
+  const ImageRGB img = tracer.render(counts, TraceOptions{}, &stats);
+  EXPECT_EQ(stats.samples, total);
+  EXPECT_EQ(stats.camera_rays, total);
+  for (int y = 0; y < 32; ++y) {
+    EXPECT_EQ(img.at(0, y), vec3(0.f)) << "zero samples leave the pixel black";
+    EXPECT_GT(img.at(10, y).x, 0.f);
+  }
+}
+
+TEST(Sampler, PixelPatternsAreStratifiedForEveryCount) {
+  for (uint32_t seed : {1u, 77u, 12345u}) {
+    for (uint32_t n = 1; n <= 16; ++n) {
+      // With 2^k <= n points, every elementary interval of a (0,k,2)-net holds 1 or 2 points.
+      int k = 0;
+      while ((2u << k) <= n) ++k;
+      const uint32_t strata = 1u << k;
+      for (int xbits = 0; xbits <= k; ++xbits) {
+        const uint32_t nx = 1u << xbits, ny = strata / nx;
+        std::vector<int> cell(strata, 0);
+        for (uint32_t i = 0; i < n; ++i) {
+          const vec2 p = sobol_2d(i, seed);
+          ASSERT_GE(p.x, 0.f);
+          ASSERT_LT(p.x, 1.f);
+          ++cell[std::min(ny - 1, uint32_t(p.y * ny)) * nx + std::min(nx - 1, uint32_t(p.x * nx))];
+        }
+        for (int c : cell) {
+          EXPECT_GE(c, 1) << "n=" << n << " grid " << nx << "x" << ny;
+          EXPECT_LE(c, 2) << "n=" << n << " grid " << nx << "x" << ny;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sel

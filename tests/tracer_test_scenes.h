@@ -1,0 +1,102 @@
+// Scenes built in code for the tracer's analytic tests (no loader involved).
+#pragma once
+
+#include <string>
+
+#include "core/scene.h"
+
+namespace sel::test {
+
+inline uint32_t add_material(Scene& s, Material m) {
+  s.materials.push_back(std::move(m));
+  return uint32_t(s.materials.size() - 1);
+}
+
+// Adds quad a-b-c-d (counter-clockwise from the front) to `mesh`.
+inline void add_quad(Mesh& mesh, vec3 a, vec3 b, vec3 c, vec3 d, uint32_t material) {
+  const uint32_t base = uint32_t(mesh.positions.size());
+  mesh.positions.insert(mesh.positions.end(), {a, b, c, d});
+  mesh.triangles.push_back({base, base + 1, base + 2});
+  mesh.triangles.push_back({base, base + 2, base + 3});
+  mesh.material.insert(mesh.material.end(), {material, material});
+}
+
+inline Object make_object(std::string name, Mesh mesh) {
+  Object o;
+  o.name = std::move(name);
+  o.mesh = std::move(mesh);
+  o.track.keys.push_back({0.f, Transform{}});
+  return o;
+}
+
+// Axis-aligned box [lo, hi] with faces pointing inwards (seen from inside, counter-clockwise).
+inline Mesh inward_box(vec3 lo, vec3 hi, uint32_t material) {
+  Mesh m;
+  const vec3 p[8] = {{lo.x, lo.y, lo.z}, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z}, {lo.x, hi.y, lo.z},
+                     {lo.x, lo.y, hi.z}, {hi.x, lo.y, hi.z}, {hi.x, hi.y, hi.z}, {lo.x, hi.y, hi.z}};
+  add_quad(m, p[0], p[1], p[2], p[3], material);  // z = lo, normal +z
+  add_quad(m, p[5], p[4], p[7], p[6], material);  // z = hi, normal -z
+  add_quad(m, p[4], p[0], p[3], p[7], material);  // x = lo, normal +x
+  add_quad(m, p[1], p[5], p[6], p[2], material);  // x = hi, normal -x
+  add_quad(m, p[4], p[5], p[1], p[0], material);  // y = lo, normal +y
+  add_quad(m, p[3], p[2], p[6], p[7], material);  // y = hi, normal -y
+  return m;
+}
+
+// White furnace: a closed diffuse box of albedo `albedo` whose every surface emits `le`.
+// Radiance everywhere is le / (1 - albedo) (truncated: le (1 - albedo^(D+1)) / (1 - albedo)).
+inline Scene furnace_scene(float albedo, float le) {
+  Scene s;
+  s.name = "furnace";
+  Material m;
+  m.name = "furnace";
+  m.type = MaterialType::Plastic;
+  m.colour = vec3(albedo);
+  m.emission = vec3(le);
+  m.two_sided = true;
+  const uint32_t mat = add_material(s, m);
+  s.objects.push_back(make_object("box", inward_box(vec3(-1.f), vec3(1.f), mat)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0.2f, -0.1f, 0.3f), vec3(0.5f, 0.3f, 1.f),
+                                       vec3(0.f, 1.f, 0.f), 70.f}});
+  return s;
+}
+
+struct PlaneUnderLight {
+  Scene scene;
+  float albedo;
+  float light_half;    // light is the square |x|,|z| <= light_half at height h
+  float light_height;
+  float radiance;
+};
+
+// A diffuse floor (y = 0) under a small square emitter facing down, everything scaled by `scale`.
+// The camera looks down at the floor from the side, so the light itself is out of view.
+inline PlaneUnderLight plane_under_light(float scale) {
+  PlaneUnderLight p;
+  p.albedo = 0.6f;
+  p.light_half = 0.1f * scale;
+  p.light_height = 1.f * scale;
+  p.radiance = 5.f;
+  Scene& s = p.scene;
+  s.name = "plane";
+  Material floor;
+  floor.name = "floor";
+  floor.colour = vec3(p.albedo);
+  Material lamp;
+  lamp.name = "lamp";
+  lamp.type = MaterialType::Light;
+  lamp.emission = vec3(p.radiance);
+  const uint32_t fm = add_material(s, floor), lm = add_material(s, lamp);
+  const float f = 4.f * scale, a = p.light_half, h = p.light_height;
+  Mesh plane;
+  add_quad(plane, {-f, 0, -f}, {-f, 0, f}, {f, 0, f}, {f, 0, -f}, fm);  // normal +y
+  Mesh light;
+  add_quad(light, {-a, h, -a}, {a, h, -a}, {a, h, a}, {-a, h, a}, lm);  // normal -y
+  s.objects.push_back(make_object("floor", std::move(plane)));
+  s.objects.push_back(make_object("light", std::move(light)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0.f, 0.6f, -1.2f) * scale, vec3(0.f, 0.f, 0.f),
+                                       vec3(0.f, 1.f, 0.f), 30.f}});
+  return p;
+}
+
+}  // namespace sel::test

@@ -1,0 +1,50 @@
+// Emissive triangles in world space and the distribution next-event estimation picks them from.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/scene.h"
+
+namespace sel {
+
+struct ObjectGeometry;
+
+struct LightTriangle {
+  vec3 p0, e1, e2;  // world space: p0 + u e1 + v e2
+  vec3 normal;      // unit, front side
+  float area = 0;
+  vec3 emission{0.f};
+  bool two_sided = false;
+};
+
+class LightTable {
+ public:
+  // Index of each emissive triangle per object (-1 for others); done once per scene.
+  void build_object_maps(const Scene& scene);
+  // World-space triangles and the selection distribution for the current frame.
+  void update(const Scene& scene, const std::vector<ObjectGeometry>& objects);
+
+  bool empty() const { return lights_.empty(); }
+  size_t size() const { return lights_.size(); }
+  const LightTriangle& light(uint32_t i) const { return lights_[i]; }
+  float select_pdf(uint32_t i) const { return select_pdf_[i]; }
+  // Light index of (object, primitive), or -1.
+  int32_t light_of(uint32_t object, uint32_t prim) const {
+    const std::vector<int32_t>& m = object_lights_[object];
+    return m.empty() ? -1 : m[prim];
+  }
+  // Picks a light proportionally to emitted power.
+  uint32_t select(float u) const;
+
+ private:
+  std::vector<LightTriangle> lights_;
+  std::vector<float> cdf_;  // inclusive, cdf_.back() == 1
+  std::vector<float> select_pdf_;
+  std::vector<std::vector<int32_t>> object_lights_;
+  std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per light
+  bool built_ = false;
+  bool animated_ = false;
+};
+
+}  // namespace sel

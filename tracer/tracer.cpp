@@ -1,0 +1,212 @@
+// Geometry and lights for the path tracer, and the render loop over tiles.
+//
+// Static objects are baked into world space and attached straight to the top-level Embree scene
+// (one flat BVH, the fastest to trace); each animated object gets its own child scene, built once,
+// and an instance whose transform set_frame() updates, so a new frame re-commits only the top
+// level. The per-sample code lives in integrator.h.
+#include "tracer/tracer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <stdexcept>
+
+#include "tracer/embree_device.h"
+#include "tracer/integrator.h"
+
+namespace sel {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RTCGeometry make_triangle_geometry(RTCDevice device, const std::vector<vec3>& positions,
+                                   const std::vector<glm::uvec3>& triangles) {
+  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
+  auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), triangles.size()));
+  check_embree("allocating a triangle mesh");
+  std::memcpy(v, positions.data(), positions.size() * sizeof(vec3));
+  std::memcpy(idx, triangles.data(), triangles.size() * sizeof(glm::uvec3));
+  rtcCommitGeometry(g);
+  return g;
+}
+
+}  // namespace
+
+Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Impl& im = *impl_;
+  im.scene = &scene;
+  RTCDevice device = embree_device();
+
+  im.materials.reserve(scene.materials.size());
+  for (const Material& m : scene.materials) im.materials.push_back(make_shading_material(m));
+  im.background = scene.background;
+
+  Bounds b = scene.bounds(0);
+  const float extent = b.empty() ? 1.f : std::max(glm::length(b.extent()), 1e-30f);
+  im.offset_abs = extent * 0x1p-18f;
+
+  im.top = rtcNewScene(device);
+  im.objects.resize(scene.objects.size());
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Object& o = scene.objects[i];
+    ObjectGeometry& og = im.objects[i];
+    og.triangles = o.mesh.triangles.data();
+    og.material = o.mesh.material.data();
+    og.instanced = o.animated();
+    if (o.mesh.triangles.empty()) continue;
+    if (!og.instanced) {
+      // Bake the (constant) transform so that static geometry traces without instancing.
+      const mat4 m = o.track.at(0.f).matrix();
+      const mat3 nm = glm::transpose(glm::inverse(mat3(m)));
+      og.world_positions.resize(o.mesh.positions.size());
+      for (size_t v = 0; v < o.mesh.positions.size(); ++v)
+        og.world_positions[v] = vec3(m * vec4(o.mesh.positions[v], 1.f));
+      if (o.mesh.has_normals()) {
+        og.world_normals.resize(o.mesh.normals.size());
+        for (size_t v = 0; v < o.mesh.normals.size(); ++v)
+          og.world_normals[v] = glm::normalize(nm * o.mesh.normals[v]);
+      }
+      og.positions = og.world_positions.data();
+      og.normals = og.world_normals.empty() ? nullptr : og.world_normals.data();
+      RTCGeometry g = make_triangle_geometry(device, og.world_positions, o.mesh.triangles);
+      const uint32_t id = rtcAttachGeometry(im.top, g);
+      rtcReleaseGeometry(g);
+      if (im.geom_object.size() <= id) im.geom_object.resize(id + 1, -1);
+      im.geom_object[id] = int32_t(i);
+    } else {
+      og.positions = o.mesh.positions.data();
+      og.normals = o.mesh.has_normals() ? o.mesh.normals.data() : nullptr;
+      og.child = rtcNewScene(device);
+      RTCGeometry g = make_triangle_geometry(device, o.mesh.positions, o.mesh.triangles);
+      rtcAttachGeometry(og.child, g);
+      rtcReleaseGeometry(g);
+      rtcCommitScene(og.child);
+      check_embree("building an animated object's BVH");
+      og.instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+      rtcSetGeometryInstancedScene(og.instance, og.child);
+      og.instance_id = rtcAttachGeometry(im.top, og.instance);
+      if (im.geom_object.size() <= og.instance_id) im.geom_object.resize(og.instance_id + 1, -1);
+      im.geom_object[og.instance_id] = int32_t(i);
+    }
+  }
+  im.lights.build_object_maps(scene);
+  set_frame(scene.frame_view(0));
+  im.build_s = seconds_since(t0);
+}
+
+Tracer::~Tracer() {
+  if (!impl_) return;
+  for (ObjectGeometry& og : impl_->objects) {
+    if (og.instance) rtcReleaseGeometry(og.instance);
+    if (og.child) rtcReleaseScene(og.child);
+  }
+  if (impl_->top) rtcReleaseScene(impl_->top);
+}
+
+double Tracer::build_s() const { return impl_->build_s; }
+
+void Tracer::set_frame(const FrameView& view) {
+  Impl& im = *impl_;
+  const Scene& scene = *im.scene;
+  if (view.object_to_world.size() != scene.objects.size())
+    throw std::invalid_argument("FrameView does not match the scene's objects");
+  im.camera = view.camera;
+  im.frame = uint32_t(view.frame);
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    ObjectGeometry& og = im.objects[i];
+    if (!og.instanced) continue;
+    og.to_world = view.object_to_world[i];
+    og.normal_to_world = glm::transpose(glm::inverse(mat3(og.to_world)));
+    if (og.instance) {
+      rtcSetGeometryTransform(og.instance, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &og.to_world[0][0]);
+      rtcCommitGeometry(og.instance);
+    }
+  }
+  rtcCommitScene(im.top);
+  check_embree("building the scene's BVH");
+  im.lights.update(scene, im.objects);
+}
+
+ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptions& options,
+                                TraceStats* stats, const ProgressFn& progress) {
+  ImageU8 counts(width, height, uint8_t(std::clamp(spp, 0, 255)));
+  return render(counts, options, stats, progress);
+}
+
+ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats,
+                        const ProgressFn& progress) {
+  Impl& im = *impl_;
+  const int width = spp.width, height = spp.height;
+  ImageRGB image(width, height);
+  if (width <= 0 || height <= 0) return image;
+
+  const CameraBasis camera(im.camera, width, height);
+  constexpr int kTile = 16;
+  const int tiles_x = (width + kTile - 1) / kTile;
+  const int tiles_y = (height + kTile - 1) / kTile;
+  uint64_t total_samples = 0;
+  for (uint8_t n : spp.pixels) total_samples += n;
+
+  std::atomic<uint64_t> samples_done{0}, camera_rays{0}, extension_rays{0}, shadow_rays{0},
+      nonfinite{0};
+  std::mutex progress_mutex;
+  const auto t0 = std::chrono::steady_clock::now();
+
+  auto render_tiles = [&](const tbb::blocked_range<int>& range) {
+    // Denormals in long paths cost more than they contribute.
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+    PathCounters counters;
+    uint64_t tile_samples = 0;
+    for (int tile = range.begin(); tile != range.end(); ++tile) {
+      const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
+      const int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, height);
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const int n = spp.at(x, y);
+          image.at(x, y) = trace_pixel(im, camera, options, x, y, n, &counters);
+          tile_samples += uint64_t(n);
+        }
+    }
+    samples_done += tile_samples;
+    camera_rays += counters.camera_rays;
+    extension_rays += counters.extension_rays;
+    shadow_rays += counters.shadow_rays;
+    nonfinite += counters.nonfinite_samples;
+    if (progress && progress_mutex.try_lock()) {
+      progress(samples_done.load(), total_samples);
+      progress_mutex.unlock();
+    }
+  };
+
+  const int tiles = tiles_x * tiles_y;
+  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  arena.execute([&] { tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), render_tiles); });
+  if (progress) progress(samples_done.load(), total_samples);
+
+  if (stats) {
+    stats->trace_s = seconds_since(t0);
+    stats->samples = samples_done.load();
+    stats->camera_rays = camera_rays.load();
+    stats->extension_rays = extension_rays.load();
+    stats->shadow_rays = shadow_rays.load();
+    stats->nonfinite_samples = nonfinite.load();
+  }
+  return image;
+}
+
+}  // namespace sel
