@@ -14,6 +14,9 @@ option(SELECTIVE_TESTS "Build the test suite" ON)
 option(SELECTIVE_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# sqrt and friends without errno checks: nothing reads errno, and the check costs a branch and
+# a call per square root in the per-sample code.
+add_compile_options(-fno-math-errno)
 if(SELECTIVE_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -16,7 +16,7 @@ function(selective_tests prefix lib)
       SELECTIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       SELECTIVE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
       SELECTIVE_EXE="$<TARGET_FILE:selective>")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endforeach()
 endfunction()
 

@@ -197,7 +197,6 @@ inline vec3 trace_path(const Tracer::Impl& im, const CameraBasis& camera,
     const vec2 u_light = sampler.next_2d();
     const vec2 u_choice = sampler.next_2d();  // x: light selection, y: lobe selection
     const vec2 u_bsdf = sampler.next_2d();
-    const vec2 u_rr = sampler.next_2d();
 
     if (nee && m.has_smooth) {
       const uint32_t li = im.lights.select(u_choice.x);
@@ -242,7 +241,7 @@ inline vec3 trace_path(const Tracer::Impl& im, const CameraBasis& camera,
     prev_pdf = s.pdf;
     if (options.russian_roulette && depth + 1 >= kRouletteStartDepth) {
       const float q = std::min(1.f, max_component(beta));
-      if (u_rr.x >= q) break;
+      if (sampler.next_1d_unstratified() >= q) break;
       beta /= q;
     }
     if (!(max_component(beta) > 0.f)) break;

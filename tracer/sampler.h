@@ -52,41 +52,44 @@ inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
 }
 
 namespace detail {
-// Sobol dimension 1 (primitive polynomial x + 1): direction numbers v_k = v_{k-1} ^ (v_{k-1} >> 1),
-// folded into 8 lookup tables of 4 index bits each.
-struct SobolDim1Tables {
-  std::array<std::array<uint32_t, 16>, 8> t{};
-  SobolDim1Tables() {
-    uint32_t v[32];
+// Sobol dimension 1 (primitive polynomial x + 1) has direction numbers
+// v_k = v_{k-1} ^ (v_{k-1} >> 1). Sample indices are below 256 (counts are 8-bit), so both
+// dimensions of the first 256 points fit in tables, kept bit-reversed: the Owen scramble works
+// on reversed values, which saves two bit reversals per coordinate.
+struct SobolTables {
+  uint8_t rev8[256];
+  uint32_t dim1_reversed[256];
+  SobolTables() {
+    uint32_t v[8];
     v[0] = 0x80000000U;
-    for (int k = 1; k < 32; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
-    for (int nib = 0; nib < 8; ++nib)
-      for (uint32_t bits = 0; bits < 16; ++bits) {
-        uint32_t r = 0;
-        for (int b = 0; b < 4; ++b)
-          if (bits & (1U << b)) r ^= v[nib * 4 + b];
-        t[nib][bits] = r;
-      }
+    for (int k = 1; k < 8; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
+    for (uint32_t i = 0; i < 256; ++i) {
+      rev8[i] = uint8_t(reverse_bits(i) >> 24);
+      uint32_t r = 0;
+      for (int b = 0; b < 8; ++b)
+        if (i & (1U << b)) r ^= v[b];
+      dim1_reversed[i] = reverse_bits(r);
+    }
   }
 };
-inline const SobolDim1Tables kSobolDim1;
+inline const SobolTables kSobol;
 }  // namespace detail
 
-inline uint32_t sobol_dim0(uint32_t index) { return reverse_bits(index); }
-
-inline uint32_t sobol_dim1(uint32_t index) {
-  uint32_t r = 0;
-  for (int nib = 0; nib < 8 && index; ++nib, index >>= 4) r ^= detail::kSobolDim1.t[nib][index & 15];
-  return r;
-}
+constexpr uint32_t kMaxSamplesPerPixel = 256;
 
 inline float u32_to_unit_float(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // in [0, 1)
 
-// Point `index` of the 2D pattern identified by `seed`.
+// Point `index` (< 256) of the 2D pattern identified by `seed`: Burley's shuffled, Owen-scrambled
+// Sobol (0,2)-sequence, specialised to 8-bit indices.
 inline vec2 sobol_2d(uint32_t index, uint32_t seed) {
-  const uint32_t i = nested_uniform_scramble(index, seed);
-  const uint32_t x = nested_uniform_scramble(sobol_dim0(i), hash_combine(seed, 0x68bc21ebU));
-  const uint32_t y = nested_uniform_scramble(sobol_dim1(i), hash_combine(seed, 0x02e5be93U));
+  const detail::SobolTables& t = detail::kSobol;
+  // Shuffle: nested uniform scramble of the index; only its low 8 bits matter.
+  const uint32_t shuffled_rev = laine_karras_permutation(uint32_t(t.rev8[index & 255]) << 24, seed);
+  const uint32_t i = t.rev8[shuffled_rev >> 24];
+  // Dimension 0 is the radical inverse of i, whose reversal is i itself.
+  const uint32_t x = reverse_bits(laine_karras_permutation(i, hash_u32(seed ^ 0x68bc21ebU)));
+  const uint32_t y =
+      reverse_bits(laine_karras_permutation(t.dim1_reversed[i], hash_u32(seed ^ 0x02e5be93U)));
   return {u32_to_unit_float(x), u32_to_unit_float(y)};
 }
 
@@ -97,6 +100,11 @@ class PixelSampler {
       : pixel_seed_(pixel_seed), index_(sample_index) {}
 
   vec2 next_2d() { return sobol_2d(index_, hash_combine(pixel_seed_, dim_++)); }
+  // A plain hashed uniform for decisions that gain little from stratification (Russian
+  // roulette): a third of the cost of a stratified pair.
+  float next_1d_unstratified() {
+    return u32_to_unit_float(hash_u32(hash_combine(pixel_seed_, dim_++) ^ (index_ * 0x9e3779b9U)));
+  }
 
  private:
   uint32_t pixel_seed_;

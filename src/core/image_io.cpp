@@ -1,0 +1,236 @@
+#include "core/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/strutil.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+namespace sel {
+
+namespace fs = std::filesystem;
+
+// IEC 61966-2-1: a linear segment below the knee avoids the infinite slope of a pure power law
+// at 0, so dark values do not get quantised to a few codes.
+float srgb_encode(float linear) {
+  if (linear <= 0.0031308f) return 12.92f * linear;
+  return 1.055f * std::pow(linear, 1.f / 2.4f) - 0.055f;
+}
+
+float srgb_decode(float encoded) {
+  if (encoded <= 0.04045f) return encoded / 12.92f;
+  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+namespace {
+
+// Files larger than this are refused before anything is allocated: 2^28 pixels is 16x the
+// largest render the scene format allows (2^26) and still fits a float RGB buffer in 3 GiB.
+constexpr int64_t kMaxReadPixels = int64_t(1) << 28;
+constexpr int kMaxReadSide = 1 << 16;
+
+std::string quoted(const std::string& s) { return "\"" + s + "\""; }
+
+std::string oiio_error(const OIIO::ImageOutput* out) {
+  std::string msg = out ? out->geterror() : std::string();
+  if (msg.empty()) msg = OIIO::geterror();
+  if (msg.empty()) msg = "unknown OpenImageIO error";
+  // OIIO messages sometimes end in a newline; the caller prints ours on one line.
+  while (!msg.empty() && (msg.back() == '\n' || msg.back() == '\r')) msg.pop_back();
+  return msg;
+}
+
+// ".name.tmp-<pid>-<n>.ext" beside the target: same directory so rename() is atomic (no copy
+// across file systems), hidden so that a crash leaves nothing that looks like a result, the
+// target's extension kept so OpenImageIO chooses the same format. The counter keeps two
+// threads of one process that write the same name apart.
+fs::path temp_path_for(const fs::path& target) {
+  static std::atomic<uint64_t> counter{0};
+  const uint64_t n = counter.fetch_add(1, std::memory_order_relaxed);
+  std::string name = ".";
+  name += target.stem().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  name += "-";
+  name += std::to_string(n);
+  name += target.extension().string();
+  return target.parent_path() / name;
+}
+
+void remove_quietly(const fs::path& p) {
+  std::error_code ec;
+  fs::remove(p, ec);
+}
+
+// Writes `data` (tightly packed, `channels` per pixel, of `type`) to `path` via a temporary.
+void write_atomic(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,
+                  const void* data, const std::vector<std::string>& channel_names,
+                  const char* colour_space) {
+  if (width <= 0 || height <= 0)
+    throw IoError("cannot write " + quoted(path) + ": the image is empty");
+  const fs::path target(path);
+  const fs::path temp = temp_path_for(target);
+
+  auto out = OIIO::ImageOutput::create(temp.string());
+  if (!out) throw IoError("cannot write " + quoted(path) + ": " + oiio_error(nullptr));
+
+  OIIO::ImageSpec spec(width, height, channels, type);
+  spec.channelnames = channel_names;
+  if (colour_space) spec.attribute("oiio:ColorSpace", colour_space);
+
+  bool ok = out->open(temp.string(), spec);
+  std::string reason;
+  if (!ok) {
+    reason = oiio_error(out.get());
+  } else {
+    ok = out->write_image(type, data);
+    if (!ok) reason = oiio_error(out.get());
+    // close() flushes; a full disk shows up here, not in write_image().
+    if (!out->close() && ok) {
+      ok = false;
+      reason = oiio_error(out.get());
+    }
+  }
+  out.reset();
+  if (!ok) {
+    remove_quietly(temp);
+    throw IoError("cannot write " + quoted(path) + ": " + reason);
+  }
+  std::error_code ec;
+  fs::rename(temp, target, ec);
+  if (ec) {
+    remove_quietly(temp);
+    throw IoError("cannot write " + quoted(path) + ": " + ec.message());
+  }
+}
+
+uint8_t to_u8(float encoded) {
+  // NaN fails both comparisons and lands on 0, as documented for PNG output.
+  const float c = encoded > 0.f ? (encoded < 1.f ? encoded : 1.f) : 0.f;
+  return static_cast<uint8_t>(c * 255.f + 0.5f);
+}
+
+float clamp01(float v) { return v > 0.f ? (v < 1.f ? v : 1.f) : 0.f; }  // NaN -> 0
+
+struct RawImage {
+  int width = 0;
+  int height = 0;
+  int channels = 0;   // channels read into `pixels`
+  bool srgb = false;  // values are sRGB-encoded and must be decoded to linear
+  std::vector<float> pixels;
+};
+
+// Reads the first `max_channels` channels as float.
+RawImage read_raw(const std::string& path, int max_channels, bool single_channel_is_data) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) {
+    std::string msg = OIIO::geterror();
+    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+    throw IoError("cannot read " + quoted(path) + ": " + (msg.empty() ? "cannot open" : msg));
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1 ||
+      spec.width > kMaxReadSide || spec.height > kMaxReadSide ||
+      int64_t(spec.width) * spec.height > kMaxReadPixels)
+    throw IoError("cannot read " + quoted(path) + ": unsupported image size " +
+                  std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
+                  std::to_string(spec.nchannels));
+
+  RawImage img;
+  img.width = spec.width;
+  img.height = spec.height;
+  img.channels = std::min(spec.nchannels, max_channels);
+
+  // Integer formats hold display-referred (sRGB) values unless the file says it is linear. A
+  // one-channel integer file read as grey is taken as data: write_png(ImageF) writes maps
+  // without a transfer function, and OpenImageIO reports every untagged PNG as "sRGB", so the
+  // tag cannot tell a map from a grey photograph.
+  const std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+  const bool integer = spec.format.basetype == OIIO::TypeDesc::UINT8 ||
+                       spec.format.basetype == OIIO::TypeDesc::UINT16;
+  const bool tagged_linear = OIIO::Strutil::iequals(cs, "linear");
+  img.srgb = integer && !tagged_linear && !(single_channel_is_data && spec.nchannels == 1);
+
+  img.pixels.resize(size_t(img.width) * size_t(img.height) * size_t(img.channels));
+  if (!in->read_image(0, 0, 0, img.channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+    std::string msg = in->geterror();
+    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+    throw IoError("cannot read " + quoted(path) + ": " + msg);
+  }
+  in->close();
+  return img;
+}
+
+}  // namespace
+
+void write_exr(const std::string& path, const ImageRGB& image) {
+  static_assert(sizeof(vec3) == 3 * sizeof(float), "vec3 must be three packed floats");
+  write_atomic(path, image.width, image.height, 3, OIIO::TypeDesc::FLOAT, image.pixels.data(),
+               {"R", "G", "B"}, nullptr);
+}
+
+void write_exr(const std::string& path, const ImageF& image) {
+  write_atomic(path, image.width, image.height, 1, OIIO::TypeDesc::FLOAT, image.pixels.data(),
+               {"Y"}, nullptr);
+}
+
+void write_png(const std::string& path, const ImageRGB& image) {
+  std::vector<uint8_t> bytes(image.size() * 3);
+  for (size_t i = 0; i < image.size(); ++i) {
+    const vec3& c = image.pixels[i];
+    bytes[3 * i + 0] = to_u8(srgb_encode(clamp01(c.r)));
+    bytes[3 * i + 1] = to_u8(srgb_encode(clamp01(c.g)));
+    bytes[3 * i + 2] = to_u8(srgb_encode(clamp01(c.b)));
+  }
+  write_atomic(path, image.width, image.height, 3, OIIO::TypeDesc::UINT8, bytes.data(),
+               {"R", "G", "B"}, "sRGB");
+}
+
+void write_png(const std::string& path, const ImageF& image, float scale) {
+  std::vector<uint8_t> bytes(image.size());
+  for (size_t i = 0; i < image.size(); ++i) bytes[i] = to_u8(image.pixels[i] * scale);
+  write_atomic(path, image.width, image.height, 1, OIIO::TypeDesc::UINT8, bytes.data(), {"Y"},
+               nullptr);
+}
+
+ImageRGB read_rgb(const std::string& path) {
+  RawImage raw = read_raw(path, 3, false);
+  ImageRGB img(raw.width, raw.height);
+  const int nc = raw.channels;
+  for (size_t i = 0; i < img.size(); ++i) {
+    const float* p = &raw.pixels[i * size_t(nc)];
+    // One or two channels (grey, grey + alpha) are grey.
+    vec3 c = nc >= 3 ? vec3(p[0], p[1], p[2]) : vec3(p[0]);
+    if (raw.srgb) c = vec3(srgb_decode(c.r), srgb_decode(c.g), srgb_decode(c.b));
+    img.pixels[i] = c;
+  }
+  return img;
+}
+
+ImageF read_grey(const std::string& path) {
+  RawImage raw = read_raw(path, 1, true);
+  ImageF img(raw.width, raw.height);
+  for (size_t i = 0; i < img.size(); ++i)
+    img.pixels[i] = raw.srgb ? srgb_decode(raw.pixels[i]) : raw.pixels[i];
+  return img;
+}
+
+void ensure_parent_dir(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (parent.empty()) return;
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec)
+    throw IoError("cannot create directory " + quoted(parent.string()) + " for " + quoted(path) +
+                  ": " + ec.message());
+  if (!fs::is_directory(parent, ec))
+    throw IoError("cannot create directory " + quoted(parent.string()) + " for " + quoted(path) +
+                  ": a file of that name exists");
+}
+
+}  // namespace sel

@@ -1,0 +1,810 @@
+// Scene loading: see docs/scene-format.md for the format, its defaults and its limits. Everything
+// is validated here so that the renderer can trust a Scene: finite numbers, valid indices,
+// no degenerate triangles, a well-posed camera.
+#include "core/scene_load.h"
+
+#include <tiny_obj_loader.h>
+
+#include <algorithm>
+#include <cfloat>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "core/json.h"
+#include "core/shapes.h"
+
+namespace sel {
+
+namespace {
+
+namespace fs = std::filesystem;
+using json::Value;
+
+constexpr int kMaxImageSide = 16384;
+constexpr int64_t kMaxImagePixels = int64_t(1) << 26;
+constexpr int kMaxSpp = 65536;
+constexpr int kMaxDepth = 1024;
+constexpr int64_t kMaxFrames = 1000000;
+constexpr int kMaxSegments = 1 << 16;
+// Per object after `repeat`: 2^27 triangles are ~3 GB of mesh data, far beyond the bundled
+// scenes, and keep every index below 2^32.
+constexpr size_t kMaxObjectTriangles = size_t(1) << 27;
+constexpr uint32_t kNoMaterial = UINT32_MAX;
+constexpr uint32_t kNoIndex = UINT32_MAX;
+constexpr float kBareObjFovDeg = 40.f;
+
+std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
+
+std::string num(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+std::string vec_str(const vec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+
+// ---- typed JSON values -------------------------------------------------------------------------
+
+float read_float(const Value& v) {
+  const double x = v.as_number();
+  if (std::abs(x) > double(FLT_MAX)) v.fail("number " + num(x) + " is too large (not a finite float)");
+  return float(x);
+}
+
+vec3 read_vec3(const Value& v) {
+  const auto& a = v.as_array(3);
+  return {read_float(a[0]), read_float(a[1]), read_float(a[2])};
+}
+
+// Bounds are inclusive unless `open` says otherwise, e.g. fov in (0, 180).
+float read_range(const Value& v, const char* what, double lo, double hi, bool lo_open = false,
+                 bool hi_open = false) {
+  const float x = read_float(v);
+  const bool ok = (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  if (!ok) {
+    const std::string range =
+        hi == DBL_MAX ? std::string(lo_open ? "> " : ">= ") + num(lo)
+                      : std::string("in ") + (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+    v.fail(std::string(what) + " must be " + range + ", got " + num(x));
+  }
+  return x;
+}
+
+int64_t read_int(const Value& v, const char* what, int64_t lo, int64_t hi) {
+  const int64_t x = v.as_integer();
+  if (x < lo || x > hi)
+    v.fail(std::string(what) + " must be in " + std::to_string(lo) + ".." + std::to_string(hi) +
+           ", got " + std::to_string(x));
+  return x;
+}
+
+vec3 read_components(const Value& v, const char* what, double lo, double hi) {
+  const auto& a = v.as_array(3);
+  return {read_range(a[0], what, lo, hi), read_range(a[1], what, lo, hi),
+          read_range(a[2], what, lo, hi)};
+}
+
+vec3 read_colour(const Value& v) { return read_components(v, "colour components", 0.0, 1.0); }
+
+// Radiance: any finite non-negative value.
+vec3 read_radiance(const Value& v, const char* what) { return read_components(v, what, 0.0, DBL_MAX); }
+
+const Value& require(const Value& obj, std::string_view key, std::string_view what) {
+  const Value* v = obj.find(key);
+  if (!v) obj.fail(std::string(what) + " is missing required key " + in_quotes(key));
+  return *v;
+}
+
+// ---- OBJ ---------------------------------------------------------------------------------------
+
+struct ObjModel {
+  Mesh mesh;  // material indices into `materials`, kNoMaterial where a face has none
+  std::vector<Material> materials;
+};
+
+[[noreturn]] void obj_fail(const fs::path& file, std::string message) {
+  // tinyobjloader embeds "line N" in some messages; lift it into the position.
+  while (!message.empty() && (message.back() == '\n' || message.back() == '.')) message.pop_back();
+  std::string where = file.string();
+  const size_t at = message.find("line ");
+  if (at != std::string::npos) {
+    const int line = std::atoi(message.c_str() + at + 5);
+    if (line > 0) where += ":" + std::to_string(line);
+  }
+  throw SceneError(where + ": " + message);
+}
+
+Material material_from_mtl(const tinyobj::material_t& m) {
+  const auto v3 = [](const tinyobj::real_t* c) {
+    return glm::clamp(vec3(float(c[0]), float(c[1]), float(c[2])), vec3(0.f), vec3(FLT_MAX));
+  };
+  const vec3 kd = glm::min(v3(m.diffuse), vec3(1.f));
+  const vec3 ks = glm::min(v3(m.specular), vec3(1.f));
+  const vec3 ke = v3(m.emission);
+  const vec3 tf = glm::min(v3(m.transmittance), vec3(1.f));
+  const bool kd_zero = kd == vec3(0.f);
+  Material out;
+  out.name = m.name;
+  if (ke.r > 0.f || ke.g > 0.f || ke.b > 0.f) {
+    out.type = MaterialType::Light;
+    out.colour = vec3(0.f);
+    out.emission = ke;
+  } else if (m.illum == 4 || m.illum == 6 || m.illum == 7 || m.dissolve < 1.f) {
+    out.type = MaterialType::Glass;
+    // tinyobjloader initialises Ni to 1 and Tf to 0, so those values stand for "not given".
+    out.ior = m.ior > 1.f && std::isfinite(m.ior) ? float(m.ior) : 1.5f;
+    out.colour = tf == vec3(0.f) ? vec3(1.f) : tf;
+  } else if ((m.illum == 3 || m.illum == 5) && kd_zero) {
+    out.type = MaterialType::Mirror;
+    out.colour = ks;
+  } else {
+    // Phong exponent to microfacet alpha (Walter et al. 2007): alpha = sqrt(2 / (Ns + 2)).
+    const float ns = std::isfinite(m.shininess) ? std::max(float(m.shininess), 0.f) : 0.f;
+    out.roughness = std::sqrt(2.f / (ns + 2.f));
+    if (kd_zero && std::max({ks.r, ks.g, ks.b}) > 0.f) {
+      out.type = MaterialType::Metal;
+      out.colour = ks;
+      out.specularity = 1.f;
+    } else {
+      out.type = MaterialType::Plastic;
+      const float s = std::clamp(std::max({ks.r, ks.g, ks.b}), 0.f, 1.f);
+      out.specularity = s;
+      // Undo the (1 - s) the plastic model applies, so that the diffuse part equals Kd.
+      out.colour = s < 1.f ? glm::min(kd / (1.f - s), vec3(1.f)) : vec3(0.f);
+    }
+  }
+  return out;
+}
+
+ObjModel read_obj(const fs::path& file, std::vector<std::string>* warnings) {
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromFile(file.string(), config)) obj_fail(file, reader.Error());
+
+  // tinyobjloader skips some malformed faces with only a warning; a silently missing face is
+  // worse than an error.
+  std::istringstream lines(reader.Warning());
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    // Out-of-bounds indices are reported below, per face; tinyobjloader only names the last line.
+    if (line == "." || line.find("out of bounds") != std::string::npos) continue;
+    if (line.find("invalid vertex index") != std::string::npos) obj_fail(file, line);
+    if (line.find("Degenerated face") != std::string::npos)
+      obj_fail(file, "a face has fewer than 3 vertices");
+    if (warnings) warnings->push_back(file.string() + ": " + line);
+  }
+
+  const tinyobj::attrib_t& attrib = reader.GetAttrib();
+  const size_t nv = attrib.vertices.size() / 3;
+  const size_t nn = attrib.normals.size() / 3;
+  if (nv >= kNoIndex) obj_fail(file, "too many vertices");
+  ObjModel model;
+  for (const tinyobj::material_t& m : reader.GetMaterials()) model.materials.push_back(material_from_mtl(m));
+
+  size_t triangles = 0;
+  for (const tinyobj::shape_t& s : reader.GetShapes()) triangles += s.mesh.num_face_vertices.size();
+  if (triangles > kMaxObjectTriangles) obj_fail(file, "more than 2^27 triangles");
+
+  // Output vertices are (position, normal) pairs; a chain per position finds the existing pair
+  // without hashing, and usually has length 1.
+  std::vector<uint32_t> head(nv, kNoIndex), next, out_normal;
+  Mesh& mesh = model.mesh;
+  mesh.triangles.reserve(triangles);
+  mesh.material.reserve(triangles);
+  mesh.positions.reserve(nv);
+  std::vector<vec3> normals;
+  normals.reserve(nn ? nv : 0);
+  bool any_normals = false;
+
+  const auto position = [&](int i) {
+    return vec3(attrib.vertices[3 * size_t(i)], attrib.vertices[3 * size_t(i) + 1],
+                attrib.vertices[3 * size_t(i) + 2]);
+  };
+  const auto vertex = [&](uint32_t v, uint32_t n, const vec3& normal) {
+    for (uint32_t o = head[v]; o != kNoIndex; o = next[o])
+      if (out_normal[o] == n) return o;
+    const uint32_t o = uint32_t(mesh.positions.size());
+    mesh.positions.push_back(position(int(v)));
+    normals.push_back(normal);
+    out_normal.push_back(n);
+    next.push_back(head[v]);
+    head[v] = o;
+    return o;
+  };
+
+  size_t face_number = 0;
+  for (const tinyobj::shape_t& s : reader.GetShapes()) {
+    const auto& idx = s.mesh.indices;
+    for (size_t f = 0; f < s.mesh.num_face_vertices.size(); ++f, ++face_number) {
+      if (s.mesh.num_face_vertices[f] != 3 || 3 * f + 2 >= idx.size())
+        obj_fail(file, "face " + std::to_string(face_number + 1) + " was not triangulated");
+      const tinyobj::index_t* c = &idx[3 * f];
+      bool has_normals = true;
+      vec3 n[3];
+      for (int k = 0; k < 3; ++k) {
+        if (c[k].vertex_index < 0 || size_t(c[k].vertex_index) >= nv)
+          obj_fail(file, "face " + std::to_string(face_number + 1) + " refers to vertex " +
+                             std::to_string(c[k].vertex_index + 1) + ", but the file has " +
+                             std::to_string(nv) + " vertices");
+        if (c[k].normal_index >= 0 && size_t(c[k].normal_index) >= nn)
+          obj_fail(file, "face " + std::to_string(face_number + 1) + " refers to normal " +
+                             std::to_string(c[k].normal_index + 1) + ", but the file has " +
+                             std::to_string(nn) + " normals");
+        if (c[k].normal_index < 0) {
+          has_normals = false;
+          continue;
+        }
+        const float* p = &attrib.normals[3 * size_t(c[k].normal_index)];
+        n[k] = vec3(p[0], p[1], p[2]);
+        const float len = glm::length(n[k]);
+        if (!(len > 0.f) || !std::isfinite(len)) has_normals = false;
+        else n[k] /= len;
+      }
+      glm::uvec3 t;
+      if (has_normals) {
+        any_normals = true;
+        for (int k = 0; k < 3; ++k)
+          t[k] = vertex(uint32_t(c[k].vertex_index), uint32_t(c[k].normal_index), n[k]);
+      } else {
+        // Without normals at every corner the face shades flat: its corners share the key
+        // "no normal" and get the face's normal filled in below if the mesh has normals at all.
+        for (int k = 0; k < 3; ++k) t[k] = vertex(uint32_t(c[k].vertex_index), kNoIndex, vec3(0.f));
+      }
+      const int mat = s.mesh.material_ids.empty() ? -1 : s.mesh.material_ids[f];
+      if (mat >= int(model.materials.size()))
+        obj_fail(file, "face " + std::to_string(face_number + 1) + " has an undefined material");
+      mesh.triangles.push_back(t);
+      mesh.material.push_back(mat < 0 ? kNoMaterial : uint32_t(mat));
+    }
+  }
+
+  if (any_normals) {
+    // Flat faces in a mesh that has normals elsewhere: give each its own corners carrying the
+    // geometric normal, since Mesh normals are all or nothing.
+    for (glm::uvec3& t : mesh.triangles) {
+      if (out_normal[t.x] != kNoIndex) continue;
+      const vec3 a = mesh.positions[t.x], b = mesh.positions[t.y], c = mesh.positions[t.z];
+      const vec3 g = glm::cross(b - a, c - a);
+      const float len = glm::length(g);
+      const vec3 n = len > 0.f && std::isfinite(len) ? g / len : vec3(0.f, 1.f, 0.f);
+      for (int k = 0; k < 3; ++k) {
+        mesh.positions.push_back(mesh.positions[t[k]]);
+        normals.push_back(n);
+        t[k] = uint32_t(mesh.positions.size() - 1);
+      }
+    }
+    mesh.normals = std::move(normals);
+  }
+  return model;
+}
+
+// ---- camera ------------------------------------------------------------------------------------
+
+// Empty when the camera is well posed, else what is wrong with it.
+std::string camera_problem(const Camera& c) {
+  if (c.eye == c.look_at) return "camera eye equals look_at " + vec_str(c.look_at);
+  const vec3 f = glm::normalize(c.look_at - c.eye);
+  if (!is_finite(f)) return "camera eye and look_at are too close or too far apart";
+  const float len = glm::length(c.up);
+  if (!(len > 0.f) || !std::isfinite(len)) return "camera up " + vec_str(c.up) + " is not a direction";
+  if (glm::length(glm::cross(f, c.up / len)) < 1e-6f)
+    return "camera up " + vec_str(c.up) + " is parallel to the view direction";
+  return {};
+}
+
+void apply_overrides(Camera& c, const CameraOverrides& o) {
+  if (o.eye) c.eye = *o.eye;
+  if (o.look_at) c.look_at = *o.look_at;
+  if (o.up) c.up = *o.up;
+  if (o.fov_deg) c.fov_deg = *o.fov_deg;
+}
+
+void check_overrides(const std::string& path, const CameraOverrides& o) {
+  if (o.fov_deg && !(*o.fov_deg > 0.f && *o.fov_deg < 180.f))
+    throw SceneError(path + ": camera override: fov must be in (0, 180), got " + num(*o.fov_deg));
+  for (const auto* v : {&o.eye, &o.look_at, &o.up})
+    if (*v && !is_finite(**v)) throw SceneError(path + ": camera override: non-finite vector");
+}
+
+// Looks at the bounds' centre from +z, slightly above, so that the bounding sphere fits both
+// the vertical and the horizontal field of view.
+Camera frame_bounds(const Bounds& b, float aspect, const CameraOverrides& o) {
+  Camera c;
+  c.fov_deg = o.fov_deg.value_or(kBareObjFovDeg);
+  c.look_at = o.look_at.value_or(b.centre());
+  c.up = o.up.value_or(vec3(0.f, 1.f, 0.f));
+  const float radius = std::max(0.5f * glm::length(b.extent()), 1e-6f);
+  const float half_v = glm::radians(c.fov_deg) * 0.5f;
+  const float half_h = std::atan(std::tan(half_v) * aspect);
+  const float half = std::min(half_v, half_h);
+  // A look-at away from the centre must still see the whole sphere around the centre.
+  const float distance = (radius + glm::length(c.look_at - b.centre())) / std::sin(half);
+  c.eye = o.eye.value_or(c.look_at + distance * glm::normalize(vec3(0.f, 0.25f, 1.f)));
+  return c;
+}
+
+// ---- JSON scenes -------------------------------------------------------------------------------
+
+class JsonLoader {
+ public:
+  JsonLoader(const std::string& path, const SceneLoadOptions& options,
+             std::vector<std::string>* warnings)
+      : path_(path), dir_(fs::path(path).parent_path()), options_(options), warnings_(warnings) {}
+
+  Scene load(std::string_view text) {
+    try {
+      const Value root = json::parse(text);
+      root.check_keys({"render", "animation", "background", "camera", "materials", "objects"},
+                      "scene");
+      scene_.name = fs::path(path_).stem().string();
+      scene_.source_path = path_;
+      if (const Value* v = root.find("render")) read_render(*v);
+      if (const Value* v = root.find("animation")) read_animation(*v);
+      if (const Value* v = root.find("background")) scene_.background = read_radiance(*v, "background components");
+      read_camera(require(root, "camera", "scene"));
+      read_materials(require(root, "materials", "scene"));
+      read_objects(require(root, "objects", "scene"));
+    } catch (const json::Error& e) {
+      throw SceneError(path_ + ":" + std::to_string(e.pos.line) + ":" + std::to_string(e.pos.col) +
+                       ": " + e.message);
+    }
+    if (scene_.emissive_triangle_count() == 0 && scene_.background == vec3(0.f))
+      warn(path_ + ": no emitters and a black background: the image will be black");
+    return std::move(scene_);
+  }
+
+ private:
+  std::string path_;
+  fs::path dir_;
+  const SceneLoadOptions& options_;
+  std::vector<std::string>* warnings_;
+  Scene scene_;
+  std::map<std::string, uint32_t, std::less<>> material_index_;
+  struct CachedObj {
+    ObjModel model;
+    uint32_t first_material = kNoMaterial;  // where its materials went in the scene, once added
+  };
+  std::map<std::string, CachedObj> obj_cache_;
+  uint32_t grey_ = kNoMaterial;
+
+  void warn(std::string w) {
+    if (warnings_) warnings_->push_back(std::move(w));
+  }
+
+  void read_render(const Value& v) {
+    v.check_keys({"width", "height", "spp", "max_depth"}, "render");
+    RenderSettings& s = scene_.settings;
+    if (const Value* x = v.find("width")) s.width = int(read_int(*x, "render.width", 1, kMaxImageSide));
+    if (const Value* x = v.find("height")) s.height = int(read_int(*x, "render.height", 1, kMaxImageSide));
+    if (const Value* x = v.find("spp")) s.spp = int(read_int(*x, "render.spp", 1, kMaxSpp));
+    if (const Value* x = v.find("max_depth")) s.max_depth = int(read_int(*x, "render.max_depth", 0, kMaxDepth));
+    if (int64_t(s.width) * s.height > kMaxImagePixels)
+      v.fail("image of " + std::to_string(s.width) + " x " + std::to_string(s.height) +
+             " pixels exceeds the limit of 2^26 pixels");
+  }
+
+  void read_animation(const Value& v) {
+    v.check_keys({"frames", "fps"}, "animation");
+    if (const Value* x = v.find("frames")) scene_.frame_count = int(read_int(*x, "animation.frames", 1, kMaxFrames));
+    if (const Value* x = v.find("fps")) scene_.fps = read_range(*x, "animation.fps", 0.0, DBL_MAX, true);
+  }
+
+  Camera read_camera_fields(const Value& v, const Camera& defaults, bool require_points) {
+    Camera c = defaults;
+    const Value* eye = v.find("eye");
+    const Value* look_at = v.find("look_at");
+    if (require_points) {
+      require(v, "eye", "camera");
+      require(v, "look_at", "camera");
+    }
+    if (eye) c.eye = read_vec3(*eye);
+    if (look_at) c.look_at = read_vec3(*look_at);
+    if (const Value* x = v.find("up")) c.up = read_vec3(*x);
+    if (const Value* x = v.find("fov")) c.fov_deg = read_range(*x, "camera fov", 0.0, 180.0, true, true);
+    if (!options_.camera.any()) {
+      // Point at the value most likely to be wrong.
+      const std::string problem = camera_problem(c);
+      if (!problem.empty()) {
+        const Value* at = problem.find(" up ") != std::string::npos ? v.find("up") : look_at;
+        (at ? *at : v).fail(problem);
+      }
+    }
+    return c;
+  }
+
+  void read_camera(const Value& v) {
+    v.as_object();
+    CameraTrack& track = scene_.camera;
+    if (const Value* keys = v.find("keys")) {
+      v.check_keys({"keys"}, "animated camera");
+      const auto& arr = keys->as_array();
+      if (arr.empty()) keys->fail("camera keys must not be empty");
+      for (size_t i = 0; i < arr.size(); ++i) {
+        arr[i].check_keys({"frame", "eye", "look_at", "up", "fov"}, "camera key");
+        const Value& f = require(arr[i], "frame", "camera key");
+        CameraKey k;
+        k.frame = read_float(f);
+        // Fields a key leaves out carry over from the previous key.
+        k.camera = read_camera_fields(arr[i], i ? track.keys.back().camera : Camera{}, i == 0);
+        if (i && !(k.frame > track.keys.back().frame))
+          f.fail("camera key frame " + num(k.frame) + " must be greater than the previous key's " +
+                 num(track.keys.back().frame));
+        track.keys.push_back(k);
+      }
+    } else {
+      v.check_keys({"eye", "look_at", "up", "fov"}, "camera");
+      track.keys.push_back({0.f, read_camera_fields(v, Camera{}, true)});
+    }
+    if (options_.camera.any()) {
+      check_overrides(path_, options_.camera);
+      for (CameraKey& k : track.keys) {
+        apply_overrides(k.camera, options_.camera);
+        const std::string problem = camera_problem(k.camera);
+        if (!problem.empty()) throw SceneError(path_ + ": with the camera overrides, " + problem);
+      }
+    }
+  }
+
+  void read_materials(const Value& v) {
+    v.as_object();
+    for (const json::Member& m : v.members) {
+      const Value& mv = m.value;
+      mv.as_object();
+      const Value& type_v = require(mv, "type", "material " + in_quotes(m.key));
+      const std::string& type = type_v.as_string();
+      Material mat;
+      mat.name = m.key;
+      const std::string what = "material " + in_quotes(m.key);
+      if (type == "plastic" || type == "metal") {
+        mv.check_keys({"type", "colour", "color", "specularity", "roughness", "emission", "two_sided"}, what);
+        mat.type = type == "plastic" ? MaterialType::Plastic : MaterialType::Metal;
+        if (const Value* x = mv.find("specularity")) mat.specularity = read_range(*x, "specularity", 0, 1);
+        if (const Value* x = mv.find("roughness")) mat.roughness = read_range(*x, "roughness", 0, 1);
+      } else if (type == "glass") {
+        mv.check_keys({"type", "colour", "color", "ior", "emission", "two_sided"}, what);
+        mat.type = MaterialType::Glass;
+        mat.colour = vec3(1.f);
+        if (const Value* x = mv.find("ior")) mat.ior = read_range(*x, "ior", 1.0, 100.0, true);
+      } else if (type == "mirror") {
+        mv.check_keys({"type", "colour", "color", "emission", "two_sided"}, what);
+        mat.type = MaterialType::Mirror;
+        mat.colour = vec3(1.f);
+      } else if (type == "light") {
+        mv.check_keys({"type", "emission", "two_sided"}, what);
+        mat.type = MaterialType::Light;
+        mat.colour = vec3(0.f);
+        require(mv, "emission", what);
+      } else {
+        type_v.fail("unknown material type " + in_quotes(type) + "; allowed: plastic, metal, glass, mirror, light");
+      }
+      const Value* colour = mv.find("colour");
+      if (const Value* color = mv.find("color")) {
+        if (colour) color->fail("give either \"colour\" or \"color\", not both");
+        colour = color;
+      }
+      if (colour) mat.colour = read_colour(*colour);
+      if (const Value* x = mv.find("emission")) mat.emission = read_radiance(*x, "emission components");
+      if (const Value* x = mv.find("two_sided")) mat.two_sided = x->as_bool();
+      material_index_[m.key] = uint32_t(scene_.materials.size());
+      scene_.materials.push_back(std::move(mat));
+    }
+  }
+
+  Transform read_transform_fields(const Value& v, Transform t) {
+    if (const Value* x = v.find("translate")) t.translate = read_vec3(*x);
+    if (const Value* x = v.find("rotate")) {
+      const auto& a = x->as_array(4);
+      const vec3 axis(read_float(a[0]), read_float(a[1]), read_float(a[2]));
+      if (axis == vec3(0.f)) x->fail("rotation axis is zero");
+      t.rotate = glm::angleAxis(glm::radians(read_float(a[3])), glm::normalize(axis));
+    }
+    if (const Value* x = v.find("scale")) {
+      t.scale = x->is(json::Type::Number) ? vec3(read_float(*x)) : read_vec3(*x);
+      if (t.scale.x == 0.f || t.scale.y == 0.f || t.scale.z == 0.f) x->fail("scale must be non-zero");
+    }
+    return t;
+  }
+
+  TransformTrack read_track(const Value& obj) {
+    Transform base;
+    if (const Value* t = obj.find("transform")) {
+      t->check_keys({"translate", "rotate", "scale"}, "transform");
+      base = read_transform_fields(*t, base);
+    }
+    TransformTrack track;
+    const Value* anim = obj.find("animation");
+    if (!anim) {
+      track.keys.push_back({0.f, base});
+      return track;
+    }
+    const auto& keys = anim->as_array();
+    if (keys.empty()) anim->fail("animation must have at least one key");
+    for (const Value& k : keys) {
+      k.check_keys({"frame", "translate", "rotate", "scale"}, "animation key");
+      const Value& f = require(k, "frame", "animation key");
+      TransformKey key{read_float(f), read_transform_fields(k, base)};
+      if (!track.keys.empty() && !(key.frame > track.keys.back().frame))
+        f.fail("animation key frame " + num(key.frame) + " must be greater than the previous key's " +
+               num(track.keys.back().frame));
+      track.keys.push_back(key);
+    }
+    return track;
+  }
+
+  uint32_t material(const Value& v) {
+    const std::string& name = v.as_string();
+    const auto it = material_index_.find(name);
+    if (it == material_index_.end()) v.fail("material " + in_quotes(name) + " is not defined");
+    return it->second;
+  }
+
+  uint32_t grey() {
+    if (grey_ == kNoMaterial) {
+      Material m;
+      m.name = "default grey";
+      grey_ = uint32_t(scene_.materials.size());
+      scene_.materials.push_back(m);
+    }
+    return grey_;
+  }
+
+  int segments(const Value& obj, const char* key, int fallback, int lo) {
+    const Value* x = obj.find(key);
+    return x ? int(read_int(*x, key, lo, kMaxSegments)) : fallback;
+  }
+
+  vec3 optional_vec3(const Value& obj, const char* key) {
+    const Value* x = obj.find(key);
+    return x ? read_vec3(*x) : vec3(0.f);
+  }
+
+  Mesh read_shape(const Value& obj, const std::string& shape, const std::string& name,
+                  uint32_t mat) {
+    const auto need_material = [&] {
+      if (mat == kNoMaterial) obj.fail("object " + in_quotes(name) + " needs a \"material\"");
+    };
+    if (shape == "quad") {
+      need_material();
+      const auto& a = require(obj, "vertices", "quad").as_array(4);
+      return make_quad({read_vec3(a[0]), read_vec3(a[1]), read_vec3(a[2]), read_vec3(a[3])}, mat);
+    }
+    if (shape == "mesh") {
+      need_material();
+      const Value& vs_v = require(obj, "vertices", "mesh");
+      const auto& vs = vs_v.as_array();
+      if (vs.empty()) vs_v.fail("mesh vertices must not be empty");
+      const Value& faces_v = require(obj, "faces", "mesh");
+      const auto& faces = faces_v.as_array();
+      std::vector<vec3> positions;
+      positions.reserve(vs.size());
+      for (const Value& p : vs) positions.push_back(read_vec3(p));
+      std::vector<uint32_t> indices, sizes;
+      sizes.reserve(faces.size());
+      for (const Value& f : faces) {
+        const auto& fi = f.as_array();
+        if (fi.size() < 3) f.fail("a face needs at least 3 vertex indices, got " + std::to_string(fi.size()));
+        for (const Value& i : fi) indices.push_back(uint32_t(read_int(i, "vertex index", 0, int64_t(positions.size()) - 1)));
+        sizes.push_back(uint32_t(fi.size()));
+      }
+      return make_polygon_mesh(positions, indices, sizes, mat);
+    }
+    if (shape == "box") {
+      need_material();
+      const vec3 size = read_components(require(obj, "size", "box"), "box size", 0.0, DBL_MAX);
+      if (std::min({size.x, size.y, size.z}) <= 0.f) obj.find("size")->fail("box size components must be > 0");
+      return make_box(size, optional_vec3(obj, "centre"), mat);
+    }
+    if (shape == "sphere") {
+      need_material();
+      const float r = read_range(require(obj, "radius", "sphere"), "radius", 0.0, DBL_MAX, true);
+      return make_sphere(r, optional_vec3(obj, "centre"), segments(obj, "segments", 32, 3),
+                         segments(obj, "rings", 16, 2), mat);
+    }
+    if (shape == "cylinder") {
+      need_material();
+      const float r = read_range(require(obj, "radius", "cylinder"), "radius", 0.0, DBL_MAX, true);
+      const float h = read_range(require(obj, "height", "cylinder"), "height", 0.0, DBL_MAX, true);
+      const Value* caps = obj.find("caps");
+      return make_cylinder(r, h, optional_vec3(obj, "base"), segments(obj, "segments", 32, 3),
+                           caps ? caps->as_bool() : true, mat);
+    }
+    // obj
+    const Value& file_v = require(obj, "file", "obj object");
+    fs::path file(file_v.as_string());
+    if (file.is_relative()) file = dir_ / file;
+    file = file.lexically_normal();
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) file_v.fail("mesh file not found: " + file.string());
+    auto [it, fresh] = obj_cache_.try_emplace(file.string());
+    CachedObj& cached = it->second;
+    if (fresh) {
+      try {
+        cached.model = read_obj(file, warnings_);
+      } catch (const SceneError& e) {
+        obj_cache_.erase(it);
+        file_v.fail(e.what());
+      }
+    }
+    Mesh mesh = cached.model.mesh;
+    if (mat != kNoMaterial) {
+      std::fill(mesh.material.begin(), mesh.material.end(), mat);
+      return mesh;
+    }
+    if (cached.first_material == kNoMaterial) {
+      cached.first_material = uint32_t(scene_.materials.size());
+      scene_.materials.insert(scene_.materials.end(), cached.model.materials.begin(),
+                              cached.model.materials.end());
+    }
+    size_t unassigned = 0;
+    for (uint32_t& m : mesh.material) {
+      if (m == kNoMaterial) {
+        m = grey();
+        ++unassigned;
+      } else {
+        m += cached.first_material;
+      }
+    }
+    if (unassigned)
+      warn(file.string() + ": object " + in_quotes(name) + ": " + std::to_string(unassigned) +
+           " triangles have no material; using grey plastic");
+    return mesh;
+  }
+
+  void read_objects(const Value& v) {
+    const auto& objects = v.as_array();
+    if (objects.empty()) v.fail("scene has no objects");
+    size_t dropped_total = 0;
+    for (size_t i = 0; i < objects.size(); ++i) {
+      const Value& o = objects[i];
+      o.as_object();
+      const Value& shape_v = require(o, "shape", "object");
+      const std::string& shape = shape_v.as_string();
+      static const std::map<std::string, std::vector<std::string_view>, std::less<>> kKeys = {
+          {"quad", {"shape", "name", "material", "transform", "animation", "repeat", "vertices"}},
+          {"mesh", {"shape", "name", "material", "transform", "animation", "repeat", "vertices", "faces"}},
+          {"box", {"shape", "name", "material", "transform", "animation", "repeat", "size", "centre"}},
+          {"sphere", {"shape", "name", "material", "transform", "animation", "repeat", "radius", "centre", "segments", "rings"}},
+          {"cylinder", {"shape", "name", "material", "transform", "animation", "repeat", "radius", "height", "base", "segments", "caps"}},
+          {"obj", {"shape", "name", "material", "transform", "animation", "repeat", "file"}},
+      };
+      const auto keys = kKeys.find(shape);
+      if (keys == kKeys.end())
+        shape_v.fail("unknown shape " + in_quotes(shape) + "; allowed: quad, mesh, box, sphere, cylinder, obj");
+      o.check_keys(keys->second, shape + " object");
+
+      Object obj;
+      const Value* name_v = o.find("name");
+      obj.name = name_v ? name_v->as_string() : "object" + std::to_string(i);
+      const Value* material_v = o.find("material");
+      const uint32_t mat = material_v ? material(*material_v) : kNoMaterial;
+      obj.track = read_track(o);
+
+      glm::uvec3 count(1);
+      vec3 step(0.f);
+      const Value* repeat_v = o.find("repeat");
+      if (repeat_v) {
+        repeat_v->check_keys({"count", "step"}, "repeat");
+        const auto& c = require(*repeat_v, "count", "repeat").as_array(3);
+        for (int k = 0; k < 3; ++k) count[k] = uint32_t(read_int(c[k], "repeat count", 1, 1000000));
+        step = read_vec3(require(*repeat_v, "step", "repeat"));
+      }
+      const size_t copies = size_t(count.x) * count.y * count.z;
+      check_size(o, shape, copies, repeat_v);
+
+      obj.mesh = read_shape(o, shape, obj.name, mat);
+      const size_t dropped = drop_degenerate_triangles(obj.mesh) * copies;
+      // Divisions, since the products can overflow 64 bits for absurd counts.
+      if (obj.mesh.triangles.size() > kMaxObjectTriangles / copies ||
+          obj.mesh.positions.size() > (size_t(kNoIndex) - 1) / copies)
+        (repeat_v ? *repeat_v : o).fail("object " + in_quotes(obj.name) + " has more than 2^27 triangles or 2^32 vertices");
+      if (copies > 1) obj.mesh = repeat(obj.mesh, count, step);
+      dropped_total += dropped;
+      if (dropped)
+        warn(path_ + ": object " + in_quotes(obj.name) + ": dropped " + std::to_string(dropped) +
+             " degenerate triangle" + (dropped == 1 ? "" : "s"));
+      if (obj.mesh.triangles.empty()) {
+        warn(path_ + ": object " + in_quotes(obj.name) + " has no triangles left and is skipped");
+        continue;
+      }
+      scene_.objects.push_back(std::move(obj));
+    }
+    if (scene_.objects.empty())
+      v.fail("scene has no triangles" +
+             (dropped_total ? " (all " + std::to_string(dropped_total) + " were degenerate)" : std::string()));
+  }
+
+  // Rejects absurd generated shapes before allocating them.
+  void check_size(const Value& o, const std::string& shape, size_t copies, const Value* repeat_v) {
+    size_t triangles = 0;
+    if (shape == "sphere")
+      triangles = 2 * size_t(segments(o, "segments", 32, 3)) * size_t(segments(o, "rings", 16, 2) - 1);
+    else if (shape == "cylinder")
+      triangles = 4 * size_t(segments(o, "segments", 32, 3));
+    else if (shape == "box")
+      triangles = 12;
+    else
+      triangles = 2;  // quad; mesh and obj are checked again once loaded
+    if (triangles > kMaxObjectTriangles / copies)
+      (repeat_v ? *repeat_v : o).fail("object would have " + std::to_string(triangles) + " x " +
+                                      std::to_string(copies) + " triangles, more than the limit of 2^27");
+  }
+};
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw SceneError(path + ": file not found or not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (!in) throw SceneError(path + ": cannot read file");
+  return s.str();
+}
+
+Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
+                    std::vector<std::string>* warnings) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw SceneError(path + ": file not found or not a regular file");
+  check_overrides(path, options.camera);
+  ObjModel model = read_obj(path, warnings);
+  Scene scene;
+  scene.name = fs::path(path).stem().string();
+  scene.source_path = path;
+  scene.materials = std::move(model.materials);
+  Object obj;
+  obj.name = scene.name;
+  obj.mesh = std::move(model.mesh);
+  obj.track.keys.push_back({});
+  size_t unassigned = 0;
+  for (uint32_t& m : obj.mesh.material) {
+    if (m != kNoMaterial) continue;
+    if (unassigned++ == 0) {
+      Material grey;
+      grey.name = "default grey";
+      scene.materials.push_back(grey);
+    }
+    m = uint32_t(scene.materials.size() - 1);
+  }
+  if (unassigned)
+    if (warnings)
+      warnings->push_back(path + ": " + std::to_string(unassigned) +
+                          " triangles have no material; using grey plastic");
+  if (const size_t dropped = drop_degenerate_triangles(obj.mesh); dropped && warnings)
+    warnings->push_back(path + ": object " + in_quotes(obj.name) + ": dropped " + std::to_string(dropped) +
+                        " degenerate triangle" + (dropped == 1 ? "" : "s"));
+  if (obj.mesh.triangles.empty()) throw SceneError(path + ": no triangles (after dropping degenerate ones)");
+  scene.objects.push_back(std::move(obj));
+
+  const Camera c = frame_bounds(scene.bounds(0),
+                                float(scene.settings.width) / float(scene.settings.height), options.camera);
+  if (const std::string problem = camera_problem(c); !problem.empty())
+    throw SceneError(path + ": with the camera overrides, " + problem);
+  scene.camera.keys.push_back({0.f, c});
+  // Without emitters a bare model would render black; a white sky shows its shape.
+  if (scene.emissive_triangle_count() == 0) scene.background = vec3(1.f);
+  return scene;
+}
+
+bool has_obj_extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return ext == ".obj";
+}
+
+}  // namespace
+
+Scene parse_scene_json(std::string_view text, const std::string& path,
+                       const SceneLoadOptions& options, std::vector<std::string>* warnings) {
+  return JsonLoader(path, options, warnings).load(text);
+}
+
+Scene load_scene(const std::string& path, const SceneLoadOptions& options,
+                 std::vector<std::string>* warnings) {
+  if (has_obj_extension(path)) return load_bare_obj(path, options, warnings);
+  return parse_scene_json(read_file(path), path, options, warnings);
+}
+
+}  // namespace sel
