@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libembree-dev libtbb-dev libosmesa6-dev libglm-dev libopenimageio-dev
+  # OpenImageIO's CMake config refers to files from these two; without them find_package fails.
+  openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtinyobjloader-dev
 )

@@ -24,7 +24,8 @@ using json::Value;
 
 constexpr int kMaxImageSide = 16384;
 constexpr int64_t kMaxImagePixels = int64_t(1) << 26;
-constexpr int kMaxSpp = 65536;
+// Per-pixel sample counts are 8-bit in the tracer (its stratified patterns are 256 long).
+constexpr int kMaxSpp = 255;
 constexpr int kMaxDepth = 1024;
 constexpr int64_t kMaxFrames = 1000000;
 constexpr int kMaxSegments = 1 << 16;

@@ -1,0 +1,114 @@
+// selective info SCENE [--eye X,Y,Z --look-at X,Y,Z --up X,Y,Z --fov DEG]
+//
+// Prints what a scene holds, to stdout: triangles, objects (triangles, static or animated),
+// emitters and an estimate of their total emitted power, materials, frames, render settings and
+// the world bounds at frame 0. Useful to check a scene file before a long render; its exit code
+// and messages are those of `render`, so `selective info` also validates a file.
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "app/commands.h"
+
+namespace sel::app {
+
+namespace {
+
+const std::string kHelp =
+    "usage: selective info SCENE [options]\n\n"
+    "Describes SCENE (a .json scene or a bare .obj): triangles, objects, lights, materials,\n"
+    "frames, resolution and bounds at frame 0.\n\noptions:\n";
+
+// Emitted power of a Lambertian emitter of radiance L over area A is pi * A * L per side; the
+// luminance of the emission stands in for L so that one number summarises a coloured light.
+double emitted_power(const Scene& scene) {
+  double power = 0;
+  for (const Object& o : scene.objects) {
+    const mat4 m = o.track.at(0.f).matrix();
+    const Mesh& mesh = o.mesh;
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      const Material& mat = scene.materials[mesh.material[t]];
+      if (!mat.emissive()) continue;
+      const glm::uvec3 tri = mesh.triangles[t];
+      const vec3 a = vec3(m * vec4(mesh.positions[tri.x], 1.f));
+      const vec3 b = vec3(m * vec4(mesh.positions[tri.y], 1.f));
+      const vec3 c = vec3(m * vec4(mesh.positions[tri.z], 1.f));
+      const double area = 0.5 * double(glm::length(glm::cross(b - a, c - a)));
+      power += area * double(kPi) * double(luminance(mat.emission)) * (mat.two_sided ? 2.0 : 1.0);
+    }
+  }
+  return power;
+}
+
+std::string fmt_vec(const vec3& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", double(v.x), double(v.y), double(v.z));
+  return buf;
+}
+
+}  // namespace
+
+int cmd_info(std::span<const std::string> argv) {
+  const std::span<const OptionSpec> specs = camera_option_specs();
+  const ParsedArgs args = parse_args(argv, specs);
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(specs).c_str());
+    return kExitOk;
+  }
+  const std::string& path = scene_argument(args);
+  const CameraOverrides camera = parse_camera_overrides(args);
+  const Scene scene = load_scene_reporting(path, camera);
+
+  std::printf("scene       %s (%s)\n", scene.name.c_str(), scene.source_path.c_str());
+  std::printf("triangles   %zu\n", scene.triangle_count());
+
+  size_t name_width = 4;
+  for (const Object& o : scene.objects) name_width = std::max(name_width, o.name.size());
+  for (const Material& m : scene.materials) name_width = std::max(name_width, m.name.size());
+  const int w = int(name_width);
+
+  size_t animated_objects = 0;
+  for (const Object& o : scene.objects) animated_objects += o.animated() ? 1 : 0;
+  std::printf("objects     %zu (%zu animated)\n", scene.objects.size(), animated_objects);
+  for (const Object& o : scene.objects)
+    std::printf("  %-*s  %9zu triangles  %s\n", w, o.name.c_str(), o.mesh.triangle_count(),
+                o.animated() ? "animated" : "static");
+
+  std::printf(
+      "lights      %zu emissive triangles, emitted power %.6g "
+      "(sum of area * pi * luminance(emission), x2 if two-sided)\n",
+      scene.emissive_triangle_count(), emitted_power(scene));
+
+  std::printf("materials   %zu\n", scene.materials.size());
+  for (const Material& m : scene.materials) {
+    std::printf("  %-*s  %s", w, m.name.c_str(), material_type_name(m.type));
+    if (m.emissive())
+      std::printf("  emission %s%s", fmt_vec(m.emission).c_str(), m.two_sided ? " two-sided" : "");
+    std::printf("\n");
+  }
+
+  if (scene.frame_count == 1)
+    std::printf("frames      1 (still)\n");
+  else
+    std::printf("frames      %d at %g fps (%.3g s)%s\n", scene.frame_count, double(scene.fps),
+                double(scene.frame_count) / double(scene.fps),
+                scene.camera.animated() ? ", camera animated" : "");
+  std::printf("resolution  %dx%d, %d spp, max depth %d\n", scene.settings.width,
+              scene.settings.height, scene.settings.spp, scene.settings.max_depth);
+  std::printf("background  %s\n", fmt_vec(scene.background).c_str());
+  const Bounds b = scene.bounds(0);
+  if (b.empty())
+    std::printf("bounds      empty at frame 0\n");
+  else
+    std::printf("bounds      %s to %s at frame 0, size %s\n", fmt_vec(b.lo).c_str(),
+                fmt_vec(b.hi).c_str(), fmt_vec(b.extent()).c_str());
+
+  // A closed or full stdout (`selective info x.json > /dev/full`) must not look like success.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "selective info: cannot write to standard output\n");
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace sel::app

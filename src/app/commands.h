@@ -1,0 +1,36 @@
+// The selective subcommands and what they share: exit codes, error reporting, scene loading with
+// the camera options. Each command is a function of its arguments (after the command name) that
+// returns the exit code, so tests can call it without a process.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "app/cli.h"
+#include "core/scene_load.h"
+
+namespace sel::app {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // the command line was fine but the work failed (I/O, ...)
+inline constexpr int kExitUsage = 2;    // bad command line or bad scene: the user must change it
+
+// `selective ARGS...`: dispatches to a command and turns every error into one line on stderr.
+int run(int argc, const char* const* argv);
+
+int cmd_render(std::span<const std::string> args);
+int cmd_info(std::span<const std::string> args);
+
+// --eye, --look-at, --up, --fov: shared by every command that loads a scene.
+std::span<const OptionSpec> camera_option_specs();
+CameraOverrides parse_camera_overrides(const ParsedArgs& args);
+
+// The single SCENE positional, or UsageError.
+const std::string& scene_argument(const ParsedArgs& args);
+
+// load_scene(), printing its warnings as "warning: ..." lines. SceneError propagates.
+Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera);
+
+}  // namespace sel::app

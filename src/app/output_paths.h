@@ -1,0 +1,47 @@
+// Output file names for rendered frames. Pure functions (the one fact they need from the file
+// system, whether --out names an existing directory, is passed in) so the rules are unit-tested.
+//
+// Rules for `--out PATH` (PATH names the EXR; the other files are written beside it):
+// - not given: out/<scene>.exr for one frame, out/<scene>.####.exr for a frame range;
+// - an existing directory, or ending in '/': PATH/<scene>.exr (or PATH/<scene>.####.exr);
+// - a run of '#' in the file name (the last run, if several) is replaced by the frame number,
+//   zero-padded to the run's length (wider numbers are not cut);
+// - a range without '#' gets ".####" inserted before the extension;
+// - ".exr" is optional; another image extension (.png, .jpg, ...) is refused, since the EXR, the
+//   PNG and the sample map must share one base name.
+// Each frame writes <base>.exr, <base>.png, <base>.spp.png and <base>.stats.json.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace sel::app {
+
+struct FramePaths {
+  std::string exr;         // linear radiance, float32
+  std::string png;         // sRGB display image
+  std::string spp_png;     // samples per pixel, n / max as grey
+  std::string stats_json;  // per-frame statistics
+};
+
+// A base path with an optional frame-number field, kept apart from the literal text so that a
+// '#' in a scene name or a directory is never mistaken for the field.
+struct OutputPattern {
+  std::string prefix;  // everything before the frame number
+  int digits = 0;      // width of the frame number; 0 = no frame number
+  std::string suffix;  // after the frame number, without the ".exr"
+
+  std::string base(int frame) const;  // path without extension
+  FramePaths paths(int frame) const;
+  std::string describe() const;   // e.g. "out/cornell.####.exr", for messages
+  std::string directory() const;  // folder the files go to ("" = current directory)
+};
+
+// Throws UsageError (app/cli.h) for a PATH whose extension is another image format.
+OutputPattern make_output_pattern(std::string_view out, std::string_view scene_name,
+                                  bool frame_range, bool out_is_directory);
+
+// "0042" for (42, 4); "12345" for (12345, 4).
+std::string zero_padded(int value, int digits);
+
+}  // namespace sel::app

@@ -1,0 +1,213 @@
+#include "app/stats_json.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+#include "core/image_io.h"
+
+namespace sel::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Length of the valid UTF-8 sequence starting at s[i], or 0 if it is not one (overlong forms,
+// surrogates and code points above U+10FFFF included).
+size_t utf8_sequence_length(std::string_view s, size_t i) {
+  const auto b = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  size_t n = 0;
+  uint32_t cp = 0;
+  if (c < 0x80) return 1;
+  if (c >= 0xC2 && c <= 0xDF) {
+    n = 2;
+    cp = c & 0x1F;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    n = 3;
+    cp = c & 0x0F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    n = 4;
+    cp = c & 0x07;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size()) return 0;
+  for (size_t k = 1; k < n; ++k) {
+    if ((b(i + k) & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (b(i + k) & 0x3F);
+  }
+  if ((n == 3 && cp < 0x800) || (n == 4 && cp < 0x10000) || cp > 0x10FFFF ||
+      (cp >= 0xD800 && cp <= 0xDFFF))
+    return 0;
+  return n;
+}
+
+}  // namespace
+
+std::string json_string(std::string_view s) {
+  std::string out;
+  out.reserve(s.size() + 2);
+  out += '"';
+  for (size_t i = 0; i < s.size();) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c >= 0x80) {
+      const size_t n = utf8_sequence_length(s, i);
+      if (n == 0) {
+        out += "\\ufffd";
+        ++i;
+      } else {
+        out.append(s.substr(i, n));
+        i += n;
+      }
+      continue;
+    }
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\b':
+        out += "\\b";
+        break;
+      case '\f':
+        out += "\\f";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (c < 0x20) {
+          static const char kHex[] = "0123456789abcdef";
+          out += "\\u00";
+          out += kHex[c >> 4];
+          out += kHex[c & 15];
+        } else {
+          out += char(c);
+        }
+    }
+    ++i;
+  }
+  out += '"';
+  return out;
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+JsonObject& JsonObject::add_raw(std::string_view key, std::string value) {
+  if (!body_.empty()) body_ += ",\n";
+  body_ += "  ";
+  body_ += json_string(key);
+  body_ += ": ";
+  body_ += value;
+  return *this;
+}
+
+JsonObject& JsonObject::add_string(std::string_view key, std::string_view value) {
+  return add_raw(key, json_string(value));
+}
+JsonObject& JsonObject::add_int(std::string_view key, int64_t value) {
+  return add_raw(key, std::to_string(value));
+}
+JsonObject& JsonObject::add_uint(std::string_view key, uint64_t value) {
+  return add_raw(key, std::to_string(value));
+}
+JsonObject& JsonObject::add_number(std::string_view key, double value) {
+  return add_raw(key, json_number(value));
+}
+JsonObject& JsonObject::add_bool(std::string_view key, bool value) {
+  return add_raw(key, value ? "true" : "false");
+}
+
+std::string JsonObject::str() const { return body_.empty() ? "{}\n" : "{\n" + body_ + "\n}\n"; }
+
+std::string frame_stats_json(const FrameStats& s) {
+  JsonObject j;
+  j.add_string("scene", s.scene)
+      .add_string("scene_path", s.scene_path)
+      .add_string("mode", s.mode)
+      .add_int("frame", s.frame)
+      .add_int("width", s.width)
+      .add_int("height", s.height)
+      .add_int("spp", s.spp)
+      .add_int("max_depth", s.max_depth)
+      .add_uint("seed", s.seed)
+      .add_int("threads", s.threads)
+      .add_number("load_s", s.load_s)
+      .add_number("build_s", s.build_s)
+      .add_number("set_frame_s", s.set_frame_s)
+      .add_number("trace_s", s.trace.trace_s)
+      .add_number("write_s", s.write_s)
+      .add_number("total_s", s.total_s)
+      .add_uint("samples", s.trace.samples)
+      .add_uint("camera_rays", s.trace.camera_rays)
+      .add_uint("extension_rays", s.trace.extension_rays)
+      .add_uint("shadow_rays", s.trace.shadow_rays)
+      .add_uint("rays", s.trace.rays())
+      .add_number("rays_per_s", s.trace.rays_per_s())
+      .add_uint("nonfinite_samples", s.trace.nonfinite_samples)
+      .add_string("exr", s.exr)
+      .add_string("png", s.png)
+      .add_string("spp_png", s.spp_png);
+  return j.str();
+}
+
+void write_text_file_atomic(const std::string& path, std::string_view text) {
+  static std::atomic<uint64_t> counter{0};
+  const fs::path target(path);
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  name += '-';
+  name += std::to_string(counter.fetch_add(1));
+  const fs::path temp = target.parent_path() / name;
+  const auto fail = [&](const std::string& reason) {
+    std::error_code ec;
+    fs::remove(temp, ec);
+    throw IoError("cannot write \"" + path + "\": " + reason);
+  };
+
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    // Nothing was created, but the message must name the target, not the temporary.
+    throw IoError("cannot write \"" + path + "\": " + std::strerror(errno));
+  }
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      fail(std::strerror(err));
+    }
+    done += size_t(n);
+  }
+  if (::close(fd) != 0) fail(std::strerror(errno));
+  std::error_code ec;
+  fs::rename(temp, target, ec);
+  if (ec) fail(ec.message());
+}
+
+}  // namespace sel::app

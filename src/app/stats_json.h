@@ -1,0 +1,68 @@
+// Per-frame statistics as JSON, written the same crash-safe way as the images (temporary file
+// beside the target, then rename). Hand-written: the output is one flat object, and the only
+// subtle part, escaping, is tested on its own.
+//
+// <base>.stats.json keys (times in seconds, wall clock):
+//   scene, scene_path, mode, frame, width, height, spp, max_depth, seed, threads (threads used,
+//   after resolving 0 = all cores), load_s and build_s (once per run: scene load, BVH build; the
+//   same in every frame's file), set_frame_s, trace_s, write_s (images of this frame), total_s
+//   (wall time from the start of the run to the end of this frame's images), samples,
+//   camera_rays, extension_rays, shadow_rays, rays, rays_per_s, nonfinite_samples,
+//   exr, png, spp_png (file names).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "tracer/tracer.h"
+
+namespace sel::app {
+
+// A JSON string literal (with the quotes). Control characters are escaped, and bytes that are
+// not valid UTF-8 (possible in file names) become U+FFFD so the file stays valid JSON.
+std::string json_string(std::string_view s);
+// Shortest text that reads back as the same double; null for NaN and infinities (JSON has none).
+std::string json_number(double v);
+
+// Builds one JSON object, keys in insertion order, one per line.
+class JsonObject {
+ public:
+  JsonObject& add_string(std::string_view key, std::string_view value);
+  JsonObject& add_int(std::string_view key, int64_t value);
+  JsonObject& add_uint(std::string_view key, uint64_t value);
+  JsonObject& add_number(std::string_view key, double value);
+  JsonObject& add_bool(std::string_view key, bool value);
+  std::string str() const;  // ends with a newline
+
+ private:
+  JsonObject& add_raw(std::string_view key, std::string value);
+  std::string body_;
+};
+
+struct FrameStats {
+  std::string scene;
+  std::string scene_path;
+  std::string mode = "uniform";
+  int frame = 0;
+  int width = 0;
+  int height = 0;
+  int spp = 0;
+  int max_depth = 0;
+  uint32_t seed = 0;
+  int threads = 0;
+  double load_s = 0;
+  double build_s = 0;
+  double set_frame_s = 0;
+  double write_s = 0;
+  double total_s = 0;
+  TraceStats trace;  // trace_s and ray counts
+  std::string exr, png, spp_png;
+};
+
+std::string frame_stats_json(const FrameStats& s);
+
+// Throws IoError (core/image_io.h) naming the path; leaves no temporary behind.
+void write_text_file_atomic(const std::string& path, std::string_view text);
+
+}  // namespace sel::app

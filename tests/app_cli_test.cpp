@@ -1,0 +1,460 @@
+// The selective program as a user meets it: exit codes, the one-line messages of bad command
+// lines and scene files, and the files a render leaves behind. Runs the real binary
+// (SELECTIVE_EXE) with posix_spawn, capturing stdout and stderr into files.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/image_io.h"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+  std::string first_err_line() const { return err.substr(0, err.find('\n')); }
+  size_t err_lines() const { return size_t(std::count(err.begin(), err.end(), '\n')); }
+};
+
+std::string slurp(const fs::path& p) {
+  std::stringstream s;
+  s << std::ifstream(p, std::ios::binary).rdbuf();
+  return s.str();
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = "selective-cli-" + tag + "-" + info->name() + "-" + std::to_string(getpid());
+    std::replace(name.begin(), name.end(), '/', '_');
+    path_ = fs::temp_directory_path() / name;
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+  fs::path operator/(const std::string& s) const { return path_ / s; }
+
+ private:
+  fs::path path_;
+};
+
+// A started selective process whose stdout and stderr go to files.
+struct Spawned {
+  pid_t pid = -1;
+  std::string out_path, err_path;
+};
+
+Spawned spawn_selective(const std::vector<std::string>& args, const fs::path& cwd) {
+  static int counter = 0;
+  const std::string capture =
+      (fs::temp_directory_path() /
+       ("selective-capture-" + std::to_string(getpid()) + "-" + std::to_string(counter++)))
+          .string();
+  Spawned s{-1, capture + ".out", capture + ".err"};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, s.out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_addopen(&actions, 2, s.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
+  std::vector<std::string> all = {SELECTIVE_EXE};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> cargs;
+  for (std::string& a : all) cargs.push_back(a.data());
+  cargs.push_back(nullptr);
+  const int rc = posix_spawn(&s.pid, SELECTIVE_EXE, &actions, nullptr, cargs.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  EXPECT_EQ(rc, 0) << "cannot start " << SELECTIVE_EXE;
+  if (rc != 0) s.pid = -1;
+  return s;
+}
+
+RunResult finish(const Spawned& s) {
+  RunResult r;
+  if (s.pid > 0) {
+    int status = 0;
+    waitpid(s.pid, &status, 0);
+    // A crash must fail the test visibly, not look like some exit code.
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  r.out = slurp(s.out_path);
+  r.err = slurp(s.err_path);
+  fs::remove(s.out_path);
+  fs::remove(s.err_path);
+  return r;
+}
+
+RunResult run_selective(const std::vector<std::string>& args, const fs::path& cwd) {
+  return finish(spawn_selective(args, cwd));
+}
+
+// A floor lit by a small downward-facing lamp, seen from above and in front.
+std::string tiny_scene(int frames) {
+  std::string s = R"({
+  "render": { "width": 16, "height": 16, "spp": 2, "max_depth": 2 },
+  "camera": { "eye": [0, 1.5, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50 },
+  "materials": {
+    "grey": { "type": "plastic", "colour": [0.5, 0.5, 0.5] },
+    "lamp": { "type": "light", "emission": [10, 10, 10] }
+  },
+  "objects": [
+    { "name": "floor", "material": "grey", "shape": "quad",
+      "vertices": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] },
+    { "name": "lamp", "material": "lamp", "shape": "quad",
+      "vertices": [[-0.2, 1, -0.2], [0.2, 1, -0.2], [0.2, 1, 0.2], [-0.2, 1, 0.2]])";
+  if (frames > 1)
+    s += R"(,
+      "animation": [ { "frame": 0, "translate": [0, 0, 0] },
+                     { "frame": )" +
+         std::to_string(frames - 1) + R"(, "translate": [0.3, 0, 0] } ])";
+  s += " }\n  ]";
+  if (frames > 1)
+    s += ",\n  \"animation\": { \"frames\": " + std::to_string(frames) + ", \"fps\": 24 }";
+  s += "\n}\n";
+  return s;
+}
+
+fs::path write_scene(const TempDir& dir, const std::string& name, int frames) {
+  const fs::path p = dir / name;
+  std::ofstream(p) << tiny_scene(frames);
+  return p;
+}
+
+std::vector<std::string> entries(const fs::path& dir) {
+  std::vector<std::string> names;
+  if (!fs::exists(dir)) return names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// The number after "key": in a flat JSON object, or NaN.
+double json_value(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)[,\n]");
+  std::smatch m;
+  return std::regex_search(json, m, re) ? std::stod(m[1]) : NAN;
+}
+
+}  // namespace
+
+// ---- bad command lines ----------------------------------------------------------------------
+
+struct BadCase {
+  const char* label;
+  std::vector<std::string> args;  // "SCENE" is replaced by a valid scene, "OUT" by a fresh folder
+  const char* expected;           // substring of the single stderr line
+};
+
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.label; }
+
+class BadCommandLine : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadCommandLine, ExitsTwoWithOneLine) {
+  const BadCase& c = GetParam();
+  TempDir dir("bad");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const fs::path out = dir / "out";
+  std::vector<std::string> args;
+  for (const std::string& a : c.args)
+    args.push_back(a == "SCENE" ? scene.string() : a == "OUT" ? (out / "x.exr").string() : a);
+  const RunResult r = run_selective(args, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
+  EXPECT_NE(r.first_err_line().find(c.expected), std::string::npos)
+      << "expected \"" << c.expected << "\" in: " << r.err;
+  EXPECT_EQ(r.err.find("terminate called"), std::string::npos) << r.err;
+  // Nothing rendered, nothing written.
+  EXPECT_TRUE(entries(out).empty());
+  EXPECT_FALSE(fs::exists(dir / "out" / "tiny.exr"));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, BadCommandLine,
+    ::testing::Values(
+        BadCase{"unknown_option",
+                {"render", "SCENE", "--bogus"},
+                "selective render: unknown option \"--bogus\""},
+        BadCase{"frames_reversed",
+                {"render", "SCENE", "--frames", "5-2"},
+                "--frames: expected FIRST-LAST with FIRST <= LAST, got \"5-2\""},
+        BadCase{"spp_zero",
+                {"render", "SCENE", "--spp", "0"},
+                "selective render: --spp: expected an integer from 1 to 255, got \"0\""},
+        BadCase{"spp_text",
+                {"render", "SCENE", "--spp", "abc"},
+                "selective render: --spp: expected an integer from 1 to 255, got \"abc\""},
+        BadCase{"spp_too_many",
+                {"render", "SCENE", "--spp", "256"},
+                "--spp: expected an integer from 1 to 255"},
+        BadCase{"spp_no_value", {"render", "SCENE", "--spp"}, "--spp: missing value"},
+        BadCase{"width_zero",
+                {"render", "SCENE", "--width", "0"},
+                "--width: expected an integer from 1 to 16384, got \"0\""},
+        BadCase{"threads_negative",
+                {"render", "SCENE", "--threads", "-1"},
+                "--threads: expected an integer from 0 to 1024, got \"-1\""},
+        BadCase{"depth_too_deep",
+                {"render", "SCENE", "--max-depth", "2000"},
+                "--max-depth: expected an integer from 0 to 1024"},
+        BadCase{"frame_and_frames",
+                {"render", "SCENE", "--frame", "0", "--frames", "0-0"},
+                "--frame and --frames cannot be used together"},
+        BadCase{"frames_past_end",
+                {"render", "SCENE", "--frames", "0-9"},
+                "--frames: expected frames from 0 to 0 (the scene has 1 frame), got \"0-9\""},
+        BadCase{"frame_past_end",
+                {"render", "SCENE", "--frame", "1"},
+                "--frame: expected a frame from 0 to 0"},
+        BadCase{"fov_out_of_range",
+                {"render", "SCENE", "--fov", "180"},
+                "--fov: expected a number greater than 0 and less than 180"},
+        BadCase{"eye_malformed",
+                {"render", "SCENE", "--eye", "1,2"},
+                "--eye: expected three numbers X,Y,Z, got \"1,2\""},
+        BadCase{"out_unwritable",
+                {"render", "SCENE", "--out", "/proc/forbidden/x.exr"},
+                "/proc/forbidden"},
+        BadCase{"out_png", {"render", "SCENE", "--out", "OUT.png"}, "--out"},
+        BadCase{"missing_scene_file",
+                {"render", "/nonexistent/dir/scene.json", "--out", "OUT"},
+                "/nonexistent/dir/scene.json"},
+        BadCase{"no_scene", {"render", "--spp", "4"}, "selective render: missing SCENE"},
+        BadCase{"two_scenes", {"render", "SCENE", "SCENE"}, "expected one SCENE"},
+        BadCase{"mode_selective",
+                {"render", "SCENE", "--mode", "selective"},
+                "selective render --mode selective: not built yet (see issue 5)"},
+        BadCase{"mode_unknown",
+                {"render", "SCENE", "--mode", "fast"},
+                "--mode: expected uniform or selective, got \"fast\""},
+        BadCase{"info_unknown_option",
+                {"info", "SCENE", "--spp", "4"},
+                "selective info: unknown option \"--spp\""},
+        BadCase{"unknown_command", {"frobnicate"}, "selective: unknown command \"frobnicate\""},
+        BadCase{
+            "snapshot", {"snapshot", "SCENE"}, "selective snapshot: not built yet (see issue 3)"},
+        BadCase{"saliency", {"saliency"}, "selective saliency: not built yet (see issue 4)"},
+        BadCase{"compare", {"compare"}, "selective compare: not built yet (see issue 6)"},
+        BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
+        BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
+        BadCase{"analyze", {"analyze"}, "selective analyze: not built yet (see issue 7)"}),
+    [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.label); });
+
+TEST(Cli, NoArgumentsIsUsageOnStderr) {
+  TempDir dir("noargs");
+  const RunResult r = run_selective({}, dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("usage: selective COMMAND"), std::string::npos) << r.err;
+}
+
+TEST(Cli, HelpAndVersion) {
+  TempDir dir("help");
+  RunResult r = run_selective({"--help"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* cmd :
+       {"render", "info", "snapshot", "saliency", "compare", "bench", "pairs", "analyze"})
+    EXPECT_NE(r.out.find(std::string("  ") + cmd + " "), std::string::npos) << cmd;
+
+  r = run_selective({"render", "--help"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  for (const char* opt : {"--frame N", "--frames A-B", "--spp N", "--width W", "--height H",
+                          "--out PATH", "--seed S", "--threads N", "--max-depth D", "--eye X,Y,Z",
+                          "--look-at X,Y,Z", "--up X,Y,Z", "--fov DEG", "--quiet", "--mode M"})
+    EXPECT_NE(r.out.find(std::string("  ") + opt), std::string::npos) << opt;
+
+  r = run_selective({"info", "--help"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("usage: selective info SCENE"), std::string::npos) << r.out;
+
+  // --version agrees with project(... VERSION x.y) in CMakeLists.txt.
+  const std::string cmake = slurp(fs::path(SELECTIVE_SOURCE_DIR) / "CMakeLists.txt");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(cmake, m, std::regex(R"(project\(selective VERSION ([0-9.]+))")));
+  r = run_selective({"--version"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.out.rfind("selective " + m[1].str() + " ", 0), 0u) << r.out;
+}
+
+// ---- malformed scenes -------------------------------------------------------------------------
+
+TEST(Cli, MalformedScenesReportTheirPath) {
+  const fs::path folder = fs::path(SELECTIVE_TEST_DATA) / "malformed";
+  std::vector<fs::path> files;
+  if (fs::is_directory(folder))
+    for (const auto& e : fs::directory_iterator(folder))
+      if (e.is_regular_file() && e.path().filename().string()[0] != '.') files.push_back(e.path());
+  if (files.empty()) GTEST_SKIP() << "no files in " << folder;
+  std::sort(files.begin(), files.end());
+  TempDir dir("malformed");
+  // A few at a time: most of each run is the program's start-up (dynamic loading), which
+  // overlaps well even on two cores.
+  constexpr size_t kParallel = 4;
+  for (size_t begin = 0; begin < files.size(); begin += kParallel) {
+    const size_t end = std::min(files.size(), begin + kParallel);
+    std::vector<Spawned> running;
+    for (size_t i = begin; i < end; ++i)
+      running.push_back(spawn_selective({"info", files[i].string()}, dir.path()));
+    for (size_t i = begin; i < end; ++i) {
+      const fs::path& f = files[i];
+      const RunResult r = finish(running[i - begin]);
+      EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
+      EXPECT_EQ(r.first_err_line().rfind(f.string(), 0), 0u) << f << "\n" << r.err;
+      EXPECT_EQ(r.err.find("terminate called"), std::string::npos) << r.err;
+    }
+  }
+}
+
+// ---- rendering ----------------------------------------------------------------------------------
+
+TEST(Cli, InfoDescribesTheScene) {
+  TempDir dir("info");
+  const fs::path scene = write_scene(dir, "tiny.json", 3);
+  const RunResult r = run_selective({"info", scene.string()}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("triangles   4\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("objects     2 (1 animated)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("lamp"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frames      3 at 24 fps"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("resolution  16x16, 2 spp, max depth 2"), std::string::npos) << r.out;
+  // Lamp: 0.4 x 0.4, radiance 10 (luminance 10), one-sided: 0.16 * pi * 10 = 5.02655.
+  EXPECT_NE(r.out.find("2 emissive triangles, emitted power 5.02655 "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("grey"), std::string::npos);
+  EXPECT_NE(r.out.find("plastic"), std::string::npos);
+  EXPECT_NE(r.out.find("bounds      (-1, 0, -1) to (1, 1, 1)"), std::string::npos) << r.out;
+}
+
+TEST(Cli, RenderWritesImagesAndStats) {
+  TempDir dir("render");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const fs::path out = dir / "renders";
+  const RunResult r = run_selective(
+      {"render", scene.string(), "--out", (out / "shot.exr").string(), "--quiet", "--seed", "7"},
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet: no summary
+  // Exactly the four files: no temporaries, no probe.
+  EXPECT_EQ(entries(out),
+            (std::vector<std::string>{"shot.exr", "shot.png", "shot.spp.png", "shot.stats.json"}));
+
+  const sel::ImageRGB exr = sel::read_rgb((out / "shot.exr").string());
+  ASSERT_EQ(exr.width, 16);
+  ASSERT_EQ(exr.height, 16);
+  double sum = 0;
+  for (const sel::vec3& c : exr.pixels) {
+    ASSERT_TRUE(sel::is_finite(c));
+    sum += double(sel::luminance(c));
+  }
+  EXPECT_GT(sum, 0.0) << "the lit floor must show";
+
+  // The PNG is the EXR, clamped and sRGB-encoded.
+  const sel::ImageRGB png = sel::read_rgb((out / "shot.png").string());
+  ASSERT_EQ(png.size(), exr.size());
+  for (size_t i = 0; i < exr.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      ASSERT_NEAR(sel::srgb_encode(png.pixels[i][c]),
+                  sel::srgb_encode(std::clamp(exr.pixels[i][c], 0.f, 1.f)), 0.5f / 255.f + 1e-6f);
+
+  // Uniform: every pixel has the maximum count, so the map is white.
+  const sel::ImageF spp = sel::read_grey((out / "shot.spp.png").string());
+  ASSERT_EQ(spp.size(), 256u);
+  for (float v : spp.pixels) ASSERT_FLOAT_EQ(v, 1.f);
+
+  const std::string json = slurp(out / "shot.stats.json");
+  EXPECT_NE(json.find("\"scene\": \"tiny\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"exr\": \"shot.exr\""), std::string::npos) << json;
+  EXPECT_EQ(json_value(json, "frame"), 0);
+  EXPECT_EQ(json_value(json, "width"), 16);
+  EXPECT_EQ(json_value(json, "height"), 16);
+  EXPECT_EQ(json_value(json, "spp"), 2);
+  EXPECT_EQ(json_value(json, "max_depth"), 2);
+  EXPECT_EQ(json_value(json, "seed"), 7);
+  EXPECT_GE(json_value(json, "threads"), 1);
+  EXPECT_EQ(json_value(json, "samples"), 16 * 16 * 2);
+  EXPECT_EQ(json_value(json, "camera_rays"), 16 * 16 * 2);
+  const double rays = json_value(json, "rays");
+  EXPECT_EQ(rays, json_value(json, "camera_rays") + json_value(json, "extension_rays") +
+                      json_value(json, "shadow_rays"));
+  EXPECT_GT(json_value(json, "shadow_rays"), 0) << "next-event estimation sees the lamp";
+  const double trace_s = json_value(json, "trace_s");
+  EXPECT_GT(trace_s, 0);
+  EXPECT_NEAR(json_value(json, "rays_per_s"), rays / trace_s, 1e-6 * rays / trace_s);
+  for (const char* t : {"load_s", "build_s", "set_frame_s", "write_s"}) {
+    EXPECT_GE(json_value(json, t), 0) << t;
+    EXPECT_LT(json_value(json, t), 60) << t;
+  }
+  EXPECT_GE(json_value(json, "total_s"), json_value(json, "load_s") + json_value(json, "build_s") +
+                                             trace_s + json_value(json, "write_s") - 1e-3);
+  EXPECT_EQ(json_value(json, "nonfinite_samples"), 0);
+}
+
+TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
+  TempDir dir("anim");
+  const fs::path scene = write_scene(dir, "tiny.json", 3);
+  // No --out: out/<scene>.####.exr under the working directory, all three frames by default.
+  RunResult r = run_selective(
+      {"render", scene.string(), "--width", "8", "--height", "6", "--spp", "1"}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> expected;
+  for (const char* f : {"0000", "0001", "0002"})
+    for (const char* ext : {".exr", ".png", ".spp.png", ".stats.json"})
+      expected.push_back(std::string("tiny.") + f + ext);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(entries(dir / "out"), expected);
+  const std::string json = slurp(dir / "out" / "tiny.0002.stats.json");
+  EXPECT_EQ(json_value(json, "frame"), 2);
+  EXPECT_EQ(json_value(json, "width"), 8);
+  EXPECT_EQ(json_value(json, "samples"), 8 * 6);
+  // Without --quiet: one summary line (stderr is not a terminal here, so no progress bar).
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
+  EXPECT_EQ(r.err.rfind("selective render: tiny, 3 frames of 8x6 at 1 spp", 0), 0u) << r.err;
+  EXPECT_EQ(r.err.find('\r'), std::string::npos);
+
+  // A frame pattern with a sub-range.
+  r = run_selective({"render", scene.string(), "--frames", "1-2", "--spp", "1", "--quiet", "--out",
+                     "seq/f##.exr"},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> seq = entries(dir / "seq");
+  EXPECT_EQ(seq, (std::vector<std::string>{"f01.exr", "f01.png", "f01.spp.png", "f01.stats.json",
+                                           "f02.exr", "f02.png", "f02.spp.png", "f02.stats.json"}));
+}
+
+TEST(Cli, WriteFailureAfterValidationExitsOne) {
+  TempDir dir("iofail");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  // The folder is writable, but a non-empty directory sits where the PNG must go.
+  fs::create_directories(dir / "o" / "x.png" / "keep");
+  const RunResult r = run_selective(
+      {"render", scene.string(), "--out", (dir / "o" / "x.exr").string(), "--quiet"}, dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
+  EXPECT_EQ(
+      r.err.rfind("selective render: cannot write \"" + (dir / "o" / "x.png").string() + "\"", 0),
+      0u)
+      << r.err;
+  // The EXR written before the failure stays; no temporaries.
+  EXPECT_EQ(entries(dir / "o"), (std::vector<std::string>{"x.exr", "x.png"}));
+}
