@@ -212,7 +212,7 @@ inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, co
       if (u_lobe < m.p_spec) {
         if (m.delta_spec) {
           s->wi = vec3(-wo.x, -wo.y, wo.z);
-          s->weight = m.ks / m.p_spec;
+          s->weight = m.ks * (1.f / m.p_spec);
           s->pdf = 0.f;
           s->delta = true;
           return true;
@@ -227,7 +227,7 @@ inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, co
       s->delta = false;
       s->pdf = bsdf_pdf(m, wo, s->wi);
       if (!(s->pdf > 0.f)) return false;
-      s->weight = bsdf_eval(m, wo, s->wi) / s->pdf;
+      s->weight = bsdf_eval(m, wo, s->wi) * (1.f / s->pdf);
       return true;
     }
     case MaterialType::Mirror:
@@ -250,7 +250,7 @@ inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, co
       const float cos_t = std::sqrt(std::max(0.f, 1.f - sin2_t));
       s->wi = vec3(-wo.x / eta, -wo.y / eta, -cos_t);
       // Radiance is compressed by (eta_i / eta_t)^2 across the boundary (pbrt-v4, 9.5.2).
-      s->weight = m.kt / (eta * eta);
+      s->weight = m.kt * (1.f / (eta * eta));
       return true;
     }
     case MaterialType::Light:

@@ -46,6 +46,7 @@ struct Tracer::Impl {
   Camera camera;
   uint32_t frame = 0;
   float offset_abs = 1e-6f;  // absolute part of the ray offset, from the scene's extent
+  bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
   double build_s = 0;
 };
 
@@ -76,16 +77,24 @@ struct SurfaceHit {
   uint32_t material;
 };
 
-inline SurfaceHit surface_hit(const Tracer::Impl& im, const RTCRayHit& rh) {
+// What a ray hit, whether it came from a single ray or a packet lane.
+struct HitRecord {
+  uint32_t geom_id;
+  uint32_t inst_id;
+  uint32_t prim_id;
+  float u, v;
+  float t;
+};
+
+inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
   SurfaceHit h;
-  const uint32_t top_id =
-      rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+  const uint32_t top_id = rh.inst_id != RTC_INVALID_GEOMETRY_ID ? rh.inst_id : rh.geom_id;
   h.object = uint32_t(im.geom_object[top_id]);
-  h.prim = rh.hit.primID;
+  h.prim = rh.prim_id;
   const ObjectGeometry& og = im.objects[h.object];
   const glm::uvec3 t = og.triangles[h.prim];
   const vec3 a = og.positions[t.x], b = og.positions[t.y], c = og.positions[t.z];
-  const float u = rh.hit.u, v = rh.hit.v, w = 1.f - u - v;
+  const float u = rh.u, v = rh.v, w = 1.f - u - v;
   vec3 p = w * a + u * b + v * c;
   vec3 ng = glm::cross(b - a, c - a);
   vec3 ns = og.normals ? w * og.normals[t.x] + u * og.normals[t.y] + v * og.normals[t.z] : ng;
@@ -118,21 +127,6 @@ inline void init_ray(RTCRay& r, const vec3& o, const vec3& d, float tfar) {
   r.flags = 0;
 }
 
-inline bool intersect(const Tracer::Impl& im, RTCRayHit& rh, RTCIntersectContext& ctx) {
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(im.top, &ctx, &rh);
-  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-}
-
-inline bool occluded(const Tracer::Impl& im, const vec3& o, const vec3& d, float tfar,
-                     RTCIntersectContext& ctx) {
-  RTCRay r;
-  init_ray(r, o, d, tfar);
-  rtcOccluded1(im.top, &ctx, &r);
-  return r.tfar < 0.f;  // Embree sets tfar to -inf on a hit
-}
-
 inline float power_heuristic(float pa, float pb) {
   const float a = pa * pa, b = pb * pb;
   return a / (a + b);
@@ -144,112 +138,240 @@ inline float max_component(const vec3& v) { return std::max(v.x, std::max(v.y, v
 // image's light and are never cut short.
 constexpr int kRouletteStartDepth = 2;
 
-// One camera path through raster position (px, py).
-inline vec3 trace_path(const Tracer::Impl& im, const CameraBasis& camera,
-                       const TraceOptions& options, PixelSampler& sampler, float px, float py,
-                       PathCounters* counters, RTCIntersectContext& ctx) {
-  const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
-  vec3 radiance(0.f), beta(1.f);
-  vec3 origin = camera.eye;
-  vec3 dir = glm::normalize(camera.direction(px, py));
-  bool specular_bounce = true;  // camera rays and delta bounces: emitters count fully
-  float prev_pdf = 0.f;
-  ++counters->camera_rays;
+// One camera path in flight.
+struct PathState {
+  vec3 radiance{0.f};
+  vec3 beta{1.f};
+  vec3 origin;
+  vec3 dir;
+  float prev_pdf = 0.f;         // BSDF density of the last bounce (for MIS at emitters)
+  bool specular_bounce = true;  // camera ray or delta bounce: emitters count fully
+  bool active = true;
+  PixelSampler sampler{0, 0};
+};
 
-  for (int depth = 0;; ++depth) {
-    RTCRayHit rh;
-    init_ray(rh.ray, origin, dir, INFINITY);
-    if (!intersect(im, rh, ctx)) {
-      radiance += beta * im.background;
-      break;
-    }
-    const SurfaceHit hit = surface_hit(im, rh);
-    const ShadingMaterial& m = im.materials[hit.material];
-    const vec3 wo = -dir;
-    const float cos_front = glm::dot(hit.ng, wo);
-    const bool front = cos_front > 0.f;
+// A next-event-estimation shadow ray and what it adds if nothing blocks it.
+struct ShadowQuery {
+  vec3 origin;
+  vec3 dir;
+  float tfar;
+  vec3 contribution;
+};
 
-    if ((front || m.two_sided) && (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
-      float w = 1.f;
-      if (nee && !specular_bounce) {
-        const int32_t li = im.lights.light_of(hit.object, hit.prim);
-        if (li >= 0) {
-          const LightTriangle& l = im.lights.light(uint32_t(li));
-          const float t = rh.ray.tfar;
-          const float light_pdf =
-              im.lights.select_pdf(uint32_t(li)) * t * t / (std::abs(cos_front) * l.area);
-          w = power_heuristic(prev_pdf, light_pdf);
-        }
-      }
-      radiance += beta * m.emission * w;
-    }
-    if (depth >= options.max_depth || !m.scatters) break;
-
-    // Shade on the side the ray arrived from; every surface reflects from both faces.
-    const vec3 ng = front ? hit.ng : -hit.ng;
-    const vec3 ns = front ? hit.ns : -hit.ns;
-    LocalFrame frame(ns);
-    vec3 wo_local = frame.to_local(wo);
-    if (wo_local.z <= 1e-6f) {  // shading normal turned away from the viewer: use the geometry
-      frame = LocalFrame(ng);
-      wo_local = frame.to_local(wo);
-    }
-    const vec2 u_light = sampler.next_2d();
-    const vec2 u_choice = sampler.next_2d();  // x: light selection, y: lobe selection
-    const vec2 u_bsdf = sampler.next_2d();
-
-    if (nee && m.has_smooth) {
-      const uint32_t li = im.lights.select(u_choice.x);
-      const LightTriangle& l = im.lights.light(li);
-      const float su = std::sqrt(u_light.x);
-      // Uniform on the triangle: barycentrics (su (1 - u), su u), su = sqrt(u0).
-      const vec3 q = l.p0 + (su * (1.f - u_light.y)) * l.e1 + (su * u_light.y) * l.e2;
-      vec3 to_light = q - hit.p;
-      const float dist2 = glm::dot(to_light, to_light);
-      const float dist = std::sqrt(dist2);
-      to_light /= dist;
-      float cos_l = -glm::dot(l.normal, to_light);
-      if (l.two_sided) cos_l = std::abs(cos_l);
-      if (cos_l > 0.f && glm::dot(to_light, ng) > 0.f) {
-        const vec3 wi_local = frame.to_local(to_light);
-        const vec3 f = bsdf_eval(m, wo_local, wi_local);
-        if (f.r > 0.f || f.g > 0.f || f.b > 0.f) {
-          const float light_pdf = im.lights.select_pdf(li) * dist2 / (cos_l * l.area);
-          const float w = power_heuristic(light_pdf, bsdf_pdf(m, wo_local, wi_local));
-          const vec3 o = offset_ray_origin(hit.p, ng, im.offset_abs);
-          const vec3 l_side = glm::dot(l.normal, to_light) < 0.f ? l.normal : -l.normal;
-          const vec3 lq = offset_ray_origin(q, l_side, im.offset_abs);
-          ++counters->shadow_rays;
-          // Aim from the offset origin at the offset light point: reusing to_light from the
-          // unshifted points can end the ray just past the light and hit the light itself.
-          const vec3 shadow = lq - o;
-          const float shadow_len = glm::length(shadow);
-          if (!occluded(im, o, shadow / shadow_len, shadow_len, ctx))
-            radiance += beta * f * l.emission * (w / light_pdf);
-        }
-      }
-    }
-
-    BsdfSample s;
-    if (!bsdf_sample(m, wo_local, front, u_bsdf, u_choice.y, &s)) break;
-    const vec3 wi = frame.to_world(s.wi);
-    const float cos_g = glm::dot(wi, ng);
-    // Reject directions the shading frame allows but the geometry does not (light leaks).
-    if (s.wi.z > 0.f ? cos_g <= 0.f : cos_g >= 0.f) break;
-    beta *= s.weight;
-    specular_bounce = s.delta;
-    prev_pdf = s.pdf;
-    if (options.russian_roulette && depth + 1 >= kRouletteStartDepth) {
-      const float q = std::min(1.f, max_component(beta));
-      if (sampler.next_1d_unstratified() >= q) break;
-      beta /= q;
-    }
-    if (!(max_component(beta) > 0.f)) break;
-    origin = offset_ray_origin(hit.p, cos_g > 0.f ? ng : -ng, im.offset_abs);
-    dir = wi;
-    ++counters->extension_rays;
+// Shades the vertex a path's ray found (`hit` null: it left the scene): adds emission, makes the
+// shadow ray of next-event estimation (returns true and fills `shadow`), and samples the next
+// direction or ends the path.
+inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options, bool nee, int depth,
+                         PathState& st, const HitRecord* rh, ShadowQuery* shadow,
+                         PathCounters* counters) {
+  if (!rh) {
+    st.radiance += st.beta * im.background;
+    st.active = false;
+    return false;
   }
-  return radiance;
+  const SurfaceHit hit = surface_hit(im, *rh);
+  const ShadingMaterial& m = im.materials[hit.material];
+  const vec3 wo = -st.dir;
+  const float cos_front = glm::dot(hit.ng, wo);
+  const bool front = cos_front > 0.f;
+
+  if ((front || m.two_sided) && (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
+    float w = 1.f;
+    if (nee && !st.specular_bounce) {
+      const int32_t li = im.lights.light_of(hit.object, hit.prim);
+      if (li >= 0) {
+        const LightTriangle& l = im.lights.light(uint32_t(li));
+        const float light_pdf =
+            im.lights.select_pdf(uint32_t(li)) * rh->t * rh->t / (std::abs(cos_front) * l.area);
+        w = power_heuristic(st.prev_pdf, light_pdf);
+      }
+    }
+    st.radiance += st.beta * m.emission * w;
+  }
+  if (depth >= options.max_depth || !m.scatters) {
+    st.active = false;
+    return false;
+  }
+
+  // Shade on the side the ray arrived from; every surface reflects from both faces.
+  const vec3 ng = front ? hit.ng : -hit.ng;
+  const vec3 ns = front ? hit.ns : -hit.ns;
+  LocalFrame frame(ns);
+  vec3 wo_local = frame.to_local(wo);
+  if (wo_local.z <= 1e-6f) {  // shading normal turned away from the viewer: use the geometry
+    frame = LocalFrame(ng);
+    wo_local = frame.to_local(wo);
+  }
+  vec2 u_light = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 0));  // x also picks the light
+  const vec2 u_bsdf = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 1));
+  const float u_lobe = st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 2));
+
+  bool has_shadow = false;
+  if (nee && m.has_smooth) {
+    const uint32_t li = im.lights.select(&u_light.x);
+    const LightTriangle& l = im.lights.light(li);
+    const float su = std::sqrt(u_light.x);
+    // Uniform on the triangle: barycentrics (su (1 - u), su u), su = sqrt(u0).
+    const vec3 q = l.p0 + (su * (1.f - u_light.y)) * l.e1 + (su * u_light.y) * l.e2;
+    vec3 to_light = q - hit.p;
+    const float dist2 = glm::dot(to_light, to_light);
+    to_light *= 1.f / std::sqrt(dist2);  // one division, not three
+    const float cos_signed = -glm::dot(l.normal, to_light);
+    const float cos_l = l.two_sided ? std::abs(cos_signed) : cos_signed;
+    if (cos_l > 0.f && glm::dot(to_light, ng) > 0.f) {
+      const vec3 wi_local = frame.to_local(to_light);
+      const vec3 f = bsdf_eval(m, wo_local, wi_local);
+      if (f.r > 0.f || f.g > 0.f || f.b > 0.f) {
+        const float light_pdf = im.lights.select_pdf(li) * dist2 / (cos_l * l.area);
+        const float w = power_heuristic(light_pdf, bsdf_pdf(m, wo_local, wi_local));
+        // Aim from the offset origin at the light point offset towards us: reusing to_light
+        // from the unshifted points can end the ray just past the light and hit it.
+        shadow->origin = offset_ray_origin(hit.p, ng, im.offset_abs);
+        const vec3 lq =
+            offset_ray_origin(q, cos_signed > 0.f ? l.normal : -l.normal, im.offset_abs);
+        const vec3 d = lq - shadow->origin;
+        shadow->tfar = glm::length(d);
+        shadow->dir = d * (1.f / shadow->tfar);
+        shadow->contribution = st.beta * f * l.emission * (w / light_pdf);
+        has_shadow = true;
+        ++counters->shadow_rays;
+      }
+    }
+  }
+
+  BsdfSample s;
+  st.active = false;
+  if (!bsdf_sample(m, wo_local, front, u_bsdf, u_lobe, &s)) return has_shadow;
+  const vec3 wi = frame.to_world(s.wi);
+  const float cos_g = glm::dot(wi, ng);
+  // Reject directions the shading frame allows but the geometry does not (light leaks).
+  if (s.wi.z > 0.f ? cos_g <= 0.f : cos_g >= 0.f) return has_shadow;
+  st.beta *= s.weight;
+  st.specular_bounce = s.delta;
+  st.prev_pdf = s.pdf;
+  if (options.russian_roulette && depth + 1 >= kRouletteStartDepth) {
+    const float q = std::min(1.f, max_component(st.beta));
+    if (st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 3)) >= q) return has_shadow;
+    st.beta *= 1.f / q;
+  }
+  if (!(max_component(st.beta) > 0.f)) return has_shadow;
+  st.origin = offset_ray_origin(hit.p, cos_g > 0.f ? ng : -ng, im.offset_abs);
+  st.dir = wi;
+  st.active = true;
+  ++counters->extension_rays;
+  return has_shadow;
+}
+
+// The paths of one pixel advance in lockstep, one vertex at a time, so that their rays go to
+// Embree as 16-wide packets: a pixel's camera rays, and the shadow rays from its first hits,
+// are coherent and trace several times faster that way. Below kMinPacket live rays a packet
+// costs more than single rays.
+constexpr int kLanes = 16;
+constexpr int kMinPacket = 4;
+
+inline void disable_lane(RTCRay16& r, int k) {
+  r.org_x[k] = r.org_y[k] = r.org_z[k] = 0.f;
+  r.dir_x[k] = r.dir_y[k] = 0.f;
+  r.dir_z[k] = 1.f;
+  r.tnear[k] = 0.f;
+  r.tfar[k] = -INFINITY;
+  r.time[k] = 0.f;
+  r.mask[k] = 0;
+  r.id[k] = 0;
+  r.flags[k] = 0;
+}
+
+inline void trace_lanes(const Tracer::Impl& im, PathState* st, int lanes, HitRecord* hits,
+                        bool* hit_any, RTCIntersectContext& ctx) {
+  int live = 0;
+  for (int k = 0; k < lanes; ++k) live += st[k].active;
+  if (live >= kMinPacket) {
+    alignas(64) int valid[kLanes];
+    alignas(64) RTCRayHit16 rh;
+    for (int k = 0; k < kLanes; ++k) {
+      const bool on = k < lanes && st[k].active;
+      valid[k] = on ? -1 : 0;
+      if (!on) {
+        disable_lane(rh.ray, k);
+        continue;
+      }
+      rh.ray.org_x[k] = st[k].origin.x;
+      rh.ray.org_y[k] = st[k].origin.y;
+      rh.ray.org_z[k] = st[k].origin.z;
+      rh.ray.dir_x[k] = st[k].dir.x;
+      rh.ray.dir_y[k] = st[k].dir.y;
+      rh.ray.dir_z[k] = st[k].dir.z;
+      rh.ray.tnear[k] = 0.f;
+      rh.ray.tfar[k] = INFINITY;
+      rh.ray.time[k] = 0.f;
+      rh.ray.mask[k] = 0xffffffffU;
+      rh.ray.id[k] = uint32_t(k);
+      rh.ray.flags[k] = 0;
+      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, im.top, &ctx, &rh);
+    for (int k = 0; k < lanes; ++k) {
+      if (!st[k].active) continue;
+      hit_any[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      hits[k] = {rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k],
+                 rh.ray.tfar[k]};
+    }
+    return;
+  }
+  for (int k = 0; k < lanes; ++k) {
+    if (!st[k].active) continue;
+    RTCRayHit rh;
+    init_ray(rh.ray, st[k].origin, st[k].dir, INFINITY);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(im.top, &ctx, &rh);
+    hit_any[k] = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    hits[k] = {rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar};
+  }
+}
+
+// Adds each unblocked shadow query's contribution to its path.
+inline void resolve_shadows(const Tracer::Impl& im, PathState* st, const ShadowQuery* q,
+                            const bool* pending, int lanes, RTCIntersectContext& ctx) {
+  int live = 0;
+  for (int k = 0; k < lanes; ++k) live += pending[k];
+  if (live >= kMinPacket) {
+    alignas(64) int valid[kLanes];
+    alignas(64) RTCRay16 r;
+    for (int k = 0; k < kLanes; ++k) {
+      const bool on = k < lanes && pending[k];
+      valid[k] = on ? -1 : 0;
+      if (!on) {
+        // Embree's packet kernels read every lane; leave no garbage in the masked ones.
+        disable_lane(r, k);
+        continue;
+      }
+      r.org_x[k] = q[k].origin.x;
+      r.org_y[k] = q[k].origin.y;
+      r.org_z[k] = q[k].origin.z;
+      r.dir_x[k] = q[k].dir.x;
+      r.dir_y[k] = q[k].dir.y;
+      r.dir_z[k] = q[k].dir.z;
+      r.tnear[k] = 0.f;
+      r.tfar[k] = q[k].tfar;
+      r.time[k] = 0.f;
+      r.mask[k] = 0xffffffffU;
+      r.id[k] = uint32_t(k);
+      r.flags[k] = 0;
+    }
+    rtcOccluded16(valid, im.top, &ctx, &r);
+    for (int k = 0; k < lanes; ++k)
+      if (pending[k] && r.tfar[k] >= 0.f) st[k].radiance += q[k].contribution;  // -inf if blocked
+    return;
+  }
+  for (int k = 0; k < lanes; ++k) {
+    if (!pending[k]) continue;
+    RTCRay r;
+    init_ray(r, q[k].origin, q[k].dir, q[k].tfar);
+    rtcOccluded1(im.top, &ctx, &r);
+    if (r.tfar >= 0.f) st[k].radiance += q[k].contribution;
+  }
 }
 
 inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
@@ -258,20 +380,51 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
   if (n <= 0) return vec3(0.f);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
+  const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
   const uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
   vec3 sum(0.f);
-  for (int i = 0; i < n; ++i) {
-    PixelSampler sampler(seed, uint32_t(i));
-    const vec2 jitter = sampler.next_2d();
-    const vec3 l = trace_path(im, camera, options, sampler, float(x) + jitter.x,
-                              float(y) + jitter.y, counters, ctx);
-    if (is_finite(l)) {
-      sum += l;
-    } else {
-      ++counters->nonfinite_samples;
+  for (int base = 0; base < n; base += kLanes) {
+    const int lanes = std::min(kLanes, n - base);
+    PathState st[kLanes];
+    for (int k = 0; k < lanes; ++k) {
+      st[k].sampler = PixelSampler(seed, uint32_t(base + k));
+      const vec2 jitter = st[k].sampler.get_2d(0);
+      st[k].origin = camera.eye;
+      st[k].dir = glm::normalize(camera.direction(float(x) + jitter.x, float(y) + jitter.y));
+    }
+    counters->camera_rays += uint64_t(lanes);
+    HitRecord hits[kLanes];
+    bool hit_any[kLanes];
+    ShadowQuery shadows[kLanes];
+    bool pending[kLanes];
+    for (int depth = 0;; ++depth) {
+      // Embree's traversal hint: a pixel's camera rays are coherent. Embree 3.13.5's coherent
+      // packet traversal never returns from rtcOccluded16 on scenes with instances (seen on the
+      // test room), so such scenes trace every packet with the default hint.
+      ctx.flags = depth == 0 && im.coherent_camera_packets ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
+                                                           : RTC_INTERSECT_CONTEXT_FLAG_NONE;
+      trace_lanes(im, st, lanes, hits, hit_any, ctx);
+      bool any_active = false, any_shadow = false;
+      for (int k = 0; k < lanes; ++k) {
+        pending[k] = false;
+        if (!st[k].active) continue;
+        pending[k] = shade_vertex(im, options, nee, depth, st[k], hit_any[k] ? &hits[k] : nullptr,
+                                  &shadows[k], counters);
+        any_shadow = any_shadow || pending[k];
+        any_active = any_active || st[k].active;
+      }
+      if (any_shadow) resolve_shadows(im, st, shadows, pending, lanes, ctx);
+      if (!any_active) break;
+    }
+    for (int k = 0; k < lanes; ++k) {
+      if (is_finite(st[k].radiance)) {
+        sum += st[k].radiance;
+      } else {
+        ++counters->nonfinite_samples;
+      }
     }
   }
-  return sum / float(n);
+  return sum * (1.f / float(n));
 }
 
 }  // namespace sel

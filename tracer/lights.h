@@ -34,8 +34,9 @@ class LightTable {
     const std::vector<int32_t>& m = object_lights_[object];
     return m.empty() ? -1 : m[prim];
   }
-  // Picks a light proportionally to emitted power.
-  uint32_t select(float u) const;
+  // Picks a light proportionally to emitted power and rescales u to [0, 1) within the chosen
+  // light's interval, so one stratified number serves the choice and the point on the light.
+  uint32_t select(float* u) const;
 
  private:
   std::vector<LightTriangle> lights_;

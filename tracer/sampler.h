@@ -87,29 +87,38 @@ inline vec2 sobol_2d(uint32_t index, uint32_t seed) {
   const uint32_t shuffled_rev = laine_karras_permutation(uint32_t(t.rev8[index & 255]) << 24, seed);
   const uint32_t i = t.rev8[shuffled_rev >> 24];
   // Dimension 0 is the radical inverse of i, whose reversal is i itself.
-  const uint32_t x = reverse_bits(laine_karras_permutation(i, hash_u32(seed ^ 0x68bc21ebU)));
-  const uint32_t y =
-      reverse_bits(laine_karras_permutation(t.dim1_reversed[i], hash_u32(seed ^ 0x02e5be93U)));
+  // The coordinates' scramble seeds are odd multiples of the (already hashed) pattern seed:
+  // distinct, and as random as the seed, without two more hashes.
+  const uint32_t x = reverse_bits(laine_karras_permutation(i, seed * 0x9e3779b9U + 0x68bc21ebU));
+  const uint32_t y = reverse_bits(
+      laine_karras_permutation(t.dim1_reversed[i], seed * 0x85ebca6bU + 0x02e5be93U));
   return {u32_to_unit_float(x), u32_to_unit_float(y)};
 }
 
-// The sample stream of one pixel sample: dimension pairs drawn in order.
+// The random numbers of one pixel sample. Every decision on a path has a fixed dimension
+// (camera jitter 0, then kDimsPerVertex per vertex), so samples of a pixel stay stratified
+// against each other vertex by vertex even when one path skips a decision another makes.
+constexpr uint32_t kDimsPerVertex = 4;
+
 class PixelSampler {
  public:
   PixelSampler(uint32_t pixel_seed, uint32_t sample_index)
       : pixel_seed_(pixel_seed), index_(sample_index) {}
 
-  vec2 next_2d() { return sobol_2d(index_, hash_combine(pixel_seed_, dim_++)); }
-  // A plain hashed uniform for decisions that gain little from stratification (Russian
-  // roulette): a third of the cost of a stratified pair.
-  float next_1d_unstratified() {
-    return u32_to_unit_float(hash_u32(hash_combine(pixel_seed_, dim_++) ^ (index_ * 0x9e3779b9U)));
+  // Stratified pair of dimension `dim`.
+  vec2 get_2d(uint32_t dim) const { return sobol_2d(index_, hash_combine(pixel_seed_, dim)); }
+  // A plain hashed uniform for decisions that gain little from stratification (lobe choice,
+  // Russian roulette): a fraction of the cost of a stratified pair.
+  float get_1d_unstratified(uint32_t dim) const {
+    return u32_to_unit_float(hash_u32(hash_combine(pixel_seed_, dim) ^ (index_ * 0x9e3779b9U)));
+  }
+  static uint32_t vertex_dim(int depth, uint32_t slot) {
+    return 1 + uint32_t(depth) * kDimsPerVertex + slot;
   }
 
  private:
   uint32_t pixel_seed_;
   uint32_t index_;
-  uint32_t dim_ = 0;
 };
 
 inline uint32_t pixel_seed(uint32_t seed, uint32_t frame, uint32_t x, uint32_t y) {

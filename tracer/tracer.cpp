@@ -99,6 +99,7 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
       og.instance = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
       rtcSetGeometryInstancedScene(og.instance, og.child);
       og.instance_id = rtcAttachGeometry(im.top, og.instance);
+      im.coherent_camera_packets = false;
       if (im.geom_object.size() <= og.instance_id) im.geom_object.resize(og.instance_id + 1, -1);
       im.geom_object[og.instance_id] = int32_t(i);
     }
