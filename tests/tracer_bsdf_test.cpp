@@ -41,6 +41,31 @@ double gamma_p(double a, double x) {
   return 1 - std::exp(ln_pre) * h;
 }
 
+// The polynomial sin and cos of the concentric mapping against libm over their whole range,
+// and the mapping against its definition (radius max(|a|, |b|), angle from the ratio).
+TEST(ConcentricDisk, PolynomialSinCosMatchLibm) {
+  for (int i = 0; i <= 100000; ++i) {
+    const float t = (float(i) / 100000.f * 2.f - 1.f) * (kPi / 4.f);
+    const vec2 sc = sincos_quarter(t);
+    ASSERT_NEAR(sc.x, std::sin(t), 2e-7f) << t;
+    ASSERT_NEAR(sc.y, std::cos(t), 2e-7f) << t;
+  }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> uni(0.f, 1.f);
+  for (int i = 0; i < 100000; ++i) {
+    const vec2 u(uni(rng), uni(rng));
+    const float a = 2.f * u.x - 1.f, b = 2.f * u.y - 1.f;
+    const float r = std::max(std::abs(a), std::abs(b));
+    const double phi = std::abs(a) > std::abs(b) ? kPi / 4.0 * (double(b) / a)
+                                                 : kPi / 2.0 - kPi / 4.0 * (double(a) / b);
+    const float rs = std::abs(a) > std::abs(b) ? a : b;  // signed radius, as Shirley and Chiu
+    const vec2 d = square_to_disk(u);
+    ASSERT_NEAR(d.x, rs * std::cos(phi), 3e-7f);
+    ASSERT_NEAR(d.y, rs * std::sin(phi), 3e-7f);
+    ASSERT_LE(glm::length(d), r * (1.f + 1e-6f) + 1e-7f);
+  }
+}
+
 TEST(GammaP, MatchesKnownValues) {
   // P(1, x) = 1 - e^-x; chi-square with 2 dof at 5.991 has p = 0.05.
   EXPECT_NEAR(gamma_p(1.0, 2.0), 1 - std::exp(-2.0), 1e-12);

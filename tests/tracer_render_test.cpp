@@ -269,5 +269,18 @@ TEST(Sampler, PixelPatternsAreStratifiedForEveryCount) {
   }
 }
 
+// The fast reversal (GFNI where the CPU has it) against the definition, bit by bit.
+TEST(Sampler, ReverseBitsMatchesTheDefinition) {
+  uint32_t x = 0x12345678U;
+  for (int i = 0; i < 100000; ++i) {
+    x = hash_u32(x + uint32_t(i));
+    uint32_t expected = 0;
+    for (int b = 0; b < 32; ++b) expected |= ((x >> b) & 1U) << (31 - b);
+    ASSERT_EQ(reverse_bits(x), expected) << std::hex << x;
+    ASSERT_EQ(reverse_bits_portable(x), expected) << std::hex << x;
+  }
+  EXPECT_EQ(reverse_bits(1U), 0x80000000U);
+}
+
 }  // namespace
 }  // namespace sel

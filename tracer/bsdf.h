@@ -49,6 +49,7 @@ struct ShadingMaterial {
   bool delta_spec = false;  // specular lobe is ideal (alpha < kDeltaAlpha)
   bool scatters = true;     // false for `light`: paths end there
   bool has_smooth = true;   // has a non-delta lobe: next-event estimation is useful
+  bool lobe_choice = false; // sampling picks between lobes with a random number
   vec3 emission{0.f};
   bool two_sided = false;
 };
@@ -71,6 +72,7 @@ inline ShadingMaterial make_shading_material(const Material& m) {
       s.p_spec = ld + ls > 0.f ? ls / (ld + ls) : 0.f;
       s.has_smooth = ld > 0.f || (!s.delta_spec && ls > 0.f);
       s.scatters = ld + ls > 0.f;
+      s.lobe_choice = s.p_spec > 0.f && s.p_spec < 1.f;
       break;
     }
     case MaterialType::Mirror:
@@ -84,6 +86,7 @@ inline ShadingMaterial make_shading_material(const Material& m) {
       s.kt = c;
       s.ior = m.ior;
       s.has_smooth = false;
+      s.lobe_choice = true;
       break;
     case MaterialType::Light:
       s.scatters = false;
@@ -137,19 +140,28 @@ inline float ggx_reflect_pdf(const vec3& wo, const vec3& h, float alpha) {
   return ggx_g1(wo, alpha) * ggx_d(h, alpha) / (4.f * wo.z);
 }
 
+// sin and cos of t in [-pi/4, pi/4]: Taylor polynomials to t^9 and t^10, whose truncation
+// errors (below 2e-9) are far under float rounding; no call, no range reduction.
+inline vec2 sincos_quarter(float t) {
+  const float t2 = t * t;
+  const float s =
+      t * (1.f + t2 * (-1.f / 6 + t2 * (1.f / 120 + t2 * (-1.f / 5040 + t2 * (1.f / 362880)))));
+  const float c =
+      1.f + t2 * (-0.5f + t2 * (1.f / 24 + t2 * (-1.f / 720 + t2 * (1.f / 40320 + t2 * (-1.f / 3628800)))));
+  return {s, c};
+}
+
 // Concentric mapping (Shirley and Chiu 1997): keeps the sampler's strata compact on the disk.
 inline vec2 square_to_disk(const vec2& u) {
   const float a = 2.f * u.x - 1.f, b = 2.f * u.y - 1.f;
   if (a == 0.f && b == 0.f) return {0.f, 0.f};
-  float r, phi;
   if (std::abs(a) > std::abs(b)) {
-    r = a;
-    phi = (kPi / 4.f) * (b / a);
-  } else {
-    r = b;
-    phi = (kPi / 2.f) - (kPi / 4.f) * (a / b);
+    const vec2 sc = sincos_quarter((kPi / 4.f) * (b / a));  // phi = pi/4 (b/a)
+    return {a * sc.y, a * sc.x};
   }
-  return {r * std::cos(phi), r * std::sin(phi)};
+  // phi = pi/2 - pi/4 (a/b): cos phi = sin(pi/4 (a/b)), sin phi = cos(pi/4 (a/b))
+  const vec2 sc = sincos_quarter((kPi / 4.f) * (a / b));
+  return {b * sc.x, b * sc.y};
 }
 
 inline vec3 square_to_cosine_hemisphere(const vec2& u) {
@@ -223,6 +235,12 @@ inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, co
       } else {
         s->wi = square_to_cosine_hemisphere(u);
         if (s->wi.z <= 0.f) return false;
+        if (m.p_spec == 0.f) {  // Lambertian alone: f cos / pdf is the albedo
+          s->delta = false;
+          s->pdf = s->wi.z * kInvPi;
+          s->weight = m.kd;
+          return true;
+        }
       }
       s->delta = false;
       s->pdf = bsdf_pdf(m, wo, s->wi);

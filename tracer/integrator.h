@@ -30,6 +30,7 @@ struct ObjectGeometry {
   mat3 normal_to_world{1.f};
   std::vector<vec3> world_positions;  // storage for static objects
   std::vector<vec3> world_normals;
+  std::vector<vec3> face_normals;     // unit geometric normal per triangle (static objects)
   RTCScene child = nullptr;
   RTCGeometry instance = nullptr;
   uint32_t instance_id = RTC_INVALID_GEOMETRY_ID;
@@ -95,20 +96,28 @@ inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
   const glm::uvec3 t = og.triangles[h.prim];
   const vec3 a = og.positions[t.x], b = og.positions[t.y], c = og.positions[t.z];
   const float u = rh.u, v = rh.v, w = 1.f - u - v;
-  vec3 p = w * a + u * b + v * c;
-  vec3 ng = glm::cross(b - a, c - a);
-  vec3 ns = og.normals ? w * og.normals[t.x] + u * og.normals[t.y] + v * og.normals[t.z] : ng;
-  if (og.instanced) {
-    p = vec3(og.to_world * vec4(p, 1.f));
-    ng = og.normal_to_world * ng;
-    ns = og.normal_to_world * ns;
+  h.p = w * a + u * b + v * c;
+  h.material = og.material[h.prim];
+  if (!og.instanced) {
+    // Static geometry: the unit face normal was computed once, at build.
+    h.ng = og.face_normals[h.prim];
+    if (!og.normals) {
+      h.ns = h.ng;
+      return h;
+    }
+  } else {
+    h.p = vec3(og.to_world * vec4(h.p, 1.f));
+    h.ng = glm::normalize(og.normal_to_world * glm::cross(b - a, c - a));
+    if (!og.normals) {
+      h.ns = h.ng;
+      return h;
+    }
   }
-  h.p = p;
-  h.ng = glm::normalize(ng);
+  vec3 ns = w * og.normals[t.x] + u * og.normals[t.y] + v * og.normals[t.z];
+  if (og.instanced) ns = og.normal_to_world * ns;
   ns = glm::normalize(ns);
   h.ns = glm::dot(ns, h.ng) < 0.f ? -ns : ns;  // mesh normals opposing the winding: trust winding
   if (!is_finite(h.ns)) h.ns = h.ng;
-  h.material = og.material[h.prim];
   return h;
 }
 
@@ -202,12 +211,13 @@ inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options, bo
     frame = LocalFrame(ng);
     wo_local = frame.to_local(wo);
   }
-  vec2 u_light = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 0));  // x also picks the light
   const vec2 u_bsdf = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 1));
-  const float u_lobe = st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 2));
+  const float u_lobe =
+      m.lobe_choice ? st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 2)) : 0.5f;
 
   bool has_shadow = false;
   if (nee && m.has_smooth) {
+    vec2 u_light = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 0));  // x also picks the light
     const uint32_t li = im.lights.select(&u_light.x);
     const LightTriangle& l = im.lights.light(li);
     const float su = std::sqrt(u_light.x);

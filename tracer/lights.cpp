@@ -67,17 +67,4 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
   built_ = true;
 }
 
-uint32_t LightTable::select(float* u) const {
-  uint32_t i = 0;
-  if (cdf_.size() > 1) {
-    auto it = std::upper_bound(cdf_.begin(), cdf_.end(), *u);
-    i = uint32_t(std::min<ptrdiff_t>(it - cdf_.begin(), ptrdiff_t(cdf_.size()) - 1));
-    // Skip zero-probability entries that upper_bound can land on only through rounding.
-    while (select_pdf_[i] <= 0.f && i > 0) --i;
-  }
-  const float lo = i > 0 ? cdf_[i - 1] : 0.f;
-  *u = std::min((*u - lo) / select_pdf_[i], 0x1.fffffep-1f);
-  return i;
-}
-
 }  // namespace sel

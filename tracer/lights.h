@@ -1,6 +1,7 @@
 // Emissive triangles in world space and the distribution next-event estimation picks them from.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -36,7 +37,19 @@ class LightTable {
   }
   // Picks a light proportionally to emitted power and rescales u to [0, 1) within the chosen
   // light's interval, so one stratified number serves the choice and the point on the light.
-  uint32_t select(float* u) const;
+  // Inline: it runs at every path vertex.
+  uint32_t select(float* u) const {
+    uint32_t i = 0;
+    if (cdf_.size() > 1) {
+      auto it = std::upper_bound(cdf_.begin(), cdf_.end(), *u);
+      i = uint32_t(std::min<ptrdiff_t>(it - cdf_.begin(), ptrdiff_t(cdf_.size()) - 1));
+      // Skip zero-probability entries that upper_bound can land on only through rounding.
+      while (select_pdf_[i] <= 0.f && i > 0) --i;
+    }
+    const float lo = i > 0 ? cdf_[i - 1] : 0.f;
+    *u = std::min((*u - lo) / select_pdf_[i], 0x1.fffffep-1f);
+    return i;
+  }
 
  private:
   std::vector<LightTriangle> lights_;

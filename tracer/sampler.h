@@ -11,16 +11,32 @@
 #include <array>
 #include <cstdint>
 
+#if defined(__GFNI__)
+#include <immintrin.h>
+#endif
+
 #include "core/math.h"
 
 namespace sel {
 
-inline uint32_t reverse_bits(uint32_t x) {
+inline uint32_t reverse_bits_portable(uint32_t x) {
   x = ((x >> 1) & 0x55555555U) | ((x & 0x55555555U) << 1);
   x = ((x >> 2) & 0x33333333U) | ((x & 0x33333333U) << 2);
   x = ((x >> 4) & 0x0f0f0f0fU) | ((x & 0x0f0f0f0fU) << 4);
   return __builtin_bswap32(x);
 }
+
+// Bit reversal is a third of the sampler's instructions; GFNI reverses every byte in one
+// instruction (the affine matrix with byte j = 1 << j maps bit k to bit 7 - k).
+#if defined(__GFNI__)
+inline uint32_t reverse_bits(uint32_t x) {
+  const __m128i r = _mm_gf2p8affine_epi64_epi8(_mm_cvtsi32_si128(int(x)),
+                                               _mm_set1_epi64x(0x8040201008040201LL), 0);
+  return __builtin_bswap32(uint32_t(_mm_cvtsi128_si32(r)));
+}
+#else
+inline uint32_t reverse_bits(uint32_t x) { return reverse_bits_portable(x); }
+#endif
 
 // Good 32-bit integer hash (Wellons' "lowbias32").
 inline uint32_t hash_u32(uint32_t x) {

@@ -80,6 +80,14 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
         for (size_t v = 0; v < o.mesh.normals.size(); ++v)
           og.world_normals[v] = glm::normalize(nm * o.mesh.normals[v]);
       }
+      og.face_normals.resize(o.mesh.triangles.size());
+      for (size_t f = 0; f < o.mesh.triangles.size(); ++f) {
+        const glm::uvec3 t = o.mesh.triangles[f];
+        const vec3& a = og.world_positions[t.x];
+        const vec3 n = glm::cross(og.world_positions[t.y] - a, og.world_positions[t.z] - a);
+        // Double precision: a triangle of the loader's smallest area still has a unit normal.
+        og.face_normals[f] = vec3(glm::normalize(glm::dvec3(n)));
+      }
       og.positions = og.world_positions.data();
       og.normals = og.world_normals.empty() ? nullptr : og.world_normals.data();
       RTCGeometry g = make_triangle_geometry(device, og.world_positions, o.mesh.triangles);
