@@ -237,6 +237,19 @@ TEST(SceneLoad, BareObjFramesTheModel) {
   expect_near(placed.camera.keys[0].camera.eye, vec3(3, 4, 5));
 }
 
+// The framing is for the image size asked for: a tall or a wide image still shows every corner.
+TEST(SceneLoad, BareObjFramesForTheRequestedAspect) {
+  for (auto [w, h] : {std::pair{32, 128}, std::pair{400, 50}}) {
+    SceneLoadOptions o;
+    o.width = w;
+    o.height = h;
+    const Scene s = load_scene(kData + "/obj/cube.obj", o);
+    EXPECT_EQ(s.settings.width, w);
+    EXPECT_EQ(s.settings.height, h);
+    expect_sees(s.camera.keys[0].camera, s.settings, s.bounds(0));
+  }
+}
+
 TEST(SceneLoad, BareObjWithoutEmittersOrMaterials) {
   std::vector<std::string> warnings;
   const std::string path = kData + "/obj/degenerate.obj";

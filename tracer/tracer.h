@@ -1,5 +1,6 @@
 // The Embree path tracer: unidirectional path tracing with next-event estimation to area lights,
-// multiple importance sampling, Russian roulette and per-pixel sample counts (see docs/tracer.md).
+// multiple importance sampling, Russian roulette and per-pixel sample counts (see the README,
+// "How the tracer works").
 //
 // A Tracer is built once per scene (meshes go to Embree once); set_frame() moves animated objects
 // by updating instance transforms and re-committing the top level only.

@@ -60,7 +60,7 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--mode", "M", "uniform (default), or selective (not built yet, issue #5)"},
     {"--eye", "X,Y,Z", "camera position (default: the scene's camera; a bare OBJ is framed)"},
     {"--look-at", "X,Y,Z", "point the camera looks at"},
-    {"--up", "X,Y,Z", "camera up direction"},
+    {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
     {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
     {"--quiet", "", "no progress bar and no summary line"},
 };
@@ -154,7 +154,8 @@ int cmd_render(std::span<const std::string> argv) {
   if (args.has("--out") && out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
 
   const auto t_load = Clock::now();
-  const Scene scene = load_scene_reporting(scene_path, camera);
+  const Scene scene =
+      load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0));
   const double load_s = seconds_since(t_load);
 
   // What depends on the scene.

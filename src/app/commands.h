@@ -31,6 +31,9 @@ CameraOverrides parse_camera_overrides(const ParsedArgs& args);
 const std::string& scene_argument(const ParsedArgs& args);
 
 // load_scene(), printing its warnings as "warning: ..." lines. SceneError propagates.
-Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera);
+// Loads a scene, printing its warnings; width and height (when > 0) are the image size a bare
+// OBJ is framed for.
+Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
+                           int height = 0);
 
 }  // namespace sel::app

@@ -40,9 +40,12 @@ const std::string& scene_argument(const ParsedArgs& args) {
   return args.positionals[0];
 }
 
-Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera) {
+Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width,
+                           int height) {
   SceneLoadOptions options;
   options.camera = camera;
+  options.width = width;
+  options.height = height;
   std::vector<std::string> warnings;
   Scene scene = load_scene(path, options, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

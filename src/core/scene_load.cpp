@@ -779,6 +779,8 @@ Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
   if (obj.mesh.triangles.empty()) throw SceneError(path + ": no triangles (after dropping degenerate ones)");
   scene.objects.push_back(std::move(obj));
 
+  if (options.width > 0) scene.settings.width = options.width;
+  if (options.height > 0) scene.settings.height = options.height;
   const Camera c = frame_bounds(scene.bounds(0),
                                 float(scene.settings.width) / float(scene.settings.height), options.camera);
   if (const std::string problem = camera_problem(c); !problem.empty())

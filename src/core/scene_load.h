@@ -30,6 +30,9 @@ struct CameraOverrides {
 
 struct SceneLoadOptions {
   CameraOverrides camera;
+  // The image size a bare OBJ is framed for and rendered at by default (0: 512).
+  int width = 0;
+  int height = 0;
 };
 
 // Warnings (dropped degenerate triangles, a scene without emitters, ...) are appended to
