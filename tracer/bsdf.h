@@ -215,7 +215,7 @@ inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi) 
 }
 
 // u: direction sample; u_lobe: lobe choice. Returns false when no direction could be made.
-inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, const vec2& u,
+[[gnu::always_inline]] inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, const vec2& u,
                         float u_lobe, BsdfSample* s) {
   switch (m.type) {
     case MaterialType::Plastic:

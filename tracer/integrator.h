@@ -87,7 +87,7 @@ struct HitRecord {
   float t;
 };
 
-inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
+[[gnu::always_inline]] inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
   SurfaceHit h;
   const uint32_t top_id = rh.inst_id != RTC_INVALID_GEOMETRY_ID ? rh.inst_id : rh.geom_id;
   h.object = uint32_t(im.geom_object[top_id]);
@@ -156,7 +156,7 @@ struct PathState {
   float prev_pdf = 0.f;         // BSDF density of the last bounce (for MIS at emitters)
   bool specular_bounce = true;  // camera ray or delta bounce: emitters count fully
   bool active = true;
-  PixelSampler sampler{0, 0};
+  PixelSampler sampler{0};
 };
 
 // A next-event-estimation shadow ray and what it adds if nothing blocks it.
@@ -170,9 +170,11 @@ struct ShadowQuery {
 // Shades the vertex a path's ray found (`hit` null: it left the scene): adds emission, makes the
 // shadow ray of next-event estimation (returns true and fills `shadow`), and samples the next
 // direction or ends the path.
-inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options, bool nee, int depth,
-                         PathState& st, const HitRecord* rh, ShadowQuery* shadow,
-                         PathCounters* counters) {
+// Inlined into its one caller, the lane loop: the call cost ~2 % of all instructions.
+[[gnu::always_inline]] inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options,
+                                                bool nee, int depth, const VertexSeeds& seeds,
+                                                PathState& st, const HitRecord* rh,
+                                                ShadowQuery* shadow, PathCounters* counters) {
   if (!rh) {
     st.radiance += st.beta * im.background;
     st.active = false;
@@ -211,13 +213,13 @@ inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options, bo
     frame = LocalFrame(ng);
     wo_local = frame.to_local(wo);
   }
-  const vec2 u_bsdf = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 1));
+  const vec2 u_bsdf = st.sampler.get_2d(seeds.bsdf);
   const float u_lobe =
-      m.lobe_choice ? st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 2)) : 0.5f;
+      m.lobe_choice ? st.sampler.get_1d_unstratified(seeds.lobe) : 0.5f;
 
   bool has_shadow = false;
   if (nee && m.has_smooth) {
-    vec2 u_light = st.sampler.get_2d(PixelSampler::vertex_dim(depth, 0));  // x also picks the light
+    vec2 u_light = st.sampler.get_2d(seeds.light);  // x also picks the light
     const uint32_t li = im.lights.select(&u_light.x);
     const LightTriangle& l = im.lights.light(li);
     const float su = std::sqrt(u_light.x);
@@ -261,7 +263,7 @@ inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options, bo
   st.prev_pdf = s.pdf;
   if (options.russian_roulette && depth + 1 >= kRouletteStartDepth) {
     const float q = std::min(1.f, max_component(st.beta));
-    if (st.sampler.get_1d_unstratified(PixelSampler::vertex_dim(depth, 3)) >= q) return has_shadow;
+    if (st.sampler.get_1d_unstratified(seeds.roulette) >= q) return has_shadow;
     st.beta *= 1.f / q;
   }
   if (!(max_component(st.beta) > 0.f)) return has_shadow;
@@ -391,14 +393,15 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
-  const uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
+  const PixelDims dims{pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y))};
+  const uint32_t jitter_seed = dims.seed(0);
   vec3 sum(0.f);
   for (int base = 0; base < n; base += kLanes) {
     const int lanes = std::min(kLanes, n - base);
     PathState st[kLanes];
     for (int k = 0; k < lanes; ++k) {
-      st[k].sampler = PixelSampler(seed, uint32_t(base + k));
-      const vec2 jitter = st[k].sampler.get_2d(0);
+      st[k].sampler = PixelSampler(uint32_t(base + k));
+      const vec2 jitter = st[k].sampler.get_2d(jitter_seed);
       st[k].origin = camera.eye;
       st[k].dir = glm::normalize(camera.direction(float(x) + jitter.x, float(y) + jitter.y));
     }
@@ -414,11 +417,12 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       ctx.flags = depth == 0 && im.coherent_camera_packets ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
                                                            : RTC_INTERSECT_CONTEXT_FLAG_NONE;
       trace_lanes(im, st, lanes, hits, hit_any, ctx);
+      const VertexSeeds seeds(dims, depth);
       bool any_active = false, any_shadow = false;
       for (int k = 0; k < lanes; ++k) {
         pending[k] = false;
         if (!st[k].active) continue;
-        pending[k] = shade_vertex(im, options, nee, depth, st[k], hit_any[k] ? &hits[k] : nullptr,
+        pending[k] = shade_vertex(im, options, nee, depth, seeds, st[k], hit_any[k] ? &hits[k] : nullptr,
                                   &shadows[k], counters);
         any_shadow = any_shadow || pending[k];
         any_active = any_active || st[k].active;

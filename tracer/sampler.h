@@ -114,26 +114,41 @@ inline vec2 sobol_2d(uint32_t index, uint32_t seed) {
 // The random numbers of one pixel sample. Every decision on a path has a fixed dimension
 // (camera jitter 0, then kDimsPerVertex per vertex), so samples of a pixel stay stratified
 // against each other vertex by vertex even when one path skips a decision another makes.
+// A dimension's pattern seed depends on the pixel and the dimension only, so the paths of a
+// pixel, which advance in lockstep, share it: PixelDims makes it once per pixel and vertex.
 constexpr uint32_t kDimsPerVertex = 4;
 
-class PixelSampler {
- public:
-  PixelSampler(uint32_t pixel_seed, uint32_t sample_index)
-      : pixel_seed_(pixel_seed), index_(sample_index) {}
-
-  // Stratified pair of dimension `dim`.
-  vec2 get_2d(uint32_t dim) const { return sobol_2d(index_, hash_combine(pixel_seed_, dim)); }
-  // A plain hashed uniform for decisions that gain little from stratification (lobe choice,
-  // Russian roulette): a fraction of the cost of a stratified pair.
-  float get_1d_unstratified(uint32_t dim) const {
-    return u32_to_unit_float(hash_u32(hash_combine(pixel_seed_, dim) ^ (index_ * 0x9e3779b9U)));
-  }
+struct PixelDims {
+  uint32_t pixel_seed;
+  uint32_t seed(uint32_t dim) const { return hash_combine(pixel_seed, dim); }
   static uint32_t vertex_dim(int depth, uint32_t slot) {
     return 1 + uint32_t(depth) * kDimsPerVertex + slot;
   }
+};
+
+// The pattern seeds of one path vertex's decisions.
+struct VertexSeeds {
+  uint32_t light, bsdf, lobe, roulette;
+  VertexSeeds(const PixelDims& d, int depth)
+      : light(d.seed(PixelDims::vertex_dim(depth, 0))),
+        bsdf(d.seed(PixelDims::vertex_dim(depth, 1))),
+        lobe(d.seed(PixelDims::vertex_dim(depth, 2))),
+        roulette(d.seed(PixelDims::vertex_dim(depth, 3))) {}
+};
+
+class PixelSampler {
+ public:
+  explicit PixelSampler(uint32_t sample_index) : index_(sample_index) {}
+
+  // Stratified pair of the dimension whose pattern seed is `dim_seed`.
+  vec2 get_2d(uint32_t dim_seed) const { return sobol_2d(index_, dim_seed); }
+  // A plain hashed uniform for decisions that gain little from stratification (lobe choice,
+  // Russian roulette): a fraction of the cost of a stratified pair.
+  float get_1d_unstratified(uint32_t dim_seed) const {
+    return u32_to_unit_float(hash_u32(dim_seed ^ (index_ * 0x9e3779b9U)));
+  }
 
  private:
-  uint32_t pixel_seed_;
   uint32_t index_;
 };
 
