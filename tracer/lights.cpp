@@ -63,7 +63,16 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     run += p;
     cdf_[i] = float(run);
   }
-  if (!cdf_.empty()) cdf_.back() = 1.f;
+  // Rounding must not leave a sliver of [0, 1) past the last light that has power.
+  for (size_t i = lights_.size(); i-- > 0;) {
+    cdf_[i] = 1.f;
+    if (select_pdf_[i] > 0.f) break;
+  }
+  inv_width_.resize(lights_.size());
+  for (size_t i = 0; i < lights_.size(); ++i) {
+    const float width = cdf_[i] - (i > 0 ? cdf_[i - 1] : 0.f);
+    inv_width_[i] = width > 0.f ? 1.f / width : 0.f;
+  }
   built_ = true;
 }
 

@@ -37,23 +37,27 @@ class LightTable {
   }
   // Picks a light proportionally to emitted power and rescales u to [0, 1) within the chosen
   // light's interval, so one stratified number serves the choice and the point on the light.
-  // Inline: it runs at every path vertex.
+  // The index is the number of CDF entries at or below u, which steps over zero-probability
+  // lights (their entry equals the previous one); a few lights are counted without branches.
   uint32_t select(float* u) const {
+    const uint32_t n = uint32_t(cdf_.size());
+    const float* cdf = cdf_.data();
     uint32_t i = 0;
-    if (cdf_.size() > 1) {
-      auto it = std::upper_bound(cdf_.begin(), cdf_.end(), *u);
-      i = uint32_t(std::min<ptrdiff_t>(it - cdf_.begin(), ptrdiff_t(cdf_.size()) - 1));
-      // Skip zero-probability entries that upper_bound can land on only through rounding.
-      while (select_pdf_[i] <= 0.f && i > 0) --i;
+    if (n <= kLinearSelect) {
+      for (uint32_t j = 0; j + 1 < n; ++j) i += cdf[j] <= *u;
+    } else {
+      i = uint32_t(std::upper_bound(cdf, cdf + n - 1, *u) - cdf);
     }
-    const float lo = i > 0 ? cdf_[i - 1] : 0.f;
-    *u = std::min((*u - lo) / select_pdf_[i], 0x1.fffffep-1f);
+    const float lo = i > 0 ? cdf[i - 1] : 0.f;
+    *u = std::min((*u - lo) * inv_width_[i], 0x1.fffffep-1f);
     return i;
   }
 
  private:
   std::vector<LightTriangle> lights_;
-  std::vector<float> cdf_;  // inclusive, cdf_.back() == 1
+  static constexpr uint32_t kLinearSelect = 8;
+  std::vector<float> cdf_;  // inclusive; 1 from the last light with power on
+  std::vector<float> inv_width_;  // 1 / (cdf_[i] - cdf_[i - 1]), 0 for empty intervals
   std::vector<float> select_pdf_;
   std::vector<std::vector<int32_t>> object_lights_;
   std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per light
