@@ -234,7 +234,8 @@ TEST(BsdfSampling, DiffuseAlbedoEqualsColour) {
 TEST(BsdfEval, Reciprocal) {
   const ShadingMaterial m =
       make_shading_material(make(MaterialType::Metal, vec3(0.8f, 0.6f, 0.4f), 0.7f, 0.3f));
-  const vec3 a = glm::normalize(vec3(0.3f, 0.2f, 0.9f)), b = glm::normalize(vec3(-0.5f, 0.1f, 0.4f));
+  const vec3 a = glm::normalize(vec3(0.3f, 0.2f, 0.9f)),
+             b = glm::normalize(vec3(-0.5f, 0.1f, 0.4f));
   const vec3 fab = bsdf_eval(m, a, b) / b.z, fba = bsdf_eval(m, b, a) / a.z;
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(fab[k], fba[k], 1e-5f * std::max(1.f, fab[k]));
 }

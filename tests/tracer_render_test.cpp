@@ -172,8 +172,8 @@ Scene glossy_room() {
   Mesh b2 = test::inward_box(vec3(0.2f, -1.f, -0.4f), vec3(0.7f, -0.6f, 0.1f), mt);
   s.objects.push_back(test::make_object("glossy", std::move(blocks)));
   s.objects.push_back(test::make_object("metal", std::move(b2)));
-  s.camera.keys.push_back({0.f, Camera{vec3(0.f, 0.f, -0.95f), vec3(0.f, -0.2f, 0.f),
-                                       vec3(0.f, 1.f, 0.f), 75.f}});
+  s.camera.keys.push_back(
+      {0.f, Camera{vec3(0.f, 0.f, -0.95f), vec3(0.f, -0.2f, 0.f), vec3(0.f, 1.f, 0.f), 75.f}});
   return s;
 }
 
@@ -200,7 +200,8 @@ TEST(Estimators, NeeMisAgreesWithBsdfSamplingOnly) {
       s2 += d * d;
     }
     const double mean_d = s / n, se_d = std::sqrt((s2 / n - mean_d * mean_d) / (n - 1));
-    EXPECT_LT(std::abs(mean_d), 3 * se_d) << "channel " << c << ": " << ma.mean << " vs " << mb.mean;
+    EXPECT_LT(std::abs(mean_d), 3 * se_d)
+        << "channel " << c << ": " << ma.mean << " vs " << mb.mean;
     EXPECT_GT(ma.mean, 0.01);
   }
 }

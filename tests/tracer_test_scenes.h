@@ -32,8 +32,9 @@ inline Object make_object(std::string name, Mesh mesh) {
 // Axis-aligned box [lo, hi] with faces pointing inwards (seen from inside, counter-clockwise).
 inline Mesh inward_box(vec3 lo, vec3 hi, uint32_t material) {
   Mesh m;
-  const vec3 p[8] = {{lo.x, lo.y, lo.z}, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z}, {lo.x, hi.y, lo.z},
-                     {lo.x, lo.y, hi.z}, {hi.x, lo.y, hi.z}, {hi.x, hi.y, hi.z}, {lo.x, hi.y, hi.z}};
+  const vec3 p[8] = {{lo.x, lo.y, lo.z}, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z},
+                     {lo.x, hi.y, lo.z}, {lo.x, lo.y, hi.z}, {hi.x, lo.y, hi.z},
+                     {hi.x, hi.y, hi.z}, {lo.x, hi.y, hi.z}};
   add_quad(m, p[0], p[1], p[2], p[3], material);  // z = lo, normal +z
   add_quad(m, p[5], p[4], p[7], p[6], material);  // z = hi, normal -z
   add_quad(m, p[4], p[0], p[3], p[7], material);  // x = lo, normal +x
@@ -56,15 +57,15 @@ inline Scene furnace_scene(float albedo, float le) {
   m.two_sided = true;
   const uint32_t mat = add_material(s, m);
   s.objects.push_back(make_object("box", inward_box(vec3(-1.f), vec3(1.f), mat)));
-  s.camera.keys.push_back({0.f, Camera{vec3(0.2f, -0.1f, 0.3f), vec3(0.5f, 0.3f, 1.f),
-                                       vec3(0.f, 1.f, 0.f), 70.f}});
+  s.camera.keys.push_back(
+      {0.f, Camera{vec3(0.2f, -0.1f, 0.3f), vec3(0.5f, 0.3f, 1.f), vec3(0.f, 1.f, 0.f), 70.f}});
   return s;
 }
 
 struct PlaneUnderLight {
   Scene scene;
   float albedo;
-  float light_half;    // light is the square |x|,|z| <= light_half at height h
+  float light_half;  // light is the square |x|,|z| <= light_half at height h
   float light_height;
   float radiance;
 };

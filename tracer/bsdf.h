@@ -40,16 +40,16 @@ struct LocalFrame {
 // Material parameters prepared once per scene for the per-sample code.
 struct ShadingMaterial {
   MaterialType type = MaterialType::Plastic;
-  vec3 kd{0.f};   // diffuse reflectance
-  vec3 ks{0.f};   // specular reflectance (plastic, metal, mirror)
-  vec3 kt{1.f};   // glass transmission tint
+  vec3 kd{0.f};  // diffuse reflectance
+  vec3 ks{0.f};  // specular reflectance (plastic, metal, mirror)
+  vec3 kt{1.f};  // glass transmission tint
   float alpha = 0.f;
   float ior = 1.5f;
-  float p_spec = 0.f;       // probability of sampling the specular lobe
-  bool delta_spec = false;  // specular lobe is ideal (alpha < kDeltaAlpha)
-  bool scatters = true;     // false for `light`: paths end there
-  bool has_smooth = true;   // has a non-delta lobe: next-event estimation is useful
-  bool lobe_choice = false; // sampling picks between lobes with a random number
+  float p_spec = 0.f;        // probability of sampling the specular lobe
+  bool delta_spec = false;   // specular lobe is ideal (alpha < kDeltaAlpha)
+  bool scatters = true;      // false for `light`: paths end there
+  bool has_smooth = true;    // has a non-delta lobe: next-event estimation is useful
+  bool lobe_choice = false;  // sampling picks between lobes with a random number
   vec3 emission{0.f};
   bool two_sided = false;
 };
@@ -147,7 +147,8 @@ inline vec2 sincos_quarter(float t) {
   const float s =
       t * (1.f + t2 * (-1.f / 6 + t2 * (1.f / 120 + t2 * (-1.f / 5040 + t2 * (1.f / 362880)))));
   const float c =
-      1.f + t2 * (-0.5f + t2 * (1.f / 24 + t2 * (-1.f / 720 + t2 * (1.f / 40320 + t2 * (-1.f / 3628800)))));
+      1.f + t2 * (-0.5f +
+                  t2 * (1.f / 24 + t2 * (-1.f / 720 + t2 * (1.f / 40320 + t2 * (-1.f / 3628800)))));
   return {s, c};
 }
 
@@ -215,8 +216,8 @@ inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi) 
 }
 
 // u: direction sample; u_lobe: lobe choice. Returns false when no direction could be made.
-[[gnu::always_inline]] inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front, const vec2& u,
-                        float u_lobe, BsdfSample* s) {
+[[gnu::always_inline]] inline bool bsdf_sample(const ShadingMaterial& m, const vec3& wo, bool front,
+                                               const vec2& u, float u_lobe, BsdfSample* s) {
   switch (m.type) {
     case MaterialType::Plastic:
     case MaterialType::Metal: {

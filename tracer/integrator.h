@@ -30,7 +30,7 @@ struct ObjectGeometry {
   mat3 normal_to_world{1.f};
   std::vector<vec3> world_positions;  // storage for static objects
   std::vector<vec3> world_normals;
-  std::vector<vec3> face_normals;     // unit geometric normal per triangle (static objects)
+  std::vector<vec3> face_normals;  // unit geometric normal per triangle (static objects)
   RTCScene child = nullptr;
   RTCGeometry instance = nullptr;
   uint32_t instance_id = RTC_INVALID_GEOMETRY_ID;
@@ -46,7 +46,7 @@ struct Tracer::Impl {
   vec3 background{0.f};
   Camera camera;
   uint32_t frame = 0;
-  float offset_abs = 1e-6f;  // absolute part of the ray offset, from the scene's extent
+  float offset_abs = 1e-6f;             // absolute part of the ray offset, from the scene's extent
   bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
   double build_s = 0;
 };
@@ -214,8 +214,7 @@ struct ShadowQuery {
     wo_local = frame.to_local(wo);
   }
   const vec2 u_bsdf = st.sampler.get_2d(seeds.bsdf);
-  const float u_lobe =
-      m.lobe_choice ? st.sampler.get_1d_unstratified(seeds.lobe) : 0.5f;
+  const float u_lobe = m.lobe_choice ? st.sampler.get_1d_unstratified(seeds.lobe) : 0.5f;
 
   bool has_shadow = false;
   if (nee && m.has_smooth) {
@@ -326,8 +325,8 @@ inline void trace_lanes(const Tracer::Impl& im, PathState* st, int lanes, HitRec
     for (int k = 0; k < lanes; ++k) {
       if (!st[k].active) continue;
       hit_any[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      hits[k] = {rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k],
-                 rh.ray.tfar[k]};
+      hits[k] = {rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k],
+                 rh.hit.u[k],      rh.hit.v[k],         rh.ray.tfar[k]};
     }
     return;
   }
@@ -387,8 +386,7 @@ inline void resolve_shadows(const Tracer::Impl& im, PathState* st, const ShadowQ
 }
 
 inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
-                        const TraceOptions& options, int x, int y, int n,
-                        PathCounters* counters) {
+                        const TraceOptions& options, int x, int y, int n, PathCounters* counters) {
   if (n <= 0) return vec3(0.f);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -422,8 +420,8 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       for (int k = 0; k < lanes; ++k) {
         pending[k] = false;
         if (!st[k].active) continue;
-        pending[k] = shade_vertex(im, options, nee, depth, seeds, st[k], hit_any[k] ? &hits[k] : nullptr,
-                                  &shadows[k], counters);
+        pending[k] = shade_vertex(im, options, nee, depth, seeds, st[k],
+                                  hit_any[k] ? &hits[k] : nullptr, &shadows[k], counters);
         any_shadow = any_shadow || pending[k];
         any_active = any_active || st[k].active;
       }

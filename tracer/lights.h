@@ -56,7 +56,7 @@ class LightTable {
  private:
   std::vector<LightTriangle> lights_;
   static constexpr uint32_t kLinearSelect = 8;
-  std::vector<float> cdf_;  // inclusive; 1 from the last light with power on
+  std::vector<float> cdf_;        // inclusive; 1 from the last light with power on
   std::vector<float> inv_width_;  // 1 / (cdf_[i] - cdf_[i - 1]), 0 for empty intervals
   std::vector<float> select_pdf_;
   std::vector<std::vector<int32_t>> object_lights_;

@@ -106,8 +106,8 @@ inline vec2 sobol_2d(uint32_t index, uint32_t seed) {
   // The coordinates' scramble seeds are odd multiples of the (already hashed) pattern seed:
   // distinct, and as random as the seed, without two more hashes.
   const uint32_t x = reverse_bits(laine_karras_permutation(i, seed * 0x9e3779b9U + 0x68bc21ebU));
-  const uint32_t y = reverse_bits(
-      laine_karras_permutation(t.dim1_reversed[i], seed * 0x85ebca6bU + 0x02e5be93U));
+  const uint32_t y =
+      reverse_bits(laine_karras_permutation(t.dim1_reversed[i], seed * 0x85ebca6bU + 0x02e5be93U));
   return {u32_to_unit_float(x), u32_to_unit_float(y)};
 }
 

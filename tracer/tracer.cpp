@@ -6,11 +6,11 @@
 // level. The per-sample code lives in integrator.h.
 #include "tracer/tracer.h"
 
+#include <pmmintrin.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <xmmintrin.h>
-#include <pmmintrin.h>
 
 #include <algorithm>
 #include <atomic>

@@ -21,20 +21,21 @@ enum class LightSampling : uint8_t {
 };
 
 struct TraceOptions {
-  int max_depth = 8;    // scattering events per path; 0 = emitters seen directly only
-  uint32_t seed = 0;    // with the frame index, fixes every random number
-  int threads = 0;      // 0 = all cores
+  int max_depth = 8;  // scattering events per path; 0 = emitters seen directly only
+  uint32_t seed = 0;  // with the frame index, fixes every random number
+  int threads = 0;    // 0 = all cores
   LightSampling light_sampling = LightSampling::kNeeMis;
   bool russian_roulette = true;
 };
 
 struct TraceStats {
-  double trace_s = 0;          // wall time of the render loop
-  uint64_t samples = 0;        // camera paths
+  double trace_s = 0;    // wall time of the render loop
+  uint64_t samples = 0;  // camera paths
   uint64_t camera_rays = 0;
-  uint64_t extension_rays = 0; // bounce rays after the camera ray
+  uint64_t extension_rays = 0;  // bounce rays after the camera ray
   uint64_t shadow_rays = 0;
-  uint64_t nonfinite_samples = 0;  // samples dropped because they were NaN or infinite (a bug if > 0)
+  uint64_t nonfinite_samples =
+      0;  // samples dropped because they were NaN or infinite (a bug if > 0)
   uint64_t rays() const { return camera_rays + extension_rays + shadow_rays; }
   double rays_per_s() const { return trace_s > 0 ? double(rays()) / trace_s : 0.0; }
 };
@@ -64,7 +65,7 @@ class Tracer {
   ImageRGB render_uniform(int width, int height, int spp, const TraceOptions& options,
                           TraceStats* stats = nullptr, const ProgressFn& progress = {});
 
- struct Impl;  // tracer/integrator.h
+  struct Impl;  // tracer/integrator.h
 
  private:
   std::unique_ptr<Impl> impl_;

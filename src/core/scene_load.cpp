@@ -44,13 +44,16 @@ std::string num(double x) {
   return s.str();
 }
 
-std::string vec_str(const vec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+std::string vec_str(const vec3& v) {
+  return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]";
+}
 
 // ---- typed JSON values -------------------------------------------------------------------------
 
 float read_float(const Value& v) {
   const double x = v.as_number();
-  if (std::abs(x) > double(FLT_MAX)) v.fail("number " + num(x) + " is too large (not a finite float)");
+  if (std::abs(x) > double(FLT_MAX))
+    v.fail("number " + num(x) + " is too large (not a finite float)");
   return float(x);
 }
 
@@ -65,9 +68,9 @@ float read_range(const Value& v, const char* what, double lo, double hi, bool lo
   const float x = read_float(v);
   const bool ok = (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
   if (!ok) {
-    const std::string range =
-        hi == DBL_MAX ? std::string(lo_open ? "> " : ">= ") + num(lo)
-                      : std::string("in ") + (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+    const std::string range = hi == DBL_MAX ? std::string(lo_open ? "> " : ">= ") + num(lo)
+                                            : std::string("in ") + (lo_open ? "(" : "[") + num(lo) +
+                                                  ", " + num(hi) + (hi_open ? ")" : "]");
     v.fail(std::string(what) + " must be " + range + ", got " + num(x));
   }
   return x;
@@ -90,7 +93,9 @@ vec3 read_components(const Value& v, const char* what, double lo, double hi) {
 vec3 read_colour(const Value& v) { return read_components(v, "colour components", 0.0, 1.0); }
 
 // Radiance: any finite non-negative value.
-vec3 read_radiance(const Value& v, const char* what) { return read_components(v, what, 0.0, DBL_MAX); }
+vec3 read_radiance(const Value& v, const char* what) {
+  return read_components(v, what, 0.0, DBL_MAX);
+}
 
 const Value& require(const Value& obj, std::string_view key, std::string_view what) {
   const Value* v = obj.find(key);
@@ -184,7 +189,8 @@ ObjModel read_obj(const fs::path& file, std::vector<std::string>* warnings) {
   const size_t nn = attrib.normals.size() / 3;
   if (nv >= kNoIndex) obj_fail(file, "too many vertices");
   ObjModel model;
-  for (const tinyobj::material_t& m : reader.GetMaterials()) model.materials.push_back(material_from_mtl(m));
+  for (const tinyobj::material_t& m : reader.GetMaterials())
+    model.materials.push_back(material_from_mtl(m));
 
   size_t triangles = 0;
   for (const tinyobj::shape_t& s : reader.GetShapes()) triangles += s.mesh.num_face_vertices.size();
@@ -242,8 +248,10 @@ ObjModel read_obj(const fs::path& file, std::vector<std::string>* warnings) {
         const float* p = &attrib.normals[3 * size_t(c[k].normal_index)];
         n[k] = vec3(p[0], p[1], p[2]);
         const float len = glm::length(n[k]);
-        if (!(len > 0.f) || !std::isfinite(len)) has_normals = false;
-        else n[k] /= len;
+        if (!(len > 0.f) || !std::isfinite(len))
+          has_normals = false;
+        else
+          n[k] /= len;
       }
       glm::uvec3 t;
       if (has_normals) {
@@ -291,7 +299,8 @@ std::string camera_problem(const Camera& c) {
   const vec3 f = glm::normalize(c.look_at - c.eye);
   if (!is_finite(f)) return "camera eye and look_at are too close or too far apart";
   const float len = glm::length(c.up);
-  if (!(len > 0.f) || !std::isfinite(len)) return "camera up " + vec_str(c.up) + " is not a direction";
+  if (!(len > 0.f) || !std::isfinite(len))
+    return "camera up " + vec_str(c.up) + " is not a direction";
   if (glm::length(glm::cross(f, c.up / len)) < 1e-6f)
     return "camera up " + vec_str(c.up) + " is parallel to the view direction";
   return {};
@@ -345,7 +354,8 @@ class JsonLoader {
       scene_.source_path = path_;
       if (const Value* v = root.find("render")) read_render(*v);
       if (const Value* v = root.find("animation")) read_animation(*v);
-      if (const Value* v = root.find("background")) scene_.background = read_radiance(*v, "background components");
+      if (const Value* v = root.find("background"))
+        scene_.background = read_radiance(*v, "background components");
       read_camera(require(root, "camera", "scene"));
       read_materials(require(root, "materials", "scene"));
       read_objects(require(root, "objects", "scene"));
@@ -379,10 +389,13 @@ class JsonLoader {
   void read_render(const Value& v) {
     v.check_keys({"width", "height", "spp", "max_depth"}, "render");
     RenderSettings& s = scene_.settings;
-    if (const Value* x = v.find("width")) s.width = int(read_int(*x, "render.width", 1, kMaxImageSide));
-    if (const Value* x = v.find("height")) s.height = int(read_int(*x, "render.height", 1, kMaxImageSide));
+    if (const Value* x = v.find("width"))
+      s.width = int(read_int(*x, "render.width", 1, kMaxImageSide));
+    if (const Value* x = v.find("height"))
+      s.height = int(read_int(*x, "render.height", 1, kMaxImageSide));
     if (const Value* x = v.find("spp")) s.spp = int(read_int(*x, "render.spp", 1, kMaxSpp));
-    if (const Value* x = v.find("max_depth")) s.max_depth = int(read_int(*x, "render.max_depth", 0, kMaxDepth));
+    if (const Value* x = v.find("max_depth"))
+      s.max_depth = int(read_int(*x, "render.max_depth", 0, kMaxDepth));
     if (int64_t(s.width) * s.height > kMaxImagePixels)
       v.fail("image of " + std::to_string(s.width) + " x " + std::to_string(s.height) +
              " pixels exceeds the limit of 2^26 pixels");
@@ -390,8 +403,10 @@ class JsonLoader {
 
   void read_animation(const Value& v) {
     v.check_keys({"frames", "fps"}, "animation");
-    if (const Value* x = v.find("frames")) scene_.frame_count = int(read_int(*x, "animation.frames", 1, kMaxFrames));
-    if (const Value* x = v.find("fps")) scene_.fps = read_range(*x, "animation.fps", 0.0, DBL_MAX, true);
+    if (const Value* x = v.find("frames"))
+      scene_.frame_count = int(read_int(*x, "animation.frames", 1, kMaxFrames));
+    if (const Value* x = v.find("fps"))
+      scene_.fps = read_range(*x, "animation.fps", 0.0, DBL_MAX, true);
   }
 
   Camera read_camera_fields(const Value& v, const Camera& defaults, bool require_points) {
@@ -405,7 +420,8 @@ class JsonLoader {
     if (eye) c.eye = read_vec3(*eye);
     if (look_at) c.look_at = read_vec3(*look_at);
     if (const Value* x = v.find("up")) c.up = read_vec3(*x);
-    if (const Value* x = v.find("fov")) c.fov_deg = read_range(*x, "camera fov", 0.0, 180.0, true, true);
+    if (const Value* x = v.find("fov"))
+      c.fov_deg = read_range(*x, "camera fov", 0.0, 180.0, true, true);
     if (!options_.camera.any()) {
       // Point at the value most likely to be wrong.
       const std::string problem = camera_problem(c);
@@ -461,10 +477,13 @@ class JsonLoader {
       mat.name = m.key;
       const std::string what = "material " + in_quotes(m.key);
       if (type == "plastic" || type == "metal") {
-        mv.check_keys({"type", "colour", "color", "specularity", "roughness", "emission", "two_sided"}, what);
+        mv.check_keys(
+            {"type", "colour", "color", "specularity", "roughness", "emission", "two_sided"}, what);
         mat.type = type == "plastic" ? MaterialType::Plastic : MaterialType::Metal;
-        if (const Value* x = mv.find("specularity")) mat.specularity = read_range(*x, "specularity", 0, 1);
-        if (const Value* x = mv.find("roughness")) mat.roughness = read_range(*x, "roughness", 0, 1);
+        if (const Value* x = mv.find("specularity"))
+          mat.specularity = read_range(*x, "specularity", 0, 1);
+        if (const Value* x = mv.find("roughness"))
+          mat.roughness = read_range(*x, "roughness", 0, 1);
       } else if (type == "glass") {
         mv.check_keys({"type", "colour", "color", "ior", "emission", "two_sided"}, what);
         mat.type = MaterialType::Glass;
@@ -480,7 +499,8 @@ class JsonLoader {
         mat.colour = vec3(0.f);
         require(mv, "emission", what);
       } else {
-        type_v.fail("unknown material type " + in_quotes(type) + "; allowed: plastic, metal, glass, mirror, light");
+        type_v.fail("unknown material type " + in_quotes(type) +
+                    "; allowed: plastic, metal, glass, mirror, light");
       }
       const Value* colour = mv.find("colour");
       if (const Value* color = mv.find("color")) {
@@ -488,7 +508,8 @@ class JsonLoader {
         colour = color;
       }
       if (colour) mat.colour = read_colour(*colour);
-      if (const Value* x = mv.find("emission")) mat.emission = read_radiance(*x, "emission components");
+      if (const Value* x = mv.find("emission"))
+        mat.emission = read_radiance(*x, "emission components");
       if (const Value* x = mv.find("two_sided")) mat.two_sided = x->as_bool();
       material_index_[m.key] = uint32_t(scene_.materials.size());
       scene_.materials.push_back(std::move(mat));
@@ -505,7 +526,8 @@ class JsonLoader {
     }
     if (const Value* x = v.find("scale")) {
       t.scale = x->is(json::Type::Number) ? vec3(read_float(*x)) : read_vec3(*x);
-      if (t.scale.x == 0.f || t.scale.y == 0.f || t.scale.z == 0.f) x->fail("scale must be non-zero");
+      if (t.scale.x == 0.f || t.scale.y == 0.f || t.scale.z == 0.f)
+        x->fail("scale must be non-zero");
     }
     return t;
   }
@@ -529,8 +551,8 @@ class JsonLoader {
       const Value& f = require(k, "frame", "animation key");
       TransformKey key{read_float(f), read_transform_fields(k, base)};
       if (!track.keys.empty() && !(key.frame > track.keys.back().frame))
-        f.fail("animation key frame " + num(key.frame) + " must be greater than the previous key's " +
-               num(track.keys.back().frame));
+        f.fail("animation key frame " + num(key.frame) +
+               " must be greater than the previous key's " + num(track.keys.back().frame));
       track.keys.push_back(key);
     }
     return track;
@@ -587,8 +609,11 @@ class JsonLoader {
       sizes.reserve(faces.size());
       for (const Value& f : faces) {
         const auto& fi = f.as_array();
-        if (fi.size() < 3) f.fail("a face needs at least 3 vertex indices, got " + std::to_string(fi.size()));
-        for (const Value& i : fi) indices.push_back(uint32_t(read_int(i, "vertex index", 0, int64_t(positions.size()) - 1)));
+        if (fi.size() < 3)
+          f.fail("a face needs at least 3 vertex indices, got " + std::to_string(fi.size()));
+        for (const Value& i : fi)
+          indices.push_back(
+              uint32_t(read_int(i, "vertex index", 0, int64_t(positions.size()) - 1)));
         sizes.push_back(uint32_t(fi.size()));
       }
       return make_polygon_mesh(positions, indices, sizes, mat);
@@ -596,7 +621,8 @@ class JsonLoader {
     if (shape == "box") {
       need_material();
       const vec3 size = read_components(require(obj, "size", "box"), "box size", 0.0, DBL_MAX);
-      if (std::min({size.x, size.y, size.z}) <= 0.f) obj.find("size")->fail("box size components must be > 0");
+      if (std::min({size.x, size.y, size.z}) <= 0.f)
+        obj.find("size")->fail("box size components must be > 0");
       return make_box(size, optional_vec3(obj, "centre"), mat);
     }
     if (shape == "sphere") {
@@ -666,15 +692,22 @@ class JsonLoader {
       const std::string& shape = shape_v.as_string();
       static const std::map<std::string, std::vector<std::string_view>, std::less<>> kKeys = {
           {"quad", {"shape", "name", "material", "transform", "animation", "repeat", "vertices"}},
-          {"mesh", {"shape", "name", "material", "transform", "animation", "repeat", "vertices", "faces"}},
-          {"box", {"shape", "name", "material", "transform", "animation", "repeat", "size", "centre"}},
-          {"sphere", {"shape", "name", "material", "transform", "animation", "repeat", "radius", "centre", "segments", "rings"}},
-          {"cylinder", {"shape", "name", "material", "transform", "animation", "repeat", "radius", "height", "base", "segments", "caps"}},
+          {"mesh",
+           {"shape", "name", "material", "transform", "animation", "repeat", "vertices", "faces"}},
+          {"box",
+           {"shape", "name", "material", "transform", "animation", "repeat", "size", "centre"}},
+          {"sphere",
+           {"shape", "name", "material", "transform", "animation", "repeat", "radius", "centre",
+            "segments", "rings"}},
+          {"cylinder",
+           {"shape", "name", "material", "transform", "animation", "repeat", "radius", "height",
+            "base", "segments", "caps"}},
           {"obj", {"shape", "name", "material", "transform", "animation", "repeat", "file"}},
       };
       const auto keys = kKeys.find(shape);
       if (keys == kKeys.end())
-        shape_v.fail("unknown shape " + in_quotes(shape) + "; allowed: quad, mesh, box, sphere, cylinder, obj");
+        shape_v.fail("unknown shape " + in_quotes(shape) +
+                     "; allowed: quad, mesh, box, sphere, cylinder, obj");
       o.check_keys(keys->second, shape + " object");
 
       Object obj;
@@ -701,7 +734,9 @@ class JsonLoader {
       // Divisions, since the products can overflow 64 bits for absurd counts.
       if (obj.mesh.triangles.size() > kMaxObjectTriangles / copies ||
           obj.mesh.positions.size() > (size_t(kNoIndex) - 1) / copies)
-        (repeat_v ? *repeat_v : o).fail("object " + in_quotes(obj.name) + " has more than 2^27 triangles or 2^32 vertices");
+        (repeat_v ? *repeat_v : o)
+            .fail("object " + in_quotes(obj.name) +
+                  " has more than 2^27 triangles or 2^32 vertices");
       if (copies > 1) obj.mesh = repeat(obj.mesh, count, step);
       dropped_total += dropped;
       if (dropped)
@@ -715,14 +750,16 @@ class JsonLoader {
     }
     if (scene_.objects.empty())
       v.fail("scene has no triangles" +
-             (dropped_total ? " (all " + std::to_string(dropped_total) + " were degenerate)" : std::string()));
+             (dropped_total ? " (all " + std::to_string(dropped_total) + " were degenerate)"
+                            : std::string()));
   }
 
   // Rejects absurd generated shapes before allocating them.
   void check_size(const Value& o, const std::string& shape, size_t copies, const Value* repeat_v) {
     size_t triangles = 0;
     if (shape == "sphere")
-      triangles = 2 * size_t(segments(o, "segments", 32, 3)) * size_t(segments(o, "rings", 16, 2) - 1);
+      triangles =
+          2 * size_t(segments(o, "segments", 32, 3)) * size_t(segments(o, "rings", 16, 2) - 1);
     else if (shape == "cylinder")
       triangles = 4 * size_t(segments(o, "segments", 32, 3));
     else if (shape == "box")
@@ -730,14 +767,16 @@ class JsonLoader {
     else
       triangles = 2;  // quad; mesh and obj are checked again once loaded
     if (triangles > kMaxObjectTriangles / copies)
-      (repeat_v ? *repeat_v : o).fail("object would have " + std::to_string(triangles) + " x " +
-                                      std::to_string(copies) + " triangles, more than the limit of 2^27");
+      (repeat_v ? *repeat_v : o)
+          .fail("object would have " + std::to_string(triangles) + " x " + std::to_string(copies) +
+                " triangles, more than the limit of 2^27");
   }
 };
 
 std::string read_file(const std::string& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw SceneError(path + ": file not found or not a regular file");
+  if (!fs::is_regular_file(path, ec))
+    throw SceneError(path + ": file not found or not a regular file");
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();
@@ -748,7 +787,8 @@ std::string read_file(const std::string& path) {
 Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
                     std::vector<std::string>* warnings) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw SceneError(path + ": file not found or not a regular file");
+  if (!fs::is_regular_file(path, ec))
+    throw SceneError(path + ": file not found or not a regular file");
   check_overrides(path, options.camera);
   ObjModel model = read_obj(path, warnings);
   Scene scene;
@@ -774,15 +814,17 @@ Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
       warnings->push_back(path + ": " + std::to_string(unassigned) +
                           " triangles have no material; using grey plastic");
   if (const size_t dropped = drop_degenerate_triangles(obj.mesh); dropped && warnings)
-    warnings->push_back(path + ": object " + in_quotes(obj.name) + ": dropped " + std::to_string(dropped) +
-                        " degenerate triangle" + (dropped == 1 ? "" : "s"));
-  if (obj.mesh.triangles.empty()) throw SceneError(path + ": no triangles (after dropping degenerate ones)");
+    warnings->push_back(path + ": object " + in_quotes(obj.name) + ": dropped " +
+                        std::to_string(dropped) + " degenerate triangle" +
+                        (dropped == 1 ? "" : "s"));
+  if (obj.mesh.triangles.empty())
+    throw SceneError(path + ": no triangles (after dropping degenerate ones)");
   scene.objects.push_back(std::move(obj));
 
   if (options.width > 0) scene.settings.width = options.width;
   if (options.height > 0) scene.settings.height = options.height;
-  const Camera c = frame_bounds(scene.bounds(0),
-                                float(scene.settings.width) / float(scene.settings.height), options.camera);
+  const Camera c = frame_bounds(
+      scene.bounds(0), float(scene.settings.width) / float(scene.settings.height), options.camera);
   if (const std::string problem = camera_problem(c); !problem.empty())
     throw SceneError(path + ": with the camera overrides, " + problem);
   scene.camera.keys.push_back({0.f, c});
