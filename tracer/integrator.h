@@ -274,9 +274,9 @@ struct ShadowQuery {
 }
 
 // The paths of one pixel advance in lockstep, one vertex at a time, so that their rays go to
-// Embree as 16-wide packets: a pixel's camera rays, and the shadow rays from its first hits,
-// are coherent and trace several times faster that way. Below kMinPacket live rays a packet
-// costs more than single rays.
+// Embree as 16-wide packets: a pixel's camera rays, and the shadow rays from its first hits, are
+// coherent and trace faster that way (Cornell 900x900x16: 3.55 s with single rays, 3.06 s with
+// packets). Below kMinPacket live rays single rays are used (4 and 8 measured the same).
 constexpr int kLanes = 16;
 constexpr int kMinPacket = 4;
 

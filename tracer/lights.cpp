@@ -68,9 +68,12 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     cdf_[i] = 1.f;
     if (select_pdf_[i] > 0.f) break;
   }
+  // The probability a light is picked with is its interval of the float CDF; MIS and the
+  // estimator use the same number, so rounding of the CDF biases nothing.
   inv_width_.resize(lights_.size());
   for (size_t i = 0; i < lights_.size(); ++i) {
     const float width = cdf_[i] - (i > 0 ? cdf_[i - 1] : 0.f);
+    select_pdf_[i] = width;
     inv_width_[i] = width > 0.f ? 1.f / width : 0.f;
   }
   built_ = true;
