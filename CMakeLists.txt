@@ -17,6 +17,10 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # sqrt and friends without errno checks: nothing reads errno, and the check costs a branch and
 # a call per square root in the per-sample code.
 add_compile_options(-fno-math-errno)
+# Nothing traps on floating-point exceptions, so the compiler may compute both sides of a
+# select; without this it keeps branches around divisions and the per-lane loops of the tracer
+# do not vectorise.
+add_compile_options(-fno-trapping-math)
 if(SELECTIVE_NATIVE)
   add_compile_options(-march=native)
 endif()

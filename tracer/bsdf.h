@@ -98,27 +98,6 @@ inline ShadingMaterial make_shading_material(const Material& m) {
 
 // --- GGX helpers (alpha > 0, local frame) ------------------------------------------------------
 
-inline float ggx_d(const vec3& h, float alpha) {
-  const float a2 = alpha * alpha;
-  const float c2 = h.z * h.z;
-  const float d = c2 * (a2 - 1.f) + 1.f;
-  return a2 / (kPi * d * d);
-}
-
-inline float ggx_lambda(const vec3& w, float alpha) {
-  const float c2 = w.z * w.z;
-  const float s2 = std::max(0.f, 1.f - c2);
-  if (s2 <= 0.f) return 0.f;
-  const float t2 = s2 / c2;
-  return 0.5f * (-1.f + std::sqrt(1.f + alpha * alpha * t2));
-}
-
-inline float ggx_g1(const vec3& w, float alpha) { return 1.f / (1.f + ggx_lambda(w, alpha)); }
-
-inline float ggx_g2(const vec3& wo, const vec3& wi, float alpha) {
-  return 1.f / (1.f + ggx_lambda(wo, alpha) + ggx_lambda(wi, alpha));
-}
-
 // Visible-normal sampling (Heitz 2018, "Sampling the GGX Distribution of Visible Normals").
 inline vec3 ggx_sample_vndf(const vec3& wo, float alpha, const vec2& u) {
   const vec3 vh = glm::normalize(vec3(alpha * wo.x, alpha * wo.y, wo.z));
@@ -133,11 +112,6 @@ inline vec3 ggx_sample_vndf(const vec3& wo, float alpha, const vec2& u) {
   p2 = (1.f - s) * std::sqrt(std::max(0.f, 1.f - p1 * p1)) + s * p2;
   const vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.f, 1.f - p1 * p1 - p2 * p2)) * vh;
   return glm::normalize(vec3(alpha * nh.x, alpha * nh.y, std::max(1e-6f, nh.z)));
-}
-
-// Density of wi = reflect(wo, h) under VNDF sampling, per solid angle of wi.
-inline float ggx_reflect_pdf(const vec3& wo, const vec3& h, float alpha) {
-  return ggx_g1(wo, alpha) * ggx_d(h, alpha) / (4.f * wo.z);
 }
 
 // sin and cos of t in [-pi/4, pi/4]: Taylor polynomials to t^9 and t^10, whose truncation
@@ -192,27 +166,62 @@ struct BsdfSample {
   bool delta = false;
 };
 
+// f * cos_i and the sampling density of plastic's and metal's non-delta lobes, without branches,
+// in plain floats: the integrator evaluates it for 16 paths at once in vectorised loops, and
+// bsdf_eval and bsdf_pdf below are this same code for one path (so the chi-square tests cover
+// both). `spec`: the GGX lobe is present (alpha >= kDeltaAlpha and p_spec > 0).
+struct SmoothLobesResult {
+  float f[3];
+  float pdf;
+};
+
+[[gnu::always_inline]] inline SmoothLobesResult smooth_lobes(const float kd[3], const float ks[3],
+                                                             float alpha, float p_spec, bool spec,
+                                                             float wox, float woy, float woz,
+                                                             float wix, float wiy, float wiz) {
+  const bool ok = (wiz > 0.f) & (woz > 0.f);  // & and ?: on values keep the code branch-free
+  const float cd = wiz * kInvPi;
+  // GGX terms; on lanes without the lobe (or with ok false) they may be NaN and are dropped.
+  const float hx = wox + wix, hy = woy + wiy, hz = woz + wiz;
+  const float hz_unit = hz / std::sqrt(hx * hx + hy * hy + hz * hz);
+  const float a2 = alpha * alpha;
+  const float dd = hz_unit * hz_unit * (a2 - 1.f) + 1.f;
+  const float d = a2 / (kPi * dd * dd);
+  // Smith Lambda(w) = (-1 + sqrt(1 + alpha^2 tan^2)) / 2, tan^2 = (1 - cos^2) / cos^2.
+  const float co2 = woz * woz, ci2 = wiz * wiz;
+  const float so2 = 1.f - co2 > 0.f ? 1.f - co2 : 0.f, si2 = 1.f - ci2 > 0.f ? 1.f - ci2 : 0.f;
+  const float lo = 0.5f * (-1.f + std::sqrt(1.f + a2 * (so2 / co2)));
+  const float li = 0.5f * (-1.f + std::sqrt(1.f + a2 * (si2 / ci2)));
+  const float inv_4cos_o = 0.25f / woz;
+  // Computed on every lane, then selected: a conditional division would be a branch.
+  const float ggx_f = d / (1.f + lo + li) * inv_4cos_o;
+  const float ggx_pdf = d / (1.f + lo) * inv_4cos_o;
+  const float spec_f = spec ? ggx_f : 0.f;
+  const float spec_pdf = spec ? ggx_pdf : 0.f;
+  SmoothLobesResult r;
+  for (int c = 0; c < 3; ++c) r.f[c] = ok ? kd[c] * cd + ks[c] * spec_f : 0.f;
+  r.pdf = ok ? (1.f - p_spec) * cd + p_spec * spec_pdf : 0.f;
+  return r;
+}
+
+inline bool has_ggx_lobe(const ShadingMaterial& m) { return !m.delta_spec && m.p_spec > 0.f; }
+
+inline SmoothLobesResult smooth_lobes(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
+  const float kd[3] = {m.kd.r, m.kd.g, m.kd.b}, ks[3] = {m.ks.r, m.ks.g, m.ks.b};
+  return smooth_lobes(kd, ks, m.alpha, m.p_spec, has_ggx_lobe(m), wo.x, wo.y, wo.z, wi.x, wi.y,
+                      wi.z);
+}
+
 // f * cos_i for the non-delta lobes.
 inline vec3 bsdf_eval(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
   if (m.type != MaterialType::Plastic && m.type != MaterialType::Metal) return vec3(0.f);
-  if (wi.z <= 0.f || wo.z <= 0.f) return vec3(0.f);
-  vec3 f = m.kd * (wi.z * kInvPi);
-  if (!m.delta_spec && m.p_spec > 0.f) {
-    const vec3 h = glm::normalize(wo + wi);
-    f += m.ks * (ggx_d(h, m.alpha) * ggx_g2(wo, wi, m.alpha) / (4.f * wo.z));
-  }
-  return f;
+  const SmoothLobesResult r = smooth_lobes(m, wo, wi);
+  return {r.f[0], r.f[1], r.f[2]};
 }
 
 inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
   if (m.type != MaterialType::Plastic && m.type != MaterialType::Metal) return 0.f;
-  if (wi.z <= 0.f || wo.z <= 0.f) return 0.f;
-  float pdf = (1.f - m.p_spec) * wi.z * kInvPi;
-  if (!m.delta_spec && m.p_spec > 0.f) {
-    const vec3 h = glm::normalize(wo + wi);
-    pdf += m.p_spec * ggx_reflect_pdf(wo, h, m.alpha);
-  }
-  return pdf;
+  return smooth_lobes(m, wo, wi).pdf;
 }
 
 // u: direction sample; u_lobe: lobe choice. Returns false when no direction could be made.

@@ -147,242 +147,395 @@ inline float max_component(const vec3& v) { return std::max(v.x, std::max(v.y, v
 // image's light and are never cut short.
 constexpr int kRouletteStartDepth = 2;
 
-// One camera path in flight.
-struct PathState {
-  vec3 radiance{0.f};
-  vec3 beta{1.f};
-  vec3 origin;
-  vec3 dir;
-  float prev_pdf = 0.f;         // BSDF density of the last bounce (for MIS at emitters)
-  bool specular_bounce = true;  // camera ray or delta bounce: emitters count fully
-  bool active = true;
-  PixelSampler sampler{0};
-};
-
-// A next-event-estimation shadow ray and what it adds if nothing blocks it.
-struct ShadowQuery {
-  vec3 origin;
-  vec3 dir;
-  float tfar;
-  vec3 contribution;
-};
-
-// Shades the vertex a path's ray found (`hit` null: it left the scene): adds emission, makes the
-// shadow ray of next-event estimation (returns true and fills `shadow`), and samples the next
-// direction or ends the path.
-// Inlined into its one caller, the lane loop: the call cost ~2 % of all instructions.
-[[gnu::always_inline]] inline bool shade_vertex(const Tracer::Impl& im, const TraceOptions& options,
-                                                bool nee, int depth, const VertexSeeds& seeds,
-                                                PathState& st, const HitRecord* rh,
-                                                ShadowQuery* shadow, PathCounters* counters) {
-  if (!rh) {
-    st.radiance += st.beta * im.background;
-    st.active = false;
-    return false;
-  }
-  const SurfaceHit hit = surface_hit(im, *rh);
-  const ShadingMaterial& m = im.materials[hit.material];
-  const vec3 wo = -st.dir;
-  const float cos_front = glm::dot(hit.ng, wo);
-  const bool front = cos_front > 0.f;
-
-  if ((front || m.two_sided) && (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
-    float w = 1.f;
-    if (nee && !st.specular_bounce) {
-      const int32_t li = im.lights.light_of(hit.object, hit.prim);
-      if (li >= 0) {
-        const LightTriangle& l = im.lights.light(uint32_t(li));
-        const float light_pdf =
-            im.lights.select_pdf(uint32_t(li)) * rh->t * rh->t / (std::abs(cos_front) * l.area);
-        w = power_heuristic(st.prev_pdf, light_pdf);
-      }
-    }
-    st.radiance += st.beta * m.emission * w;
-  }
-  if (depth >= options.max_depth || !m.scatters) {
-    st.active = false;
-    return false;
-  }
-
-  // Shade on the side the ray arrived from; every surface reflects from both faces.
-  const vec3 ng = front ? hit.ng : -hit.ng;
-  const vec3 ns = front ? hit.ns : -hit.ns;
-  LocalFrame frame(ns);
-  vec3 wo_local = frame.to_local(wo);
-  if (wo_local.z <= 1e-6f) {  // shading normal turned away from the viewer: use the geometry
-    frame = LocalFrame(ng);
-    wo_local = frame.to_local(wo);
-  }
-  const vec2 u_bsdf = st.sampler.get_2d(seeds.bsdf);
-  const float u_lobe = m.lobe_choice ? st.sampler.get_1d_unstratified(seeds.lobe) : 0.5f;
-
-  bool has_shadow = false;
-  if (nee && m.has_smooth) {
-    vec2 u_light = st.sampler.get_2d(seeds.light);  // x also picks the light
-    const uint32_t li = im.lights.select(&u_light.x);
-    const LightTriangle& l = im.lights.light(li);
-    const float su = std::sqrt(u_light.x);
-    // Uniform on the triangle: barycentrics (su (1 - u), su u), su = sqrt(u0).
-    const vec3 q = l.p0 + (su * (1.f - u_light.y)) * l.e1 + (su * u_light.y) * l.e2;
-    vec3 to_light = q - hit.p;
-    const float dist2 = glm::dot(to_light, to_light);
-    to_light *= 1.f / std::sqrt(dist2);  // one division, not three
-    const float cos_signed = -glm::dot(l.normal, to_light);
-    const float cos_l = l.two_sided ? std::abs(cos_signed) : cos_signed;
-    if (cos_l > 0.f && glm::dot(to_light, ng) > 0.f) {
-      const vec3 wi_local = frame.to_local(to_light);
-      const vec3 f = bsdf_eval(m, wo_local, wi_local);
-      if (f.r > 0.f || f.g > 0.f || f.b > 0.f) {
-        const float light_pdf = im.lights.select_pdf(li) * dist2 / (cos_l * l.area);
-        const float w = power_heuristic(light_pdf, bsdf_pdf(m, wo_local, wi_local));
-        // Aim from the offset origin at the light point offset towards us: reusing to_light
-        // from the unshifted points can end the ray just past the light and hit it.
-        shadow->origin = offset_ray_origin(hit.p, ng, im.offset_abs);
-        const vec3 lq =
-            offset_ray_origin(q, cos_signed > 0.f ? l.normal : -l.normal, im.offset_abs);
-        const vec3 d = lq - shadow->origin;
-        shadow->tfar = glm::length(d);
-        shadow->dir = d * (1.f / shadow->tfar);
-        shadow->contribution = st.beta * f * l.emission * (w / light_pdf);
-        has_shadow = true;
-        ++counters->shadow_rays;
-      }
-    }
-  }
-
-  BsdfSample s;
-  st.active = false;
-  if (!bsdf_sample(m, wo_local, front, u_bsdf, u_lobe, &s)) return has_shadow;
-  const vec3 wi = frame.to_world(s.wi);
-  const float cos_g = glm::dot(wi, ng);
-  // Reject directions the shading frame allows but the geometry does not (light leaks).
-  if (s.wi.z > 0.f ? cos_g <= 0.f : cos_g >= 0.f) return has_shadow;
-  st.beta *= s.weight;
-  st.specular_bounce = s.delta;
-  st.prev_pdf = s.pdf;
-  if (options.russian_roulette && depth + 1 >= kRouletteStartDepth) {
-    const float q = std::min(1.f, max_component(st.beta));
-    if (st.sampler.get_1d_unstratified(seeds.roulette) >= q) return has_shadow;
-    st.beta *= 1.f / q;
-  }
-  if (!(max_component(st.beta) > 0.f)) return has_shadow;
-  st.origin = offset_ray_origin(hit.p, cos_g > 0.f ? ng : -ng, im.offset_abs);
-  st.dir = wi;
-  st.active = true;
-  ++counters->extension_rays;
-  return has_shadow;
-}
-
-// The paths of one pixel advance in lockstep, one vertex at a time, so that their rays go to
-// Embree as 16-wide packets: a pixel's camera rays, and the shadow rays from its first hits, are
-// coherent and trace faster that way (Cornell 900x900x16: 3.55 s with single rays, 3.06 s with
-// packets). Below kMinPacket live rays single rays are used (4 and 8 measured the same).
+// The paths of one pixel advance in lockstep, one vertex at a time, as 16 lanes of
+// structure-of-arrays state. Their rays go to Embree as 16-wide packets: a pixel's camera rays
+// and the shadow rays from its first hits are coherent and trace faster that way (Cornell
+// 900x900x16: 3.55 s with single rays, 3.06 s with packets). The shading is split into stages:
+// what depends on the material's type (hit lookup, emission, BSDF sampling) runs lane by lane;
+// the rest (frames, sampler, light sampling, BSDF evaluation, ray set-up) is plain arithmetic in
+// loops over all 16 lanes, which the compiler vectorises. Lanes that are not in use compute
+// harmless values that are never read. Below kMinPacket live rays single rays are used.
 constexpr int kLanes = 16;
 constexpr int kMinPacket = 4;
 
+struct alignas(64) Lanes {
+  // Path state.
+  float rad[3][kLanes];
+  float beta[3][kLanes];
+  float prev_pdf[kLanes];
+  int specular[kLanes];  // camera ray or delta bounce: emitters count fully
+  int active[kLanes];
+  uint32_t index[kLanes];  // sample index within the pixel
+  // The next ray of each path, and what it hit.
+  RTCRayHit16 ray;
+  // The current vertex, on the side the ray arrived from.
+  float p[3][kLanes];
+  float ng[3][kLanes];
+  float ns[3][kLanes];
+  int front[kLanes];
+  int scatter[kLanes];  // the path goes on from this vertex
+  uint32_t material[kLanes];
+  // Material parameters of the smooth lobes, gathered per lane.
+  float kd[3][kLanes];
+  float ks[3][kLanes];
+  float alpha[kLanes];
+  float p_spec[kLanes];
+  int ggx[kLanes];
+  int nee[kLanes];  // next-event estimation at this vertex
+  // Shading frame (t, b, n) and wo in it.
+  float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
+  float wo[3][kLanes];
+  // Random numbers of this vertex.
+  float u_light[2][kLanes];
+  float u_bsdf[2][kLanes];
+  float u_lobe[kLanes];
+  float u_rr[kLanes];
+  // Next-event estimation.
+  RTCRay16 shadow;
+  float contribution[3][kLanes];
+  int pending[kLanes];
+};
+
+// Embree's packet kernels read every lane; masked ones get a harmless empty ray.
 inline void disable_lane(RTCRay16& r, int k) {
   r.org_x[k] = r.org_y[k] = r.org_z[k] = 0.f;
   r.dir_x[k] = r.dir_y[k] = 0.f;
   r.dir_z[k] = 1.f;
   r.tnear[k] = 0.f;
   r.tfar[k] = -INFINITY;
-  r.time[k] = 0.f;
-  r.mask[k] = 0;
-  r.id[k] = 0;
-  r.flags[k] = 0;
 }
 
-inline void trace_lanes(const Tracer::Impl& im, PathState* st, int lanes, HitRecord* hits,
-                        bool* hit_any, RTCIntersectContext& ctx) {
+inline void trace_lanes(const Tracer::Impl& im, Lanes& L, int lanes, RTCIntersectContext& ctx) {
+  RTCRay16& r = L.ray.ray;
+  RTCHit16& h = L.ray.hit;
   int live = 0;
-  for (int k = 0; k < lanes; ++k) live += st[k].active;
+  for (int k = 0; k < kLanes; ++k) {
+    L.active[k] = L.active[k] && k < lanes;
+    live += L.active[k];
+    h.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    h.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
   if (live >= kMinPacket) {
     alignas(64) int valid[kLanes];
-    alignas(64) RTCRayHit16 rh;
     for (int k = 0; k < kLanes; ++k) {
-      const bool on = k < lanes && st[k].active;
-      valid[k] = on ? -1 : 0;
-      if (!on) {
-        disable_lane(rh.ray, k);
-        continue;
-      }
-      rh.ray.org_x[k] = st[k].origin.x;
-      rh.ray.org_y[k] = st[k].origin.y;
-      rh.ray.org_z[k] = st[k].origin.z;
-      rh.ray.dir_x[k] = st[k].dir.x;
-      rh.ray.dir_y[k] = st[k].dir.y;
-      rh.ray.dir_z[k] = st[k].dir.z;
-      rh.ray.tnear[k] = 0.f;
-      rh.ray.tfar[k] = INFINITY;
-      rh.ray.time[k] = 0.f;
-      rh.ray.mask[k] = 0xffffffffU;
-      rh.ray.id[k] = uint32_t(k);
-      rh.ray.flags[k] = 0;
-      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+      valid[k] = L.active[k] ? -1 : 0;
+      if (!L.active[k]) disable_lane(r, k);
     }
-    rtcIntersect16(valid, im.top, &ctx, &rh);
-    for (int k = 0; k < lanes; ++k) {
-      if (!st[k].active) continue;
-      hit_any[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      hits[k] = {rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k],
-                 rh.hit.u[k],      rh.hit.v[k],         rh.ray.tfar[k]};
-    }
+    rtcIntersect16(valid, im.top, &ctx, &L.ray);
     return;
   }
   for (int k = 0; k < lanes; ++k) {
-    if (!st[k].active) continue;
+    if (!L.active[k]) continue;
     RTCRayHit rh;
-    init_ray(rh.ray, st[k].origin, st[k].dir, INFINITY);
+    init_ray(rh.ray, {r.org_x[k], r.org_y[k], r.org_z[k]}, {r.dir_x[k], r.dir_y[k], r.dir_z[k]},
+             INFINITY);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(im.top, &ctx, &rh);
-    hit_any[k] = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-    hits[k] = {rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar};
+    h.geomID[k] = rh.hit.geomID;
+    h.instID[0][k] = rh.hit.instID[0];
+    h.primID[k] = rh.hit.primID;
+    h.u[k] = rh.hit.u;
+    h.v[k] = rh.hit.v;
+    r.tfar[k] = rh.ray.tfar;
   }
 }
 
-// Adds each unblocked shadow query's contribution to its path.
-inline void resolve_shadows(const Tracer::Impl& im, PathState* st, const ShadowQuery* q,
-                            const bool* pending, int lanes, RTCIntersectContext& ctx) {
+// Adds each unblocked shadow ray's contribution to its path.
+inline void resolve_shadows(const Tracer::Impl& im, Lanes& L, RTCIntersectContext& ctx) {
+  RTCRay16& r = L.shadow;
   int live = 0;
-  for (int k = 0; k < lanes; ++k) live += pending[k];
+  for (int k = 0; k < kLanes; ++k) live += L.pending[k];
+  if (live == 0) return;
   if (live >= kMinPacket) {
     alignas(64) int valid[kLanes];
-    alignas(64) RTCRay16 r;
     for (int k = 0; k < kLanes; ++k) {
-      const bool on = k < lanes && pending[k];
-      valid[k] = on ? -1 : 0;
-      if (!on) {
-        // Embree's packet kernels read every lane; leave no garbage in the masked ones.
-        disable_lane(r, k);
-        continue;
-      }
-      r.org_x[k] = q[k].origin.x;
-      r.org_y[k] = q[k].origin.y;
-      r.org_z[k] = q[k].origin.z;
-      r.dir_x[k] = q[k].dir.x;
-      r.dir_y[k] = q[k].dir.y;
-      r.dir_z[k] = q[k].dir.z;
-      r.tnear[k] = 0.f;
-      r.tfar[k] = q[k].tfar;
-      r.time[k] = 0.f;
-      r.mask[k] = 0xffffffffU;
-      r.id[k] = uint32_t(k);
-      r.flags[k] = 0;
+      valid[k] = L.pending[k] ? -1 : 0;
+      if (!L.pending[k]) disable_lane(r, k);
     }
     rtcOccluded16(valid, im.top, &ctx, &r);
-    for (int k = 0; k < lanes; ++k)
-      if (pending[k] && r.tfar[k] >= 0.f) st[k].radiance += q[k].contribution;  // -inf if blocked
-    return;
+  } else {
+    for (int k = 0; k < kLanes; ++k) {
+      if (!L.pending[k]) continue;
+      RTCRay one;
+      init_ray(one, {r.org_x[k], r.org_y[k], r.org_z[k]}, {r.dir_x[k], r.dir_y[k], r.dir_z[k]},
+               r.tfar[k]);
+      rtcOccluded1(im.top, &ctx, &one);
+      r.tfar[k] = one.tfar;
+    }
   }
-  for (int k = 0; k < lanes; ++k) {
-    if (!pending[k]) continue;
-    RTCRay r;
-    init_ray(r, q[k].origin, q[k].dir, q[k].tfar);
-    rtcOccluded1(im.top, &ctx, &r);
-    if (r.tfar >= 0.f) st[k].radiance += q[k].contribution;
+  for (int k = 0; k < kLanes; ++k) {
+    const int lit = L.pending[k] & int(r.tfar[k] >= 0.f);  // Embree sets -inf when blocked
+    L.rad[0][k] += lit ? L.contribution[0][k] : 0.f;
+    L.rad[1][k] += lit ? L.contribution[1][k] : 0.f;
+    L.rad[2][k] += lit ? L.contribution[2][k] : 0.f;
   }
+}
+
+// Lane by lane: the hit point, emission (with its MIS weight) and the material's parameters.
+inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool nee, int depth,
+                       Lanes& L, int lanes) {
+  const RTCRay16& r = L.ray.ray;
+  const RTCHit16& h = L.ray.hit;
+  for (int k = 0; k < kLanes; ++k) {
+    L.scatter[k] = false;
+    L.nee[k] = false;
+    L.material[k] = 0;
+    if (k >= lanes || !L.active[k]) continue;
+    if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+      for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * im.background[c];
+      L.active[k] = false;
+      continue;
+    }
+    const SurfaceHit hit =
+        surface_hit(im, {h.geomID[k], h.instID[0][k], h.primID[k], h.u[k], h.v[k], r.tfar[k]});
+    const ShadingMaterial& m = im.materials[hit.material];
+    const vec3 wo(-r.dir_x[k], -r.dir_y[k], -r.dir_z[k]);
+    const float cos_front = glm::dot(hit.ng, wo);
+    const bool front = cos_front > 0.f;
+    if ((front || m.two_sided) &&
+        (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
+      float w = 1.f;
+      if (nee && !L.specular[k]) {
+        const int32_t li = im.lights.light_of(hit.object, hit.prim);
+        if (li >= 0) {
+          const LightTriangle& l = im.lights.light(uint32_t(li));
+          const float t = r.tfar[k];
+          const float light_pdf =
+              im.lights.select_pdf(uint32_t(li)) * t * t / (std::abs(cos_front) * l.area);
+          w = power_heuristic(L.prev_pdf[k], light_pdf);
+        }
+      }
+      for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * m.emission[c] * w;
+    }
+    if (depth >= options.max_depth || !m.scatters) {
+      L.active[k] = false;
+      continue;
+    }
+    // Shade on the side the ray arrived from; every surface reflects from both faces.
+    const float side = front ? 1.f : -1.f;
+    for (int c = 0; c < 3; ++c) {
+      L.p[c][k] = hit.p[c];
+      L.ng[c][k] = side * hit.ng[c];
+      L.ns[c][k] = side * hit.ns[c];
+      L.kd[c][k] = m.kd[c];
+      L.ks[c][k] = m.ks[c];
+    }
+    L.front[k] = front;
+    L.material[k] = hit.material;
+    L.alpha[k] = m.alpha;
+    L.p_spec[k] = m.p_spec;
+    L.ggx[k] = has_ggx_lobe(m);
+    L.nee[k] = nee && m.has_smooth;
+    L.scatter[k] = true;
+  }
+  // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
+  for (int k = 0; k < kLanes; ++k) {
+    if (L.scatter[k]) continue;
+    for (int c = 0; c < 3; ++c) {
+      L.p[c][k] = L.ng[c][k] = L.ns[c][k] = c == 2 ? 1.f : 0.f;
+      L.kd[c][k] = L.ks[c][k] = 0.f;
+    }
+    L.alpha[k] = 1.f;
+    L.p_spec[k] = 0.f;
+    L.ggx[k] = false;
+  }
+}
+
+// Branchless orthonormal basis around n (Duff et al. 2017), as LocalFrame.
+inline void frame_lane(float nx, float ny, float nz, float* t, float* b) {
+  const float sign = std::copysign(1.f, nz);
+  const float a = -1.f / (sign + nz);
+  const float bb = nx * ny * a;
+  t[0] = 1.f + sign * nx * nx * a;
+  t[1] = sign * bb;
+  t[2] = -sign * nx;
+  b[0] = bb;
+  b[1] = sign + ny * ny * a;
+  b[2] = -ny;
+}
+
+// All lanes: the shading frame (the geometric one where the shading normal turns away from the
+// viewer) and wo in it.
+inline void stage_frames(Lanes& L) {
+  const RTCRay16& r = L.ray.ray;
+  for (int k = 0; k < kLanes; ++k) {
+    const float wx = -r.dir_x[k], wy = -r.dir_y[k], wz = -r.dir_z[k];
+    float t[3], b[3];
+    frame_lane(L.ns[0][k], L.ns[1][k], L.ns[2][k], t, b);
+    const float woz = wx * L.ns[0][k] + wy * L.ns[1][k] + wz * L.ns[2][k];
+    const bool geo = woz <= 1e-6f;
+    const float nx = geo ? L.ng[0][k] : L.ns[0][k];
+    const float ny = geo ? L.ng[1][k] : L.ns[1][k];
+    const float nz = geo ? L.ng[2][k] : L.ns[2][k];
+    frame_lane(nx, ny, nz, t, b);
+    L.ft[0][k] = t[0], L.ft[1][k] = t[1], L.ft[2][k] = t[2];
+    L.fb[0][k] = b[0], L.fb[1][k] = b[1], L.fb[2][k] = b[2];
+    L.fn[0][k] = nx, L.fn[1][k] = ny, L.fn[2][k] = nz;
+    L.wo[0][k] = wx * t[0] + wy * t[1] + wz * t[2];
+    L.wo[1][k] = wx * b[0] + wy * b[1] + wz * b[2];
+    L.wo[2][k] = wx * nx + wy * ny + wz * nz;
+  }
+}
+
+inline void stage_samples(Lanes& L, const VertexSeeds& seeds) {
+  sobol_2d_lanes(L.index, seeds.light, kLanes, L.u_light[0], L.u_light[1]);
+  sobol_2d_lanes(L.index, seeds.bsdf, kLanes, L.u_bsdf[0], L.u_bsdf[1]);
+  unstratified_lanes(L.index, seeds.lobe, kLanes, L.u_lobe);
+  unstratified_lanes(L.index, seeds.roulette, kLanes, L.u_rr);
+}
+
+// offset_ray_origin on plain floats, for the vectorised stages.
+inline void offset_lane(float px, float py, float pz, float nx, float ny, float nz,
+                        float offset_abs, float* o) {
+  constexpr float kRel = 256.f * 0x1p-23f;
+  o[0] = px + nx * (std::abs(px) * kRel + offset_abs);
+  o[1] = py + ny * (std::abs(py) * kRel + offset_abs);
+  o[2] = pz + nz * (std::abs(pz) * kRel + offset_abs);
+}
+
+// All lanes: a point on a light picked by power, the BSDF there (smooth lobes), the MIS-weighted
+// contribution and the shadow ray to the point.
+inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
+  // Gather what each lane needs of its light into local arrays first: the compiler cannot tell
+  // the light table from the lane state, and would not vectorise a loop that reads one and
+  // writes the other.
+  alignas(64) uint32_t li[kLanes];
+  alignas(64) float u0[kLanes];
+  for (int k = 0; k < kLanes; ++k) u0[k] = L.u_light[0][k];
+  im.lights.select_lanes(u0, li, kLanes);
+  alignas(64) float lp[3][kLanes], le1[3][kLanes], le2[3][kLanes], ln[3][kLanes], lem[3][kLanes];
+  alignas(64) float larea[kLanes], lts[kLanes], lpdf[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    const LightTriangle& l = im.lights.light(li[k]);
+    lp[0][k] = l.p0.x, lp[1][k] = l.p0.y, lp[2][k] = l.p0.z;
+    le1[0][k] = l.e1.x, le1[1][k] = l.e1.y, le1[2][k] = l.e1.z;
+    le2[0][k] = l.e2.x, le2[1][k] = l.e2.y, le2[2][k] = l.e2.z;
+    ln[0][k] = l.normal.x, ln[1][k] = l.normal.y, ln[2][k] = l.normal.z;
+    lem[0][k] = l.emission.x, lem[1][k] = l.emission.y, lem[2][k] = l.emission.z;
+    larea[k] = l.area;
+    lts[k] = l.two_sided_w;
+    lpdf[k] = im.lights.select_pdf(li[k]);
+  }
+  RTCRay16& sr = L.shadow;
+  const float offset_abs = im.offset_abs;
+  for (int k = 0; k < kLanes; ++k) {
+    const float su = std::sqrt(u0[k]);
+    // Uniform on the triangle: barycentrics (su (1 - u), su u), su = sqrt(u0).
+    const float bu = su * (1.f - L.u_light[1][k]), bv = su * L.u_light[1][k];
+    const float qx = lp[0][k] + bu * le1[0][k] + bv * le2[0][k];
+    const float qy = lp[1][k] + bu * le1[1][k] + bv * le2[1][k];
+    const float qz = lp[2][k] + bu * le1[2][k] + bv * le2[2][k];
+    float dx = qx - L.p[0][k], dy = qy - L.p[1][k], dz = qz - L.p[2][k];
+    const float dist2 = dx * dx + dy * dy + dz * dz;
+    const float inv_dist = 1.f / std::sqrt(dist2);
+    dx *= inv_dist, dy *= inv_dist, dz *= inv_dist;
+    const float cos_signed = -(ln[0][k] * dx + ln[1][k] * dy + ln[2][k] * dz);
+    const float cos_l = cos_signed + lts[k] * (std::abs(cos_signed) - cos_signed);
+    const float cos_g = dx * L.ng[0][k] + dy * L.ng[1][k] + dz * L.ng[2][k];
+    const float wix = dx * L.ft[0][k] + dy * L.ft[1][k] + dz * L.ft[2][k];
+    const float wiy = dx * L.fb[0][k] + dy * L.fb[1][k] + dz * L.fb[2][k];
+    const float wiz = dx * L.fn[0][k] + dy * L.fn[1][k] + dz * L.fn[2][k];
+    const float kd[3] = {L.kd[0][k], L.kd[1][k], L.kd[2][k]};
+    const float ks[3] = {L.ks[0][k], L.ks[1][k], L.ks[2][k]};
+    const SmoothLobesResult f = smooth_lobes(kd, ks, L.alpha[k], L.p_spec[k], L.ggx[k] != 0,
+                                             L.wo[0][k], L.wo[1][k], L.wo[2][k], wix, wiy, wiz);
+    const int any_f = int(f.f[0] > 0.f) | int(f.f[1] > 0.f) | int(f.f[2] > 0.f);
+    L.pending[k] = L.nee[k] & int(cos_l > 0.f) & int(cos_g > 0.f) & any_f;
+    const float light_pdf = lpdf[k] * dist2 / (cos_l * larea[k]);
+    const float scale = power_heuristic(light_pdf, f.pdf) / light_pdf;
+    L.contribution[0][k] = L.beta[0][k] * f.f[0] * lem[0][k] * scale;
+    L.contribution[1][k] = L.beta[1][k] * f.f[1] * lem[1][k] * scale;
+    L.contribution[2][k] = L.beta[2][k] * f.f[2] * lem[2][k] * scale;
+    // Aim from the offset origin at the light point offset towards us: reusing the direction
+    // from the unshifted points can end the ray just past the light and hit it.
+    float o[3], lq[3];
+    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], L.ng[0][k], L.ng[1][k], L.ng[2][k], offset_abs, o);
+    const float ls = cos_signed > 0.f ? 1.f : -1.f;
+    offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], offset_abs, lq);
+    const float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];
+    const float len = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const float inv_len = 1.f / len;
+    sr.org_x[k] = o[0], sr.org_y[k] = o[1], sr.org_z[k] = o[2];
+    sr.dir_x[k] = sx * inv_len, sr.dir_y[k] = sy * inv_len, sr.dir_z[k] = sz * inv_len;
+    sr.tnear[k] = 0.f;
+    sr.tfar[k] = len;
+    sr.time[k] = 0.f;
+    sr.mask[k] = 0xffffffffU;
+    sr.id[k] = uint32_t(k);
+    sr.flags[k] = 0;
+  }
+}
+
+// Lane by lane, BSDF sampling; then all lanes: the new direction, throughput, Russian roulette
+// and the next ray.
+inline void stage_bounce(const Tracer::Impl& im, const TraceOptions& options, int depth, Lanes& L,
+                         PathCounters* counters) {
+  alignas(64) float wl[3][kLanes], weight[3][kLanes], pdf[kLanes];
+  alignas(64) int ok[kLanes], delta[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    ok[k] = 0;
+    delta[k] = 0;
+    pdf[k] = 0.f;
+    wl[0][k] = wl[1][k] = wl[2][k] = 0.f;
+    weight[0][k] = weight[1][k] = weight[2][k] = 0.f;
+    if (!L.scatter[k]) continue;
+    const ShadingMaterial& m = im.materials[L.material[k]];
+    const float u_lobe = m.lobe_choice ? L.u_lobe[k] : 0.5f;
+    BsdfSample s;
+    if (!bsdf_sample(m, {L.wo[0][k], L.wo[1][k], L.wo[2][k]}, L.front[k],
+                     {L.u_bsdf[0][k], L.u_bsdf[1][k]}, u_lobe, &s))
+      continue;
+    ok[k] = 1;
+    wl[0][k] = s.wi.x, wl[1][k] = s.wi.y, wl[2][k] = s.wi.z;
+    weight[0][k] = s.weight.x, weight[1][k] = s.weight.y, weight[2][k] = s.weight.z;
+    pdf[k] = s.pdf;
+    delta[k] = s.delta;
+  }
+  const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
+  RTCRay16& r = L.ray.ray;
+  alignas(64) int alive_lane[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    const float wx = wl[0][k] * L.ft[0][k] + wl[1][k] * L.fb[0][k] + wl[2][k] * L.fn[0][k];
+    const float wy = wl[0][k] * L.ft[1][k] + wl[1][k] * L.fb[1][k] + wl[2][k] * L.fn[1][k];
+    const float wz = wl[0][k] * L.ft[2][k] + wl[1][k] * L.fb[2][k] + wl[2][k] * L.fn[2][k];
+    const float cos_g = wx * L.ng[0][k] + wy * L.ng[1][k] + wz * L.ng[2][k];
+    // Reject directions the shading frame allows but the geometry does not (light leaks).
+    const int leak = wl[2][k] > 0.f ? int(cos_g <= 0.f) : int(cos_g >= 0.f);
+    float b0 = L.beta[0][k] * weight[0][k], b1 = L.beta[1][k] * weight[1][k],
+          b2 = L.beta[2][k] * weight[2][k];
+    const float bmax = b0 > b1 ? (b0 > b2 ? b0 : b2) : (b1 > b2 ? b1 : b2);
+    const float q = bmax < 1.f ? bmax : 1.f;
+    const int survive = rr ? int(L.u_rr[k] < q) : 1;
+    const float inv_q = rr ? 1.f / q : 1.f;
+    b0 *= inv_q, b1 *= inv_q, b2 *= inv_q;
+    const int alive = L.scatter[k] & ok[k] & (1 - leak) & survive & int(bmax * inv_q > 0.f);
+    const float side = cos_g > 0.f ? 1.f : -1.f;
+    float o[3];
+    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], side * L.ng[0][k], side * L.ng[1][k],
+                side * L.ng[2][k], im.offset_abs, o);
+    // Dead lanes keep their values (selects, not branches, so the loop vectorises).
+    L.beta[0][k] = alive ? b0 : L.beta[0][k];
+    L.beta[1][k] = alive ? b1 : L.beta[1][k];
+    L.beta[2][k] = alive ? b2 : L.beta[2][k];
+    L.specular[k] = alive ? delta[k] : L.specular[k];
+    L.prev_pdf[k] = alive ? pdf[k] : L.prev_pdf[k];
+    r.org_x[k] = alive ? o[0] : r.org_x[k];
+    r.org_y[k] = alive ? o[1] : r.org_y[k];
+    r.org_z[k] = alive ? o[2] : r.org_z[k];
+    r.dir_x[k] = alive ? wx : r.dir_x[k];
+    r.dir_y[k] = alive ? wy : r.dir_y[k];
+    r.dir_z[k] = alive ? wz : r.dir_z[k];
+    r.tnear[k] = 0.f;
+    r.tfar[k] = INFINITY;
+    alive_lane[k] = alive;
+  }
+  uint32_t extended = 0;
+  for (int k = 0; k < kLanes; ++k) {
+    L.active[k] = alive_lane[k];
+    extended += uint32_t(alive_lane[k]);
+  }
+  counters->extension_rays += extended;
 }
 
 inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
@@ -394,43 +547,63 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
   const PixelDims dims{pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y))};
   const uint32_t jitter_seed = dims.seed(0);
   vec3 sum(0.f);
+  Lanes L;
+  RTCRay16& r = L.ray.ray;
   for (int base = 0; base < n; base += kLanes) {
     const int lanes = std::min(kLanes, n - base);
-    PathState st[kLanes];
-    for (int k = 0; k < lanes; ++k) {
-      st[k].sampler = PixelSampler(uint32_t(base + k));
-      const vec2 jitter = st[k].sampler.get_2d(jitter_seed);
-      st[k].origin = camera.eye;
-      st[k].dir = glm::normalize(camera.direction(float(x) + jitter.x, float(y) + jitter.y));
+    for (int k = 0; k < kLanes; ++k) L.index[k] = uint32_t(base + k);
+    float jx[kLanes], jy[kLanes];
+    sobol_2d_lanes(L.index, jitter_seed, kLanes, jx, jy);
+    for (int k = 0; k < kLanes; ++k) {
+      for (int c = 0; c < 3; ++c) {
+        L.rad[c][k] = 0.f;
+        L.beta[c][k] = 1.f;
+      }
+      L.prev_pdf[k] = 0.f;
+      L.specular[k] = true;
+      L.active[k] = k < lanes;
+      const vec3 d = glm::normalize(camera.direction(float(x) + jx[k], float(y) + jy[k]));
+      r.org_x[k] = camera.eye.x, r.org_y[k] = camera.eye.y, r.org_z[k] = camera.eye.z;
+      r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
+      r.tnear[k] = 0.f;
+      r.tfar[k] = INFINITY;
+      r.time[k] = 0.f;
+      r.mask[k] = 0xffffffffU;
+      r.id[k] = uint32_t(k);
+      r.flags[k] = 0;
     }
     counters->camera_rays += uint64_t(lanes);
-    HitRecord hits[kLanes];
-    bool hit_any[kLanes];
-    ShadowQuery shadows[kLanes];
-    bool pending[kLanes];
     for (int depth = 0;; ++depth) {
       // Embree's traversal hint: a pixel's camera rays are coherent. Embree 3.13.5's coherent
       // packet traversal never returns from rtcOccluded16 on scenes with instances (seen on the
       // test room), so such scenes trace every packet with the default hint.
       ctx.flags = depth == 0 && im.coherent_camera_packets ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
                                                            : RTC_INTERSECT_CONTEXT_FLAG_NONE;
-      trace_lanes(im, st, lanes, hits, hit_any, ctx);
+      trace_lanes(im, L, lanes, ctx);
+      stage_hits(im, options, nee, depth, L, lanes);
+      bool any_scatter = false;
+      for (int k = 0; k < kLanes; ++k) any_scatter = any_scatter || L.scatter[k];
+      if (!any_scatter) break;
       const VertexSeeds seeds(dims, depth);
-      bool any_active = false, any_shadow = false;
-      for (int k = 0; k < lanes; ++k) {
-        pending[k] = false;
-        if (!st[k].active) continue;
-        pending[k] = shade_vertex(im, options, nee, depth, seeds, st[k],
-                                  hit_any[k] ? &hits[k] : nullptr, &shadows[k], counters);
-        any_shadow = any_shadow || pending[k];
-        any_active = any_active || st[k].active;
+      stage_frames(L);
+      stage_samples(L, seeds);
+      bool any_nee = false;
+      for (int k = 0; k < kLanes; ++k) any_nee = any_nee || L.nee[k];
+      if (any_nee) {
+        stage_lights(im, L);
+        uint32_t shadows = 0;
+        for (int k = 0; k < kLanes; ++k) shadows += L.pending[k];
+        counters->shadow_rays += shadows;
+      } else {
+        for (int k = 0; k < kLanes; ++k) L.pending[k] = false;
       }
-      if (any_shadow) resolve_shadows(im, st, shadows, pending, lanes, ctx);
-      if (!any_active) break;
+      stage_bounce(im, options, depth, L, counters);
+      resolve_shadows(im, L, ctx);
     }
     for (int k = 0; k < lanes; ++k) {
-      if (is_finite(st[k].radiance)) {
-        sum += st[k].radiance;
+      const vec3 rad(L.rad[0][k], L.rad[1][k], L.rad[2][k]);
+      if (is_finite(rad)) {
+        sum += rad;
       } else {
         ++counters->nonfinite_samples;
       }

@@ -49,6 +49,7 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     l.normal = len > 0.f ? cr / len : vec3(0.f, 0.f, 1.f);
     l.emission = m.emission;
     l.two_sided = m.two_sided;
+    l.two_sided_w = m.two_sided ? 1.f : 0.f;
     power[i] = double(l.area) * luminance(m.emission) * (m.two_sided ? 2.0 : 1.0);
     total += power[i];
   }
@@ -76,6 +77,8 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     select_pdf_[i] = width;
     inv_width_[i] = width > 0.f ? 1.f / width : 0.f;
   }
+  cdf_lo_.assign(lights_.size(), 0.f);
+  for (size_t i = 1; i < lights_.size(); ++i) cdf_lo_[i] = cdf_[i - 1];
   built_ = true;
 }
 

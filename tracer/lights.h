@@ -17,6 +17,7 @@ struct LightTriangle {
   float area = 0;
   vec3 emission{0.f};
   bool two_sided = false;
+  float two_sided_w = 0.f;  // two_sided as 0 or 1, for branch-free code
 };
 
 class LightTable {
@@ -52,12 +53,31 @@ class LightTable {
     *u = std::min((*u - lo) * inv_width_[i], 0x1.fffffep-1f);
     return i;
   }
+  // select() for n numbers at once, in loops the compiler vectorises when there are few lights.
+  void select_lanes(float* u, uint32_t* index, int n) const {
+    const uint32_t count = uint32_t(cdf_.size());
+    if (count > kLinearSelect) {
+      for (int k = 0; k < n; ++k) index[k] = select(&u[k]);
+      return;
+    }
+    const float* cdf = cdf_.data();
+    const float* inv_width = inv_width_.data();
+    for (int k = 0; k < n; ++k) index[k] = 0;
+    for (uint32_t j = 0; j + 1 < count; ++j)
+      for (int k = 0; k < n; ++k) index[k] += cdf[j] <= u[k] ? 1U : 0U;
+    const float* lo = cdf_lo_.data();
+    for (int k = 0; k < n; ++k) {
+      const float v = (u[k] - lo[index[k]]) * inv_width[index[k]];
+      u[k] = v < 0x1.fffffep-1f ? v : 0x1.fffffep-1f;
+    }
+  }
 
  private:
   std::vector<LightTriangle> lights_;
   static constexpr uint32_t kLinearSelect = 8;
   std::vector<float> cdf_;        // inclusive; 1 from the last light with power on
   std::vector<float> inv_width_;  // 1 / (cdf_[i] - cdf_[i - 1]), 0 for empty intervals
+  std::vector<float> cdf_lo_;     // start of light i's interval: 0, cdf_[0], cdf_[1], ...
   std::vector<float> select_pdf_;
   std::vector<std::vector<int32_t>> object_lights_;
   std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per light
