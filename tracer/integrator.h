@@ -165,7 +165,8 @@ struct alignas(64) Lanes {
   float prev_pdf[kLanes];
   int specular[kLanes];  // camera ray or delta bounce: emitters count fully
   int active[kLanes];
-  uint32_t index[kLanes];  // sample index within the pixel
+  uint32_t index[kLanes];      // sample index within the pixel
+  uint32_t index_rev[kLanes];  // reverse_bits(index & 255), for the sampler
   // The next ray of each path, and what it hit.
   RTCRayHit16 ray;
   // The current vertex, on the side the ray arrived from.
@@ -181,7 +182,8 @@ struct alignas(64) Lanes {
   float alpha[kLanes];
   float p_spec[kLanes];
   int ggx[kLanes];
-  int nee[kLanes];  // next-event estimation at this vertex
+  int nee[kLanes];   // next-event estimation at this vertex
+  int lobe[kLanes];  // the material picks a lobe with a random number
   // Shading frame (t, b, n) and wo in it.
   float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
   float wo[3][kLanes];
@@ -280,6 +282,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
   for (int k = 0; k < kLanes; ++k) {
     L.scatter[k] = false;
     L.nee[k] = false;
+    L.lobe[k] = false;
     L.material[k] = 0;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -327,6 +330,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.p_spec[k] = m.p_spec;
     L.ggx[k] = has_ggx_lobe(m);
     L.nee[k] = nee && m.has_smooth;
+    L.lobe[k] = m.lobe_choice;
     L.scatter[k] = true;
   }
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
@@ -378,11 +382,12 @@ inline void stage_frames(Lanes& L) {
   }
 }
 
-inline void stage_samples(Lanes& L, const VertexSeeds& seeds) {
-  sobol_2d_lanes(L.index, seeds.light, kLanes, L.u_light[0], L.u_light[1]);
-  sobol_2d_lanes(L.index, seeds.bsdf, kLanes, L.u_bsdf[0], L.u_bsdf[1]);
-  unstratified_lanes(L.index, seeds.lobe, kLanes, L.u_lobe);
-  unstratified_lanes(L.index, seeds.roulette, kLanes, L.u_rr);
+// The vertex's random numbers, each stream only when some lane uses it.
+inline void stage_samples(Lanes& L, const VertexSeeds& seeds, bool light, bool lobe, bool rr) {
+  if (light) sobol_2d_lanes(L.index_rev, seeds.light, kLanes, L.u_light[0], L.u_light[1]);
+  sobol_2d_lanes(L.index_rev, seeds.bsdf, kLanes, L.u_bsdf[0], L.u_bsdf[1]);
+  if (lobe) unstratified_lanes(L.index, seeds.lobe, kLanes, L.u_lobe);
+  if (rr) unstratified_lanes(L.index, seeds.roulette, kLanes, L.u_rr);
 }
 
 // offset_ray_origin on plain floats, for the vectorised stages.
@@ -481,7 +486,7 @@ inline void stage_bounce(const Tracer::Impl& im, const TraceOptions& options, in
     weight[0][k] = weight[1][k] = weight[2][k] = 0.f;
     if (!L.scatter[k]) continue;
     const ShadingMaterial& m = im.materials[L.material[k]];
-    const float u_lobe = m.lobe_choice ? L.u_lobe[k] : 0.5f;
+    const float u_lobe = L.lobe[k] ? L.u_lobe[k] : 0.5f;
     BsdfSample s;
     if (!bsdf_sample(m, {L.wo[0][k], L.wo[1][k], L.wo[2][k]}, L.front[k],
                      {L.u_bsdf[0][k], L.u_bsdf[1][k]}, u_lobe, &s))
@@ -551,9 +556,12 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
   RTCRay16& r = L.ray.ray;
   for (int base = 0; base < n; base += kLanes) {
     const int lanes = std::min(kLanes, n - base);
-    for (int k = 0; k < kLanes; ++k) L.index[k] = uint32_t(base + k);
+    for (int k = 0; k < kLanes; ++k) {
+      L.index[k] = uint32_t(base + k);
+      L.index_rev[k] = reverse_bits_portable(L.index[k] & 255);
+    }
     float jx[kLanes], jy[kLanes];
-    sobol_2d_lanes(L.index, jitter_seed, kLanes, jx, jy);
+    sobol_2d_lanes(L.index_rev, jitter_seed, kLanes, jx, jy);
     for (int k = 0; k < kLanes; ++k) {
       for (int c = 0; c < 3; ++c) {
         L.rad[c][k] = 0.f;
@@ -586,9 +594,13 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       if (!any_scatter) break;
       const VertexSeeds seeds(dims, depth);
       stage_frames(L);
-      stage_samples(L, seeds);
-      bool any_nee = false;
-      for (int k = 0; k < kLanes; ++k) any_nee = any_nee || L.nee[k];
+      int any_nee = 0, any_lobe = 0;
+      for (int k = 0; k < kLanes; ++k) {
+        any_nee |= L.nee[k];
+        any_lobe |= L.lobe[k];
+      }
+      stage_samples(L, seeds, any_nee, any_lobe,
+                    options.russian_roulette && depth + 1 >= kRouletteStartDepth);
       if (any_nee) {
         stage_lights(im, L);
         uint32_t shadows = 0;

@@ -74,6 +74,7 @@ namespace detail {
 // on reversed values, which saves two bit reversals per coordinate.
 struct SobolTables {
   uint8_t rev8[256];
+  uint32_t rev8_32[256];  // rev8 widened, for vectorised gathers
   uint32_t dim1_reversed[256];
   SobolTables() {
     uint32_t v[8];
@@ -81,6 +82,7 @@ struct SobolTables {
     for (int k = 1; k < 8; ++k) v[k] = v[k - 1] ^ (v[k - 1] >> 1);
     for (uint32_t i = 0; i < 256; ++i) {
       rev8[i] = uint8_t(reverse_bits(i) >> 24);
+      rev8_32[i] = rev8[i];
       uint32_t r = 0;
       for (int b = 0; b < 8; ++b)
         if (i & (1U << b)) r ^= v[b];
@@ -111,29 +113,18 @@ inline vec2 sobol_2d(uint32_t index, uint32_t seed) {
   return {u32_to_unit_float(x), u32_to_unit_float(y)};
 }
 
-// sobol_2d for the 16 (or fewer) samples of a pixel that share one pattern seed, with arithmetic
-// only (no tables, no GFNI), so that the compiler vectorises it across the samples. Same values
-// as sobol_2d: rev8[b] << 24 is reverse_bits(b), and Sobol dimension 1 is built from its
-// direction numbers bit by bit.
-inline void sobol_2d_lanes(const uint32_t* index, uint32_t seed, int n, float* x, float* y) {
+// sobol_2d for the 16 (or fewer) samples of a pixel that share one pattern seed, written so
+// that the compiler vectorises it across the samples (table lookups become gathers). Same values
+// as sobol_2d. `index_rev` is reverse_bits(index & 255), fixed for a sample, so made once.
+inline void sobol_2d_lanes(const uint32_t* index_rev, uint32_t seed, int n, float* x, float* y) {
+  const detail::SobolTables& t = detail::kSobol;
   const uint32_t seed_x = seed * 0x9e3779b9U + 0x68bc21ebU;
   const uint32_t seed_y = seed * 0x85ebca6bU + 0x02e5be93U;
-  // Direction numbers v_b = v_{b-1} ^ (v_{b-1} >> 1) of Sobol dimension 1, written out so that
-  // the loop has no inner loop and vectorises.
-  constexpr uint32_t v0 = 0x80000000U, v1 = v0 ^ (v0 >> 1), v2 = v1 ^ (v1 >> 1),
-                     v3 = v2 ^ (v2 >> 1), v4 = v3 ^ (v3 >> 1), v5 = v4 ^ (v4 >> 1),
-                     v6 = v5 ^ (v5 >> 1), v7 = v6 ^ (v6 >> 1);
   for (int k = 0; k < n; ++k) {
-    const uint32_t shuffled_rev =
-        laine_karras_permutation(reverse_bits_portable(index[k] & 255), seed);
-    const uint32_t i = reverse_bits_portable(shuffled_rev) & 255;
-    const uint32_t d1 = (v0 & (0U - (i & 1U))) ^ (v1 & (0U - ((i >> 1) & 1U))) ^
-                        (v2 & (0U - ((i >> 2) & 1U))) ^ (v3 & (0U - ((i >> 3) & 1U))) ^
-                        (v4 & (0U - ((i >> 4) & 1U))) ^ (v5 & (0U - ((i >> 5) & 1U))) ^
-                        (v6 & (0U - ((i >> 6) & 1U))) ^ (v7 & (0U - ((i >> 7) & 1U)));
+    const uint32_t i = t.rev8_32[laine_karras_permutation(index_rev[k], seed) >> 24];
     x[k] = u32_to_unit_float(reverse_bits_portable(laine_karras_permutation(i, seed_x)));
     y[k] = u32_to_unit_float(
-        reverse_bits_portable(laine_karras_permutation(reverse_bits_portable(d1), seed_y)));
+        reverse_bits_portable(laine_karras_permutation(t.dim1_reversed[i], seed_y)));
   }
 }
 
