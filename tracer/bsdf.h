@@ -127,16 +127,17 @@ inline vec2 sincos_quarter(float t) {
 }
 
 // Concentric mapping (Shirley and Chiu 1997): keeps the sampler's strata compact on the disk.
+// Written with selects rather than branches, so the integrator's lane loops vectorise it.
 inline vec2 square_to_disk(const vec2& u) {
   const float a = 2.f * u.x - 1.f, b = 2.f * u.y - 1.f;
-  if (a == 0.f && b == 0.f) return {0.f, 0.f};
-  if (std::abs(a) > std::abs(b)) {
-    const vec2 sc = sincos_quarter((kPi / 4.f) * (b / a));  // phi = pi/4 (b/a)
-    return {a * sc.y, a * sc.x};
-  }
-  // phi = pi/2 - pi/4 (a/b): cos phi = sin(pi/4 (a/b)), sin phi = cos(pi/4 (a/b))
-  const vec2 sc = sincos_quarter((kPi / 4.f) * (a / b));
-  return {b * sc.x, b * sc.y};
+  const bool wide = std::abs(a) > std::abs(b);
+  // wide: phi = pi/4 (b/a). Otherwise phi = pi/2 - pi/4 (a/b), so cos phi = sin(pi/4 (a/b))
+  // and sin phi = cos(pi/4 (a/b)). The signed radius r covers the other half of the disk.
+  const float r = wide ? a : b;
+  const float ratio = (wide ? b : a) / (r != 0.f ? r : 1.f);
+  const vec2 sc = sincos_quarter((kPi / 4.f) * ratio);
+  const float x = r * (wide ? sc.y : sc.x), y = r * (wide ? sc.x : sc.y);
+  return {x, y};  // a = b = 0 gives r = 0: the centre
 }
 
 inline vec3 square_to_cosine_hemisphere(const vec2& u) {

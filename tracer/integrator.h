@@ -182,8 +182,9 @@ struct alignas(64) Lanes {
   float alpha[kLanes];
   float p_spec[kLanes];
   int ggx[kLanes];
-  int nee[kLanes];   // next-event estimation at this vertex
-  int lobe[kLanes];  // the material picks a lobe with a random number
+  int nee[kLanes];      // next-event estimation at this vertex
+  int lobe[kLanes];     // the material picks a lobe with a random number
+  int lambert[kLanes];  // plastic or metal without specular lobe: sampled in the vector loop
   // Shading frame (t, b, n) and wo in it.
   float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
   float wo[3][kLanes];
@@ -283,6 +284,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.scatter[k] = false;
     L.nee[k] = false;
     L.lobe[k] = false;
+    L.lambert[k] = false;
     L.material[k] = 0;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -331,6 +333,8 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.ggx[k] = has_ggx_lobe(m);
     L.nee[k] = nee && m.has_smooth;
     L.lobe[k] = m.lobe_choice;
+    L.lambert[k] =
+        (m.type == MaterialType::Plastic || m.type == MaterialType::Metal) && m.p_spec == 0.f;
     L.scatter[k] = true;
   }
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
@@ -478,13 +482,17 @@ inline void stage_bounce(const Tracer::Impl& im, const TraceOptions& options, in
                          PathCounters* counters) {
   alignas(64) float wl[3][kLanes], weight[3][kLanes], pdf[kLanes];
   alignas(64) int ok[kLanes], delta[kLanes];
+  // Lambertian lanes, all at once: bsdf_sample's diffuse case (cosine-weighted, weight = albedo).
   for (int k = 0; k < kLanes; ++k) {
-    ok[k] = 0;
+    const vec3 w = square_to_cosine_hemisphere({L.u_bsdf[0][k], L.u_bsdf[1][k]});
+    ok[k] = L.lambert[k] & int(L.wo[2][k] > 0.f) & int(w.z > 0.f);
     delta[k] = 0;
-    pdf[k] = 0.f;
-    wl[0][k] = wl[1][k] = wl[2][k] = 0.f;
-    weight[0][k] = weight[1][k] = weight[2][k] = 0.f;
-    if (!L.scatter[k]) continue;
+    pdf[k] = w.z * kInvPi;
+    wl[0][k] = w.x, wl[1][k] = w.y, wl[2][k] = w.z;
+    weight[0][k] = L.kd[0][k], weight[1][k] = L.kd[1][k], weight[2][k] = L.kd[2][k];
+  }
+  for (int k = 0; k < kLanes; ++k) {
+    if (!L.scatter[k] || L.lambert[k]) continue;
     const ShadingMaterial& m = im.materials[L.material[k]];
     const float u_lobe = L.lobe[k] ? L.u_lobe[k] : 0.5f;
     BsdfSample s;
