@@ -270,6 +270,31 @@ TEST(Sampler, PixelPatternsAreStratifiedForEveryCount) {
   }
 }
 
+// The integrator draws its numbers 16 samples at a time; they must be the points the
+// stratification test above checks, and the hashed uniforms must be the documented formula.
+TEST(Sampler, LanesMatchTheScalarSequence) {
+  for (uint32_t seed : {3u, 991u, 0xdeadbeefu}) {
+    for (uint32_t base : {0u, 16u, 240u}) {
+      uint32_t index[16], index_rev[16];
+      for (uint32_t k = 0; k < 16; ++k) {
+        index[k] = base + k;
+        index_rev[k] = reverse_bits(index[k] & 255);
+      }
+      float x[16], y[16], u[16];
+      sobol_2d_lanes(index_rev, seed, 16, x, y);
+      unstratified_lanes(index, seed, 16, u);
+      for (int k = 0; k < 16; ++k) {
+        const vec2 p = sobol_2d(index[k], seed);
+        EXPECT_EQ(x[k], p.x) << "sample " << index[k];
+        EXPECT_EQ(y[k], p.y) << "sample " << index[k];
+        EXPECT_EQ(u[k], u32_to_unit_float(hash_u32(seed ^ (index[k] * 0x9e3779b9U))));
+        EXPECT_GE(u[k], 0.f);
+        EXPECT_LT(u[k], 1.f);
+      }
+    }
+  }
+}
+
 // The fast reversal (GFNI where the CPU has it) against the definition, bit by bit.
 TEST(Sampler, ReverseBitsMatchesTheDefinition) {
   uint32_t x = 0x12345678U;

@@ -141,8 +141,6 @@ inline float power_heuristic(float pa, float pb) {
   return a / (a + b);
 }
 
-inline float max_component(const vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
-
 // Russian roulette starts after this many scattering events: the first bounces carry most of the
 // image's light and are never cut short.
 constexpr int kRouletteStartDepth = 2;

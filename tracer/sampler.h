@@ -63,10 +63,6 @@ inline uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
   return x;
 }
 
-inline uint32_t nested_uniform_scramble(uint32_t x, uint32_t seed) {
-  return reverse_bits(laine_karras_permutation(reverse_bits(x), seed));
-}
-
 namespace detail {
 // Sobol dimension 1 (primitive polynomial x + 1) has direction numbers
 // v_k = v_{k-1} ^ (v_{k-1} >> 1). Sample indices are below 256 (counts are 8-bit), so both
@@ -128,7 +124,8 @@ inline void sobol_2d_lanes(const uint32_t* index_rev, uint32_t seed, int n, floa
   }
 }
 
-// PixelSampler::get_1d_unstratified for a run of sample indices.
+// A plain hashed uniform per sample, for decisions that gain little from stratification (lobe
+// choice, Russian roulette): a fraction of the cost of a stratified pair.
 inline void unstratified_lanes(const uint32_t* index, uint32_t seed, int n, float* u) {
   for (int k = 0; k < n; ++k) u[k] = u32_to_unit_float(hash_u32(seed ^ (index[k] * 0x9e3779b9U)));
 }
@@ -156,22 +153,6 @@ struct VertexSeeds {
         bsdf(d.seed(PixelDims::vertex_dim(depth, 1))),
         lobe(d.seed(PixelDims::vertex_dim(depth, 2))),
         roulette(d.seed(PixelDims::vertex_dim(depth, 3))) {}
-};
-
-class PixelSampler {
- public:
-  explicit PixelSampler(uint32_t sample_index) : index_(sample_index) {}
-
-  // Stratified pair of the dimension whose pattern seed is `dim_seed`.
-  vec2 get_2d(uint32_t dim_seed) const { return sobol_2d(index_, dim_seed); }
-  // A plain hashed uniform for decisions that gain little from stratification (lobe choice,
-  // Russian roulette): a fraction of the cost of a stratified pair.
-  float get_1d_unstratified(uint32_t dim_seed) const {
-    return u32_to_unit_float(hash_u32(dim_seed ^ (index_ * 0x9e3779b9U)));
-  }
-
- private:
-  uint32_t index_;
 };
 
 inline uint32_t pixel_seed(uint32_t seed, uint32_t frame, uint32_t x, uint32_t y) {
