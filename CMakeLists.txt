@@ -47,10 +47,18 @@ add_library(sel_tracer STATIC ${TRACER_SOURCES})
 target_include_directories(sel_tracer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sel_tracer PUBLIC sel_core PRIVATE embree TBB::tbb)
 
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# Never OpenGL::GL next to OSMesa: calls would go to the wrong library (PLATFORM.md).
+file(GLOB SNAPSHOT_SOURCES CONFIGURE_DEPENDS snapshot/*.cpp)
+add_library(sel_snapshot STATIC ${SNAPSHOT_SOURCES})
+target_include_directories(sel_snapshot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sel_snapshot PUBLIC sel_core PRIVATE PkgConfig::OSMESA)
+
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
 add_library(sel_app STATIC ${APP_SOURCES})
-target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer PRIVATE embree TBB::tbb)
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer sel_snapshot PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
 target_link_libraries(selective PRIVATE sel_app)

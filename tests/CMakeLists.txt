@@ -4,7 +4,9 @@ include(GoogleTest)
 # Test files are named after the library they exercise, so each binary links only what it needs
 # (OpenImageIO alone adds ~0.5 s of start-up to a binary):
 #   core_*_test.cpp -> sel_core, io_*_test.cpp -> sel_core_io,
-#   tracer_*_test.cpp -> sel_tracer, app_*_test.cpp -> sel_app (and may run the selective binary).
+#   tracer_*_test.cpp -> sel_tracer, snapshot_*_test.cpp -> sel_snapshot,
+#   cross_*_test.cpp -> sel_snapshot and sel_tracer (one module checked against the other),
+#   app_*_test.cpp -> sel_app (and may run the selective binary).
 function(selective_tests prefix lib)
   file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${prefix}_*_test.cpp)
   foreach(file ${files})
@@ -23,6 +25,8 @@ endfunction()
 selective_tests(core sel_core)
 selective_tests(io sel_core_io)
 selective_tests(tracer sel_tracer)
+selective_tests(snapshot sel_snapshot)
+selective_tests(cross "sel_snapshot;sel_tracer")
 selective_tests(app sel_app)
 
 # app tests run the binary.

@@ -253,8 +253,12 @@ INSTANTIATE_TEST_SUITE_P(
                 {"info", "SCENE", "--spp", "4"},
                 "selective info: unknown option \"--spp\""},
         BadCase{"unknown_command", {"frobnicate"}, "selective: unknown command \"frobnicate\""},
-        BadCase{
-            "snapshot", {"snapshot", "SCENE"}, "selective snapshot: not built yet (see issue 3)"},
+        BadCase{"snapshot_visibility",
+                {"snapshot", "SCENE", "--visibility", "fast"},
+                "--visibility: expected histogram or queries, got \"fast\""},
+        BadCase{"snapshot_frame_past_end",
+                {"snapshot", "SCENE", "--frame", "5"},
+                "--frame: 5 is past the scene's last frame 0"},
         BadCase{"saliency", {"saliency"}, "selective saliency: not built yet (see issue 4)"},
         BadCase{"compare", {"compare"}, "selective compare: not built yet (see issue 6)"},
         BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
@@ -408,6 +412,38 @@ TEST(Cli, RenderWritesImagesAndStats) {
   EXPECT_GE(json_value(json, "total_s"), json_value(json, "load_s") + json_value(json, "build_s") +
                                              trace_s + json_value(json, "write_s") - 1e-3);
   EXPECT_EQ(json_value(json, "nonfinite_samples"), 0);
+}
+
+TEST(Cli, SnapshotWritesItsBuffers) {
+  TempDir dir("snapshot");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const fs::path out = dir / "snaps";
+  const RunResult r = run_selective(
+      {"snapshot", scene.string(), "--out", out.string(), "--visibility", "queries"}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("not built yet (issue #3)"), std::string::npos)
+      << "the missing preview colour is said plainly: " << r.err;
+  EXPECT_EQ(entries(out), (std::vector<std::string>{
+                              "tiny.0000.depth.exr", "tiny.0000.depth.png", "tiny.0000.ids.exr",
+                              "tiny.0000.ids.png", "tiny.0000.motion.exr", "tiny.0000.motion.png",
+                              "tiny.0000.visibility.json"}));
+  const sel::ImageF ids = sel::read_grey((out / "tiny.0000.ids.exr").string());
+  ASSERT_EQ(ids.width, 16);
+  ASSERT_EQ(ids.height, 16);
+  double covered = 0;
+  for (float v : ids.pixels) {
+    ASSERT_EQ(v, std::floor(v));
+    ASSERT_GE(v, 0.f);
+    covered += v > 0.f;
+  }
+  EXPECT_GT(covered, 0);
+  const std::string json = slurp(out / "tiny.0000.visibility.json");
+  EXPECT_NE(json.find("\"visibility\": \"queries\""), std::string::npos) << json;
+  double counted = 0;
+  for (size_t at = json.find("\"pixels."); at != std::string::npos;
+       at = json.find("\"pixels.", at + 1))
+    counted += std::stod(json.substr(json.find(':', at) + 1));
+  EXPECT_EQ(counted, covered) << json;
 }
 
 TEST(Cli, RenderAnimationNamesFramesAndSummarises) {

@@ -218,4 +218,30 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
   return image;
 }
 
+std::vector<Tracer::PrimaryHit> Tracer::primary_hits(int width, int height) const {
+  const Impl& im = *impl_;
+  const CameraBasis camera(im.camera, width, height);
+  std::vector<PrimaryHit> hits(size_t(width) * size_t(height));
+  tbb::parallel_for(0, height, [&](int y) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    for (int x = 0; x < width; ++x) {
+      PrimaryHit& h = hits[size_t(y) * size_t(width) + size_t(x)];
+      h.dir = glm::normalize(camera.direction(float(x) + 0.5f, float(y) + 0.5f));
+      RTCRayHit rh;
+      init_ray(rh.ray, camera.eye, h.dir, INFINITY);
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(im.top, &ctx, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+      const SurfaceHit s = surface_hit(im, {rh.hit.geomID, rh.hit.instID[0], rh.hit.primID,
+                                            rh.hit.u, rh.hit.v, rh.ray.tfar});
+      h.object = int32_t(s.object);
+      h.t = rh.ray.tfar;
+      h.p = s.p;
+    }
+  });
+  return hits;
+}
+
 }  // namespace sel

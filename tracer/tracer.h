@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "core/image.h"
 #include "core/scene.h"
@@ -66,6 +67,16 @@ class Tracer {
                           TraceStats* stats = nullptr, const ProgressFn& progress = {});
 
   struct Impl;  // tracer/integrator.h
+
+  // What the ray through each pixel centre (x + 0.5, y + 0.5) hits first: the reference the
+  // snapshot's model-space buffers are tested against. Row 0 at the top.
+  struct PrimaryHit {
+    int32_t object = -1;  // -1: nothing
+    float t = INFINITY;   // distance along the unit ray
+    vec3 dir{0.f};        // the unit ray direction
+    vec3 p{0.f};          // world-space hit point
+  };
+  std::vector<PrimaryHit> primary_hits(int width, int height) const;
 
  private:
   std::unique_ptr<Impl> impl_;

@@ -3,6 +3,7 @@
 // returns the exit code, so tests can call it without a process.
 #pragma once
 
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -22,6 +23,7 @@ int run(int argc, const char* const* argv);
 
 int cmd_render(std::span<const std::string> args);
 int cmd_info(std::span<const std::string> args);
+int cmd_snapshot(std::span<const std::string> args);
 
 // --eye, --look-at, --up, --fov: shared by every command that loads a scene.
 std::span<const OptionSpec> camera_option_specs();
@@ -35,5 +37,13 @@ const std::string& scene_argument(const ParsedArgs& args);
 // OBJ is framed for.
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
                            int height = 0);
+
+// An integer option in [lo, hi], if given (UsageError naming the option otherwise).
+std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,
+                              int64_t hi);
+
+// Creates the output folder and a probe file in it, so that a read-only or full location is
+// reported before the work rather than after (UsageError pointing at --out).
+void check_output_folder(const std::string& folder);
 
 }  // namespace sel::app

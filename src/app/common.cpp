@@ -1,6 +1,15 @@
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
 
 #include "app/commands.h"
+
+namespace fs = std::filesystem;
 
 namespace sel::app {
 
@@ -50,6 +59,33 @@ Scene load_scene_reporting(const std::string& path, const CameraOverrides& camer
   Scene scene = load_scene(path, options, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return scene;
+}
+
+std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,
+                              int64_t hi) {
+  if (auto v = args.get(name)) return int(parse_integer(name, *v, lo, hi));
+  return std::nullopt;
+}
+
+// Creates the output folder and a probe file in it, so that a read-only or full location is
+// reported before minutes of rendering rather than after.
+void check_output_folder(const std::string& folder) {
+  const std::string dir = folder.empty() ? "." : folder;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw UsageError("cannot create the output folder \"" + dir + "\": " + ec.message() +
+                     " (choose another with --out)");
+  if (!fs::is_directory(dir, ec))
+    throw UsageError("the output folder \"" + dir +
+                     "\" is not a folder (choose another with --out)");
+  const std::string probe = dir + "/.selective-probe-" + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw UsageError("cannot write to the output folder \"" + dir + "\": " + std::strerror(errno) +
+                     " (choose another with --out)");
+  ::close(fd);
+  ::unlink(probe.c_str());
 }
 
 }  // namespace sel::app

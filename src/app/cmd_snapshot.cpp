@@ -1,0 +1,179 @@
+// selective snapshot SCENE [--frame N] [--out DIR] [--width W --height H] [--visibility M]
+//
+// The rasterized preview's model-space buffers of one frame, lined up pixel for pixel with the
+// path-traced image: object ids, linear view depth, screen motion, and per-object visible pixel
+// counts. The shaded preview colour is not built yet (issue #3) and the command says so.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "app/commands.h"
+#include "app/output_paths.h"
+#include "app/stats_json.h"
+#include "core/image_io.h"
+#include "snapshot/gl_context.h"
+#include "snapshot/snapshot.h"
+
+namespace sel::app {
+
+namespace {
+
+constexpr OptionSpec kSnapshotOptions[] = {
+    {"--frame", "N", "frame to draw (default 0)"},
+    {"--out", "DIR", "output folder (default out)"},
+    {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
+    {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
+    {"--visibility", "M",
+     "how visible pixels per object are counted: histogram (default, of the id buffer) or "
+     "queries (depth pre-pass and one occlusion query per object)"},
+    {"--eye", "X,Y,Z", "camera position (default: the scene's camera; a bare OBJ is framed)"},
+    {"--look-at", "X,Y,Z", "point the camera looks at"},
+    {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
+    {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
+    {"--quiet", "", "no summary line"},
+};
+
+const std::string kHelp =
+    "usage: selective snapshot SCENE [options]\n\n"
+    "Rasterizes one frame of SCENE with OSMesa and writes, in the output folder,\n"
+    "<scene>.<frame>.ids.exr/.png (object index + 1, 0 background; PNG in false colour),\n"
+    "<scene>.<frame>.depth.exr/.png (linear view depth; PNG near white, far dark),\n"
+    "<scene>.<frame>.motion.exr/.png (pixels moved since the previous frame: R = x right,\n"
+    "G = y down; PNG hue = direction, brightness = length) and\n"
+    "<scene>.<frame>.visibility.json (visible pixels per object). The shaded preview colour\n"
+    "is not built yet (issue #3).\n\noptions:\n";
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A distinct, stable colour per object id (0 black).
+vec3 id_colour(uint32_t id) {
+  if (id == 0) return vec3(0.f);
+  uint32_t h = id * 0x9e3779b9U;
+  h ^= h >> 15;
+  h *= 0x85ebca6bU;
+  h ^= h >> 13;
+  return vec3(0.25f) +
+         0.75f * vec3(float(h & 255), float((h >> 8) & 255), float((h >> 16) & 255)) / 255.f;
+}
+
+vec3 hsv(float h, float s, float v) {
+  const vec3 k =
+      glm::clamp(glm::abs(glm::mod(vec3(h * 6.f) + vec3(0, 4, 2), 6.f) - 3.f) - 1.f, 0.f, 1.f);
+  return v * glm::mix(vec3(1.f), k, s);
+}
+
+}  // namespace
+
+int cmd_snapshot(std::span<const std::string> argv) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const ParsedArgs args = parse_args(argv, kSnapshotOptions);
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(kSnapshotOptions).c_str());
+    return kExitOk;
+  }
+  const std::string& scene_path = scene_argument(args);
+  const int frame = int_option(args, "--frame", 0, 1 << 30).value_or(0);
+  const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);
+  const std::optional<int> height_opt = int_option(args, "--height", 1, 16384);
+  VisibilityMethod visibility = VisibilityMethod::kHistogram;
+  if (auto v = args.get("--visibility")) {
+    if (*v == "queries")
+      visibility = VisibilityMethod::kQueries;
+    else if (*v != "histogram")
+      throw UsageError("--visibility: expected histogram or queries, got \"" + std::string(*v) +
+                       "\"");
+  }
+  const std::string out_dir = args.get("--out").value_or("out");
+  if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
+  const bool quiet = args.has("--quiet");
+  const CameraOverrides camera = parse_camera_overrides(args);
+
+  const Scene scene =
+      load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0));
+  if (frame >= scene.frame_count)
+    throw UsageError("--frame: " + std::to_string(frame) + " is past the scene's last frame " +
+                     std::to_string(scene.frame_count - 1));
+  const int width = width_opt.value_or(scene.settings.width);
+  const int height = height_opt.value_or(scene.settings.height);
+  if (int64_t(width) * height > (int64_t(1) << 26))
+    throw UsageError("--width/--height: " + std::to_string(width) + "x" + std::to_string(height) +
+                     " is more than 67108864 pixels");
+  check_output_folder(out_dir);
+
+  SnapshotStats stats;
+  SnapshotBuffers b;
+  std::string renderer;
+  try {
+    Snapshot snap(scene);
+    renderer = snap.renderer();
+    b = snap.render(scene.frame_view(frame), width, height, visibility, &stats);
+  } catch (const GlError& e) {
+    std::fprintf(stderr, "selective snapshot: %s\n", e.what());
+    return kExitFailure;
+  }
+
+  const auto t_write = std::chrono::steady_clock::now();
+  ImageF ids(width, height), depth(width, height), depth_vis(width, height);
+  ImageRGB ids_png(width, height), motion(width, height), motion_png(width, height);
+  float dmin = INFINITY, dmax = 0.f, mmax = 0.f;
+  for (size_t i = 0; i < b.depth.size(); ++i) {
+    if (std::isfinite(b.depth[i]))
+      dmin = std::min(dmin, b.depth[i]), dmax = std::max(dmax, b.depth[i]);
+    mmax = std::max(mmax, glm::length(b.motion[i]));
+  }
+  for (size_t i = 0; i < b.depth.size(); ++i) {
+    ids.pixels[i] = float(b.object_id[i]);
+    ids_png.pixels[i] = id_colour(b.object_id[i]);
+    depth.pixels[i] = b.depth[i];
+    // Near white, far dark, log scale between the nearest and farthest surface.
+    depth_vis.pixels[i] = std::isfinite(b.depth[i]) && dmax > dmin
+                              ? 1.f - 0.85f * std::log(b.depth[i] / dmin) / std::log(dmax / dmin)
+                              : (std::isfinite(b.depth[i]) ? 1.f : 0.f);
+    const vec2 m = b.motion[i];
+    motion.pixels[i] = vec3(m.x, m.y, 0.f);
+    const float len = glm::length(m);
+    motion_png.pixels[i] =
+        len > 0.f ? hsv(std::atan2(m.y, m.x) / (2.f * kPi) + 0.5f, 1.f, len / std::max(mmax, 1e-6f))
+                  : vec3(0.f);
+  }
+  const std::string base = out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
+  write_exr(base + ".ids.exr", ids);
+  write_png(base + ".ids.png", ids_png);
+  write_exr(base + ".depth.exr", depth);
+  write_png(base + ".depth.png", depth_vis);
+  write_exr(base + ".motion.exr", motion);
+  write_png(base + ".motion.png", motion_png);
+
+  JsonObject j;
+  j.add_string("scene", scene.name).add_int("frame", frame).add_int("width", width);
+  j.add_int("height", height);
+  j.add_string("visibility", visibility == VisibilityMethod::kQueries ? "queries" : "histogram");
+  j.add_string("renderer", renderer);
+  j.add_number("draw_s", stats.draw_s).add_number("readback_s", stats.readback_s);
+  j.add_uint("objects_drawn", stats.objects_drawn)
+      .add_uint("triangles_drawn", stats.triangles_drawn);
+  j.add_uint("occlusion_queries", stats.occlusion_queries);
+  uint64_t visible_objects = 0;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    j.add_uint("pixels." + std::to_string(i) + "." + scene.objects[i].name, b.visible_pixels[i]);
+    visible_objects += b.visible_pixels[i] > 0;
+  }
+  j.add_uint("visible_objects", visible_objects);
+  write_text_file_atomic(base + ".visibility.json", j.str());
+  if (!quiet)
+    std::fprintf(
+        stderr,
+        "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, draw %.1f ms, "
+        "readback %.1f ms, write %.2f s, total %.2f s -> %s.*\n"
+        "note: the shaded preview colour is not built yet (issue #3); wrote ids, depth, "
+        "motion and visibility\n",
+        scene.name.c_str(), frame, width, height, (unsigned long long)visible_objects,
+        scene.objects.size(), 1e3 * stats.draw_s, 1e3 * stats.readback_s, seconds_since(t_write),
+        seconds_since(t_start), base.c_str());
+  return kExitOk;
+}
+
+}  // namespace sel::app

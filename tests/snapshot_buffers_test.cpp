@@ -1,0 +1,84 @@
+// The snapshot's model-space buffers on scenes whose answer is known without a tracer.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "snapshot/snapshot.h"
+#include "tracer_test_scenes.h"
+
+namespace sel {
+namespace {
+
+// A unit quad at z = 0 facing +z, seen from z = 2 (it fills the middle of the image).
+Scene quad_scene(bool animated) {
+  Scene s;
+  s.name = "quad";
+  Material m;
+  m.name = "grey";
+  const uint32_t mat = test::add_material(s, m);
+  Mesh mesh;
+  test::add_quad(mesh, {-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, mat);
+  Object o = test::make_object("quad", std::move(mesh));
+  if (animated) {
+    Transform moved;
+    moved.translate = vec3(0.1f, 0.f, 0.f);
+    o.track.keys.push_back({1.f, moved});
+  }
+  s.objects.push_back(std::move(o));
+  s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 2), vec3(0, 0, 0), vec3(0, 1, 0), 45.f}});
+  s.frame_count = 2;
+  return s;
+}
+
+TEST(SnapshotBuffers, QuadIdDepthAndBackground) {
+  const Scene s = quad_scene(false);
+  Snapshot snap(s);
+  SnapshotStats stats;
+  const SnapshotBuffers b =
+      snap.render(s.frame_view(0), 64, 48, VisibilityMethod::kHistogram, &stats);
+  ASSERT_EQ(b.object_id.size(), size_t(64 * 48));
+  // Centre pixel: the quad at view depth 2; corner: background.
+  const size_t centre = size_t(24) * 64 + 32, corner = 0;
+  EXPECT_EQ(b.object_id[centre], 1u);
+  EXPECT_NEAR(b.depth[centre], 2.f, 1e-5f);
+  EXPECT_EQ(b.object_id[corner], 0u);
+  EXPECT_TRUE(std::isinf(b.depth[corner]));
+  EXPECT_NEAR(b.motion[centre].x, 0.f, 1e-4f);  // nothing moves
+  EXPECT_NEAR(b.motion[centre].y, 0.f, 1e-4f);
+  // The quad spans [-0.5, 0.5]^2 at distance 2 under a 45 degree fov: tan(22.5) * 2 = 0.828
+  // half-height, so it covers 0.5 / 0.828 of the half-height: rows 24 +- 14.5.
+  uint64_t covered = 0;
+  for (uint32_t id : b.object_id) covered += id == 1;
+  EXPECT_EQ(b.visible_pixels[0], covered);
+  const double half_h = std::tan(glm::radians(22.5)) * 2.0;
+  const double rows = 48.0 * 0.5 / half_h, cols = rows;  // square pixels
+  EXPECT_NEAR(double(covered), rows * cols, 2.0 * (rows + cols));
+  EXPECT_EQ(stats.objects_drawn, 1u);
+}
+
+// Frame 1 moves the quad +0.1 in x. Looking along -z with +y up, image right = forward x up = +x,
+// so its pixels moved right by 0.1 units at 24 / (2 tan 22.5) pixels per unit.
+TEST(SnapshotBuffers, MotionOfATranslatedQuad) {
+  const Scene s = quad_scene(true);
+  Snapshot snap(s);
+  const SnapshotBuffers b = snap.render(s.frame_view(1), 64, 48);
+  const double px_per_unit = 24.0 / (std::tan(glm::radians(22.5)) * 2.0);
+  const size_t centre = size_t(24) * 64 + 32;
+  ASSERT_EQ(b.object_id[centre], 1u);
+  EXPECT_NEAR(b.motion[centre].x, 0.1 * px_per_unit, 1e-3);
+  EXPECT_NEAR(b.motion[centre].y, 0.0, 1e-4);
+}
+
+TEST(SnapshotBuffers, QueriesCountLikeTheHistogram) {
+  const Scene s = test::furnace_scene(0.5f, 1.f);  // six faces of a box seen from inside
+  Snapshot snap(s);
+  SnapshotStats qs;
+  const SnapshotBuffers h = snap.render(s.frame_view(0), 80, 60);
+  const SnapshotBuffers q = snap.render(s.frame_view(0), 80, 60, VisibilityMethod::kQueries, &qs);
+  EXPECT_EQ(qs.occlusion_queries, uint32_t(s.objects.size()));
+  EXPECT_EQ(h.visible_pixels, q.visible_pixels);
+  EXPECT_EQ(h.object_id, q.object_id);
+}
+
+}  // namespace
+}  // namespace sel
