@@ -164,15 +164,16 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_uint("visible_objects", visible_objects);
   write_text_file_atomic(base + ".visibility.json", j.str());
   if (!quiet)
-    std::fprintf(
-        stderr,
-        "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, draw %.1f ms, "
-        "readback %.1f ms, write %.2f s, total %.2f s -> %s.*\n"
-        "note: the shaded preview colour is not built yet (issue #3); wrote ids, depth, "
-        "motion and visibility\n",
-        scene.name.c_str(), frame, width, height, (unsigned long long)visible_objects,
-        scene.objects.size(), 1e3 * stats.draw_s, 1e3 * stats.readback_s, seconds_since(t_write),
-        seconds_since(t_start), base.c_str());
+    std::fprintf(stderr,
+                 "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, draw %.1f "
+                 "ms, readback %.1f ms, write %.2f s, total %.2f s -> %s.*\n",
+                 scene.name.c_str(), frame, width, height, (unsigned long long)visible_objects,
+                 scene.objects.size(), 1e3 * stats.draw_s, 1e3 * stats.readback_s,
+                 seconds_since(t_write), seconds_since(t_start), base.c_str());
+  // Said even with --quiet: a user must not take the buffers for the whole preview.
+  std::fprintf(stderr,
+               "note: the shaded preview colour is not built yet (issue #3); wrote ids, depth, "
+               "motion and visibility\n");
   return kExitOk;
 }
 
