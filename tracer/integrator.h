@@ -197,6 +197,19 @@ struct alignas(64) Lanes {
   int pending[kLanes];
 };
 
+// Lane k of a packet: a ray from (ox, oy, oz) along the unit direction, up to tfar.
+inline void set_lane_ray(RTCRay16& r, int k, float ox, float oy, float oz, float dx, float dy,
+                         float dz, float tfar) {
+  r.org_x[k] = ox, r.org_y[k] = oy, r.org_z[k] = oz;
+  r.dir_x[k] = dx, r.dir_y[k] = dy, r.dir_z[k] = dz;
+  r.tnear[k] = 0.f;
+  r.tfar[k] = tfar;
+  r.time[k] = 0.f;
+  r.mask[k] = 0xffffffffU;
+  r.id[k] = uint32_t(k);
+  r.flags[k] = 0;
+}
+
 // Embree's packet kernels read every lane; masked ones get a harmless empty ray.
 inline void disable_lane(RTCRay16& r, int k) {
   r.org_x[k] = r.org_y[k] = r.org_z[k] = 0.f;
@@ -463,14 +476,7 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     const float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];
     const float len = std::sqrt(sx * sx + sy * sy + sz * sz);
     const float inv_len = 1.f / len;
-    sr.org_x[k] = o[0], sr.org_y[k] = o[1], sr.org_z[k] = o[2];
-    sr.dir_x[k] = sx * inv_len, sr.dir_y[k] = sy * inv_len, sr.dir_z[k] = sz * inv_len;
-    sr.tnear[k] = 0.f;
-    sr.tfar[k] = len;
-    sr.time[k] = 0.f;
-    sr.mask[k] = 0xffffffffU;
-    sr.id[k] = uint32_t(k);
-    sr.flags[k] = 0;
+    set_lane_ray(sr, k, o[0], o[1], o[2], sx * inv_len, sy * inv_len, sz * inv_len, len);
   }
 }
 
@@ -577,14 +583,7 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       L.specular[k] = true;
       L.active[k] = k < lanes;
       const vec3 d = glm::normalize(camera.direction(float(x) + jx[k], float(y) + jy[k]));
-      r.org_x[k] = camera.eye.x, r.org_y[k] = camera.eye.y, r.org_z[k] = camera.eye.z;
-      r.dir_x[k] = d.x, r.dir_y[k] = d.y, r.dir_z[k] = d.z;
-      r.tnear[k] = 0.f;
-      r.tfar[k] = INFINITY;
-      r.time[k] = 0.f;
-      r.mask[k] = 0xffffffffU;
-      r.id[k] = uint32_t(k);
-      r.flags[k] = 0;
+      set_lane_ray(r, k, camera.eye.x, camera.eye.y, camera.eye.z, d.x, d.y, d.z, INFINITY);
     }
     counters->camera_rays += uint64_t(lanes);
     for (int depth = 0;; ++depth) {

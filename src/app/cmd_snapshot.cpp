@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <vector>
 
 #include "app/commands.h"
 #include "app/output_paths.h"
@@ -19,7 +21,7 @@ namespace sel::app {
 
 namespace {
 
-constexpr OptionSpec kSnapshotOptions[] = {
+constexpr OptionSpec kOwnOptions[] = {
     {"--frame", "N", "frame to draw (default 0)"},
     {"--out", "DIR", "output folder (default out)"},
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
@@ -27,12 +29,19 @@ constexpr OptionSpec kSnapshotOptions[] = {
     {"--visibility", "M",
      "how visible pixels per object are counted: histogram (default, of the id buffer) or "
      "queries (depth pre-pass and one occlusion query per object)"},
-    {"--eye", "X,Y,Z", "camera position (default: the scene's camera; a bare OBJ is framed)"},
-    {"--look-at", "X,Y,Z", "point the camera looks at"},
-    {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
-    {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
     {"--quiet", "", "no summary line"},
 };
+
+// The command's own options, then the camera options every scene-loading command shares.
+const std::vector<OptionSpec>& snapshot_options() {
+  static const std::vector<OptionSpec> options = [] {
+    std::vector<OptionSpec> o(std::begin(kOwnOptions), std::end(kOwnOptions));
+    const std::span<const OptionSpec> camera = camera_option_specs();
+    o.insert(o.end(), camera.begin(), camera.end());
+    return o;
+  }();
+  return options;
+}
 
 const std::string kHelp =
     "usage: selective snapshot SCENE [options]\n\n"
@@ -69,9 +78,9 @@ vec3 hsv(float h, float s, float v) {
 
 int cmd_snapshot(std::span<const std::string> argv) {
   const auto t_start = std::chrono::steady_clock::now();
-  const ParsedArgs args = parse_args(argv, kSnapshotOptions);
+  const ParsedArgs args = parse_args(argv, snapshot_options());
   if (args.help) {
-    std::printf("%s%s", kHelp.c_str(), format_options(kSnapshotOptions).c_str());
+    std::printf("%s%s", kHelp.c_str(), format_options(snapshot_options()).c_str());
     return kExitOk;
   }
   const std::string& scene_path = scene_argument(args);
