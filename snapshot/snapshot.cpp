@@ -47,15 +47,13 @@ in vec4 prev_clip;
 in float view_depth;
 uniform uint object_id;
 uniform vec2 viewport;
-layout(location = 0) out uint out_id;
-layout(location = 1) out float out_depth;
-layout(location = 2) out vec2 out_motion;
+// One RGBA32F target (id as an exact float below 2^24, depth, motion x, motion y): a single
+// readback, which llvmpipe does far faster than three of other formats.
+layout(location = 0) out vec4 out_buffers;
 void main() {
-  out_id = object_id;
-  out_depth = view_depth;
   vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
   vec2 m = gl_FragCoord.xy - prev;  // window space, y up
-  out_motion = vec2(m.x, -m.y);     // raster space, y down
+  out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
 }
 )";
 
@@ -118,8 +116,9 @@ struct Snapshot::Impl {
   GlContext context;
   GLuint program = 0;
   std::vector<GpuMesh> meshes;
-  GLuint fbo = 0, tex_id = 0, tex_depth = 0, tex_motion = 0, rb_z = 0;
+  GLuint fbo = 0, tex_buffers = 0, rb_z = 0;
   int fb_width = 0, fb_height = 0;
+  std::vector<glm::vec4> readback;  // reused: fresh pages cost ~8 us each on these machines
   std::vector<GLuint> queries;
   GLint u_model = -1, u_prev_model = -1, u_view = -1, u_view_proj = -1, u_prev_view_proj = -1,
         u_object_id = -1, u_viewport = -1;
@@ -179,8 +178,7 @@ Snapshot::~Snapshot() {
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
   if (im.fbo) {
     glDeleteFramebuffers(1, &im.fbo);
-    GLuint tex[] = {im.tex_id, im.tex_depth, im.tex_motion};
-    glDeleteTextures(3, tex);
+    glDeleteTextures(1, &im.tex_buffers);
     glDeleteRenderbuffers(1, &im.rb_z);
   }
   glDeleteProgram(im.program);
@@ -192,32 +190,22 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
     glDeleteFramebuffers(1, &fbo);
-    GLuint tex[] = {tex_id, tex_depth, tex_motion};
-    glDeleteTextures(3, tex);
+    glDeleteTextures(1, &tex_buffers);
     glDeleteRenderbuffers(1, &rb_z);
   }
-  auto make_tex = [&](GLenum format) {
-    GLuint t = 0;
-    glGenTextures(1, &t);
-    glBindTexture(GL_TEXTURE_2D, t);
-    glTexStorage2D(GL_TEXTURE_2D, 1, format, w, h);
-    return t;
-  };
-  tex_id = make_tex(GL_R32UI);
-  tex_depth = make_tex(GL_R32F);
-  tex_motion = make_tex(GL_RG32F);
+  glGenTextures(1, &tex_buffers);
+  glBindTexture(GL_TEXTURE_2D, tex_buffers);
+  glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, w, h);
   glGenRenderbuffers(1, &rb_z);
   glBindRenderbuffer(GL_RENDERBUFFER, rb_z);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
   glGenFramebuffers(1, &fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_id, 0);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_depth, 0);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, tex_motion, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_buffers, 0);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
   const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
   if (status != GL_FRAMEBUFFER_COMPLETE)
-    throw GlError("the snapshot's framebuffer (R32UI, R32F, RG32F, DEPTH32F) is incomplete");
+    throw GlError("the snapshot's framebuffer (RGBA32F, DEPTH32F) is incomplete");
   fb_width = w;
   fb_height = h;
   check_gl("creating the snapshot's framebuffer");
@@ -233,6 +221,14 @@ void Snapshot::Impl::draw_object(size_t i, const FrameView& view) {
 
 SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
                                  VisibilityMethod visibility, SnapshotStats* stats) {
+  SnapshotBuffers out;
+  render(view, width, height, &out, visibility, stats);
+  return out;
+}
+
+void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
+                      VisibilityMethod visibility, SnapshotStats* stats) {
+  SnapshotBuffers& out = *out_ptr;
   Impl& im = *impl_;
   const Scene& scene = *im.scene;
   if (view.object_to_world.size() != scene.objects.size() ||
@@ -244,13 +240,10 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
   im.ensure_framebuffer(width, height);
   glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
   glViewport(0, 0, width, height);
-  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
-  glDrawBuffers(3, draw_buffers);
-  const GLuint clear_id[] = {0, 0, 0, 0};
-  const GLfloat clear_depth[] = {INFINITY, 0, 0, 0}, clear_motion[] = {0, 0, 0, 0};
-  glClearBufferuiv(GL_COLOR, 0, clear_id);
-  glClearBufferfv(GL_COLOR, 1, clear_depth);
-  glClearBufferfv(GL_COLOR, 2, clear_motion);
+  const GLenum draw_buffer = GL_COLOR_ATTACHMENT0;
+  glDrawBuffers(1, &draw_buffer);
+  const GLfloat clear_buffers[] = {0.f, INFINITY, 0.f, 0.f};  // background: id 0, depth +inf
+  glClearBufferfv(GL_COLOR, 0, clear_buffers);
   const GLfloat far_depth = 0.f;  // reversed Z
   glClearBufferfv(GL_DEPTH, 0, &far_depth);
   glEnable(GL_DEPTH_TEST);
@@ -272,16 +265,13 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
   glUniform2f(im.u_viewport, float(width), float(height));
 
   SnapshotStats st;
-  SnapshotBuffers out;
   out.width = width;
   out.height = height;
   out.visible_pixels.assign(scene.objects.size(), 0);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface.
-    glColorMaski(0, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glColorMaski(1, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glColorMaski(2, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
     for (size_t i = 0; i < scene.objects.size(); ++i) im.draw_object(i, view);
     glDepthMask(GL_FALSE);
@@ -297,9 +287,7 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
       glGetQueryObjectuiv(im.queries[i], GL_QUERY_RESULT, &n);
       out.visible_pixels[i] = n;
     }
-    glColorMaski(0, GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glColorMaski(1, GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glColorMaski(2, GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     // The buffers: visible objects only, depth EQUAL against the pre-pass.
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       if (out.visible_pixels[i] == 0) continue;
@@ -323,33 +311,29 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
 
   const auto t1 = std::chrono::steady_clock::now();
   const size_t n = size_t(width) * size_t(height);
-  std::vector<uint32_t> ids(n);
-  std::vector<float> depth(n);
-  std::vector<vec2> motion(n);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  im.readback.resize(n);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, width, height, GL_RED_INTEGER, GL_UNSIGNED_INT, ids.data());
-  glReadBuffer(GL_COLOR_ATTACHMENT1);
-  glReadPixels(0, 0, width, height, GL_RED, GL_FLOAT, depth.data());
-  glReadBuffer(GL_COLOR_ATTACHMENT2);
-  glReadPixels(0, 0, width, height, GL_RG, GL_FLOAT, motion.data());
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
   check_gl("reading the snapshot back");
-  // GL's row 0 is the bottom; ours is the top.
   out.object_id.resize(n);
   out.depth.resize(n);
   out.motion.resize(n);
+  // GL's row 0 is the bottom; ours is the top.
   for (int y = 0; y < height; ++y) {
-    const size_t src = size_t(height - 1 - y) * size_t(width), dst = size_t(y) * size_t(width);
-    std::copy_n(ids.begin() + ptrdiff_t(src), width, out.object_id.begin() + ptrdiff_t(dst));
-    std::copy_n(depth.begin() + ptrdiff_t(src), width, out.depth.begin() + ptrdiff_t(dst));
-    std::copy_n(motion.begin() + ptrdiff_t(src), width, out.motion.begin() + ptrdiff_t(dst));
+    const glm::vec4* src = im.readback.data() + size_t(height - 1 - y) * size_t(width);
+    const size_t row = size_t(y) * size_t(width);
+    for (int x = 0; x < width; ++x) {
+      out.object_id[row + size_t(x)] = uint32_t(src[x].x);
+      out.depth[row + size_t(x)] = src[x].y;
+      out.motion[row + size_t(x)] = vec2(src[x].z, src[x].w);
+    }
   }
   if (visibility == VisibilityMethod::kHistogram)
     for (uint32_t id : out.object_id)
       if (id) ++out.visible_pixels[id - 1];
   st.readback_s = seconds_since(t1);
   if (stats) *stats = st;
-  return out;
 }
 
 }  // namespace sel

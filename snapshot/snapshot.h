@@ -50,7 +50,12 @@ class Snapshot {
   Snapshot(const Snapshot&) = delete;
   Snapshot& operator=(const Snapshot&) = delete;
 
-  // The buffers of `view` at width x height (buffers are reused across calls of one size).
+  // The buffers of `view` at width x height into `out`, whose vectors are reused: per-frame
+  // work should not allocate (fresh pages cost ~8 us each on these machines).
+  void render(const FrameView& view, int width, int height, SnapshotBuffers* out,
+              VisibilityMethod visibility = VisibilityMethod::kHistogram,
+              SnapshotStats* stats = nullptr);
+  // The same, into new buffers.
   SnapshotBuffers render(const FrameView& view, int width, int height,
                          VisibilityMethod visibility = VisibilityMethod::kHistogram,
                          SnapshotStats* stats = nullptr);
