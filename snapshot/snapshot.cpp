@@ -130,6 +130,11 @@ struct Snapshot::Impl {
 Snapshot::Snapshot(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   im.scene = &scene;
+  if (scene.objects.size() >= (size_t(1) << 24))
+    throw GlError(
+        "the snapshot stores object ids as exact floats: at most 16777215 objects, the "
+        "scene has " +
+        std::to_string(scene.objects.size()));
   // glClipControl is not exported by libOSMesa; its 4.5 context has it.
   auto clip_control = reinterpret_cast<PFNGLCLIPCONTROLPROC>(OSMesaGetProcAddress("glClipControl"));
   if (!clip_control) throw GlError("OSMesa does not provide glClipControl (OpenGL 4.5)");
