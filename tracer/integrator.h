@@ -58,17 +58,6 @@ struct PathCounters {
   uint64_t nonfinite_samples = 0;
 };
 
-// Moves p off its surface along the geometric normal n (pointing to the side the new ray
-// leaves on) by more than the error of the computed hit point: a relative part that scales with
-// |p| (256 ulps, as in Waechter and Binder 2019, "A Fast and Robust Method for Avoiding
-// Self-Intersection") and an absolute part scaled to the scene's extent, which replaces their
-// fixed constants near the origin so the same rule holds for scenes of size 1e-3 and 1e4.
-inline vec3 offset_ray_origin(const vec3& p, const vec3& n, float offset_abs) {
-  constexpr float kRel = 256.f * 0x1p-23f;
-  const vec3 mag = glm::abs(p) * kRel + vec3(offset_abs);
-  return p + n * mag;
-}
-
 struct SurfaceHit {
   vec3 p;   // world position (from barycentrics: more accurate than o + t d)
   vec3 ng;  // unit geometric normal, front side (counter-clockwise winding)
@@ -405,7 +394,12 @@ inline void stage_samples(Lanes& L, const VertexSeeds& seeds, bool light, bool l
   if (rr) unstratified_lanes(L.index, seeds.roulette, kLanes, L.u_rr);
 }
 
-// offset_ray_origin on plain floats, for the vectorised stages.
+// Moves p off its surface along the geometric normal n (pointing to the side the new ray
+// leaves on) by more than the error of the computed hit point: a relative part that scales with
+// |p| (256 ulps, as in Waechter and Binder 2019, "A Fast and Robust Method for Avoiding
+// Self-Intersection") and an absolute part scaled to the scene's extent, which replaces their
+// fixed constants near the origin so the same rule holds for scenes of size 1e-3 and 1e4.
+// On plain floats, so the lane loops that call it vectorise.
 inline void offset_lane(float px, float py, float pz, float nx, float ny, float nz,
                         float offset_abs, float* o) {
   constexpr float kRel = 256.f * 0x1p-23f;
