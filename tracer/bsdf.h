@@ -50,6 +50,8 @@ struct ShadingMaterial {
   bool scatters = true;      // false for `light`: paths end there
   bool has_smooth = true;    // has a non-delta lobe: next-event estimation is useful
   bool lobe_choice = false;  // sampling picks between lobes with a random number
+  bool ggx = false;          // has a GGX lobe (alpha >= kDeltaAlpha and p_spec > 0)
+  bool lambertian = false;   // plastic or metal without specular lobe: only the diffuse lobe
   vec3 emission{0.f};
   bool two_sided = false;
 };
@@ -73,6 +75,8 @@ inline ShadingMaterial make_shading_material(const Material& m) {
       s.has_smooth = ld > 0.f || (!s.delta_spec && ls > 0.f);
       s.scatters = ld + ls > 0.f;
       s.lobe_choice = s.p_spec > 0.f && s.p_spec < 1.f;
+      s.ggx = !s.delta_spec && s.p_spec > 0.f;
+      s.lambertian = s.p_spec == 0.f;
       break;
     }
     case MaterialType::Mirror:
@@ -205,12 +209,9 @@ struct SmoothLobesResult {
   return r;
 }
 
-inline bool has_ggx_lobe(const ShadingMaterial& m) { return !m.delta_spec && m.p_spec > 0.f; }
-
 inline SmoothLobesResult smooth_lobes(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
   const float kd[3] = {m.kd.r, m.kd.g, m.kd.b}, ks[3] = {m.ks.r, m.ks.g, m.ks.b};
-  return smooth_lobes(kd, ks, m.alpha, m.p_spec, has_ggx_lobe(m), wo.x, wo.y, wo.z, wi.x, wi.y,
-                      wi.z);
+  return smooth_lobes(kd, ks, m.alpha, m.p_spec, m.ggx, wo.x, wo.y, wo.z, wi.x, wi.y, wi.z);
 }
 
 // f * cos_i for the non-delta lobes.

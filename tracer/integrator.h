@@ -330,11 +330,10 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.material[k] = hit.material;
     L.alpha[k] = m.alpha;
     L.p_spec[k] = m.p_spec;
-    L.ggx[k] = has_ggx_lobe(m);
+    L.ggx[k] = m.ggx;
     L.nee[k] = nee && m.has_smooth;
     L.lobe[k] = m.lobe_choice;
-    L.lambert[k] =
-        (m.type == MaterialType::Plastic || m.type == MaterialType::Metal) && m.p_spec == 0.f;
+    L.lambert[k] = m.lambertian;
     L.scatter[k] = true;
   }
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
@@ -476,8 +475,8 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
 
 // Lane by lane, BSDF sampling; then all lanes: the new direction, throughput, Russian roulette
 // and the next ray.
-inline void stage_bounce(const Tracer::Impl& im, const TraceOptions& options, int depth, Lanes& L,
-                         PathCounters* counters) {
+// rr: Russian roulette at this vertex.
+inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters* counters) {
   alignas(64) float wl[3][kLanes], weight[3][kLanes], pdf[kLanes];
   alignas(64) int ok[kLanes], delta[kLanes];
   // Lambertian lanes, all at once: bsdf_sample's diffuse case (cosine-weighted, weight = albedo).
@@ -503,7 +502,6 @@ inline void stage_bounce(const Tracer::Impl& im, const TraceOptions& options, in
     pdf[k] = s.pdf;
     delta[k] = s.delta;
   }
-  const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
   RTCRay16& r = L.ray.ray;
   alignas(64) int alive_lane[kLanes];
   for (int k = 0; k < kLanes; ++k) {
@@ -598,8 +596,8 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
         any_nee |= L.nee[k];
         any_lobe |= L.lobe[k];
       }
-      stage_samples(L, seeds, any_nee, any_lobe,
-                    options.russian_roulette && depth + 1 >= kRouletteStartDepth);
+      const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
+      stage_samples(L, seeds, any_nee, any_lobe, rr);
       if (any_nee) {
         stage_lights(im, L);
         uint32_t shadows = 0;
@@ -608,7 +606,7 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       } else {
         for (int k = 0; k < kLanes; ++k) L.pending[k] = false;
       }
-      stage_bounce(im, options, depth, L, counters);
+      stage_bounce(im, rr, L, counters);
       resolve_shadows(im, L, ctx);
     }
     for (int k = 0; k < lanes; ++k) {

@@ -48,7 +48,6 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     l.area = 0.5f * len;
     l.normal = len > 0.f ? cr / len : vec3(0.f, 0.f, 1.f);
     l.emission = m.emission;
-    l.two_sided = m.two_sided;
     l.two_sided_w = m.two_sided ? 1.f : 0.f;
     power[i] = double(l.area) * luminance(m.emission) * (m.two_sided ? 2.0 : 1.0);
     total += power[i];

@@ -16,8 +16,7 @@ struct LightTriangle {
   vec3 normal;      // unit, front side
   float area = 0;
   vec3 emission{0.f};
-  bool two_sided = false;
-  float two_sided_w = 0.f;  // two_sided as 0 or 1, for branch-free code
+  float two_sided_w = 0.f;  // 1 if it emits from both faces, else 0 (multiplies, not branches)
 };
 
 class LightTable {

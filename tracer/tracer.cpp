@@ -234,8 +234,8 @@ std::vector<Tracer::PrimaryHit> Tracer::primary_hits(int width, int height) cons
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(im.top, &ctx, &rh);
       if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-      const SurfaceHit s = surface_hit(im, {rh.hit.geomID, rh.hit.instID[0], rh.hit.primID,
-                                            rh.hit.u, rh.hit.v, rh.ray.tfar});
+      const SurfaceHit s = surface_hit(
+          im, {rh.hit.geomID, rh.hit.instID[0], rh.hit.primID, rh.hit.u, rh.hit.v, rh.ray.tfar});
       h.object = int32_t(s.object);
       h.t = rh.ray.tfar;
       h.p = s.p;
