@@ -118,7 +118,10 @@ struct Snapshot::Impl {
   std::vector<GpuMesh> meshes;
   GLuint fbo = 0, tex_buffers = 0, rb_z = 0;
   int fb_width = 0, fb_height = 0;
-  std::vector<glm::vec4> readback;  // reused: fresh pages cost ~8 us each on these machines
+  std::vector<glm::vec4> readback;
+  // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees (the
+  // tracer starts its rays at the eye). From the scene's size, once: bounds walk every vertex.
+  float near_z = 1e-6f;  // reused: fresh pages cost ~8 us each on these machines
   std::vector<GLuint> queries;
   GLint u_model = -1, u_prev_model = -1, u_view = -1, u_view_proj = -1, u_prev_view_proj = -1,
         u_object_id = -1, u_viewport = -1;
@@ -139,6 +142,8 @@ Snapshot::Snapshot(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   auto clip_control = reinterpret_cast<PFNGLCLIPCONTROLPROC>(OSMesaGetProcAddress("glClipControl"));
   if (!clip_control) throw GlError("OSMesa does not provide glClipControl (OpenGL 4.5)");
   clip_control(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+  const Bounds bounds = scene.bounds(0);
+  im.near_z = 1e-6f * (bounds.empty() ? 1.f : std::max(glm::length(bounds.extent()), 1e-30f));
   im.program = link_program(kVertexShader, kFragmentShader);
   im.u_model = glGetUniformLocation(im.program, "model");
   im.u_prev_model = glGetUniformLocation(im.program, "prev_model");
@@ -255,11 +260,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
 
   const float aspect = float(width) / float(height);
-  const Bounds b = scene.bounds(view.frame);
-  const float extent = b.empty() ? 1.f : std::max(glm::length(b.extent()), 1e-30f);
-  // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees
-  // (the tracer starts its rays at the eye).
-  const float near_z = extent * 1e-6f;
+  const float near_z = im.near_z;
   const mat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
   const mat4 vp = projection(view.camera, aspect, near_z) * v;
   const mat4 prev_vp = projection(view.prev_camera, aspect, near_z) * pv;
