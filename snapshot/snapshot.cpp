@@ -118,10 +118,10 @@ struct Snapshot::Impl {
   std::vector<GpuMesh> meshes;
   GLuint fbo = 0, tex_buffers = 0, rb_z = 0;
   int fb_width = 0, fb_height = 0;
-  std::vector<glm::vec4> readback;
+  std::vector<glm::vec4> readback;  // reused: fresh pages cost ~8 us each on these machines
   // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees (the
   // tracer starts its rays at the eye). From the scene's size, once: bounds walk every vertex.
-  float near_z = 1e-6f;  // reused: fresh pages cost ~8 us each on these machines
+  float near_z = 1e-6f;
   std::vector<GLuint> queries;
   GLint u_model = -1, u_prev_model = -1, u_view = -1, u_view_proj = -1, u_prev_view_proj = -1,
         u_object_id = -1, u_viewport = -1;
