@@ -6,6 +6,7 @@
 #include <GL/osmesa.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
@@ -13,6 +14,9 @@
 #include <string>
 
 #include "snapshot/gl_context.h"
+#include "snapshot/lod.h"
+#include "snapshot/preview_lights.h"
+#include "snapshot/shaders.h"
 
 namespace sel {
 
@@ -22,117 +26,275 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Model-space pass: object id, linear view depth and screen motion in one draw. The previous
-// position is interpolated in clip space and divided per fragment, so motion is exact for every
-// point of a triangle, not only its vertices.
-const char* kVertexShader = R"(#version 450 core
-layout(location = 0) in vec3 position;
-uniform mat4 model;
-uniform mat4 prev_model;
-uniform mat4 view;
-uniform mat4 view_proj;
-uniform mat4 prev_view_proj;
-out vec4 prev_clip;
-out float view_depth;
-void main() {
-  vec4 world = model * vec4(position, 1.0);
-  gl_Position = view_proj * world;
-  prev_clip = prev_view_proj * (prev_model * vec4(position, 1.0));
-  view_depth = -(view * world).z;
-}
-)";
+// Meshes above this many triangles are drawn coarse into shadow and environment maps, on a
+// grid of kCoarseCells cells along their longest side.
+constexpr size_t kCoarseAbove = 2048;
+constexpr int kCoarseCells = 24;
 
-const char* kFragmentShader = R"(#version 450 core
-in vec4 prev_clip;
-in float view_depth;
-uniform uint object_id;
-uniform vec2 viewport;
-// One RGBA32F target (id as an exact float below 2^24, depth, motion x, motion y): a single
-// readback, which llvmpipe does far faster than three of other formats.
-layout(location = 0) out vec4 out_buffers;
-void main() {
-  vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
-  vec2 m = gl_FragCoord.xy - prev;  // window space, y up
-  out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
-}
-)";
-
-GLuint compile(GLenum type, const char* source) {
+GLuint compile(GLenum type, std::initializer_list<const char*> parts) {
   const GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &source, nullptr);
+  std::vector<const char*> sources(parts);
+  glShaderSource(s, GLsizei(sources.size()), sources.data(), nullptr);
   glCompileShader(s);
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
   if (!ok) {
-    char log[2048];
+    char log[4096];
     glGetShaderInfoLog(s, sizeof log, nullptr, log);
     throw GlError(std::string("snapshot shader does not compile: ") + log);
   }
   return s;
 }
 
-GLuint link_program(const char* vs, const char* fs) {
-  const GLuint v = compile(GL_VERTEX_SHADER, vs), f = compile(GL_FRAGMENT_SHADER, fs);
+GLuint link_program(GLuint vs, GLuint fs) {
   const GLuint p = glCreateProgram();
-  glAttachShader(p, v);
-  glAttachShader(p, f);
+  glAttachShader(p, vs);
+  if (fs) glAttachShader(p, fs);
   glLinkProgram(p);
-  glDeleteShader(v);
-  glDeleteShader(f);
+  glDeleteShader(vs);
+  if (fs) glDeleteShader(fs);
   GLint ok = 0;
   glGetProgramiv(p, GL_LINK_STATUS, &ok);
   if (!ok) {
-    char log[2048];
+    char log[4096];
     glGetProgramInfoLog(p, sizeof log, nullptr, log);
     throw GlError(std::string("snapshot shaders do not link: ") + log);
   }
   return p;
 }
 
-struct GpuMesh {
-  GLuint vao = 0, vbo = 0, ibo = 0;
-  GLsizei index_count = 0;
+struct DrawRange {
+  GLsizei first = 0;  // in indices
+  GLsizei count = 0;
+  uint32_t material = 0;
 };
+
+struct GpuMesh {
+  GLuint vao = 0, vbo = 0, nbo = 0, ibo = 0;
+  GLsizei index_count = 0;
+  size_t triangles = 0;
+  std::vector<DrawRange> ranges;  // triangles sorted by material, one draw per material
+  bool has_normals = false;
+};
+
+GpuMesh upload_mesh(const Mesh& m) {
+  std::vector<uint32_t> order(m.triangles.size());
+  for (uint32_t t = 0; t < order.size(); ++t) order[t] = t;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](uint32_t a, uint32_t b) { return m.material[a] < m.material[b]; });
+  std::vector<glm::uvec3> sorted(order.size());
+  GpuMesh g;
+  for (size_t k = 0; k < order.size(); ++k) {
+    sorted[k] = m.triangles[order[k]];
+    const uint32_t mat = m.material[order[k]];
+    if (g.ranges.empty() || g.ranges.back().material != mat)
+      g.ranges.push_back({GLsizei(3 * k), 0, mat});
+    g.ranges.back().count += 3;
+  }
+  g.triangles = m.triangles.size();
+  g.index_count = GLsizei(m.triangles.size() * 3);
+  g.has_normals = m.has_normals();
+  glGenVertexArrays(1, &g.vao);
+  glBindVertexArray(g.vao);
+  glGenBuffers(1, &g.vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.positions.size() * sizeof(vec3)), m.positions.data(),
+               GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
+  if (g.has_normals) {
+    glGenBuffers(1, &g.nbo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.nbo);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.normals.size() * sizeof(vec3)), m.normals.data(),
+                 GL_STATIC_DRAW);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
+  }
+  glGenBuffers(1, &g.ibo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(sorted.size() * sizeof(glm::uvec3)),
+               sorted.data(), GL_STATIC_DRAW);
+  glBindVertexArray(0);
+  return g;
+}
+
 
 // Right-handed look-at and a reversed-Z perspective (depth 1 at near, 0 at far, float depth
 // buffer): precision relative to distance everywhere, so coplanar-looking layers a thousandth
 // of the scene apart (the Cornell light under its ceiling) still sort.
 mat4 view_matrix(const Camera& c) { return glm::lookAt(c.eye, c.look_at, c.up); }
 
-mat4 projection(const Camera& c, float aspect, float near_z) {
-  const float f = 1.f / std::tan(glm::radians(c.fov_deg) * 0.5f);
+mat4 projection(float tan_half_fov, float aspect, float near_z) {
   mat4 p(0.f);
-  p[0][0] = f / aspect;
-  p[1][1] = f;
+  p[0][0] = 1.f / (tan_half_fov * aspect);
+  p[1][1] = 1.f / tan_half_fov;
   p[2][3] = -1.f;
   p[3][2] = near_z;  // infinite far plane: z_ndc = near / -z_view
   return p;
 }
 
+mat4 projection(const Camera& c, float aspect, float near_z) {
+  return projection(std::tan(glm::radians(c.fov_deg) * 0.5f), aspect, near_z);
+}
+
+// GL's cube-map faces (+x, -x, +y, -y, +z, -z): the axis and the up vector that make a look-at
+// render land where samplerCube reads.
+struct CubeFace {
+  vec3 axis, up;
+};
+constexpr std::array<CubeFace, 6> kFaces = {{{{1, 0, 0}, {0, -1, 0}},
+                                            {{-1, 0, 0}, {0, -1, 0}},
+                                            {{0, 1, 0}, {0, 0, 1}},
+                                            {{0, -1, 0}, {0, 0, -1}},
+                                            {{0, 0, 1}, {0, -1, 0}},
+                                            {{0, 0, -1}, {0, -1, 0}}}};
+
+// Whether the box can have points inside face f's 90-degree pyramid from `apex`.
+bool box_in_face(const Bounds& box, const vec3& apex, int f) {
+  const vec3 a = kFaces[size_t(f)].axis;
+  for (int k = 0; k < 3; ++k) {
+    if (a[k] != 0.f) continue;
+    vec3 e(0.f);
+    e[k] = 1.f;
+    for (float sign : {1.f, -1.f}) {
+      const vec3 n = a + sign * e;  // the pyramid is where dot(n, x - apex) >= 0 for all four
+      if (!box_above_plane(box, n, glm::dot(n, apex))) return false;
+    }
+  }
+  return true;
+}
+
+// Whether any direction of face f's pyramid points to the front of a one-sided panel.
+bool face_sees_front(int f, const vec3& normal) {
+  const vec3 a = kFaces[size_t(f)].axis;
+  const vec3 u = kFaces[size_t(f)].up, v = glm::cross(a, u);
+  for (float su : {1.f, -1.f})
+    for (float sv : {1.f, -1.f})
+      if (glm::dot(a + su * u + sv * v, normal) > 0.f) return true;
+  return false;
+}
+
+// Triangles all of one mirror material, in one plane: drawn as a mirrored pass, not from the
+// environment map.
+bool planar_mirror(const Mesh& mesh, const std::vector<Material>& materials) {
+  if (mesh.triangles.empty()) return false;
+  for (uint32_t m : mesh.material)
+    if (materials[m].type != MaterialType::Mirror) return false;
+  Bounds b;
+  for (const vec3& p : mesh.positions) b.extend(p);
+  const glm::uvec3 t0 = mesh.triangles[0];
+  const vec3 n = glm::normalize(glm::cross(mesh.positions[t0.y] - mesh.positions[t0.x],
+                                           mesh.positions[t0.z] - mesh.positions[t0.x]));
+  if (!is_finite(n)) return false;
+  const float tolerance = 1e-4f * glm::length(b.extent());
+  for (const glm::uvec3& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(glm::dot(mesh.positions[t[k]] - mesh.positions[t0.x], n)) > tolerance)
+        return false;
+  return true;
+}
+
+struct MaterialGpu {
+  glm::vec4 kd_type, ks_alpha, kt_ior, emission_sides;
+};
+struct LightGpu {
+  glm::vec4 position_range, normal_area, radiance_sides, params;
+};
+
+MaterialGpu gpu_material(const Material& m) {
+  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
+  const float s = std::clamp(m.specularity, 0.f, 1.f);
+  vec3 kd(0.f), ks(0.f), kt(1.f);
+  // Parameters as tracer/bsdf.h's make_shading_material sets them.
+  switch (m.type) {
+    case MaterialType::Plastic:
+      kd = c * (1.f - s);
+      ks = vec3(s);
+      break;
+    case MaterialType::Metal:
+      kd = c * (1.f - s);
+      ks = c * s;
+      break;
+    case MaterialType::Mirror:
+      ks = c;
+      break;
+    case MaterialType::Glass:
+      kt = c;
+      break;
+    case MaterialType::Light:
+      break;
+  }
+  MaterialGpu g;
+  g.kd_type = glm::vec4(kd, float(int(m.type)));
+  g.ks_alpha = glm::vec4(ks, std::clamp(m.roughness, 0.f, 1.f));
+  g.kt_ior = glm::vec4(kt, m.ior);
+  g.emission_sides = glm::vec4(m.emission, m.two_sided ? 1.f : 0.f);
+  return g;
+}
+
+struct Program {
+  GLuint id = 0;
+  GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
+};
+
 }  // namespace
 
 struct Snapshot::Impl {
   const Scene* scene = nullptr;
+  SnapshotOptions options;
   GlContext context;
-  GLuint program = 0;
+  LightModel light_model;
+  Program gbuffer, depth_only, forward, deferred;
   std::vector<GpuMesh> meshes;
-  GLuint fbo = 0, tex_buffers = 0, rb_z = 0;
+  std::vector<GpuMesh> coarse;  // for shadow and environment maps
+  std::vector<Bounds> object_boxes;    // object space
+  std::vector<bool> reflective;        // has glass or mirror triangles
+  std::vector<bool> is_planar_mirror;
+  GLuint material_ssbo = 0, light_ssbo = 0;
+  GLuint empty_vao = 0;
+  // Main framebuffer: buffers (id, depth, motion), surface (normal, material), depth.
+  GLuint fbo = 0, tex_buffers = 0, tex_surface = 0, rb_z = 0;
+  GLuint shade_fbo = 0, tex_colour = 0;
   int fb_width = 0, fb_height = 0;
+  // Shadow cube maps: one cube-map array, one layer of six faces per light used.
+  GLuint shadow_fbo = 0, tex_shadow = 0;
+  int shadow_capacity = 0;
+  // Environment cube map and the planar mirror's image.
+  GLuint env_fbo = 0, tex_env = 0, rb_env_z = 0;
+  GLuint mirror_fbo = 0, tex_mirror = 0, rb_mirror_z = 0;
+  int mirror_width = 0, mirror_height = 0;
   std::vector<glm::vec4> readback;  // reused: fresh pages cost ~8 us each on these machines
   // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees (the
   // tracer starts its rays at the eye). From the scene's size, once: bounds walk every vertex.
   float near_z = 1e-6f;
   std::vector<GLuint> queries;
-  GLint u_model = -1, u_prev_model = -1, u_view = -1, u_view_proj = -1, u_prev_view_proj = -1,
-        u_object_id = -1, u_viewport = -1;
+  std::vector<Bounds> world_boxes;  // per frame
+
+  Impl(const Scene& s, const SnapshotOptions& o)
+      : scene(&s), options(o), light_model(s, o.ambient_scale, o.light_cutoff) {}
 
   void ensure_framebuffer(int w, int h);
-  void draw_object(size_t i, const FrameView& view);
+  void ensure_shadow_maps(int count);
+  void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
+  void set_surface_camera(const Program& p, const mat4& v, const mat4& vp, const mat4& prev_vp,
+                          const vec3& eye, int w, int h);
+  void set_lighting(const Program& p, int light_count, bool environment);
+  void shadow_pass(const std::vector<PreviewLight>& lights, const std::vector<uint32_t>& used,
+                   const std::vector<bool>& visible, const FrameView& view, SnapshotStats* st);
+  void environment_pass(const vec3& centre, const std::vector<bool>& exclude,
+                        const FrameView& view, SnapshotStats* st);
+  void mirror_pass(uint32_t mirror, const FrameView& view, int w, int h, SnapshotStats* st);
 };
 
-Snapshot::Snapshot(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
+    : impl_(std::make_unique<Impl>(scene, options)) {
   Impl& im = *impl_;
-  im.scene = &scene;
+  if (options.max_lights < 1 || options.max_lights > SnapshotOptions::kMaxLights)
+    throw std::invalid_argument("snapshot: max_lights must be 1 to " +
+                                std::to_string(SnapshotOptions::kMaxLights));
+  if (options.shadow_resolution < 8 || options.shadow_resolution > 4096 ||
+      options.environment_resolution < 8 || options.environment_resolution > 4096)
+    throw std::invalid_argument("snapshot: map resolutions must be 8 to 4096");
   if (scene.objects.size() >= (size_t(1) << 24))
     throw GlError(
         "the snapshot stores object ids as exact floats: at most 16777215 objects, the "
@@ -144,34 +306,53 @@ Snapshot::Snapshot(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   clip_control(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
   const Bounds bounds = scene.bounds(0);
   im.near_z = 1e-6f * (bounds.empty() ? 1.f : std::max(glm::length(bounds.extent()), 1e-30f));
-  im.program = link_program(kVertexShader, kFragmentShader);
-  im.u_model = glGetUniformLocation(im.program, "model");
-  im.u_prev_model = glGetUniformLocation(im.program, "prev_model");
-  im.u_view = glGetUniformLocation(im.program, "view");
-  im.u_view_proj = glGetUniformLocation(im.program, "view_proj");
-  im.u_prev_view_proj = glGetUniformLocation(im.program, "prev_view_proj");
-  im.u_object_id = glGetUniformLocation(im.program, "object_id");
-  im.u_viewport = glGetUniformLocation(im.program, "viewport");
+
+  using namespace shaders;
+  im.gbuffer.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
+                               compile(GL_FRAGMENT_SHADER,
+                                       {kHeader, kSurfaceNormals, kGbufferFragment}));
+  im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
+  im.forward.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
+      compile(GL_FRAGMENT_SHADER, {kHeader, kSurfaceNormals, kShading, kForwardFragment}));
+  im.deferred.id =
+      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
+                   compile(GL_FRAGMENT_SHADER, {kHeader, kShading, kDeferredFragment}));
+  glGenVertexArrays(1, &im.empty_vao);
 
   im.meshes.resize(scene.objects.size());
+  im.coarse.resize(scene.objects.size());
+  im.object_boxes.resize(scene.objects.size());
+  im.reflective.resize(scene.objects.size());
+  im.is_planar_mirror.resize(scene.objects.size());
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const Mesh& m = scene.objects[i].mesh;
-    GpuMesh& g = im.meshes[i];
-    g.index_count = GLsizei(m.triangles.size() * 3);
-    glGenVertexArrays(1, &g.vao);
-    glBindVertexArray(g.vao);
-    glGenBuffers(1, &g.vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.positions.size() * sizeof(vec3)), m.positions.data(),
-                 GL_STATIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
-    glGenBuffers(1, &g.ibo);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(m.triangles.size() * sizeof(glm::uvec3)),
-                 m.triangles.data(), GL_STATIC_DRAW);
+    for (const vec3& p : m.positions) im.object_boxes[i].extend(p);
+    for (uint32_t mat : m.material) {
+      const MaterialType t = scene.materials[mat].type;
+      if (t == MaterialType::Glass || t == MaterialType::Mirror) im.reflective[i] = true;
+    }
+    im.is_planar_mirror[i] = planar_mirror(m, scene.materials);
+
+    im.meshes[i] = upload_mesh(m);
+    im.coarse[i] = upload_mesh(cluster_vertices(m, kCoarseAbove, kCoarseCells));
   }
   glBindVertexArray(0);
+
+  std::vector<MaterialGpu> mats;
+  for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
+  if (mats.empty()) mats.push_back({});
+  glGenBuffers(1, &im.material_ssbo);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.material_ssbo);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
+               mats.data(), GL_STATIC_DRAW);
+  glGenBuffers(1, &im.light_ssbo);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.light_ssbo);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
+               nullptr, GL_DYNAMIC_DRAW);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, im.material_ssbo);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
+
   im.queries.resize(scene.objects.size());
   if (!im.queries.empty()) glGenQueries(GLsizei(im.queries.size()), im.queries.data());
   check_gl("uploading the scene's meshes");
@@ -180,53 +361,315 @@ Snapshot::Snapshot(const Scene& scene) : impl_(std::make_unique<Impl>()) {
 Snapshot::~Snapshot() {
   if (!impl_) return;
   Impl& im = *impl_;
-  for (GpuMesh& g : im.meshes) {
-    glDeleteBuffers(1, &g.vbo);
-    glDeleteBuffers(1, &g.ibo);
-    glDeleteVertexArrays(1, &g.vao);
-  }
+  for (std::vector<GpuMesh>* list : {&im.meshes, &im.coarse})
+    for (GpuMesh& g : *list) {
+      glDeleteBuffers(1, &g.vbo);
+      if (g.nbo) glDeleteBuffers(1, &g.nbo);
+      glDeleteBuffers(1, &g.ibo);
+      glDeleteVertexArrays(1, &g.vao);
+    }
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
-  if (im.fbo) {
-    glDeleteFramebuffers(1, &im.fbo);
-    glDeleteTextures(1, &im.tex_buffers);
-    glDeleteRenderbuffers(1, &im.rb_z);
-  }
-  glDeleteProgram(im.program);
+  const GLuint fbos[] = {im.fbo, im.shade_fbo, im.shadow_fbo, im.env_fbo, im.mirror_fbo};
+  const GLuint textures[] = {im.tex_buffers, im.tex_surface, im.tex_colour,
+                             im.tex_shadow,  im.tex_env,     im.tex_mirror};
+  const GLuint renderbuffers[] = {im.rb_z, im.rb_env_z, im.rb_mirror_z};
+  for (GLuint f : fbos)
+    if (f) glDeleteFramebuffers(1, &f);
+  for (GLuint t : textures)
+    if (t) glDeleteTextures(1, &t);
+  for (GLuint r : renderbuffers)
+    if (r) glDeleteRenderbuffers(1, &r);
+  glDeleteBuffers(1, &im.material_ssbo);
+  glDeleteBuffers(1, &im.light_ssbo);
+  glDeleteVertexArrays(1, &im.empty_vao);
+  for (const Program* p : {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred})
+    glDeleteProgram(p->id);
 }
 
 std::string Snapshot::renderer() const { return impl_->context.renderer(); }
 
+namespace {
+
+GLuint make_texture_2d(GLenum format, int w, int h, GLenum filter) {
+  GLuint t = 0;
+  glGenTextures(1, &t);
+  glBindTexture(GL_TEXTURE_2D, t);
+  glTexStorage2D(GL_TEXTURE_2D, 1, format, w, h);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GLint(filter));
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GLint(filter));
+  return t;
+}
+
+GLuint make_depth_renderbuffer(int w, int h) {
+  GLuint r = 0;
+  glGenRenderbuffers(1, &r);
+  glBindRenderbuffer(GL_RENDERBUFFER, r);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
+  return r;
+}
+
+void check_framebuffer(const char* what) {
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw GlError(std::string("the snapshot's ") + what + " framebuffer is incomplete");
+}
+
+}  // namespace
+
 void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
-    glDeleteFramebuffers(1, &fbo);
-    glDeleteTextures(1, &tex_buffers);
-    glDeleteRenderbuffers(1, &rb_z);
+    const GLuint fbos[] = {fbo, shade_fbo, mirror_fbo};
+    const GLuint textures[] = {tex_buffers, tex_surface, tex_colour, tex_mirror};
+    const GLuint rbs[] = {rb_z, rb_mirror_z};
+    for (GLuint f : fbos)
+      if (f) glDeleteFramebuffers(1, &f);
+    for (GLuint t : textures)
+      if (t) glDeleteTextures(1, &t);
+    for (GLuint r : rbs)
+      if (r) glDeleteRenderbuffers(1, &r);
+    mirror_fbo = tex_mirror = rb_mirror_z = 0;
   }
-  glGenTextures(1, &tex_buffers);
-  glBindTexture(GL_TEXTURE_2D, tex_buffers);
-  glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, w, h);
-  glGenRenderbuffers(1, &rb_z);
-  glBindRenderbuffer(GL_RENDERBUFFER, rb_z);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
+  tex_buffers = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
+  tex_surface = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
+  rb_z = make_depth_renderbuffer(w, h);
   glGenFramebuffers(1, &fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_buffers, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_surface, 0);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-  if (status != GL_FRAMEBUFFER_COMPLETE)
-    throw GlError("the snapshot's framebuffer (RGBA32F, DEPTH32F) is incomplete");
+  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F)");
+  tex_colour = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
+  glGenFramebuffers(1, &shade_fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_colour, 0);
+  check_framebuffer("colour (RGBA32F)");
   fb_width = w;
   fb_height = h;
-  check_gl("creating the snapshot's framebuffer");
+  check_gl("creating the snapshot's framebuffers");
 }
 
-void Snapshot::Impl::draw_object(size_t i, const FrameView& view) {
-  glUniformMatrix4fv(u_model, 1, GL_FALSE, glm::value_ptr(view.object_to_world[i]));
-  glUniformMatrix4fv(u_prev_model, 1, GL_FALSE, glm::value_ptr(view.prev_object_to_world[i]));
-  glUniform1ui(u_object_id, GLuint(i + 1));
-  glBindVertexArray(meshes[i].vao);
-  glDrawElements(GL_TRIANGLES, meshes[i].index_count, GL_UNSIGNED_INT, nullptr);
+void Snapshot::Impl::ensure_shadow_maps(int count) {
+  if (count <= shadow_capacity) return;
+  if (tex_shadow) glDeleteTextures(1, &tex_shadow);
+  const int n = std::max(count, std::min(8, options.max_lights));
+  glGenTextures(1, &tex_shadow);
+  glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
+  glTexStorage3D(GL_TEXTURE_CUBE_MAP_ARRAY, 1, GL_DEPTH_COMPONENT32F, options.shadow_resolution,
+                 options.shadow_resolution, 6 * n);
+  glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+  glTexParameteri(GL_TEXTURE_CUBE_MAP_ARRAY, GL_TEXTURE_COMPARE_FUNC, GL_GEQUAL);
+  if (!shadow_fbo) glGenFramebuffers(1, &shadow_fbo);
+  shadow_capacity = n;
+  check_gl("creating the shadow cube maps");
+}
+
+void Snapshot::Impl::set_surface_camera(const Program& p, const mat4& v, const mat4& vp,
+                                        const mat4& prev_vp, const vec3& eye, int w, int h) {
+  glUniformMatrix4fv(p.loc("view"), 1, GL_FALSE, glm::value_ptr(v));
+  glUniformMatrix4fv(p.loc("view_proj"), 1, GL_FALSE, glm::value_ptr(vp));
+  glUniformMatrix4fv(p.loc("prev_view_proj"), 1, GL_FALSE, glm::value_ptr(prev_vp));
+  glUniform3fv(p.loc("eye"), 1, glm::value_ptr(eye));
+  glUniform2f(p.loc("viewport"), float(w), float(h));
+  glUniform4f(p.loc("clip_plane"), 0.f, 0.f, 0.f, 1.f);
+}
+
+void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool environment) {
+  const vec3 a = light_model.ambient();
+  glUniform1i(p.loc("light_count"), light_count);
+  glUniform3fv(p.loc("ambient"), 1, glm::value_ptr(a));
+  glUniform1f(p.loc("min_alpha"), options.min_alpha);
+  glUniform1f(p.loc("shadow_texel"), 2.f / float(options.shadow_resolution));
+  glUniform1i(p.loc("shadow_maps"), 0);
+  glUniform1i(p.loc("environment"), 1);
+  glUniform1i(p.loc("has_environment"), environment ? 1 : 0);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_CUBE_MAP, environment ? tex_env : 0);
+}
+
+void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t i,
+                                  const FrameView& view) {
+  const mat4& m = view.object_to_world[i];
+  glUniformMatrix4fv(p.loc("model"), 1, GL_FALSE, glm::value_ptr(m));
+  glUniformMatrix4fv(p.loc("prev_model"), 1, GL_FALSE,
+                     glm::value_ptr(view.prev_object_to_world[i]));
+  const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
+  glUniformMatrix3fv(p.loc("normal_matrix"), 1, GL_FALSE, glm::value_ptr(nm));
+  glUniform1ui(p.loc("object_id"), GLuint(i + 1));
+  glUniform1i(p.loc("has_normals"), mesh.has_normals ? 1 : 0);
+  glBindVertexArray(mesh.vao);
+  const GLint u_material = p.loc("material");
+  for (const DrawRange& r : mesh.ranges) {
+    glUniform1ui(u_material, r.material);
+    glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
+                   reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));
+  }
+}
+
+void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
+                                 const std::vector<uint32_t>& used,
+                                 const std::vector<bool>& visible, const FrameView& view,
+                                 SnapshotStats* st) {
+  ensure_shadow_maps(int(used.size()));
+  const int res = options.shadow_resolution;
+  glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
+  glDrawBuffer(GL_NONE);
+  glReadBuffer(GL_NONE);
+  glViewport(0, 0, res, res);
+  glUseProgram(depth_only.id);
+  const GLint u_mvp = depth_only.loc("model_view_proj");
+  glDepthFunc(GL_GREATER);
+  glDepthMask(GL_TRUE);
+  const size_t n_objects = scene->objects.size();
+  std::vector<LightGpu> gpu(used.size());
+  for (size_t k = 0; k < used.size(); ++k) {
+    const PreviewLight& l = lights[used[k]];
+    // The apex just in front of the panel, so its own housing does not shadow it.
+    const float lift = 1e-3f * std::sqrt(l.area);
+    const vec3 apex = l.position + (l.planar && !l.two_sided ? lift * l.normal : vec3(0.f));
+    const float shadow_near = std::max(1e-4f * std::sqrt(l.area), near_z);
+    const mat4 proj = projection(1.f, 1.f, shadow_near);
+    gpu[k].position_range = glm::vec4(apex, l.range);
+    gpu[k].normal_area = glm::vec4(l.normal, l.area);
+    gpu[k].radiance_sides = glm::vec4(l.radiance, l.two_sided ? 1.f : 0.f);
+    gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(k), shadow_near, 0.f);
+    ++st->shadow_maps;
+    for (int f = 0; f < 6; ++f) {
+      glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, tex_shadow, 0,
+                                GLint(6 * k + size_t(f)));
+      const GLfloat far_depth = 0.f;  // reversed Z
+      glClearBufferfv(GL_DEPTH, 0, &far_depth);
+      // Faces behind a one-sided panel, or that no visible object can be lit through, are
+      // never read: cleared (all lit) and not drawn.
+      if (l.planar && !l.two_sided && !face_sees_front(f, l.normal)) continue;
+      bool receives = false;
+      for (size_t i = 0; i < n_objects && !receives; ++i)
+        receives = visible[i] && box_in_face(world_boxes[i], apex, f) && l.reaches(world_boxes[i]);
+      if (!receives) continue;
+      ++st->shadow_faces;
+      const mat4 vp = proj * glm::lookAt(apex, apex + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
+      for (size_t i = 0; i < n_objects; ++i) {
+        if (i == l.object || !l.reaches(world_boxes[i]) || !box_in_face(world_boxes[i], apex, f))
+          continue;
+        const mat4 mvp = vp * view.object_to_world[i];
+        glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
+        glBindVertexArray(coarse[i].vao);
+        glDrawElements(GL_TRIANGLES, coarse[i].index_count, GL_UNSIGNED_INT, nullptr);
+        st->shadow_triangles += coarse[i].triangles;
+      }
+    }
+  }
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, light_ssbo);
+  if (!gpu.empty())
+    glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, GLsizeiptr(gpu.size() * sizeof(LightGpu)),
+                    gpu.data());
+  check_gl("drawing the shadow maps");
+}
+
+
+void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool>& exclude,
+                                      const FrameView& view, SnapshotStats* st) {
+  const int res = options.environment_resolution;
+  if (!tex_env) {
+    glGenTextures(1, &tex_env);
+    glBindTexture(GL_TEXTURE_CUBE_MAP, tex_env);
+    glTexStorage2D(GL_TEXTURE_CUBE_MAP, 1, GL_RGBA16F, res, res);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_CUBE_MAP, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS);
+    rb_env_z = make_depth_renderbuffer(res, res);
+    glGenFramebuffers(1, &env_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, env_fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_env_z);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, env_fbo);
+  glViewport(0, 0, res, res);
+  glDepthFunc(GL_GREATER);
+  glUseProgram(forward.id);
+  set_lighting(forward, st->lights_used, false);
+  const mat4 proj = projection(1.f, 1.f, near_z);
+  const vec3 bg = scene->background;
+  const GLfloat clear_colour[] = {bg.r, bg.g, bg.b, 1.f};
+  const GLfloat far_depth = 0.f;
+  for (int f = 0; f < 6; ++f) {
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0,
+                           GLenum(GL_TEXTURE_CUBE_MAP_POSITIVE_X + f), tex_env, 0);
+    if (f == 0) check_framebuffer("environment (RGBA16F cube, DEPTH32F)");
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    glClearBufferfv(GL_COLOR, 0, clear_colour);
+    glClearBufferfv(GL_DEPTH, 0, &far_depth);
+    const mat4 v = glm::lookAt(centre, centre + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
+    const mat4 vp = proj * v;
+    set_surface_camera(forward, v, vp, vp, centre, res, res);
+    for (size_t i = 0; i < scene->objects.size(); ++i) {
+      if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
+      draw_surface(forward, coarse[i], i, view);
+      st->environment_triangles += coarse[i].triangles;
+    }
+  }
+  ++st->environment_maps;
+  check_gl("drawing the environment map");
+}
+
+void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h,
+                                 SnapshotStats* st) {
+  if (!mirror_fbo) {
+    tex_mirror = make_texture_2d(GL_RGBA16F, w, h, GL_NEAREST);
+    rb_mirror_z = make_depth_renderbuffer(w, h);
+    glGenFramebuffers(1, &mirror_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, mirror_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_mirror, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_mirror_z);
+    check_framebuffer("mirror (RGBA16F, DEPTH32F)");
+  }
+  // The mirror's world plane, its normal towards the camera.
+  const Mesh& mesh = scene->objects[o].mesh;
+  const mat4& m = view.object_to_world[o];
+  const glm::uvec3 t = mesh.triangles[0];
+  const vec3 a = vec3(m * vec4(mesh.positions[t.x], 1.f));
+  const vec3 b = vec3(m * vec4(mesh.positions[t.y], 1.f));
+  const vec3 c = vec3(m * vec4(mesh.positions[t.z], 1.f));
+  vec3 n = glm::normalize(glm::cross(b - a, c - a));
+  if (glm::dot(n, view.camera.eye - a) < 0.f) n = -n;
+  const float d = glm::dot(n, a);
+  // x -> x - 2 (n.x - d) n
+  mat4 reflect(1.f);
+  for (int col = 0; col < 3; ++col)
+    for (int row = 0; row < 3; ++row) reflect[col][row] -= 2.f * n[row] * n[col];
+  reflect[3] = vec4(2.f * d * n, 1.f);
+  const mat4 v = view_matrix(view.camera) * reflect;
+  const mat4 vp = projection(view.camera, float(w) / float(h), near_z) * v;
+  const vec3 eye = vec3(reflect * vec4(view.camera.eye, 1.f));
+
+  glBindFramebuffer(GL_FRAMEBUFFER, mirror_fbo);
+  glViewport(0, 0, w, h);
+  const vec3 bg = scene->background;
+  const GLfloat clear_colour[] = {bg.r, bg.g, bg.b, 1.f};
+  const GLfloat far_depth = 0.f;
+  glDrawBuffer(GL_COLOR_ATTACHMENT0);
+  glClearBufferfv(GL_COLOR, 0, clear_colour);
+  glClearBufferfv(GL_DEPTH, 0, &far_depth);
+  glDepthFunc(GL_GREATER);
+  glFrontFace(GL_CW);  // a reflection turns the winding over
+  glEnable(GL_CLIP_DISTANCE0);
+  glUseProgram(forward.id);
+  set_lighting(forward, st->lights_used, false);
+  set_surface_camera(forward, v, vp, vp, eye, w, h);
+  glUniform4f(forward.loc("clip_plane"), n.x, n.y, n.z, -d);
+  for (size_t i = 0; i < scene->objects.size(); ++i) {
+    if (i == o) continue;
+    draw_surface(forward, meshes[i], i, view);
+    st->mirror_triangles += meshes[i].triangles;
+  }
+  glDisable(GL_CLIP_DISTANCE0);
+  glFrontFace(GL_CCW);
+  ++st->planar_mirrors;
+  check_gl("drawing the planar mirror");
 }
 
 SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
@@ -236,13 +679,23 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
   return out;
 }
 
+namespace {
+
+// GL's row 0 is the bottom; ours is the top.
+template <class F>
+void for_rows_flipped(int width, int height, F&& f) {
+  for (int y = 0; y < height; ++y) f(size_t(height - 1 - y) * size_t(width), size_t(y) * size_t(width));
+}
+
+}  // namespace
+
 void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
                       VisibilityMethod visibility, SnapshotStats* stats) {
   SnapshotBuffers& out = *out_ptr;
   Impl& im = *impl_;
   const Scene& scene = *im.scene;
-  if (view.object_to_world.size() != scene.objects.size() ||
-      view.prev_object_to_world.size() != scene.objects.size())
+  const size_t n_objects = scene.objects.size();
+  if (view.object_to_world.size() != n_objects || view.prev_object_to_world.size() != n_objects)
     throw std::invalid_argument("FrameView does not match the scene's objects");
   if (width <= 0 || height <= 0) throw std::invalid_argument("snapshot size must be positive");
   const auto t0 = std::chrono::steady_clock::now();
@@ -250,64 +703,63 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   im.ensure_framebuffer(width, height);
   glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
   glViewport(0, 0, width, height);
-  const GLenum draw_buffer = GL_COLOR_ATTACHMENT0;
-  glDrawBuffers(1, &draw_buffer);
+  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+  glDrawBuffers(2, draw_buffers);
   const GLfloat clear_buffers[] = {0.f, INFINITY, 0.f, 0.f};  // background: id 0, depth +inf
   glClearBufferfv(GL_COLOR, 0, clear_buffers);
+  const GLfloat clear_surface[] = {0.f, 0.f, 0.f, 0.f};
+  glClearBufferfv(GL_COLOR, 1, clear_surface);
   const GLfloat far_depth = 0.f;  // reversed Z
   glClearBufferfv(GL_DEPTH, 0, &far_depth);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
 
   const float aspect = float(width) / float(height);
-  const float near_z = im.near_z;
   const mat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
-  const mat4 vp = projection(view.camera, aspect, near_z) * v;
-  const mat4 prev_vp = projection(view.prev_camera, aspect, near_z) * pv;
-  glUseProgram(im.program);
-  glUniformMatrix4fv(im.u_view, 1, GL_FALSE, glm::value_ptr(v));
-  glUniformMatrix4fv(im.u_view_proj, 1, GL_FALSE, glm::value_ptr(vp));
-  glUniformMatrix4fv(im.u_prev_view_proj, 1, GL_FALSE, glm::value_ptr(prev_vp));
-  glUniform2f(im.u_viewport, float(width), float(height));
+  const mat4 vp = projection(view.camera, aspect, im.near_z) * v;
+  const mat4 prev_vp = projection(view.prev_camera, aspect, im.near_z) * pv;
+  const Program& g = im.gbuffer;
+  glUseProgram(g.id);
+  im.set_surface_camera(g, v, vp, prev_vp, view.camera.eye, width, height);
 
   SnapshotStats st;
   out.width = width;
   out.height = height;
-  out.visible_pixels.assign(scene.objects.size(), 0);
+  out.visible_pixels.assign(n_objects, 0);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface.
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
-    for (size_t i = 0; i < scene.objects.size(); ++i) im.draw_object(i, view);
+    for (size_t i = 0; i < n_objects; ++i) im.draw_surface(g, im.meshes[i], i, view);
     glDepthMask(GL_FALSE);
     glDepthFunc(GL_EQUAL);
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
+    for (size_t i = 0; i < n_objects; ++i) {
       glBeginQuery(GL_SAMPLES_PASSED, im.queries[i]);
-      im.draw_object(i, view);
+      im.draw_surface(g, im.meshes[i], i, view);
       glEndQuery(GL_SAMPLES_PASSED);
     }
-    st.occlusion_queries = uint32_t(scene.objects.size());
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
+    st.occlusion_queries = uint32_t(n_objects);
+    for (size_t i = 0; i < n_objects; ++i) {
       GLuint n = 0;
       glGetQueryObjectuiv(im.queries[i], GL_QUERY_RESULT, &n);
       out.visible_pixels[i] = n;
     }
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     // The buffers: visible objects only, depth EQUAL against the pre-pass.
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
+    for (size_t i = 0; i < n_objects; ++i) {
       if (out.visible_pixels[i] == 0) continue;
-      im.draw_object(i, view);
+      im.draw_surface(g, im.meshes[i], i, view);
       ++st.objects_drawn;
-      st.triangles_drawn += scene.objects[i].mesh.triangles.size();
+      st.triangles_drawn += im.meshes[i].triangles;
     }
     glDepthMask(GL_TRUE);
   } else {
     glDepthFunc(GL_GREATER);
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
-      im.draw_object(i, view);
+    for (size_t i = 0; i < n_objects; ++i) {
+      im.draw_surface(g, im.meshes[i], i, view);
       ++st.objects_drawn;
-      st.triangles_drawn += scene.objects[i].mesh.triangles.size();
+      st.triangles_drawn += im.meshes[i].triangles;
     }
   }
   glBindVertexArray(0);
@@ -325,20 +777,108 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.object_id.resize(n);
   out.depth.resize(n);
   out.motion.resize(n);
-  // GL's row 0 is the bottom; ours is the top.
-  for (int y = 0; y < height; ++y) {
-    const glm::vec4* src = im.readback.data() + size_t(height - 1 - y) * size_t(width);
-    const size_t row = size_t(y) * size_t(width);
+  for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
+    const glm::vec4* src = im.readback.data() + src_row;
     for (int x = 0; x < width; ++x) {
       out.object_id[row + size_t(x)] = uint32_t(src[x].x);
       out.depth[row + size_t(x)] = src[x].y;
       out.motion[row + size_t(x)] = vec2(src[x].z, src[x].w);
     }
-  }
+  });
   if (visibility == VisibilityMethod::kHistogram)
     for (uint32_t id : out.object_id)
       if (id) ++out.visible_pixels[id - 1];
   st.readback_s = seconds_since(t1);
+
+  if (!im.options.shade) {
+    out.colour.clear();
+    st.total_s = seconds_since(t0);
+    if (stats) *stats = st;
+    return;
+  }
+
+  // Lights: those reaching a visible object, the most significant K of them shadowed and used.
+  const auto t_shadow = std::chrono::steady_clock::now();
+  im.world_boxes.resize(n_objects);
+  std::vector<bool> visible(n_objects);
+  std::vector<Bounds> visible_boxes;
+  for (size_t i = 0; i < n_objects; ++i) {
+    im.world_boxes[i] = transform_bounds(im.object_boxes[i], view.object_to_world[i]);
+    visible[i] = out.visible_pixels[i] > 0;
+    if (visible[i]) visible_boxes.push_back(im.world_boxes[i]);
+  }
+  const std::vector<PreviewLight> lights = im.light_model.at(view);
+  std::vector<uint32_t> used = select_lights(lights, visible_boxes, int(lights.size()));
+  st.lights = uint32_t(lights.size());
+  st.lights_reaching_screen = uint32_t(used.size());
+  if (used.size() > size_t(im.options.max_lights)) used.resize(size_t(im.options.max_lights));
+  st.lights_used = uint32_t(used.size());
+  if (!used.empty()) im.shadow_pass(lights, used, visible, view, &st);
+  st.shadow_s = seconds_since(t_shadow);
+
+  // Reflections: the planar mirror with most pixels gets a mirrored pass; other visible glass
+  // and mirrors share one environment map, centred on them (weighted by their pixels) and
+  // leaving them out.
+  const auto t_env = std::chrono::steady_clock::now();
+  int64_t mirror = -1;
+  for (size_t i = 0; i < n_objects; ++i)
+    if (visible[i] && im.is_planar_mirror[i] &&
+        (mirror < 0 || out.visible_pixels[i] > out.visible_pixels[size_t(mirror)]))
+      mirror = int64_t(i);
+  vec3 centre(0.f);
+  double weight = 0;
+  std::vector<bool> reflecting(n_objects);
+  for (size_t i = 0; i < n_objects; ++i) {
+    if (!visible[i] || !im.reflective[i] || int64_t(i) == mirror) continue;
+    reflecting[i] = true;
+    centre += float(out.visible_pixels[i]) * im.world_boxes[i].centre();
+    weight += double(out.visible_pixels[i]);
+  }
+  if (weight > 0) im.environment_pass(centre / float(weight), reflecting, view, &st);
+  if (mirror >= 0) im.mirror_pass(uint32_t(mirror), view, width, height, &st);
+  st.environment_s = seconds_since(t_env);
+
+  // One deferred pass shades every pixel once.
+  const auto t_shade = std::chrono::steady_clock::now();
+  glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
+  glViewport(0, 0, width, height);
+  glDrawBuffer(GL_COLOR_ATTACHMENT0);
+  glDisable(GL_DEPTH_TEST);
+  const Program& d = im.deferred;
+  glUseProgram(d.id);
+  im.set_lighting(d, int(st.lights_used), st.environment_maps > 0);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, im.tex_buffers);
+  glActiveTexture(GL_TEXTURE3);
+  glBindTexture(GL_TEXTURE_2D, im.tex_surface);
+  glActiveTexture(GL_TEXTURE4);
+  glBindTexture(GL_TEXTURE_2D, mirror >= 0 ? im.tex_mirror : 0);
+  glUniform1i(d.loc("buffers"), 2);
+  glUniform1i(d.loc("surface"), 3);
+  glUniform1i(d.loc("mirror_image"), 4);
+  glUniform1ui(d.loc("mirror_object"), mirror >= 0 ? GLuint(mirror + 1) : 0u);
+  glUniform3fv(d.loc("background"), 1, glm::value_ptr(scene.background));
+  const CameraBasis basis(view.camera, width, height);
+  glUniform3fv(d.loc("eye"), 1, glm::value_ptr(basis.eye));
+  glUniform3fv(d.loc("cam_forward"), 1, glm::value_ptr(basis.forward));
+  glUniform3fv(d.loc("cam_right"), 1, glm::value_ptr(basis.right));
+  glUniform3fv(d.loc("cam_up"), 1, glm::value_ptr(basis.up));
+  glUniform2f(d.loc("cam_scale"), basis.tan_half_fov * basis.aspect, basis.tan_half_fov);
+  glUniform2f(d.loc("viewport"), float(width), float(height));
+  glBindVertexArray(im.empty_vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glBindVertexArray(0);
+  glEnable(GL_DEPTH_TEST);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
+  check_gl("shading the snapshot");
+  out.colour.resize(n);
+  for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
+    const glm::vec4* src = im.readback.data() + src_row;
+    for (int x = 0; x < width; ++x) out.colour[row + size_t(x)] = vec3(src[x]);
+  });
+  st.shade_s = seconds_since(t_shade);
+  st.total_s = seconds_since(t0);
   if (stats) *stats = st;
 }
 

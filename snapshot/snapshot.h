@@ -2,10 +2,12 @@
 // buffers that line up pixel for pixel with the tracer's image (same camera model, same pixel
 // centres, row 0 at the top).
 //
-// Built so far (issue #3, first part): the model-space buffers (object id, linear view depth,
-// screen motion) and per-object visibility counts, from an id-buffer histogram or from
-// occlusion queries. Not built yet: the shaded preview colour (materials, shadow maps, cube
-// environment maps, ambient term).
+// One frame: a G-buffer pass (object id, linear view depth, screen motion, normal, material) and
+// per-object visibility from an id-buffer histogram or occlusion queries; then, for the lights
+// that reach a visible object (at most `max_lights`, the most significant), culled cube shadow
+// maps over coarse meshes; a cube environment map only when glass or a curved mirror is
+// visible; a mirrored pass for a visible planar mirror; and one deferred shading pass. The
+// lighting model is in preview_lights.h, the shading in shaders.h, the reasons in README.md.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +23,18 @@ enum class VisibilityMethod {
   kQueries,    // the paper's way: depth pre-pass, then one occlusion query per object
 };
 
+struct SnapshotOptions {
+  bool shade = true;              // false: the model-space buffers only
+  int max_lights = 32;            // K: lights shaded (and shadowed) per frame, 1 to kMaxLights
+  int shadow_resolution = 256;    // texels per cube-map face
+  int environment_resolution = 128;
+  float ambient_scale = 1.f;      // times the ambient term of preview_lights.h
+  float light_cutoff = 0.01f;     // light range: where it falls to this fraction of the ambient
+  float min_alpha = 0.05f;        // roughness floor for highlights of ideal specular lobes
+
+  static constexpr int kMaxLights = 64;
+};
+
 struct SnapshotBuffers {
   int width = 0;
   int height = 0;
@@ -29,23 +43,39 @@ struct SnapshotBuffers {
   std::vector<float> depth;         // linear view depth (along the view axis); +inf on background
   std::vector<vec2> motion;         // raster position now minus in the previous frame, in pixels
                                     // (x right, y down); 0 on background
-  // Per object: pixels whose centre it covers, and whether it was drawn at all.
+  std::vector<vec3> colour;         // the shaded preview, linear radiance; empty if not shaded
+  // Per object: pixels whose centre it covers.
   std::vector<uint64_t> visible_pixels;
 };
 
 struct SnapshotStats {
-  double draw_s = 0;      // GL work (finished), readback excluded
+  double draw_s = 0;      // G-buffer pass (finished), readback excluded
   double readback_s = 0;  // copying the buffers to the CPU
-  uint64_t triangles_drawn = 0;
+  double shadow_s = 0;    // shadow maps
+  double environment_s = 0;  // environment cube map and planar mirror
+  double shade_s = 0;     // deferred shading and its readback
+  double total_s = 0;     // the whole frame, readbacks included
+  uint64_t triangles_drawn = 0;  // G-buffer pass
   uint32_t objects_drawn = 0;
   uint32_t occlusion_queries = 0;
+  // Lights: in the scene, reaching a visible object, shaded (at most max_lights).
+  uint32_t lights = 0;
+  uint32_t lights_reaching_screen = 0;
+  uint32_t lights_used = 0;
+  uint32_t shadow_maps = 0;       // cube shadow maps made (one per light used)
+  uint32_t shadow_faces = 0;      // faces drawn; faces facing away or seeing nothing are skipped
+  uint64_t shadow_triangles = 0;
+  uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
+  uint64_t environment_triangles = 0;
+  uint32_t planar_mirrors = 0;    // mirrored passes drawn
+  uint64_t mirror_triangles = 0;
 };
 
 class Snapshot {
  public:
   // Creates the GL context and uploads every mesh once. Throws GlError when OSMesa lacks what
   // the snapshot needs.
-  explicit Snapshot(const Scene& scene);
+  explicit Snapshot(const Scene& scene, const SnapshotOptions& options = {});
   ~Snapshot();
   Snapshot(const Snapshot&) = delete;
   Snapshot& operator=(const Snapshot&) = delete;

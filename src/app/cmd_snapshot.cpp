@@ -1,8 +1,8 @@
 // selective snapshot SCENE [--frame N] [--out DIR] [--width W --height H] [--visibility M]
 //
-// The rasterized preview's model-space buffers of one frame, lined up pixel for pixel with the
-// path-traced image: object ids, linear view depth, screen motion, and per-object visible pixel
-// counts. The shaded preview colour is not built yet (issue #3) and the command says so.
+// The rasterized preview of one frame, lined up pixel for pixel with the path-traced image: the
+// shaded colour, object ids, linear view depth, screen motion, and per-object visible pixel
+// counts with the snapshot's statistics.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,6 +29,12 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--visibility", "M",
      "how visible pixels per object are counted: histogram (default, of the id buffer) or "
      "queries (depth pre-pass and one occlusion query per object)"},
+    {"--lights", "K", "most significant lights shaded and shadowed, 1 to 64 (default 32)"},
+    {"--shadow-resolution", "N", "texels per shadow cube-map face, 8 to 4096 (default 256)"},
+    {"--environment-resolution", "N",
+     "texels per environment cube-map face, 8 to 4096 (default 128)"},
+    {"--ambient", "S", "scale of the ambient term standing in for indirect light, 0 to 100 "
+                       "(default 1)"},
     {"--quiet", "", "no summary line"},
 };
 
@@ -46,12 +52,13 @@ const std::vector<OptionSpec>& snapshot_options() {
 const std::string kHelp =
     "usage: selective snapshot SCENE [options]\n\n"
     "Rasterizes one frame of SCENE with OSMesa and writes, in the output folder,\n"
+    "<scene>.<frame>.preview.exr/.png (the shaded preview: linear radiance; PNG sRGB),\n"
     "<scene>.<frame>.ids.exr/.png (object index + 1, 0 background; PNG in false colour),\n"
     "<scene>.<frame>.depth.exr/.png (linear view depth; PNG near white, far dark),\n"
     "<scene>.<frame>.motion.exr/.png (pixels moved since the previous frame: R = x right,\n"
     "G = y down; PNG hue = direction, brightness = length) and\n"
-    "<scene>.<frame>.visibility.json (visible pixels per object). The shaded preview colour\n"
-    "is not built yet (issue #3).\n\noptions:\n";
+    "<scene>.<frame>.visibility.json (visible pixels per object, lights, shadow and\n"
+    "environment map work, times).\n\noptions:\n";
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -98,6 +105,18 @@ int cmd_snapshot(std::span<const std::string> argv) {
   const std::string out_dir = args.get("--out").value_or("out");
   if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
   const bool quiet = args.has("--quiet");
+  SnapshotOptions snapshot_options;
+  snapshot_options.max_lights =
+      int_option(args, "--lights", 1, SnapshotOptions::kMaxLights).value_or(32);
+  snapshot_options.shadow_resolution =
+      int_option(args, "--shadow-resolution", 8, 4096).value_or(256);
+  snapshot_options.environment_resolution =
+      int_option(args, "--environment-resolution", 8, 4096).value_or(128);
+  if (auto a = args.get("--ambient")) {
+    const double v = parse_number_open("--ambient", *a, -1.0, 100.0);
+    if (v < 0) throw UsageError("--ambient: expected a number from 0 to 100, got " + *a);
+    snapshot_options.ambient_scale = float(v);
+  }
   const CameraOverrides camera = parse_camera_overrides(args);
 
   const Scene scene =
@@ -116,7 +135,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
   SnapshotBuffers b;
   std::string renderer;
   try {
-    Snapshot snap(scene);
+    Snapshot snap(scene, snapshot_options);
     renderer = snap.renderer();
     b = snap.render(scene.frame_view(frame), width, height, visibility, &stats);
   } catch (const GlError& e) {
@@ -149,6 +168,10 @@ int cmd_snapshot(std::span<const std::string> argv) {
                   : vec3(0.f);
   }
   const std::string base = out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
+  ImageRGB preview(width, height);
+  preview.pixels = b.colour;
+  write_exr(base + ".preview.exr", preview);
+  write_png(base + ".preview.png", preview);
   write_exr(base + ".ids.exr", ids);
   write_png(base + ".ids.png", ids_png);
   write_exr(base + ".depth.exr", depth);
@@ -161,10 +184,19 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_int("height", height);
   j.add_string("visibility", visibility == VisibilityMethod::kQueries ? "queries" : "histogram");
   j.add_string("renderer", renderer);
-  j.add_number("draw_s", stats.draw_s).add_number("readback_s", stats.readback_s);
+  j.add_number("total_s", stats.total_s).add_number("draw_s", stats.draw_s);
+  j.add_number("readback_s", stats.readback_s).add_number("shadow_s", stats.shadow_s);
+  j.add_number("environment_s", stats.environment_s).add_number("shade_s", stats.shade_s);
   j.add_uint("objects_drawn", stats.objects_drawn)
       .add_uint("triangles_drawn", stats.triangles_drawn);
   j.add_uint("occlusion_queries", stats.occlusion_queries);
+  j.add_uint("lights", stats.lights).add_uint("lights_reaching_screen", stats.lights_reaching_screen);
+  j.add_uint("lights_used", stats.lights_used).add_uint("shadow_maps", stats.shadow_maps);
+  j.add_uint("shadow_faces", stats.shadow_faces).add_uint("shadow_triangles", stats.shadow_triangles);
+  j.add_uint("environment_maps", stats.environment_maps)
+      .add_uint("environment_triangles", stats.environment_triangles);
+  j.add_uint("planar_mirrors", stats.planar_mirrors)
+      .add_uint("mirror_triangles", stats.mirror_triangles);
   uint64_t visible_objects = 0;
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     j.add_uint("pixels." + std::to_string(i) + "." + scene.objects[i].name, b.visible_pixels[i]);
@@ -174,15 +206,16 @@ int cmd_snapshot(std::span<const std::string> argv) {
   write_text_file_atomic(base + ".visibility.json", j.str());
   if (!quiet)
     std::fprintf(stderr,
-                 "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, draw %.1f "
-                 "ms, readback %.1f ms, write %.2f s, total %.2f s -> %s.*\n",
+                 "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, %u of %u "
+                 "lights used, %u shadow faces, %u environment maps, %u planar mirrors; preview "
+                 "%.1f ms (G-buffer %.1f, shadows %.1f, reflections %.1f, shading %.1f), write "
+                 "%.2f s, total %.2f s -> %s.*\n",
                  scene.name.c_str(), frame, width, height, (unsigned long long)visible_objects,
-                 scene.objects.size(), 1e3 * stats.draw_s, 1e3 * stats.readback_s,
-                 seconds_since(t_write), seconds_since(t_start), base.c_str());
-  // Said even with --quiet: a user must not take the buffers for the whole preview.
-  std::fprintf(stderr,
-               "note: the shaded preview colour is not built yet (issue #3); wrote ids, depth, "
-               "motion and visibility\n");
+                 scene.objects.size(), stats.lights_used, stats.lights, stats.shadow_faces,
+                 stats.environment_maps, stats.planar_mirrors, 1e3 * stats.total_s,
+                 1e3 * (stats.draw_s + stats.readback_s), 1e3 * stats.shadow_s,
+                 1e3 * stats.environment_s, 1e3 * stats.shade_s, seconds_since(t_write),
+                 seconds_since(t_start), base.c_str());
   return kExitOk;
 }
 

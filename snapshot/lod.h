@@ -1,0 +1,20 @@
+// Coarse meshes for the passes that see the scene from elsewhere (shadow maps, environment
+// maps): at 256 texels per cube face a 40k-triangle fruit casts the same shadow as a 1k one,
+// and llvmpipe's cost is per triangle. Vertex clustering (Rossignac and Borrel 1993): vertices
+// snap to the mean of their cell in a grid over the mesh's bounds, and triangles whose corners
+// share a cell disappear.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/scene.h"
+
+namespace sel {
+
+// Meshes with at most `keep_below` triangles come back unchanged but without normals; others
+// are clustered on a grid of `cells` cells along the longest side of their bounds. Triangles
+// keep their materials.
+Mesh cluster_vertices(const Mesh& mesh, size_t keep_below, int cells);
+
+}  // namespace sel

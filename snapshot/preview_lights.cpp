@@ -1,0 +1,160 @@
+#include "snapshot/preview_lights.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace sel {
+
+namespace {
+
+constexpr float kPlanarAlignment = 0.99f;
+constexpr float kMaxReflectance = 0.95f;
+
+vec3 triangle_cross(const Mesh& m, const mat4& to_world, uint32_t t) {
+  const glm::uvec3 tri = m.triangles[t];
+  const vec3 a = vec3(to_world * vec4(m.positions[tri.x], 1.f));
+  const vec3 b = vec3(to_world * vec4(m.positions[tri.y], 1.f));
+  const vec3 c = vec3(to_world * vec4(m.positions[tri.z], 1.f));
+  return glm::cross(b - a, c - a);
+}
+
+// Albedo of the reflection the preview gives a material under uniform light (the ambient
+// term's a); glass passes light on, which for the flux balance counts like reflecting it.
+vec3 material_albedo(const Material& m) {
+  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
+  switch (m.type) {
+    case MaterialType::Plastic: {
+      const float s = std::clamp(m.specularity, 0.f, 1.f);
+      return c * (1.f - s) + vec3(s);
+    }
+    case MaterialType::Metal:
+    case MaterialType::Mirror:
+    case MaterialType::Glass:
+      return c;
+    case MaterialType::Light:
+      return vec3(0.f);
+  }
+  return vec3(0.f);
+}
+
+}  // namespace
+
+float PreviewLight::peak_intensity() const {
+  return luminance(radiance) * (planar ? area : 0.25f * area);
+}
+
+bool PreviewLight::reaches(const Bounds& box) const {
+  if (box.empty()) return false;
+  if (distance_squared(box, position) >= range * range) return false;
+  if (planar && !two_sided && !box_above_plane(box, normal, glm::dot(normal, position)))
+    return false;
+  return true;
+}
+
+float PreviewLight::peak_irradiance(const Bounds& box) const {
+  return peak_intensity() / (distance_squared(box, position) + area * kInvPi);
+}
+
+LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : scene_(&scene) {
+  std::map<std::pair<uint32_t, uint32_t>, size_t> index;
+  vec3 power(0.f), reflected(0.f);
+  double total_area = 0;
+  for (uint32_t o = 0; o < scene.objects.size(); ++o) {
+    const Mesh& mesh = scene.objects[o].mesh;
+    const mat4 m0 = scene.objects[o].track.at(0.f).matrix();
+    for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+      const Material& mat = scene.materials[mesh.material[t]];
+      const float area = 0.5f * glm::length(triangle_cross(mesh, m0, t));
+      if (!std::isfinite(area)) continue;
+      total_area += area;
+      reflected += area * material_albedo(mat);
+      if (!mat.emissive()) continue;
+      power += area * kPi * mat.emission * (mat.two_sided ? 2.f : 1.f);
+      auto [it, fresh] = index.try_emplace({o, mesh.material[t]}, groups_.size());
+      if (fresh) groups_.push_back({o, mesh.material[t], {}});
+      groups_[it->second].triangles.push_back(t);
+    }
+  }
+  if (total_area > 0) {
+    const vec3 rho = glm::min(reflected / float(total_area), vec3(kMaxReflectance));
+    const vec3 e = power * rho / ((vec3(1.f) - rho) * float(total_area));
+    ambient_ = ambient_scale * e * kInvPi;
+    cutoff_irradiance_ = cutoff * luminance(e);
+  }
+}
+
+std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
+  std::vector<PreviewLight> out;
+  out.reserve(groups_.size());
+  for (const Group& g : groups_) {
+    const Mesh& mesh = scene_->objects[g.object].mesh;
+    const Material& mat = scene_->materials[g.material];
+    const mat4& m = view.object_to_world[g.object];
+    PreviewLight l;
+    l.object = g.object;
+    l.radiance = mat.emission;
+    l.two_sided = mat.two_sided;
+    vec3 centroid(0.f), area_normal(0.f);
+    for (uint32_t t : g.triangles) {
+      const vec3 c = triangle_cross(mesh, m, t);
+      const float a = 0.5f * glm::length(c);
+      const glm::uvec3 tri = mesh.triangles[t];
+      const vec3 centre = vec3(m * vec4((mesh.positions[tri.x] + mesh.positions[tri.y] +
+                                         mesh.positions[tri.z]) / 3.f, 1.f));
+      centroid += a * centre;
+      area_normal += 0.5f * c;
+      l.area += a;
+    }
+    if (!(l.area > 0.f) || !std::isfinite(l.area)) continue;
+    l.position = centroid / l.area;
+    const float aligned = glm::length(area_normal);
+    l.planar = aligned >= kPlanarAlignment * l.area;
+    l.normal = aligned > 0.f ? area_normal / aligned : vec3(0.f, 0.f, 1.f);
+    l.range = cutoff_irradiance_ > 0.f ? std::sqrt(l.peak_intensity() / cutoff_irradiance_)
+                                       : INFINITY;
+    out.push_back(l);
+  }
+  return out;
+}
+
+std::vector<uint32_t> select_lights(const std::vector<PreviewLight>& lights,
+                                    const std::vector<Bounds>& boxes, int k) {
+  std::vector<std::pair<float, uint32_t>> ranked;
+  for (uint32_t i = 0; i < lights.size(); ++i) {
+    float best = -1.f;
+    for (const Bounds& b : boxes)
+      if (lights[i].reaches(b)) best = std::max(best, lights[i].peak_irradiance(b));
+    if (best >= 0.f) ranked.push_back({best, i});
+  }
+  // Ties keep the scene's order, so the choice does not depend on the sort.
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<uint32_t> out;
+  for (size_t i = 0; i < ranked.size() && int(i) < k; ++i) out.push_back(ranked[i].second);
+  return out;
+}
+
+float distance_squared(const Bounds& box, const vec3& p) {
+  const vec3 d = glm::max(glm::max(box.lo - p, p - box.hi), vec3(0.f));
+  return glm::dot(d, d);
+}
+
+bool box_above_plane(const Bounds& box, const vec3& n, float d) {
+  // The corner farthest along n.
+  const vec3 c(n.x >= 0.f ? box.hi.x : box.lo.x, n.y >= 0.f ? box.hi.y : box.lo.y,
+               n.z >= 0.f ? box.hi.z : box.lo.z);
+  return glm::dot(n, c) > d;
+}
+
+Bounds transform_bounds(const Bounds& b, const mat4& m) {
+  Bounds out;
+  if (b.empty()) return out;
+  for (int i = 0; i < 8; ++i) {
+    const vec3 c((i & 1) ? b.hi.x : b.lo.x, (i & 2) ? b.hi.y : b.lo.y, (i & 4) ? b.hi.z : b.lo.z);
+    out.extend(vec3(m * vec4(c, 1.f)));
+  }
+  return out;
+}
+
+}  // namespace sel

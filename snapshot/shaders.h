@@ -1,0 +1,260 @@
+// GLSL of the snapshot's passes. The shading mirrors tracer/bsdf.h for direct light (the same
+// plastic and metal lobes: kd / pi + ks D G2 / (4 cos_o cos_i), GGX with the height-correlated
+// Smith term) with the lighting model of preview_lights.h; see snapshot/README.md.
+#pragma once
+
+namespace sel::shaders {
+
+inline const char* kHeader = "#version 450 core\nuniform vec3 eye;\n";
+
+// Geometry for the G-buffer and forward passes: world position and, when the mesh has them,
+// interpolated normals; the previous frame's clip position for motion.
+inline const char* kSurfaceVertex = R"(
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 normal;
+uniform mat4 model;
+uniform mat4 prev_model;
+uniform mat3 normal_matrix;
+uniform mat4 view;
+uniform mat4 view_proj;
+uniform mat4 prev_view_proj;
+uniform vec4 clip_plane;  // world-space plane; points with dot(clip_plane, p) < 0 are clipped
+out vec4 prev_clip;
+out float view_depth;
+out vec3 world_pos;
+out vec3 world_normal;
+void main() {
+  vec4 world = model * vec4(position, 1.0);
+  gl_Position = view_proj * world;
+  gl_ClipDistance[0] = dot(clip_plane, world);
+  prev_clip = prev_view_proj * (prev_model * vec4(position, 1.0));
+  view_depth = -(view * world).z;
+  world_pos = world.xyz;
+  world_normal = normal_matrix * normal;
+}
+)";
+
+// Normals as the tracer takes them: the geometric normal's front from the winding, mesh normals
+// flipped to agree with it, and shading on the side the viewer is on.
+inline const char* kSurfaceNormals = R"(
+uniform bool has_normals;
+void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
+  vec3 wo = normalize(eye - p);
+  vec3 ng = normalize(cross(dFdx(p), dFdy(p)));
+  if (dot(ng, wo) < 0.0) ng = -ng;
+  front = gl_FrontFacing;
+  vec3 n = ng;
+  if (has_normals) {
+    vec3 s = normalize(interpolated);
+    if (dot(s, ng) < 0.0) s = -s;  // agreeing with the viewer-side geometric normal
+    if (!any(isnan(s))) n = s;
+  }
+  ns = n;
+}
+)";
+
+inline const char* kGbufferFragment = R"(
+in vec4 prev_clip;
+in float view_depth;
+in vec3 world_pos;
+in vec3 world_normal;
+uniform uint object_id;
+uniform uint material;
+uniform vec2 viewport;
+// Target 0: id (an exact float below 2^24), depth, motion x, motion y, read back in one go.
+// Target 1: the viewer-side shading normal and material * 2 + front, for the deferred pass.
+layout(location = 0) out vec4 out_buffers;
+layout(location = 1) out vec4 out_surface;
+void main() {
+  vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
+  vec2 m = gl_FragCoord.xy - prev;  // window space, y up
+  out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
+  vec3 ns;
+  bool front;
+  surface_normals(world_pos, world_normal, ns, front);
+  out_surface = vec4(ns, float(material * 2u + (front ? 1u : 0u)));
+}
+)";
+
+inline const char* kDepthVertex = R"(
+layout(location = 0) in vec3 position;
+uniform mat4 model_view_proj;
+void main() { gl_Position = model_view_proj * vec4(position, 1.0); }
+)";
+
+// Direct light with shadows, the ambient term, emission, and glass and mirrors from the
+// environment cube map (or the planar mirror's image).
+inline const char* kShading = R"(
+const float PI = 3.14159265358979;
+struct MaterialGpu {
+  vec4 kd_type;         // type: 0 plastic, 1 metal, 2 glass, 3 mirror, 4 light
+  vec4 ks_alpha;
+  vec4 kt_ior;
+  vec4 emission_sides;  // w: 1 if two-sided
+};
+struct LightGpu {
+  vec4 position_range;
+  vec4 normal_area;
+  vec4 radiance_sides;  // w: 1 if two-sided
+  vec4 params;          // x: 1 if planar, y: shadow layer (cube index), z: shadow near plane
+};
+layout(std430, binding = 0) readonly buffer Materials { MaterialGpu materials[]; };
+layout(std430, binding = 1) readonly buffer Lights { LightGpu lights[]; };
+uniform int light_count;
+uniform vec3 ambient;
+uniform float min_alpha;
+uniform samplerCubeArrayShadow shadow_maps;
+uniform float shadow_texel;  // a texel's size at unit distance along the face axis: 2 / res
+uniform samplerCube environment;
+uniform bool has_environment;
+
+float shadow_tap(float layer, vec3 d, float near_z) {
+  float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
+  // Reversed Z: stored depth near / z; the receiver counts as lit up to 0.2 % behind it.
+  return texture(shadow_maps, vec4(d, layer), near_z / (m * 0.998));
+}
+
+// Four bilinear taps a texel apart: a 3x3-texel filtered edge.
+float shadow(LightGpu l, vec3 p, vec3 n) {
+  vec3 d = p - l.position_range.xyz;
+  float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
+  float texel = shadow_texel * m;
+  d += n * (1.5 * texel);  // normal offset against acne on slopes
+  vec3 t1 = normalize(abs(d.x) > abs(d.y) ? vec3(-d.z, 0.0, d.x) : vec3(0.0, d.z, -d.y));
+  vec3 t2 = normalize(cross(d, t1));
+  float layer = l.params.y, near_z = l.params.z;
+  float s = shadow_tap(layer, d + 0.5 * texel * (t1 + t2), near_z);
+  s += shadow_tap(layer, d + 0.5 * texel * (t1 - t2), near_z);
+  s += shadow_tap(layer, d - 0.5 * texel * (t1 + t2), near_z);
+  s += shadow_tap(layer, d - 0.5 * texel * (t1 - t2), near_z);
+  return 0.25 * s;
+}
+
+// tracer/bsdf.h's smooth_lobes: f * cos_i of the diffuse and GGX lobes.
+vec3 lobes(vec3 kd, vec3 ks, float alpha, vec3 n, vec3 wo, vec3 wi) {
+  float woz = dot(n, wo), wiz = dot(n, wi);
+  if (woz <= 0.0 || wiz <= 0.0) return vec3(0.0);
+  vec3 h = wo + wi;
+  float hz = dot(h, n) / length(h);
+  float a2 = alpha * alpha;
+  float dd = hz * hz * (a2 - 1.0) + 1.0;
+  float D = a2 / (PI * dd * dd);
+  float lo = 0.5 * (-1.0 + sqrt(1.0 + a2 * max(1.0 - woz * woz, 0.0) / (woz * woz)));
+  float li = 0.5 * (-1.0 + sqrt(1.0 + a2 * max(1.0 - wiz * wiz, 0.0) / (wiz * wiz)));
+  return kd * (wiz / PI) + ks * (D / (1.0 + lo + li) * 0.25 / woz);
+}
+
+vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
+  vec3 sum = vec3(0.0);
+  for (int i = 0; i < light_count; ++i) {
+    LightGpu l = lights[i];
+    vec3 d = l.position_range.xyz - p;
+    float d2 = dot(d, d);
+    float r2 = l.position_range.w * l.position_range.w;
+    if (d2 >= r2) continue;
+    vec3 wi = d * inversesqrt(d2);
+    if (dot(n, wi) <= 0.0) continue;
+    float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
+    if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
+    if (cos_l <= 0.0) continue;
+    float x = d2 / r2;
+    float fade = (1.0 - x * x) * (1.0 - x * x);
+    vec3 e = l.radiance_sides.rgb * (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
+    float v = shadow(l, p, n);
+    if (v <= 0.0) continue;
+    sum += lobes(kd, ks, alpha, n, wo, wi) * e * v;
+  }
+  return sum;
+}
+
+float fresnel(float cos_i, float eta) {
+  float sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
+  if (sin2_t >= 1.0) return 1.0;
+  float cos_t = sqrt(1.0 - sin2_t);
+  float rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+  float rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+  return 0.5 * (rp * rp + rs * rs);
+}
+
+vec3 env(vec3 dir) { return has_environment ? texture(environment, dir).rgb : ambient; }
+
+// n on the viewer's side; `mirror` is the planar mirror's image at this pixel when there is one.
+vec3 shade(vec3 p, vec3 n, bool front, uint material, vec3 wo, bool has_mirror, vec3 mirror) {
+  MaterialGpu m = materials[material];
+  int type = int(m.kd_type.w);
+  vec3 c = vec3(0.0);
+  if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb;
+  if (type <= 1) {
+    c += direct(p, n, wo, m.kd_type.rgb, m.ks_alpha.rgb, max(m.ks_alpha.w, min_alpha));
+    c += (m.kd_type.rgb + m.ks_alpha.rgb) * ambient;
+  } else if (type == 3) {
+    c += m.ks_alpha.rgb * (has_mirror ? mirror : env(reflect(-wo, n)));
+  } else if (type == 2) {
+    float eta = front ? m.kt_ior.w : 1.0 / m.kt_ior.w;
+    float f = fresnel(dot(n, wo), eta);
+    vec3 t = refract(-wo, n, 1.0 / eta);
+    c += f * env(reflect(-wo, n));
+    if (f < 1.0) c += (1.0 - f) * m.kt_ior.rgb * env(t);
+  }
+  return c;
+}
+)";
+
+inline const char* kForwardFragment = R"(
+in vec4 prev_clip;
+in float view_depth;
+in vec3 world_pos;
+in vec3 world_normal;
+uniform uint material;
+layout(location = 0) out vec4 out_colour;
+void main() {
+  vec3 ns;
+  bool front;
+  surface_normals(world_pos, world_normal, ns, front);
+  out_colour = vec4(shade(world_pos, ns, front, material, normalize(eye - world_pos), false,
+                          vec3(0.0)), 1.0);
+}
+)";
+
+inline const char* kFullscreenVertex = R"(
+void main() {
+  vec2 p = vec2(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1));
+  gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+
+// Shading once per pixel from the G-buffer: the geometry was drawn once, in the first pass.
+inline const char* kDeferredFragment = R"(
+uniform sampler2D buffers;  // id, depth, motion
+uniform sampler2D surface;  // normal, material * 2 + front
+uniform sampler2D mirror_image;
+uniform uint mirror_object;  // object id + 1 of the planar mirror drawn this frame, or 0
+uniform vec3 background;
+uniform vec3 cam_forward;
+uniform vec3 cam_right;
+uniform vec3 cam_up;
+uniform vec2 cam_scale;  // tan(fov / 2) * aspect, tan(fov / 2)
+uniform vec2 viewport;
+layout(location = 0) out vec4 out_colour;
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  vec4 b = texelFetch(buffers, px, 0);
+  uint id = uint(b.x);
+  if (id == 0u) {
+    out_colour = vec4(background, 1.0);
+    return;
+  }
+  vec4 s = texelFetch(surface, px, 0);
+  // The pixel's ray as CameraBasis::direction builds it (GL's y is up, raster y down).
+  vec2 ndc = 2.0 * gl_FragCoord.xy / viewport - 1.0;
+  vec3 dir = cam_forward + ndc.x * cam_scale.x * cam_right + ndc.y * cam_scale.y * cam_up;
+  vec3 p = eye + dir * (b.y / dot(dir, cam_forward));
+  uint code = uint(s.w + 0.5);
+  bool has_mirror = id == mirror_object;
+  vec3 mirror = has_mirror ? texelFetch(mirror_image, px, 0).rgb : vec3(0.0);
+  out_colour = vec4(shade(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1, normalize(-dir),
+                          has_mirror, mirror), 1.0);
+}
+)";
+
+}  // namespace sel::shaders

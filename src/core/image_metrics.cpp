@@ -1,0 +1,174 @@
+#include "core/image_metrics.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace sel {
+
+namespace {
+
+// Same constants and float arithmetic as srgb_encode in image_io.cpp, which is not in sel_core
+// (it links OpenImageIO).
+float srgb_encode(float linear) {
+  if (linear <= 0.0031308f) return 12.92f * linear;
+  return 1.055f * std::pow(linear, 1.f / 2.4f) - 0.055f;
+}
+
+float clamp01(float v) { return v > 0.f ? (v < 1.f ? v : 1.f) : 0.f; }  // NaN -> 0
+
+// Wang et al. 2004's settings: 11x11 circular-symmetric Gaussian window with sigma 1.5, normalised
+// to unit sum (Sec. III-C); K1 = 0.01, K2 = 0.03.
+constexpr int kWindow = 11;
+constexpr double kSigma = 1.5;
+constexpr double kC1 = (0.01 * 1.0) * (0.01 * 1.0);  // (K1 L)^2, L = 1
+constexpr double kC2 = (0.03 * 1.0) * (0.03 * 1.0);  // (K2 L)^2
+
+// The normalised 2D window is the outer product of this normalised 1D one (the exponential and
+// its sum both factor), which is what lets every statistic be filtered in two 11-tap passes.
+std::array<double, kWindow> gaussian_weights() {
+  std::array<double, kWindow> w{};
+  double sum = 0.0;
+  for (int i = 0; i < kWindow; ++i) {
+    const double d = i - kWindow / 2;
+    w[i] = std::exp(-d * d / (2.0 * kSigma * kSigma));
+    sum += w[i];
+  }
+  for (double& v : w) v /= sum;
+  return w;
+}
+
+template <class T>
+std::string size_text(const Image2D<T>& image) {
+  return std::to_string(image.width) + "x" + std::to_string(image.height);
+}
+
+// The five local statistics of Eq. 14-16 (means of a, b, a^2, b^2, ab), one array each so that
+// the filter loops run over contiguous doubles and vectorise.
+struct Moments {
+  std::vector<double> a, b, aa, bb, ab;
+  explicit Moments(size_t n) : a(n), b(n), aa(n), bb(n), ab(n) {}
+};
+
+// out[x] = sum_k w[k] in[x + k] for the n outputs whose taps all lie inside `in`.
+void filter_valid(const double* in, size_t n, const std::array<double, kWindow>& w, double* out) {
+  std::fill(out, out + n, 0.0);
+  for (int k = 0; k < kWindow; ++k)
+    for (size_t x = 0; x < n; ++x) out[x] += w[k] * in[x + k];
+}
+
+}  // namespace
+
+ImageF display_luminance(const ImageRGB& linear) {
+  ImageF luma(linear.width, linear.height);
+  for (size_t i = 0; i < linear.size(); ++i) {
+    const vec3& c = linear.pixels[i];
+    luma.pixels[i] = luminance(
+        vec3(srgb_encode(clamp01(c.r)), srgb_encode(clamp01(c.g)), srgb_encode(clamp01(c.b))));
+  }
+  return luma;
+}
+
+double ssim(const ImageF& a, const ImageF& b) {
+  if (a.width != b.width || a.height != b.height)
+    throw std::invalid_argument("ssim: images differ in size (" + size_text(a) + " and " +
+                                size_text(b) + ")");
+  if (a.width < kWindow || a.height < kWindow)
+    throw std::invalid_argument("ssim: images must be at least 11x11 pixels for its window (got " +
+                                size_text(a) + ")");
+
+  const size_t width = static_cast<size_t>(a.width);
+  const size_t height = static_cast<size_t>(a.height);
+  const size_t out_width = width - (kWindow - 1);
+  const size_t out_height = height - (kWindow - 1);
+  const std::array<double, kWindow> w = gaussian_weights();
+
+  // Rows are filtered horizontally as they are read into a ring of the last kWindow rows, and each
+  // output row is filtered vertically from that ring, so memory stays at a few rows whatever the
+  // image size. Products of two floats are exact in double, and sigma^2 = E[x^2] - mu^2 (as in
+  // ssim_index.m) loses nothing that matters at double precision for values in [0,1].
+  Moments row(width);
+  Moments ring(kWindow * out_width);
+  Moments local(out_width);
+  double sum = 0.0;
+  for (size_t y = 0; y < height; ++y) {
+    for (size_t x = 0; x < width; ++x) {
+      const double va = a.pixels[y * width + x];
+      const double vb = b.pixels[y * width + x];
+      row.a[x] = va;
+      row.b[x] = vb;
+      row.aa[x] = va * va;
+      row.bb[x] = vb * vb;
+      row.ab[x] = va * vb;
+    }
+    const size_t slot = (y % kWindow) * out_width;
+    filter_valid(row.a.data(), out_width, w, ring.a.data() + slot);
+    filter_valid(row.b.data(), out_width, w, ring.b.data() + slot);
+    filter_valid(row.aa.data(), out_width, w, ring.aa.data() + slot);
+    filter_valid(row.bb.data(), out_width, w, ring.bb.data() + slot);
+    filter_valid(row.ab.data(), out_width, w, ring.ab.data() + slot);
+    if (y + 1 < static_cast<size_t>(kWindow)) continue;
+
+    // Output row y - 10 takes input rows y - 10 + k, k = 0..10: ring slot (y - 10 + k) % 11,
+    // written (y + 1 + k) % 11 to stay unsigned.
+    std::fill(local.a.begin(), local.a.end(), 0.0);
+    std::fill(local.b.begin(), local.b.end(), 0.0);
+    std::fill(local.aa.begin(), local.aa.end(), 0.0);
+    std::fill(local.bb.begin(), local.bb.end(), 0.0);
+    std::fill(local.ab.begin(), local.ab.end(), 0.0);
+    for (int k = 0; k < kWindow; ++k) {
+      const size_t src = ((y + 1 + k) % kWindow) * out_width;
+      for (size_t x = 0; x < out_width; ++x) {
+        local.a[x] += w[k] * ring.a[src + x];
+        local.b[x] += w[k] * ring.b[src + x];
+        local.aa[x] += w[k] * ring.aa[src + x];
+        local.bb[x] += w[k] * ring.bb[src + x];
+        local.ab[x] += w[k] * ring.ab[src + x];
+      }
+    }
+    for (size_t x = 0; x < out_width; ++x) {
+      const double mu_a = local.a[x];
+      const double mu_b = local.b[x];
+      const double var_a = local.aa[x] - mu_a * mu_a;
+      const double var_b = local.bb[x] - mu_b * mu_b;
+      const double cov = local.ab[x] - mu_a * mu_b;
+      // Eq. 13.
+      sum += ((2.0 * mu_a * mu_b + kC1) * (2.0 * cov + kC2)) /
+             ((mu_a * mu_a + mu_b * mu_b + kC1) * (var_a + var_b + kC2));
+    }
+  }
+  return sum / static_cast<double>(out_width * out_height);
+}
+
+size_t count_non_finite(const ImageRGB& linear) {
+  return static_cast<size_t>(std::count_if(linear.pixels.begin(), linear.pixels.end(),
+                                           [](const vec3& c) { return !is_finite(c); }));
+}
+
+double mean_luminance(const ImageRGB& linear) {
+  double sum = 0.0;
+  size_t finite = 0;
+  for (const vec3& c : linear.pixels) {
+    if (!is_finite(c)) continue;
+    sum += luminance(c);
+    ++finite;
+  }
+  if (finite == 0) throw std::invalid_argument("mean_luminance: the image has no finite pixels");
+  return sum / static_cast<double>(finite);
+}
+
+double mean_luminance_ratio(const ImageRGB& test, const ImageRGB& reference) {
+  if (test.width != reference.width || test.height != reference.height)
+    throw std::invalid_argument("mean_luminance_ratio: images differ in size (" + size_text(test) +
+                                " and " + size_text(reference) + ")");
+  const double reference_mean = mean_luminance(reference);
+  if (reference_mean == 0.0)
+    throw std::invalid_argument(
+        "mean_luminance_ratio: the reference's mean luminance is 0 (a black image)");
+  return mean_luminance(test) / reference_mean;
+}
+
+}  // namespace sel

@@ -1,0 +1,43 @@
+// Image-quality metrics for comparing a render with a reference.
+//
+// SSIM is computed on display-referred luma (display_luminance), not on linear radiance: SSIM was
+// designed and validated on gamma-encoded 8-bit images, and this is the transform the project's
+// PNG writer applies (clamp, sRGB encode), minus its 8-bit quantisation, so it scores what a
+// viewer of the PNG sees. The luminance means work on linear radiance, where a ratio of means is
+// a ratio of energy.
+#pragma once
+
+#include <cstddef>
+
+#include "core/image.h"
+
+namespace sel {
+
+// Each channel clamped to [0,1] (NaN to 0, as in PNG output), sRGB-encoded (IEC 61966-2-1), then
+// combined with luminance()'s Rec. 709 weights: luma Y' of the encoded values, in [0,1].
+ImageF display_luminance(const ImageRGB& linear);
+
+// Mean SSIM, Wang, Bovik, Sheikh and Simoncelli 2004, "Image quality assessment: from error
+// visibility to structural similarity", Eq. 13 with the paper's settings: 11x11 Gaussian window
+// (sigma 1.5, normalised), K1 = 0.01, K2 = 0.03, dynamic range L = 1 (so inputs belong in [0,1]).
+// The mean is over the pixels whose whole window lies inside the image (the "valid" region of
+// Wang's reference ssim_index.m); there is no automatic downsampling as in his later ssim.m.
+// 1 for identical images, symmetric in its arguments. Throws std::invalid_argument if the sizes
+// differ or either side is under 11 pixels. Any non-finite input makes the result NaN.
+double ssim(const ImageF& a, const ImageF& b);
+
+// Pixels with a NaN or infinite channel: mean_luminance leaves them out, so a caller that reports
+// a mean should report this count beside it.
+size_t count_non_finite(const ImageRGB& linear);
+
+// Mean of luminance() over the finite pixels of linear radiance (non-finite pixels are left out
+// of both the sum and the count, so one bad sample does not turn the mean into NaN). Throws
+// std::invalid_argument if no pixel is finite (including an empty image).
+double mean_luminance(const ImageRGB& linear);
+
+// mean_luminance(test) / mean_luminance(reference): 1 when the render has the reference's
+// overall brightness. Throws std::invalid_argument if the sizes differ or the reference is black
+// (mean 0).
+double mean_luminance_ratio(const ImageRGB& test, const ImageRGB& reference);
+
+}  // namespace sel

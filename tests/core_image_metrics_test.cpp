@@ -1,0 +1,305 @@
+#include "core/image_metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace sel {
+namespace {
+
+// The paper's constants, restated here rather than taken from the implementation.
+constexpr double kC1 = 0.01 * 0.01;  // (K1 L)^2, K1 = 0.01, L = 1
+constexpr double kC2 = 0.03 * 0.03;  // (K2 L)^2, K2 = 0.03
+constexpr int kWindow = 11;
+constexpr int kRadius = 5;
+
+ImageF constant(int w, int h, float v) { return ImageF(w, h, v); }
+
+ImageF uniform_noise(int w, int h, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  ImageF img(w, h);
+  for (float& v : img.pixels) v = u(rng);
+  return img;
+}
+
+// a + noise_sigma * N(0,1): correlated with `a`, so every SSIM term is away from its trivial value.
+ImageF add_gaussian_noise(const ImageF& a, float noise_sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.f, 1.f);
+  ImageF b = a;
+  for (float& v : b.pixels) v += noise_sigma * n(rng);
+  return b;
+}
+
+// Structured content (SSIM of pure noise against noise says little about structure).
+ImageF waves(int w, int h) {
+  ImageF img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) img.at(x, y) = 0.5f + 0.3f * std::sin(x / 5.f) * std::cos(y / 7.f);
+  return img;
+}
+
+ImageF crop(const ImageF& img, int x0, int y0, int w, int h) {
+  ImageF out(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) out.at(x, y) = img.at(x0 + x, y0 + y);
+  return out;
+}
+
+// Wang et al. 2004 Eq. 13-16 written out directly, differently from the library: the 2D window
+// built and normalised as a whole, and centred moments sum w (x - mu)(y - mu) instead of
+// E[xy] - mu_x mu_y. Local statistics of the window centred on (cx, cy).
+struct Local {
+  double mu_a, mu_b, var_a, var_b, cov;
+};
+
+Local local_stats(const ImageF& a, const ImageF& b, int cx, int cy) {
+  double w[kWindow][kWindow];
+  double total = 0.0;
+  for (int j = 0; j < kWindow; ++j)
+    for (int i = 0; i < kWindow; ++i) {
+      const double dx = i - kRadius, dy = j - kRadius;
+      w[j][i] = std::exp(-(dx * dx + dy * dy) / (2.0 * 1.5 * 1.5));
+      total += w[j][i];
+    }
+  Local s{};
+  for (int j = 0; j < kWindow; ++j)
+    for (int i = 0; i < kWindow; ++i) {
+      s.mu_a += w[j][i] / total * a.at(cx - kRadius + i, cy - kRadius + j);
+      s.mu_b += w[j][i] / total * b.at(cx - kRadius + i, cy - kRadius + j);
+    }
+  for (int j = 0; j < kWindow; ++j)
+    for (int i = 0; i < kWindow; ++i) {
+      const double da = a.at(cx - kRadius + i, cy - kRadius + j) - s.mu_a;
+      const double db = b.at(cx - kRadius + i, cy - kRadius + j) - s.mu_b;
+      s.var_a += w[j][i] / total * da * da;
+      s.var_b += w[j][i] / total * db * db;
+      s.cov += w[j][i] / total * da * db;
+    }
+  return s;
+}
+
+double brute_force_ssim_at(const ImageF& a, const ImageF& b, int cx, int cy) {
+  const Local s = local_stats(a, b, cx, cy);
+  return (2 * s.mu_a * s.mu_b + kC1) * (2 * s.cov + kC2) /
+         ((s.mu_a * s.mu_a + s.mu_b * s.mu_b + kC1) * (s.var_a + s.var_b + kC2));
+}
+
+// Mean over the centres whose window fits, as ssim_index.m's filter2(..., 'valid').
+double brute_force_ssim(const ImageF& a, const ImageF& b) {
+  double sum = 0.0;
+  int n = 0;
+  for (int cy = kRadius; cy < a.height - kRadius; ++cy)
+    for (int cx = kRadius; cx < a.width - kRadius; ++cx) {
+      sum += brute_force_ssim_at(a, b, cx, cy);
+      ++n;
+    }
+  return sum / n;
+}
+
+TEST(Ssim, IdenticalImagesScoreOne) {
+  const ImageF a = uniform_noise(40, 30, 1);
+  EXPECT_NEAR(ssim(a, a), 1.0, 1e-12);
+}
+
+// Constant images have zero variances and covariance, so the contrast-structure factor is
+// C2 / C2 = 1 and SSIM is the luminance term (2ab + C1) / (a^2 + b^2 + C1). The tolerance covers
+// only the rounding of the filtered means (relative ~1e-16, amplified by 1/C2 in the variances).
+TEST(Ssim, ConstantImagesMatchTheLuminanceTerm) {
+  const float pairs[][2] = {{0.3f, 0.6f}, {0.5f, 0.5f}, {0.f, 1.f}, {0.f, 0.f}, {0.9f, 0.1f}};
+  for (const auto& [va, vb] : pairs) {
+    const double a = va, b = vb;
+    const double expected = (2 * a * b + kC1) / (a * a + b * b + kC1);
+    EXPECT_NEAR(ssim(constant(17, 13, va), constant(17, 13, vb)), expected, 1e-12)
+        << va << " vs " << vb;
+  }
+}
+
+// An 11x11 image has exactly one valid window, so its SSIM is the value at that one pixel: this
+// checks the per-pixel value (window weights, alignment, Eq. 13) at several places.
+TEST(Ssim, SingleWindowMatchesBruteForceAtSeveralPixels) {
+  const ImageF a = uniform_noise(32, 24, 2);
+  const ImageF b = add_gaussian_noise(a, 0.1f, 3);
+  const int centres[][2] = {{5, 5}, {26, 5}, {5, 18}, {26, 18}, {13, 11}, {20, 9}};
+  for (const auto& [cx, cy] : centres) {
+    const double expected = brute_force_ssim_at(a, b, cx, cy);
+    const ImageF ca = crop(a, cx - kRadius, cy - kRadius, kWindow, kWindow);
+    const ImageF cb = crop(b, cx - kRadius, cy - kRadius, kWindow, kWindow);
+    EXPECT_NEAR(ssim(ca, cb), expected, 1e-9) << "centre " << cx << "," << cy;
+  }
+}
+
+// Non-square, so that a width/height mix-up or a mean over the whole image (instead of the
+// 13x7 valid centres) shows.
+TEST(Ssim, MeanOverValidRegionMatchesBruteForce) {
+  const ImageF a = uniform_noise(23, 17, 4);
+  const ImageF b = add_gaussian_noise(a, 0.2f, 5);
+  const double expected = brute_force_ssim(a, b);
+  EXPECT_LT(expected, 0.9);  // far from 1, so the comparison is not trivially met
+  EXPECT_NEAR(ssim(a, b), expected, 1e-9);
+}
+
+// Exact symmetry holds in exact arithmetic; the tolerance allows for the compiler fusing a
+// multiply-add on one operand order and not the other.
+TEST(Ssim, IsSymmetric) {
+  const ImageF a = waves(48, 40);
+  const ImageF b = add_gaussian_noise(a, 0.1f, 6);
+  EXPECT_NEAR(ssim(a, b), ssim(b, a), 1e-14);
+}
+
+// The same noise field at growing amplitude: each step removes structure, and the score must
+// fall at each one.
+TEST(Ssim, DecreasesAsNoiseGrows) {
+  const ImageF a = waves(64, 64);
+  double previous = ssim(a, a);
+  for (float noise_sigma : {0.01f, 0.03f, 0.1f, 0.3f}) {
+    const double s = ssim(a, add_gaussian_noise(a, noise_sigma, 7));
+    EXPECT_LT(s, previous) << "noise sigma " << noise_sigma;
+    previous = s;
+  }
+  EXPECT_LT(previous, 0.5);
+}
+
+// Wang et al. 2004 Sec. III-B (Fig. 2's mean-shifted image): adding a constant d leaves every
+// local variance and covariance as they were, so the contrast-structure factor is exactly 1 and
+// SSIM drops only by the luminance term l = (2 mu (mu + d) + C1) / (mu^2 + (mu + d)^2 + C1),
+// averaged over the valid centres. Values are multiples of 1/256 and d = 1/8 so that a + d is
+// exact in float and the prediction is exact up to rounding.
+TEST(Ssim, MeanShiftLowersOnlyTheLuminanceTerm) {
+  constexpr float kShift = 0.125f;
+  ImageF a = uniform_noise(30, 26, 8);
+  for (float& v : a.pixels) v = std::floor(64.f + 128.f * v) / 256.f;  // in [0.25, 0.75)
+  ImageF b = a;
+  for (float& v : b.pixels) v += kShift;
+
+  double predicted = 0.0;
+  int n = 0;
+  for (int cy = kRadius; cy < a.height - kRadius; ++cy)
+    for (int cx = kRadius; cx < a.width - kRadius; ++cx) {
+      const double mu = local_stats(a, a, cx, cy).mu_a;
+      const double shifted = mu + kShift;
+      predicted += (2 * mu * shifted + kC1) / (mu * mu + shifted * shifted + kC1);
+      ++n;
+    }
+  predicted /= n;
+  EXPECT_LT(predicted, 0.98);  // about 1 - d^2 / (mu^2 + (mu + d)^2) = 0.976 at mu = 0.5
+  EXPECT_NEAR(ssim(a, b), predicted, 1e-9);
+}
+
+TEST(Ssim, RejectsMismatchedOrTooSmallImages) {
+  EXPECT_THROW(ssim(constant(20, 20, 0.5f), constant(20, 21, 0.5f)), std::invalid_argument);
+  EXPECT_THROW(ssim(constant(20, 20, 0.5f), constant(21, 20, 0.5f)), std::invalid_argument);
+  EXPECT_THROW(ssim(constant(10, 11, 0.5f), constant(10, 11, 0.5f)), std::invalid_argument);
+  EXPECT_THROW(ssim(constant(11, 10, 0.5f), constant(11, 10, 0.5f)), std::invalid_argument);
+  EXPECT_THROW(ssim(ImageF(), ImageF()), std::invalid_argument);
+  EXPECT_NO_THROW(ssim(constant(11, 11, 0.5f), constant(11, 11, 0.5f)));
+}
+
+float luma_of(const vec3& linear) { return display_luminance(ImageRGB(1, 1, linear)).pixels[0]; }
+
+// IEC 61966-2-1, written out in double.
+double srgb_reference(double x) {
+  return x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
+}
+
+TEST(DisplayLuminance, BlackAndWhite) {
+  EXPECT_EQ(luma_of(vec3(0.f)), 0.f);
+  EXPECT_NEAR(luma_of(vec3(1.f)), 1.0, 1e-6);
+}
+
+TEST(DisplayLuminance, ClampsLikeThePngWriter) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(luma_of(vec3(4.f, 2.f, 1e30f)), luma_of(vec3(1.f)));
+  EXPECT_EQ(luma_of(vec3(inf)), luma_of(vec3(1.f)));
+  EXPECT_EQ(luma_of(vec3(-1.f, -0.5f, -inf)), 0.f);
+  EXPECT_EQ(luma_of(vec3(nan)), 0.f);
+}
+
+TEST(DisplayLuminance, GreyFollowsTheSrgbCurve) {
+  // 1.055 * 0.5^(1/2.4) - 0.055 = 0.7353569830524495.
+  EXPECT_NEAR(luma_of(vec3(0.5f)), 1.055 * std::pow(0.5, 1.0 / 2.4) - 0.055, 1e-6);
+  EXPECT_NEAR(luma_of(vec3(0.18f)), srgb_reference(0.18f), 1e-6);
+  // Either side of the knee: a wrong threshold (e.g. the decoder's 0.04045) puts one of these on
+  // the wrong branch, and the branches differ by far more than the tolerance here.
+  EXPECT_NEAR(luma_of(vec3(0.001f)), 12.92 * 0.001f, 1e-7);
+  EXPECT_NEAR(luma_of(vec3(0.01f)), 1.055 * std::pow(0.01f, 1.0 / 2.4) - 0.055, 1e-6);
+}
+
+// At 0.0031308 the two pieces of the curve meet at 0.04045 (to 3e-8), so the value at the knee and
+// just above it must agree with that and with each other.
+TEST(DisplayLuminance, ContinuousAtTheKnee) {
+  const float knee = 0.0031308f;
+  const float above = std::nextafter(knee, 1.f);
+  EXPECT_NEAR(luma_of(vec3(knee)), 12.92 * knee, 1e-7);
+  EXPECT_NEAR(luma_of(vec3(above)), srgb_reference(above), 1e-7);
+  EXPECT_NEAR(luma_of(vec3(knee)), luma_of(vec3(above)), 1e-7);
+}
+
+// Luma of the encoded channels (Y'), not the encoded luminance: pure red is encoded to 1 and
+// weighted 0.2126, whereas encoding its luminance 0.2126 would give about 0.50.
+TEST(DisplayLuminance, WeighsTheEncodedChannels) {
+  EXPECT_NEAR(luma_of(vec3(1.f, 0.f, 0.f)), 0.2126, 1e-6);
+  EXPECT_NEAR(luma_of(vec3(0.f, 1.f, 0.f)), 0.7152, 1e-6);
+  EXPECT_NEAR(luma_of(vec3(0.f, 0.f, 1.f)), 0.0722, 1e-6);
+  EXPECT_NEAR(luma_of(vec3(0.5f, 0.f, 0.f)), 0.2126 * srgb_reference(0.5), 1e-6);
+}
+
+TEST(DisplayLuminance, KeepsSizeAndPixelOrder) {
+  ImageRGB img(3, 2, vec3(0.f));
+  img.at(2, 1) = vec3(1.f);
+  const ImageF luma = display_luminance(img);
+  ASSERT_EQ(luma.width, 3);
+  ASSERT_EQ(luma.height, 2);
+  EXPECT_NEAR(luma.at(2, 1), 1.0, 1e-6);
+  EXPECT_EQ(luma.at(1, 1), 0.f);
+  EXPECT_EQ(luma.at(2, 0), 0.f);
+}
+
+TEST(MeanLuminance, AveragesRec709Luminance) {
+  ImageRGB img(2, 2);
+  img.pixels = {vec3(1.f, 0.f, 0.f), vec3(0.f, 1.f, 0.f), vec3(0.f, 0.f, 1.f), vec3(1.f)};
+  // (0.2126 + 0.7152 + 0.0722 + 1) / 4
+  EXPECT_NEAR(mean_luminance(img), 0.5, 1e-7);
+  EXPECT_NEAR(mean_luminance(ImageRGB(5, 3, vec3(3.f))), 3.0, 1e-6);  // linear: no clamp
+}
+
+// One NaN would make the sum NaN, and counting the three bad pixels in the denominator would
+// give 13/16 of the true mean.
+TEST(MeanLuminance, LeavesOutAndCountsNonFinitePixels) {
+  const float inf = std::numeric_limits<float>::infinity();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  ImageRGB img(4, 4, vec3(0.5f));
+  img.at(0, 0) = vec3(nan, 0.5f, 0.5f);
+  img.at(3, 1) = vec3(0.5f, inf, 0.5f);
+  img.at(2, 3) = vec3(0.5f, 0.5f, -inf);
+  EXPECT_EQ(count_non_finite(img), 3u);
+  EXPECT_NEAR(mean_luminance(img), 0.5, 1e-7);
+  EXPECT_EQ(count_non_finite(ImageRGB(4, 4, vec3(0.5f))), 0u);
+
+  EXPECT_THROW(mean_luminance(ImageRGB(2, 2, vec3(nan))), std::invalid_argument);
+  EXPECT_THROW(mean_luminance(ImageRGB()), std::invalid_argument);
+}
+
+TEST(MeanLuminanceRatio, ConstantImages) {
+  EXPECT_NEAR(mean_luminance_ratio(ImageRGB(8, 6, vec3(0.2f)), ImageRGB(8, 6, vec3(0.4f))), 0.5,
+              1e-6);
+  EXPECT_NEAR(mean_luminance_ratio(ImageRGB(8, 6, vec3(1.f, 0.f, 0.f)),
+                                   ImageRGB(8, 6, vec3(0.f, 1.f, 0.f))),
+              0.2126 / 0.7152, 1e-6);
+  EXPECT_NEAR(mean_luminance_ratio(ImageRGB(8, 6, vec3(0.3f)), ImageRGB(8, 6, vec3(0.3f))), 1.0,
+              1e-12);
+}
+
+TEST(MeanLuminanceRatio, RejectsBlackReferenceAndMismatchedSizes) {
+  EXPECT_THROW(mean_luminance_ratio(ImageRGB(4, 4, vec3(0.5f)), ImageRGB(4, 4, vec3(0.f))),
+               std::invalid_argument);
+  EXPECT_THROW(mean_luminance_ratio(ImageRGB(4, 4, vec3(0.5f)), ImageRGB(4, 5, vec3(0.5f))),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sel
