@@ -7,7 +7,8 @@ namespace sel::shaders {
 
 inline const char* kHeader = "#version 450 core\nuniform vec3 eye;\n";
 
-// Geometry for the G-buffer and forward passes: world position and, when the mesh has them,
+// Geometry for the G-buffer, forward and reflective passes (the last one tests depth EQUAL
+// against the first, so their positions must be computed alike: invariant).: world position and, when the mesh has them,
 // interpolated normals; the previous frame's clip position for motion.
 inline const char* kSurfaceVertex = R"(
 layout(location = 0) in vec3 position;
@@ -23,6 +24,7 @@ out vec4 prev_clip;
 out float view_depth;
 out vec3 world_pos;
 out vec3 world_normal;
+invariant gl_Position;
 void main() {
   vec4 world = model * vec4(position, 1.0);
   gl_Position = view_proj * world;
@@ -82,9 +84,10 @@ uniform mat4 model_view_proj;
 void main() { gl_Position = model_view_proj * vec4(position, 1.0); }
 )";
 
-// Direct light with shadows, the ambient term, emission, and glass and mirrors from the
-// environment cube map (or the planar mirror's image).
-inline const char* kShading = R"(
+// Materials, and the direct light with shadows, the ambient term and emission.
+// llvmpipe runs both sides of a branch when its pixels disagree, so glass and mirrors, which
+// few pixels have, are shaded in a pass of their own (kReflection) rather than in this code.
+inline const char* kLighting = R"(
 const float PI = 3.14159265358979;
 struct MaterialGpu {
   vec4 kd_type;         // type: 0 plastic, 1 metal, 2 glass, 3 mirror, 4 light
@@ -105,8 +108,6 @@ uniform vec3 ambient;
 uniform float min_alpha;
 uniform samplerCubeArrayShadow shadow_maps;
 uniform float shadow_texel;  // a texel's size at unit distance along the face axis: 2 / res
-uniform samplerCube environment;
-uniform bool has_environment;
 
 float shadow_tap(float layer, vec3 d, float near_z) {
   float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
@@ -167,6 +168,24 @@ vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
   return sum;
 }
 
+// Emission, and for plastic and metal the direct light and the ambient term.
+vec3 shade_opaque(vec3 p, vec3 n, bool front, uint material, vec3 wo) {
+  MaterialGpu m = materials[material];
+  vec3 c = vec3(0.0);
+  if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb;
+  if (m.kd_type.w < 1.5) {
+    c += direct(p, n, wo, m.kd_type.rgb, m.ks_alpha.rgb, max(m.ks_alpha.w, min_alpha));
+    c += (m.kd_type.rgb + m.ks_alpha.rgb) * ambient;
+  }
+  return c;
+}
+)";
+
+// Glass and mirrors from the environment cube map, or the planar mirror's image.
+inline const char* kReflection = R"(
+uniform samplerCube environment;
+uniform bool has_environment;
+
 float fresnel(float cos_i, float eta) {
   float sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
   if (sin2_t >= 1.0) return 1.0;
@@ -179,15 +198,12 @@ float fresnel(float cos_i, float eta) {
 vec3 env(vec3 dir) { return has_environment ? texture(environment, dir).rgb : ambient; }
 
 // n on the viewer's side; `mirror` is the planar mirror's image at this pixel when there is one.
-vec3 shade(vec3 p, vec3 n, bool front, uint material, vec3 wo, bool has_mirror, vec3 mirror) {
+// Emission is shade_opaque's.
+vec3 shade_reflective(vec3 n, bool front, uint material, vec3 wo, bool has_mirror, vec3 mirror) {
   MaterialGpu m = materials[material];
   int type = int(m.kd_type.w);
   vec3 c = vec3(0.0);
-  if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb;
-  if (type <= 1) {
-    c += direct(p, n, wo, m.kd_type.rgb, m.ks_alpha.rgb, max(m.ks_alpha.w, min_alpha));
-    c += (m.kd_type.rgb + m.ks_alpha.rgb) * ambient;
-  } else if (type == 3) {
+  if (type == 3) {
     c += m.ks_alpha.rgb * (has_mirror ? mirror : env(reflect(-wo, n)));
   } else if (type == 2) {
     float eta = front ? m.kt_ior.w : 1.0 / m.kt_ior.w;
@@ -211,8 +227,31 @@ void main() {
   vec3 ns;
   bool front;
   surface_normals(world_pos, world_normal, ns, front);
-  out_colour = vec4(shade(world_pos, ns, front, material, normalize(eye - world_pos), false,
-                          vec3(0.0)), 1.0);
+  vec3 wo = normalize(eye - world_pos);
+  out_colour = vec4(shade_opaque(world_pos, ns, front, material, wo) +
+                    shade_reflective(ns, front, material, wo, false, vec3(0.0)), 1.0);
+}
+)";
+
+// Glass and mirror pixels, drawn over the deferred pass's result (added) with depth EQUAL.
+inline const char* kReflectiveFragment = R"(
+in vec4 prev_clip;
+in float view_depth;
+in vec3 world_pos;
+in vec3 world_normal;
+uniform uint material;
+uniform uint object_id;
+uniform uint mirror_object;  // object id + 1 of the planar mirror drawn this frame, or 0
+uniform sampler2D mirror_image;
+layout(location = 0) out vec4 out_colour;
+void main() {
+  vec3 ns;
+  bool front;
+  surface_normals(world_pos, world_normal, ns, front);
+  bool has_mirror = object_id == mirror_object;
+  vec3 mirror = has_mirror ? texelFetch(mirror_image, ivec2(gl_FragCoord.xy), 0).rgb : vec3(0.0);
+  out_colour = vec4(shade_reflective(ns, front, material, normalize(eye - world_pos), has_mirror,
+                                     mirror), 0.0);
 }
 )";
 
@@ -227,8 +266,6 @@ void main() {
 inline const char* kDeferredFragment = R"(
 uniform sampler2D buffers;  // id, depth, motion
 uniform sampler2D surface;  // normal, material * 2 + front
-uniform sampler2D mirror_image;
-uniform uint mirror_object;  // object id + 1 of the planar mirror drawn this frame, or 0
 uniform vec3 background;
 uniform vec3 cam_forward;
 uniform vec3 cam_right;
@@ -250,10 +287,8 @@ void main() {
   vec3 dir = cam_forward + ndc.x * cam_scale.x * cam_right + ndc.y * cam_scale.y * cam_up;
   vec3 p = eye + dir * (b.y / dot(dir, cam_forward));
   uint code = uint(s.w + 0.5);
-  bool has_mirror = id == mirror_object;
-  vec3 mirror = has_mirror ? texelFetch(mirror_image, px, 0).rgb : vec3(0.0);
-  out_colour = vec4(shade(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1, normalize(-dir),
-                          has_mirror, mirror), 1.0);
+  out_colour = vec4(shade_opaque(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1,
+                                 normalize(-dir)), 1.0);
 }
 )";
 

@@ -244,7 +244,7 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, depth_only, forward, deferred;
+  Program gbuffer, depth_only, forward, deferred, reflective_pass;
   std::vector<GpuMesh> meshes;
   std::vector<GpuMesh> coarse;  // for shadow and environment maps
   std::vector<Bounds> object_boxes;    // object space
@@ -314,10 +314,15 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
   im.forward.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
-      compile(GL_FRAGMENT_SHADER, {kHeader, kSurfaceNormals, kShading, kForwardFragment}));
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, kSurfaceNormals, kLighting, kReflection, kForwardFragment}));
   im.deferred.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-                   compile(GL_FRAGMENT_SHADER, {kHeader, kShading, kDeferredFragment}));
+                   compile(GL_FRAGMENT_SHADER, {kHeader, kLighting, kDeferredFragment}));
+  im.reflective_pass.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
   glGenVertexArrays(1, &im.empty_vao);
 
   im.meshes.resize(scene.objects.size());
@@ -382,7 +387,8 @@ Snapshot::~Snapshot() {
   glDeleteBuffers(1, &im.material_ssbo);
   glDeleteBuffers(1, &im.light_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
-  for (const Program* p : {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred})
+  for (const Program* p :
+       {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass})
     glDeleteProgram(p->id);
 }
 
@@ -442,7 +448,9 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   glGenFramebuffers(1, &shade_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_colour, 0);
-  check_framebuffer("colour (RGBA32F)");
+  // The G-buffer's depth, for the reflective pass's depth EQUAL.
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
+  check_framebuffer("colour (RGBA32F, the G-buffer's depth)");
   fb_width = w;
   fb_height = h;
   check_gl("creating the snapshot's framebuffers");
@@ -484,6 +492,7 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
   glUniform1i(p.loc("shadow_maps"), 0);
   glUniform1i(p.loc("environment"), 1);
   glUniform1i(p.loc("has_environment"), environment ? 1 : 0);
+  glUniform1i(p.loc("mirror_image"), 4);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
   glActiveTexture(GL_TEXTURE1);
@@ -855,8 +864,6 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glBindTexture(GL_TEXTURE_2D, mirror >= 0 ? im.tex_mirror : 0);
   glUniform1i(d.loc("buffers"), 2);
   glUniform1i(d.loc("surface"), 3);
-  glUniform1i(d.loc("mirror_image"), 4);
-  glUniform1ui(d.loc("mirror_object"), mirror >= 0 ? GLuint(mirror + 1) : 0u);
   glUniform3fv(d.loc("background"), 1, glm::value_ptr(scene.background));
   const CameraBasis basis(view.camera, width, height);
   glUniform3fv(d.loc("eye"), 1, glm::value_ptr(basis.eye));
@@ -867,8 +874,24 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glUniform2f(d.loc("viewport"), float(width), float(height));
   glBindVertexArray(im.empty_vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
-  glBindVertexArray(0);
   glEnable(GL_DEPTH_TEST);
+  if (weight > 0 || mirror >= 0) {
+    // Glass and mirrors: their objects again, on their own pixels (depth EQUAL), added.
+    const Program& r = im.reflective_pass;
+    glUseProgram(r.id);
+    im.set_lighting(r, int(st.lights_used), st.environment_maps > 0);
+    im.set_surface_camera(r, v, vp, prev_vp, view.camera.eye, width, height);
+    glUniform1ui(r.loc("mirror_object"), mirror >= 0 ? GLuint(mirror + 1) : 0u);
+    glDepthFunc(GL_EQUAL);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    for (size_t i = 0; i < n_objects; ++i)
+      if (reflecting[i] || int64_t(i) == mirror) im.draw_surface(r, im.meshes[i], i, view);
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
+  }
+  glBindVertexArray(0);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
   glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
   check_gl("shading the snapshot");

@@ -259,6 +259,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"snapshot_frame_past_end",
                 {"snapshot", "SCENE", "--frame", "5"},
                 "--frame: 5 is past the scene's last frame 0"},
+        BadCase{"snapshot_lights_zero",
+                {"snapshot", "SCENE", "--lights", "0"},
+                "--lights: expected an integer from 1 to 64, got \"0\""},
+        BadCase{"snapshot_ambient_negative",
+                {"snapshot", "SCENE", "--ambient", "-0.5"},
+                "--ambient: expected a number from 0 to 100, got -0.5"},
         BadCase{"saliency", {"saliency"}, "selective saliency: not built yet (see issue 4)"},
         BadCase{"compare", {"compare"}, "selective compare: not built yet (see issue 6)"},
         BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
@@ -421,12 +427,21 @@ TEST(Cli, SnapshotWritesItsBuffers) {
   const RunResult r = run_selective(
       {"snapshot", scene.string(), "--out", out.string(), "--visibility", "queries"}, dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.err.find("not built yet (issue #3)"), std::string::npos)
-      << "the missing preview colour is said plainly: " << r.err;
-  EXPECT_EQ(entries(out), (std::vector<std::string>{
-                              "tiny.0000.depth.exr", "tiny.0000.depth.png", "tiny.0000.ids.exr",
-                              "tiny.0000.ids.png", "tiny.0000.motion.exr", "tiny.0000.motion.png",
-                              "tiny.0000.visibility.json"}));
+  EXPECT_EQ(entries(out),
+            (std::vector<std::string>{"tiny.0000.depth.exr", "tiny.0000.depth.png",
+                                      "tiny.0000.ids.exr", "tiny.0000.ids.png",
+                                      "tiny.0000.motion.exr", "tiny.0000.motion.png",
+                                      "tiny.0000.preview.exr", "tiny.0000.preview.png",
+                                      "tiny.0000.visibility.json"}));
+  // The preview is lit where the ids say something is, and finite everywhere.
+  const sel::ImageRGB preview = sel::read_rgb((out / "tiny.0000.preview.exr").string());
+  ASSERT_EQ(preview.width, 16);
+  double lit = 0;
+  for (const sel::vec3& c : preview.pixels) {
+    ASSERT_TRUE(sel::is_finite(c));
+    lit += sel::luminance(c) > 0.f;
+  }
+  EXPECT_GT(lit, 0);
   const sel::ImageF ids = sel::read_grey((out / "tiny.0000.ids.exr").string());
   ASSERT_EQ(ids.width, 16);
   ASSERT_EQ(ids.height, 16);

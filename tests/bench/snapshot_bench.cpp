@@ -1,5 +1,7 @@
-// Snapshot cost per bundled scene at 900x900: the model-space pass (ids, depth, motion) with
-// readback, after a warm-up frame (llvmpipe compiles its shaders on the first draw).
+// Snapshot cost per bundled scene at 900x900, readbacks included, after a warm-up frame
+// (llvmpipe compiles its shaders on the first draw): the whole shaded preview (BM_Preview, the
+// issue's targets: Cornell 15 ms, tables 150 ms, corridor 300 ms, kitchen 500 ms) and the
+// model-space buffers alone (BM_SnapshotBuffers).
 //
 //   ./build/bench/snapshot_bench
 #include <benchmark/benchmark.h>
@@ -21,31 +23,53 @@ const Scene& scene(const std::string& name) {
   return *s;
 }
 
-void run(benchmark::State& state, const std::string& name, VisibilityMethod visibility) {
+void run(benchmark::State& state, const std::string& name, VisibilityMethod visibility,
+         bool shade) {
   const Scene& s = scene(name);
-  Snapshot snap(s);
+  SnapshotOptions options;
+  options.shade = shade;
+  Snapshot snap(s, options);
   const FrameView view = s.frame_view(s.frame_count / 2);
   SnapshotBuffers b;
   snap.render(view, 900, 900, &b, visibility);  // warm-up: shader compiles, buffer allocation
   SnapshotStats stats;
-  double draw = 0, readback = 0;
+  double draw = 0, readback = 0, shadow = 0, reflections = 0, shading = 0;
   for (auto _ : state) {
     snap.render(view, 900, 900, &b, visibility, &stats);
     benchmark::DoNotOptimize(b.object_id.data());
     draw += stats.draw_s;
     readback += stats.readback_s;
+    shadow += stats.shadow_s;
+    reflections += stats.environment_s;
+    shading += stats.shade_s;
   }
-  state.counters["draw_ms"] = 1e3 * draw / double(state.iterations());
-  state.counters["readback_ms"] = 1e3 * readback / double(state.iterations());
+  const double n = double(state.iterations());
+  state.counters["gbuffer_ms"] = 1e3 * (draw + readback) / n;
   state.counters["triangles"] = double(s.triangle_count());
+  if (!shade) return;
+  state.counters["shadow_ms"] = 1e3 * shadow / n;
+  state.counters["reflect_ms"] = 1e3 * reflections / n;
+  state.counters["shade_ms"] = 1e3 * shading / n;
+  state.counters["lights"] = stats.lights_used;
+  state.counters["shadow_faces"] = stats.shadow_faces;
+  state.counters["shadow_tris"] = double(stats.shadow_triangles);
 }
 
+void BM_Preview(benchmark::State& state, const char* name) {
+  run(state, name, VisibilityMethod::kHistogram, true);
+}
 void BM_SnapshotBuffers(benchmark::State& state, const char* name) {
-  run(state, name, VisibilityMethod::kHistogram);
+  run(state, name, VisibilityMethod::kHistogram, false);
 }
 void BM_SnapshotBuffersQueries(benchmark::State& state, const char* name) {
-  run(state, name, VisibilityMethod::kQueries);
+  run(state, name, VisibilityMethod::kQueries, false);
 }
+
+BENCHMARK_CAPTURE(BM_Preview, cornell, "cornell")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Preview, test_room, "test_room")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Preview, corridor, "corridor")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Preview, tables, "tables")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Preview, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, cornell, "cornell")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, test_room, "test_room")->Unit(benchmark::kMillisecond);

@@ -1,0 +1,294 @@
+// The shaded preview on scenes whose answer is known in closed form, and the work it skips.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/shapes.h"
+#include "snapshot/preview_lights.h"
+#include "snapshot/snapshot.h"
+#include "tracer_test_scenes.h"
+
+namespace sel {
+namespace {
+
+constexpr int kW = 96, kH = 72;
+
+// World position of pixel i from the depth buffer.
+vec3 pixel_position(const SnapshotBuffers& b, const Camera& c, size_t i) {
+  const CameraBasis basis(c, b.width, b.height);
+  const vec3 d = basis.direction(float(i % size_t(b.width)) + 0.5f,
+                                 float(i / size_t(b.width)) + 0.5f);
+  return basis.eye + d * (b.depth[i] / glm::dot(d, basis.forward));
+}
+
+// Form factor from a point to a rectangle [0, X] x [0, Y] (in units of the height) parallel to
+// it with a corner straight above (Howell's catalogue, configuration B-3), odd in X and Y so
+// rectangles anywhere are sums of four of them.
+double corner_factor(double x, double y) {
+  if (x == 0 || y == 0) return 0;
+  const double s = std::copysign(1.0, x) * std::copysign(1.0, y);
+  x = std::abs(x), y = std::abs(y);
+  const double a = std::sqrt(1 + x * x), b = std::sqrt(1 + y * y);
+  return s / (2 * M_PI) * (x / a * std::atan(y / a) + y / b * std::atan(x / b));
+}
+
+// Exact irradiance on the floor at (x, 0, z) from plane_under_light's square emitter.
+double exact_irradiance(const test::PlaneUnderLight& p, double x, double z) {
+  const double h = p.light_height, a = p.light_half;
+  const double x1 = (-a - x) / h, x2 = (a - x) / h, y1 = (-a - z) / h, y2 = (a - z) / h;
+  const double f = corner_factor(x2, y2) - corner_factor(x1, y2) - corner_factor(x2, y1) +
+                   corner_factor(x1, y1);
+  return M_PI * p.radiance * f;
+}
+
+SnapshotOptions no_ambient() {
+  SnapshotOptions o;
+  o.ambient_scale = 0.f;
+  return o;
+}
+
+// A diffuse floor under a small square light: albedo / pi times the exact irradiance, within
+// the 1 % the light's point approximation costs at this size (0.2 of its height), on every
+// floor pixel: shadow-map acne or a wrong position would show as dark or shifted pixels.
+TEST(SnapshotPreview, DiffuseFloorMatchesTheExactIrradiance) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  ASSERT_EQ(b.colour.size(), size_t(kW * kH));
+  size_t floor_pixels = 0;
+  double worst = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++floor_pixels;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const double expected = p.albedo / M_PI * exact_irradiance(p, q.x, q.z);
+    worst = std::max(worst, std::abs(double(b.colour[i].g) / expected - 1.0));
+  }
+  EXPECT_GT(floor_pixels, size_t(kW * kH / 2));
+  EXPECT_LT(worst, 0.015);
+}
+
+// The same floor with the ambient term: everything brighter by albedo times the ambient
+// radiance of preview_lights.h, computed here from its formula.
+TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  const FrameView view = p.scene.frame_view(0);
+  Snapshot dark(p.scene, no_ambient()), lit(p.scene);
+  const SnapshotBuffers a = dark.render(view, kW, kH), b = lit.render(view, kW, kH);
+  const double light_area = 4.0 * p.light_half * p.light_half;
+  const double floor_area = 64.0, total = floor_area + light_area;
+  const double power = light_area * M_PI * p.radiance;
+  const double rho = p.albedo * floor_area / total;
+  const double ambient = power * rho / ((1 - rho) * total) / M_PI;
+  EXPECT_NEAR(LightModel(p.scene, 1.f, 0.01f).ambient().g, ambient, 1e-4 * ambient);
+  for (size_t i = 0; i < a.colour.size(); i += 7) {
+    if (a.object_id[i] != 1) continue;
+    EXPECT_NEAR(b.colour[i].g - a.colour[i].g, p.albedo * ambient, 1e-3 * ambient) << i;
+  }
+}
+
+// A small opaque square halfway up: the floor straight below it is in the point light's umbra,
+// a floor point well away from it is not.
+TEST(SnapshotPreview, BlockerCastsAShadow) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Material grey;
+  grey.name = "grey";
+  const uint32_t g = test::add_material(p.scene, grey);
+  Mesh blocker;
+  test::add_quad(blocker, {-0.05f, 0.5f, -0.05f}, {-0.05f, 0.5f, 0.05f}, {0.05f, 0.5f, 0.05f},
+                 {0.05f, 0.5f, -0.05f}, g);
+  p.scene.objects.push_back(test::make_object("blocker", std::move(blocker)));
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  size_t in_umbra = 0, lit = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const double r = std::max(std::abs(q.x), std::abs(q.z));
+    // The umbra of a point light at height 1 is the square |x|, |z| <= 0.1; stay a filter
+    // width inside it and well outside.
+    if (r < 0.07) {
+      ++in_umbra;
+      EXPECT_LT(b.colour[i].g, 1e-4f) << "at " << q.x << ", " << q.z;
+    } else if (r > 0.2 && r < 0.8) {
+      ++lit;
+      EXPECT_NEAR(b.colour[i].g, p.albedo / M_PI * exact_irradiance(p, q.x, q.z),
+                  0.015 * p.albedo / M_PI * exact_irradiance(p, q.x, q.z));
+    }
+  }
+  EXPECT_GT(in_umbra, 4u);
+  EXPECT_GT(lit, 100u);
+}
+
+void add_light(Scene& s, const char* name, vec3 centre, float half, bool facing_down, float le) {
+  Material lamp;
+  lamp.name = name;
+  lamp.type = MaterialType::Light;
+  lamp.emission = vec3(le);
+  const uint32_t m = test::add_material(s, lamp);
+  Mesh q;
+  const vec3 a = centre + vec3(-half, 0, -half), b = centre + vec3(half, 0, -half),
+             c = centre + vec3(half, 0, half), d = centre + vec3(-half, 0, half);
+  if (facing_down)
+    test::add_quad(q, a, b, c, d, m);
+  else
+    test::add_quad(q, a, d, c, b, m);
+  s.objects.push_back(test::make_object(name, std::move(q)));
+}
+
+TEST(SnapshotPreview, NoCubeMapsWithoutGlassOrMirrors) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Snapshot snap(p.scene);
+  SnapshotStats st;
+  snap.render(p.scene.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.environment_maps, 0u);
+  EXPECT_EQ(st.environment_triangles, 0u);
+  EXPECT_EQ(st.planar_mirrors, 0u);
+  EXPECT_EQ(st.lights, 1u);
+  EXPECT_EQ(st.shadow_maps, 1u);
+  // A one-sided panel facing down lights nothing above it: five faces at most.
+  EXPECT_LE(st.shadow_faces, 5u);
+  EXPECT_GT(st.shadow_faces, 0u);
+}
+
+// A light facing away from everything on screen and one beyond its range get no shadow pass
+// and no shading; with K = 1 only one of two useful lights is used.
+TEST(SnapshotPreview, LightsThatReachNothingOnScreenAreSkipped) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  add_light(p.scene, "facing_up", {2.f, 1.f, 2.f}, 0.1f, false, 5.f);
+  add_light(p.scene, "far_away", {0.f, 1e4f, 0.f}, 0.1f, true, 5.f);
+  {
+    Snapshot snap(p.scene);
+    SnapshotStats st;
+    snap.render(p.scene.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+    EXPECT_EQ(st.lights, 3u);
+    EXPECT_EQ(st.lights_reaching_screen, 1u);
+    EXPECT_EQ(st.lights_used, 1u);
+    EXPECT_EQ(st.shadow_maps, 1u);
+  }
+  add_light(p.scene, "second", {1.f, 1.f, 0.f}, 0.1f, true, 1.f);
+  SnapshotOptions one;
+  one.max_lights = 1;
+  Snapshot snap(p.scene, one);
+  SnapshotStats st;
+  snap.render(p.scene.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.lights_reaching_screen, 2u);
+  EXPECT_EQ(st.lights_used, 1u);
+  EXPECT_EQ(st.shadow_maps, 1u);
+}
+
+// The most significant light is the one kept.
+TEST(SnapshotPreview, SelectLightsRanksByIrradianceOnVisibleObjects) {
+  std::vector<PreviewLight> lights(3);
+  for (PreviewLight& l : lights) {
+    l.area = 0.01f;
+    l.radiance = vec3(1.f);
+    l.normal = vec3(0, -1, 0);
+    l.range = 100.f;
+  }
+  lights[0].position = vec3(0, 5, 0);   // far above the box
+  lights[1].position = vec3(0, 1.5, 0); // just above it: the brightest on it
+  lights[2].position = vec3(0, -3, 0);  // below it, facing down: lights nothing there
+  Bounds box;
+  box.extend(vec3(-1, 0, -1));
+  box.extend(vec3(1, 1, 1));
+  const std::vector<uint32_t> all = select_lights(lights, {box}, 8);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0], 1u);
+  EXPECT_EQ(all[1], 0u);
+  EXPECT_EQ(select_lights(lights, {box}, 1), std::vector<uint32_t>{1u});
+}
+
+// Seen head-on, a planar mirror of reflectance 0.8 shows 0.8 times the emitter behind the
+// camera: the mirrored pass (reflected camera, turned-over winding, clip plane) is drawn
+// instead of an environment map.
+TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
+  Scene s;
+  s.name = "mirror";
+  Material mirror;
+  mirror.name = "mirror";
+  mirror.type = MaterialType::Mirror;
+  mirror.colour = vec3(0.8f);
+  Material wall;
+  wall.name = "wall";
+  wall.type = MaterialType::Light;
+  wall.emission = vec3(1.f, 0.5f, 0.25f);
+  const uint32_t mm = test::add_material(s, mirror), wm = test::add_material(s, wall);
+  Mesh m, w;
+  test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, mm);  // faces +z
+  test::add_quad(w, {-5, -5, 3}, {-5, 5, 3}, {5, 5, 3}, {5, -5, 3}, wm);  // faces -z
+  s.objects.push_back(test::make_object("mirror", std::move(m)));
+  s.objects.push_back(test::make_object("wall", std::move(w)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 2), vec3(0, 0, 0), vec3(0, 1, 0), 30.f}});
+  Snapshot snap(s);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.planar_mirrors, 1u);
+  EXPECT_EQ(st.environment_maps, 0u);
+  const size_t centre = size_t(kH / 2) * kW + kW / 2;
+  ASSERT_EQ(b.object_id[centre], 1u);
+  EXPECT_NEAR(b.colour[centre].r, 0.8f, 0.8f * 1e-3f);
+  EXPECT_NEAR(b.colour[centre].g, 0.4f, 0.4f * 1e-3f);
+  EXPECT_NEAR(b.colour[centre].b, 0.2f, 0.2f * 1e-3f);
+}
+
+// A glass cube in front of an emitting wall, seen head-on: the environment map (centred on the
+// cube, which it leaves out) gives the wall through the cube, times (1 - F) and the tint, with
+// F = ((1.5 - 1) / (1.5 + 1))^2 = 0.04 at normal incidence.
+TEST(SnapshotPreview, GlassShowsTheEnvironmentThroughIt) {
+  Scene s;
+  s.name = "glass";
+  Material glass;
+  glass.name = "glass";
+  glass.type = MaterialType::Glass;
+  glass.colour = vec3(0.9f, 0.8f, 0.7f);
+  Material wall;
+  wall.name = "wall";
+  wall.type = MaterialType::Light;
+  wall.emission = vec3(2.f);
+  const uint32_t gm = test::add_material(s, glass), wm = test::add_material(s, wall);
+  Mesh w;
+  test::add_quad(w, {-20, -20, -3}, {20, -20, -3}, {20, 20, -3}, {-20, 20, -3}, wm);  // faces +z
+  s.objects.push_back(test::make_object("cube", make_box(vec3(1.f), vec3(0.f), gm)));
+  s.objects.push_back(test::make_object("wall", std::move(w)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 3), vec3(0, 0, 0), vec3(0, 1, 0), 20.f}});
+  Snapshot snap(s);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.environment_maps, 1u);
+  EXPECT_EQ(st.planar_mirrors, 0u);
+  const size_t centre = size_t(kH / 2) * kW + kW / 2;
+  ASSERT_EQ(b.object_id[centre], 1u);
+  const vec3 expected = 0.96f * glass.colour * 2.f;
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(b.colour[centre][c], expected[c], 0.01f * expected[c]);
+}
+
+TEST(SnapshotPreview, ShadeOffLeavesTheColourEmpty) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  SnapshotOptions o;
+  o.shade = false;
+  Snapshot snap(p.scene, o);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(p.scene.frame_view(0), kW, kH,
+                                        VisibilityMethod::kHistogram, &st);
+  EXPECT_TRUE(b.colour.empty());
+  EXPECT_EQ(st.shadow_maps, 0u);
+  EXPECT_FALSE(b.object_id.empty());
+}
+
+TEST(SnapshotPreview, RejectsImpossibleOptions) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  SnapshotOptions o;
+  o.max_lights = 0;
+  EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
+  o.max_lights = SnapshotOptions::kMaxLights + 1;
+  EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
+  o = {};
+  o.shadow_resolution = 4;
+  EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sel
