@@ -39,6 +39,10 @@ void main() {
 // Normals as the tracer takes them: the geometric normal's front from the winding, mesh normals
 // flipped to agree with it, and shading on the side the viewer is on.
 inline const char* kSurfaceNormals = R"(
+in vec4 prev_clip;
+in float view_depth;
+in vec3 world_pos;
+in vec3 world_normal;
 uniform bool has_normals;
 void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
   vec3 wo = normalize(eye - p);
@@ -56,10 +60,6 @@ void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
 )";
 
 inline const char* kGbufferFragment = R"(
-in vec4 prev_clip;
-in float view_depth;
-in vec3 world_pos;
-in vec3 world_normal;
 uniform uint object_id;
 uniform uint material;
 uniform vec2 viewport;
@@ -217,10 +217,6 @@ vec3 shade_reflective(vec3 n, bool front, uint material, vec3 wo, bool has_mirro
 )";
 
 inline const char* kForwardFragment = R"(
-in vec4 prev_clip;
-in float view_depth;
-in vec3 world_pos;
-in vec3 world_normal;
 uniform uint material;
 layout(location = 0) out vec4 out_colour;
 void main() {
@@ -235,10 +231,6 @@ void main() {
 
 // Glass and mirror pixels, drawn over the deferred pass's result (added) with depth EQUAL.
 inline const char* kReflectiveFragment = R"(
-in vec4 prev_clip;
-in float view_depth;
-in vec3 world_pos;
-in vec3 world_normal;
 uniform uint material;
 uniform uint object_id;
 uniform uint mirror_object;  // object id + 1 of the planar mirror drawn this frame, or 0
