@@ -234,7 +234,18 @@ MaterialGpu gpu_material(const Material& m) {
 
 struct Program {
   GLuint id = 0;
+  // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
+  GLint model = -1, prev_model = -1, normal_matrix = -1, object_id = -1, has_normals = -1,
+        material = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
+  void find_draw_uniforms() {
+    model = loc("model");
+    prev_model = loc("prev_model");
+    normal_matrix = loc("normal_matrix");
+    object_id = loc("object_id");
+    has_normals = loc("has_normals");
+    material = loc("material");
+  }
 };
 
 }  // namespace
@@ -323,6 +334,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
               {kHeader, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
+  for (Program* p : {&im.gbuffer, &im.forward, &im.reflective_pass}) p->find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
   im.meshes.resize(scene.objects.size());
@@ -502,17 +514,15 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
 void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t i,
                                   const FrameView& view) {
   const mat4& m = view.object_to_world[i];
-  glUniformMatrix4fv(p.loc("model"), 1, GL_FALSE, glm::value_ptr(m));
-  glUniformMatrix4fv(p.loc("prev_model"), 1, GL_FALSE,
-                     glm::value_ptr(view.prev_object_to_world[i]));
+  glUniformMatrix4fv(p.model, 1, GL_FALSE, glm::value_ptr(m));
+  glUniformMatrix4fv(p.prev_model, 1, GL_FALSE, glm::value_ptr(view.prev_object_to_world[i]));
   const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
-  glUniformMatrix3fv(p.loc("normal_matrix"), 1, GL_FALSE, glm::value_ptr(nm));
-  glUniform1ui(p.loc("object_id"), GLuint(i + 1));
-  glUniform1i(p.loc("has_normals"), mesh.has_normals ? 1 : 0);
+  glUniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, glm::value_ptr(nm));
+  glUniform1ui(p.object_id, GLuint(i + 1));
+  glUniform1i(p.has_normals, mesh.has_normals ? 1 : 0);
   glBindVertexArray(mesh.vao);
-  const GLint u_material = p.loc("material");
   for (const DrawRange& r : mesh.ranges) {
-    glUniform1ui(u_material, r.material);
+    glUniform1ui(p.material, r.material);
     glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));
   }
