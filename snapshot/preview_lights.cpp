@@ -19,23 +19,11 @@ vec3 triangle_cross(const Mesh& m, const mat4& to_world, uint32_t t) {
   return glm::cross(b - a, c - a);
 }
 
-// Albedo of the reflection the preview gives a material under uniform light (the ambient
-// term's a); glass passes light on, which for the flux balance counts like reflecting it.
+// Albedo under uniform light (the ambient term's a): kd + ks, plus kt for glass, which passes
+// light on and so counts like reflecting it in the flux balance.
 vec3 material_albedo(const Material& m) {
-  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
-  switch (m.type) {
-    case MaterialType::Plastic: {
-      const float s = std::clamp(m.specularity, 0.f, 1.f);
-      return c * (1.f - s) + vec3(s);
-    }
-    case MaterialType::Metal:
-    case MaterialType::Mirror:
-    case MaterialType::Glass:
-      return c;
-    case MaterialType::Light:
-      return vec3(0.f);
-  }
-  return vec3(0.f);
+  const Reflectances r = reflectances(m);
+  return m.type == MaterialType::Glass ? r.kt : r.kd + r.ks;
 }
 
 }  // namespace

@@ -202,32 +202,11 @@ struct LightGpu {
 };
 
 MaterialGpu gpu_material(const Material& m) {
-  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
-  const float s = std::clamp(m.specularity, 0.f, 1.f);
-  vec3 kd(0.f), ks(0.f), kt(1.f);
-  // Parameters as tracer/bsdf.h's make_shading_material sets them.
-  switch (m.type) {
-    case MaterialType::Plastic:
-      kd = c * (1.f - s);
-      ks = vec3(s);
-      break;
-    case MaterialType::Metal:
-      kd = c * (1.f - s);
-      ks = c * s;
-      break;
-    case MaterialType::Mirror:
-      ks = c;
-      break;
-    case MaterialType::Glass:
-      kt = c;
-      break;
-    case MaterialType::Light:
-      break;
-  }
+  const Reflectances r = reflectances(m);
   MaterialGpu g;
-  g.kd_type = glm::vec4(kd, float(int(m.type)));
-  g.ks_alpha = glm::vec4(ks, std::clamp(m.roughness, 0.f, 1.f));
-  g.kt_ior = glm::vec4(kt, m.ior);
+  g.kd_type = glm::vec4(r.kd, float(int(m.type)));
+  g.ks_alpha = glm::vec4(r.ks, std::clamp(m.roughness, 0.f, 1.f));
+  g.kt_ior = glm::vec4(r.kt, m.ior);
   g.emission_sides = glm::vec4(m.emission, m.two_sided ? 1.f : 0.f);
   return g;
 }

@@ -61,13 +61,13 @@ inline ShadingMaterial make_shading_material(const Material& m) {
   s.type = m.type;
   s.emission = m.emission;
   s.two_sided = m.two_sided;
-  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
-  const float spec = std::clamp(m.specularity, 0.f, 1.f);
+  const Reflectances r = reflectances(m);
+  s.kd = r.kd;
+  s.ks = r.ks;
+  s.kt = r.kt;
   switch (m.type) {
     case MaterialType::Plastic:
     case MaterialType::Metal: {
-      s.kd = c * (1.f - spec);
-      s.ks = m.type == MaterialType::Plastic ? vec3(spec) : c * spec;
       s.alpha = std::clamp(m.roughness, 0.f, 1.f);
       s.delta_spec = s.alpha < kDeltaAlpha;
       const float ld = luminance(s.kd), ls = luminance(s.ks);
@@ -80,14 +80,12 @@ inline ShadingMaterial make_shading_material(const Material& m) {
       break;
     }
     case MaterialType::Mirror:
-      s.ks = c;
       s.delta_spec = true;
       s.p_spec = 1.f;
       s.has_smooth = false;
-      s.scatters = luminance(c) > 0.f;
+      s.scatters = luminance(s.ks) > 0.f;
       break;
     case MaterialType::Glass:
-      s.kt = c;
       s.ior = m.ior;
       s.has_smooth = false;
       s.lobe_choice = true;

@@ -5,6 +5,31 @@
 
 namespace sel {
 
+Reflectances reflectances(const Material& m) {
+  const vec3 c = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
+  const float spec = std::clamp(m.specularity, 0.f, 1.f);
+  Reflectances r;
+  switch (m.type) {
+    case MaterialType::Plastic:
+      r.kd = c * (1.f - spec);
+      r.ks = vec3(spec);
+      break;
+    case MaterialType::Metal:
+      r.kd = c * (1.f - spec);
+      r.ks = c * spec;
+      break;
+    case MaterialType::Mirror:
+      r.ks = c;
+      break;
+    case MaterialType::Glass:
+      r.kt = c;
+      break;
+    case MaterialType::Light:
+      break;
+  }
+  return r;
+}
+
 const char* material_type_name(MaterialType t) {
   switch (t) {
     case MaterialType::Plastic: return "plastic";

@@ -37,6 +37,16 @@ struct Material {
   bool emissive() const { return emission.r > 0.f || emission.g > 0.f || emission.b > 0.f; }
 };
 
+// The reflectances a material's parameters mean, the one definition the tracer's BSDF and the
+// snapshot's shading both use: plastic kd = colour (1 - s), ks = s (white); metal ks = colour s;
+// mirror ks = colour; glass kt = colour. Colour and specularity clamped to [0, 1].
+struct Reflectances {
+  vec3 kd{0.f};  // diffuse
+  vec3 ks{0.f};  // specular (plastic, metal, mirror)
+  vec3 kt{1.f};  // glass transmission tint
+};
+Reflectances reflectances(const Material& m);
+
 // An indexed triangle mesh in object space. Optional per-vertex shading normals.
 struct Mesh {
   std::vector<vec3> positions;
