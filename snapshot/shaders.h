@@ -109,26 +109,15 @@ uniform float min_alpha;
 uniform samplerCubeArrayShadow shadow_maps;
 uniform float shadow_texel;  // a texel's size at unit distance along the face axis: 2 / res
 
-float shadow_tap(float layer, vec3 d, float near_z) {
-  float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
-  // Reversed Z: stored depth near / z; the receiver counts as lit up to 0.2 % behind it.
-  return texture(shadow_maps, vec4(d, layer), near_z / (m * 0.998));
-}
-
-// Four bilinear taps a texel apart: a 3x3-texel filtered edge.
+// One bilinear comparison tap (2x2 texels, filtered by the sampler): four taps a texel apart
+// cost 8 ms more of a 900x900 Cornell frame.
 float shadow(LightGpu l, vec3 p, vec3 n) {
   vec3 d = p - l.position_range.xyz;
   float m = max(abs(d.x), max(abs(d.y), abs(d.z)));
-  float texel = shadow_texel * m;
-  d += n * (1.5 * texel);  // normal offset against acne on slopes
-  vec3 t1 = normalize(abs(d.x) > abs(d.y) ? vec3(-d.z, 0.0, d.x) : vec3(0.0, d.z, -d.y));
-  vec3 t2 = normalize(cross(d, t1));
-  float layer = l.params.y, near_z = l.params.z;
-  float s = shadow_tap(layer, d + 0.5 * texel * (t1 + t2), near_z);
-  s += shadow_tap(layer, d + 0.5 * texel * (t1 - t2), near_z);
-  s += shadow_tap(layer, d - 0.5 * texel * (t1 + t2), near_z);
-  s += shadow_tap(layer, d - 0.5 * texel * (t1 - t2), near_z);
-  return 0.25 * s;
+  d += n * (1.5 * shadow_texel * m);  // normal offset against acne on slopes
+  m = max(abs(d.x), max(abs(d.y), abs(d.z)));
+  // Reversed Z: stored depth near / z; the receiver counts as lit up to 0.2 % behind it.
+  return texture(shadow_maps, vec4(d, l.params.y), l.params.z / (m * 0.998));
 }
 
 // tracer/bsdf.h's smooth_lobes: f * cos_i of the diffuse and GGX lobes.
