@@ -234,7 +234,7 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, depth_only, forward, deferred, reflective_pass;
+  Program gbuffer, depth_only, forward, deferred, reflective_pass, upsample;
   std::vector<GpuMesh> meshes;
   std::vector<GpuMesh> coarse;  // for shadow and environment maps
   std::vector<Bounds> object_boxes;    // object space
@@ -245,6 +245,8 @@ struct Snapshot::Impl {
   // Main framebuffer: buffers (id, depth, motion), surface (normal, material), depth.
   GLuint fbo = 0, tex_buffers = 0, tex_surface = 0, rb_z = 0;
   GLuint shade_fbo = 0, tex_colour = 0;
+  GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
+  GLuint fixup_query = 0;             // pixels the full-size fix-up pass shades
   int fb_width = 0, fb_height = 0;
   // Shadow cube maps: one cube-map array, one layer of six faces per light used.
   GLuint shadow_fbo = 0, tex_shadow = 0;
@@ -279,6 +281,8 @@ struct Snapshot::Impl {
 Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     : impl_(std::make_unique<Impl>(scene, options)) {
   Impl& im = *impl_;
+  if (options.shading_step != 1 && options.shading_step != 2)
+    throw std::invalid_argument("snapshot: shading_step must be 1 or 2");
   if (options.max_lights < 1 || options.max_lights > SnapshotOptions::kMaxLights)
     throw std::invalid_argument("snapshot: max_lights must be 1 to " +
                                 std::to_string(SnapshotOptions::kMaxLights));
@@ -309,6 +313,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.deferred.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
                    compile(GL_FRAGMENT_SHADER, {kHeader, kLighting, kDeferredFragment}));
+  im.upsample.id =
+      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
+                   compile(GL_FRAGMENT_SHADER, {kStencilExportHeader, kUpsampleFragment}));
   im.reflective_pass.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
@@ -365,9 +372,11 @@ Snapshot::~Snapshot() {
       glDeleteVertexArrays(1, &g.vao);
     }
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
-  const GLuint fbos[] = {im.fbo, im.shade_fbo, im.shadow_fbo, im.env_fbo, im.mirror_fbo};
-  const GLuint textures[] = {im.tex_buffers, im.tex_surface, im.tex_colour,
+  const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,
+                         im.shadow_fbo, im.env_fbo,   im.mirror_fbo};
+  const GLuint textures[] = {im.tex_buffers, im.tex_surface, im.tex_colour, im.tex_half,
                              im.tex_shadow,  im.tex_env,     im.tex_mirror};
+  if (im.fixup_query) glDeleteQueries(1, &im.fixup_query);
   const GLuint renderbuffers[] = {im.rb_z, im.rb_env_z, im.rb_mirror_z};
   for (GLuint f : fbos)
     if (f) glDeleteFramebuffers(1, &f);
@@ -379,7 +388,7 @@ Snapshot::~Snapshot() {
   glDeleteBuffers(1, &im.light_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program* p :
-       {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass})
+       {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass, &im.upsample})
     glDeleteProgram(p->id);
 }
 
@@ -415,8 +424,8 @@ void check_framebuffer(const char* what) {
 void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
-    const GLuint fbos[] = {fbo, shade_fbo, mirror_fbo};
-    const GLuint textures[] = {tex_buffers, tex_surface, tex_colour, tex_mirror};
+    const GLuint fbos[] = {fbo, shade_fbo, half_fbo, mirror_fbo};
+    const GLuint textures[] = {tex_buffers, tex_surface, tex_colour, tex_half, tex_mirror};
     const GLuint rbs[] = {rb_z, rb_mirror_z};
     for (GLuint f : fbos)
       if (f) glDeleteFramebuffers(1, &f);
@@ -428,20 +437,29 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   }
   tex_buffers = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   tex_surface = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
-  rb_z = make_depth_renderbuffer(w, h);
+  // Depth and stencil: the stencil marks the pixels the half-size shading left to the fix-up.
+  glGenRenderbuffers(1, &rb_z);
+  glBindRenderbuffer(GL_RENDERBUFFER, rb_z);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH32F_STENCIL8, w, h);
   glGenFramebuffers(1, &fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_buffers, 0);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_surface, 0);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F)");
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, rb_z);
+  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F_STENCIL8)");
   tex_colour = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   glGenFramebuffers(1, &shade_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_colour, 0);
-  // The G-buffer's depth, for the reflective pass's depth EQUAL.
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("colour (RGBA32F, the G-buffer's depth)");
+  // The G-buffer's depth, for the reflective pass's depth EQUAL, and the fix-up stencil.
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, rb_z);
+  check_framebuffer("colour (RGBA32F, the G-buffer's depth and stencil)");
+  tex_half = make_texture_2d(GL_RGBA32F, (w + 1) / 2, (h + 1) / 2, GL_NEAREST);
+  glGenFramebuffers(1, &half_fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, half_fbo);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_half, 0);
+  check_framebuffer("half-size colour (RGBA32F)");
+  if (!fixup_query) glGenQueries(1, &fixup_query);
   fb_width = w;
   fb_height = h;
   check_gl("creating the snapshot's framebuffers");
@@ -836,11 +854,8 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   if (mirror >= 0) im.mirror_pass(uint32_t(mirror), view, width, height, &st);
   st.environment_s = seconds_since(t_env);
 
-  // One deferred pass shades every pixel once.
+  // Deferred shading: every pixel once, or one in four and the rest filled (shading_step 2).
   const auto t_shade = std::chrono::steady_clock::now();
-  glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
-  glViewport(0, 0, width, height);
-  glDrawBuffer(GL_COLOR_ATTACHMENT0);
   glDisable(GL_DEPTH_TEST);
   const Program& d = im.deferred;
   glUseProgram(d.id);
@@ -862,7 +877,48 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glUniform2f(d.loc("cam_scale"), basis.tan_half_fov * basis.aspect, basis.tan_half_fov);
   glUniform2f(d.loc("viewport"), float(width), float(height));
   glBindVertexArray(im.empty_vao);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
+  if (im.options.shading_step == 1) {
+    glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
+    glViewport(0, 0, width, height);
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    glUniform1i(d.loc("step"), 1);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    st.pixels_shaded = n;
+  } else {
+    const int hw = (width + 1) / 2, hh = (height + 1) / 2;
+    glBindFramebuffer(GL_FRAMEBUFFER, im.half_fbo);
+    glViewport(0, 0, hw, hh);
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    glUniform1i(d.loc("step"), 2);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    // Fill in, marking in the stencil the pixels with no shaded pixel of their own object near.
+    glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
+    glViewport(0, 0, width, height);
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    const Program& u = im.upsample;
+    glUseProgram(u.id);
+    glActiveTexture(GL_TEXTURE5);
+    glBindTexture(GL_TEXTURE_2D, im.tex_half);
+    glUniform1i(u.loc("half_colour"), 5);
+    glUniform1i(u.loc("buffers"), 2);
+    glEnable(GL_STENCIL_TEST);
+    glStencilMask(0xff);
+    glStencilFunc(GL_ALWAYS, 0, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // the shader's value
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    // Shade the marked pixels themselves; the query counts them.
+    glUseProgram(d.id);
+    glUniform1i(d.loc("step"), 1);
+    glStencilFunc(GL_EQUAL, 1, 0xff);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+    glBeginQuery(GL_SAMPLES_PASSED, im.fixup_query);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glEndQuery(GL_SAMPLES_PASSED);
+    glDisable(GL_STENCIL_TEST);
+    GLuint fixed = 0;
+    glGetQueryObjectuiv(im.fixup_query, GL_QUERY_RESULT, &fixed);
+    st.pixels_shaded = uint64_t(hw) * uint64_t(hh) + fixed;
+  }
   glEnable(GL_DEPTH_TEST);
   if (weight > 0 || mirror >= 0) {
     // Glass and mirrors: their objects again, on their own pixels (depth EQUAL), added.

@@ -31,6 +31,9 @@ struct SnapshotOptions {
   float ambient_scale = 1.f;      // times the ambient term of preview_lights.h
   float light_cutoff = 0.01f;     // light range: where it falls to this fraction of the ambient
   float min_alpha = 0.05f;        // roughness floor for highlights of ideal specular lobes
+  // 2: shade one pixel in four and fill the others from those of the same object (pixels with
+  // none, on features under two pixels wide, are shaded too); 1: shade every pixel.
+  int shading_step = 2;
 
   static constexpr int kMaxLights = 64;
 };
@@ -67,6 +70,7 @@ struct SnapshotStats {
   uint64_t shadow_triangles = 0;
   uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
   uint64_t environment_triangles = 0;
+  uint64_t pixels_shaded = 0;     // pixels the deferred shading ran for, fix-ups included
   uint32_t planar_mirrors = 0;    // mirrored passes drawn
   uint64_t mirror_triangles = 0;
 };

@@ -25,6 +25,7 @@ void check_floor(MaterialType type, vec3 colour, float specularity, float roughn
   const ShadingMaterial sm = make_shading_material(floor);
   SnapshotOptions o;
   o.ambient_scale = 0.f;
+  o.shading_step = 1;  // every pixel shaded: the comparison is per pixel
   Snapshot snap(p.scene, o);
   const FrameView view = p.scene.frame_view(0);
   const int w = 96, h = 72;

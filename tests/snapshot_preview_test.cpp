@@ -41,8 +41,16 @@ double exact_irradiance(const test::PlaneUnderLight& p, double x, double z) {
   return M_PI * p.radiance * f;
 }
 
-SnapshotOptions no_ambient() {
+// Every pixel shaded: the closed forms below hold per pixel, not for the fill between pixels
+// (HalfSizeShading checks that separately).
+SnapshotOptions exact() {
   SnapshotOptions o;
+  o.shading_step = 1;
+  return o;
+}
+
+SnapshotOptions no_ambient() {
+  SnapshotOptions o = exact();
   o.ambient_scale = 0.f;
   return o;
 }
@@ -74,7 +82,7 @@ TEST(SnapshotPreview, DiffuseFloorMatchesTheExactIrradiance) {
 TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {
   const test::PlaneUnderLight p = test::plane_under_light(1.f);
   const FrameView view = p.scene.frame_view(0);
-  Snapshot dark(p.scene, no_ambient()), lit(p.scene);
+  Snapshot dark(p.scene, no_ambient()), lit(p.scene, exact());
   const SnapshotBuffers a = dark.render(view, kW, kH), b = lit.render(view, kW, kH);
   const double light_area = 4.0 * p.light_half * p.light_half;
   const double floor_area = 64.0, total = floor_area + light_area;
@@ -265,6 +273,73 @@ TEST(SnapshotPreview, GlassShowsTheEnvironmentThroughIt) {
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(b.colour[centre][c], expected[c], 0.01f * expected[c]);
 }
 
+// Shading one pixel in four: those pixels are the full shading's to the last bit; the others,
+// filled from them, are within 1.5 % on 99 % of the floor (the fill is linear, the far floor's
+// light is not: up to 3 % at the image's top row, where the fill can only copy) and within 5 %
+// everywhere. (Across a hard shadow edge the fill blends lit and shadowed neighbours: the edge
+// is a pixel softer than in the full shading.)
+TEST(SnapshotPreview, HalfSizeShadingFillsSmoothLightClosely) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  const int w = 192, h = 144;
+  SnapshotOptions half_size;
+  half_size.shading_step = 2;
+  Snapshot full(p.scene, exact()), quarter(p.scene, half_size);
+  const FrameView view = p.scene.frame_view(0);
+  SnapshotStats sf, sq;
+  const SnapshotBuffers a = full.render(view, w, h, VisibilityMethod::kHistogram, &sf);
+  const SnapshotBuffers b = quarter.render(view, w, h, VisibilityMethod::kHistogram, &sq);
+  EXPECT_EQ(sf.pixels_shaded, uint64_t(w * h));
+  EXPECT_LT(sq.pixels_shaded, uint64_t(w * h / 3));
+  size_t filled = 0, close = 0;
+  for (size_t i = 0; i < a.colour.size(); ++i) {
+    const size_t x = i % w, y = i / w;
+    // GL's rows run bottom-up: the shaded pixels are even in x and in GL's row h - 1 - y.
+    if (x % 2 == 0 && (h - 1 - y) % 2 == 0) {
+      EXPECT_EQ(b.colour[i], a.colour[i]) << x << ", " << y;
+    } else if (a.object_id[i] == 1) {
+      const float error = std::abs(b.colour[i].g / a.colour[i].g - 1.f);
+      EXPECT_LT(error, 0.05f) << x << ", " << y;
+      ++filled;
+      close += error < 0.015f;
+    }
+  }
+  EXPECT_GT(double(close), 0.99 * double(filled));
+}
+
+// One-pixel-wide strips a pixel apart, so that one of them falls on the columns the half-size
+// shading skips: their pixels, with no shaded pixel of their own object next to them, are
+// shaded by the fix-up pass rather than filled with the floor's colour.
+TEST(SnapshotPreview, HalfSizeShadingShadesThinFeaturesItself) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Material strip;
+  strip.name = "strip";
+  strip.type = MaterialType::Light;
+  strip.emission = vec3(3.f, 0.f, 0.f);
+  strip.two_sided = true;
+  const uint32_t sm = test::add_material(p.scene, strip);
+  const float half = 0.0018f;  // about half a pixel at 192x144 and this distance
+  for (float x : {0.f, 2.f * half}) {
+    Mesh m;
+    test::add_quad(m, {x - half, 0.f, -0.3f}, {x + half, 0.f, -0.3f}, {x + half, 0.3f, -0.3f},
+                   {x - half, 0.3f, -0.3f}, sm);
+    p.scene.objects.push_back(test::make_object("strip", std::move(m)));
+  }
+  SnapshotOptions half_size;
+  half_size.shading_step = 2;
+  Snapshot snap(p.scene, half_size);
+  SnapshotStats st;
+  const int w = 192, h = 144;
+  const SnapshotBuffers b = snap.render(p.scene.frame_view(0), w, h, VisibilityMethod::kHistogram, &st);
+  EXPECT_GT(st.pixels_shaded, uint64_t(w * h / 4));
+  size_t strip_pixels = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] < 3) continue;
+    ++strip_pixels;
+    EXPECT_EQ(b.colour[i], vec3(3.f, 0.f, 0.f)) << i % w << ", " << i / w;
+  }
+  EXPECT_GT(strip_pixels, 20u);
+}
+
 TEST(SnapshotPreview, ShadeOffLeavesTheColourEmpty) {
   const test::PlaneUnderLight p = test::plane_under_light(1.f);
   SnapshotOptions o;
@@ -287,6 +362,9 @@ TEST(SnapshotPreview, RejectsImpossibleOptions) {
   EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
   o = {};
   o.shadow_resolution = 4;
+  EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
+  o = {};
+  o.shading_step = 3;
   EXPECT_THROW(Snapshot(p.scene, o), std::invalid_argument);
 }
 
