@@ -10,21 +10,55 @@ inline const char* kHeader = "#version 450 core\nuniform vec3 eye;\n";
 inline const char* kStencilExportHeader =
     "#version 450 core\n#extension GL_ARB_shader_stencil_export : require\n";
 
-// Geometry for the G-buffer, forward and reflective passes (the last one tests depth EQUAL
-// against the first, so their positions must be computed alike: invariant).: world position and, when the mesh has them,
-// interpolated normals; the previous frame's clip position for motion.
+// The pixel's ray as CameraBasis::direction builds it (GL's y is up, raster y down), and the
+// point at linear view depth `depth` along it.
+inline const char* kPixelRay = R"(
+uniform vec3 cam_forward;
+uniform vec3 cam_right;
+uniform vec3 cam_up;
+uniform vec2 cam_scale;  // tan(fov / 2) * aspect, tan(fov / 2)
+uniform vec2 viewport;   // of the main image
+vec3 pixel_ray(vec2 frag) {
+  vec2 ndc = 2.0 * frag / viewport - 1.0;
+  return cam_forward + ndc.x * cam_scale.x * cam_right + ndc.y * cam_scale.y * cam_up;
+}
+vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, cam_forward)); }
+)";
+
+// The G-buffer pass's geometry, kept to what llvmpipe must interpolate per triangle (its cost
+// in the 750k-triangle kitchen): the previous clip position, depth and the mesh normal; the
+// fragment rebuilds its point from the depth. The reflective pass tests depth EQUAL against
+// this pass, so both compute gl_Position alike: invariant.
+inline const char* kGbufferVertex = R"(
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec3 normal;
+uniform mat4 model;
+uniform mat3 normal_matrix;
+uniform mat4 view;
+uniform mat4 view_proj;
+uniform mat4 prev_clip_from_object;  // previous view_proj * previous model
+out vec4 prev_clip;
+out float view_depth;
+out vec3 world_normal;
+invariant gl_Position;
+void main() {
+  vec4 world = model * vec4(position, 1.0);
+  gl_Position = view_proj * world;
+  prev_clip = prev_clip_from_object * vec4(position, 1.0);
+  view_depth = -(view * world).z;
+  world_normal = normal_matrix * normal;
+}
+)";
+
+// Geometry for the forward and reflective passes: world position and normal, and a clip plane
+// for the mirrored pass.
 inline const char* kSurfaceVertex = R"(
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 uniform mat4 model;
-uniform mat4 prev_model;
 uniform mat3 normal_matrix;
-uniform mat4 view;
 uniform mat4 view_proj;
-uniform mat4 prev_view_proj;
 uniform vec4 clip_plane;  // world-space plane; points with dot(clip_plane, p) < 0 are clipped
-out vec4 prev_clip;
-out float view_depth;
 out vec3 world_pos;
 out vec3 world_normal;
 invariant gl_Position;
@@ -32,8 +66,6 @@ void main() {
   vec4 world = model * vec4(position, 1.0);
   gl_Position = view_proj * world;
   gl_ClipDistance[0] = dot(clip_plane, world);
-  prev_clip = prev_view_proj * (prev_model * vec4(position, 1.0));
-  view_depth = -(view * world).z;
   world_pos = world.xyz;
   world_normal = normal_matrix * normal;
 }
@@ -42,10 +74,6 @@ void main() {
 // Normals as the tracer takes them: the geometric normal's front from the winding, mesh normals
 // flipped to agree with it, and shading on the side the viewer is on.
 inline const char* kSurfaceNormals = R"(
-in vec4 prev_clip;
-in float view_depth;
-in vec3 world_pos;
-in vec3 world_normal;
 uniform bool has_normals;
 void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
   vec3 wo = normalize(eye - p);
@@ -63,20 +91,23 @@ void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
 )";
 
 inline const char* kGbufferFragment = R"(
+in vec4 prev_clip;
+in float view_depth;
+in vec3 world_normal;
 uniform uint object_id;
 uniform uint material;
-uniform vec2 viewport;
 // Target 0: id (an exact float below 2^24), depth, motion x, motion y, read back in one go.
 // Target 1: the viewer-side shading normal and material * 2 + front, for the deferred pass.
 layout(location = 0) out vec4 out_buffers;
 layout(location = 1) out vec4 out_surface;
 void main() {
+  vec3 p = pixel_point(pixel_ray(gl_FragCoord.xy), view_depth);
   vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
   vec2 m = gl_FragCoord.xy - prev;  // window space, y up
   out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
   vec3 ns;
   bool front;
-  surface_normals(world_pos, world_normal, ns, front);
+  surface_normals(p, world_normal, ns, front);
   out_surface = vec4(ns, float(material * 2u + (front ? 1u : 0u)));
 }
 )";
@@ -209,6 +240,8 @@ vec3 shade_reflective(vec3 n, bool front, uint material, vec3 wo, bool has_mirro
 )";
 
 inline const char* kForwardFragment = R"(
+in vec3 world_pos;
+in vec3 world_normal;
 uniform uint material;
 layout(location = 0) out vec4 out_colour;
 void main() {
@@ -223,6 +256,8 @@ void main() {
 
 // Glass and mirror pixels, drawn over the deferred pass's result (added) with depth EQUAL.
 inline const char* kReflectiveFragment = R"(
+in vec3 world_pos;
+in vec3 world_normal;
 uniform uint material;
 uniform uint object_id;
 uniform uint mirror_object;  // object id + 1 of the planar mirror drawn this frame, or 0
@@ -255,11 +290,6 @@ layout(early_fragment_tests) in;  // the full-size fix-up pass shades stencil-ma
 uniform sampler2D buffers;  // id, depth, motion
 uniform sampler2D surface;  // normal, material * 2 + front
 uniform vec3 background;
-uniform vec3 cam_forward;
-uniform vec3 cam_right;
-uniform vec3 cam_up;
-uniform vec2 cam_scale;  // tan(fov / 2) * aspect, tan(fov / 2)
-uniform vec2 viewport;   // of the G-buffer
 uniform int step;
 layout(location = 0) out vec4 out_colour;
 void main() {
@@ -271,10 +301,8 @@ void main() {
     return;
   }
   vec4 s = texelFetch(surface, px, 0);
-  // The pixel's ray as CameraBasis::direction builds it (GL's y is up, raster y down).
-  vec2 ndc = 2.0 * (vec2(px) + 0.5) / viewport - 1.0;
-  vec3 dir = cam_forward + ndc.x * cam_scale.x * cam_right + ndc.y * cam_scale.y * cam_up;
-  vec3 p = eye + dir * (b.y / dot(dir, cam_forward));
+  vec3 dir = pixel_ray(vec2(px) + 0.5);
+  vec3 p = pixel_point(dir, b.y);
   uint code = uint(s.w + 0.5);
   out_colour = vec4(shade_opaque(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1,
                                  normalize(-dir)), b.x);

@@ -214,12 +214,13 @@ MaterialGpu gpu_material(const Material& m) {
 struct Program {
   GLuint id = 0;
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
-  GLint model = -1, prev_model = -1, normal_matrix = -1, object_id = -1, has_normals = -1,
+  GLint model = -1, prev_clip_from_object = -1, normal_matrix = -1, object_id = -1,
+        has_normals = -1,
         material = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
-    prev_model = loc("prev_model");
+    prev_clip_from_object = loc("prev_clip_from_object");
     normal_matrix = loc("normal_matrix");
     object_id = loc("object_id");
     has_normals = loc("has_normals");
@@ -261,6 +262,8 @@ struct Snapshot::Impl {
   float near_z = 1e-6f;
   std::vector<GLuint> queries;
   std::vector<Bounds> world_boxes;  // per frame
+  std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first
+  std::vector<float> eye_distance;
 
   Impl(const Scene& s, const SnapshotOptions& o)
       : scene(&s), options(o), light_model(s, o.ambient_scale, o.light_cutoff) {}
@@ -268,8 +271,10 @@ struct Snapshot::Impl {
   void ensure_framebuffer(int w, int h);
   void ensure_shadow_maps(int count);
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
-  void set_surface_camera(const Program& p, const mat4& v, const mat4& vp, const mat4& prev_vp,
-                          const vec3& eye, int w, int h);
+  void set_surface_camera(const Program& p, const mat4& v, const mat4& vp, const vec3& eye,
+                          int w, int h);
+  // The previous frame's view_proj, for the G-buffer's motion (draw_surface).
+  mat4 prev_view_proj{1.f};
   void set_lighting(const Program& p, int light_count, bool environment);
   void shadow_pass(const std::vector<PreviewLight>& lights, const std::vector<uint32_t>& used,
                    const std::vector<bool>& visible, const FrameView& view, SnapshotStats* st);
@@ -302,9 +307,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.near_z = 1e-6f * (bounds.empty() ? 1.f : std::max(glm::length(bounds.extent()), 1e-30f));
 
   using namespace shaders;
-  im.gbuffer.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
-                               compile(GL_FRAGMENT_SHADER,
-                                       {kHeader, kSurfaceNormals, kGbufferFragment}));
+  im.gbuffer.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
+      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kSurfaceNormals, kGbufferFragment}));
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
   im.forward.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
@@ -312,7 +317,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
               {kHeader, kSurfaceNormals, kLighting, kReflection, kForwardFragment}));
   im.deferred.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-                   compile(GL_FRAGMENT_SHADER, {kHeader, kLighting, kDeferredFragment}));
+                   compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kLighting, kDeferredFragment}));
   im.upsample.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
                    compile(GL_FRAGMENT_SHADER, {kStencilExportHeader, kUpsampleFragment}));
@@ -483,10 +488,9 @@ void Snapshot::Impl::ensure_shadow_maps(int count) {
 }
 
 void Snapshot::Impl::set_surface_camera(const Program& p, const mat4& v, const mat4& vp,
-                                        const mat4& prev_vp, const vec3& eye, int w, int h) {
+                                        const vec3& eye, int w, int h) {
   glUniformMatrix4fv(p.loc("view"), 1, GL_FALSE, glm::value_ptr(v));
   glUniformMatrix4fv(p.loc("view_proj"), 1, GL_FALSE, glm::value_ptr(vp));
-  glUniformMatrix4fv(p.loc("prev_view_proj"), 1, GL_FALSE, glm::value_ptr(prev_vp));
   glUniform3fv(p.loc("eye"), 1, glm::value_ptr(eye));
   glUniform2f(p.loc("viewport"), float(w), float(h));
   glUniform4f(p.loc("clip_plane"), 0.f, 0.f, 0.f, 1.f);
@@ -512,7 +516,10 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
                                   const FrameView& view) {
   const mat4& m = view.object_to_world[i];
   glUniformMatrix4fv(p.model, 1, GL_FALSE, glm::value_ptr(m));
-  glUniformMatrix4fv(p.prev_model, 1, GL_FALSE, glm::value_ptr(view.prev_object_to_world[i]));
+  if (p.prev_clip_from_object >= 0) {
+    const mat4 prev = prev_view_proj * view.prev_object_to_world[i];
+    glUniformMatrix4fv(p.prev_clip_from_object, 1, GL_FALSE, glm::value_ptr(prev));
+  }
   const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
   glUniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, glm::value_ptr(nm));
   glUniform1ui(p.object_id, GLuint(i + 1));
@@ -621,7 +628,7 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
     glClearBufferfv(GL_DEPTH, 0, &far_depth);
     const mat4 v = glm::lookAt(centre, centre + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
     const mat4 vp = proj * v;
-    set_surface_camera(forward, v, vp, vp, centre, res, res);
+    set_surface_camera(forward, v, vp, centre, res, res);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
       draw_surface(forward, coarse[i], i, view);
@@ -675,7 +682,7 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   glEnable(GL_CLIP_DISTANCE0);
   glUseProgram(forward.id);
   set_lighting(forward, st->lights_used, false);
-  set_surface_camera(forward, v, vp, vp, eye, w, h);
+  set_surface_camera(forward, v, vp, eye, w, h);
   glUniform4f(forward.loc("clip_plane"), n.x, n.y, n.z, -d);
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     if (i == o) continue;
@@ -696,6 +703,15 @@ SnapshotBuffers Snapshot::render(const FrameView& view, int width, int height,
 }
 
 namespace {
+
+// The uniforms of shaders.h's kPixelRay.
+void set_pixel_ray(const Program& p, const CameraBasis& basis) {
+  glUniform3fv(p.loc("cam_forward"), 1, glm::value_ptr(basis.forward));
+  glUniform3fv(p.loc("cam_right"), 1, glm::value_ptr(basis.right));
+  glUniform3fv(p.loc("cam_up"), 1, glm::value_ptr(basis.up));
+  glUniform2f(p.loc("cam_scale"), basis.tan_half_fov * basis.aspect, basis.tan_half_fov);
+  glUniform2f(p.loc("viewport"), float(basis.width), float(basis.height));
+}
 
 // GL's row 0 is the bottom; ours is the top.
 template <class F>
@@ -736,12 +752,18 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   const mat4 prev_vp = projection(view.prev_camera, aspect, im.near_z) * pv;
   const Program& g = im.gbuffer;
   glUseProgram(g.id);
-  im.set_surface_camera(g, v, vp, prev_vp, view.camera.eye, width, height);
+  im.set_surface_camera(g, v, vp, view.camera.eye, width, height);
+  im.prev_view_proj = prev_vp;
+  const CameraBasis basis(view.camera, width, height);
+  set_pixel_ray(g, basis);
 
   SnapshotStats st;
   out.width = width;
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
+  im.world_boxes.resize(n_objects);
+  for (size_t i = 0; i < n_objects; ++i)
+    im.world_boxes[i] = transform_bounds(im.object_boxes[i], view.object_to_world[i]);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface.
@@ -771,8 +793,20 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     }
     glDepthMask(GL_TRUE);
   } else {
-    glDepthFunc(GL_GREATER);
+    // Nearest first: llvmpipe tests depth before shading, so what is drawn behind a nearer
+    // surface costs no fragment work (the corridor's G-buffer pass: 131 -> 100 ms).
+    im.draw_order.resize(n_objects);
+    im.eye_distance.resize(n_objects);
     for (size_t i = 0; i < n_objects; ++i) {
+      im.draw_order[i] = uint32_t(i);
+      im.eye_distance[i] = distance_squared(im.world_boxes[i], view.camera.eye);
+    }
+    std::sort(im.draw_order.begin(), im.draw_order.end(), [&](uint32_t a, uint32_t b) {
+      return im.eye_distance[a] < im.eye_distance[b] ||
+             (im.eye_distance[a] == im.eye_distance[b] && a < b);
+    });
+    glDepthFunc(GL_GREATER);
+    for (uint32_t i : im.draw_order) {
       im.draw_surface(g, im.meshes[i], i, view);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
@@ -815,11 +849,9 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
 
   // Lights: those reaching a visible object, the most significant K of them shadowed and used.
   const auto t_shadow = std::chrono::steady_clock::now();
-  im.world_boxes.resize(n_objects);
   std::vector<bool> visible(n_objects);
   std::vector<Bounds> visible_boxes;
   for (size_t i = 0; i < n_objects; ++i) {
-    im.world_boxes[i] = transform_bounds(im.object_boxes[i], view.object_to_world[i]);
     visible[i] = out.visible_pixels[i] > 0;
     if (visible[i]) visible_boxes.push_back(im.world_boxes[i]);
   }
@@ -869,13 +901,8 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glUniform1i(d.loc("buffers"), 2);
   glUniform1i(d.loc("surface"), 3);
   glUniform3fv(d.loc("background"), 1, glm::value_ptr(scene.background));
-  const CameraBasis basis(view.camera, width, height);
   glUniform3fv(d.loc("eye"), 1, glm::value_ptr(basis.eye));
-  glUniform3fv(d.loc("cam_forward"), 1, glm::value_ptr(basis.forward));
-  glUniform3fv(d.loc("cam_right"), 1, glm::value_ptr(basis.right));
-  glUniform3fv(d.loc("cam_up"), 1, glm::value_ptr(basis.up));
-  glUniform2f(d.loc("cam_scale"), basis.tan_half_fov * basis.aspect, basis.tan_half_fov);
-  glUniform2f(d.loc("viewport"), float(width), float(height));
+  set_pixel_ray(d, basis);
   glBindVertexArray(im.empty_vao);
   if (im.options.shading_step == 1) {
     glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
@@ -925,7 +952,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     const Program& r = im.reflective_pass;
     glUseProgram(r.id);
     im.set_lighting(r, int(st.lights_used), st.environment_maps > 0);
-    im.set_surface_camera(r, v, vp, prev_vp, view.camera.eye, width, height);
+    im.set_surface_camera(r, v, vp, view.camera.eye, width, height);
     glUniform1ui(r.loc("mirror_object"), mirror >= 0 ? GLuint(mirror + 1) : 0u);
     glDepthFunc(GL_EQUAL);
     glDepthMask(GL_FALSE);
