@@ -5,7 +5,7 @@
 
 namespace sel {
 
-Mesh cluster_vertices(const Mesh& mesh, size_t keep_below, int cells) {
+Mesh cluster_vertices(const Mesh& mesh, int cells) {
   Mesh out;
   const auto unchanged = [&] {
     out.positions = mesh.positions;
@@ -13,7 +13,7 @@ Mesh cluster_vertices(const Mesh& mesh, size_t keep_below, int cells) {
     out.material = mesh.material;
     return out;
   };
-  if (mesh.triangles.size() <= keep_below || cells < 1) return unchanged();
+  if (cells < 1) return unchanged();
   Bounds b;
   for (const vec3& p : mesh.positions) b.extend(p);
   const vec3 e = b.extent();

@@ -12,9 +12,9 @@
 
 namespace sel {
 
-// Meshes with at most `keep_below` triangles come back unchanged but without normals; others
-// are clustered on a grid of `cells` cells along the longest side of their bounds. Triangles
-// keep their materials.
-Mesh cluster_vertices(const Mesh& mesh, size_t keep_below, int cells);
+// The mesh clustered on a grid of `cells` cells along the longest side of its bounds, without
+// normals; triangles keep their materials. A mesh whose bounds are a point, or cells < 1, comes
+// back unchanged.
+Mesh cluster_vertices(const Mesh& mesh, int cells);
 
 }  // namespace sel

@@ -26,10 +26,14 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Meshes above this many triangles are drawn coarse into shadow and environment maps, on a
-// grid of kCoarseCells cells along their longest side.
-constexpr size_t kCoarseAbove = 2048;
-constexpr int kCoarseCells = 24;
+// The shadow and environment maps draw each object at the coarsest of these levels whose
+// clustering cell spans at most kLodTexels of their texels where the object is: the mesh
+// itself (never for meshes over kExactBelow triangles), then vertex clusterings on grids of
+// this many cells along its longest side, each kept only if it has at most 3/4 of the previous
+// level's triangles.
+constexpr int kLodCells[] = {24, 10, 4};
+constexpr float kLodTexels = 2.f;
+constexpr size_t kExactBelow = 2048;
 
 GLuint compile(GLenum type, std::initializer_list<const char*> parts) {
   const GLuint s = glCreateShader(type);
@@ -237,7 +241,16 @@ struct Snapshot::Impl {
   LightModel light_model;
   Program gbuffer, depth_only, forward, deferred, reflective_pass, upsample;
   std::vector<GpuMesh> meshes;
-  std::vector<GpuMesh> coarse;  // for shadow and environment maps
+  // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
+  // object space (object i's level 0 is meshes[i], exact).
+  struct Lod {
+    GpuMesh mesh;
+    float cell = 0;
+  };
+  std::vector<std::vector<Lod>> lods;
+  std::vector<float> object_scale;  // per frame: the largest axis scale of object_to_world
+  // The mesh to draw object i with, seen from `from` at `texel` texels per unit distance.
+  const GpuMesh& lod(size_t i, const vec3& from, float texel) const;
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
@@ -329,7 +342,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glGenVertexArrays(1, &im.empty_vao);
 
   im.meshes.resize(scene.objects.size());
-  im.coarse.resize(scene.objects.size());
+  im.lods.resize(scene.objects.size());
   im.object_boxes.resize(scene.objects.size());
   im.reflective.resize(scene.objects.size());
   im.is_planar_mirror.resize(scene.objects.size());
@@ -343,7 +356,15 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     im.is_planar_mirror[i] = planar_mirror(m, scene.materials);
 
     im.meshes[i] = upload_mesh(m);
-    im.coarse[i] = upload_mesh(cluster_vertices(m, kCoarseAbove, kCoarseCells));
+    size_t triangles = m.triangles.size();
+    const vec3 e = im.object_boxes[i].extent();
+    const float longest = std::max({e.x, e.y, e.z});
+    for (int cells : kLodCells) {
+      Mesh coarse = cluster_vertices(m, cells);
+      if (4 * coarse.triangles.size() > 3 * triangles) continue;
+      triangles = coarse.triangles.size();
+      im.lods[i].push_back({upload_mesh(coarse), longest / float(cells)});
+    }
   }
   glBindVertexArray(0);
 
@@ -369,13 +390,15 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
 Snapshot::~Snapshot() {
   if (!impl_) return;
   Impl& im = *impl_;
-  for (std::vector<GpuMesh>* list : {&im.meshes, &im.coarse})
-    for (GpuMesh& g : *list) {
-      glDeleteBuffers(1, &g.vbo);
-      if (g.nbo) glDeleteBuffers(1, &g.nbo);
-      glDeleteBuffers(1, &g.ibo);
-      glDeleteVertexArrays(1, &g.vao);
-    }
+  const auto free_mesh = [](GpuMesh& g) {
+    glDeleteBuffers(1, &g.vbo);
+    if (g.nbo) glDeleteBuffers(1, &g.nbo);
+    glDeleteBuffers(1, &g.ibo);
+    glDeleteVertexArrays(1, &g.vao);
+  };
+  for (GpuMesh& g : im.meshes) free_mesh(g);
+  for (auto& levels : im.lods)
+    for (Impl::Lod& l : levels) free_mesh(l.mesh);
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
   const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,
                          im.shadow_fbo, im.env_fbo,   im.mirror_fbo};
@@ -487,6 +510,17 @@ void Snapshot::Impl::ensure_shadow_maps(int count) {
   check_gl("creating the shadow cube maps");
 }
 
+const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) const {
+  // A texel at distance d spans d / texel; the object's cells span cell * scale.
+  const float span = kLodTexels * std::sqrt(distance_squared(world_boxes[i], from)) / texel;
+  const std::vector<Lod>& levels = lods[i];
+  const bool exact = meshes[i].triangles <= kExactBelow || levels.empty();
+  const GpuMesh* best = exact ? &meshes[i] : &levels[0].mesh;
+  for (size_t k = exact ? 0 : 1; k < levels.size(); ++k)
+    if (levels[k].cell * object_scale[i] <= span) best = &levels[k].mesh;
+  return *best;
+}
+
 void Snapshot::Impl::set_surface_camera(const Program& p, const mat4& v, const mat4& vp,
                                         const vec3& eye, int w, int h) {
   glUniformMatrix4fv(p.loc("view"), 1, GL_FALSE, glm::value_ptr(v));
@@ -547,6 +581,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
   glDepthFunc(GL_GREATER);
   glDepthMask(GL_TRUE);
   const size_t n_objects = scene->objects.size();
+  const float texels_per_unit = 0.5f * float(res);  // a face spans 2 units at unit distance
   std::vector<LightGpu> gpu(used.size());
   for (size_t k = 0; k < used.size(); ++k) {
     const PreviewLight& l = lights[used[k]];
@@ -579,9 +614,10 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
           continue;
         const mat4 mvp = vp * view.object_to_world[i];
         glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
-        glBindVertexArray(coarse[i].vao);
-        glDrawElements(GL_TRIANGLES, coarse[i].index_count, GL_UNSIGNED_INT, nullptr);
-        st->shadow_triangles += coarse[i].triangles;
+        const GpuMesh& mesh = lod(i, apex, texels_per_unit);
+        glBindVertexArray(mesh.vao);
+        glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+        st->shadow_triangles += mesh.triangles;
       }
     }
   }
@@ -631,8 +667,9 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
     set_surface_camera(forward, v, vp, centre, res, res);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
-      draw_surface(forward, coarse[i], i, view);
-      st->environment_triangles += coarse[i].triangles;
+      const GpuMesh& mesh = lod(i, centre, 0.5f * float(res));
+      draw_surface(forward, mesh, i, view);
+      st->environment_triangles += mesh.triangles;
     }
   }
   ++st->environment_maps;
@@ -762,8 +799,13 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
   im.world_boxes.resize(n_objects);
-  for (size_t i = 0; i < n_objects; ++i)
-    im.world_boxes[i] = transform_bounds(im.object_boxes[i], view.object_to_world[i]);
+  im.object_scale.resize(n_objects);
+  for (size_t i = 0; i < n_objects; ++i) {
+    const mat4& m = view.object_to_world[i];
+    im.world_boxes[i] = transform_bounds(im.object_boxes[i], m);
+    im.object_scale[i] =
+        std::max({glm::length(vec3(m[0])), glm::length(vec3(m[1])), glm::length(vec3(m[2]))});
+  }
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface.
