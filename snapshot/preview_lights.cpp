@@ -75,11 +75,13 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
 std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
   std::vector<PreviewLight> out;
   out.reserve(groups_.size());
-  for (const Group& g : groups_) {
+  for (uint32_t gi = 0; gi < groups_.size(); ++gi) {
+    const Group& g = groups_[gi];
     const Mesh& mesh = scene_->objects[g.object].mesh;
     const Material& mat = scene_->materials[g.material];
     const mat4& m = view.object_to_world[g.object];
     PreviewLight l;
+    l.group = gi;
     l.object = g.object;
     l.radiance = mat.emission;
     l.two_sided = mat.two_sided;

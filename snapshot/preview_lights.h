@@ -28,6 +28,7 @@
 namespace sel {
 
 struct PreviewLight {
+  uint32_t group = 0;   // index of its emissive group in the LightModel, stable across frames
   uint32_t object = 0;
   vec3 position{0.f};   // world space
   vec3 normal{0.f, 0.f, 1.f};  // unit; meaningful when planar
@@ -51,7 +52,7 @@ class LightModel {
   LightModel(const Scene& scene, float ambient_scale, float cutoff);
 
   vec3 ambient() const { return ambient_; }  // radiance per unit albedo (E / pi)
-  size_t size() const { return groups_.size(); }
+  size_t size() const { return groups_.size(); }  // light groups (lights at most)
   // World-space lights of a frame.
   std::vector<PreviewLight> at(const FrameView& view) const;
 

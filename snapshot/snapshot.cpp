@@ -262,9 +262,15 @@ struct Snapshot::Impl {
   GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
   GLuint fixup_query = 0;             // pixels the full-size fix-up pass shades
   int fb_width = 0, fb_height = 0;
-  // Shadow cube maps: one cube-map array, one layer of six faces per light used.
+  // Shadow cube maps: one cube-map array, one layer of six faces per light used, or per light
+  // group when faces are kept across frames (reuse: nothing in the scene moves, few lights).
   GLuint shadow_fbo = 0, tex_shadow = 0;
   int shadow_capacity = 0;
+  bool reuse_shadows = false;
+  // Per light group, with reuse. Faces not drawn are cleared (all lit) once: bilinear lookups
+  // next to a face's edge read its neighbour (seamless cube maps).
+  enum class Face : uint8_t { kUnknown, kCleared, kMade };
+  std::vector<std::array<Face, 6>> faces;
   // Environment cube map and the planar mirror's image.
   GLuint env_fbo = 0, tex_env = 0, rb_env_z = 0;
   GLuint mirror_fbo = 0, tex_mirror = 0, rb_mirror_z = 0;
@@ -382,6 +388,13 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, im.material_ssbo);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
 
+  // A face depends on the light and the casters only, not the camera: while nothing moves, it
+  // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
+  bool moving = false;
+  for (const Object& o : scene.objects) moving = moving || o.animated();
+  im.reuse_shadows = options.reuse_shadow_maps && !moving &&
+                     im.light_model.size() <= size_t(SnapshotOptions::kMaxLights);
+  im.faces.assign(im.reuse_shadows ? im.light_model.size() : 0, {});
   im.queries.resize(scene.objects.size());
   if (!im.queries.empty()) glGenQueries(GLsizei(im.queries.size()), im.queries.data());
   check_gl("uploading the scene's meshes");
@@ -496,6 +509,7 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
 void Snapshot::Impl::ensure_shadow_maps(int count) {
   if (count <= shadow_capacity) return;
   if (tex_shadow) glDeleteTextures(1, &tex_shadow);
+  for (auto& f : faces) f.fill(Face::kUnknown);
   const int n = std::max(count, std::min(8, options.max_lights));
   glGenTextures(1, &tex_shadow);
   glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
@@ -570,7 +584,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
                                  const std::vector<uint32_t>& used,
                                  const std::vector<bool>& visible, const FrameView& view,
                                  SnapshotStats* st) {
-  ensure_shadow_maps(int(used.size()));
+  ensure_shadow_maps(reuse_shadows ? int(light_model.size()) : int(used.size()));
   const int res = options.shadow_resolution;
   glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
   glDrawBuffer(GL_NONE);
@@ -593,19 +607,28 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
     gpu[k].position_range = glm::vec4(apex, l.range);
     gpu[k].normal_area = glm::vec4(l.normal, l.area);
     gpu[k].radiance_sides = glm::vec4(l.radiance, l.two_sided ? 1.f : 0.f);
-    gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(k), shadow_near, 0.f);
+    const size_t layer = reuse_shadows ? l.group : k;
+    gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(layer), shadow_near, 0.f);
     ++st->shadow_maps;
     for (int f = 0; f < 6; ++f) {
+      // Faces behind a one-sided panel, or that no visible object can be lit through, are
+      // not read this frame (except next to their edges): cleared, not drawn.
+      bool receives = !l.planar || l.two_sided || face_sees_front(f, l.normal);
+      bool any = false;
+      for (size_t i = 0; i < n_objects && receives && !any; ++i)
+        any = visible[i] && box_in_face(world_boxes[i], apex, f) && l.reaches(world_boxes[i]);
+      receives = receives && any;
+      Face* state = reuse_shadows ? &faces[layer][size_t(f)] : nullptr;
+      if (state && *state == Face::kMade) {
+        st->shadow_faces_reused += receives;
+        continue;
+      }
+      if (!receives && state && *state == Face::kCleared) continue;
       glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, tex_shadow, 0,
-                                GLint(6 * k + size_t(f)));
+                                GLint(6 * layer + size_t(f)));
       const GLfloat far_depth = 0.f;  // reversed Z
       glClearBufferfv(GL_DEPTH, 0, &far_depth);
-      // Faces behind a one-sided panel, or that no visible object can be lit through, are
-      // never read: cleared (all lit) and not drawn.
-      if (l.planar && !l.two_sided && !face_sees_front(f, l.normal)) continue;
-      bool receives = false;
-      for (size_t i = 0; i < n_objects && !receives; ++i)
-        receives = visible[i] && box_in_face(world_boxes[i], apex, f) && l.reaches(world_boxes[i]);
+      if (state) *state = receives ? Face::kMade : Face::kCleared;
       if (!receives) continue;
       ++st->shadow_faces;
       const mat4 vp = proj * glm::lookAt(apex, apex + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);

@@ -34,6 +34,9 @@ struct SnapshotOptions {
   // 2: shade one pixel in four and fill the others from those of the same object (pixels with
   // none, on features under two pixels wide, are shaded too); 1: shade every pixel.
   int shading_step = 2;
+  // Keep shadow-map faces from frame to frame while nothing in the scene moves but the camera
+  // (a face is made the first time a frame needs it); false: every frame makes its own.
+  bool reuse_shadow_maps = true;
 
   static constexpr int kMaxLights = 64;
 };
@@ -67,6 +70,7 @@ struct SnapshotStats {
   uint32_t lights_used = 0;
   uint32_t shadow_maps = 0;       // cube shadow maps made (one per light used)
   uint32_t shadow_faces = 0;      // faces drawn; faces facing away or seeing nothing are skipped
+  uint32_t shadow_faces_reused = 0;  // faces needed and kept from an earlier frame
   uint64_t shadow_triangles = 0;
   uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
   uint64_t environment_triangles = 0;

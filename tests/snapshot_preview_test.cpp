@@ -340,6 +340,59 @@ TEST(SnapshotPreview, HalfSizeShadingShadesThinFeaturesItself) {
   EXPECT_GT(strip_pixels, 20u);
 }
 
+// A floor, a blocker and a camera that moves: the scene with its objects still.
+test::PlaneUnderLight moving_camera_scene() {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Material grey;
+  grey.name = "grey";
+  const uint32_t g = test::add_material(p.scene, grey);
+  Mesh blocker;
+  test::add_quad(blocker, {-0.05f, 0.5f, -0.05f}, {-0.05f, 0.5f, 0.05f}, {0.05f, 0.5f, 0.05f},
+                 {0.05f, 0.5f, -0.05f}, g);
+  p.scene.objects.push_back(test::make_object("blocker", std::move(blocker)));
+  Camera c = p.scene.camera.keys[0].camera;
+  c.eye = vec3(1.2f, 0.8f, 0.3f);
+  p.scene.camera.keys.push_back({3.f, c});
+  p.scene.frame_count = 4;
+  return p;
+}
+
+// Shadow faces kept from earlier frames give the same frame, to the bit, as faces made for it.
+TEST(SnapshotPreview, KeptShadowFacesGiveTheSameFrame) {
+  const test::PlaneUnderLight p = moving_camera_scene();
+  Snapshot kept(p.scene);
+  SnapshotStats st;
+  SnapshotBuffers b;
+  for (int f = 0; f < 4; ++f) kept.render(p.scene.frame_view(f), kW, kH, &b, VisibilityMethod::kHistogram, &st);
+  EXPECT_GT(st.shadow_faces_reused, 0u);
+  EXPECT_EQ(st.shadow_faces, 0u);  // the light's five faces were made by earlier frames
+  SnapshotOptions fresh_options;
+  fresh_options.reuse_shadow_maps = false;
+  Snapshot fresh(p.scene, fresh_options);
+  SnapshotStats fs;
+  const SnapshotBuffers a =
+      fresh.render(p.scene.frame_view(3), kW, kH, VisibilityMethod::kHistogram, &fs);
+  EXPECT_EQ(fs.shadow_faces_reused, 0u);
+  EXPECT_GT(fs.shadow_faces, 0u);
+  EXPECT_EQ(a.colour, b.colour);
+}
+
+// When an object moves, its shadows move: nothing is kept.
+TEST(SnapshotPreview, NoShadowFacesKeptWhenObjectsMove) {
+  test::PlaneUnderLight p = moving_camera_scene();
+  Transform moved;
+  moved.translate = vec3(0.2f, 0.f, 0.f);
+  p.scene.objects.back().track.keys.push_back({3.f, moved});
+  Snapshot snap(p.scene);
+  SnapshotStats st;
+  SnapshotBuffers b;
+  for (int f = 0; f < 3; ++f) {
+    snap.render(p.scene.frame_view(f), kW, kH, &b, VisibilityMethod::kHistogram, &st);
+    EXPECT_EQ(st.shadow_faces_reused, 0u);
+    EXPECT_GT(st.shadow_faces, 0u);
+  }
+}
+
 TEST(SnapshotPreview, ShadeOffLeavesTheColourEmpty) {
   const test::PlaneUnderLight p = test::plane_under_light(1.f);
   SnapshotOptions o;

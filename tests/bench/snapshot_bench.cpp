@@ -1,7 +1,8 @@
 // Snapshot cost per bundled scene at 900x900, readbacks included, after a warm-up frame
-// (llvmpipe compiles its shaders on the first draw): the whole shaded preview (BM_Preview, the
-// issue's targets: Cornell 15 ms, tables 150 ms, corridor 300 ms, kitchen 500 ms) and the
-// model-space buffers alone (BM_SnapshotBuffers).
+// (llvmpipe compiles its shaders on the first draw): the whole shaded preview of a still
+// (BM_Preview, the targets: Cornell 15 ms, tables 150 ms, corridor 300 ms, kitchen
+// 500 ms) and of an animation's frames (BM_PreviewAnimation, shadow faces kept across frames),
+// and the model-space buffers alone (BM_SnapshotBuffers).
 //
 //   ./build/bench/snapshot_bench
 #include <benchmark/benchmark.h>
@@ -23,19 +24,26 @@ const Scene& scene(const std::string& name) {
   return *s;
 }
 
+// animation: consecutive frames from the middle one, shadow faces kept across frames (what an
+// animation render does); otherwise the middle frame again and again with nothing kept (what
+// a still costs).
 void run(benchmark::State& state, const std::string& name, VisibilityMethod visibility,
-         bool shade) {
+         bool shade, bool animation = false) {
   const Scene& s = scene(name);
   SnapshotOptions options;
   options.shade = shade;
+  options.reuse_shadow_maps = animation;
   Snapshot snap(s, options);
-  const FrameView view = s.frame_view(s.frame_count / 2);
+  const int first = s.frame_count / 2;
   SnapshotBuffers b;
-  snap.render(view, 900, 900, &b, visibility);  // warm-up: shader compiles, buffer allocation
+  // Warm-up: shader compiles, buffer allocation (and, animating, the first frame's faces).
+  snap.render(s.frame_view(first), 900, 900, &b, visibility);
   SnapshotStats stats;
   double draw = 0, readback = 0, shadow = 0, reflections = 0, shading = 0;
+  int frame = first;
   for (auto _ : state) {
-    snap.render(view, 900, 900, &b, visibility, &stats);
+    if (animation) frame = frame + 1 < s.frame_count ? frame + 1 : first;
+    snap.render(s.frame_view(frame), 900, 900, &b, visibility, &stats);
     benchmark::DoNotOptimize(b.object_id.data());
     draw += stats.draw_s;
     readback += stats.readback_s;
@@ -52,11 +60,15 @@ void run(benchmark::State& state, const std::string& name, VisibilityMethod visi
   state.counters["shade_ms"] = 1e3 * shading / n;
   state.counters["lights"] = stats.lights_used;
   state.counters["shadow_faces"] = stats.shadow_faces;
+  state.counters["faces_kept"] = stats.shadow_faces_reused;
   state.counters["shadow_tris"] = double(stats.shadow_triangles);
 }
 
 void BM_Preview(benchmark::State& state, const char* name) {
   run(state, name, VisibilityMethod::kHistogram, true);
+}
+void BM_PreviewAnimation(benchmark::State& state, const char* name) {
+  run(state, name, VisibilityMethod::kHistogram, true, true);
 }
 void BM_SnapshotBuffers(benchmark::State& state, const char* name) {
   run(state, name, VisibilityMethod::kHistogram, false);
@@ -70,6 +82,9 @@ BENCHMARK_CAPTURE(BM_Preview, test_room, "test_room")->Unit(benchmark::kMillisec
 BENCHMARK_CAPTURE(BM_Preview, corridor, "corridor")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, tables, "tables")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PreviewAnimation, test_room, "test_room")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PreviewAnimation, corridor, "corridor")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PreviewAnimation, tables, "tables")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, cornell, "cornell")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, test_room, "test_room")->Unit(benchmark::kMillisecond);
