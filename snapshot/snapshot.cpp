@@ -927,6 +927,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   if (used.size() > size_t(im.options.max_lights)) used.resize(size_t(im.options.max_lights));
   st.lights_used = uint32_t(used.size());
   if (!used.empty()) im.shadow_pass(lights, used, visible, view, &st);
+  glFinish();  // so that each pass's time is its own (GL runs behind the calls)
   st.shadow_s = seconds_since(t_shadow);
 
   // Reflections: the planar mirror with most pixels gets a mirrored pass; other visible glass
@@ -949,6 +950,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   }
   if (weight > 0) im.environment_pass(centre / float(weight), reflecting, view, &st);
   if (mirror >= 0) im.mirror_pass(uint32_t(mirror), view, width, height, &st);
+  glFinish();
   st.environment_s = seconds_since(t_env);
 
   // Deferred shading: every pixel once, or one in four and the rest filled (shading_step 2).

@@ -33,6 +33,9 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--shadow-resolution", "N", "texels per shadow cube-map face, 8 to 4096 (default 256)"},
     {"--environment-resolution", "N",
      "texels per environment cube-map face, 8 to 4096 (default 128)"},
+    {"--shading", "M",
+     "half (default: shade one pixel in four and fill the others from those of the same "
+     "object, shading the pixels with none) or full (shade every pixel)"},
     {"--ambient", "S", "scale of the ambient term standing in for indirect light, 0 to 100 "
                        "(default 1)"},
     {"--quiet", "", "no summary line"},
@@ -112,6 +115,12 @@ int cmd_snapshot(std::span<const std::string> argv) {
       int_option(args, "--shadow-resolution", 8, 4096).value_or(256);
   snapshot_options.environment_resolution =
       int_option(args, "--environment-resolution", 8, 4096).value_or(128);
+  if (auto m = args.get("--shading")) {
+    if (*m == "full")
+      snapshot_options.shading_step = 1;
+    else if (*m != "half")
+      throw UsageError("--shading: expected half or full, got \"" + *m + "\"");
+  }
   if (auto a = args.get("--ambient")) {
     const double v = parse_number_open("--ambient", *a, -1.0, 100.0);
     if (v < 0) throw UsageError("--ambient: expected a number from 0 to 100, got " + *a);
@@ -193,6 +202,8 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_uint("lights", stats.lights).add_uint("lights_reaching_screen", stats.lights_reaching_screen);
   j.add_uint("lights_used", stats.lights_used).add_uint("shadow_maps", stats.shadow_maps);
   j.add_uint("shadow_faces", stats.shadow_faces).add_uint("shadow_triangles", stats.shadow_triangles);
+  j.add_string("shading", snapshot_options.shading_step == 1 ? "full" : "half");
+  j.add_uint("pixels_shaded", stats.pixels_shaded);
   j.add_uint("environment_maps", stats.environment_maps)
       .add_uint("environment_triangles", stats.environment_triangles);
   j.add_uint("planar_mirrors", stats.planar_mirrors)
