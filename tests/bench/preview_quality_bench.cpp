@@ -7,8 +7,9 @@
 //
 // The reference uses what `selective render` uses by default (the scene's render.max_depth,
 // seed 0, all cores, NEE + MIS, Russian roulette) except for the size and the sample count. The
-// preview uses SnapshotOptions{} and histogram visibility, and its time is that of a second
-// render call: the first compiles llvmpipe's shaders.
+// preview uses SnapshotOptions{} (half-size shading) and histogram visibility, and its time is
+// that of a second render call: the first compiles llvmpipe's shaders. A second SSIM column is
+// for the preview with every pixel shaded.
 #include <unistd.h>
 
 #include <cstdio>
@@ -156,8 +157,8 @@ int run(const Settings& s) {
   std::printf(
       "preview vs %d spp path tracing, %dx%d, frame %d (SSIM on display luma: sRGB-encoded, "
       "clamped, Rec.709 weights; Wang et al. 2004 window)\n\n"
-      "| scene | triangles | lights | SSIM | mean luminance ratio (preview / traced) | "
-      "preview ms | trace s |\n|---|---|---|---|---|---|---|\n",
+      "| scene | triangles | lights | SSIM | SSIM, every pixel shaded | mean luminance ratio "
+      "(preview / traced) | preview ms | trace s |\n|---|---|---|---|---|---|---|---|\n",
       s.spp, s.width, s.height, s.frame);
   std::fflush(stdout);
 
@@ -166,14 +167,19 @@ int run(const Settings& s) {
     std::fprintf(stderr, "%s: preview, then %d spp path tracing ...\n", scene.name.c_str(), s.spp);
     const FrameView view = scene.frame_view(s.frame);
 
-    ImageRGB preview(s.width, s.height);
+    // The default (half-size shading) and every pixel shaded.
+    ImageRGB preview(s.width, s.height), preview_full(s.width, s.height);
     SnapshotStats stats;
-    {
-      Snapshot snap(scene, SnapshotOptions{});
+    for (int step : {2, 1}) {
+      SnapshotOptions options;
+      options.shading_step = step;
+      Snapshot snap(scene, options);
       SnapshotBuffers b;
       snap.render(view, s.width, s.height, &b);  // warm-up: llvmpipe compiles shaders here
-      snap.render(view, s.width, s.height, &b, VisibilityMethod::kHistogram, &stats);
-      preview.pixels = std::move(b.colour);
+      SnapshotStats st;
+      snap.render(view, s.width, s.height, &b, VisibilityMethod::kHistogram, &st);
+      (step == 2 ? preview : preview_full).pixels = std::move(b.colour);
+      if (step == 2) stats = st;
       renderer = snap.renderer();
     }
     if (const size_t bad = count_non_finite(preview))
@@ -185,11 +191,13 @@ int run(const Settings& s) {
     double trace_s = 0;
     const ImageRGB reference = trace_reference(tracer, scene, s, &trace_s);
 
-    const double ssim_value = ssim(display_luminance(preview), display_luminance(reference));
+    const ImageF reference_luma = display_luminance(reference);
+    const double ssim_value = ssim(display_luminance(preview), reference_luma);
+    const double ssim_full = ssim(display_luminance(preview_full), reference_luma);
     const double ratio = mean_luminance_ratio(preview, reference);
-    std::printf("| %s | %zu | %u | %.3f | %.2f | %.1f | %.1f |\n", scene.name.c_str(),
-                scene.triangle_count(), stats.lights, ssim_value, ratio, 1e3 * stats.total_s,
-                trace_s);
+    std::printf("| %s | %zu | %u | %.3f | %.3f | %.2f | %.1f | %.1f |\n", scene.name.c_str(),
+                scene.triangle_count(), stats.lights, ssim_value, ssim_full, ratio,
+                1e3 * stats.total_s, trace_s);
     std::fflush(stdout);
     std::fprintf(stderr, "%s: done, SSIM %.3f, trace %.1f s\n", scene.name.c_str(), ssim_value,
                  trace_s);
