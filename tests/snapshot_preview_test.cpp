@@ -209,27 +209,43 @@ TEST(SnapshotPreview, SelectLightsRanksByIrradianceOnVisibleObjects) {
   EXPECT_EQ(select_lights(lights, {box}, 1), std::vector<uint32_t>{1u});
 }
 
+// An object of `material` at the origin and an emitting wall at z = wall_z facing the origin,
+// seen from the camera on the z axis at camera_z: the two reflection tests' scene.
+Scene object_and_wall(Material material, Mesh object, float wall_z, vec3 emission,
+                      float camera_z, float fov) {
+  Scene s;
+  s.name = "object_and_wall";
+  const uint32_t om = test::add_material(s, std::move(material));
+  for (uint32_t& m : object.material) m = om;
+  Material wall;
+  wall.name = "wall";
+  wall.type = MaterialType::Light;
+  wall.emission = emission;
+  const uint32_t wm = test::add_material(s, wall);
+  const float a = 20.f;
+  Mesh w;
+  if (wall_z < 0.f)
+    test::add_quad(w, {-a, -a, wall_z}, {a, -a, wall_z}, {a, a, wall_z}, {-a, a, wall_z}, wm);
+  else
+    test::add_quad(w, {-a, -a, wall_z}, {-a, a, wall_z}, {a, a, wall_z}, {a, -a, wall_z}, wm);
+  s.objects.push_back(test::make_object("object", std::move(object)));
+  s.objects.push_back(test::make_object("wall", std::move(w)));
+  s.camera.keys.push_back(
+      {0.f, Camera{vec3(0, 0, camera_z), vec3(0, 0, 0), vec3(0, 1, 0), fov}});
+  return s;
+}
+
 // Seen head-on, a planar mirror of reflectance 0.8 shows 0.8 times the emitter behind the
 // camera: the mirrored pass (reflected camera, turned-over winding, clip plane) is drawn
 // instead of an environment map.
 TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
-  Scene s;
-  s.name = "mirror";
   Material mirror;
   mirror.name = "mirror";
   mirror.type = MaterialType::Mirror;
   mirror.colour = vec3(0.8f);
-  Material wall;
-  wall.name = "wall";
-  wall.type = MaterialType::Light;
-  wall.emission = vec3(1.f, 0.5f, 0.25f);
-  const uint32_t mm = test::add_material(s, mirror), wm = test::add_material(s, wall);
-  Mesh m, w;
-  test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, mm);  // faces +z
-  test::add_quad(w, {-5, -5, 3}, {-5, 5, 3}, {5, 5, 3}, {5, -5, 3}, wm);  // faces -z
-  s.objects.push_back(test::make_object("mirror", std::move(m)));
-  s.objects.push_back(test::make_object("wall", std::move(w)));
-  s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 2), vec3(0, 0, 0), vec3(0, 1, 0), 30.f}});
+  Mesh m;
+  test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, 0);  // faces +z
+  const Scene s = object_and_wall(mirror, std::move(m), 3.f, vec3(1.f, 0.5f, 0.25f), 2.f, 30.f);
   Snapshot snap(s);
   SnapshotStats st;
   const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
@@ -246,22 +262,11 @@ TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
 // cube, which it leaves out) gives the wall through the cube, times (1 - F) and the tint, with
 // F = ((1.5 - 1) / (1.5 + 1))^2 = 0.04 at normal incidence.
 TEST(SnapshotPreview, GlassShowsTheEnvironmentThroughIt) {
-  Scene s;
-  s.name = "glass";
   Material glass;
   glass.name = "glass";
   glass.type = MaterialType::Glass;
   glass.colour = vec3(0.9f, 0.8f, 0.7f);
-  Material wall;
-  wall.name = "wall";
-  wall.type = MaterialType::Light;
-  wall.emission = vec3(2.f);
-  const uint32_t gm = test::add_material(s, glass), wm = test::add_material(s, wall);
-  Mesh w;
-  test::add_quad(w, {-20, -20, -3}, {20, -20, -3}, {20, 20, -3}, {-20, 20, -3}, wm);  // faces +z
-  s.objects.push_back(test::make_object("cube", make_box(vec3(1.f), vec3(0.f), gm)));
-  s.objects.push_back(test::make_object("wall", std::move(w)));
-  s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 3), vec3(0, 0, 0), vec3(0, 1, 0), 20.f}});
+  const Scene s = object_and_wall(glass, make_box(vec3(1.f)), -3.f, vec3(2.f), 3.f, 20.f);
   Snapshot snap(s);
   SnapshotStats st;
   const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
