@@ -96,9 +96,8 @@ TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {
   }
 }
 
-// A small opaque square halfway up: the floor straight below it is in the point light's umbra,
-// a floor point well away from it is not.
-TEST(SnapshotPreview, BlockerCastsAShadow) {
+// plane_under_light with a small opaque square halfway up, centred under the light.
+test::PlaneUnderLight floor_with_blocker() {
   test::PlaneUnderLight p = test::plane_under_light(1.f);
   Material grey;
   grey.name = "grey";
@@ -107,6 +106,13 @@ TEST(SnapshotPreview, BlockerCastsAShadow) {
   test::add_quad(blocker, {-0.05f, 0.5f, -0.05f}, {-0.05f, 0.5f, 0.05f}, {0.05f, 0.5f, 0.05f},
                  {0.05f, 0.5f, -0.05f}, g);
   p.scene.objects.push_back(test::make_object("blocker", std::move(blocker)));
+  return p;
+}
+
+// The floor straight below the blocker is in the point light's umbra, a floor point well away
+// from it is not.
+TEST(SnapshotPreview, BlockerCastsAShadow) {
+  test::PlaneUnderLight p = floor_with_blocker();
   Snapshot snap(p.scene, no_ambient());
   const FrameView view = p.scene.frame_view(0);
   const SnapshotBuffers b = snap.render(view, kW, kH);
@@ -347,14 +353,7 @@ TEST(SnapshotPreview, HalfSizeShadingShadesThinFeaturesItself) {
 
 // A floor, a blocker and a camera that moves: the scene with its objects still.
 test::PlaneUnderLight moving_camera_scene() {
-  test::PlaneUnderLight p = test::plane_under_light(1.f);
-  Material grey;
-  grey.name = "grey";
-  const uint32_t g = test::add_material(p.scene, grey);
-  Mesh blocker;
-  test::add_quad(blocker, {-0.05f, 0.5f, -0.05f}, {-0.05f, 0.5f, 0.05f}, {0.05f, 0.5f, 0.05f},
-                 {0.05f, 0.5f, -0.05f}, g);
-  p.scene.objects.push_back(test::make_object("blocker", std::move(blocker)));
+  test::PlaneUnderLight p = floor_with_blocker();
   Camera c = p.scene.camera.keys[0].camera;
   c.eye = vec3(1.2f, 0.8f, 0.3f);
   p.scene.camera.keys.push_back({3.f, c});
