@@ -33,7 +33,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // level's triangles.
 constexpr int kLodCells[] = {24, 10, 4};
 constexpr float kLodTexels = 2.f;
-constexpr size_t kExactBelow = 2048;
+constexpr size_t kExactBelow = 256;
 
 GLuint compile(GLenum type, std::initializer_list<const char*> parts) {
   const GLuint s = glCreateShader(type);
