@@ -112,6 +112,19 @@ void main() {
 }
 )";
 
+// The G-buffer's background, drawn last over the pixels no object covered (depth EQUAL to the
+// cleared far value) instead of clearing both colour targets first: on llvmpipe a clear of a
+// 900x900 RGBA32F target costs ~2 ms, a full-screen pass that early depth testing rejects
+// almost everywhere well under 1 ms.
+inline const char* kBackgroundFragment = R"(
+layout(location = 0) out vec4 out_buffers;
+layout(location = 1) out vec4 out_surface;
+void main() {
+  out_buffers = vec4(0.0, uintBitsToFloat(0x7f800000u), 0.0, 0.0);  // id 0, depth +inf, no motion
+  out_surface = vec4(0.0);
+}
+)";
+
 inline const char* kDepthVertex = R"(
 layout(location = 0) in vec3 position;
 uniform mat4 model_view_proj;

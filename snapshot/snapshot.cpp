@@ -239,7 +239,7 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, depth_only, forward, deferred, reflective_pass, upsample;
+  Program gbuffer, background, depth_only, forward, deferred, reflective_pass, upsample;
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
   // object space (object i's level 0 is meshes[i], exact).
@@ -329,6 +329,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.gbuffer.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
       compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kSurfaceNormals, kGbufferFragment}));
+  im.background.id =
+      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
+                   compile(GL_FRAGMENT_SHADER, {kHeader, kBackgroundFragment}));
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
   im.forward.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
@@ -797,12 +800,10 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glViewport(0, 0, width, height);
   const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
   glDrawBuffers(2, draw_buffers);
-  const GLfloat clear_buffers[] = {0.f, INFINITY, 0.f, 0.f};  // background: id 0, depth +inf
-  glClearBufferfv(GL_COLOR, 0, clear_buffers);
-  const GLfloat clear_surface[] = {0.f, 0.f, 0.f, 0.f};
-  glClearBufferfv(GL_COLOR, 1, clear_surface);
-  const GLfloat far_depth = 0.f;  // reversed Z
-  glClearBufferfv(GL_DEPTH, 0, &far_depth);
+  // Reversed Z: far is 0. Depth and stencil together: clearing only the depth of a packed
+  // depth-stencil buffer costs llvmpipe twice as much. The colour targets are not cleared: the
+  // background pass below writes the pixels nothing covered.
+  glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.f, 0);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
 
@@ -877,6 +878,13 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
       st.triangles_drawn += im.meshes[i].triangles;
     }
   }
+  glUseProgram(im.background.id);
+  glBindVertexArray(im.empty_vao);
+  glDepthFunc(GL_EQUAL);
+  glDepthMask(GL_FALSE);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_GREATER);
   glBindVertexArray(0);
   glFinish();
   check_gl("drawing the snapshot");
