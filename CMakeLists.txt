@@ -53,7 +53,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 file(GLOB SNAPSHOT_SOURCES CONFIGURE_DEPENDS snapshot/*.cpp)
 add_library(sel_snapshot STATIC ${SNAPSHOT_SOURCES})
 target_include_directories(sel_snapshot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sel_snapshot PUBLIC sel_core PRIVATE PkgConfig::OSMESA)
+target_link_libraries(sel_snapshot PUBLIC sel_core PRIVATE PkgConfig::OSMESA TBB::tbb)
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)

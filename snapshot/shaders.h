@@ -6,9 +6,6 @@
 namespace sel::shaders {
 
 inline const char* kHeader = "#version 450 core\nuniform vec3 eye;\n";
-// The upsampling pass writes the stencil value from the shader; extensions come first.
-inline const char* kStencilExportHeader =
-    "#version 450 core\n#extension GL_ARB_shader_stencil_export : require\n";
 
 // The pixel's ray as CameraBasis::direction builds it (GL's y is up, raster y down), and the
 // point at linear view depth `depth` along it.
@@ -294,66 +291,53 @@ void main() {
 }
 )";
 
-// Shading once per pixel from the G-buffer: the geometry was drawn once, in the first pass.
-// Shading once per shaded pixel from the G-buffer: the geometry was drawn once, in the first
-// pass. With step 2 it shades one pixel in four (the even ones) into a half-size target, its
-// alpha the object id, for kUpsampleFragment; with step 1 every pixel.
-inline const char* kDeferredFragment = R"(
-layout(early_fragment_tests) in;  // the full-size fix-up pass shades stencil-marked pixels only
+// Shading one pixel from the G-buffer (the geometry was drawn once, in the first pass), its
+// alpha the object id (the half-size shading's fill matches pixels of the same object).
+inline const char* kDeferredShade = R"(
 uniform sampler2D buffers;  // id, depth, motion
 uniform sampler2D surface;  // normal, material * 2 + front
 uniform vec3 background;
-uniform int step;
-layout(location = 0) out vec4 out_colour;
-void main() {
-  ivec2 px = min(ivec2(gl_FragCoord.xy) * step, ivec2(viewport) - 1);
+vec4 shade_pixel(ivec2 px) {
   vec4 b = texelFetch(buffers, px, 0);
   uint id = uint(b.x);
-  if (id == 0u) {
-    out_colour = vec4(background, 0.0);
-    return;
-  }
+  if (id == 0u) return vec4(background, 0.0);
   vec4 s = texelFetch(surface, px, 0);
   vec3 dir = pixel_ray(vec2(px) + 0.5);
   vec3 p = pixel_point(dir, b.y);
   uint code = uint(s.w + 0.5);
-  out_colour = vec4(shade_opaque(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1,
-                                 normalize(-dir)), b.x);
+  return vec4(shade_opaque(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1, normalize(-dir)),
+              b.x);
 }
 )";
 
-// Full size from the half-size shading: each pixel blends the (up to four) nearest shaded
-// pixels bilinearly, keeping only those of its own object within 5 % of its depth, so colours
-// neither bleed across silhouettes nor smear along surfaces seen edge-on. A pixel with none
-// (features under two pixels wide, grazing surfaces) is marked in the stencil buffer and
-// shaded by the fix-up pass.
-inline const char* kUpsampleFragment = R"(
-uniform sampler2D half_colour;  // rgb, alpha = object id
-uniform sampler2D buffers;
+// Full screen: every pixel (step 1), or one in four, the even ones, into a half-size target
+// (step 2) that the CPU fills in from (snapshot.cpp).
+inline const char* kDeferredFragment = R"(
+uniform int step;
 layout(location = 0) out vec4 out_colour;
 void main() {
-  ivec2 px = ivec2(gl_FragCoord.xy);
-  vec2 here = texelFetch(buffers, px, 0).xy;  // id, depth
-  ivec2 base = px >> 1, odd = px & 1, last = textureSize(half_colour, 0) - 1;
-  vec3 sum = vec3(0.0);
-  float weight = 0.0;
-  for (int j = 0; j < 2; ++j)
-    for (int i = 0; i < 2; ++i) {
-      // Even coordinates sit on a shaded pixel (weight 1 on it); odd ones halfway between two.
-      float w = (odd.x == 1 ? 0.5 : float(1 - i)) * (odd.y == 1 ? 0.5 : float(1 - j));
-      ivec2 q = min(base + ivec2(i, j), last);
-      vec4 c = texelFetch(half_colour, q, 0);
-      float depth = texelFetch(buffers, min(2 * q, textureSize(buffers, 0) - 1), 0).y;
-      // Background (depth +inf) matches background only through the id.
-      bool near = here.x == 0.0 || abs(depth - here.y) <= 0.05 * here.y;
-      if (c.a == here.x && near && w > 0.0) {
-        sum += w * c.rgb;
-        weight += w;
-      }
-    }
-  out_colour = vec4(weight > 0.0 ? sum / weight : vec3(0.0), 1.0);
-  gl_FragStencilRefARB = weight > 0.0 ? 0 : 1;
+  out_colour = shade_pixel(min(ivec2(gl_FragCoord.xy) * step, ivec2(viewport) - 1));
 }
+)";
+
+// The pixels the fill found no shaded neighbour for, as points: point k lands on texel
+// (k mod width, k / width) of a small target and shades the pixel its attribute names.
+inline const char* kFixupVertex = R"(
+layout(location = 0) in ivec2 pixel;
+uniform int target_width;
+uniform vec2 target_size;
+flat out ivec2 px;
+void main() {
+  vec2 t = vec2(gl_VertexID % target_width, gl_VertexID / target_width) + 0.5;
+  gl_Position = vec4(2.0 * t / target_size - 1.0, 0.0, 1.0);
+  px = pixel;
+}
+)";
+
+inline const char* kFixupFragment = R"(
+flat in ivec2 px;
+layout(location = 0) out vec4 out_colour;
+void main() { out_colour = shade_pixel(px); }
 )";
 
 }  // namespace sel::shaders

@@ -12,6 +12,8 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <string>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "snapshot/gl_context.h"
 #include "snapshot/lod.h"
@@ -239,7 +241,7 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, background, depth_only, forward, deferred, reflective_pass, upsample;
+  Program gbuffer, background, depth_only, forward, deferred, reflective_pass, fixup;
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
   // object space (object i's level 0 is meshes[i], exact).
@@ -260,7 +262,13 @@ struct Snapshot::Impl {
   GLuint fbo = 0, tex_buffers = 0, tex_surface = 0, rb_z = 0;
   GLuint shade_fbo = 0, tex_colour = 0;
   GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
-  GLuint fixup_query = 0;             // pixels the full-size fix-up pass shades
+  // The fix-up pass's points and its target (kFixupWidth wide, fixup_rows high).
+  GLuint fixup_fbo = 0, tex_fixup = 0, fixup_vao = 0, fixup_vbo = 0;
+  int fixup_rows = 0;
+  size_t fixup_capacity = 0;  // points the vertex buffer holds
+  std::vector<glm::vec4> half_readback;
+  std::vector<glm::ivec2> fixups;  // GL pixel coordinates
+  std::vector<uint8_t> fill_marks;
   int fb_width = 0, fb_height = 0;
   // Shadow cube maps: one cube-map array, one layer of six faces per light used, or per light
   // group when faces are kept across frames (reuse: nothing in the scene moves, few lights).
@@ -275,7 +283,7 @@ struct Snapshot::Impl {
   GLuint env_fbo = 0, tex_env = 0, rb_env_z = 0;
   GLuint mirror_fbo = 0, tex_mirror = 0, rb_mirror_z = 0;
   int mirror_width = 0, mirror_height = 0;
-  std::vector<glm::vec4> readback;  // reused: fresh pages cost ~8 us each on these machines
+  std::vector<glm::vec4> readback;  // the G-buffer's target 0 (GL's row order), reused: fresh pages cost ~8 us each on these machines
   // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees (the
   // tracer starts its rays at the eye). From the scene's size, once: bounds walk every vertex.
   float near_z = 1e-6f;
@@ -295,6 +303,12 @@ struct Snapshot::Impl {
   // The previous frame's view_proj, for the G-buffer's motion (draw_surface).
   mat4 prev_view_proj{1.f};
   void set_lighting(const Program& p, int light_count, bool environment);
+  // Binds a program with kDeferredShade and sets its uniforms.
+  void use_deferred(const Program& p, const CameraBasis& basis, bool mirror, uint32_t lights,
+                    bool environment);
+  // Shades `fixups` (points) and writes them into `colour` (row 0 at the top).
+  void fixup_pass(const CameraBasis& basis, bool mirror, const SnapshotStats& st,
+                  std::vector<vec3>* colour);
   void shadow_pass(const std::vector<PreviewLight>& lights, const std::vector<uint32_t>& used,
                    const std::vector<bool>& visible, const FrameView& view, SnapshotStats* st);
   void environment_pass(const vec3& centre, const std::vector<bool>& exclude,
@@ -337,12 +351,13 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
               {kHeader, kSurfaceNormals, kLighting, kReflection, kForwardFragment}));
-  im.deferred.id =
-      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-                   compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kLighting, kDeferredFragment}));
-  im.upsample.id =
-      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-                   compile(GL_FRAGMENT_SHADER, {kStencilExportHeader, kUpsampleFragment}));
+  im.deferred.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, kPixelRay, kLighting, kDeferredShade, kDeferredFragment}));
+  im.fixup.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
+      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kLighting, kDeferredShade, kFixupFragment}));
   im.reflective_pass.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
@@ -416,11 +431,12 @@ Snapshot::~Snapshot() {
   for (auto& levels : im.lods)
     for (Impl::Lod& l : levels) free_mesh(l.mesh);
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
-  const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,
-                         im.shadow_fbo, im.env_fbo,   im.mirror_fbo};
+  const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,  im.shadow_fbo,
+                         im.env_fbo,    im.mirror_fbo, im.fixup_fbo};
   const GLuint textures[] = {im.tex_buffers, im.tex_surface, im.tex_colour, im.tex_half,
-                             im.tex_shadow,  im.tex_env,     im.tex_mirror};
-  if (im.fixup_query) glDeleteQueries(1, &im.fixup_query);
+                             im.tex_shadow,  im.tex_env,     im.tex_mirror, im.tex_fixup};
+  if (im.fixup_vbo) glDeleteBuffers(1, &im.fixup_vbo);
+  if (im.fixup_vao) glDeleteVertexArrays(1, &im.fixup_vao);
   const GLuint renderbuffers[] = {im.rb_z, im.rb_env_z, im.rb_mirror_z};
   for (GLuint f : fbos)
     if (f) glDeleteFramebuffers(1, &f);
@@ -432,7 +448,8 @@ Snapshot::~Snapshot() {
   glDeleteBuffers(1, &im.light_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program* p :
-       {&im.gbuffer, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass, &im.upsample})
+       {&im.gbuffer, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
+        &im.fixup})
     glDeleteProgram(p->id);
 }
 
@@ -503,7 +520,6 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   glBindFramebuffer(GL_FRAMEBUFFER, half_fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_half, 0);
   check_framebuffer("half-size colour (RGBA32F)");
-  if (!fixup_query) glGenQueries(1, &fixup_query);
   fb_width = w;
   fb_height = h;
   check_gl("creating the snapshot's framebuffers");
@@ -782,7 +798,133 @@ void for_rows_flipped(int width, int height, F&& f) {
   for (int y = 0; y < height; ++y) f(size_t(height - 1 - y) * size_t(width), size_t(y) * size_t(width));
 }
 
+// shading_step 2's fill, after the half-size pass: each full-size pixel blends the (up to four)
+// nearest shaded pixels bilinearly, keeping only those of its own object within 5 % of its
+// depth, so colours neither bleed across silhouettes nor smear along surfaces seen edge-on.
+// Even pixels sit on a shaded pixel (weight 1 on it: bit-equal to shading them), odd ones
+// halfway between two. Pixels with none (features under two pixels wide, grazing surfaces)
+// go to `fixups`. On the CPU: the same fill as a full-screen GL pass cost 12 ms of a 900x900
+// frame (eight texel fetches per pixel), here ~2 ms. Both buffers are in GL's row order.
+void fill_half_size(const std::vector<glm::vec4>& gbuffer, const std::vector<glm::vec4>& half,
+                    int width, int height, std::vector<vec3>* colour,
+                    std::vector<glm::ivec2>* fixups, std::vector<uint8_t>* marks) {
+  const int hw = (width + 1) / 2, hh = (height + 1) / 2;
+  marks->resize(size_t(width) * size_t(height));
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 16), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y < r.end(); ++y) {
+      const glm::vec4* here_row = gbuffer.data() + size_t(y) * size_t(width);
+      vec3* out = colour->data() + size_t(height - 1 - y) * size_t(width);
+      uint8_t* mark = marks->data() + size_t(y) * size_t(width);
+      const int qy0 = y >> 1, qy1 = std::min(qy0 + 1, hh - 1);
+      const bool odd_y = (y & 1) != 0;
+      const glm::vec4* half_rows[2] = {half.data() + size_t(qy0) * size_t(hw),
+                                       half.data() + size_t(qy1) * size_t(hw)};
+      const glm::vec4* depth_rows[2] = {
+          gbuffer.data() + size_t(std::min(2 * qy0, height - 1)) * size_t(width),
+          gbuffer.data() + size_t(std::min(2 * qy1, height - 1)) * size_t(width)};
+      for (int x = 0; x < width; ++x) {
+        const float id = here_row[x].x, depth = here_row[x].y;
+        const int qx[2] = {x >> 1, std::min((x >> 1) + 1, hw - 1)};
+        const bool odd_x = (x & 1) != 0;
+        vec3 sum(0.f);
+        float weight = 0.f;
+        for (int j = 0; j < 2; ++j) {
+          const float wy = odd_y ? 0.5f : float(1 - j);
+          if (wy == 0.f) continue;
+          for (int i = 0; i < 2; ++i) {
+            const float w = (odd_x ? 0.5f : float(1 - i)) * wy;
+            if (w == 0.f) continue;
+            const glm::vec4& c = half_rows[j][qx[i]];
+            const float d = depth_rows[j][std::min(2 * qx[i], width - 1)].y;
+            // Background (depth +inf) matches background only through the id.
+            const bool near = id == 0.f || std::abs(d - depth) <= 0.05f * depth;
+            if (c.w == id && near) {
+              sum += w * vec3(c);
+              weight += w;
+            }
+          }
+        }
+        out[x] = weight > 0.f ? sum / weight : vec3(0.f);
+        mark[x] = weight > 0.f ? 0 : 1;
+      }
+    }
+  });
+  fixups->clear();
+  for (int y = 0; y < height; ++y) {
+    const uint8_t* mark = marks->data() + size_t(y) * size_t(width);
+    for (int x = 0; x < width; ++x)
+      if (mark[x]) fixups->emplace_back(x, y);
+  }
+}
+
 }  // namespace
+
+void Snapshot::Impl::use_deferred(const Program& p, const CameraBasis& basis, bool mirror,
+                                  uint32_t lights, bool environment) {
+  glUseProgram(p.id);
+  set_lighting(p, int(lights), environment);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, tex_buffers);
+  glActiveTexture(GL_TEXTURE3);
+  glBindTexture(GL_TEXTURE_2D, tex_surface);
+  glActiveTexture(GL_TEXTURE4);
+  glBindTexture(GL_TEXTURE_2D, mirror ? tex_mirror : 0);
+  glUniform1i(p.loc("buffers"), 2);
+  glUniform1i(p.loc("surface"), 3);
+  glUniform3fv(p.loc("background"), 1, glm::value_ptr(scene->background));
+  glUniform3fv(p.loc("eye"), 1, glm::value_ptr(basis.eye));
+  set_pixel_ray(p, basis);
+}
+
+void Snapshot::Impl::fixup_pass(const CameraBasis& basis, bool mirror, const SnapshotStats& st,
+                                std::vector<vec3>* colour) {
+  constexpr int kFixupWidth = 1024;
+  const size_t count = fixups.size();
+  const int rows = int((count + kFixupWidth - 1) / kFixupWidth);
+  if (rows > fixup_rows) {
+    if (tex_fixup) glDeleteTextures(1, &tex_fixup);
+    if (!fixup_fbo) glGenFramebuffers(1, &fixup_fbo);
+    fixup_rows = std::max(rows, 2 * fixup_rows);
+    tex_fixup = make_texture_2d(GL_RGBA32F, kFixupWidth, fixup_rows, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, fixup_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_fixup, 0);
+    check_framebuffer("fix-up (RGBA32F)");
+  }
+  if (!fixup_vao) {
+    glGenVertexArrays(1, &fixup_vao);
+    glGenBuffers(1, &fixup_vbo);
+    glBindVertexArray(fixup_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, fixup_vbo);
+    glEnableVertexAttribArray(0);
+    glVertexAttribIPointer(0, 2, GL_INT, 0, nullptr);
+  }
+  glBindVertexArray(fixup_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, fixup_vbo);
+  const auto bytes = GLsizeiptr(count * sizeof(glm::ivec2));
+  if (count > fixup_capacity) {
+    fixup_capacity = std::max(count, 2 * fixup_capacity);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(fixup_capacity * sizeof(glm::ivec2)), nullptr,
+                 GL_STREAM_DRAW);
+  }
+  glBufferSubData(GL_ARRAY_BUFFER, 0, bytes, fixups.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, fixup_fbo);
+  glDrawBuffer(GL_COLOR_ATTACHMENT0);
+  glViewport(0, 0, kFixupWidth, fixup_rows);
+  use_deferred(fixup, basis, mirror, st.lights_used, st.environment_maps > 0);
+  glUniform1i(fixup.loc("target_width"), kFixupWidth);
+  glUniform2f(fixup.loc("target_size"), float(kFixupWidth), float(fixup_rows));
+  glDrawArrays(GL_POINTS, 0, GLsizei(count));
+  half_readback.resize(size_t(rows) * kFixupWidth);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, kFixupWidth, rows, GL_RGBA, GL_FLOAT, half_readback.data());
+  check_gl("shading the pixels the half-size fill left");
+  const size_t w = size_t(basis.width), h = size_t(basis.height);
+  for (size_t k = 0; k < count; ++k) {
+    const glm::ivec2 p = fixups[k];
+    (*colour)[(h - 1 - size_t(p.y)) * w + size_t(p.x)] = vec3(half_readback[k]);
+  }
+  glBindVertexArray(empty_vao);
+}
 
 void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
                       VisibilityMethod visibility, SnapshotStats* stats) {
@@ -961,25 +1103,16 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glFinish();
   st.environment_s = seconds_since(t_env);
 
-  // Deferred shading: every pixel once, or one in four and the rest filled (shading_step 2).
+  // Deferred shading: every pixel once, or one in four and the rest filled on the CPU
+  // (shading_step 2; fill_half_size).
   const auto t_shade = std::chrono::steady_clock::now();
   glDisable(GL_DEPTH_TEST);
-  const Program& d = im.deferred;
-  glUseProgram(d.id);
-  im.set_lighting(d, int(st.lights_used), st.environment_maps > 0);
-  glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D, im.tex_buffers);
-  glActiveTexture(GL_TEXTURE3);
-  glBindTexture(GL_TEXTURE_2D, im.tex_surface);
-  glActiveTexture(GL_TEXTURE4);
-  glBindTexture(GL_TEXTURE_2D, mirror >= 0 ? im.tex_mirror : 0);
-  glUniform1i(d.loc("buffers"), 2);
-  glUniform1i(d.loc("surface"), 3);
-  glUniform3fv(d.loc("background"), 1, glm::value_ptr(scene.background));
-  glUniform3fv(d.loc("eye"), 1, glm::value_ptr(basis.eye));
-  set_pixel_ray(d, basis);
   glBindVertexArray(im.empty_vao);
+  const bool reflections = weight > 0 || mirror >= 0;
+  out.colour.resize(n);
   if (im.options.shading_step == 1) {
+    const Program& d = im.deferred;
+    im.use_deferred(d, basis, mirror >= 0, st.lights_used, st.environment_maps > 0);
     glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
     glViewport(0, 0, width, height);
     glDrawBuffer(GL_COLOR_ATTACHMENT0);
@@ -987,43 +1120,35 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     glDrawArrays(GL_TRIANGLES, 0, 3);
     st.pixels_shaded = n;
   } else {
+    const Program& d = im.deferred;
+    im.use_deferred(d, basis, mirror >= 0, st.lights_used, st.environment_maps > 0);
     const int hw = (width + 1) / 2, hh = (height + 1) / 2;
     glBindFramebuffer(GL_FRAMEBUFFER, im.half_fbo);
     glViewport(0, 0, hw, hh);
     glDrawBuffer(GL_COLOR_ATTACHMENT0);
     glUniform1i(d.loc("step"), 2);
     glDrawArrays(GL_TRIANGLES, 0, 3);
-    // Fill in, marking in the stencil the pixels with no shaded pixel of their own object near.
+    im.half_readback.resize(size_t(hw) * size_t(hh));
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, hw, hh, GL_RGBA, GL_FLOAT, im.half_readback.data());
+    check_gl("shading the snapshot at half size");
+    fill_half_size(im.readback, im.half_readback, width, height, &out.colour, &im.fixups,
+                   &im.fill_marks);
+    if (!im.fixups.empty()) im.fixup_pass(basis, mirror >= 0, st, &out.colour);
+    st.pixels_shaded = uint64_t(hw) * uint64_t(hh) + im.fixups.size();
+  }
+  if (reflections) {
+    // Glass and mirrors: their objects again, on their own pixels (depth EQUAL against the
+    // G-buffer), added to the opaque shading: on the GPU's full-size result, or with half-size
+    // shading (whose result is on the CPU) into a cleared target that is then added.
     glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
     glViewport(0, 0, width, height);
     glDrawBuffer(GL_COLOR_ATTACHMENT0);
-    const Program& u = im.upsample;
-    glUseProgram(u.id);
-    glActiveTexture(GL_TEXTURE5);
-    glBindTexture(GL_TEXTURE_2D, im.tex_half);
-    glUniform1i(u.loc("half_colour"), 5);
-    glUniform1i(u.loc("buffers"), 2);
-    glEnable(GL_STENCIL_TEST);
-    glStencilMask(0xff);
-    glStencilFunc(GL_ALWAYS, 0, 0xff);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);  // the shader's value
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    // Shade the marked pixels themselves; the query counts them.
-    glUseProgram(d.id);
-    glUniform1i(d.loc("step"), 1);
-    glStencilFunc(GL_EQUAL, 1, 0xff);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
-    glBeginQuery(GL_SAMPLES_PASSED, im.fixup_query);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
-    glEndQuery(GL_SAMPLES_PASSED);
-    glDisable(GL_STENCIL_TEST);
-    GLuint fixed = 0;
-    glGetQueryObjectuiv(im.fixup_query, GL_QUERY_RESULT, &fixed);
-    st.pixels_shaded = uint64_t(hw) * uint64_t(hh) + fixed;
-  }
-  glEnable(GL_DEPTH_TEST);
-  if (weight > 0 || mirror >= 0) {
-    // Glass and mirrors: their objects again, on their own pixels (depth EQUAL), added.
+    if (im.options.shading_step != 1) {
+      const GLfloat zero[] = {0.f, 0.f, 0.f, 0.f};
+      glClearBufferfv(GL_COLOR, 0, zero);
+    }
+    glEnable(GL_DEPTH_TEST);
     const Program& r = im.reflective_pass;
     glUseProgram(r.id);
     im.set_lighting(r, int(st.lights_used), st.environment_maps > 0);
@@ -1037,16 +1162,24 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
       if (reflecting[i] || int64_t(i) == mirror) im.draw_surface(r, im.meshes[i], i, view);
     glDisable(GL_BLEND);
     glDepthMask(GL_TRUE);
+    glDisable(GL_DEPTH_TEST);
   }
   glBindVertexArray(0);
-  glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
+  if (im.options.shading_step == 1 || reflections) {
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
+    const bool add = im.options.shading_step != 1;
+    for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
+      const glm::vec4* src = im.readback.data() + src_row;
+      vec3* dst = out.colour.data() + row;
+      if (add)
+        for (int x = 0; x < width; ++x) dst[x] += vec3(src[x]);
+      else
+        for (int x = 0; x < width; ++x) dst[x] = vec3(src[x]);
+    });
+  }
+  glEnable(GL_DEPTH_TEST);
   check_gl("shading the snapshot");
-  out.colour.resize(n);
-  for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
-    const glm::vec4* src = im.readback.data() + src_row;
-    for (int x = 0; x < width; ++x) out.colour[row + size_t(x)] = vec3(src[x]);
-  });
   st.shade_s = seconds_since(t_shade);
   st.total_s = seconds_since(t0);
   if (stats) *stats = st;
