@@ -55,10 +55,17 @@ add_library(sel_snapshot STATIC ${SNAPSHOT_SOURCES})
 target_include_directories(sel_snapshot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sel_snapshot PUBLIC sel_core PRIVATE PkgConfig::OSMESA TBB::tbb)
 
+file(GLOB SALIENCY_SOURCES CONFIGURE_DEPENDS saliency/*.cpp)
+add_library(sel_saliency STATIC ${SALIENCY_SOURCES})
+target_include_directories(sel_saliency PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sel_saliency PUBLIC sel_core PRIVATE TBB::tbb)
+# omp simd pragmas only (vectorised max reductions): no OpenMP runtime.
+target_compile_options(sel_saliency PRIVATE -fopenmp-simd)
+
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
 add_library(sel_app STATIC ${APP_SOURCES})
-target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer sel_snapshot PRIVATE embree TBB::tbb)
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer sel_snapshot sel_saliency PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
 target_link_libraries(selective PRIVATE sel_app)

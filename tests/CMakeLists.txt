@@ -5,6 +5,7 @@ include(GoogleTest)
 # (OpenImageIO alone adds ~0.5 s of start-up to a binary):
 #   core_*_test.cpp -> sel_core, io_*_test.cpp -> sel_core_io,
 #   tracer_*_test.cpp -> sel_tracer, snapshot_*_test.cpp -> sel_snapshot,
+#   saliency_*_test.cpp -> sel_saliency,
 #   cross_*_test.cpp -> sel_snapshot and sel_tracer (one module checked against the other),
 #   app_*_test.cpp -> sel_app (and may run the selective binary).
 function(selective_tests prefix lib)
@@ -26,6 +27,7 @@ selective_tests(core sel_core)
 selective_tests(io sel_core_io)
 selective_tests(tracer sel_tracer)
 selective_tests(snapshot sel_snapshot)
+selective_tests(saliency sel_saliency)
 selective_tests(cross "sel_snapshot;sel_tracer")
 selective_tests(app sel_app)
 

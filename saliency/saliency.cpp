@@ -1,0 +1,743 @@
+#include "saliency/saliency.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace sel::saliency {
+
+int channel_index(std::string_view name) {
+  for (int i = 0; i < kChannelCount; ++i)
+    if (kChannelNames[size_t(i)] == name) return i;
+  return -1;
+}
+
+std::string_view state_name(ChannelState s) {
+  switch (s) {
+    case ChannelState::kComputed: return "computed";
+    case ChannelState::kZeroWeight: return "weight 0";
+    case ChannelState::kStill: return "still frame";
+    case ChannelState::kNoInput: return "no input";
+    case ChannelState::kImageTooSmall: return "image too small";
+  }
+  return "?";
+}
+
+namespace {
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument(what);
+}
+
+bool positive(float v) { return std::isfinite(v) && v > 0.f; }
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// exp(-x) for x >= 0 (0 from x = 87 on, where e^-x is below float's normal range): 2^-n
+// times a degree-8 Taylor series of e^y on y in (-ln 2, 0], relative error under 2e-7. Written so that the per-pixel
+// loops vectorise; std::exp does not, and costs ~6 ms per 900x900 map on one core.
+inline float exp_neg(float x) {
+  x = x < 87.f ? x : 87.f;
+  const float t = x * 1.44269504f;
+  const float n = std::floor(t);
+  const float y = (n - t) * 0.693147181f;
+  float p = 1.f / 40320.f;
+  p = p * y + 1.f / 5040.f;
+  p = p * y + 1.f / 720.f;
+  p = p * y + 1.f / 120.f;
+  p = p * y + 1.f / 24.f;
+  p = p * y + 1.f / 6.f;
+  p = p * y + 0.5f;
+  p = p * y + 1.f;
+  p = p * y + 1.f;
+  const float r = p * std::bit_cast<float>((127 - int(n)) << 23);
+  return x < 87.f ? r : 0.f;
+}
+
+// The Gaussian fall-off exp(-(x / a)^2 / (2 s^2)) as exp_neg(x^2 * k).
+inline float falloff_k(float a, float s) { return 1.f / (2.f * a * a * s * s); }
+
+static_assert(sizeof(vec3) == 3 * sizeof(float), "the tone map reads vec3 arrays as floats");
+static_assert(sizeof(vec2) == 2 * sizeof(float), "the motion channel reads vec2 arrays as floats");
+
+constexpr int kMaxLevels = 9;
+constexpr int kPairs[6][2] = {{2, 5}, {2, 6}, {3, 6}, {3, 7}, {4, 7}, {4, 8}};
+
+// sRGB encode of [0,1] through a table: 4096 intervals, linear between entries (error < 2e-5,
+// a tenth of an 8-bit step).
+struct SrgbTable {
+  static constexpr int kSize = 4096;
+  float v[kSize + 1];
+  SrgbTable() {
+    for (int i = 0; i <= kSize; ++i) {
+      const double x = double(i) / kSize;
+      v[i] = float(x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055);
+    }
+  }
+};
+const SrgbTable& srgb_table() {
+  static const SrgbTable t;
+  return t;
+}
+
+inline float tonemap_lut(float x, float exposure, const float* lut) {
+  float v = exposure * x;
+  v = v > 0.f ? v : 0.f;  // NaN -> 0
+  v = v < 1.f ? v : 1.f;
+  const float f = v * float(SrgbTable::kSize);
+  int i = int(f);
+  i = i < SrgbTable::kSize - 1 ? i : SrgbTable::kSize - 1;
+  return lut[i] + (lut[i + 1] - lut[i]) * (f - float(i));
+}
+
+// Three planes of one size (a pyramid level, or an intermediate).
+struct Planes {
+  int w = 0, h = 0;
+  std::vector<float> c[3];
+  void resize(int nw, int nh, int planes = 3) {
+    w = nw;
+    h = nh;
+    for (int p = 0; p < 3; ++p) c[p].resize(p < planes ? size_t(nw) * size_t(nh) : 0);
+  }
+  float* row(int p, int y) { return c[p].data() + size_t(y) * size_t(w); }
+  const float* row(int p, int y) const { return c[p].data() + size_t(y) * size_t(w); }
+};
+
+// [1 3 3 1] / 8 around 2i + 0.5, indices clamped: out has floor(n / 2) entries.
+inline void filter_row(const float* in, int n, float* out, int n_out) {
+  auto edge = [&](int i) {
+    const int a = std::max(2 * i - 1, 0), b = 2 * i, c = std::min(2 * i + 1, n - 1),
+              d = std::min(2 * i + 2, n - 1);
+    out[i] = 0.125f * (in[a] + in[d]) + 0.375f * (in[b] + in[c]);
+  };
+  if (n_out <= 2) {
+    for (int i = 0; i < n_out; ++i) edge(i);
+    return;
+  }
+  edge(0);
+  // Interior: no clamping, so that it vectorises. 2i + 2 <= n - 1 for i <= (n - 3) / 2.
+  const int last = std::min(n_out - 1, (n - 3) / 2);
+  for (int i = 1; i <= last; ++i)
+    out[i] = 0.125f * (in[2 * i - 1] + in[2 * i + 2]) + 0.375f * (in[2 * i] + in[2 * i + 1]);
+  for (int i = last + 1; i < n_out; ++i) edge(i);
+}
+
+// Level L -> L + 1: rows filtered in x into `tmp` (w/2 x h), then columns in y.
+void downsample(const Planes& src, Planes* dst, Planes* tmp, int planes) {
+  const int w2 = src.w / 2, h2 = src.h / 2;
+  tmp->resize(w2, src.h, planes);
+  dst->resize(w2, h2, planes);
+  const bool big = size_t(src.w) * size_t(src.h) > 16384;
+  auto rows_x = [&](int y0, int y1) {
+    for (int p = 0; p < planes; ++p)
+      for (int y = y0; y < y1; ++y) filter_row(src.row(p, y), src.w, tmp->row(p, y), w2);
+  };
+  auto rows_y = [&](int y0, int y1) {
+    for (int p = 0; p < planes; ++p)
+      for (int y = y0; y < y1; ++y) {
+        const float* a = tmp->row(p, std::max(2 * y - 1, 0));
+        const float* b = tmp->row(p, 2 * y);
+        const float* c = tmp->row(p, std::min(2 * y + 1, src.h - 1));
+        const float* d = tmp->row(p, std::min(2 * y + 2, src.h - 1));
+        float* o = dst->row(p, y);
+        for (int x = 0; x < w2; ++x) o[x] = 0.125f * (a[x] + d[x]) + 0.375f * (b[x] + c[x]);
+      }
+  };
+  if (big) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, src.h, 32),
+                      [&](const tbb::blocked_range<int>& r) { rows_x(r.begin(), r.end()); });
+    tbb::parallel_for(tbb::blocked_range<int>(0, h2, 16),
+                      [&](const tbb::blocked_range<int>& r) { rows_y(r.begin(), r.end()); });
+  } else {
+    rows_x(0, src.h);
+    rows_y(0, h2);
+  }
+}
+
+// Bilinear sampling positions of `n` full-resolution pixels in a level of `m` pixels, 2^level
+// full-resolution pixels per level pixel.
+struct Taps {
+  std::vector<int> i0, i1;
+  std::vector<float> t;
+  void make(int n, int m, int level) {
+    i0.resize(size_t(n));
+    i1.resize(size_t(n));
+    t.resize(size_t(n));
+    const float scale = 1.f / float(1 << level);
+    for (int x = 0; x < n; ++x) {
+      float u = (float(x) + 0.5f) * scale - 0.5f;
+      u = std::clamp(u, 0.f, float(m - 1));
+      const int a = std::min(int(u), m - 1);
+      i0[size_t(x)] = a;
+      i1[size_t(x)] = std::min(a + 1, m - 1);
+      t[size_t(x)] = u - float(a);
+    }
+  }
+};
+
+// The row loops of the centre-surround stage, apart so that restrict tells the compiler the
+// rows do not overlap (without it they stay scalar: 6.6 ms of a 900x900 map).
+void add_pair_itti(const float* __restrict c0, const float* __restrict c1,
+                   const float* __restrict c2, const float* __restrict s0,
+                   const float* __restrict s1, const float* __restrict s2, int n,
+                   float* __restrict rg, float* __restrict by, float* __restrict lo) {
+  for (int x = 0; x < n; ++x) {  // planes: R-G, B-Y, L
+    rg[x] += std::abs(c0[x] + s0[x]);
+    by[x] += std::abs(c1[x] + s1[x]);
+    lo[x] += std::abs(s2[x] - c2[x]);
+  }
+}
+
+void add_pair_printed(const float* __restrict c0, const float* __restrict c1,
+                      const float* __restrict c2, const float* __restrict s0,
+                      const float* __restrict s1, const float* __restrict s2, int n,
+                      float* __restrict rg, float* __restrict by, float* __restrict lo) {
+  for (int x = 0; x < n; ++x) {  // planes: R, G, B
+    rg[x] += std::abs(std::abs(c1[x] - s0[x]) - std::abs(c0[x] - s1[x]));
+    by[x] += std::abs(std::abs(c2[x] - 0.5f * (s1[x] + s0[x])) -
+                      std::abs(0.5f * (c1[x] + c0[x]) - s2[x]));
+    lo[x] += std::abs((0.64f * s0[x] + 0.32f * s1[x] + 0.04f * s2[x]) -
+                      (0.64f * c0[x] + 0.32f * c1[x] + 0.04f * c2[x]));
+  }
+}
+
+void lerp_row(const float* __restrict a, const float* __restrict b, float t, int n,
+              float* __restrict out) {
+  for (int x = 0; x < n; ++x) out[x] = a[x] + (b[x] - a[x]) * t;
+}
+
+// v *= scale, returning max(m, max v). The values are finite and >= 0, so the order of the
+// max reduction does not matter (omp simd: vectorised without -ffast-math).
+float scale_and_max(float* __restrict v, int n, float scale, float m) {
+#pragma omp simd reduction(max : m)
+  for (int x = 0; x < n; ++x) {
+    v[x] *= scale;
+    m = std::max(m, v[x]);
+  }
+  return m;
+}
+
+// One input row (packed RGB floats) tone-mapped into three planes; returns the pixels with a
+// non-finite channel (x - x is NaN for NaN and +-inf, 0 otherwise).
+int tonemap_row(const float* __restrict rgb, int n, float exposure, const float* __restrict lut,
+                float* __restrict p0, float* __restrict p1, float* __restrict p2) {
+  int bad = 0;
+#pragma omp simd reduction(+ : bad)
+  for (int x = 0; x < n; ++x) {
+    const float r = rgb[3 * x], g = rgb[3 * x + 1], b = rgb[3 * x + 2];
+    bad += !(r - r == 0.f && g - g == 0.f && b - b == 0.f) ? 1 : 0;
+    p0[x] = tonemap_lut(r, exposure, lut);
+    p1[x] = tonemap_lut(g, exposure, lut);
+    p2[x] = tonemap_lut(b, exposure, lut);
+  }
+  return bad;
+}
+
+// R, G, B -> Itti's R-G, B-Y and the luminance, in place.
+void opponent_row(float* __restrict p0, float* __restrict p1, float* __restrict p2, int n) {
+#pragma omp simd
+  for (int x = 0; x < n; ++x) {
+    const float R = p0[x], G = p1[x], B = p2[x];
+    p0[x] = R - G;
+    p1[x] = B - 0.5f * (R + G);
+    p2[x] = 0.64f * R + 0.32f * G + 0.04f * B;
+  }
+}
+
+// Values that are NaN or infinite (x - x is NaN for both, 0 otherwise).
+int count_nonfinite(const float* __restrict v, size_t n) {
+  int bad = 0;
+#pragma omp simd reduction(+ : bad)
+  for (size_t i = 0; i < n; ++i) bad += v[i] - v[i] == 0.f ? 0 : 1;
+  return bad;
+}
+
+// S_M of motion vectors (packed x, y floats); k2: (deg/s per px/frame)^2; threshold2: the
+// squared stationary speed, above 0. NaN and infinite motion give v^2 = 1e30 and so S_M = 0.
+// Written so that GCC 12 vectorises it: a `finite ? raw : 0` select or a second comparison
+// in the store keeps it scalar (4x slower).
+void motion_span(const float* __restrict m, size_t n, float k2, float kk, float threshold2,
+                 float* __restrict out) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) {
+    const float x = m[2 * i], y = m[2 * i + 1];
+    const float raw = (x * x + y * y) * k2;
+    const float v2 = raw < 1e30f ? raw : 1e30f;
+    const float s = exp_neg(v2 * kk);
+    out[i] = v2 >= threshold2 ? s : 0.f;
+  }
+}
+
+// S_D; background (+inf) and NaN give |d| = 1e18 and so 0.
+void depth_span(const float* __restrict z, size_t n, float offset, float scale, float kk,
+                float* __restrict out) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) {
+    const float raw = std::abs((z[i] - offset) * scale);
+    const float d = raw < 1e18f ? raw : 1e18f;
+    out[i] = exp_neg(d * d * kk);
+  }
+}
+
+void lookup_span(const uint32_t* __restrict id, size_t n, const float* __restrict table,
+                 float* __restrict out) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) out[i] = table[id[i]];
+}
+
+void scale_span(float* __restrict m, size_t n, float s) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) m[i] *= s;
+}
+
+void add_span(const float* __restrict m, size_t n, float w, float* __restrict out) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) out[i] += w * m[i];
+}
+
+}  // namespace
+
+void validate(const Options& o) {
+  float total = 0.f;
+  for (int i = 0; i < kChannelCount; ++i) {
+    const float w = o.weights[size_t(i)];
+    require(std::isfinite(w) && w >= 0.f, "saliency: the weight of " +
+                                              std::string(kChannelNames[size_t(i)]) +
+                                              " must be a finite number >= 0");
+    total += w;
+  }
+  require(total > 0.f, "saliency: at least one channel needs a weight above 0");
+  require(positive(o.exposure), "saliency: exposure must be > 0");
+  require(std::isfinite(o.noise_floor) && o.noise_floor > 0.f,
+          "saliency: noise floor must be > 0");
+  require(positive(o.view_angle) && o.view_angle < 360.f,
+          "saliency: view angle must be in (0, 360) degrees");
+  require(std::isfinite(o.degrees_per_pixel) && o.degrees_per_pixel >= 0.f,
+          "saliency: degrees per pixel must be >= 0 (0: from the view angle)");
+  require(positive(o.fps), "saliency: fps must be > 0");
+  require(std::isfinite(o.stationary) && o.stationary >= 0.f,
+          "saliency: the stationary threshold must be >= 0 deg/s");
+  require(positive(o.motion_m) && positive(o.motion_a), "saliency: motion m and A_M must be > 0");
+  require(positive(o.depth_d) && positive(o.depth_a), "saliency: depth d and A_D must be > 0");
+  require(std::isfinite(o.depth_unit) && o.depth_unit >= 0.f,
+          "saliency: depth unit must be >= 0 (0: the frame's depth range)");
+  require(positive(o.habituation_h) && positive(o.habituation_a),
+          "saliency: habituation h and A_H must be > 0");
+}
+
+float tonemap_display(float linear, float exposure) {
+  return tonemap_lut(linear, exposure, srgb_table().v);
+}
+
+float motion_saliency(float v, const Options& o) {
+  if (!(v >= o.stationary)) return 0.f;
+  return exp_neg(v * v * falloff_k(o.motion_a, o.motion_m));
+}
+
+float depth_saliency(float d, const Options& o) {
+  return exp_neg(d * d * falloff_k(o.depth_a, o.depth_d));
+}
+
+float habituation_saliency(float t, const Options& o) {
+  return exp_neg(t * t * falloff_k(o.habituation_a, o.habituation_h));
+}
+
+struct Engine::Impl {
+  Planes level[kMaxLevels];  // level 0 is not kept: its rows are filtered as they are made
+  Planes tmp0;               // level 0 filtered in x
+  Planes tmp;                // the downsampling's intermediate
+  Planes up[kMaxLevels];     // level L upsampled in x: full width, level height
+  Planes edges_level;        // Sobel of level 1's luminance (plane 0)
+  Planes edges_up;
+  Taps taps[kMaxLevels];
+  std::vector<float> lum1;   // level 1's luminance (printed opponency keeps R, G, B)
+  struct Scratch {
+    std::vector<float> rows;     // per level and plane, one full-width row
+    std::vector<float> display;  // one input row, tone-mapped, three planes
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  std::vector<float> habituation_of_object;
+};
+
+Engine::Engine() : impl_(std::make_unique<Impl>()) {}
+Engine::~Engine() = default;
+
+void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* stats_ptr) {
+  validate(o);
+  const auto t_start = std::chrono::steady_clock::now();
+  const int W = in.width, H = in.height;
+  require(W > 0 && H > 0, "saliency: image size must be positive");
+  const size_t N = size_t(W) * size_t(H);
+  auto check_size = [&](size_t n, const char* what) {
+    require(n == 0 || n == N, std::string("saliency: the ") + what + " buffer has " +
+                                  std::to_string(n) + " pixels, the image " + std::to_string(N));
+  };
+  check_size(in.rgb.size(), "colour");
+  check_size(in.depth.size(), "depth");
+  check_size(in.motion.size(), "motion");
+  check_size(in.object_id.size(), "object id");
+
+  Impl& im = *impl_;
+  Maps& out = *out_ptr;
+  Stats st;
+  out.width = W;
+  out.height = H;
+  auto wants = [&](Channel c) { return o.weights[size_t(c)] > 0.f; };
+  auto& state = st.state;
+  for (int c = 0; c < kChannelCount; ++c)
+    state[size_t(c)] = wants(Channel(c)) ? ChannelState::kComputed : ChannelState::kZeroWeight;
+  auto set_state = [&](Channel c, ChannelState s) {
+    if (state[size_t(c)] == ChannelState::kComputed) state[size_t(c)] = s;
+  };
+
+  // Which image-space work exists.
+  int levels = 1;
+  while (levels < kMaxLevels && (W >> levels) >= 1 && (H >> levels) >= 1) ++levels;
+  st.pyramid_levels = levels;
+  int pairs[6][2], n_pairs = 0;
+  for (const auto& p : kPairs)
+    if (p[1] < levels) {
+      pairs[n_pairs][0] = p[0];
+      pairs[n_pairs][1] = p[1];
+      ++n_pairs;
+    }
+  st.pairs_used = n_pairs;
+  for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges}) {
+    if (in.rgb.empty()) set_state(c, ChannelState::kNoInput);
+    if (c != Channel::kEdges && n_pairs == 0) set_state(c, ChannelState::kImageTooSmall);
+    if (c == Channel::kEdges && levels < 2) set_state(c, ChannelState::kImageTooSmall);
+  }
+  auto computed = [&](Channel c) { return state[size_t(c)] == ChannelState::kComputed; };
+  const bool need_cs =
+      computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
+  const bool need_edges = computed(Channel::kEdges);
+  const bool itti = o.opponency == Opponency::kItti;
+
+  for (int c = 0; c < kChannelCount; ++c) {
+    ImageF& m = out.channel[size_t(c)];
+    if (computed(Channel(c))) {
+      m.width = W;
+      m.height = H;
+      m.pixels.resize(N);
+    } else {
+      m.width = m.height = 0;
+      m.pixels.clear();
+    }
+  }
+
+  // Tone map and level 1: each input row made display-referred (and, for Itti's opponency,
+  // R-G, B-Y, L, which are linear in the display values and so commute with the filter), then
+  // filtered in x; level 1 from those rows filtered in y.
+  auto t0 = std::chrono::steady_clock::now();
+  if (need_cs || need_edges) {
+    const SrgbTable& table = srgb_table();
+    const int w1 = W / 2;
+    im.tmp0.resize(w1, H);
+    tbb::enumerable_thread_specific<uint64_t> bad_rgb(0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+      Impl::Scratch& s = im.scratch.local();
+      s.display.resize(size_t(3) * size_t(W));
+      float* p0 = s.display.data();
+      float* p1 = p0 + W;
+      float* p2 = p1 + W;
+      uint64_t bad = 0;
+      for (int y = r.begin(); y < r.end(); ++y) {
+        const float* src = &in.rgb[size_t(y) * size_t(W)].x;  // vec3 is three packed floats
+        bad += uint64_t(tonemap_row(src, W, o.exposure, table.v, p0, p1, p2));
+        if (itti) opponent_row(p0, p1, p2, W);
+        for (int p = 0; p < 3; ++p) filter_row(s.display.data() + size_t(p) * W, W, im.tmp0.row(p, y), w1);
+      }
+      bad_rgb.local() += bad;
+    });
+    st.nonfinite_rgb = bad_rgb.combine(std::plus<uint64_t>());
+    Planes& l1 = im.level[1];
+    const int h1 = H / 2;
+    l1.resize(w1, h1);
+    tbb::parallel_for(tbb::blocked_range<int>(0, h1, 16), [&](const tbb::blocked_range<int>& r) {
+      for (int p = 0; p < 3; ++p)
+        for (int y = r.begin(); y < r.end(); ++y) {
+          const float* a = im.tmp0.row(p, std::max(2 * y - 1, 0));
+          const float* b = im.tmp0.row(p, 2 * y);
+          const float* c = im.tmp0.row(p, std::min(2 * y + 1, H - 1));
+          const float* d = im.tmp0.row(p, std::min(2 * y + 2, H - 1));
+          float* dst = l1.row(p, y);
+          for (int x = 0; x < w1; ++x)
+            dst[x] = 0.125f * (a[x] + d[x]) + 0.375f * (b[x] + c[x]);
+        }
+    });
+    if (need_cs) {
+      const int top = pairs[n_pairs - 1][1];
+      for (int l = 2; l <= top; ++l) downsample(im.level[l - 1], &im.level[l], &im.tmp, 3);
+    }
+  }
+  st.tonemap_pyramid_s = seconds_since(t0);
+
+  // Centre-surround and edges at full resolution. Every level is upsampled once, not once per
+  // pair and channel: first in x at its own height (small), then per output row in y into a
+  // row buffer, from which all six pairs are evaluated.
+  t0 = std::chrono::steady_clock::now();
+  std::array<float, kChannelCount> raw_max{};
+  if (need_cs || need_edges) {
+    bool used[kMaxLevels] = {};
+    if (need_cs)
+      for (int p = 0; p < n_pairs; ++p) used[pairs[p][0]] = used[pairs[p][1]] = true;
+    auto upsample_x = [&](const Planes& src, Planes* dst, const Taps& taps, int planes) {
+      dst->resize(W, src.h, planes);
+      auto body = [&](int y0, int y1) {
+        for (int p = 0; p < planes; ++p)
+          for (int y = y0; y < y1; ++y) {
+            const float* s = src.row(p, y);
+            float* d = dst->row(p, y);
+            for (int x = 0; x < W; ++x) {
+              const float a = s[taps.i0[size_t(x)]], b = s[taps.i1[size_t(x)]];
+              d[x] = a + (b - a) * taps.t[size_t(x)];
+            }
+          }
+      };
+      tbb::parallel_for(tbb::blocked_range<int>(0, src.h, 8),
+                        [&](const tbb::blocked_range<int>& r) { body(r.begin(), r.end()); });
+    };
+    for (int l = 2; l < kMaxLevels; ++l)
+      if (used[l]) {
+        im.taps[l].make(W, im.level[l].w, l);
+        upsample_x(im.level[l], &im.up[l], im.taps[l], 3);
+      }
+    if (need_edges) {
+      // |Sobel_x| + |Sobel_y| of level 1's luminance, indices clamped.
+      const Planes& l1 = im.level[1];
+      const int w1 = l1.w, h1 = l1.h;
+      const float* lum = l1.c[2].data();
+      if (!itti) {
+        im.lum1.resize(size_t(w1) * size_t(h1));
+        for (size_t i = 0; i < im.lum1.size(); ++i)
+          im.lum1[i] = 0.64f * l1.c[0][i] + 0.32f * l1.c[1][i] + 0.04f * l1.c[2][i];
+        lum = im.lum1.data();
+      }
+      im.edges_level.resize(w1, h1, 1);
+      tbb::parallel_for(tbb::blocked_range<int>(0, h1, 16), [&](const tbb::blocked_range<int>& r) {
+        for (int y = r.begin(); y < r.end(); ++y) {
+          const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w1);
+          const float* b = lum + size_t(y) * size_t(w1);
+          const float* c = lum + size_t(std::min(y + 1, h1 - 1)) * size_t(w1);
+          float* e = im.edges_level.row(0, y);
+          for (int x = 0; x < w1; ++x) {
+            const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w1 - 1);
+            const float gx = (a[xr] - a[xl]) + 2.f * (b[xr] - b[xl]) + (c[xr] - c[xl]);
+            const float gy = (c[xl] + 2.f * c[x] + c[xr]) - (a[xl] + 2.f * a[x] + a[xr]);
+            e[x] = std::abs(gx) + std::abs(gy);
+          }
+        }
+      });
+      im.taps[1].make(W, w1, 1);
+      upsample_x(im.edges_level, &im.edges_up, im.taps[1], 1);
+    }
+    const float inv_n = n_pairs > 0 ? 1.f / float(n_pairs) : 0.f;
+    float* out_rg = computed(Channel::kRG) ? out.channel[size_t(Channel::kRG)].pixels.data() : nullptr;
+    float* out_by = computed(Channel::kBY) ? out.channel[size_t(Channel::kBY)].pixels.data() : nullptr;
+    float* out_l = computed(Channel::kLuminance)
+                       ? out.channel[size_t(Channel::kLuminance)].pixels.data()
+                       : nullptr;
+    float* out_e = need_edges ? out.channel[size_t(Channel::kEdges)].pixels.data() : nullptr;
+    struct Max {
+      float rg = 0, by = 0, l = 0, e = 0;
+    };
+    tbb::enumerable_thread_specific<Max> maxima;
+    // Vertical taps of a level for output row y.
+    auto vtap = [](int y, int m, int level, int* j0, int* j1, float* t) {
+      float v = (float(y) + 0.5f) / float(1 << level) - 0.5f;
+      v = std::clamp(v, 0.f, float(m - 1));
+      *j0 = std::min(int(v), m - 1);
+      *j1 = std::min(*j0 + 1, m - 1);
+      *t = v - float(*j0);
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 8), [&](const tbb::blocked_range<int>& r) {
+      Impl::Scratch& s = im.scratch.local();
+      s.rows.resize(size_t(kMaxLevels + 1) * 3 * size_t(W));
+      auto row_of = [&](int l, int p) { return s.rows.data() + (size_t(l) * 3 + size_t(p)) * W; };
+      Max& mx = maxima.local();
+      for (int y = r.begin(); y < r.end(); ++y) {
+        for (int l = 2; l < kMaxLevels; ++l) {
+          if (!used[l]) continue;
+          int j0, j1;
+          float t;
+          vtap(y, im.up[l].h, l, &j0, &j1, &t);
+          for (int p = 0; p < 3; ++p) {
+            const float* a = im.up[l].row(p, j0);
+            const float* b = im.up[l].row(p, j1);
+            lerp_row(a, b, t, W, row_of(l, p));
+          }
+        }
+        const size_t base = size_t(y) * size_t(W);
+        if (need_cs) {
+          // Each pair a pass over the row, so that the loops vectorise; rows of channels not
+          // computed go to scratch.
+          float* acc = s.rows.data() + size_t(kMaxLevels) * 3 * size_t(W);
+          float* rg = out_rg ? out_rg + base : acc;
+          float* by = out_by ? out_by + base : acc + W;
+          float* lo = out_l ? out_l + base : acc + 2 * size_t(W);
+          std::fill(rg, rg + W, 0.f);
+          std::fill(by, by + W, 0.f);
+          std::fill(lo, lo + W, 0.f);
+          for (int q = 0; q < n_pairs; ++q) {
+            const float* c0 = row_of(pairs[q][0], 0);
+            const float* c1 = row_of(pairs[q][0], 1);
+            const float* c2 = row_of(pairs[q][0], 2);
+            const float* s0 = row_of(pairs[q][1], 0);
+            const float* s1 = row_of(pairs[q][1], 1);
+            const float* s2 = row_of(pairs[q][1], 2);
+            if (itti)
+              add_pair_itti(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+            else
+              add_pair_printed(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+          }
+          mx.rg = scale_and_max(rg, W, inv_n, mx.rg);
+          mx.by = scale_and_max(by, W, inv_n, mx.by);
+          mx.l = scale_and_max(lo, W, inv_n, mx.l);
+        }
+        if (need_edges) {
+          int j0, j1;
+          float t;
+          vtap(y, im.edges_up.h, 1, &j0, &j1, &t);
+          const float* a = im.edges_up.row(0, j0);
+          const float* b = im.edges_up.row(0, j1);
+          float* e = out_e + base;
+          lerp_row(a, b, t, W, e);
+          mx.e = scale_and_max(e, W, 1.f, mx.e);
+        }
+      }
+    });
+    for (const Max& m : maxima) {
+      raw_max[size_t(Channel::kRG)] = std::max(raw_max[size_t(Channel::kRG)], m.rg);
+      raw_max[size_t(Channel::kBY)] = std::max(raw_max[size_t(Channel::kBY)], m.by);
+      raw_max[size_t(Channel::kLuminance)] = std::max(raw_max[size_t(Channel::kLuminance)], m.l);
+      raw_max[size_t(Channel::kEdges)] = std::max(raw_max[size_t(Channel::kEdges)], m.e);
+    }
+  }
+  st.centre_surround_s = seconds_since(t0);
+
+  // Model space.
+  t0 = std::chrono::steady_clock::now();
+  if (in.still) {
+    set_state(Channel::kMotion, ChannelState::kStill);
+    set_state(Channel::kHabituation, ChannelState::kStill);
+  }
+  if (in.motion.empty()) set_state(Channel::kMotion, ChannelState::kNoInput);
+  if (in.depth.empty()) set_state(Channel::kDepth, ChannelState::kNoInput);
+  if (in.object_id.empty() || in.screen_time.empty())
+    set_state(Channel::kHabituation, ChannelState::kNoInput);
+  for (Channel c : {Channel::kMotion, Channel::kDepth, Channel::kHabituation})
+    if (!computed(c)) {
+      out.channel[size_t(c)].width = out.channel[size_t(c)].height = 0;
+      out.channel[size_t(c)].pixels.clear();
+    }
+  if (computed(Channel::kMotion)) {
+    const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
+                    o.fps;
+    const float kk = falloff_k(o.motion_a, o.motion_m);
+    // Stationary below o.stationary, and always at 0 (a threshold of 0 still leaves no motion
+    // at 0, not 1).
+    const float threshold2 =
+        std::max(o.stationary * o.stationary, std::numeric_limits<float>::min());
+    float* dst = out.channel[size_t(Channel::kMotion)].pixels.data();
+    tbb::enumerable_thread_specific<uint64_t> bad(0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
+      const float* m = &in.motion[r.begin()].x;  // vec2 is two packed floats
+      bad.local() += uint64_t(count_nonfinite(m, 2 * r.size()));
+      motion_span(m, r.size(), k * k, kk, threshold2, dst + r.begin());
+    });
+    st.nonfinite_motion = bad.combine(std::plus<uint64_t>());
+  }
+  if (computed(Channel::kDepth)) {
+    const float inf = std::numeric_limits<float>::infinity();
+    float zmin = inf, zmax = -inf;
+    int bad = 0;
+    const float* zs = in.depth.data();
+#pragma omp simd reduction(min : zmin) reduction(max : zmax) reduction(+ : bad)
+    for (size_t i = 0; i < N; ++i) {
+      const float z = zs[i];
+      const bool finite = z - z == 0.f;
+      zmin = std::min(zmin, finite ? z : inf);
+      zmax = std::max(zmax, finite ? z : -inf);
+      bad += finite || z == inf ? 0 : 1;  // NaN or -inf; +inf is the background
+    }
+    st.nonfinite_depth = uint64_t(bad);
+    float offset = 0.f, scale = 0.f;
+    if (o.depth_unit > 0.f) {
+      scale = 1.f / o.depth_unit;
+    } else if (zmax > zmin) {
+      offset = zmin;
+      scale = 1.f / (zmax - zmin);
+    }
+    const float kk = falloff_k(o.depth_a, o.depth_d);
+    float* dst = out.channel[size_t(Channel::kDepth)].pixels.data();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
+      depth_span(zs + r.begin(), r.size(), offset, scale, kk, dst + r.begin());
+    });
+  }
+  if (computed(Channel::kHabituation)) {
+    const size_t objects = in.screen_time.size();
+    im.habituation_of_object.resize(objects + 1);
+    im.habituation_of_object[0] = 0.f;  // background
+    for (size_t i = 0; i < objects; ++i) {
+      const float t = in.screen_time[i];
+      require(std::isfinite(t) && t >= 0.f,
+              "saliency: screen time of object " + std::to_string(i) + " is not a time >= 0");
+      im.habituation_of_object[i + 1] = habituation_saliency(t, o);
+    }
+    float* dst = out.channel[size_t(Channel::kHabituation)].pixels.data();
+    uint32_t worst = 0;
+    const uint32_t* ids = in.object_id.data();
+#pragma omp simd reduction(max : worst)
+    for (size_t i = 0; i < N; ++i) worst = std::max(worst, ids[i]);
+    require(worst <= objects, "saliency: object id " + std::to_string(worst) +
+                                  " has no screen time (" + std::to_string(objects) + " objects)");
+    const float* table = im.habituation_of_object.data();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
+      lookup_span(ids + r.begin(), r.size(), table, dst + r.begin());
+    });
+  }
+  st.model_s = seconds_since(t0);
+
+  // Normalisation and composite.
+  t0 = std::chrono::steady_clock::now();
+  st.raw_max = raw_max;
+  float scale[kChannelCount], weight[kChannelCount];
+  float* maps[kChannelCount];
+  float total = 0.f;
+  int active = 0;
+  for (int c = 0; c < kChannelCount; ++c) {
+    if (!computed(Channel(c))) continue;
+    scale[active] = is_image_space(Channel(c)) ? 1.f / std::max(raw_max[size_t(c)], o.noise_floor) : 1.f;
+    weight[active] = o.weights[size_t(c)];
+    maps[active] = out.channel[size_t(c)].pixels.data();
+    total += weight[active];
+    ++active;
+  }
+  out.composite.width = W;
+  out.composite.height = H;
+  out.composite.pixels.resize(N);
+  float* comp = out.composite.pixels.data();
+  const float inv_total = total > 0.f ? 1.f / total : 0.f;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
+    const size_t a = r.begin(), b = r.end();
+    for (size_t i = a; i < b; ++i) comp[i] = 0.f;
+    for (int k = 0; k < active; ++k) {
+      if (scale[k] != 1.f) scale_span(maps[k] + a, b - a, scale[k]);
+      add_span(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
+    }
+  });
+  st.composite_s = seconds_since(t0);
+  st.total_s = seconds_since(t_start);
+  if (stats_ptr) *stats_ptr = st;
+}
+
+}  // namespace sel::saliency

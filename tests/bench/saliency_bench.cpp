@@ -1,0 +1,89 @@
+// Saliency map cost at 900x900 on the snapshot buffers of a bundled scene's middle frame:
+// all seven channels (issue #4's target: 10 ms on 2 cores), the image-space channels alone
+// (target 6 ms), and each stage's share (counters, from the engine's own stage timers).
+//
+//   ./build/bench/saliency_bench
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/scene_load.h"
+#include "saliency/saliency.h"
+#include "snapshot/snapshot.h"
+
+namespace sel {
+namespace {
+
+struct Frame {
+  SnapshotBuffers buffers;
+  std::vector<float> screen_time;
+};
+
+// The scene's middle frame, and screen times as if every object had been on screen for half
+// the frames before it (the values do not change the cost).
+const Frame& frame(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<Frame>> cache;
+  auto& f = cache[name];
+  if (!f) {
+    f = std::make_unique<Frame>();
+    const Scene s = load_scene(SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json");
+    Snapshot snap(s);
+    const int middle = s.frame_count / 2;
+    f->buffers = snap.render(s.frame_view(middle), 900, 900);
+    f->screen_time.assign(s.objects.size(), 0.5f * float(middle) / s.fps);
+  }
+  return *f;
+}
+
+void run(benchmark::State& state, const std::string& name, bool model_space) {
+  const Frame& f = frame(name);
+  saliency::Input in;
+  in.width = f.buffers.width;
+  in.height = f.buffers.height;
+  in.rgb = f.buffers.colour;
+  in.depth = f.buffers.depth;
+  in.motion = f.buffers.motion;
+  in.object_id = f.buffers.object_id;
+  in.screen_time = f.screen_time;
+  saliency::Options o;
+  if (!model_space)
+    for (saliency::Channel c : {saliency::Channel::kMotion, saliency::Channel::kDepth,
+                                saliency::Channel::kHabituation})
+      o.weights[size_t(c)] = 0.f;
+  saliency::Engine engine;
+  saliency::Maps maps;
+  saliency::Stats st;
+  engine.compute(in, o, &maps, &st);  // warm-up: buffers sized
+  double pyramid = 0, cs = 0, model = 0, composite = 0;
+  for (auto _ : state) {
+    engine.compute(in, o, &maps, &st);
+    benchmark::DoNotOptimize(maps.composite.pixels.data());
+    pyramid += st.tonemap_pyramid_s;
+    cs += st.centre_surround_s;
+    model += st.model_s;
+    composite += st.composite_s;
+  }
+  const double n = double(state.iterations());
+  state.counters["pyramid_ms"] = 1e3 * pyramid / n;
+  state.counters["centre_surround_ms"] = 1e3 * cs / n;
+  state.counters["model_ms"] = 1e3 * model / n;
+  state.counters["composite_ms"] = 1e3 * composite / n;
+  int computed = 0;
+  for (auto s : st.state) computed += s == saliency::ChannelState::kComputed;
+  state.counters["channels"] = computed;
+}
+
+void BM_SaliencyAll(benchmark::State& state, const char* name) { run(state, name, true); }
+void BM_SaliencyImageSpace(benchmark::State& state, const char* name) { run(state, name, false); }
+
+BENCHMARK_CAPTURE(BM_SaliencyAll, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyAll, test_room, "test_room")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyImageSpace, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyImageSpace, cornell, "cornell")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace sel
+
+BENCHMARK_MAIN();
