@@ -43,8 +43,9 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 }
 
 // exp(-x) for x >= 0 (0 from x = 87 on, where e^-x is below float's normal range): 2^-n
-// times a degree-8 Taylor series of e^y on y in (-ln 2, 0], relative error under 2e-7. Written so that the per-pixel
-// loops vectorise; std::exp does not, and costs ~6 ms per 900x900 map on one core.
+// times a degree-8 Taylor series of e^y on y in (-ln 2, 0], relative error under 2e-7.
+// Written so that the per-pixel loops vectorise; std::exp does not, and costs ~6 ms per
+// 900x900 map on one core.
 inline float exp_neg(float x) {
   x = x < 87.f ? x : 87.f;
   const float t = x * 1.44269504f;
@@ -186,27 +187,35 @@ struct Taps {
 
 // The row loops of the centre-surround stage, apart so that restrict tells the compiler the
 // rows do not overlap (without it they stay scalar: 6.6 ms of a 900x900 map).
+// first: the row's first pair, stored rather than added (no zeroing pass).
+template <bool first>
 void add_pair_itti(const float* __restrict c0, const float* __restrict c1,
                    const float* __restrict c2, const float* __restrict s0,
                    const float* __restrict s1, const float* __restrict s2, int n,
                    float* __restrict rg, float* __restrict by, float* __restrict lo) {
   for (int x = 0; x < n; ++x) {  // planes: R-G, B-Y, L
-    rg[x] += std::abs(c0[x] + s0[x]);
-    by[x] += std::abs(c1[x] + s1[x]);
-    lo[x] += std::abs(s2[x] - c2[x]);
+    const float a = std::abs(c0[x] + s0[x]), b = std::abs(c1[x] + s1[x]),
+                c = std::abs(s2[x] - c2[x]);
+    rg[x] = first ? a : rg[x] + a;
+    by[x] = first ? b : by[x] + b;
+    lo[x] = first ? c : lo[x] + c;
   }
 }
 
+template <bool first>
 void add_pair_printed(const float* __restrict c0, const float* __restrict c1,
                       const float* __restrict c2, const float* __restrict s0,
                       const float* __restrict s1, const float* __restrict s2, int n,
                       float* __restrict rg, float* __restrict by, float* __restrict lo) {
   for (int x = 0; x < n; ++x) {  // planes: R, G, B
-    rg[x] += std::abs(std::abs(c1[x] - s0[x]) - std::abs(c0[x] - s1[x]));
-    by[x] += std::abs(std::abs(c2[x] - 0.5f * (s1[x] + s0[x])) -
-                      std::abs(0.5f * (c1[x] + c0[x]) - s2[x]));
-    lo[x] += std::abs((0.64f * s0[x] + 0.32f * s1[x] + 0.04f * s2[x]) -
-                      (0.64f * c0[x] + 0.32f * c1[x] + 0.04f * c2[x]));
+    const float a = std::abs(std::abs(c1[x] - s0[x]) - std::abs(c0[x] - s1[x]));
+    const float b = std::abs(std::abs(c2[x] - 0.5f * (s1[x] + s0[x])) -
+                             std::abs(0.5f * (c1[x] + c0[x]) - s2[x]));
+    const float c = std::abs((0.64f * s0[x] + 0.32f * s1[x] + 0.04f * s2[x]) -
+                             (0.64f * c0[x] + 0.32f * c1[x] + 0.04f * c2[x]));
+    rg[x] = first ? a : rg[x] + a;
+    by[x] = first ? b : by[x] + b;
+    lo[x] = first ? c : lo[x] + c;
   }
 }
 
@@ -220,8 +229,9 @@ void lerp_row(const float* __restrict a, const float* __restrict b, float t, int
 float scale_and_max(float* __restrict v, int n, float scale, float m) {
 #pragma omp simd reduction(max : m)
   for (int x = 0; x < n; ++x) {
-    v[x] *= scale;
-    m = std::max(m, v[x]);
+    const float a = v[x] * scale;
+    v[x] = a;
+    m = a > m ? a : m;
   }
   return m;
 }
@@ -299,9 +309,10 @@ void scale_span(float* __restrict m, size_t n, float s) {
   for (size_t i = 0; i < n; ++i) m[i] *= s;
 }
 
+template <bool first>
 void add_span(const float* __restrict m, size_t n, float w, float* __restrict out) {
 #pragma omp simd
-  for (size_t i = 0; i < n; ++i) out[i] += w * m[i];
+  for (size_t i = 0; i < n; ++i) out[i] = first ? w * m[i] : out[i] + w * m[i];
 }
 
 }  // namespace
@@ -584,9 +595,6 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
           float* rg = out_rg ? out_rg + base : acc;
           float* by = out_by ? out_by + base : acc + W;
           float* lo = out_l ? out_l + base : acc + 2 * size_t(W);
-          std::fill(rg, rg + W, 0.f);
-          std::fill(by, by + W, 0.f);
-          std::fill(lo, lo + W, 0.f);
           for (int q = 0; q < n_pairs; ++q) {
             const float* c0 = row_of(pairs[q][0], 0);
             const float* c1 = row_of(pairs[q][0], 1);
@@ -594,10 +602,14 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
             const float* s0 = row_of(pairs[q][1], 0);
             const float* s1 = row_of(pairs[q][1], 1);
             const float* s2 = row_of(pairs[q][1], 2);
-            if (itti)
-              add_pair_itti(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+            if (itti && q == 0)
+              add_pair_itti<true>(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+            else if (itti)
+              add_pair_itti<false>(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+            else if (q == 0)
+              add_pair_printed<true>(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
             else
-              add_pair_printed(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
+              add_pair_printed<false>(c0, c1, c2, s0, s1, s2, W, rg, by, lo);
           }
           mx.rg = scale_and_max(rg, W, inv_n, mx.rg);
           mx.by = scale_and_max(by, W, inv_n, mx.by);
@@ -729,10 +741,13 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   const float inv_total = total > 0.f ? 1.f / total : 0.f;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
     const size_t a = r.begin(), b = r.end();
-    for (size_t i = a; i < b; ++i) comp[i] = 0.f;
+    if (active == 0) std::fill(comp + a, comp + b, 0.f);
     for (int k = 0; k < active; ++k) {
       if (scale[k] != 1.f) scale_span(maps[k] + a, b - a, scale[k]);
-      add_span(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
+      if (k == 0)
+        add_span<true>(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
+      else
+        add_span<false>(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
     }
   });
   st.composite_s = seconds_since(t0);
