@@ -268,7 +268,32 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"snapshot_ambient_negative",
                 {"snapshot", "SCENE", "--ambient", "-0.5"},
                 "--ambient: expected a number from 0 to 100, got -0.5"},
-        BadCase{"saliency", {"saliency"}, "selective saliency: not built yet (see issue 4)"},
+        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene or an .obj file) or --image FILE"},
+        BadCase{"saliency_channel",
+                {"saliency", "SCENE", "--channels", "rg,colour"},
+                "--channels: unknown channel \"colour\""},
+        BadCase{"saliency_weight_negative",
+                {"saliency", "SCENE", "--weights", "edges=-1"},
+                "--weights: expected a number"},
+        BadCase{"saliency_weight_outside_channels",
+                {"saliency", "SCENE", "--channels", "rg", "--weights", "edges=2"},
+                "--weights: edges has a weight but is not in --channels"},
+        BadCase{"saliency_all_zero",
+                {"saliency", "SCENE", "--weights", "rg=0,by=0,luminance=0,edges=0,motion=0,"
+                 "depth=0,habituation=0"},
+                "every channel has weight 0"},
+        BadCase{"saliency_opponency",
+                {"saliency", "SCENE", "--opponency", "hering"},
+                "--opponency: expected itti or printed, got \"hering\""},
+        BadCase{"saliency_habituation_zero",
+                {"saliency", "SCENE", "--habituation-h", "0"},
+                "--habituation-h: expected a number"},
+        BadCase{"saliency_frame_past_end",
+                {"saliency", "SCENE", "--frame", "3"},
+                "--frame: expected a frame from 0 to 0, got 3"},
+        BadCase{"saliency_image_and_scene",
+                {"saliency", "SCENE", "--image", "x.png"},
+                "give a SCENE or --image FILE, not both"},
         BadCase{"compare", {"compare"}, "selective compare: not built yet (see issue 6)"},
         BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
         BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
@@ -462,6 +487,120 @@ TEST(Cli, SnapshotWritesItsBuffers) {
        at = json.find("\"pixels.", at + 1))
     counted += std::stod(json.substr(json.find(':', at) + 1));
   EXPECT_EQ(counted, covered) << json;
+}
+
+// ---- saliency ------------------------------------------------------------------------------
+
+TEST(Cli, SaliencyOfAStillSkipsMotionAndHabituation) {
+  TempDir dir("saliency-still");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const fs::path out = dir / "maps";
+  const RunResult r = run_selective(
+      {"saliency", scene.string(), "--out", out.string(), "--width", "64", "--height", "64",
+       "--colormap"},
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> expected;
+  for (const char* name : {"by", "depth", "edges", "luminance", "rg", "saliency"})
+    for (const char* ext : {".colour.png", ".exr", ".png"})
+      expected.push_back(std::string("tiny.0000.") + name + ext);
+  expected.push_back("tiny.0000.saliency.json");
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(entries(out), expected);
+  const std::string json = slurp(out / "tiny.0000.saliency.json");
+  EXPECT_NE(json.find("\"channel.motion\": \"still frame\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"channel.habituation\": \"still frame\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"channel.depth\": \"computed\""), std::string::npos) << json;
+  const sel::ImageF map = sel::read_grey((out / "tiny.0000.saliency.exr").string());
+  ASSERT_EQ(map.width, 64);
+  float hi = 0;
+  for (float v : map.pixels) {
+    ASSERT_TRUE(std::isfinite(v));
+    ASSERT_GE(v, 0.f);
+    ASSERT_LE(v, 1.f);
+    hi = std::max(hi, v);
+  }
+  EXPECT_GT(hi, 0.1f);
+}
+
+// Habituation at frame N from the frames before it: the same whether frames 0..N are computed
+// in order or N alone (which draws 0..N-1 for visibility only), and equal to the formula for
+// N frames on screen.
+TEST(Cli, SaliencyHabituationIsTheSameInOrderOrAlone) {
+  TempDir dir("saliency-habituation");
+  const fs::path scene = write_scene(dir, "tiny.json", 6);
+  const std::vector<std::string> common = {"--width", "48", "--height", "48", "--channels",
+                                           "habituation,depth", "--habituation-h", "0.1",
+                                           "--habituation-a", "1", "--quiet"};
+  std::vector<std::string> in_order = {"saliency", scene.string(), "--frames", "0-4", "--out",
+                                       (dir / "a").string()};
+  std::vector<std::string> alone = {"saliency", scene.string(), "--frame", "4", "--out",
+                                    (dir / "b").string()};
+  in_order.insert(in_order.end(), common.begin(), common.end());
+  alone.insert(alone.end(), common.begin(), common.end());
+  RunResult r = run_selective(in_order, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_selective(alone, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"habituation", "saliency"}) {
+    const std::string file = std::string("tiny.0004.") + name + ".exr";
+    const sel::ImageF a = sel::read_grey((dir / "a" / file).string());
+    const sel::ImageF b = sel::read_grey((dir / "b" / file).string());
+    ASSERT_EQ(a.pixels.size(), 48u * 48u);
+    EXPECT_EQ(a.pixels, b.pixels) << name;
+  }
+  // Both objects are on screen in every frame: t = 4 frames / 24 fps before frame 4.
+  const double t = 4.0 / 24.0, expected = std::exp(-(t * t) / (2 * 0.1 * 0.1));
+  const sel::ImageF h = sel::read_grey((dir / "a" / "tiny.0004.habituation.exr").string());
+  size_t on_objects = 0;
+  for (float v : h.pixels) {
+    if (v == 0.f) continue;  // background
+    EXPECT_NEAR(v, expected, 1e-5);
+    ++on_objects;
+  }
+  EXPECT_GT(on_objects, 100u);
+  // Frame 0: nothing has been on screen yet.
+  const sel::ImageF first = sel::read_grey((dir / "a" / "tiny.0000.habituation.exr").string());
+  for (float v : first.pixels) ASSERT_TRUE(v == 0.f || v == 1.f);
+}
+
+TEST(Cli, SaliencyOfAPictureRunsTheImageChannels) {
+  TempDir dir("saliency-image");
+  sel::ImageRGB picture(40, 40, sel::vec3(0.2f));
+  for (int y = 15; y < 25; ++y)
+    for (int x = 15; x < 25; ++x) picture.at(x, y) = sel::vec3(0.9f, 0.1f, 0.1f);
+  sel::write_png((dir / "square.png").string(), picture);
+  const fs::path out = dir / "maps";
+  RunResult r = run_selective({"saliency", "--image", (dir / "square.png").string(), "--out",
+                               out.string(), "--quiet"},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(entries(out),
+            (std::vector<std::string>{"square.by.exr", "square.by.png", "square.edges.exr",
+                                      "square.edges.png", "square.luminance.exr",
+                                      "square.luminance.png", "square.rg.exr", "square.rg.png",
+                                      "square.saliency.exr", "square.saliency.json",
+                                      "square.saliency.png"}));
+  const std::string json = slurp(out / "square.saliency.json");
+  EXPECT_NE(json.find("\"channel.depth\": \"no input\""), std::string::npos) << json;
+  // 40 pixels: levels 0..5, so only the pair (2, 5).
+  EXPECT_EQ(json_value(json, "pairs_used"), 1) << json;
+  // The map peaks on the red square.
+  const sel::ImageF map = sel::read_grey((out / "square.saliency.exr").string());
+  size_t best = 0;
+  for (size_t i = 0; i < map.pixels.size(); ++i)
+    if (map.pixels[i] > map.pixels[best]) best = i;
+  EXPECT_GE(int(best % 40), 13);
+  EXPECT_LE(int(best % 40), 26);
+  EXPECT_GE(int(best / 40), 13);
+  EXPECT_LE(int(best / 40), 26);
+
+  r = run_selective({"saliency", "--image", (dir / "missing.png").string(), "--out",
+                     out.string()},
+                    dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
 }
 
 TEST(Cli, RenderAnimationNamesFramesAndSummarises) {

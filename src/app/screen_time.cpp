@@ -1,0 +1,38 @@
+#include "app/screen_time.h"
+
+#include <stdexcept>
+
+#include "snapshot/snapshot.h"
+
+namespace sel::app {
+
+void ScreenTime::add_frame(std::span<const uint64_t> visible_pixels) {
+  if (visible_pixels.size() != frames_on_screen_.size())
+    throw std::invalid_argument("ScreenTime: a frame's counts do not match the scene's objects");
+  for (size_t i = 0; i < visible_pixels.size(); ++i) frames_on_screen_[i] += visible_pixels[i] > 0;
+  ++frames_;
+}
+
+std::vector<float> ScreenTime::seconds(float fps) const {
+  std::vector<float> s(frames_on_screen_.size());
+  for (size_t i = 0; i < s.size(); ++i) s[i] = float(frames_on_screen_[i]) / fps;
+  return s;
+}
+
+ScreenTime screen_time_before(const Scene& scene, int frame, int width, int height,
+                              const std::function<void(int)>& on_frame) {
+  ScreenTime t(scene.objects.size());
+  if (frame <= 0) return t;
+  SnapshotOptions options;
+  options.shade = false;
+  Snapshot snap(scene, options);
+  SnapshotBuffers b;
+  for (int f = 0; f < frame; ++f) {
+    snap.render(scene.frame_view(f), width, height, &b);
+    t.add_frame(b.visible_pixels);
+    if (on_frame) on_frame(f + 1);
+  }
+  return t;
+}
+
+}  // namespace sel::app
