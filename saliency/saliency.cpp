@@ -73,31 +73,41 @@ static_assert(sizeof(vec2) == 2 * sizeof(float), "the motion channel reads vec2 
 constexpr int kMaxLevels = 9;
 constexpr int kPairs[6][2] = {{2, 5}, {2, 6}, {3, 6}, {3, 7}, {4, 7}, {4, 8}};
 
-// sRGB encode of [0,1] through a table: 4096 intervals, linear between entries (error < 2e-5,
-// a tenth of an 8-bit step).
-struct SrgbTable {
-  static constexpr int kSize = 4096;
-  float v[kSize + 1];
-  SrgbTable() {
-    for (int i = 0; i <= kSize; ++i) {
-      const double x = double(i) / kSize;
-      v[i] = float(x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055);
-    }
-  }
-};
-const SrgbTable& srgb_table() {
-  static const SrgbTable t;
-  return t;
-}
-
-inline float tonemap_lut(float x, float exposure, const float* lut) {
+// sRGB encode (IEC 61966-2-1) of exposure * x clamped to [0, 1], NaN -> 0, without a table:
+// v^(1/2.4) = 2^(log2(v) / 2.4), log2 from the exponent bits and an atanh series of the
+// mantissa, 2^f by a Taylor series. Relative error under 2e-6 (absolute under 2e-6 on
+// [0, 1]); no gathers, so the row loop vectorises (a 4097-entry table with two gathers per
+// value cost twice as much).
+inline float tonemap_fast(float x, float exposure) {
   float v = exposure * x;
   v = v > 0.f ? v : 0.f;  // NaN -> 0
   v = v < 1.f ? v : 1.f;
-  const float f = v * float(SrgbTable::kSize);
-  int i = int(f);
-  i = i < SrgbTable::kSize - 1 ? i : SrgbTable::kSize - 1;
-  return lut[i] + (lut[i + 1] - lut[i]) * (f - float(i));
+  const int bits = std::bit_cast<int>(v);
+  const float e = float((bits >> 23) - 127);
+  const float m = std::bit_cast<float>((bits & 0x7fffff) | 0x3f800000);  // [1, 2)
+  const float t = (m - 1.f) / (m + 1.f);                                   // [0, 1/3)
+  const float t2 = t * t;
+  float series = 1.f / 9.f;
+  series = series * t2 + 1.f / 7.f;
+  series = series * t2 + 1.f / 5.f;
+  series = series * t2 + 1.f / 3.f;
+  series = series * t2 + 1.f;
+  const float log2v = e + 2.88539008f * t * series;  // 2 / ln 2
+  const float y = log2v * (1.f / 2.4f);               // <= 0
+  const float n = std::floor(y);
+  const float f = (y - n) * 0.693147181f;             // [0, ln 2)
+  float p = 1.f / 5040.f;
+  p = p * f + 1.f / 720.f;
+  p = p * f + 1.f / 120.f;
+  p = p * f + 1.f / 24.f;
+  p = p * f + 1.f / 6.f;
+  p = p * f + 0.5f;
+  p = p * f + 1.f;
+  p = p * f + 1.f;
+  const int ni = int(n) < -126 ? -126 : int(n);
+  const float pw = p * std::bit_cast<float>((127 + ni) << 23);
+  const float encoded = v < 1.f ? 1.055f * pw - 0.055f : 1.f;  // white exactly 1
+  return v <= 0.0031308f ? 12.92f * v : encoded;
 }
 
 // Three planes of one size (a pyramid level, or an intermediate).
@@ -238,16 +248,16 @@ float scale_and_max(float* __restrict v, int n, float scale, float m) {
 
 // One input row (packed RGB floats) tone-mapped into three planes; returns the pixels with a
 // non-finite channel (x - x is NaN for NaN and +-inf, 0 otherwise).
-int tonemap_row(const float* __restrict rgb, int n, float exposure, const float* __restrict lut,
-                float* __restrict p0, float* __restrict p1, float* __restrict p2) {
+int tonemap_row(const float* __restrict rgb, int n, float exposure, float* __restrict p0,
+                float* __restrict p1, float* __restrict p2) {
   int bad = 0;
 #pragma omp simd reduction(+ : bad)
   for (int x = 0; x < n; ++x) {
     const float r = rgb[3 * x], g = rgb[3 * x + 1], b = rgb[3 * x + 2];
     bad += !(r - r == 0.f && g - g == 0.f && b - b == 0.f) ? 1 : 0;
-    p0[x] = tonemap_lut(r, exposure, lut);
-    p1[x] = tonemap_lut(g, exposure, lut);
-    p2[x] = tonemap_lut(b, exposure, lut);
+    p0[x] = tonemap_fast(r, exposure);
+    p1[x] = tonemap_fast(g, exposure);
+    p2[x] = tonemap_fast(b, exposure);
   }
   return bad;
 }
@@ -346,7 +356,7 @@ void validate(const Options& o) {
 }
 
 float tonemap_display(float linear, float exposure) {
-  return tonemap_lut(linear, exposure, srgb_table().v);
+  return tonemap_fast(linear, exposure);
 }
 
 float motion_saliency(float v, const Options& o) {
@@ -450,7 +460,6 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   // filtered in x; level 1 from those rows filtered in y.
   auto t0 = std::chrono::steady_clock::now();
   if (need_cs || need_edges) {
-    const SrgbTable& table = srgb_table();
     const int w1 = W / 2;
     im.tmp0.resize(w1, H);
     tbb::enumerable_thread_specific<uint64_t> bad_rgb(0);
@@ -463,7 +472,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       uint64_t bad = 0;
       for (int y = r.begin(); y < r.end(); ++y) {
         const float* src = &in.rgb[size_t(y) * size_t(W)].x;  // vec3 is three packed floats
-        bad += uint64_t(tonemap_row(src, W, o.exposure, table.v, p0, p1, p2));
+        bad += uint64_t(tonemap_row(src, W, o.exposure, p0, p1, p2));
         if (itti) opponent_row(p0, p1, p2, W);
         for (int p = 0; p < 3; ++p) filter_row(s.display.data() + size_t(p) * W, W, im.tmp0.row(p, y), w1);
       }

@@ -301,5 +301,32 @@ TEST(MeanLuminanceRatio, RejectsBlackReferenceAndMismatchedSizes) {
                std::invalid_argument);
 }
 
+// Pearson's r against values worked out by hand.
+TEST(Pearson, MatchesHandComputedValues) {
+  ImageF a(4, 1), b(4, 1);
+  a.pixels = {1, 2, 3, 4};
+  b.pixels = {2, 4, 6, 8};
+  EXPECT_NEAR(pearson(a, b), 1.0, 1e-12);
+  b.pixels = {8, 6, 4, 2};
+  EXPECT_NEAR(pearson(a, b), -1.0, 1e-12);
+  // x = 1..4, y = 1, 3, 2, 4: means 2.5; sum dx dy = 4, sum dx^2 = 5, sum dy^2 = 5 -> 0.8.
+  b.pixels = {1, 3, 2, 4};
+  EXPECT_NEAR(pearson(a, b), 0.8, 1e-12);
+  // Invariant under positive affine maps of either side.
+  ImageF c = b;
+  for (float& v : c.pixels) v = 3.f * v + 7.f;
+  EXPECT_NEAR(pearson(a, c), 0.8, 1e-6);
+}
+
+TEST(Pearson, ConstantOrNonFiniteIsNaNAndSizesMustMatch) {
+  ImageF a(3, 2, 1.f), b(3, 2, 0.f);
+  b.pixels = {0, 1, 2, 3, 4, 5};
+  EXPECT_TRUE(std::isnan(pearson(a, b)));
+  a.pixels = {0, 1, 2, 3, 4, NAN};
+  EXPECT_TRUE(std::isnan(pearson(a, b)));
+  EXPECT_THROW(pearson(ImageF(3, 2), ImageF(2, 3)), std::invalid_argument);
+  EXPECT_THROW(pearson(ImageF(), ImageF()), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace sel

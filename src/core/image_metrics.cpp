@@ -171,4 +171,27 @@ double mean_luminance_ratio(const ImageRGB& test, const ImageRGB& reference) {
   return mean_luminance(test) / reference_mean;
 }
 
+double pearson(const ImageF& a, const ImageF& b) {
+  if (a.width != b.width || a.height != b.height)
+    throw std::invalid_argument("pearson: images of different sizes");
+  if (a.empty()) throw std::invalid_argument("pearson: empty images");
+  const double n = double(a.size());
+  double ma = 0, mb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ma += a.pixels[i];
+    mb += b.pixels[i];
+  }
+  ma /= n;
+  mb /= n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double da = a.pixels[i] - ma, db = b.pixels[i] - mb;
+    sab += da * db;
+    saa += da * da;
+    sbb += db * db;
+  }
+  if (!(saa > 0 && sbb > 0)) return std::nan("");
+  return sab / std::sqrt(saa * sbb);
+}
+
 }  // namespace sel

@@ -40,4 +40,10 @@ double mean_luminance(const ImageRGB& linear);
 // (mean 0).
 double mean_luminance_ratio(const ImageRGB& test, const ImageRGB& reference);
 
+// Pearson's correlation coefficient of two images' pixel values (sum of products of deviations
+// from the means over the product of root sums of squares), in double precision. Throws
+// std::invalid_argument if the sizes differ or the images are empty; NaN if either image is
+// constant (its deviations are all 0) or holds a non-finite value.
+double pearson(const ImageF& a, const ImageF& b);
+
 }  // namespace sel

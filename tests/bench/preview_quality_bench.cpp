@@ -10,6 +10,12 @@
 // preview uses SnapshotOptions{} (half-size shading) and histogram visibility, and its time is
 // that of a second render call: the first compiles llvmpipe's shaders. A second SSIM column is
 // for the preview with every pixel shaded.
+//
+// A second table compares the saliency maps (saliency::Options{}) computed from the preview and
+// from the traced image, both with the snapshot's depth, motion and ids (the model-space
+// channels are then the same by construction): Pearson's r of the composite of all channels,
+// of the composite of the image-space channels alone, and of each image-space channel. The
+// paper's premise is that both command a similar response; issue #4 aims at r >= 0.9.
 #include <unistd.h>
 
 #include <cstdio>
@@ -25,6 +31,7 @@
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
+#include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
 
@@ -145,6 +152,44 @@ ImageRGB trace_reference(Tracer& tracer, const Scene& scene, const Settings& s, 
   return sum;
 }
 
+struct SaliencyAgreement {
+  double all = 0, image_space = 0;
+  double channel[4] = {};  // rg, by, luminance, edges
+};
+
+SaliencyAgreement saliency_agreement(const Scene& scene, const SnapshotBuffers& b,
+                                     const ImageRGB& preview, const ImageRGB& reference) {
+  namespace sal = saliency;
+  const bool still = scene.frame_count == 1 || !scene.animated();
+  const std::vector<float> screen_time(scene.objects.size(), 0.f);  // frame 0: nothing yet
+  auto maps_of = [&](const ImageRGB& colour, bool image_only) {
+    sal::Input in;
+    in.width = b.width;
+    in.height = b.height;
+    in.rgb = colour.pixels;
+    in.depth = b.depth;
+    in.motion = b.motion;
+    in.object_id = b.object_id;
+    in.screen_time = screen_time;
+    in.still = still;
+    sal::Options o;
+    o.fps = scene.fps;
+    if (image_only)
+      for (int c = int(sal::Channel::kMotion); c < sal::kChannelCount; ++c) o.weights[size_t(c)] = 0;
+    sal::Engine engine;
+    sal::Maps m;
+    engine.compute(in, o, &m);
+    return m;
+  };
+  SaliencyAgreement a;
+  const sal::Maps p_all = maps_of(preview, false), r_all = maps_of(reference, false);
+  a.all = pearson(p_all.composite, r_all.composite);
+  const sal::Maps p_img = maps_of(preview, true), r_img = maps_of(reference, true);
+  a.image_space = pearson(p_img.composite, r_img.composite);
+  for (int c = 0; c < 4; ++c) a.channel[c] = pearson(p_img.channel[size_t(c)], r_img.channel[size_t(c)]);
+  return a;
+}
+
 void write_pair(const std::string& base, const ImageRGB& image) {
   write_png(base + ".png", image);
   write_exr(base + ".exr", image);
@@ -162,13 +207,14 @@ int run(const Settings& s) {
       s.spp, s.width, s.height, s.frame);
   std::fflush(stdout);
 
-  std::string renderer, depths;
+  std::string renderer, depths, saliency_rows;
   for (const Scene& scene : scenes) {
     std::fprintf(stderr, "%s: preview, then %d spp path tracing ...\n", scene.name.c_str(), s.spp);
     const FrameView view = scene.frame_view(s.frame);
 
     // The default (half-size shading) and every pixel shaded.
     ImageRGB preview(s.width, s.height), preview_full(s.width, s.height);
+    SnapshotBuffers buffers;  // of the default preview, for the saliency maps
     SnapshotStats stats;
     for (int step : {2, 1}) {
       SnapshotOptions options;
@@ -178,8 +224,11 @@ int run(const Settings& s) {
       snap.render(view, s.width, s.height, &b);  // warm-up: llvmpipe compiles shaders here
       SnapshotStats st;
       snap.render(view, s.width, s.height, &b, VisibilityMethod::kHistogram, &st);
-      (step == 2 ? preview : preview_full).pixels = std::move(b.colour);
-      if (step == 2) stats = st;
+      (step == 2 ? preview : preview_full).pixels = b.colour;
+      if (step == 2) {
+        stats = st;
+        buffers = std::move(b);
+      }
       renderer = snap.renderer();
     }
     if (const size_t bad = count_non_finite(preview))
@@ -201,6 +250,12 @@ int run(const Settings& s) {
     std::fflush(stdout);
     std::fprintf(stderr, "%s: done, SSIM %.3f, trace %.1f s\n", scene.name.c_str(), ssim_value,
                  trace_s);
+    const SaliencyAgreement sa = saliency_agreement(scene, buffers, preview, reference);
+    char row[256];
+    std::snprintf(row, sizeof row, "| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n",
+                  scene.name.c_str(), sa.all, sa.image_space, sa.channel[0], sa.channel[1],
+                  sa.channel[2], sa.channel[3]);
+    saliency_rows += row;
 
     if (!s.out_dir.empty()) {
       write_pair(s.out_dir + "/" + scene.name + ".preview", preview);
@@ -210,6 +265,11 @@ int run(const Settings& s) {
         (depths.empty() ? "" : ", ") + scene.name + " " + std::to_string(scene.settings.max_depth);
   }
 
+  std::printf(
+      "\nsaliency maps from the preview vs from the traced image (Pearson's r; same depth, "
+      "motion and ids)\n\n| scene | composite, all channels | composite, image space | "
+      "R-G | B-Y | luminance | edges |\n|---|---|---|---|---|---|---|\n%s",
+      saliency_rows.c_str());
   const int passes = (s.spp + kMaxPassSpp - 1) / kMaxPassSpp;
   // The split trace_reference() makes: passes of n or n + 1 samples.
   const int n = s.spp / passes;
