@@ -37,7 +37,6 @@ namespace {
 // Counts are 8 bits per pixel in the tracer (ImageU8), so uniform renders share that limit.
 constexpr int kMaxSpp = 255;
 constexpr int kMaxSide = 16384;
-constexpr int64_t kMaxPixels = int64_t(1) << 26;  // as the scene format's render.width x height
 constexpr int kMaxThreads = 1024;
 constexpr int kMaxDepth = 1024;
 
@@ -136,10 +135,7 @@ int cmd_render(std::span<const std::string> argv) {
   s.height = height_opt.value_or(scene.settings.height);
   s.max_depth = depth_opt.value_or(scene.settings.max_depth);
   s.spp = spp_opt.value_or(scene.settings.spp);  // the loader bounds render.spp to 1..255
-  if (int64_t(s.width) * s.height > kMaxPixels)
-    throw UsageError("--width/--height: " + std::to_string(s.width) + "x" +
-                     std::to_string(s.height) + " is more than " + std::to_string(kMaxPixels) +
-                     " pixels");
+  check_image_size(s.width, s.height);
   const int last_frame = scene.frame_count - 1;
   const std::string frames_available = "from 0 to " + std::to_string(last_frame) +
                                        " (the scene has " + std::to_string(scene.frame_count) +

@@ -9,11 +9,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <iterator>
 #include <unistd.h>
 #include <vector>
 
 #include "app/commands.h"
+#include "app/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/screen_time.h"
 #include "app/stats_json.h"
@@ -64,12 +64,7 @@ constexpr OptionSpec kOwnOptions[] = {
 };
 
 const std::vector<OptionSpec>& saliency_options() {
-  static const std::vector<OptionSpec> options = [] {
-    std::vector<OptionSpec> o(std::begin(kOwnOptions), std::end(kOwnOptions));
-    const std::span<const OptionSpec> camera = camera_option_specs();
-    o.insert(o.end(), camera.begin(), camera.end());
-    return o;
-  }();
+  static const std::vector<OptionSpec> options = with_camera_options(kOwnOptions);
   return options;
 }
 
@@ -333,9 +328,7 @@ int cmd_saliency(std::span<const std::string> argv) {
   }
   const int width = width_opt.value_or(scene.settings.width);
   const int height = height_opt.value_or(scene.settings.height);
-  if (int64_t(width) * height > (int64_t(1) << 26))
-    throw UsageError("--width/--height: " + std::to_string(width) + "x" + std::to_string(height) +
-                     " is more than 67108864 pixels");
+  check_image_size(width, height);
   if (o.fps <= 0.f) o.fps = scene.fps;
   const bool still = scene.frame_count == 1 || !scene.animated();
   check_output_folder(out_dir);
@@ -367,15 +360,7 @@ int cmd_saliency(std::span<const std::string> argv) {
       snap.render(scene.frame_view(f), width, height, &b, VisibilityMethod::kHistogram,
                   &snap_stats);
       const std::vector<float> seconds = screen.seconds(o.fps);
-      sal::Input in;
-      in.width = width;
-      in.height = height;
-      in.rgb = b.colour;
-      in.depth = b.depth;
-      in.motion = b.motion;
-      in.object_id = b.object_id;
-      in.screen_time = seconds;
-      in.still = still;
+      const sal::Input in = saliency_input(b, seconds, still);
       sal::Stats st;
       engine.compute(in, o, &maps, &st);
       screen.add_frame(b.visible_pixels);

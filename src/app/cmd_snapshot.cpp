@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <iterator>
 #include <vector>
 
 #include "app/commands.h"
@@ -43,12 +42,7 @@ constexpr OptionSpec kOwnOptions[] = {
 
 // The command's own options, then the camera options every scene-loading command shares.
 const std::vector<OptionSpec>& snapshot_options() {
-  static const std::vector<OptionSpec> options = [] {
-    std::vector<OptionSpec> o(std::begin(kOwnOptions), std::end(kOwnOptions));
-    const std::span<const OptionSpec> camera = camera_option_specs();
-    o.insert(o.end(), camera.begin(), camera.end());
-    return o;
-  }();
+  static const std::vector<OptionSpec> options = with_camera_options(kOwnOptions);
   return options;
 }
 
@@ -135,9 +129,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
                      std::to_string(scene.frame_count - 1));
   const int width = width_opt.value_or(scene.settings.width);
   const int height = height_opt.value_or(scene.settings.height);
-  if (int64_t(width) * height > (int64_t(1) << 26))
-    throw UsageError("--width/--height: " + std::to_string(width) + "x" + std::to_string(height) +
-                     " is more than 67108864 pixels");
+  check_image_size(width, height);
   check_output_folder(out_dir);
 
   SnapshotStats stats;

@@ -30,6 +30,13 @@ int cmd_saliency(std::span<const std::string> args);
 std::span<const OptionSpec> camera_option_specs();
 CameraOverrides parse_camera_overrides(const ParsedArgs& args);
 
+// A command's own options followed by the camera options (its option table, made once).
+std::vector<OptionSpec> with_camera_options(std::span<const OptionSpec> own);
+
+// UsageError naming --width/--height when width x height is over the scene format's limit of
+// 2^26 pixels.
+void check_image_size(int width, int height);
+
 // The single SCENE positional, or UsageError.
 const std::string& scene_argument(const ParsedArgs& args);
 

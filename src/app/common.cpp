@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <filesystem>
 #include <system_error>
 
@@ -25,6 +26,19 @@ constexpr OptionSpec kCameraOptions[] = {
 }  // namespace
 
 std::span<const OptionSpec> camera_option_specs() { return kCameraOptions; }
+
+std::vector<OptionSpec> with_camera_options(std::span<const OptionSpec> own) {
+  std::vector<OptionSpec> o(own.begin(), own.end());
+  o.insert(o.end(), std::begin(kCameraOptions), std::end(kCameraOptions));
+  return o;
+}
+
+void check_image_size(int width, int height) {
+  constexpr int64_t kMaxPixels = int64_t(1) << 26;  // as the scene format's render.width x height
+  if (int64_t(width) * height > kMaxPixels)
+    throw UsageError("--width/--height: " + std::to_string(width) + "x" + std::to_string(height) +
+                     " is more than " + std::to_string(kMaxPixels) + " pixels");
+}
 
 CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
   CameraOverrides c;

@@ -27,6 +27,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "app/frame_saliency.h"
 #include "app/progress.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
@@ -163,15 +164,7 @@ SaliencyAgreement saliency_agreement(const Scene& scene, const SnapshotBuffers& 
   const bool still = scene.frame_count == 1 || !scene.animated();
   const std::vector<float> screen_time(scene.objects.size(), 0.f);  // frame 0: nothing yet
   auto maps_of = [&](const ImageRGB& colour, bool image_only) {
-    sal::Input in;
-    in.width = b.width;
-    in.height = b.height;
-    in.rgb = colour.pixels;
-    in.depth = b.depth;
-    in.motion = b.motion;
-    in.object_id = b.object_id;
-    in.screen_time = screen_time;
-    in.still = still;
+    const sal::Input in = app::saliency_input(b, screen_time, still, colour.pixels);
     sal::Options o;
     o.fps = scene.fps;
     if (image_only)

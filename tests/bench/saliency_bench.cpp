@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "app/frame_saliency.h"
 #include "core/scene_load.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
@@ -39,14 +40,7 @@ const Frame& frame(const std::string& name) {
 
 void run(benchmark::State& state, const std::string& name, bool model_space) {
   const Frame& f = frame(name);
-  saliency::Input in;
-  in.width = f.buffers.width;
-  in.height = f.buffers.height;
-  in.rgb = f.buffers.colour;
-  in.depth = f.buffers.depth;
-  in.motion = f.buffers.motion;
-  in.object_id = f.buffers.object_id;
-  in.screen_time = f.screen_time;
+  const saliency::Input in = app::saliency_input(f.buffers, f.screen_time, false);
   saliency::Options o;
   if (!model_space)
     for (saliency::Channel c : {saliency::Channel::kMotion, saliency::Channel::kDepth,
