@@ -122,6 +122,14 @@ void main() {
 }
 )";
 
+// The visibility pass: the object id alone (with kGbufferVertex, so that it covers the pixels
+// the G-buffer does).
+inline const char* kIdFragment = R"(
+uniform uint object_id;
+layout(location = 0) out vec4 out_buffers;
+void main() { out_buffers = vec4(float(object_id), 0.0, 0.0, 0.0); }
+)";
+
 inline const char* kDepthVertex = R"(
 layout(location = 0) in vec3 position;
 uniform mat4 model_view_proj;

@@ -241,7 +241,7 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, background, depth_only, forward, deferred, reflective_pass, fixup;
+  Program gbuffer, ids, background, depth_only, forward, deferred, reflective_pass, fixup;
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
   // object space (object i's level 0 is meshes[i], exact).
@@ -290,12 +290,22 @@ struct Snapshot::Impl {
   std::vector<GLuint> queries;
   std::vector<Bounds> world_boxes;  // per frame
   std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first
+  std::vector<float> id_readback;    // count_visible's
   std::vector<float> eye_distance;
 
   Impl(const Scene& s, const SnapshotOptions& o)
       : scene(&s), options(o), light_model(s, o.ambient_scale, o.light_cutoff) {}
 
   void ensure_framebuffer(int w, int h);
+  // Per frame: world_boxes and object_scale from the frame's transforms.
+  void place_objects(const FrameView& view);
+  // draw_order: objects nearest `eye` first (ties by index).
+  void sort_nearest_first(const vec3& eye);
+  // The pixels no object covered (depth still at the cleared far value): id 0, depth +inf.
+  void background_pass();
+  // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth and
+  // stencil cleared, drawing to its first `targets` colour targets.
+  void begin_main_pass(int width, int height, int targets);
   void ensure_shadow_maps(int count);
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
   void set_surface_camera(const Program& p, const mat4& v, const mat4& vp, const vec3& eye,
@@ -343,6 +353,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.gbuffer.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
       compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kSurfaceNormals, kGbufferFragment}));
+  // The visibility pass: the G-buffer's vertex shader, so it rasterises the same pixels.
+  im.ids.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
+                           compile(GL_FRAGMENT_SHADER, {kHeader, kIdFragment}));
   im.background.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
                    compile(GL_FRAGMENT_SHADER, {kHeader, kBackgroundFragment}));
@@ -362,7 +375,8 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
               {kHeader, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
-  for (Program* p : {&im.gbuffer, &im.forward, &im.reflective_pass}) p->find_draw_uniforms();
+  for (Program* p : {&im.gbuffer, &im.ids, &im.forward, &im.reflective_pass})
+    p->find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
   im.meshes.resize(scene.objects.size());
@@ -448,7 +462,7 @@ Snapshot::~Snapshot() {
   glDeleteBuffers(1, &im.light_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program* p :
-       {&im.gbuffer, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
+       {&im.gbuffer, &im.ids, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
         &im.fixup})
     glDeleteProgram(p->id);
 }
@@ -552,6 +566,62 @@ const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) cons
   for (size_t k = exact ? 0 : 1; k < levels.size(); ++k)
     if (levels[k].cell * object_scale[i] <= span) best = &levels[k].mesh;
   return *best;
+}
+
+void Snapshot::Impl::place_objects(const FrameView& view) {
+  const size_t n = scene->objects.size();
+  if (view.object_to_world.size() != n || view.prev_object_to_world.size() != n)
+    throw std::invalid_argument("FrameView does not match the scene's objects");
+  world_boxes.resize(n);
+  object_scale.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const mat4& m = view.object_to_world[i];
+    world_boxes[i] = transform_bounds(object_boxes[i], m);
+    object_scale[i] =
+        std::max({glm::length(vec3(m[0])), glm::length(vec3(m[1])), glm::length(vec3(m[2]))});
+  }
+}
+
+// Nearest first: llvmpipe tests depth before shading, so what is drawn behind a nearer surface
+// costs no fragment work (the corridor's G-buffer pass: 131 -> 100 ms).
+void Snapshot::Impl::sort_nearest_first(const vec3& eye) {
+  const size_t n = world_boxes.size();
+  draw_order.resize(n);
+  eye_distance.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    draw_order[i] = uint32_t(i);
+    eye_distance[i] = distance_squared(world_boxes[i], eye);
+  }
+  std::sort(draw_order.begin(), draw_order.end(), [&](uint32_t a, uint32_t b) {
+    return eye_distance[a] < eye_distance[b] || (eye_distance[a] == eye_distance[b] && a < b);
+  });
+}
+
+void Snapshot::Impl::begin_main_pass(int width, int height, int targets) {
+  ensure_framebuffer(width, height);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glViewport(0, 0, width, height);
+  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0,
+                                 targets > 1 ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE)};
+  glDrawBuffers(2, draw_buffers);
+  // Reversed Z: far is 0. Depth and stencil together: clearing only the depth of a packed
+  // depth-stencil buffer costs llvmpipe twice as much. The colour targets are not cleared: the
+  // background pass writes the pixels nothing covered.
+  glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.f, 0);
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
+  glDepthFunc(GL_GREATER);
+}
+
+void Snapshot::Impl::background_pass() {
+  glUseProgram(background.id);
+  glBindVertexArray(empty_vao);
+  glDepthFunc(GL_EQUAL);
+  glDepthMask(GL_FALSE);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_GREATER);
+  glBindVertexArray(0);
 }
 
 void Snapshot::Impl::set_surface_camera(const Program& p, const mat4& v, const mat4& vp,
@@ -926,6 +996,32 @@ void Snapshot::Impl::fixup_pass(const CameraBasis& basis, bool mirror, const Sna
   glBindVertexArray(empty_vao);
 }
 
+void Snapshot::count_visible(const FrameView& view, int width, int height,
+                             std::vector<uint64_t>* visible) {
+  Impl& im = *impl_;
+  if (width <= 0 || height <= 0) throw std::invalid_argument("snapshot size must be positive");
+  im.place_objects(view);
+  im.context.make_current();
+  im.begin_main_pass(width, height, 1);
+  const float aspect = float(width) / float(height);
+  const mat4 v = view_matrix(view.camera);
+  const mat4 vp = projection(view.camera, aspect, im.near_z) * v;
+  glUseProgram(im.ids.id);
+  im.set_surface_camera(im.ids, v, vp, view.camera.eye, width, height);
+  im.sort_nearest_first(view.camera.eye);
+  for (uint32_t i : im.draw_order) im.draw_surface(im.ids, im.meshes[i], i, view);
+  im.background_pass();
+  const size_t n = size_t(width) * size_t(height);
+  im.id_readback.resize(n);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glReadPixels(0, 0, width, height, GL_RED, GL_FLOAT, im.id_readback.data());
+  check_gl("counting visible pixels");
+  visible->assign(im.scene->objects.size(), 0);
+  for (float id : im.id_readback)
+    if (id > 0.f) ++(*visible)[size_t(id) - 1];
+}
+
 void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
                       VisibilityMethod visibility, SnapshotStats* stats) {
   SnapshotBuffers& out = *out_ptr;
@@ -937,17 +1033,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   if (width <= 0 || height <= 0) throw std::invalid_argument("snapshot size must be positive");
   const auto t0 = std::chrono::steady_clock::now();
   im.context.make_current();
-  im.ensure_framebuffer(width, height);
-  glBindFramebuffer(GL_FRAMEBUFFER, im.fbo);
-  glViewport(0, 0, width, height);
-  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-  glDrawBuffers(2, draw_buffers);
-  // Reversed Z: far is 0. Depth and stencil together: clearing only the depth of a packed
-  // depth-stencil buffer costs llvmpipe twice as much. The colour targets are not cleared: the
-  // background pass below writes the pixels nothing covered.
-  glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.f, 0);
-  glEnable(GL_DEPTH_TEST);
-  glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
+  im.begin_main_pass(width, height, 2);
 
   const float aspect = float(width) / float(height);
   const mat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
@@ -964,14 +1050,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.width = width;
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
-  im.world_boxes.resize(n_objects);
-  im.object_scale.resize(n_objects);
-  for (size_t i = 0; i < n_objects; ++i) {
-    const mat4& m = view.object_to_world[i];
-    im.world_boxes[i] = transform_bounds(im.object_boxes[i], m);
-    im.object_scale[i] =
-        std::max({glm::length(vec3(m[0])), glm::length(vec3(m[1])), glm::length(vec3(m[2]))});
-  }
+  im.place_objects(view);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface.
@@ -1001,18 +1080,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     }
     glDepthMask(GL_TRUE);
   } else {
-    // Nearest first: llvmpipe tests depth before shading, so what is drawn behind a nearer
-    // surface costs no fragment work (the corridor's G-buffer pass: 131 -> 100 ms).
-    im.draw_order.resize(n_objects);
-    im.eye_distance.resize(n_objects);
-    for (size_t i = 0; i < n_objects; ++i) {
-      im.draw_order[i] = uint32_t(i);
-      im.eye_distance[i] = distance_squared(im.world_boxes[i], view.camera.eye);
-    }
-    std::sort(im.draw_order.begin(), im.draw_order.end(), [&](uint32_t a, uint32_t b) {
-      return im.eye_distance[a] < im.eye_distance[b] ||
-             (im.eye_distance[a] == im.eye_distance[b] && a < b);
-    });
+    im.sort_nearest_first(view.camera.eye);
     glDepthFunc(GL_GREATER);
     for (uint32_t i : im.draw_order) {
       im.draw_surface(g, im.meshes[i], i, view);
@@ -1020,14 +1088,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
       st.triangles_drawn += im.meshes[i].triangles;
     }
   }
-  glUseProgram(im.background.id);
-  glBindVertexArray(im.empty_vao);
-  glDepthFunc(GL_EQUAL);
-  glDepthMask(GL_FALSE);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
-  glDepthMask(GL_TRUE);
-  glDepthFunc(GL_GREATER);
-  glBindVertexArray(0);
+  im.background_pass();
   glFinish();
   check_gl("drawing the snapshot");
   st.draw_s = seconds_since(t0);

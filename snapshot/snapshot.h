@@ -98,6 +98,12 @@ class Snapshot {
                          VisibilityMethod visibility = VisibilityMethod::kHistogram,
                          SnapshotStats* stats = nullptr);
 
+  // Visible pixels per object alone (`visible` gets one count per object), for the frames
+  // before the one a saliency map is made for: the G-buffer's geometry and depth test with an
+  // id-only target and no shading, so the counts equal render()'s visible_pixels.
+  void count_visible(const FrameView& view, int width, int height,
+                     std::vector<uint64_t>* visible);
+
   std::string renderer() const;
 
  private:

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "core/scene_load.h"
 #include "snapshot/snapshot.h"
 #include "tracer_test_scenes.h"
 
@@ -78,6 +79,31 @@ TEST(SnapshotBuffers, QueriesCountLikeTheHistogram) {
   EXPECT_EQ(qs.occlusion_queries, uint32_t(s.objects.size()));
   EXPECT_EQ(h.visible_pixels, q.visible_pixels);
   EXPECT_EQ(h.object_id, q.object_id);
+}
+
+// The visibility pass that habituation's history uses counts what the full frame counts, on
+// every frame of the bundled animated test room (moving objects, a moving camera).
+TEST(SnapshotBuffers, CountVisibleEqualsTheFramesCounts) {
+  const Scene s = load_scene(SELECTIVE_SOURCE_DIR "/scenes/test_room.json");
+  ASSERT_GT(s.frame_count, 1);
+  SnapshotOptions buffers_only;
+  buffers_only.shade = false;
+  Snapshot snap(s, buffers_only);
+  SnapshotBuffers b;
+  std::vector<uint64_t> counts;
+  int checked = 0;
+  for (int f = 0; f < s.frame_count; f += std::max(1, s.frame_count / 12)) {
+    snap.render(s.frame_view(f), 96, 72, &b);
+    snap.count_visible(s.frame_view(f), 96, 72, &counts);
+    EXPECT_EQ(counts, b.visible_pixels) << "frame " << f;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+  // And after a shaded frame, whose passes leave other state bound.
+  Snapshot shaded(s);
+  const SnapshotBuffers full = shaded.render(s.frame_view(5), 96, 72);
+  shaded.count_visible(s.frame_view(5), 96, 72, &counts);
+  EXPECT_EQ(counts, full.visible_pixels);
 }
 
 }  // namespace

@@ -26,10 +26,10 @@ ScreenTime screen_time_before(const Scene& scene, int frame, int width, int heig
   SnapshotOptions options;
   options.shade = false;
   Snapshot snap(scene, options);
-  SnapshotBuffers b;
+  std::vector<uint64_t> visible;
   for (int f = 0; f < frame; ++f) {
-    snap.render(scene.frame_view(f), width, height, &b);
-    t.add_frame(b.visible_pixels);
+    snap.count_visible(scene.frame_view(f), width, height, &visible);
+    t.add_frame(visible);
     if (on_frame) on_frame(f + 1);
   }
   return t;

@@ -3,7 +3,7 @@
 // snapshot sees it (its visible-pixel count is above 0); its time is the number of such frames
 // before the frame, divided by the frame rate. Because the time at frame N depends only on
 // frames 0..N-1, any frame can be computed alone: screen_time_before() draws the earlier frames
-// for visibility only (the snapshot's model-space pass, no shading).
+// for visibility only (Snapshot::count_visible: ids and depth, no shading).
 #pragma once
 
 #include <cstdint>

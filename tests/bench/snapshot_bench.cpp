@@ -2,7 +2,8 @@
 // (llvmpipe compiles its shaders on the first draw): the whole shaded preview of a still
 // (BM_Preview, the targets: Cornell 15 ms, tables 150 ms, corridor 300 ms, kitchen
 // 500 ms) and of an animation's frames (BM_PreviewAnimation, shadow faces kept across frames),
-// and the model-space buffers alone (BM_SnapshotBuffers).
+// the model-space buffers alone (BM_SnapshotBuffers), and visible pixels per object alone
+// (BM_CountVisible).
 //
 //   ./build/bench/snapshot_bench
 #include <benchmark/benchmark.h>
@@ -77,6 +78,22 @@ void BM_SnapshotBuffersQueries(benchmark::State& state, const char* name) {
   run(state, name, VisibilityMethod::kQueries, false);
 }
 
+// The visibility pass alone (Snapshot::count_visible), what habituation's history costs per
+// earlier frame.
+void BM_CountVisible(benchmark::State& state, const char* name) {
+  const Scene& s = scene(name);
+  SnapshotOptions options;
+  options.shade = false;
+  Snapshot snap(s, options);
+  std::vector<uint64_t> counts;
+  const int middle = s.frame_count / 2;
+  snap.count_visible(s.frame_view(middle), 900, 900, &counts);  // warm-up
+  for (auto _ : state) {
+    snap.count_visible(s.frame_view(middle), 900, 900, &counts);
+    benchmark::DoNotOptimize(counts.data());
+  }
+}
+
 BENCHMARK_CAPTURE(BM_Preview, cornell, "cornell")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, test_room, "test_room")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, corridor, "corridor")->Unit(benchmark::kMillisecond);
@@ -92,6 +109,11 @@ BENCHMARK_CAPTURE(BM_SnapshotBuffers, corridor, "corridor")->Unit(benchmark::kMi
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, tables, "tables")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffersQueries, tables, "tables")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CountVisible, cornell, "cornell")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CountVisible, test_room, "test_room")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CountVisible, corridor, "corridor")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CountVisible, tables, "tables")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CountVisible, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sel
