@@ -1,0 +1,45 @@
+// Samples per pixel from a saliency map: the paper's mapping n = min + round(S (max - min))
+// (with min 1 and max 16 its n = 1 + round(S (max - 1))), or a budget that scales the map to a
+// requested mean; optionally smoothed and with a cap on the jump between neighbouring pixels
+// (a large step in sampling between an object and its background shows as a halo of different
+// noise). Pure functions on plain images, like the rest of saliency/.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "core/image.h"
+
+namespace sel::saliency {
+
+struct AllocationOptions {
+  int min_spp = 1;
+  int max_spp = 16;      // at most 255 (the tracer's per-pixel counts are 8 bits)
+  float mean_spp = 0.f;  // > 0: budget mode, the total is this times the pixel count
+  float smooth = 0.f;    // > 0: the map blurred by a Gaussian of this sigma (pixels) first
+  int max_jump = 0;      // > 0: 8-neighbours differ by at most this many samples
+};
+
+struct AllocationStats {
+  uint64_t total = 0;   // samples
+  double mean = 0;      // total / pixels
+  double scale = 1;     // the budget mode's factor on S (1 for the paper's mapping)
+  uint64_t fixed = 0;   // pixels held at min_spp by the caller's mask
+  uint64_t raised = 0;  // pixels the jump cap raised
+};
+
+// Throws std::invalid_argument naming the option (min < 1, max < min, max > 255, a mean outside
+// [min, max], negative smoothing or jump).
+void validate(const AllocationOptions& o);
+
+// The counts for `map` (values in [0, 1]; NaN counts as 0). `fixed`, if not empty, has one byte
+// per pixel: non-zero pixels get min_spp whatever their saliency (pixels where more samples
+// cannot change the result: background, an emitter seen directly). In budget mode the total is
+// the closest the integer counts come to mean_spp * pixels (within one pixel's step of it,
+// unless the fixed pixels and max_spp make the mean unreachable: then every free pixel gets
+// max_spp). With the jump cap, pixels are only raised, never lowered, so the budget is met with
+// the cap included.
+ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const uint8_t> fixed = {},
+                 AllocationStats* stats = nullptr);
+
+}  // namespace sel::saliency

@@ -1,0 +1,178 @@
+// Samples per pixel from a saliency map: the paper's mapping, the budget mode, the fixed-pixel
+// mask, smoothing and the cap on neighbouring jumps.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <vector>
+
+#include "saliency/allocation.h"
+
+namespace sel::saliency {
+namespace {
+
+// A smooth blob plus a deterministic hash texture: values all over [0, 1].
+ImageF test_map(int w, int h) {
+  ImageF m(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float dx = (x - 0.3f * w) / w, dy = (y - 0.6f * h) / h;
+      uint32_t k = uint32_t(x) * 73856093u ^ uint32_t(y) * 19349663u;  // unsigned: no overflow UB
+      k = (k ^ (k >> 13)) * 0x5bd1e995u;
+      const float noise = float(k >> 8) / float(1 << 24);
+      m.at(x, y) = std::clamp(0.7f * std::exp(-8.f * (dx * dx + dy * dy)) + 0.3f * noise, 0.f, 1.f);
+    }
+  return m;
+}
+
+uint64_t total(const ImageU8& n) {
+  return std::accumulate(n.pixels.begin(), n.pixels.end(), uint64_t(0));
+}
+
+TEST(Allocation, PaperMappingByHand) {
+  ImageF m(5, 1);
+  m.pixels = {0.f, 1.f, 0.5f, 0.2f, NAN};
+  const ImageU8 n = allocate(m, {});
+  // 1 + round(S * 15): 1, 16, 1 + 8 (7.5 rounds up), 1 + 3, NaN as 0.
+  EXPECT_EQ(n.pixels, (std::vector<uint8_t>{1, 16, 9, 4, 1}));
+}
+
+TEST(Allocation, MinAndMaxRespectedAndMonotone) {
+  const ImageF m = test_map(64, 48);
+  for (const auto& [lo, hi] : {std::pair{1, 16}, std::pair{2, 8}, std::pair{4, 4}, std::pair{1, 255}}) {
+    AllocationOptions o;
+    o.min_spp = lo;
+    o.max_spp = hi;
+    const ImageU8 n = allocate(m, o);
+    std::vector<size_t> order(m.pixels.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return m.pixels[a] < m.pixels[b]; });
+    for (size_t k = 0; k < order.size(); ++k) {
+      ASSERT_GE(n.pixels[order[k]], lo);
+      ASSERT_LE(n.pixels[order[k]], hi);
+      if (k > 0) {
+        ASSERT_GE(n.pixels[order[k]], n.pixels[order[k - 1]]) << "not monotone";
+      }
+    }
+  }
+}
+
+TEST(Allocation, BudgetReachesItsTarget) {
+  const ImageF m = test_map(120, 90);
+  const double pixels = double(m.pixels.size());
+  for (float mean : {1.f, 1.5f, 3.f, 4.f, 8.f, 12.5f, 16.f}) {
+    AllocationOptions o;
+    o.mean_spp = mean;
+    AllocationStats st;
+    const ImageU8 n = allocate(m, o, {}, &st);
+    EXPECT_NEAR(double(total(n)), mean * pixels, 0.005 * mean * pixels) << mean;
+    EXPECT_EQ(st.total, total(n));
+    EXPECT_NEAR(st.mean, double(total(n)) / pixels, 1e-12);
+    for (size_t i = 0; i < n.pixels.size(); ++i) {
+      ASSERT_GE(n.pixels[i], 1);
+      ASSERT_LE(n.pixels[i], 16);
+      for (size_t j : {size_t(0), n.pixels.size() / 2})  // still monotone in saliency
+        if (m.pixels[i] > m.pixels[j]) {
+          ASSERT_GE(n.pixels[i], n.pixels[j]);
+        }
+    }
+  }
+}
+
+TEST(Allocation, FixedPixelsGetTheMinimum) {
+  const ImageF m(8, 8, 1.f);
+  std::vector<uint8_t> fixed(64, 0);
+  for (int i = 0; i < 64; i += 3) fixed[size_t(i)] = 1;
+  AllocationStats st;
+  const ImageU8 n = allocate(m, {}, fixed, &st);
+  for (size_t i = 0; i < 64; ++i) EXPECT_EQ(n.pixels[i], fixed[i] ? 1 : 16) << i;
+  EXPECT_EQ(st.fixed, 22u);
+  // A budget the free pixels cannot reach gives them the maximum.
+  AllocationOptions o;
+  o.mean_spp = 16.f;
+  const ImageU8 b = allocate(m, o, fixed);
+  for (size_t i = 0; i < 64; ++i) EXPECT_EQ(b.pixels[i], fixed[i] ? 1 : 16) << i;
+}
+
+TEST(Allocation, JumpCapOnlyRaisesAndBoundsNeighbours) {
+  // A bright square on a black map: 1 outside, 16 inside.
+  ImageF m(40, 30, 0.f);
+  for (int y = 10; y < 20; ++y)
+    for (int x = 15; x < 25; ++x) m.at(x, y) = 1.f;
+  const ImageU8 plain = allocate(m, {});
+  for (int jump : {1, 3, 5}) {
+    AllocationOptions o;
+    o.max_jump = jump;
+    AllocationStats st;
+    const ImageU8 n = allocate(m, o, {}, &st);
+    EXPECT_GT(st.raised, 0u);
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x) {
+        ASSERT_GE(n.at(x, y), plain.at(x, y));
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int u = x + dx, v = y + dy;
+            if (u < 0 || v < 0 || u >= 40 || v >= 30) continue;
+            ASSERT_LE(std::abs(int(n.at(x, y)) - int(n.at(u, v))), jump);
+          }
+      }
+    // Exactly the envelope: 2 pixels out from the square's edge (chessboard), 16 - 2 jump.
+    EXPECT_EQ(n.at(12, 15), std::max(1, 16 - 3 * jump));
+  }
+  // With a budget, the cap is part of what is counted.
+  AllocationOptions o;
+  o.max_jump = 2;
+  o.mean_spp = 4.f;
+  const ImageU8 b = allocate(m, o);
+  EXPECT_NEAR(double(total(b)), 4.0 * 1200, 0.005 * 4.0 * 1200);
+}
+
+TEST(Allocation, SmoothingSoftensSteps) {
+  ImageF m(40, 10, 0.f);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 20; x < 40; ++x) m.at(x, y) = 1.f;
+  AllocationOptions o;
+  o.smooth = 3.f;
+  const ImageU8 n = allocate(m, o);
+  int worst = 0;
+  for (int x = 1; x < 40; ++x) worst = std::max(worst, std::abs(int(n.at(x, 5)) - int(n.at(x - 1, 5))));
+  EXPECT_LE(worst, 3);  // without smoothing the step is 15
+  EXPECT_EQ(n.at(0, 5), 1);
+  EXPECT_EQ(n.at(39, 5), 16);
+  // A constant map stays constant.
+  const ImageU8 c = allocate(ImageF(20, 20, 0.4f), o);
+  for (uint8_t v : c.pixels) EXPECT_EQ(v, 1 + 6);  // 1 + round(0.4 * 15)
+}
+
+TEST(Allocation, BadOptionsAreRejected) {
+  const ImageF m(4, 4, 0.5f);
+  auto bad = [&](AllocationOptions o) { EXPECT_THROW(allocate(m, o), std::invalid_argument); };
+  AllocationOptions o;
+  o.min_spp = 0;
+  bad(o);
+  o = {};
+  o.max_spp = 256;
+  bad(o);
+  o = {};
+  o.min_spp = 8;
+  o.max_spp = 4;
+  bad(o);
+  o = {};
+  o.mean_spp = 40.f;  // above max 16
+  bad(o);
+  o = {};
+  o.mean_spp = 0.5f;  // below min 1
+  bad(o);
+  o = {};
+  o.smooth = -1.f;
+  bad(o);
+  o = {};
+  o.max_jump = -2;
+  bad(o);
+  EXPECT_THROW(allocate(m, {}, std::vector<uint8_t>(3, 0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sel::saliency
