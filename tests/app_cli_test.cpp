@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -243,9 +244,33 @@ INSTANTIATE_TEST_SUITE_P(
                 "/nonexistent/dir/scene.json"},
         BadCase{"no_scene", {"render", "--spp", "4"}, "selective render: missing SCENE"},
         BadCase{"two_scenes", {"render", "SCENE", "SCENE"}, "expected one SCENE"},
-        BadCase{"mode_selective",
-                {"render", "SCENE", "--mode", "selective"},
-                "selective render --mode selective: not built yet (see issue 5)"},
+        BadCase{"selective_with_spp",
+                {"render", "SCENE", "--mode", "selective", "--spp", "4"},
+                "--spp: applies to --mode uniform"},
+        BadCase{"uniform_with_min_spp",
+                {"render", "SCENE", "--spp", "4", "--min-spp", "2"},
+                "--min-spp: applies to --mode selective"},
+        BadCase{"min_spp_zero",
+                {"render", "SCENE", "--min-spp", "0"},
+                "--min-spp: expected an integer from 1 to 255, got \"0\""},
+        BadCase{"max_below_min",
+                {"render", "SCENE", "--min-spp", "8", "--max-spp", "4"},
+                "--max-spp: expected at least --min-spp (8), got 4"},
+        BadCase{"mean_above_max",
+                {"render", "SCENE", "--mean-spp", "40"},
+                "--mean-spp: expected a mean from 1 to 16 (--min-spp to --max-spp), got 40"},
+        BadCase{"frames_backwards",
+                {"render", "SCENE", "--frames", "5-2"},
+                "--frames: expected FIRST-LAST"},
+        BadCase{"map_missing",
+                {"render", "SCENE", "--map", "nowhere.exr"},
+                "--map:"},
+        BadCase{"max_jump_negative",
+                {"render", "SCENE", "--max-jump", "-1"},
+                "--max-jump: expected an integer from 0 to 255"},
+        BadCase{"render_unknown_channel",
+                {"render", "SCENE", "--channels", "rg,smell"},
+                "--channels: unknown channel \"smell\""},
         BadCase{"mode_unknown",
                 {"render", "SCENE", "--mode", "fast"},
                 "--mode: expected uniform or selective, got \"fast\""},
@@ -389,7 +414,8 @@ TEST(Cli, RenderWritesImagesAndStats) {
   const fs::path scene = write_scene(dir, "tiny.json", 1);
   const fs::path out = dir / "renders";
   const RunResult r = run_selective(
-      {"render", scene.string(), "--out", (out / "shot.exr").string(), "--quiet", "--seed", "7"},
+      {"render", scene.string(), "--mode", "uniform", "--out", (out / "shot.exr").string(),
+       "--quiet", "--seed", "7"},
       dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet: no summary
@@ -601,6 +627,145 @@ TEST(Cli, SaliencyOfAPictureRunsTheImageChannels) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
+}
+
+// ---- selective rendering ----------------------------------------------------------------------
+
+std::vector<uint64_t> spp_counts(const fs::path& spp_png, int max_spp) {
+  const sel::ImageF m = sel::read_grey(spp_png.string());
+  std::vector<uint64_t> n;
+  for (float v : m.pixels) n.push_back(uint64_t(std::lround(v * float(max_spp))));
+  return n;
+}
+
+TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
+  TempDir dir("selective");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  RunResult r = run_selective({"render", scene.string(), "--width", "48", "--height", "40",
+                               "--out", (dir / "a" / "shot.exr").string()},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.rfind("selective render: tiny, 1 frame of 48x40, selective 1-16 spp", 0), 0u)
+      << r.err;
+  EXPECT_EQ(entries(dir / "a"),
+            (std::vector<std::string>{"shot.exr", "shot.png", "shot.spp.png", "shot.stats.json"}));
+  std::string json = slurp(dir / "a" / "shot.stats.json");
+  EXPECT_NE(json.find("\"mode\": \"selective\""), std::string::npos) << json;
+  EXPECT_NE(json.find("motion (still frame)"), std::string::npos) << json;
+  const std::vector<uint64_t> n = spp_counts(dir / "a" / "shot.spp.png", 16);
+  uint64_t sum = 0, lo = 255, hi = 0;
+  for (uint64_t v : n) sum += v, lo = std::min(lo, v), hi = std::max(hi, v);
+  EXPECT_EQ(lo, 1u);
+  // The composite is the weighted mean of the channels, so its peak (and the count there) is
+  // below the maximum unless every channel peaks at one pixel.
+  EXPECT_GT(hi, 4u);
+  EXPECT_LE(hi, 16u);
+  EXPECT_EQ(json_value(json, "samples"), double(sum));
+  EXPECT_NEAR(json_value(json, "mean_spp"), double(sum) / (48 * 40), 1e-9);
+  EXPECT_GT(json_value(json, "fixed_pixels"), 0) << "background above the floor";
+  EXPECT_NEAR(json_value(json, "samples_saved"), 1.0 - double(sum) / (16.0 * 48 * 40), 1e-9);
+
+  // A budget: the mean within 0.5 % (3 is within reach: the fixed pixels hold 1 each).
+  r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--mean-spp",
+                     "3", "--quiet", "--out", (dir / "b" / "shot.exr").string()},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json = slurp(dir / "b" / "shot.stats.json");
+  EXPECT_NEAR(json_value(json, "mean_spp"), 3.0, 0.015) << json;
+
+  // A map from elsewhere: all white gives every pixel but the fixed ones the maximum.
+  sel::write_exr((dir / "white.exr").string(), sel::ImageF(48, 40, 1.f));
+  r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--map",
+                     (dir / "white.exr").string(), "--max-spp", "4", "--quiet", "--out",
+                     (dir / "c" / "shot.exr").string()},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json = slurp(dir / "c" / "shot.stats.json");
+  const double fixed = json_value(json, "fixed_pixels");
+  EXPECT_EQ(json_value(json, "samples"), 4 * (48 * 40 - fixed) + fixed) << json;
+  r = run_selective({"render", scene.string(), "--width", "40", "--height", "40", "--map",
+                     (dir / "white.exr").string(), "--quiet", "--out",
+                     (dir / "d" / "shot.exr").string()},
+                    dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("is 48x40, the image 40x40"), std::string::npos) << r.err;
+  EXPECT_TRUE(entries(dir / "d").empty());
+}
+
+// Frames partitioned across runs agree with one run: a shard starting at frame 3 draws the
+// frames before it for visibility (habituation) and gives bit-identical images.
+TEST(Cli, RenderShardGivesTheFullRunsFrames) {
+  TempDir dir("shard");
+  const fs::path scene = write_scene(dir, "tiny.json", 6);
+  const std::vector<std::string> common = {"--width", "32", "--height", "24", "--quiet",
+                                           "--habituation-h", "0.05", "--habituation-a", "1"};
+  std::vector<std::string> full = {"render", scene.string(), "--frames", "0-4", "--out",
+                                   (dir / "full" / "f.####.exr").string()};
+  std::vector<std::string> shard = {"render", scene.string(), "--frames", "3-4", "--out",
+                                    (dir / "shard" / "f.####.exr").string()};
+  full.insert(full.end(), common.begin(), common.end());
+  shard.insert(shard.end(), common.begin(), common.end());
+  ASSERT_EQ(run_selective(full, dir.path()).exit_code, 0);
+  ASSERT_EQ(run_selective(shard, dir.path()).exit_code, 0);
+  // EXR headers carry the time of writing, so the pixels are compared, not the files.
+  auto pixels = [](const fs::path& p) { return sel::read_rgb(p.string()).pixels; };
+  for (const char* f : {"f.0003", "f.0004"}) {
+    EXPECT_EQ(pixels(dir / "full" / (std::string(f) + ".exr")),
+              pixels(dir / "shard" / (std::string(f) + ".exr")))
+        << f;
+    EXPECT_EQ(slurp(dir / "full" / (std::string(f) + ".spp.png")),
+              slurp(dir / "shard" / (std::string(f) + ".spp.png")))
+        << f;
+  }
+  // Habituation matters here: frame 4's allocation differs from frame 0's.
+  EXPECT_NE(slurp(dir / "full" / "f.0000.spp.png"), slurp(dir / "full" / "f.0004.spp.png"));
+}
+
+// A render killed mid-run, then run again with --resume: only complete files remain, only the
+// missing frames are rendered, and the frames equal an uninterrupted run's.
+TEST(Cli, RenderResumesAfterAKill) {
+  TempDir dir("resume");
+  const fs::path scene = write_scene(dir, "tiny.json", 4);
+  const std::vector<std::string> common = {"render", scene.string(), "--width", "96",
+                                           "--height", "72", "--max-spp", "64", "--quiet"};
+  std::vector<std::string> whole = common, killed = common;
+  whole.insert(whole.end(), {"--out", (dir / "whole" / "f.####.exr").string()});
+  killed.insert(killed.end(), {"--out", (dir / "killed" / "f.####.exr").string()});
+  ASSERT_EQ(run_selective(whole, dir.path()).exit_code, 0);
+
+  // Kill it as soon as frame 0 is complete: it is then inside frame 1 (or, on a fast machine,
+  // later; the checks below hold wherever it stopped).
+  const Spawned s = spawn_selective(killed, dir.path());
+  ASSERT_GT(s.pid, 0);
+  const fs::path first = dir / "killed" / "f.0000.stats.json";
+  for (int i = 0; i < 6000 && !fs::exists(first); ++i) usleep(5000);
+  kill(s.pid, SIGKILL);
+  finish(s);
+  ASSERT_TRUE(fs::exists(first));
+  // What the kill left: complete frames, perhaps a frame's first files or temporaries.
+  // Simulate the worst case too: a temporary of frame 2 and frame 3's EXR without its stats.
+  std::ofstream(dir / "killed" / ".f.0002.exr.tmp-99999-0.exr") << "partial";
+  if (!fs::exists(dir / "killed" / "f.0003.stats.json"))
+    std::ofstream(dir / "killed" / "f.0003.exr") << "partial";
+  const std::string frame0_stats = slurp(first);
+
+  std::vector<std::string> resumed = killed;
+  resumed.push_back("--resume");
+  resumed.erase(std::find(resumed.begin(), resumed.end(), "--quiet"));
+  const RunResult r = run_selective(resumed, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("skipped"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(first), frame0_stats) << "frame 0 was complete and must not be redone";
+  EXPECT_EQ(entries(dir / "killed"), entries(dir / "whole"));  // no temporaries, nothing partial
+  auto pixels = [](const fs::path& p) { return sel::read_rgb(p.string()).pixels; };
+  for (const char* f : {"f.0000", "f.0001", "f.0002", "f.0003"}) {
+    EXPECT_EQ(pixels(dir / "killed" / (std::string(f) + ".exr")),
+              pixels(dir / "whole" / (std::string(f) + ".exr")))
+        << f;
+    EXPECT_EQ(slurp(dir / "killed" / (std::string(f) + ".spp.png")),
+              slurp(dir / "whole" / (std::string(f) + ".spp.png")))
+        << f;
+  }
 }
 
 TEST(Cli, RenderAnimationNamesFramesAndSummarises) {

@@ -1,6 +1,9 @@
 // selective render SCENE [options]
 //
-// Path-traces frames of SCENE with the same number of samples in every pixel. The option table
+// Path-traces frames of SCENE. Selective (the default): per frame the snapshot, its saliency
+// map (with habituation carried across frames), the map's sample allocation, then the trace
+// with those per-pixel counts. Uniform (--mode uniform, or --spp N): the same number of
+// samples in every pixel. The option table
 // below (kRenderOptions) is the reference for every option's meaning and default; `--help` prints
 // it. Everything is validated before the first sample: a bad value, an out-of-range frame or an
 // output folder that cannot be written stops the command with one line on stderr and exit code 2.
@@ -18,14 +21,23 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <algorithm>
+#include <memory>
 #include <optional>
 #include <system_error>
 
 #include "app/commands.h"
+#include "app/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
+#include "app/saliency_options.h"
+#include "app/screen_time.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "saliency/allocation.h"
+#include "saliency/saliency.h"
+#include "snapshot/gl_context.h"
+#include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
 
 namespace sel::app {
@@ -44,7 +56,22 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--frame", "N",
      "render frame N only (default: frame 0 of a still, all frames of an animation)"},
     {"--frames", "A-B", "render frames A to B inclusive"},
-    {"--spp", "N", "samples per pixel, 1 to 255 (default: the scene's render.spp)"},
+    {"--mode", "M",
+     "selective (default: samples where the saliency map says) or uniform (--spp N everywhere; "
+     "giving --spp alone means uniform)"},
+    {"--spp", "N", "uniform: samples per pixel, 1 to 255 (default: the scene's render.spp)"},
+    {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1)"},
+    {"--max-spp", "N", "selective: most samples per pixel, up to 255 (default 16)"},
+    {"--mean-spp", "X",
+     "selective: scale the allocation to this mean per pixel, from --min-spp to --max-spp "
+     "(default: the paper's mapping n = min + round(S (max - min)))"},
+    {"--smooth", "SIGMA", "selective: blur the map by a Gaussian of SIGMA pixels first "
+                          "(default 0)"},
+    {"--max-jump", "N", "selective: neighbouring pixels differ by at most N samples (raising "
+                        "the lower; default 0, no cap)"},
+    {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
+                      "image's size; a run of # is the frame number) instead of computing one"},
+    {"--resume", "", "skip frames whose files are all complete"},
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
     {"--out", "PATH",
@@ -56,19 +83,27 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--max-depth", "D",
      "scattering events per path, 0 to 1024 (default: the scene's "
      "render.max_depth)"},
-    {"--mode", "M", "uniform (default), or selective (not built yet, issue #5)"},
-    {"--eye", "X,Y,Z", "camera position (default: the scene's camera; a bare OBJ is framed)"},
-    {"--look-at", "X,Y,Z", "point the camera looks at"},
-    {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
-    {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
     {"--quiet", "", "no progress bar and no summary line"},
 };
 
+// Own options, the saliency model's, then the camera's.
+const std::vector<OptionSpec>& render_options() {
+  static const std::vector<OptionSpec> options = [] {
+    std::vector<OptionSpec> o(std::begin(kRenderOptions), std::end(kRenderOptions));
+    const std::span<const OptionSpec> model = saliency_model_option_specs();
+    o.insert(o.end() - 1, model.begin(), model.end());
+    return with_camera_options(o);
+  }();
+  return options;
+}
+
 const std::string kHelp =
     "usage: selective render SCENE [options]\n\n"
-    "Path-traces SCENE (a .json scene or a bare .obj) with the same number of samples in every\n"
-    "pixel. Per frame it writes <base>.exr (linear), <base>.png (sRGB), <base>.spp.png (samples\n"
-    "per pixel, the maximum white) and <base>.stats.json.\n\noptions:\n";
+    "Path-traces SCENE (a .json scene or a bare .obj). By default each frame is rasterized,\n"
+    "its saliency map computed and the samples shared out by it (1 to 16 per pixel); with\n"
+    "--mode uniform every pixel gets --spp samples. Per frame it writes <base>.exr (linear),\n"
+    "<base>.png (sRGB), <base>.spp.png (samples per pixel, the maximum white) and\n"
+    "<base>.stats.json (written last: its presence marks a complete frame).\n\noptions:\n";
 
 using Clock = std::chrono::steady_clock;
 
@@ -92,21 +127,55 @@ struct Settings {
 
 int cmd_render(std::span<const std::string> argv) {
   const auto t_start = Clock::now();
-  const ParsedArgs args = parse_args(argv, kRenderOptions);
+  const ParsedArgs args = parse_args(argv, render_options());
   if (args.help) {
-    std::printf("%s%s", kHelp.c_str(), format_options(kRenderOptions).c_str());
+    std::printf("%s%s", kHelp.c_str(), format_options(render_options()).c_str());
     return kExitOk;
   }
 
   // Everything that can be checked without the scene, before loading it.
+  bool selective = !args.has("--spp");
   if (auto mode = args.get("--mode")) {
-    if (*mode == "selective") {
-      std::fprintf(stderr, "selective render --mode selective: not built yet (see issue 5)\n");
-      return kExitUsage;
-    }
-    if (*mode != "uniform")
+    if (*mode != "uniform" && *mode != "selective")
       throw UsageError("--mode: expected uniform or selective, got \"" + *mode + "\"");
+    selective = *mode == "selective";
   }
+  if (selective && args.has("--spp"))
+    throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
+                     "--mean-spp)");
+  const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp", "--smooth",
+                                  "--max-jump", "--map"};
+  if (!selective)
+    for (const char* name : selective_only)
+      if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
+  if (!selective)
+    for (const OptionSpec& o : saliency_model_option_specs())
+      if (args.has(o.name))
+        throw UsageError(std::string(o.name) + ": applies to --mode selective");
+  saliency::AllocationOptions alloc;
+  alloc.min_spp = int_option(args, "--min-spp", 1, 255).value_or(1);
+  alloc.max_spp = int_option(args, "--max-spp", 1, 255).value_or(16);
+  if (alloc.max_spp < alloc.min_spp)
+    throw UsageError("--max-spp: expected at least --min-spp (" + std::to_string(alloc.min_spp) +
+                     "), got " + std::to_string(alloc.max_spp));
+  if (auto v = args.get("--mean-spp")) {
+    const double m = parse_number_open("--mean-spp", *v, 0.0, 1e9);
+    if (m < alloc.min_spp || m > alloc.max_spp)
+      throw UsageError("--mean-spp: expected a mean from " + std::to_string(alloc.min_spp) +
+                       " to " + std::to_string(alloc.max_spp) +
+                       " (--min-spp to --max-spp), got " + *v);
+    alloc.mean_spp = float(m);
+  }
+  if (auto v = args.get("--smooth")) {
+    const double sigma = parse_number_open("--smooth", *v, -1.0, 1000.0);
+    if (sigma < 0) throw UsageError("--smooth: expected a number from 0 to 1000, got " + *v);
+    alloc.smooth = float(sigma);
+  }
+  alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
+  saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
+  const std::string map_arg = args.get("--map").value_or("");
+  if (args.has("--map") && map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");
+  const bool resume = args.has("--resume");
   const std::string& scene_path = scene_argument(args);
   if (args.has("--frame") && args.has("--frames"))
     throw UsageError("--frame and --frames cannot be used together");
@@ -134,7 +203,7 @@ int cmd_render(std::span<const std::string> argv) {
   s.width = width_opt.value_or(scene.settings.width);
   s.height = height_opt.value_or(scene.settings.height);
   s.max_depth = depth_opt.value_or(scene.settings.max_depth);
-  s.spp = spp_opt.value_or(scene.settings.spp);  // the loader bounds render.spp to 1..255
+  s.spp = selective ? alloc.max_spp : spp_opt.value_or(scene.settings.spp);
   check_image_size(s.width, s.height);
   const int last_frame = scene.frame_count - 1;
   const std::string frames_available = "from 0 to " + std::to_string(last_frame) +
@@ -161,6 +230,42 @@ int cmd_render(std::span<const std::string> argv) {
   const OutputPattern pattern = make_output_pattern(out_arg, scene.name, s.frame_range, out_is_dir);
   check_output_folder(pattern.directory());
 
+  if (model.fps <= 0.f) model.fps = scene.fps;
+  // A --map without a frame field is read now, so a missing file or a wrong size stops the
+  // command before any work.
+  const bool map_per_frame = map_arg.find('#') != std::string::npos;
+  std::optional<ImageF> fixed_map;
+  auto read_map = [&](const std::string& path) {
+    ImageF m;
+    try {
+      m = read_grey(path);
+    } catch (const IoError& e) {
+      throw UsageError("--map: " + std::string(e.what()));
+    }
+    if (m.width != s.width || m.height != s.height)
+      throw UsageError("--map: " + path + " is " + std::to_string(m.width) + "x" +
+                       std::to_string(m.height) + ", the image " + std::to_string(s.width) + "x" +
+                       std::to_string(s.height));
+    return m;
+  };
+  if (selective && !map_arg.empty() && !map_per_frame) fixed_map = read_map(map_arg);
+  auto map_path = [&](int frame) {
+    // The last run of '#' is the zero-padded frame number, as in --out.
+    const size_t last = map_arg.rfind('#');
+    size_t first = last;
+    while (first > 0 && map_arg[first - 1] == '#') --first;
+    return map_arg.substr(0, first) + zero_padded(frame, int(last - first + 1)) +
+           map_arg.substr(last + 1);
+  };
+
+  // Resume: frames whose four files are there (the stats file is written last) are skipped.
+  auto complete = [&](int f) {
+    const FramePaths p = pattern.paths(f);
+    std::error_code e;
+    return fs::exists(p.stats_json, e) && fs::exists(p.exr, e) && fs::exists(p.png, e) &&
+           fs::exists(p.spp_png, e);
+  };
+
   // The work.
   const auto t_build = Clock::now();
   Tracer tracer(scene);
@@ -173,32 +278,173 @@ int cmd_render(std::span<const std::string> argv) {
   options.threads = s.threads;
   const int threads_used = s.threads > 0 ? s.threads : tbb::info::default_concurrency();
 
-  const uint64_t samples_per_frame = uint64_t(s.width) * uint64_t(s.height) * uint64_t(s.spp);
+  const uint64_t pixels = uint64_t(s.width) * uint64_t(s.height);
+  const uint64_t samples_per_frame =
+      pixels * uint64_t(selective && alloc.mean_spp > 0 ? alloc.mean_spp : s.spp);
   Progress progress(!s.quiet && ::isatty(STDERR_FILENO), s.frames.count(), samples_per_frame);
   const ProgressFn on_progress = [&progress](uint64_t done, uint64_t) { progress.update(done); };
 
-  // The sample map is the same for every frame of a uniform render.
-  const ImageF spp_map(s.width, s.height, float(s.spp));
+  // Selective: the snapshot, the saliency engine, and each object's time on screen before the
+  // first frame (a shard starting at frame N draws 0..N-1 for visibility only, so it gives the
+  // frames a full run gives).
+  const bool still = scene.frame_count == 1 || !scene.animated();
+  const bool habituation =
+      selective && !still && model.weights[size_t(saliency::Channel::kHabituation)] > 0.f;
+  std::unique_ptr<Snapshot> snap;
+  std::unique_ptr<Snapshot> visibility;  // for frames skipped by --resume
+  ScreenTime screen(scene.objects.size());
+  saliency::Engine engine;
+  saliency::Maps maps;
+  SnapshotBuffers buffers;
+  // Objects whose every triangle emits and reflects nothing: a pixel inside one (and its
+  // neighbours) is the emitter's radiance whatever the samples.
+  std::vector<bool> emitter(scene.objects.size(), false);
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    bool all = !scene.objects[i].mesh.material.empty();
+    for (uint32_t m : scene.objects[i].mesh.material)
+      all = all && scene.materials[m].type == MaterialType::Light;
+    emitter[i] = all;
+  }
+  std::vector<uint8_t> fixed(selective ? pixels : 0);
+  if (selective) {
+    try {
+      snap = std::make_unique<Snapshot>(scene);
+      if (habituation && s.frames.first > 0)
+        screen = screen_time_before(scene, s.frames.first, s.width, s.height);
+    } catch (const GlError& e) {
+      throw IoError(std::string("the snapshot needs OpenGL: ") + e.what());
+    }
+  }
+
+  // The sample map of a uniform render is the same for every frame.
+  const ImageF uniform_spp_map(s.width, s.height, float(s.spp));
   TraceStats total;
-  double set_frame_total_s = 0, write_total_s = 0;
-  FramePaths last_paths;
+  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0;
+  uint64_t samples_total = 0;
+  int rendered = 0, skipped = 0;
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
+    const FramePaths paths = pattern.paths(f);
+    if (resume && complete(f)) {
+      ++skipped;
+      if (habituation) {  // its visibility still counts for the frames after it
+        if (!visibility) {
+          SnapshotOptions buffers_only;
+          buffers_only.shade = false;
+          visibility = std::make_unique<Snapshot>(scene, buffers_only);
+        }
+        std::vector<uint64_t> counts;
+        visibility->count_visible(scene.frame_view(f), s.width, s.height, &counts);
+        screen.add_frame(counts);
+      }
+      progress.frame_finished();
+      continue;
+    }
+    if (resume) {
+      // A run killed while writing this frame left temporaries (".<name>.tmp-<pid>-<n>...")
+      // beside its files: remove them, so only complete files remain.
+      std::error_code e;
+      for (const std::string& file : {paths.exr, paths.png, paths.spp_png, paths.stats_json}) {
+        const fs::path target(file);
+        const std::string prefix = "." + target.filename().string() + ".tmp-";
+        const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+        for (const auto& entry : fs::directory_iterator(dir, e))
+          if (entry.path().filename().string().rfind(prefix, 0) == 0) fs::remove(entry.path(), e);
+      }
+    }
     const auto t_set = Clock::now();
     tracer.set_frame(scene.frame_view(f));
     const double set_frame_s = seconds_since(t_set);
 
+    FrameStats record;
     TraceStats stats;
-    const ImageRGB image =
-        tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress);
+    ImageRGB image;
+    ImageU8 counts;
+    if (selective) {
+      const auto t_snap = Clock::now();
+      SnapshotStats snap_stats;
+      snap->render(scene.frame_view(f), s.width, s.height, &buffers, VisibilityMethod::kHistogram,
+                   &snap_stats);
+      record.snapshot_s = seconds_since(t_snap);
+      record.lights_used = snap_stats.lights_used;
+      record.shadow_maps = snap_stats.shadow_maps;
+      record.environment_maps = snap_stats.environment_maps;
+      const auto t_map = Clock::now();
+      const ImageF* map = nullptr;
+      ImageF frame_map;
+      if (fixed_map) {
+        map = &*fixed_map;
+        record.map_source = map_arg;
+      } else if (map_per_frame) {
+        frame_map = read_map(map_path(f));
+        map = &frame_map;
+        record.map_source = map_path(f);
+      } else {
+        const std::vector<float> seconds = screen.seconds(model.fps);
+        saliency::Stats sal_stats;
+        engine.compute(saliency_input(buffers, seconds, still), model, &maps, &sal_stats);
+        map = &maps.composite;
+        record.map_source = "saliency";
+        for (int c = 0; c < saliency::kChannelCount; ++c) {
+          if (!record.channels.empty()) record.channels += ", ";
+          record.channels += std::string(saliency::kChannelNames[size_t(c)]);
+          if (sal_stats.state[size_t(c)] != saliency::ChannelState::kComputed)
+            record.channels += " (" + std::string(saliency::state_name(sal_stats.state[size_t(c)])) + ")";
+        }
+      }
+      screen.add_frame(buffers.visible_pixels);
+      record.saliency_s = seconds_since(t_map);
+      // Pixels where more samples cannot change the result: background or an emitter seen
+      // directly, with all eight neighbours alike (edges keep their samples for anti-aliasing).
+      const auto t_alloc = Clock::now();
+      const int w = s.width, h = s.height;
+      auto plain = [&](uint32_t id) { return id == 0 || emitter[id - 1]; };
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          const uint32_t id = buffers.object_id[size_t(y) * size_t(w) + size_t(x)];
+          bool same = plain(id);
+          for (int dy = -1; dy <= 1 && same; ++dy)
+            for (int dx = -1; dx <= 1 && same; ++dx) {
+              const int u = std::clamp(x + dx, 0, w - 1), v = std::clamp(y + dy, 0, h - 1);
+              same = buffers.object_id[size_t(v) * size_t(w) + size_t(u)] == id;
+            }
+          fixed[size_t(y) * size_t(w) + size_t(x)] = same ? 1 : 0;
+        }
+      saliency::AllocationStats alloc_stats;
+      counts = saliency::allocate(*map, alloc, fixed, &alloc_stats);
+      record.allocation_s = seconds_since(t_alloc);
+      if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
+        progress.clear();
+        std::fprintf(stderr,
+                     "warning: frame %d: --mean-spp %g is out of reach (%llu pixels are held at "
+                     "--min-spp: background or emitters seen directly); the mean is %.3f\n",
+                     f, double(alloc.mean_spp), (unsigned long long)alloc_stats.fixed,
+                     alloc_stats.mean);
+      }
+      record.fixed_pixels = alloc_stats.fixed;
+      record.mean_spp = alloc_stats.mean;
+      record.samples_saved = 1.0 - double(alloc_stats.total) / (16.0 * double(pixels));
+      record.min_spp = alloc.min_spp;
+      record.max_spp = alloc.max_spp;
+      record.mode = "selective";
+      before_trace_total_s += record.snapshot_s + record.saliency_s + record.allocation_s;
+      progress.set_samples_per_frame(alloc_stats.total);
+      image = tracer.render(counts, options, &stats, on_progress);
+    } else {
+      image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress);
+    }
 
     const auto t_write = Clock::now();
-    const FramePaths paths = pattern.paths(f);
     write_exr(paths.exr, image);
     write_png(paths.png, image);
-    write_png(paths.spp_png, spp_map, 1.f / float(s.spp));
+    if (selective) {
+      ImageF spp_map(s.width, s.height);
+      for (size_t i = 0; i < pixels; ++i) spp_map.pixels[i] = float(counts.pixels[i]);
+      write_png(paths.spp_png, spp_map, 1.f / float(alloc.max_spp));
+    } else {
+      write_png(paths.spp_png, uniform_spp_map, 1.f / float(s.spp));
+    }
     const double write_s = seconds_since(t_write);
 
-    FrameStats record;
     record.scene = scene.name;
     record.scene_path = scene.source_path.empty() ? scene_path : scene.source_path;
     record.frame = f;
@@ -230,22 +476,40 @@ int cmd_render(std::span<const std::string> argv) {
     total.camera_rays += stats.camera_rays;
     total.extension_rays += stats.extension_rays;
     total.shadow_rays += stats.shadow_rays;
+    samples_total += stats.samples;
     set_frame_total_s += set_frame_s;
     write_total_s += write_s;
-    last_paths = paths;
+    ++rendered;
     progress.frame_finished();
   }
   progress.clear();
 
   if (!s.quiet) {
-    const int n = s.frames.count();
-    const std::string where = n == 1 ? last_paths.exr : pattern.describe();
-    std::fprintf(stderr,
-                 "selective render: %s, %d frame%s of %dx%d at %d spp in %.2f s (load %.2f s, "
-                 "build %.2f s, trace %.2f s, write %.2f s), %.1f Mrays/s -> %s\n",
-                 scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
-                 seconds_since(t_start), load_s, build_s, total.trace_s + set_frame_total_s,
-                 write_total_s, total.rays_per_s() / 1e6, where.c_str());
+    const int n = rendered;
+    const std::string where = s.frames.count() == 1 ? pattern.paths(s.frames.first).exr
+                                                    : pattern.describe();
+    const std::string skipped_text =
+        skipped ? ", " + std::to_string(skipped) + " complete frame" + (skipped == 1 ? "" : "s") +
+                      " skipped"
+                : "";
+    if (selective) {
+      const double mean = n ? double(samples_total) / (double(pixels) * n) : 0.0;
+      std::fprintf(stderr,
+                   "selective render: %s, %d frame%s of %dx%d, selective %d-%d spp (mean %.2f, "
+                   "%.0f%% fewer samples than 16 spp) in %.2f s (load %.2f s, build %.2f s, "
+                   "snapshot + map + allocation %.2f s, trace %.2f s, write %.2f s)%s -> %s\n",
+                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, alloc.min_spp,
+                   alloc.max_spp, mean, 100.0 * (1.0 - mean / 16.0), seconds_since(t_start),
+                   load_s, build_s, before_trace_total_s, total.trace_s + set_frame_total_s,
+                   write_total_s, skipped_text.c_str(), where.c_str());
+    } else {
+      std::fprintf(stderr,
+                   "selective render: %s, %d frame%s of %dx%d at %d spp in %.2f s (load %.2f s, "
+                   "build %.2f s, trace %.2f s, write %.2f s), %.1f Mrays/s%s -> %s\n",
+                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
+                   seconds_since(t_start), load_s, build_s, total.trace_s + set_frame_total_s,
+                   write_total_s, total.rays_per_s() / 1e6, skipped_text.c_str(), where.c_str());
+    }
   }
   return kExitOk;
 }

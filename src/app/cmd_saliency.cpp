@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <filesystem>
 #include <unistd.h>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "app/commands.h"
 #include "app/frame_saliency.h"
 #include "app/output_paths.h"
+#include "app/saliency_options.h"
 #include "app/screen_time.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
@@ -36,35 +38,17 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--out", "DIR", "output folder (default out)"},
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
-    {"--channels", "LIST",
-     "channels to compute, comma-separated, of rg, by, luminance, edges, motion, depth, "
-     "habituation (default all); the others get weight 0 and are not computed"},
-    {"--weights", "LIST", "composite weights as name=value pairs, e.g. edges=2,depth=0.5 "
-                          "(default 1 each)"},
-    {"--opponency", "M", "itti (default: |(Cr-Cg)-(Sg-Sr)|, ...) or printed (the design's "
-                         "copy of the paper, with inner absolute values)"},
-    {"--exposure", "E", "linear radiance scale before the sRGB tone map (default 1)"},
-    {"--noise-floor", "F", "image-space channels are divided by max(their maximum, F) "
-                           "(default 0.02)"},
-    {"--view-angle", "DEG", "horizontal angle the image subtends at the viewer's eye, for "
-                            "retinal speed (default 30)"},
-    {"--degrees-per-pixel", "K", "retinal degrees per pixel (default: view angle / width)"},
-    {"--fps", "F", "frame rate for speeds and on-screen times (default: the scene's)"},
-    {"--stationary", "V", "slower retinal speeds, in deg/s, count as still (default 0.15)"},
-    {"--motion-m", "M", "motion fall-off m (default 0.4)"},
-    {"--motion-a", "A", "motion fall-off A_M, deg/s (default 20)"},
-    {"--depth-d", "D", "depth fall-off d (default 0.6)"},
-    {"--depth-a", "A", "depth fall-off A_D (default 1.5)"},
-    {"--depth-unit", "U", "depth D = z / U in scene units (default: D = z over the frame's "
-                          "visible depth range, 0 nearest to 1 farthest)"},
-    {"--habituation-h", "H", "habituation fall-off h (default 8; 0.255 halves at 6 s)"},
-    {"--habituation-a", "A", "habituation fall-off A_H, seconds (default 20)"},
     {"--colormap", "", "also write <name>.colour.png in false colour (viridis)"},
     {"--quiet", "", "no progress or summary lines"},
 };
 
 const std::vector<OptionSpec>& saliency_options() {
-  static const std::vector<OptionSpec> options = with_camera_options(kOwnOptions);
+  static const std::vector<OptionSpec> options = [] {
+    std::vector<OptionSpec> own(std::begin(kOwnOptions), std::end(kOwnOptions));
+    const std::span<const OptionSpec> model = saliency_model_option_specs();
+    own.insert(own.end() - 2, model.begin(), model.end());  // before --colormap and --quiet
+    return with_camera_options(own);
+  }();
   return options;
 }
 
@@ -81,94 +65,6 @@ const std::string kHelp =
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-float positive_option(const ParsedArgs& args, std::string_view name, float fallback,
-                      double hi = 1e9) {
-  const auto v = args.get(name);
-  if (!v) return fallback;
-  return float(parse_number_open(name, *v, 0.0, hi));
-}
-
-float non_negative_option(const ParsedArgs& args, std::string_view name, float fallback) {
-  const auto v = args.get(name);
-  if (!v) return fallback;
-  const double x = parse_number_open(name, *v, -1.0, 1e9);
-  if (x < 0) throw UsageError(std::string(name) + ": expected a number >= 0, got " + *v);
-  return float(x);
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t end = s.find(sep, start);
-    out.push_back(s.substr(start, end - start));
-    if (end == std::string::npos) break;
-    start = end + 1;
-  }
-  return out;
-}
-
-int channel_or_throw(const char* option, const std::string& name) {
-  const int c = sal::channel_index(name);
-  if (c < 0)
-    throw UsageError(std::string(option) + ": unknown channel \"" + name +
-                     "\" (expected rg, by, luminance, edges, motion, depth or habituation)");
-  return c;
-}
-
-sal::Options parse_saliency_options(const ParsedArgs& args, bool* colormap) {
-  sal::Options o;
-  std::array<bool, sal::kChannelCount> weighted{};
-  if (auto list = args.get("--weights")) {
-    for (const std::string& item : split(*list, ',')) {
-      const size_t eq = item.find('=');
-      if (eq == std::string::npos)
-        throw UsageError("--weights: expected name=value pairs, got \"" + item + "\"");
-      const int c = channel_or_throw("--weights", item.substr(0, eq));
-      const double w = parse_number_open("--weights", item.substr(eq + 1), -1.0, 1e6);
-      if (w < 0) throw UsageError("--weights: " + item + ": weights must be >= 0");
-      o.weights[size_t(c)] = float(w);
-      weighted[size_t(c)] = w > 0;
-    }
-  }
-  if (auto list = args.get("--channels")) {
-    std::array<bool, sal::kChannelCount> on{};
-    for (const std::string& name : split(*list, ','))
-      on[size_t(channel_or_throw("--channels", name))] = true;
-    for (int c = 0; c < sal::kChannelCount; ++c) {
-      if (on[size_t(c)]) continue;
-      const std::string name(sal::kChannelNames[size_t(c)]);
-      if (weighted[size_t(c)])
-        throw UsageError("--weights: " + name + " has a weight but is not in --channels");
-      o.weights[size_t(c)] = 0.f;
-    }
-  }
-  float total = 0.f;
-  for (float w : o.weights) total += w;
-  if (total <= 0.f) throw UsageError("--channels/--weights: every channel has weight 0");
-  if (auto m = args.get("--opponency")) {
-    if (*m == "printed")
-      o.opponency = sal::Opponency::kPrinted;
-    else if (*m != "itti")
-      throw UsageError("--opponency: expected itti or printed, got \"" + *m + "\"");
-  }
-  o.exposure = positive_option(args, "--exposure", o.exposure);
-  o.noise_floor = positive_option(args, "--noise-floor", o.noise_floor);
-  o.view_angle = positive_option(args, "--view-angle", o.view_angle, 360.0);
-  o.degrees_per_pixel = positive_option(args, "--degrees-per-pixel", 0.f, 360.0);
-  o.fps = positive_option(args, "--fps", 0.f, 1e6);  // 0: the scene's
-  o.stationary = non_negative_option(args, "--stationary", o.stationary);
-  o.motion_m = positive_option(args, "--motion-m", o.motion_m);
-  o.motion_a = positive_option(args, "--motion-a", o.motion_a);
-  o.depth_d = positive_option(args, "--depth-d", o.depth_d);
-  o.depth_a = positive_option(args, "--depth-a", o.depth_a);
-  o.depth_unit = positive_option(args, "--depth-unit", 0.f);
-  o.habituation_h = positive_option(args, "--habituation-h", o.habituation_h);
-  o.habituation_a = positive_option(args, "--habituation-a", o.habituation_a);
-  *colormap = args.has("--colormap");
-  return o;
 }
 
 // viridis (matplotlib's, sampled at nine points, sRGB display values), linear between them.
@@ -289,8 +185,8 @@ int cmd_saliency(std::span<const std::string> argv) {
     std::printf("%s%s", kHelp.c_str(), format_options(saliency_options()).c_str());
     return kExitOk;
   }
-  bool colormap = false;
-  sal::Options o = parse_saliency_options(args, &colormap);
+  const bool colormap = args.has("--colormap");
+  sal::Options o = parse_saliency_model_options(args);
   const std::string out_dir = args.get("--out").value_or("out");
   if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
   const bool quiet = args.has("--quiet");

@@ -45,6 +45,9 @@ class Progress {
   Progress& operator=(const Progress&) = delete;
 
   void update(uint64_t samples_done_in_frame);  // from the tracer's ProgressFn
+  // The current frame's sample count, once known (selective frames differ); the ETA takes the
+  // frames still to come as this size.
+  void set_samples_per_frame(uint64_t samples) { samples_per_frame_ = samples; }
   void frame_finished();
   void clear();  // erases the line if one was drawn
 

@@ -169,6 +169,21 @@ std::string frame_stats_json(const FrameStats& s) {
       .add_string("exr", s.exr)
       .add_string("png", s.png)
       .add_string("spp_png", s.spp_png);
+  if (s.mode == "selective") {
+    j.add_number("snapshot_s", s.snapshot_s)
+        .add_number("saliency_s", s.saliency_s)
+        .add_number("allocation_s", s.allocation_s)
+        .add_int("min_spp", s.min_spp)
+        .add_int("max_spp", s.max_spp)
+        .add_number("mean_spp", s.mean_spp)
+        .add_number("samples_saved", s.samples_saved)
+        .add_uint("fixed_pixels", s.fixed_pixels)
+        .add_string("map", s.map_source)
+        .add_string("channels", s.channels)
+        .add_uint("lights_used", s.lights_used)
+        .add_uint("shadow_maps", s.shadow_maps)
+        .add_uint("environment_maps", s.environment_maps);
+  }
   return j.str();
 }
 

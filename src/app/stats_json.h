@@ -8,7 +8,9 @@
 //   same in every frame's file), set_frame_s, trace_s, write_s (images of this frame), total_s
 //   (wall time from the start of the run to the end of this frame's images), samples,
 //   camera_rays, extension_rays, shadow_rays, rays, rays_per_s, nonfinite_samples,
-//   exr, png, spp_png (file names).
+//   exr, png, spp_png (file names); in selective mode also snapshot_s, saliency_s,
+//   allocation_s, min_spp, max_spp, mean_spp, samples_saved, fixed_pixels, map, channels,
+//   lights_used, shadow_maps, environment_maps.
 #pragma once
 
 #include <cstdint>
@@ -58,6 +60,16 @@ struct FrameStats {
   double total_s = 0;
   TraceStats trace;  // trace_s and ray counts
   std::string exr, png, spp_png;
+  // Selective mode only (written when mode is "selective"): the stages before the trace, the
+  // allocation, and what was skipped.
+  double snapshot_s = 0, saliency_s = 0, allocation_s = 0;
+  int min_spp = 0, max_spp = 0;
+  double mean_spp = 0;           // samples / pixels
+  double samples_saved = 0;      // 1 - samples / (16 x pixels): against uniform 16 spp
+  uint64_t fixed_pixels = 0;     // held at min_spp: background, emitters seen directly
+  std::string map_source;        // "saliency" or the --map file
+  std::string channels;          // each channel's state, e.g. "rg, ..., motion (still frame)"
+  uint32_t shadow_maps = 0, environment_maps = 0, lights_used = 0;
 };
 
 std::string frame_stats_json(const FrameStats& s);
