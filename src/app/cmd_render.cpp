@@ -345,7 +345,9 @@ int cmd_render(std::span<const std::string> argv) {
       std::error_code e;
       for (const std::string& file : {paths.exr, paths.png, paths.spp_png, paths.stats_json}) {
         const fs::path target(file);
-        const std::string prefix = "." + target.filename().string() + ".tmp-";
+        std::string prefix = target.filename().string();
+        prefix.insert(prefix.begin(), '.');
+        prefix += ".tmp-";
         const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
         for (const auto& entry : fs::directory_iterator(dir, e))
           if (entry.path().filename().string().rfind(prefix, 0) == 0) fs::remove(entry.path(), e);
