@@ -315,7 +315,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "--habituation-h: expected a number"},
         BadCase{"saliency_frame_past_end",
                 {"saliency", "SCENE", "--frame", "3"},
-                "--frame: expected a frame from 0 to 0, got 3"},
+                "--frame: expected a frame from 0 to 0 (the scene has 1 frame), got \"3\""},
         BadCase{"saliency_image_and_scene",
                 {"saliency", "SCENE", "--image", "x.png"},
                 "give a SCENE or --image FILE, not both"},

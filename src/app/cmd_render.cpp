@@ -177,11 +177,7 @@ int cmd_render(std::span<const std::string> argv) {
   if (args.has("--map") && map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");
   const bool resume = args.has("--resume");
   const std::string& scene_path = scene_argument(args);
-  if (args.has("--frame") && args.has("--frames"))
-    throw UsageError("--frame and --frames cannot be used together");
-  const std::optional<int> frame_opt = int_option(args, "--frame", 0, 1 << 30);
-  std::optional<FrameRange> frames_opt;
-  if (auto v = args.get("--frames")) frames_opt = parse_frame_range("--frames", *v);
+  const FrameChoice frame_choice = parse_frame_choice(args);
   const std::optional<int> spp_opt = int_option(args, "--spp", 1, kMaxSpp);
   const std::optional<int> width_opt = int_option(args, "--width", 1, kMaxSide);
   const std::optional<int> height_opt = int_option(args, "--height", 1, kMaxSide);
@@ -205,25 +201,7 @@ int cmd_render(std::span<const std::string> argv) {
   s.max_depth = depth_opt.value_or(scene.settings.max_depth);
   s.spp = selective ? alloc.max_spp : spp_opt.value_or(scene.settings.spp);
   check_image_size(s.width, s.height);
-  const int last_frame = scene.frame_count - 1;
-  const std::string frames_available = "from 0 to " + std::to_string(last_frame) +
-                                       " (the scene has " + std::to_string(scene.frame_count) +
-                                       (scene.frame_count == 1 ? " frame)" : " frames)");
-  if (frame_opt) {
-    if (*frame_opt > last_frame)
-      throw UsageError("--frame: expected a frame " + frames_available + ", got \"" +
-                       *args.get("--frame") + "\"");
-    s.frames = {*frame_opt, *frame_opt};
-  } else if (frames_opt) {
-    if (frames_opt->last > last_frame)
-      throw UsageError("--frames: expected frames " + frames_available + ", got \"" +
-                       *args.get("--frames") + "\"");
-    s.frames = *frames_opt;
-    s.frame_range = true;
-  } else {
-    s.frames = {0, scene.animated() ? last_frame : 0};
-    s.frame_range = s.frames.count() > 1;
-  }
+  s.frames = select_frames(frame_choice, args, scene, &s.frame_range);
 
   std::error_code ec;
   const bool out_is_dir = !out_arg.empty() && fs::is_directory(out_arg, ec);

@@ -198,30 +198,13 @@ int cmd_saliency(std::span<const std::string> argv) {
   if (args.positionals.empty())
     throw UsageError("missing SCENE (a .json scene or an .obj file) or --image FILE");
   const std::string& scene_path = scene_argument(args);
-  if (args.has("--frame") && args.has("--frames"))
-    throw UsageError("--frame and --frames cannot be used together");
-  const std::optional<int> frame_opt = int_option(args, "--frame", 0, 1 << 30);
-  std::optional<FrameRange> range_opt;
-  if (auto v = args.get("--frames")) range_opt = parse_frame_range("--frames", *v);
+  const FrameChoice frame_choice = parse_frame_choice(args);
   const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);
   const std::optional<int> height_opt = int_option(args, "--height", 1, 16384);
   const CameraOverrides camera = parse_camera_overrides(args);
   const Scene scene =
       load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0));
-  const int last = scene.frame_count - 1;
-  const std::string available = "from 0 to " + std::to_string(last);
-  FrameRange frames{0, scene.animated() ? last : 0};
-  if (frame_opt) {
-    if (*frame_opt > last)
-      throw UsageError("--frame: expected a frame " + available + ", got " +
-                       std::to_string(*frame_opt));
-    frames = {*frame_opt, *frame_opt};
-  } else if (range_opt) {
-    if (range_opt->last > last)
-      throw UsageError("--frames: expected frames " + available + ", got \"" +
-                       *args.get("--frames") + "\"");
-    frames = *range_opt;
-  }
+  const FrameRange frames = select_frames(frame_choice, args, scene);
   const int width = width_opt.value_or(scene.settings.width);
   const int height = height_opt.value_or(scene.settings.height);
   check_image_size(width, height);

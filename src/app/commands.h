@@ -37,6 +37,18 @@ std::vector<OptionSpec> with_camera_options(std::span<const OptionSpec> own);
 // 2^26 pixels.
 void check_image_size(int width, int height);
 
+// --frame N or --frames A-B (not both), parsed before the scene is loaded.
+struct FrameChoice {
+  std::optional<int> frame;
+  std::optional<FrameRange> range;
+};
+FrameChoice parse_frame_choice(const ParsedArgs& args);
+// The frames to work on: the choice checked against the scene, or by default frame 0 of a still
+// and every frame of an animation. *several: a range was asked for or the default covers more
+// than one frame (output names then carry frame numbers).
+FrameRange select_frames(const FrameChoice& choice, const ParsedArgs& args, const Scene& scene,
+                         bool* several = nullptr);
+
 // The single SCENE positional, or UsageError.
 const std::string& scene_argument(const ParsedArgs& args);
 

@@ -55,6 +55,40 @@ CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
   return c;
 }
 
+FrameChoice parse_frame_choice(const ParsedArgs& args) {
+  if (args.has("--frame") && args.has("--frames"))
+    throw UsageError("--frame and --frames cannot be used together");
+  FrameChoice c;
+  c.frame = int_option(args, "--frame", 0, 1 << 30);
+  if (auto v = args.get("--frames")) c.range = parse_frame_range("--frames", *v);
+  return c;
+}
+
+FrameRange select_frames(const FrameChoice& choice, const ParsedArgs& args, const Scene& scene,
+                         bool* several) {
+  const int last = scene.frame_count - 1;
+  const std::string available = "from 0 to " + std::to_string(last) + " (the scene has " +
+                                std::to_string(scene.frame_count) +
+                                (scene.frame_count == 1 ? " frame)" : " frames)");
+  FrameRange frames{0, scene.animated() ? last : 0};
+  bool range = frames.count() > 1;
+  if (choice.frame) {
+    if (*choice.frame > last)
+      throw UsageError("--frame: expected a frame " + available + ", got \"" +
+                       *args.get("--frame") + "\"");
+    frames = {*choice.frame, *choice.frame};
+    range = false;
+  } else if (choice.range) {
+    if (choice.range->last > last)
+      throw UsageError("--frames: expected frames " + available + ", got \"" +
+                       *args.get("--frames") + "\"");
+    frames = *choice.range;
+    range = true;
+  }
+  if (several) *several = range;
+  return frames;
+}
+
 const std::string& scene_argument(const ParsedArgs& args) {
   if (args.positionals.empty()) throw UsageError("missing SCENE (a .json scene or an .obj file)");
   if (args.positionals.size() > 1)
