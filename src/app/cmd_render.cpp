@@ -27,11 +27,10 @@
 #include <system_error>
 
 #include "app/commands.h"
-#include "app/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "app/screen_time.h"
+#include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "saliency/allocation.h"
@@ -265,30 +264,11 @@ int cmd_render(std::span<const std::string> argv) {
   // Selective: the snapshot, the saliency engine, and each object's time on screen before the
   // first frame (a shard starting at frame N draws 0..N-1 for visibility only, so it gives the
   // frames a full run gives).
-  const bool still = scene.frame_count == 1 || !scene.animated();
-  const bool habituation =
-      selective && !still && model.weights[size_t(saliency::Channel::kHabituation)] > 0.f;
-  std::unique_ptr<Snapshot> snap;
-  std::unique_ptr<Snapshot> visibility;  // for frames skipped by --resume
-  ScreenTime screen(scene.objects.size());
-  saliency::Engine engine;
-  saliency::Maps maps;
-  SnapshotBuffers buffers;
-  // Objects whose every triangle emits and reflects nothing: a pixel inside one (and its
-  // neighbours) is the emitter's radiance whatever the samples.
-  std::vector<bool> emitter(scene.objects.size(), false);
-  for (size_t i = 0; i < scene.objects.size(); ++i) {
-    bool all = !scene.objects[i].mesh.material.empty();
-    for (uint32_t m : scene.objects[i].mesh.material)
-      all = all && scene.materials[m].type == MaterialType::Light;
-    emitter[i] = all;
-  }
-  std::vector<uint8_t> fixed(selective ? pixels : 0);
+  std::unique_ptr<SelectivePipeline> pipeline;
   if (selective) {
     try {
-      snap = std::make_unique<Snapshot>(scene);
-      if (habituation && s.frames.first > 0)
-        screen = screen_time_before(scene, s.frames.first, s.width, s.height);
+      pipeline = std::make_unique<SelectivePipeline>(scene, s.width, s.height, model, alloc);
+      pipeline->start(s.frames.first);
     } catch (const GlError& e) {
       throw IoError(std::string("the snapshot needs OpenGL: ") + e.what());
     }
@@ -304,16 +284,7 @@ int cmd_render(std::span<const std::string> argv) {
     const FramePaths paths = pattern.paths(f);
     if (resume && complete(f)) {
       ++skipped;
-      if (habituation) {  // its visibility still counts for the frames after it
-        if (!visibility) {
-          SnapshotOptions buffers_only;
-          buffers_only.shade = false;
-          visibility = std::make_unique<Snapshot>(scene, buffers_only);
-        }
-        std::vector<uint64_t> counts;
-        visibility->count_visible(scene.frame_view(f), s.width, s.height, &counts);
-        screen.add_frame(counts);
-      }
+      if (pipeline) pipeline->skip(f);  // its visibility still counts for habituation
       progress.frame_finished();
       continue;
     }
@@ -340,17 +311,9 @@ int cmd_render(std::span<const std::string> argv) {
     ImageRGB image;
     ImageU8 counts;
     if (selective) {
-      const auto t_snap = Clock::now();
-      SnapshotStats snap_stats;
-      snap->render(scene.frame_view(f), s.width, s.height, &buffers, VisibilityMethod::kHistogram,
-                   &snap_stats);
-      record.snapshot_s = seconds_since(t_snap);
-      record.lights_used = snap_stats.lights_used;
-      record.shadow_maps = snap_stats.shadow_maps;
-      record.environment_maps = snap_stats.environment_maps;
-      const auto t_map = Clock::now();
-      const ImageF* map = nullptr;
+      SelectiveFrame sf;
       ImageF frame_map;
+      const ImageF* map = nullptr;
       if (fixed_map) {
         map = &*fixed_map;
         record.map_source = map_arg;
@@ -359,39 +322,18 @@ int cmd_render(std::span<const std::string> argv) {
         map = &frame_map;
         record.map_source = map_path(f);
       } else {
-        const std::vector<float> seconds = screen.seconds(model.fps);
-        saliency::Stats sal_stats;
-        engine.compute(saliency_input(buffers, seconds, still), model, &maps, &sal_stats);
-        map = &maps.composite;
         record.map_source = "saliency";
-        for (int c = 0; c < saliency::kChannelCount; ++c) {
-          if (!record.channels.empty()) record.channels += ", ";
-          record.channels += std::string(saliency::kChannelNames[size_t(c)]);
-          if (sal_stats.state[size_t(c)] != saliency::ChannelState::kComputed)
-            record.channels += " (" + std::string(saliency::state_name(sal_stats.state[size_t(c)])) + ")";
-        }
       }
-      screen.add_frame(buffers.visible_pixels);
-      record.saliency_s = seconds_since(t_map);
-      // Pixels where more samples cannot change the result: background or an emitter seen
-      // directly, with all eight neighbours alike (edges keep their samples for anti-aliasing).
-      const auto t_alloc = Clock::now();
-      const int w = s.width, h = s.height;
-      auto plain = [&](uint32_t id) { return id == 0 || emitter[id - 1]; };
-      for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-          const uint32_t id = buffers.object_id[size_t(y) * size_t(w) + size_t(x)];
-          bool same = plain(id);
-          for (int dy = -1; dy <= 1 && same; ++dy)
-            for (int dx = -1; dx <= 1 && same; ++dx) {
-              const int u = std::clamp(x + dx, 0, w - 1), v = std::clamp(y + dy, 0, h - 1);
-              same = buffers.object_id[size_t(v) * size_t(w) + size_t(u)] == id;
-            }
-          fixed[size_t(y) * size_t(w) + size_t(x)] = same ? 1 : 0;
-        }
-      saliency::AllocationStats alloc_stats;
-      counts = saliency::allocate(*map, alloc, fixed, &alloc_stats);
-      record.allocation_s = seconds_since(t_alloc);
+      pipeline->frame(f, &sf, map);
+      const saliency::AllocationStats& alloc_stats = sf.allocation;
+      counts = std::move(sf.counts);
+      record.snapshot_s = sf.snapshot_s;
+      record.saliency_s = sf.saliency_s;
+      record.allocation_s = sf.allocation_s;
+      record.channels = sf.channels;
+      record.lights_used = sf.snapshot.lights_used;
+      record.shadow_maps = sf.snapshot.shadow_maps;
+      record.environment_maps = sf.snapshot.environment_maps;
       if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
         progress.clear();
         std::fprintf(stderr,

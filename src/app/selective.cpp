@@ -1,0 +1,106 @@
+#include "app/selective.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "app/frame_saliency.h"
+
+namespace sel::app {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+SelectivePipeline::SelectivePipeline(const Scene& scene, int width, int height,
+                                     const saliency::Options& model,
+                                     const saliency::AllocationOptions& allocation)
+    : scene_(scene),
+      width_(width),
+      height_(height),
+      model_(model),
+      allocation_(allocation),
+      still_(scene.frame_count == 1 || !scene.animated()),
+      habituation_(!still_ && model.weights[size_t(saliency::Channel::kHabituation)] > 0.f),
+      snapshot_(scene),
+      screen_(scene.objects.size()),
+      emitter_(scene.objects.size(), false),
+      fixed_(size_t(width) * size_t(height), 0) {
+  if (model_.fps <= 0.f) model_.fps = scene.fps;
+  // Objects whose every triangle only emits: a pixel inside one (and its neighbours) is the
+  // emitter's radiance whatever the samples.
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    bool all = !scene.objects[i].mesh.material.empty();
+    for (uint32_t m : scene.objects[i].mesh.material)
+      all = all && scene.materials[m].type == MaterialType::Light;
+    emitter_[i] = all;
+  }
+}
+
+SelectivePipeline::~SelectivePipeline() = default;
+
+void SelectivePipeline::start(int first) {
+  if (habituation_ && first > 0) screen_ = screen_time_before(scene_, first, width_, height_);
+}
+
+void SelectivePipeline::skip(int f) {
+  if (!habituation_) return;
+  if (!visibility_) {
+    SnapshotOptions buffers_only;
+    buffers_only.shade = false;
+    visibility_ = std::make_unique<Snapshot>(scene_, buffers_only);
+  }
+  std::vector<uint64_t> counts;
+  visibility_->count_visible(scene_.frame_view(f), width_, height_, &counts);
+  screen_.add_frame(counts);
+}
+
+void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
+  auto t0 = std::chrono::steady_clock::now();
+  snapshot_.render(scene_.frame_view(f), width_, height_, &buffers_, VisibilityMethod::kHistogram,
+                   &out->snapshot);
+  out->snapshot_s = seconds_since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  out->channels.clear();
+  out->saliency = {};
+  if (!map) {
+    const std::vector<float> seconds = screen_.seconds(model_.fps);
+    engine_.compute(saliency_input(buffers_, seconds, still_), model_, &maps_, &out->saliency);
+    map = &maps_.composite;
+    for (int c = 0; c < saliency::kChannelCount; ++c) {
+      if (!out->channels.empty()) out->channels += ", ";
+      out->channels += std::string(saliency::kChannelNames[size_t(c)]);
+      if (out->saliency.state[size_t(c)] != saliency::ChannelState::kComputed)
+        out->channels +=
+            " (" + std::string(saliency::state_name(out->saliency.state[size_t(c)])) + ")";
+    }
+  }
+  screen_.add_frame(buffers_.visible_pixels);
+  out->saliency_s = seconds_since(t0);
+
+  // Pixels where more samples cannot change the result: background or an emitter seen
+  // directly, with all eight neighbours alike (edges keep their samples for anti-aliasing).
+  t0 = std::chrono::steady_clock::now();
+  const int w = width_, h = height_;
+  const std::vector<uint32_t>& ids = buffers_.object_id;
+  auto plain = [&](uint32_t id) { return id == 0 || emitter_[id - 1]; };
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const uint32_t id = ids[size_t(y) * size_t(w) + size_t(x)];
+      bool same = plain(id);
+      for (int dy = -1; dy <= 1 && same; ++dy)
+        for (int dx = -1; dx <= 1 && same; ++dx) {
+          const int u = std::clamp(x + dx, 0, w - 1), v = std::clamp(y + dy, 0, h - 1);
+          same = ids[size_t(v) * size_t(w) + size_t(u)] == id;
+        }
+      fixed_[size_t(y) * size_t(w) + size_t(x)] = same ? 1 : 0;
+    }
+  out->counts = saliency::allocate(*map, allocation_, fixed_, &out->allocation);
+  out->allocation_s = seconds_since(t0);
+}
+
+}  // namespace sel::app

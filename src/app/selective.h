@@ -1,0 +1,65 @@
+// The selective pipeline of one frame before the trace: snapshot -> saliency map -> sample
+// counts. Shared by `render` and the selective benchmark. Keeps the snapshot, the saliency
+// engine and each object's time on screen across frames, so frames must be asked for in order;
+// a sequence that starts at frame N draws frames 0..N-1 for visibility first (start()), which
+// makes a shard's frames equal a full run's.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/screen_time.h"
+#include "core/image.h"
+#include "core/scene.h"
+#include "saliency/allocation.h"
+#include "saliency/saliency.h"
+#include "snapshot/snapshot.h"
+
+namespace sel::app {
+
+struct SelectiveFrame {
+  ImageU8 counts;
+  saliency::AllocationStats allocation;
+  saliency::Stats saliency;  // empty states when the map came from outside
+  SnapshotStats snapshot;
+  double snapshot_s = 0, saliency_s = 0, allocation_s = 0;
+  std::string channels;  // each channel's state, e.g. "rg, ..., motion (still frame)"
+};
+
+class SelectivePipeline {
+ public:
+  // Throws GlError when OSMesa cannot give the snapshot's context.
+  SelectivePipeline(const Scene& scene, int width, int height, const saliency::Options& model,
+                    const saliency::AllocationOptions& allocation);
+  ~SelectivePipeline();
+
+  // Frames before `first` counted for habituation (visibility only), if habituation is used.
+  void start(int first);
+  // Frame `f` (the next in order): its counts. `map`, if given, replaces the saliency map.
+  void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr);
+  // A frame not rendered (complete already): its visibility still counts for habituation.
+  void skip(int f);
+
+  bool still() const { return still_; }
+  const saliency::Maps& maps() const { return maps_; }
+  const SnapshotBuffers& buffers() const { return buffers_; }
+
+ private:
+  const Scene& scene_;
+  int width_, height_;
+  saliency::Options model_;
+  saliency::AllocationOptions allocation_;
+  bool still_, habituation_;
+  Snapshot snapshot_;
+  std::unique_ptr<Snapshot> visibility_;
+  saliency::Engine engine_;
+  saliency::Maps maps_;
+  SnapshotBuffers buffers_;
+  ScreenTime screen_;
+  std::vector<bool> emitter_;
+  std::vector<uint8_t> fixed_;
+};
+
+}  // namespace sel::app
