@@ -1,0 +1,161 @@
+// Selective against uniform 16 spp, per bundled scene, in one run: wall time of the selective
+// frame (snapshot + saliency map + allocation + trace) against the uniform trace, as a ratio,
+// with the mean samples per pixel and each stage's time; with --reference-spp N also the error
+// of both, weighted by the saliency map of the reference (issue #5's measure). A Markdown table
+// on stdout, progress on stderr.
+//
+//   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [SCENE...]
+//
+// The frame is the middle one. The pipeline starts one frame earlier (drawing the frames
+// before that for visibility, as a shard would) and renders that frame untimed (a still: its
+// frame 0 once untimed): llvmpipe compiles its shaders on the first draw, which an animation
+// pays once.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "app/cli.h"
+#include "app/commands.h"
+#include "app/frame_saliency.h"
+#include "app/selective.h"
+#include "core/image_metrics.h"
+#include "core/scene_load.h"
+#include "tracer/tracer.h"
+
+namespace sel {
+namespace {
+
+using app::UsageError;
+
+constexpr const char* kBundledScenes[] = {"cornell", "test_room", "corridor", "tables", "kitchen"};
+
+constexpr app::OptionSpec kOptions[] = {
+    {"--width", "W", "image width, 16 to 4096 (default 900)"},
+    {"--height", "H", "image height, 16 to 4096 (default 900)"},
+    {"--reference-spp", "N",
+     "also trace a reference at N spp (in passes of at most 255) and report both renders' "
+     "error weighted by the reference's saliency (default: no reference)"},
+};
+
+struct Settings {
+  int width = 900, height = 900, reference_spp = 0;
+  std::vector<std::string> scenes;
+};
+
+// sqrt(sum w (Y - Y_ref)^2 / sum w) on display luma (clamped, sRGB-encoded, Rec. 709).
+double weighted_rmse(const ImageRGB& image, const ImageRGB& reference, const ImageF& weight) {
+  const ImageF a = display_luminance(image), b = display_luminance(reference);
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double d = double(a.pixels[i]) - double(b.pixels[i]);
+    num += double(weight.pixels[i]) * d * d;
+    den += double(weight.pixels[i]);
+  }
+  return den > 0 ? std::sqrt(num / den) : std::nan("");
+}
+
+int run(const Settings& s) {
+  std::printf(
+      "selective (paper mapping, 1-16 spp, default saliency) vs uniform 16 spp, %dx%d, middle "
+      "frame, 2 threads\n\n| scene | uniform 16 spp | selective | ratio | mean spp | snapshot "
+      "| map | allocation | trace |%s\n|---|---|---|---|---|---|---|---|---|%s\n",
+      s.width, s.height, s.reference_spp ? " weighted RMSE uniform | weighted RMSE selective |" : "",
+      s.reference_spp ? "---|---|" : "");
+  std::fflush(stdout);
+  for (const std::string& name : s.scenes) {
+    const std::string path = SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json";
+    if (!std::filesystem::is_regular_file(path)) throw UsageError("no scene \"" + name + "\"");
+    const Scene scene = load_scene(path);
+    const int frame = scene.frame_count / 2;
+    std::fprintf(stderr, "%s: frame %d ...\n", name.c_str(), frame);
+    Tracer tracer(scene);
+    tracer.set_frame(scene.frame_view(frame));
+    TraceOptions options;
+    options.max_depth = scene.settings.max_depth;
+
+    TraceStats uniform_stats;
+    const ImageRGB uniform = tracer.render_uniform(s.width, s.height, 16, options, &uniform_stats);
+
+    app::SelectivePipeline pipeline(scene, s.width, s.height, saliency::Options{},
+                                    saliency::AllocationOptions{});
+    const int warm = frame > 0 ? frame - 1 : 0;
+    pipeline.start(warm);
+    app::SelectiveFrame sf;
+    // Warm-up, untimed (a still's frame 0 twice: it has no habituation to disturb).
+    pipeline.frame(warm, &sf);
+    pipeline.frame(frame, &sf);
+    TraceStats selective_stats;
+    const ImageRGB selective = tracer.render(sf.counts, options, &selective_stats);
+    const double selective_s =
+        sf.snapshot_s + sf.saliency_s + sf.allocation_s + selective_stats.trace_s;
+
+    std::string errors;
+    if (s.reference_spp > 0) {
+      std::fprintf(stderr, "%s: reference at %d spp ...\n", name.c_str(), s.reference_spp);
+      ImageRGB reference(s.width, s.height);
+      const int passes = (s.reference_spp + 254) / 255;
+      for (int p = 0; p < passes; ++p) {
+        const int n = s.reference_spp / passes + (p < s.reference_spp % passes ? 1 : 0);
+        TraceOptions o = options;
+        o.seed = 1000 + uint32_t(p);  // independent of both renders' seed 0
+        const ImageRGB pass = tracer.render_uniform(s.width, s.height, n, o);
+        for (size_t i = 0; i < reference.size(); ++i)
+          reference.pixels[i] += float(n) / float(s.reference_spp) * pass.pixels[i];
+      }
+      // The reference's own saliency, from its colour and the frame's buffers.
+      saliency::Engine engine;
+      saliency::Maps maps;
+      const std::vector<float> no_time(scene.objects.size(), 0.f);
+      saliency::Options o;
+      o.fps = scene.fps;
+      engine.compute(app::saliency_input(pipeline.buffers(), no_time, pipeline.still(),
+                                         reference.pixels),
+                     o, &maps);
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " %.4f | %.4f |",
+                    weighted_rmse(uniform, reference, maps.composite),
+                    weighted_rmse(selective, reference, maps.composite));
+      errors = buf;
+    }
+    std::printf("| %s | %.2f s | %.2f s | %.2f | %.2f | %.0f ms | %.1f ms | %.1f ms | %.2f s |%s\n",
+                name.c_str(), uniform_stats.trace_s, selective_s,
+                selective_s / uniform_stats.trace_s, sf.allocation.mean, 1e3 * sf.snapshot_s,
+                1e3 * sf.saliency_s, 1e3 * sf.allocation_s, selective_stats.trace_s,
+                errors.c_str());
+    std::fflush(stdout);
+  }
+  return app::kExitOk;
+}
+
+}  // namespace
+}  // namespace sel
+
+int main(int argc, char** argv) {
+  using namespace sel;
+  try {
+    const std::vector<std::string> argv_s(argv + 1, argv + argc);
+    const app::ParsedArgs args = app::parse_args(argv_s, kOptions);
+    if (args.help) {
+      std::printf("usage: selective_bench [options] [SCENE...]\n\noptions:\n%s",
+                  app::format_options(kOptions).c_str());
+      return app::kExitOk;
+    }
+    Settings s;
+    s.width = app::int_option(args, "--width", 16, 4096).value_or(s.width);
+    s.height = app::int_option(args, "--height", 16, 4096).value_or(s.height);
+    s.reference_spp = app::int_option(args, "--reference-spp", 1, 65535).value_or(0);
+    s.scenes = args.positionals;
+    if (s.scenes.empty()) s.scenes.assign(std::begin(kBundledScenes), std::end(kBundledScenes));
+    return run(s);
+  } catch (const app::UsageError& e) {
+    std::fprintf(stderr, "selective_bench: %s\n", e.what());
+    return app::kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "selective_bench: failed: %s\n", e.what());
+    return app::kExitFailure;
+  }
+}
