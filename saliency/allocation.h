@@ -18,6 +18,10 @@ struct AllocationOptions {
   float mean_spp = 0.f;  // > 0: budget mode, the total is this times the pixel count
   float smooth = 0.f;    // > 0: the map blurred by a Gaussian of this sigma (pixels) first
   int max_jump = 0;      // > 0: 8-neighbours differ by at most this many samples
+  // Divide the map by its maximum first, so that the most salient pixel gets max_spp (the
+  // paper's maps are normalised to [0, 1]); a map whose maximum is under 0.05 is left as it is
+  // (stretching it would turn noise into samples).
+  bool stretch = false;
 };
 
 struct AllocationStats {

@@ -146,6 +146,17 @@ TEST(Allocation, SmoothingSoftensSteps) {
   for (uint8_t v : c.pixels) EXPECT_EQ(v, 1 + 6);  // 1 + round(0.4 * 15)
 }
 
+TEST(Allocation, StretchGivesThePeakTheMaximum) {
+  ImageF m(3, 1);
+  m.pixels = {0.5f, 0.25f, 0.f};
+  AllocationOptions o;
+  o.stretch = true;
+  EXPECT_EQ(allocate(m, o).pixels, (std::vector<uint8_t>{16, 9, 1}));  // 1 + round(0.5 * 15)
+  // A map of noise (peak under 0.05) is not stretched.
+  m.pixels = {0.04f, 0.02f, 0.f};
+  EXPECT_EQ(allocate(m, o).pixels, (std::vector<uint8_t>{2, 1, 1}));  // 1 + round(0.6), ...
+}
+
 TEST(Allocation, BadOptionsAreRejected) {
   const ImageF m(4, 4, 0.5f);
   auto bad = [&](AllocationOptions o) { EXPECT_THROW(allocate(m, o), std::invalid_argument); };

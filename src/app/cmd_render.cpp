@@ -68,6 +68,8 @@ constexpr OptionSpec kRenderOptions[] = {
                           "(default 0)"},
     {"--max-jump", "N", "selective: neighbouring pixels differ by at most N samples (raising "
                         "the lower; default 0, no cap)"},
+    {"--stretch", "", "selective: divide the map by its maximum first, so the most salient "
+                      "pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
@@ -143,7 +145,7 @@ int cmd_render(std::span<const std::string> argv) {
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
   const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp", "--smooth",
-                                  "--max-jump", "--map"};
+                                  "--max-jump", "--map", "--stretch"};
   if (!selective)
     for (const char* name : selective_only)
       if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
@@ -171,6 +173,7 @@ int cmd_render(std::span<const std::string> argv) {
     alloc.smooth = float(sigma);
   }
   alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
+  alloc.stretch = args.has("--stretch");
   saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
   const std::string map_arg = args.get("--map").value_or("");
   if (args.has("--map") && map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");

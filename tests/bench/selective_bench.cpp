@@ -4,7 +4,8 @@
 // of both, weighted by the saliency map of the reference (issue #5's measure). A Markdown table
 // on stdout, progress on stderr.
 //
-//   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [SCENE...]
+//   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [--stretch]
+//                                 [SCENE...]
 //
 // The frame is the middle one. The pipeline starts one frame earlier (drawing the frames
 // before that for visibility, as a shard would) and renders that frame untimed (a still: its
@@ -39,10 +40,12 @@ constexpr app::OptionSpec kOptions[] = {
     {"--reference-spp", "N",
      "also trace a reference at N spp (in passes of at most 255) and report both renders' "
      "error weighted by the reference's saliency (default: no reference)"},
+    {"--stretch", "", "selective with the map divided by its maximum (render --stretch)"},
 };
 
 struct Settings {
   int width = 900, height = 900, reference_spp = 0;
+  bool stretch = false;
   std::vector<std::string> scenes;
 };
 
@@ -80,8 +83,9 @@ int run(const Settings& s) {
     TraceStats uniform_stats;
     const ImageRGB uniform = tracer.render_uniform(s.width, s.height, 16, options, &uniform_stats);
 
-    app::SelectivePipeline pipeline(scene, s.width, s.height, saliency::Options{},
-                                    saliency::AllocationOptions{});
+    saliency::AllocationOptions allocation;
+    allocation.stretch = s.stretch;
+    app::SelectivePipeline pipeline(scene, s.width, s.height, saliency::Options{}, allocation);
     const int warm = frame > 0 ? frame - 1 : 0;
     pipeline.start(warm);
     app::SelectiveFrame sf;
@@ -148,6 +152,7 @@ int main(int argc, char** argv) {
     s.width = app::int_option(args, "--width", 16, 4096).value_or(s.width);
     s.height = app::int_option(args, "--height", 16, 4096).value_or(s.height);
     s.reference_spp = app::int_option(args, "--reference-spp", 1, 65535).value_or(0);
+    s.stretch = args.has("--stretch");
     s.scenes = args.positionals;
     if (s.scenes.empty()) s.scenes.assign(std::begin(kBundledScenes), std::end(kBundledScenes));
     return run(s);
