@@ -41,11 +41,14 @@ constexpr app::OptionSpec kOptions[] = {
      "also trace a reference at N spp (in passes of at most 255) and report both renders' "
      "error weighted by the reference's saliency (default: no reference)"},
     {"--stretch", "", "selective with the map divided by its maximum (render --stretch)"},
+    {"--image-space", "", "selective from the image-space channels alone (render --channels "
+                          "rg,by,luminance,edges); the reference's weights stay the defaults"},
 };
 
 struct Settings {
   int width = 900, height = 900, reference_spp = 0;
   bool stretch = false;
+  bool image_space = false;
   std::vector<std::string> scenes;
 };
 
@@ -85,7 +88,11 @@ int run(const Settings& s) {
 
     saliency::AllocationOptions allocation;
     allocation.stretch = s.stretch;
-    app::SelectivePipeline pipeline(scene, s.width, s.height, saliency::Options{}, allocation);
+    saliency::Options model;
+    if (s.image_space)
+      for (int c = int(saliency::Channel::kMotion); c < saliency::kChannelCount; ++c)
+        model.weights[size_t(c)] = 0.f;
+    app::SelectivePipeline pipeline(scene, s.width, s.height, model, allocation);
     const int warm = frame > 0 ? frame - 1 : 0;
     pipeline.start(warm);
     app::SelectiveFrame sf;
@@ -153,6 +160,7 @@ int main(int argc, char** argv) {
     s.height = app::int_option(args, "--height", 16, 4096).value_or(s.height);
     s.reference_spp = app::int_option(args, "--reference-spp", 1, 65535).value_or(0);
     s.stretch = args.has("--stretch");
+    s.image_space = args.has("--image-space");
     s.scenes = args.positionals;
     if (s.scenes.empty()) s.scenes.assign(std::begin(kBundledScenes), std::end(kBundledScenes));
     return run(s);
