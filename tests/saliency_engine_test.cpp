@@ -800,6 +800,44 @@ TEST(SaliencyEngine, ChannelStatesAndWeightedComposite) {
 
 // Odd and tiny sizes: finite maps of the right size, a pyramid of floor(log2(min(w, h))) + 1
 // levels (at most 9), the pairs that fit, and kImageTooSmall where no pair or no level 1 exists.
+// Skipping changes nothing beyond float rounding: the map of a still frame (motion and
+// habituation not computed) equals the map computed with everything on and those channels'
+// weights set to 0; and a channel left out by weight 0 leaves the same composite as computing
+// all and re-weighting by hand.
+TEST(SaliencyEngine, SkippedChannelsGiveTheMapOfZeroWeights) {
+  Frame f = structured(96, 80);
+  add_model_buffers(f);
+  f.still = true;
+  const Result skipped = run(f);
+  ASSERT_EQ(state(skipped, Channel::kMotion), ChannelState::kStill);
+  f.still = false;
+  Options zero;
+  zero.weights[int(Channel::kMotion)] = 0.f;
+  zero.weights[int(Channel::kHabituation)] = 0.f;
+  const Result weighted = run(f, zero);
+  ASSERT_EQ(state(weighted, Channel::kMotion), ChannelState::kZeroWeight);
+  ASSERT_EQ(skipped.maps.composite.size(), weighted.maps.composite.size());
+  for (size_t i = 0; i < skipped.maps.composite.size(); ++i)
+    ASSERT_NEAR(skipped.maps.composite.pixels[i], weighted.maps.composite.pixels[i], 1e-6) << i;
+
+  // Everything computed, then the edges' weight set to 0 by hand from the channel maps.
+  const Result all = run(f);
+  Options no_edges;
+  no_edges.weights[int(Channel::kEdges)] = 0.f;
+  const Result without = run(f, no_edges);
+  EXPECT_TRUE(ch(without, Channel::kEdges).empty());
+  for (size_t i = 0; i < all.maps.composite.size(); i += 7) {
+    double num = 0;
+    int n = 0;
+    for (int c = 0; c < kChannelCount; ++c)
+      if (c != int(Channel::kEdges)) {
+        num += all.maps.channel[c].pixels[i];
+        ++n;
+      }
+    ASSERT_NEAR(without.maps.composite.pixels[i], num / n, 1e-5) << i;
+  }
+}
+
 TEST(SaliencyEngine, OddSizesAndTinyImages) {
   const std::pair<int, int> sizes[] = {{37, 23}, {1, 1}, {3, 200}, {200, 3}, {17, 17}, {16, 16},
                                        {2, 2},   {33, 65}, {255, 129}, {5, 1}};
