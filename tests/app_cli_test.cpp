@@ -744,7 +744,7 @@ TEST(Cli, RenderResumesAfterAKill) {
   ASSERT_TRUE(fs::exists(first));
   // What the kill left: complete frames, perhaps a frame's first files or temporaries.
   // Simulate the worst case too: a temporary of frame 2 and frame 3's EXR without its stats.
-  std::ofstream(dir / "killed" / ".f.0002.exr.tmp-99999-0.exr") << "partial";
+  std::ofstream(dir / "killed" / ".f.0002.tmp-99999-0.exr") << "partial";  // the writers' naming
   if (!fs::exists(dir / "killed" / "f.0003.stats.json"))
     std::ofstream(dir / "killed" / "f.0003.exr") << "partial";
   const std::string frame0_stats = slurp(first);

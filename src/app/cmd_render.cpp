@@ -291,20 +291,9 @@ int cmd_render(std::span<const std::string> argv) {
       progress.frame_finished();
       continue;
     }
-    if (resume) {
-      // A run killed while writing this frame left temporaries (".<name>.tmp-<pid>-<n>...")
-      // beside its files: remove them, so only complete files remain.
-      std::error_code e;
-      for (const std::string& file : {paths.exr, paths.png, paths.spp_png, paths.stats_json}) {
-        const fs::path target(file);
-        std::string prefix = target.filename().string();
-        prefix.insert(prefix.begin(), '.');
-        prefix += ".tmp-";
-        const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
-        for (const auto& entry : fs::directory_iterator(dir, e))
-          if (entry.path().filename().string().rfind(prefix, 0) == 0) fs::remove(entry.path(), e);
-      }
-    }
+    if (resume)  // a run killed while writing this frame left its temporaries beside it
+      for (const std::string& file : {paths.exr, paths.png, paths.spp_png, paths.stats_json})
+        remove_stale_temporaries(file);
     const auto t_set = Clock::now();
     tracer.set_frame(scene.frame_view(f));
     const double set_frame_s = seconds_since(t_set);

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -188,15 +187,8 @@ std::string frame_stats_json(const FrameStats& s) {
 }
 
 void write_text_file_atomic(const std::string& path, std::string_view text) {
-  static std::atomic<uint64_t> counter{0};
   const fs::path target(path);
-  std::string name = ".";
-  name += target.filename().string();
-  name += ".tmp-";
-  name += std::to_string(::getpid());
-  name += '-';
-  name += std::to_string(counter.fetch_add(1));
-  const fs::path temp = target.parent_path() / name;
+  const fs::path temp(temporary_path_for(path));  // the image writers' naming
   const auto fail = [&](const std::string& reason) {
     std::error_code ec;
     fs::remove(temp, ec);

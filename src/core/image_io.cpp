@@ -45,10 +45,7 @@ std::string oiio_error(const OIIO::ImageOutput* out) {
   return msg;
 }
 
-// ".name.tmp-<pid>-<n>.ext" beside the target: same directory so rename() is atomic (no copy
-// across file systems), hidden so that a crash leaves nothing that looks like a result, the
-// target's extension kept so OpenImageIO chooses the same format. The counter keeps two
-// threads of one process that write the same name apart.
+// The counter keeps two threads of one process that write the same name apart.
 fs::path temp_path_for(const fs::path& target) {
   static std::atomic<uint64_t> counter{0};
   const uint64_t n = counter.fetch_add(1, std::memory_order_relaxed);
@@ -231,6 +228,38 @@ void ensure_parent_dir(const std::string& path) {
   if (!fs::is_directory(parent, ec))
     throw IoError("cannot create directory " + quoted(parent.string()) + " for " + quoted(path) +
                   ": a file of that name exists");
+}
+
+std::string temporary_path_for(const std::string& target) {
+  return temp_path_for(fs::path(target)).string();
+}
+
+void remove_stale_temporaries(const std::string& target) {
+  const fs::path t(target);
+  // Built by appending: GCC 12 warns (-Wrestrict, a false positive) on "." + ... + ".tmp-".
+  std::string prefix = ".";
+  prefix += t.stem().string();
+  prefix += ".tmp-";
+  const std::string ext = t.extension().string();
+  const fs::path dir = t.parent_path().empty() ? fs::path(".") : t.parent_path();
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= prefix.size() + ext.size() || name.rfind(prefix, 0) != 0 ||
+        name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
+      continue;
+    // Between prefix and extension: <pid>-<n>, digits only (".f.0002.tmp-" must not take
+    // ".f.0002.spp.tmp-...", whose middle starts differently anyway).
+    const std::string middle = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
+    const size_t dash = middle.find('-');
+    const auto digits = [](std::string_view v) {
+      return !v.empty() && v.find_first_not_of("0123456789") == std::string_view::npos;
+    };
+    if (dash == std::string::npos || !digits(std::string_view(middle).substr(0, dash)) ||
+        !digits(std::string_view(middle).substr(dash + 1)))
+      continue;
+    fs::remove(entry.path(), ec);
+  }
 }
 
 }  // namespace sel

@@ -31,6 +31,13 @@ void write_png(const std::string& path, const ImageF& image, float scale = 1.f);
 ImageRGB read_rgb(const std::string& path);
 ImageF read_grey(const std::string& path);  // first channel
 
+// The temporary a writer uses for `target` before renaming it into place:
+// ".<stem>.tmp-<pid>-<n><ext>" in the same directory (rename() is then atomic; hidden, so a
+// crash leaves nothing that looks like a result; the extension kept for OpenImageIO).
+std::string temporary_path_for(const std::string& target);
+// Removes the temporaries of `target` that killed writers left behind (that naming, any pid).
+void remove_stale_temporaries(const std::string& target);
+
 // Creates the parent directory of `path` if needed; throws IoError naming the path if it cannot.
 void ensure_parent_dir(const std::string& path);
 
