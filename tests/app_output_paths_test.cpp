@@ -45,6 +45,15 @@ TEST(OutputPaths, HashRunIsTheZeroPaddedFrame) {
   EXPECT_EQ(exr("take#1/a##b###.exr", true, 3), "take#1/a##b003.exr");
 }
 
+// --map's frame field: the same rule, on any file name (extension kept).
+TEST(OutputPaths, FrameFieldOfAnyPath) {
+  EXPECT_EQ(split_frame_field("maps/s.####.png").base(7), "maps/s.0007.png");
+  EXPECT_EQ(split_frame_field("take#1/map.exr").digits, 0);  // a '#' in a folder is literal
+  EXPECT_EQ(split_frame_field("take#1/map.exr").base(3), "take#1/map.exr");
+  EXPECT_EQ(split_frame_field("take#1/m##.exr").base(3), "take#1/m03.exr");
+  EXPECT_EQ(split_frame_field("##").base(12), "12");
+}
+
 TEST(OutputPaths, RangeWithoutPatternGetsFrameInserted) {
   EXPECT_EQ(exr("out/anim.exr", true, 12), "out/anim.0012.exr");
   EXPECT_EQ(exr("anim", true, 0), "anim.0000.exr");

@@ -210,10 +210,10 @@ int cmd_render(std::span<const std::string> argv) {
   const OutputPattern pattern = make_output_pattern(out_arg, scene.name, s.frame_range, out_is_dir);
   check_output_folder(pattern.directory());
 
-  if (model.fps <= 0.f) model.fps = scene.fps;
   // A --map without a frame field is read now, so a missing file or a wrong size stops the
   // command before any work.
-  const bool map_per_frame = map_arg.find('#') != std::string::npos;
+  const OutputPattern map_pattern = split_frame_field(map_arg);  // a run of # = frame number
+  const bool map_per_frame = map_pattern.digits > 0;
   std::optional<ImageF> fixed_map;
   auto read_map = [&](const std::string& path) {
     ImageF m;
@@ -229,14 +229,6 @@ int cmd_render(std::span<const std::string> argv) {
     return m;
   };
   if (selective && !map_arg.empty() && !map_per_frame) fixed_map = read_map(map_arg);
-  auto map_path = [&](int frame) {
-    // The last run of '#' is the zero-padded frame number, as in --out.
-    const size_t last = map_arg.rfind('#');
-    size_t first = last;
-    while (first > 0 && map_arg[first - 1] == '#') --first;
-    return map_arg.substr(0, first) + zero_padded(frame, int(last - first + 1)) +
-           map_arg.substr(last + 1);
-  };
 
   // Resume: frames whose four files are there (the stats file is written last) are skipped.
   auto complete = [&](int f) {
@@ -281,7 +273,6 @@ int cmd_render(std::span<const std::string> argv) {
   const ImageF uniform_spp_map(s.width, s.height, float(s.spp));
   TraceStats total;
   double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0;
-  uint64_t samples_total = 0;
   int rendered = 0, skipped = 0;
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
     const FramePaths paths = pattern.paths(f);
@@ -310,9 +301,9 @@ int cmd_render(std::span<const std::string> argv) {
         map = &*fixed_map;
         record.map_source = map_arg;
       } else if (map_per_frame) {
-        frame_map = read_map(map_path(f));
+        record.map_source = map_pattern.base(f);
+        frame_map = read_map(record.map_source);
         map = &frame_map;
-        record.map_source = map_path(f);
       } else {
         record.map_source = "saliency";
       }
@@ -390,7 +381,6 @@ int cmd_render(std::span<const std::string> argv) {
     total.camera_rays += stats.camera_rays;
     total.extension_rays += stats.extension_rays;
     total.shadow_rays += stats.shadow_rays;
-    samples_total += stats.samples;
     set_frame_total_s += set_frame_s;
     write_total_s += write_s;
     ++rendered;
@@ -407,7 +397,7 @@ int cmd_render(std::span<const std::string> argv) {
                       " skipped"
                 : "";
     if (selective) {
-      const double mean = n ? double(samples_total) / (double(pixels) * n) : 0.0;
+      const double mean = n ? double(total.samples) / (double(pixels) * n) : 0.0;
       std::fprintf(stderr,
                    "selective render: %s, %d frame%s of %dx%d, selective %d-%d spp (mean %.2f, "
                    "%.0f%% fewer samples than 16 spp) in %.2f s (load %.2f s, build %.2f s, "

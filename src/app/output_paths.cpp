@@ -53,6 +53,23 @@ std::string OutputPattern::directory() const {
   return slash == 0 ? "/" : prefix.substr(0, slash);
 }
 
+OutputPattern split_frame_field(std::string_view path) {
+  OutputPattern p;
+  const size_t slash = path.rfind('/');
+  const size_t start = slash == std::string_view::npos ? 0 : slash + 1;
+  const size_t last_hash = path.rfind('#');
+  if (last_hash == std::string_view::npos || last_hash < start) {
+    p.prefix = std::string(path);
+    return p;
+  }
+  size_t first_hash = last_hash;
+  while (first_hash > start && path[first_hash - 1] == '#') --first_hash;
+  p.prefix = std::string(path.substr(0, first_hash));
+  p.digits = int(last_hash - first_hash + 1);
+  p.suffix = std::string(path.substr(last_hash + 1));
+  return p;
+}
+
 OutputPattern make_output_pattern(std::string_view out, std::string_view scene_name,
                                   bool frame_range, bool out_is_directory) {
   OutputPattern p;
@@ -83,13 +100,8 @@ OutputPattern make_output_pattern(std::string_view out, std::string_view scene_n
         std::string(out) + "\"");
   if (ext == ".exr") file.resize(file.size() - ext.size());
 
-  const size_t last_hash = file.rfind('#');
-  if (last_hash != std::string::npos) {
-    size_t first_hash = last_hash;
-    while (first_hash > 0 && file[first_hash - 1] == '#') --first_hash;
-    p.prefix = dir + file.substr(0, first_hash);
-    p.digits = int(last_hash - first_hash + 1);
-    p.suffix = file.substr(last_hash + 1);
+  if (file.find('#') != std::string::npos) {
+    p = split_frame_field(dir + file);
   } else if (frame_range) {
     p.prefix = dir + file + ".";
     p.digits = kRangeDigits;

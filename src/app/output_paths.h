@@ -37,6 +37,10 @@ struct OutputPattern {
   std::string directory() const;  // folder the files go to ("" = current directory)
 };
 
+// PATH split at the last run of '#' in its file name (never in a folder name): the frame field.
+// No '#': prefix is PATH, digits 0.
+OutputPattern split_frame_field(std::string_view path);
+
 // Throws UsageError (app/cli.h) for a PATH whose extension is another image format.
 OutputPattern make_output_pattern(std::string_view out, std::string_view scene_name,
                                   bool frame_range, bool out_is_directory);
