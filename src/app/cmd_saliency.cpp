@@ -17,7 +17,7 @@
 #include "app/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/saliency_options.h"
-#include "app/screen_time.h"
+#include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "saliency/saliency.h"
@@ -130,17 +130,6 @@ void warn_nonfinite(const sal::Stats& st, const std::string& what) {
                  what.c_str(), (unsigned long long)st.nonfinite_motion);
 }
 
-std::string channel_summary(const sal::Stats& st) {
-  std::string s;
-  for (int c = 0; c < sal::kChannelCount; ++c) {
-    if (!s.empty()) s += ", ";
-    s += std::string(sal::kChannelNames[size_t(c)]);
-    if (st.state[size_t(c)] != sal::ChannelState::kComputed)
-      s += " (" + std::string(sal::state_name(st.state[size_t(c)])) + ")";
-  }
-  return s;
-}
-
 int run_image(const ParsedArgs& args, const std::string& file, const std::string& out_dir,
               sal::Options o, bool colormap, bool quiet) {
   for (const char* scene_only : {"--frame", "--frames", "--width", "--height", "--eye",
@@ -209,40 +198,30 @@ int cmd_saliency(std::span<const std::string> argv) {
   const int height = height_opt.value_or(scene.settings.height);
   check_image_size(width, height);
   if (o.fps <= 0.f) o.fps = scene.fps;
-  const bool still = scene.frame_count == 1 || !scene.animated();
+  const bool still = is_still(scene);
   check_output_folder(out_dir);
 
   const bool interactive = !quiet && ::isatty(STDERR_FILENO);
   try {
     // Habituation needs each object's time on screen before the first frame asked for.
-    const bool habituation =
-        !still && o.weights[size_t(sal::Channel::kHabituation)] > 0.f && frames.first > 0;
-    ScreenTime screen(scene.objects.size());
-    if (habituation) {
-      const auto t0 = std::chrono::steady_clock::now();
-      screen = screen_time_before(scene, frames.first, width, height, [&](int done) {
-        if (interactive)
-          std::fprintf(stderr, "\rvisibility of frames before %d: %d/%d", frames.first, done,
-                       frames.first);
-      });
-      if (interactive) std::fprintf(stderr, "\r\033[K");
-      if (!quiet)
-        std::fprintf(stderr, "selective saliency: on-screen times from frames 0 to %d (%.2f s)\n",
-                     frames.first - 1, seconds_since(t0));
-    }
-    Snapshot snap(scene);
-    SnapshotBuffers b;
-    sal::Engine engine;
-    sal::Maps maps;
+    SelectivePipeline pipeline(scene, width, height, o, saliency::AllocationOptions{});
+    const auto t0 = std::chrono::steady_clock::now();
+    bool counted = false;
+    pipeline.start(frames.first, [&](int done) {
+      counted = true;
+      if (interactive)
+        std::fprintf(stderr, "\rvisibility of frames before %d: %d/%d", frames.first, done,
+                     frames.first);
+    });
+    if (counted && interactive) std::fprintf(stderr, "\r\033[K");
+    if (counted && !quiet)
+      std::fprintf(stderr, "selective saliency: on-screen times from frames 0 to %d (%.2f s)\n",
+                   frames.first - 1, seconds_since(t0));
+    SelectiveFrame sf;
     for (int f = frames.first; f <= frames.last; ++f) {
-      SnapshotStats snap_stats;
-      snap.render(scene.frame_view(f), width, height, &b, VisibilityMethod::kHistogram,
-                  &snap_stats);
-      const std::vector<float> seconds = screen.seconds(o.fps);
-      const sal::Input in = saliency_input(b, seconds, still);
-      sal::Stats st;
-      engine.compute(in, o, &maps, &st);
-      screen.add_frame(b.visible_pixels);
+      pipeline.map(f, &sf);
+      const sal::Stats& st = sf.saliency;
+      const sal::Maps& maps = pipeline.maps();
       const std::string base = out_dir + "/" + scene.name + "." + zero_padded(f, 4);
       warn_nonfinite(st, scene.name + " frame " + std::to_string(f));
       for (int c = 0; c < sal::kChannelCount; ++c)
@@ -250,13 +229,13 @@ int cmd_saliency(std::span<const std::string> argv) {
           write_map(base, sal::kChannelNames[size_t(c)], maps.channel[size_t(c)], colormap);
       write_map(base, "saliency", maps.composite, colormap);
       write_stats(base + ".saliency.json", scene.source_path, f, still, o, st, width, height,
-                  snap_stats.total_s);
+                  sf.snapshot.total_s);
       if (!quiet)
         std::fprintf(stderr,
                      "selective saliency: %s frame %d (%d/%d), %dx%d, %s; snapshot %.1f ms, "
                      "map %.1f ms -> %s.*\n",
                      scene.name.c_str(), f, f - frames.first + 1, frames.count(), width, height,
-                     channel_summary(st).c_str(), 1e3 * snap_stats.total_s, 1e3 * st.total_s,
+                     sf.channels.c_str(), 1e3 * sf.snapshot.total_s, 1e3 * st.total_s,
                      base.c_str());
     }
   } catch (const GlError& e) {

@@ -23,7 +23,7 @@ SelectivePipeline::SelectivePipeline(const Scene& scene, int width, int height,
       height_(height),
       model_(model),
       allocation_(allocation),
-      still_(scene.frame_count == 1 || !scene.animated()),
+      still_(is_still(scene)),
       habituation_(!still_ && model.weights[size_t(saliency::Channel::kHabituation)] > 0.f),
       snapshot_(scene),
       screen_(scene.objects.size()),
@@ -42,8 +42,9 @@ SelectivePipeline::SelectivePipeline(const Scene& scene, int width, int height,
 
 SelectivePipeline::~SelectivePipeline() = default;
 
-void SelectivePipeline::start(int first) {
-  if (habituation_ && first > 0) screen_ = screen_time_before(scene_, first, width_, height_);
+void SelectivePipeline::start(int first, const std::function<void(int)>& on_frame) {
+  if (habituation_ && first > 0)
+    screen_ = screen_time_before(scene_, first, width_, height_, on_frame);
 }
 
 void SelectivePipeline::skip(int f) {
@@ -58,7 +59,9 @@ void SelectivePipeline::skip(int f) {
   screen_.add_frame(counts);
 }
 
-void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
+void SelectivePipeline::map(int f, SelectiveFrame* out) { snapshot_and_map(f, out, true); }
+
+void SelectivePipeline::snapshot_and_map(int f, SelectiveFrame* out, bool compute_map) {
   auto t0 = std::chrono::steady_clock::now();
   snapshot_.render(scene_.frame_view(f), width_, height_, &buffers_, VisibilityMethod::kHistogram,
                    &out->snapshot);
@@ -67,24 +70,22 @@ void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
   t0 = std::chrono::steady_clock::now();
   out->channels.clear();
   out->saliency = {};
-  if (!map) {
+  if (compute_map) {
     const std::vector<float> seconds = screen_.seconds(model_.fps);
     engine_.compute(saliency_input(buffers_, seconds, still_), model_, &maps_, &out->saliency);
-    map = &maps_.composite;
-    for (int c = 0; c < saliency::kChannelCount; ++c) {
-      if (!out->channels.empty()) out->channels += ", ";
-      out->channels += std::string(saliency::kChannelNames[size_t(c)]);
-      if (out->saliency.state[size_t(c)] != saliency::ChannelState::kComputed)
-        out->channels +=
-            " (" + std::string(saliency::state_name(out->saliency.state[size_t(c)])) + ")";
-    }
+    out->channels = channel_summary(out->saliency);
   }
   screen_.add_frame(buffers_.visible_pixels);
   out->saliency_s = seconds_since(t0);
+}
+
+void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
+  snapshot_and_map(f, out, map == nullptr);
+  if (!map) map = &maps_.composite;
 
   // Pixels where more samples cannot change the result: background or an emitter seen
   // directly, with all eight neighbours alike (edges keep their samples for anti-aliasing).
-  t0 = std::chrono::steady_clock::now();
+  const auto t0 = std::chrono::steady_clock::now();
   const int w = width_, h = height_;
   const std::vector<uint32_t>& ids = buffers_.object_id;
   auto plain = [&](uint32_t id) { return id == 0 || emitter_[id - 1]; };

@@ -1,10 +1,11 @@
 // The selective pipeline of one frame before the trace: snapshot -> saliency map -> sample
-// counts. Shared by `render` and the selective benchmark. Keeps the snapshot, the saliency
+// counts. Shared by `render`, `saliency` (the maps alone) and the selective benchmark. Keeps the snapshot, the saliency
 // engine and each object's time on screen across frames, so frames must be asked for in order;
 // a sequence that starts at frame N draws frames 0..N-1 for visibility first (start()), which
 // makes a shard's frames equal a full run's.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -35,8 +36,12 @@ class SelectivePipeline {
                     const saliency::AllocationOptions& allocation);
   ~SelectivePipeline();
 
-  // Frames before `first` counted for habituation (visibility only), if habituation is used.
-  void start(int first);
+  // Frames before `first` counted for habituation (visibility only), if habituation is used;
+  // `on_frame` (if set) after each with the number done.
+  void start(int first, const std::function<void(int)>& on_frame = {});
+  // Frame `f` (the next in order): the snapshot and its saliency maps (maps()), without the
+  // allocation. `out` gets the snapshot and saliency parts.
+  void map(int f, SelectiveFrame* out);
   // Frame `f` (the next in order): its counts. `map`, if given, replaces the saliency map.
   void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr);
   // A frame not rendered (complete already): its visibility still counts for habituation.
@@ -47,6 +52,8 @@ class SelectivePipeline {
   const SnapshotBuffers& buffers() const { return buffers_; }
 
  private:
+  void snapshot_and_map(int f, SelectiveFrame* out, bool compute_map);
+
   const Scene& scene_;
   int width_, height_;
   saliency::Options model_;

@@ -161,7 +161,7 @@ struct SaliencyAgreement {
 SaliencyAgreement saliency_agreement(const Scene& scene, const SnapshotBuffers& b,
                                      const ImageRGB& preview, const ImageRGB& reference) {
   namespace sal = saliency;
-  const bool still = scene.frame_count == 1 || !scene.animated();
+  const bool still = app::is_still(scene);
   const std::vector<float> screen_time(scene.objects.size(), 0.f);  // frame 0: nothing yet
   auto maps_of = [&](const ImageRGB& colour, bool image_only) {
     const sal::Input in = app::saliency_input(b, screen_time, still, colour.pixels);
