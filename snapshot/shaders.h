@@ -87,25 +87,26 @@ void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
 }
 )";
 
+// Target 0: id (an exact float below 2^24), depth, motion x, motion y, read back in one go.
+// Target 1: the interpolated mesh normal (unnormalised; zero without normals) and
+// face * 2 + front, the face numbered across the scene (objects in order, each one's triangles
+// as its index buffer has them). The deferred pass makes the normals from these for the
+// quarter of the pixels it shades: a geometric normal from dFdx/dFdy here cost 3 ms of a
+// 900x900 Cornell frame.
 inline const char* kGbufferFragment = R"(
 in vec4 prev_clip;
 in float view_depth;
 in vec3 world_normal;
 uniform uint object_id;
-uniform uint material;
-// Target 0: id (an exact float below 2^24), depth, motion x, motion y, read back in one go.
-// Target 1: the viewer-side shading normal and material * 2 + front, for the deferred pass.
+uniform uint face_base;  // the draw's first face: gl_PrimitiveID restarts with every draw
 layout(location = 0) out vec4 out_buffers;
 layout(location = 1) out vec4 out_surface;
 void main() {
-  vec3 p = pixel_point(pixel_ray(gl_FragCoord.xy), view_depth);
   vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
   vec2 m = gl_FragCoord.xy - prev;  // window space, y up
   out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
-  vec3 ns;
-  bool front;
-  surface_normals(p, world_normal, ns, front);
-  out_surface = vec4(ns, float(material * 2u + (front ? 1u : 0u)));
+  uint face = face_base + uint(gl_PrimitiveID);
+  out_surface = vec4(world_normal, float(face * 2u + (gl_FrontFacing ? 1u : 0u)));
 }
 )";
 
@@ -300,10 +301,14 @@ void main() {
 )";
 
 // Shading one pixel from the G-buffer (the geometry was drawn once, in the first pass), its
-// alpha the object id (the half-size shading's fill matches pixels of the same object).
+// alpha the object id (the half-size shading's fill matches pixels of the same object). The
+// normals as kSurfaceNormals makes them, the geometric one from the face's object-space normal.
 inline const char* kDeferredShade = R"(
+// Per face in the G-buffer's numbering: the world-space geometric normal (unit length) and
+// material * 2 + 1 if its mesh has normals.
+layout(std430, binding = 2) readonly buffer Faces { vec4 faces[]; };
 uniform sampler2D buffers;  // id, depth, motion
-uniform sampler2D surface;  // normal, material * 2 + front
+uniform sampler2D surface;  // mesh normal, face * 2 + front
 uniform vec3 background;
 vec4 shade_pixel(ivec2 px) {
   vec4 b = texelFetch(buffers, px, 0);
@@ -312,9 +317,17 @@ vec4 shade_pixel(ivec2 px) {
   vec4 s = texelFetch(surface, px, 0);
   vec3 dir = pixel_ray(vec2(px) + 0.5);
   vec3 p = pixel_point(dir, b.y);
-  uint code = uint(s.w + 0.5);
-  return vec4(shade_opaque(p, normalize(s.xyz), (code & 1u) == 1u, code >> 1, normalize(-dir)),
-              b.x);
+  vec3 wo = normalize(-dir);
+  uint code = uint(s.w);
+  vec4 f = faces[code >> 1];
+  uint face_code = uint(f.w);
+  vec3 n = dot(f.xyz, wo) < 0.0 ? -f.xyz : f.xyz;
+  if ((face_code & 1u) == 1u) {
+    vec3 sn = normalize(s.xyz);
+    if (dot(sn, n) < 0.0) sn = -sn;  // agreeing with the viewer-side geometric normal
+    if (!any(isnan(sn))) n = sn;
+  }
+  return vec4(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo), b.x);
 }
 )";
 

@@ -83,7 +83,9 @@ struct GpuMesh {
   bool has_normals = false;
 };
 
-GpuMesh upload_mesh(const Mesh& m) {
+// `faces`, if given, gets each triangle's object-space geometric normal and material, in the
+// order of the index buffer (the deferred pass finds them by face index).
+GpuMesh upload_mesh(const Mesh& m, std::vector<glm::vec4>* faces = nullptr) {
   std::vector<uint32_t> order(m.triangles.size());
   for (uint32_t t = 0; t < order.size(); ++t) order[t] = t;
   std::stable_sort(order.begin(), order.end(),
@@ -93,6 +95,14 @@ GpuMesh upload_mesh(const Mesh& m) {
   for (size_t k = 0; k < order.size(); ++k) {
     sorted[k] = m.triangles[order[k]];
     const uint32_t mat = m.material[order[k]];
+    if (faces) {
+      const glm::dvec3 a(m.positions[sorted[k].x]), b(m.positions[sorted[k].y]),
+          c(m.positions[sorted[k].z]);
+      const glm::dvec3 ng = glm::cross(b - a, c - a);
+      const double len = glm::length(ng);
+      // A triangle of zero area covers no pixel; its entry only has to be finite.
+      faces->emplace_back(len > 0 ? vec3(ng / len) : vec3(0.f, 0.f, 1.f), float(mat));
+    }
     if (g.ranges.empty() || g.ranges.back().material != mat)
       g.ranges.push_back({GLsizei(3 * k), 0, mat});
     g.ranges.back().count += 3;
@@ -221,8 +231,7 @@ struct Program {
   GLuint id = 0;
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
   GLint model = -1, prev_clip_from_object = -1, normal_matrix = -1, object_id = -1,
-        has_normals = -1,
-        material = -1;
+        has_normals = -1, material = -1, face_base = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -231,6 +240,7 @@ struct Program {
     object_id = loc("object_id");
     has_normals = loc("has_normals");
     material = loc("material");
+    face_base = loc("face_base");
   }
 };
 
@@ -257,8 +267,18 @@ struct Snapshot::Impl {
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
   GLuint material_ssbo = 0, light_ssbo = 0;
+  // The deferred pass's faces (kDeferredShade): world-space geometric normal and
+  // material * 2 + has_normals, remade for an object when its transform changes.
+  GLuint face_ssbo = 0;
+  std::vector<uint32_t> first_face;  // per object, into the face buffer; then the total
+  std::vector<glm::vec4> object_faces;  // object-space normal, material * 2 + has_normals
+  std::vector<glm::vec4> world_faces;   // staging for the updates
+  std::vector<mat4> faces_transform;    // per object: the transform face_ssbo holds it under
+  std::vector<bool> faces_placed;
+  // face_ssbo for `view`'s transforms.
+  void update_faces(const FrameView& view);
   GLuint empty_vao = 0;
-  // Main framebuffer: buffers (id, depth, motion), surface (normal, material), depth.
+  // Main framebuffer: buffers (id, depth, motion), surface (mesh normal, face), depth.
   GLuint fbo = 0, tex_buffers = 0, tex_surface = 0, rb_z = 0;
   GLuint shade_fbo = 0, tex_colour = 0;
   GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
@@ -269,6 +289,7 @@ struct Snapshot::Impl {
   std::vector<glm::vec4> half_readback;
   std::vector<glm::ivec2> fixups;  // GL pixel coordinates
   std::vector<uint8_t> fill_marks;
+  std::vector<uint32_t> fill_blocks;
   int fb_width = 0, fb_height = 0;
   // Shadow cube maps: one cube-map array, one layer of six faces per light used, or per light
   // group when faces are kept across frames (reuse: nothing in the scene moves, few lights).
@@ -303,8 +324,8 @@ struct Snapshot::Impl {
   void sort_nearest_first(const vec3& eye);
   // The pixels no object covered (depth still at the cleared far value): id 0, depth +inf.
   void background_pass();
-  // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth and
-  // stencil cleared, drawing to its first `targets` colour targets.
+  // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth
+  // cleared, drawing to its first `targets` colour targets.
   void begin_main_pass(int width, int height, int targets);
   void ensure_shadow_maps(int count);
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
@@ -352,7 +373,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   using namespace shaders;
   im.gbuffer.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
-      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kSurfaceNormals, kGbufferFragment}));
+      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kGbufferFragment}));
   // The visibility pass: the G-buffer's vertex shader, so it rasterises the same pixels.
   im.ids.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
                            compile(GL_FRAGMENT_SHADER, {kHeader, kIdFragment}));
@@ -379,6 +400,12 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     p->find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
+  // Face indices go to the G-buffer as exact floats, face * 2 + 1 < 2^24.
+  if (scene.triangle_count() >= (size_t(1) << 23))
+    throw GlError("the snapshot numbers faces with exact floats: at most 8388607 triangles, "
+                  "the scene has " + std::to_string(scene.triangle_count()));
+  std::vector<glm::vec4>& faces = im.object_faces;
+  faces.reserve(scene.triangle_count());
   im.meshes.resize(scene.objects.size());
   im.lods.resize(scene.objects.size());
   im.object_boxes.resize(scene.objects.size());
@@ -393,7 +420,10 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     }
     im.is_planar_mirror[i] = planar_mirror(m, scene.materials);
 
-    im.meshes[i] = upload_mesh(m);
+    im.first_face.push_back(uint32_t(faces.size()));
+    im.meshes[i] = upload_mesh(m, &faces);
+    const float normals_flag = m.has_normals() ? 1.f : 0.f;
+    for (size_t f = im.first_face[i]; f < faces.size(); ++f) faces[f].w = 2.f * faces[f].w + normals_flag;
     size_t triangles = m.triangles.size();
     const vec3 e = im.object_boxes[i].extent();
     const float longest = std::max({e.x, e.y, e.z});
@@ -417,8 +447,23 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.light_ssbo);
   glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
                nullptr, GL_DYNAMIC_DRAW);
+  GLint64 max_block = 0;
+  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
+  im.first_face.push_back(uint32_t(faces.size()));
+  const GLint64 face_bytes = GLint64(std::max<size_t>(faces.size(), 1) * sizeof(glm::vec4));
+  if (face_bytes > max_block)
+    throw GlError("the scene's " + std::to_string(faces.size()) +
+                  " triangles need a " + std::to_string(face_bytes >> 20) +
+                  " MiB face buffer; this OpenGL allows " + std::to_string(max_block >> 20) +
+                  " MiB");
+  glGenBuffers(1, &im.face_ssbo);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.face_ssbo);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, face_bytes, nullptr, GL_DYNAMIC_DRAW);
+  im.faces_transform.resize(scene.objects.size());
+  im.faces_placed.assign(scene.objects.size(), false);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, im.material_ssbo);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, im.face_ssbo);
 
   // A face depends on the light and the casters only, not the camera: while nothing moves, it
   // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
@@ -460,6 +505,7 @@ Snapshot::~Snapshot() {
     if (r) glDeleteRenderbuffers(1, &r);
   glDeleteBuffers(1, &im.material_ssbo);
   glDeleteBuffers(1, &im.light_ssbo);
+  glDeleteBuffers(1, &im.face_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program* p :
        {&im.gbuffer, &im.ids, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
@@ -512,23 +558,24 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   }
   tex_buffers = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   tex_surface = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
-  // Depth and stencil: the stencil marks the pixels the half-size shading left to the fix-up.
+  // Depth alone: a packed depth-stencil buffer made llvmpipe's depth test and clear dearer
+  // (Cornell's G-buffer pass 11 -> 9 ms at 900x900), and nothing uses a stencil.
   glGenRenderbuffers(1, &rb_z);
   glBindRenderbuffer(GL_RENDERBUFFER, rb_z);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH32F_STENCIL8, w, h);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
   glGenFramebuffers(1, &fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_buffers, 0);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_surface, 0);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F_STENCIL8)");
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
+  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F)");
   tex_colour = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   glGenFramebuffers(1, &shade_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_colour, 0);
-  // The G-buffer's depth, for the reflective pass's depth EQUAL, and the fix-up stencil.
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("colour (RGBA32F, the G-buffer's depth and stencil)");
+  // The G-buffer's depth, for the reflective pass's depth EQUAL.
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
+  check_framebuffer("colour (RGBA32F, the G-buffer's depth)");
   tex_half = make_texture_2d(GL_RGBA32F, (w + 1) / 2, (h + 1) / 2, GL_NEAREST);
   glGenFramebuffers(1, &half_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, half_fbo);
@@ -568,6 +615,33 @@ const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) cons
   return *best;
 }
 
+// An object's faces are transformed when its transform differs from the one they were placed
+// with: once for what does not move, every frame for what does.
+void Snapshot::Impl::update_faces(const FrameView& view) {
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, face_ssbo);
+  for (size_t i = 0; i < scene->objects.size(); ++i) {
+    const mat4& m = view.object_to_world[i];
+    if (faces_placed[i] && faces_transform[i] == m) continue;
+    const size_t first = first_face[i], count = first_face[i + 1] - first;
+    if (count == 0) continue;
+    const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
+    world_faces.resize(count);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t f = r.begin(); f < r.end(); ++f) {
+                          const glm::vec4& o = object_faces[first + f];
+                          const vec3 w = nm * vec3(o);
+                          const float len = glm::length(w);
+                          world_faces[f] = glm::vec4(len > 0.f ? w / len : vec3(0.f, 0.f, 1.f), o.w);
+                        }
+                      });
+    glBufferSubData(GL_SHADER_STORAGE_BUFFER, GLintptr(first * sizeof(glm::vec4)),
+                    GLsizeiptr(count * sizeof(glm::vec4)), world_faces.data());
+    faces_transform[i] = m;
+    faces_placed[i] = true;
+  }
+}
+
 void Snapshot::Impl::place_objects(const FrameView& view) {
   const size_t n = scene->objects.size();
   if (view.object_to_world.size() != n || view.prev_object_to_world.size() != n)
@@ -604,10 +678,10 @@ void Snapshot::Impl::begin_main_pass(int width, int height, int targets) {
   const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0,
                                  targets > 1 ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE)};
   glDrawBuffers(2, draw_buffers);
-  // Reversed Z: far is 0. Depth and stencil together: clearing only the depth of a packed
-  // depth-stencil buffer costs llvmpipe twice as much. The colour targets are not cleared: the
-  // background pass writes the pixels nothing covered.
-  glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.f, 0);
+  // Reversed Z: far is 0. The colour targets are not cleared: the background pass writes the
+  // pixels nothing covered.
+  const GLfloat far_z = 0.f;
+  glClearBufferfv(GL_DEPTH, 0, &far_z);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);  // every surface is seen from both sides, as in the tracer
   glDepthFunc(GL_GREATER);
@@ -664,6 +738,7 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
   glBindVertexArray(mesh.vao);
   for (const DrawRange& r : mesh.ranges) {
     glUniform1ui(p.material, r.material);
+    if (p.face_base >= 0) glUniform1ui(p.face_base, GLuint(first_face[i] + size_t(r.first / 3)));
     glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));
   }
@@ -862,10 +937,13 @@ void set_pixel_ray(const Program& p, const CameraBasis& basis) {
   glUniform2f(p.loc("viewport"), float(basis.width), float(basis.height));
 }
 
-// GL's row 0 is the bottom; ours is the top.
+// Rows in parallel, GL's row order in and ours out (TBB; a 900x900 frame's buffers are 13 MB).
 template <class F>
 void for_rows_flipped(int width, int height, F&& f) {
-  for (int y = 0; y < height; ++y) f(size_t(height - 1 - y) * size_t(width), size_t(y) * size_t(width));
+  tbb::parallel_for(tbb::blocked_range<int>(0, height, 32), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y < r.end(); ++y)
+      f(size_t(height - 1 - y) * size_t(width), size_t(y) * size_t(width));
+  });
 }
 
 // shading_step 2's fill, after the half-size pass: each full-size pixel blends the (up to four)
@@ -873,57 +951,87 @@ void for_rows_flipped(int width, int height, F&& f) {
 // depth, so colours neither bleed across silhouettes nor smear along surfaces seen edge-on.
 // Even pixels sit on a shaded pixel (weight 1 on it: bit-equal to shading them), odd ones
 // halfway between two. Pixels with none (features under two pixels wide, grazing surfaces)
-// go to `fixups`. On the CPU: the same fill as a full-screen GL pass cost 12 ms of a 900x900
-// frame (eight texel fetches per pixel), here ~2 ms. Both buffers are in GL's row order.
-void fill_half_size(const std::vector<glm::vec4>& gbuffer, const std::vector<glm::vec4>& half,
-                    int width, int height, std::vector<vec3>* colour,
-                    std::vector<glm::ivec2>* fixups, std::vector<uint8_t>* marks) {
+// go to `fixups`, in GL's coordinates and row order. On the CPU: the same fill as a
+// full-screen GL pass cost 12 ms of a 900x900 frame (eight texel fetches per pixel). `half` is
+// in GL's row order, ids, depth and colour in ours; `marks` and `block_fixups` are scratch.
+void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& depth,
+                    const std::vector<glm::vec4>& half, int width, int height,
+                    std::vector<vec3>* colour, std::vector<glm::ivec2>* fixups,
+                    std::vector<uint8_t>* marks, std::vector<uint32_t>* block_fixups) {
   const int hw = (width + 1) / 2, hh = (height + 1) / 2;
+  constexpr int kBlock = 16;  // rows
+  const int blocks = (height + kBlock - 1) / kBlock;
   marks->resize(size_t(width) * size_t(height));
-  tbb::parallel_for(tbb::blocked_range<int>(0, height, 16), [&](const tbb::blocked_range<int>& r) {
-    for (int y = r.begin(); y < r.end(); ++y) {
-      const glm::vec4* here_row = gbuffer.data() + size_t(y) * size_t(width);
-      vec3* out = colour->data() + size_t(height - 1 - y) * size_t(width);
-      uint8_t* mark = marks->data() + size_t(y) * size_t(width);
-      const int qy0 = y >> 1, qy1 = std::min(qy0 + 1, hh - 1);
-      const bool odd_y = (y & 1) != 0;
-      const glm::vec4* half_rows[2] = {half.data() + size_t(qy0) * size_t(hw),
-                                       half.data() + size_t(qy1) * size_t(hw)};
-      const glm::vec4* depth_rows[2] = {
-          gbuffer.data() + size_t(std::min(2 * qy0, height - 1)) * size_t(width),
-          gbuffer.data() + size_t(std::min(2 * qy1, height - 1)) * size_t(width)};
-      for (int x = 0; x < width; ++x) {
-        const float id = here_row[x].x, depth = here_row[x].y;
-        const int qx[2] = {x >> 1, std::min((x >> 1) + 1, hw - 1)};
-        const bool odd_x = (x & 1) != 0;
-        vec3 sum(0.f);
-        float weight = 0.f;
-        for (int j = 0; j < 2; ++j) {
-          const float wy = odd_y ? 0.5f : float(1 - j);
-          if (wy == 0.f) continue;
-          for (int i = 0; i < 2; ++i) {
-            const float w = (odd_x ? 0.5f : float(1 - i)) * wy;
-            if (w == 0.f) continue;
-            const glm::vec4& c = half_rows[j][qx[i]];
-            const float d = depth_rows[j][std::min(2 * qx[i], width - 1)].y;
-            // Background (depth +inf) matches background only through the id.
-            const bool near = id == 0.f || std::abs(d - depth) <= 0.05f * depth;
-            if (c.w == id && near) {
-              sum += w * vec3(c);
-              weight += w;
+  block_fixups->assign(size_t(blocks), 0);
+  const size_t w = size_t(width);
+  // Our row of GL row y.
+  const auto row = [&](int y) { return size_t(height - 1 - y) * w; };
+  tbb::parallel_for(tbb::blocked_range<int>(0, blocks, 1), [&](const tbb::blocked_range<int>& br) {
+    for (int b = br.begin(); b < br.end(); ++b) {
+      uint32_t missing = 0;
+      for (int y = b * kBlock; y < std::min(height, (b + 1) * kBlock); ++y) {
+        const uint32_t* id_row = ids.data() + row(y);
+        const float* depth_row = depth.data() + row(y);
+        vec3* out = colour->data() + row(y);
+        uint8_t* mark = marks->data() + size_t(y) * w;
+        const int qy0 = y >> 1, qy1 = std::min(qy0 + 1, hh - 1);
+        const bool odd_y = (y & 1) != 0;
+        const glm::vec4* h0 = half.data() + size_t(qy0) * size_t(hw);
+        const glm::vec4* h1 = half.data() + size_t(qy1) * size_t(hw);
+        // The depth of the pixels the half-size pass shaded (even x of GL rows 2 qy).
+        const float* d0 = depth.data() + row(std::min(2 * qy0, height - 1));
+        const float* d1 = depth.data() + row(std::min(2 * qy1, height - 1));
+        for (int x = 0; x < width; ++x) {
+          const float id = float(id_row[x]), z = depth_row[x];
+          const bool background = id_row[x] == 0;
+          vec3 sum(0.f);
+          float weight = 0.f;
+          // Background (depth +inf) matches background only through the id.
+          const auto take = [&](const glm::vec4& c, float d, float wt) {
+            if (c.w == id && (background || std::abs(d - z) <= 0.05f * z)) {
+              sum += wt * vec3(c);
+              weight += wt;
+            }
+          };
+          const int qx0 = x >> 1;
+          if ((x & 1) == 0) {
+            const int dx = 2 * qx0;
+            if (!odd_y) {
+              take(h0[qx0], d0[dx], 1.f);
+            } else {
+              take(h0[qx0], d0[dx], 0.5f);
+              take(h1[qx0], d1[dx], 0.5f);
+            }
+          } else {
+            const int qx1 = std::min(qx0 + 1, hw - 1);
+            const int dx0 = 2 * qx0, dx1 = std::min(2 * qx1, width - 1);
+            if (!odd_y) {
+              take(h0[qx0], d0[dx0], 0.5f);
+              take(h0[qx1], d0[dx1], 0.5f);
+            } else {
+              take(h0[qx0], d0[dx0], 0.25f);
+              take(h0[qx1], d0[dx1], 0.25f);
+              take(h1[qx0], d1[dx0], 0.25f);
+              take(h1[qx1], d1[dx1], 0.25f);
             }
           }
+          const bool none = weight == 0.f;
+          out[x] = none ? vec3(0.f) : sum / weight;
+          mark[x] = none ? 1 : 0;
+          missing += none ? 1u : 0u;
         }
-        out[x] = weight > 0.f ? sum / weight : vec3(0.f);
-        mark[x] = weight > 0.f ? 0 : 1;
       }
+      (*block_fixups)[size_t(b)] = missing;
     }
   });
   fixups->clear();
-  for (int y = 0; y < height; ++y) {
-    const uint8_t* mark = marks->data() + size_t(y) * size_t(width);
-    for (int x = 0; x < width; ++x)
-      if (mark[x]) fixups->emplace_back(x, y);
+  for (int b = 0; b < blocks; ++b) {
+    if ((*block_fixups)[size_t(b)] == 0) continue;
+    for (int y = b * kBlock; y < std::min(height, (b + 1) * kBlock); ++y) {
+      const uint8_t* mark = marks->data() + size_t(y) * w;
+      for (int x = 0; x < width; ++x)
+        if (mark[x]) fixups->emplace_back(x, y);
+    }
   }
 }
 
@@ -1167,6 +1275,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   // Deferred shading: every pixel once, or one in four and the rest filled on the CPU
   // (shading_step 2; fill_half_size).
   const auto t_shade = std::chrono::steady_clock::now();
+  im.update_faces(view);
   glDisable(GL_DEPTH_TEST);
   glBindVertexArray(im.empty_vao);
   const bool reflections = weight > 0 || mirror >= 0;
@@ -1193,8 +1302,10 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, hw, hh, GL_RGBA, GL_FLOAT, im.half_readback.data());
     check_gl("shading the snapshot at half size");
-    fill_half_size(im.readback, im.half_readback, width, height, &out.colour, &im.fixups,
-                   &im.fill_marks);
+    const auto t_fill = std::chrono::steady_clock::now();
+    fill_half_size(out.object_id, out.depth, im.half_readback, width, height, &out.colour,
+                   &im.fixups, &im.fill_marks, &im.fill_blocks);
+    st.fill_s = seconds_since(t_fill);
     if (!im.fixups.empty()) im.fixup_pass(basis, mirror >= 0, st, &out.colour);
     st.pixels_shaded = uint64_t(hw) * uint64_t(hh) + im.fixups.size();
   }

@@ -60,6 +60,7 @@ struct SnapshotStats {
   double shadow_s = 0;    // shadow maps
   double environment_s = 0;  // environment cube map and planar mirror
   double shade_s = 0;     // deferred shading and its readback
+  double fill_s = 0;      // of shade_s: the half-size shading's fill on the CPU
   double total_s = 0;     // the whole frame, readbacks included
   uint64_t triangles_drawn = 0;  // G-buffer pass
   uint32_t objects_drawn = 0;

@@ -77,6 +77,38 @@ TEST(SnapshotPreview, DiffuseFloorMatchesTheExactIrradiance) {
   EXPECT_LT(worst, 0.015);
 }
 
+// The floor and its light tilted together by 25 degrees in frame 1, after a frame 0 level:
+// in the floor's own frame the closed form still holds, on every pixel, so the normals the
+// shading uses must follow the object's transform from frame to frame (the deferred pass keeps
+// world-space face normals, remade when a transform changes).
+TEST(SnapshotPreview, TiltedFloorFollowsItsTransform) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Transform tilt;
+  tilt.rotate = glm::angleAxis(glm::radians(25.f), vec3(1.f, 0.f, 0.f));
+  for (Object& o : p.scene.objects) {
+    o.track.keys.push_back({0.f, Transform{}});
+    o.track.keys.push_back({1.f, tilt});
+  }
+  p.scene.frame_count = 2;
+  Snapshot snap(p.scene, no_ambient());
+  SnapshotBuffers b;
+  snap.render(p.scene.frame_view(0), kW, kH, &b);
+  const FrameView view = p.scene.frame_view(1);
+  snap.render(view, kW, kH, &b);
+  const mat4 to_floor = glm::inverse(view.object_to_world[0]);
+  size_t floor_pixels = 0;
+  double worst = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++floor_pixels;
+    const vec3 q = vec3(to_floor * glm::vec4(pixel_position(b, view.camera, i), 1.f));
+    const double expected = p.albedo / M_PI * exact_irradiance(p, q.x, q.z);
+    worst = std::max(worst, std::abs(double(b.colour[i].g) / expected - 1.0));
+  }
+  EXPECT_GT(floor_pixels, size_t(kW * kH / 3));
+  EXPECT_LT(worst, 0.015);
+}
+
 // The same floor with the ambient term: everything brighter by albedo times the ambient
 // radiance of preview_lights.h, computed here from its formula.
 TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {

@@ -40,7 +40,7 @@ void run(benchmark::State& state, const std::string& name, VisibilityMethod visi
   // Warm-up: shader compiles, buffer allocation (and, animating, the first frame's faces).
   snap.render(s.frame_view(first), 900, 900, &b, visibility);
   SnapshotStats stats;
-  double draw = 0, readback = 0, shadow = 0, reflections = 0, shading = 0;
+  double draw = 0, readback = 0, shadow = 0, reflections = 0, shading = 0, fill = 0;
   int frame = first;
   for (auto _ : state) {
     if (animation) frame = frame + 1 < s.frame_count ? frame + 1 : first;
@@ -51,6 +51,7 @@ void run(benchmark::State& state, const std::string& name, VisibilityMethod visi
     shadow += stats.shadow_s;
     reflections += stats.environment_s;
     shading += stats.shade_s;
+    fill += stats.fill_s;
   }
   const double n = double(state.iterations());
   state.counters["gbuffer_ms"] = 1e3 * (draw + readback) / n;
@@ -59,6 +60,7 @@ void run(benchmark::State& state, const std::string& name, VisibilityMethod visi
   state.counters["shadow_ms"] = 1e3 * shadow / n;
   state.counters["reflect_ms"] = 1e3 * reflections / n;
   state.counters["shade_ms"] = 1e3 * shading / n;
+  state.counters["fill_ms"] = 1e3 * fill / n;
   state.counters["lights"] = stats.lights_used;
   state.counters["shadow_faces"] = stats.shadow_faces;
   state.counters["faces_kept"] = stats.shadow_faces_reused;
