@@ -310,7 +310,7 @@ struct Snapshot::Impl {
   float near_z = 1e-6f;
   std::vector<GLuint> queries;
   std::vector<Bounds> world_boxes;  // per frame
-  std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first
+  std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first, in view only
   std::vector<float> id_readback;    // count_visible's
   std::vector<float> eye_distance;
 
@@ -320,8 +320,9 @@ struct Snapshot::Impl {
   void ensure_framebuffer(int w, int h);
   // Per frame: world_boxes and object_scale from the frame's transforms.
   void place_objects(const FrameView& view);
-  // draw_order: objects nearest `eye` first (ties by index).
-  void sort_nearest_first(const vec3& eye);
+  // draw_order: the objects whose world box meets the view pyramid of `view_proj` (the others
+  // cover no pixel centre), nearest `eye` first (ties by index). Returns how many were left out.
+  uint32_t sort_nearest_first(const mat4& view_proj, const vec3& eye);
   // The pixels no object covered (depth still at the cleared far value): id 0, depth +inf.
   void background_pass();
   // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth
@@ -658,17 +659,34 @@ void Snapshot::Impl::place_objects(const FrameView& view) {
 
 // Nearest first: llvmpipe tests depth before shading, so what is drawn behind a nearer surface
 // costs no fragment work (the corridor's G-buffer pass: 131 -> 100 ms).
-void Snapshot::Impl::sort_nearest_first(const vec3& eye) {
+// llvmpipe shades every vertex of a draw before clipping it away, on the calling thread.
+uint32_t Snapshot::Impl::sort_nearest_first(const mat4& view_proj, const vec3& eye) {
+  // The pyramid's four sides in world space, w +- x >= 0 and w +- y >= 0 in clip space; a box
+  // is outside when its corner farthest along a side's inward normal is outside that side.
+  const auto row = [&](int r) {
+    return glm::vec4(view_proj[0][r], view_proj[1][r], view_proj[2][r], view_proj[3][r]);
+  };
+  const glm::vec4 sides[4] = {row(3) + row(0), row(3) - row(0), row(3) + row(1), row(3) - row(1)};
   const size_t n = world_boxes.size();
-  draw_order.resize(n);
+  draw_order.clear();
   eye_distance.resize(n);
   for (size_t i = 0; i < n; ++i) {
-    draw_order[i] = uint32_t(i);
-    eye_distance[i] = distance_squared(world_boxes[i], eye);
+    const Bounds& b = world_boxes[i];
+    if (b.empty()) continue;
+    bool inside = true;
+    for (const glm::vec4& pl : sides) {
+      const vec3 far_corner(pl.x >= 0 ? b.hi.x : b.lo.x, pl.y >= 0 ? b.hi.y : b.lo.y,
+                            pl.z >= 0 ? b.hi.z : b.lo.z);
+      if (glm::dot(vec3(pl), far_corner) + pl.w < 0.f) inside = false;
+    }
+    if (!inside) continue;
+    draw_order.push_back(uint32_t(i));
+    eye_distance[i] = distance_squared(b, eye);
   }
   std::sort(draw_order.begin(), draw_order.end(), [&](uint32_t a, uint32_t b) {
     return eye_distance[a] < eye_distance[b] || (eye_distance[a] == eye_distance[b] && a < b);
   });
+  return uint32_t(n - draw_order.size());
 }
 
 void Snapshot::Impl::begin_main_pass(int width, int height, int targets) {
@@ -1116,7 +1134,7 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   const mat4 vp = projection(view.camera, aspect, im.near_z) * v;
   glUseProgram(im.ids.id);
   im.set_surface_camera(im.ids, v, vp, view.camera.eye, width, height);
-  im.sort_nearest_first(view.camera.eye);
+  im.sort_nearest_first(vp, view.camera.eye);
   for (uint32_t i : im.draw_order) im.draw_surface(im.ids, im.meshes[i], i, view);
   im.background_pass();
   const size_t n = size_t(width) * size_t(height);
@@ -1159,21 +1177,24 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
   im.place_objects(view);
+  st.objects_culled = im.sort_nearest_first(vp, view.camera.eye);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
-    // samples that pass are the pixels where it is the nearest surface.
+    // samples that pass are the pixels where it is the nearest surface. Objects outside the
+    // view have none.
+    std::sort(im.draw_order.begin(), im.draw_order.end());
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
-    for (size_t i = 0; i < n_objects; ++i) im.draw_surface(g, im.meshes[i], i, view);
+    for (uint32_t i : im.draw_order) im.draw_surface(g, im.meshes[i], i, view);
     glDepthMask(GL_FALSE);
     glDepthFunc(GL_EQUAL);
-    for (size_t i = 0; i < n_objects; ++i) {
+    for (uint32_t i : im.draw_order) {
       glBeginQuery(GL_SAMPLES_PASSED, im.queries[i]);
       im.draw_surface(g, im.meshes[i], i, view);
       glEndQuery(GL_SAMPLES_PASSED);
     }
-    st.occlusion_queries = uint32_t(n_objects);
-    for (size_t i = 0; i < n_objects; ++i) {
+    st.occlusion_queries = uint32_t(im.draw_order.size());
+    for (uint32_t i : im.draw_order) {
       GLuint n = 0;
       glGetQueryObjectuiv(im.queries[i], GL_QUERY_RESULT, &n);
       out.visible_pixels[i] = n;
@@ -1188,7 +1209,6 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     }
     glDepthMask(GL_TRUE);
   } else {
-    im.sort_nearest_first(view.camera.eye);
     glDepthFunc(GL_GREATER);
     for (uint32_t i : im.draw_order) {
       im.draw_surface(g, im.meshes[i], i, view);

@@ -64,6 +64,7 @@ struct SnapshotStats {
   double total_s = 0;     // the whole frame, readbacks included
   uint64_t triangles_drawn = 0;  // G-buffer pass
   uint32_t objects_drawn = 0;
+  uint32_t objects_culled = 0;   // outside the view pyramid: not drawn, no query
   uint32_t occlusion_queries = 0;
   // Lights: in the scene, reaching a visible object, shaded (at most max_lights).
   uint32_t lights = 0;

@@ -70,6 +70,35 @@ TEST(SnapshotBuffers, MotionOfATranslatedQuad) {
   EXPECT_NEAR(b.motion[centre].y, 0.0, 1e-4);
 }
 
+// Objects whose boxes lie outside the view pyramid (behind the eye, off to the side) are not
+// drawn; one across the image's edge still is, with the pixels it covers, by either visibility
+// method.
+TEST(SnapshotBuffers, ObjectsOutsideTheViewAreCulled) {
+  Scene s = quad_scene(false);
+  const auto add = [&](const char* name, vec3 offset) {
+    Mesh mesh;
+    test::add_quad(mesh, offset + vec3(-0.5f, -0.5f, 0), offset + vec3(0.5f, -0.5f, 0),
+                   offset + vec3(0.5f, 0.5f, 0), offset + vec3(-0.5f, 0.5f, 0), 0);
+    s.objects.push_back(test::make_object(name, std::move(mesh)));
+  };
+  add("behind", vec3(0, 0, 3));    // the eye is at z = 2, looking down -z
+  add("left", vec3(-3, 0, 0));     // the view's half-width at z = 0 is 1.1
+  add("on the edge", vec3(1.3f, 0, 0));
+  Snapshot snap(s);
+  for (VisibilityMethod v : {VisibilityMethod::kHistogram, VisibilityMethod::kQueries}) {
+    SnapshotStats stats;
+    const SnapshotBuffers b = snap.render(s.frame_view(0), 64, 48, v, &stats);
+    EXPECT_EQ(stats.objects_culled, 2u);
+    EXPECT_EQ(stats.objects_drawn, 2u);
+    uint64_t edge = 0;
+    for (uint32_t id : b.object_id) edge += id == 4;
+    EXPECT_GT(edge, 0u);
+    EXPECT_EQ(b.visible_pixels[3], edge);
+    EXPECT_EQ(b.visible_pixels[1], 0u);
+    EXPECT_EQ(b.visible_pixels[2], 0u);
+  }
+}
+
 TEST(SnapshotBuffers, QueriesCountLikeTheHistogram) {
   const Scene s = test::furnace_scene(0.5f, 1.f);  // six faces of a box seen from inside
   Snapshot snap(s);

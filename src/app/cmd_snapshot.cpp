@@ -189,6 +189,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_number("readback_s", stats.readback_s).add_number("shadow_s", stats.shadow_s);
   j.add_number("environment_s", stats.environment_s).add_number("shade_s", stats.shade_s);
   j.add_uint("objects_drawn", stats.objects_drawn)
+      .add_uint("objects_culled", stats.objects_culled)
       .add_uint("triangles_drawn", stats.triangles_drawn);
   j.add_uint("occlusion_queries", stats.occlusion_queries);
   j.add_uint("lights", stats.lights).add_uint("lights_reaching_screen", stats.lights_reaching_screen);
