@@ -315,6 +315,59 @@ void lookup_span(const uint32_t* __restrict id, size_t n, const float* __restric
   for (size_t i = 0; i < n; ++i) out[i] = table[id[i]];
 }
 
+// Itti's N(.) factor of a channel map (any positive scale): (1 - m)^2, m the mean of the local
+// maxima of its cell maxima other than the global maximum, relative to it. Cells are square,
+// max(1, width / 48) pixels, and a local maximum is a cell at least as large as its 8
+// neighbours and at least a tenth of the maximum (smaller ones are texture, not peaks).
+float itti_factor(const float* map, int width, int height, std::vector<float>* cells_buf) {
+  const int b = std::max(1, width / 48);
+  const int cw = (width + b - 1) / b, ch = (height + b - 1) / b;
+  std::vector<float>& cells = *cells_buf;
+  cells.assign(size_t(cw) * size_t(ch), 0.f);
+  tbb::parallel_for(tbb::blocked_range<int>(0, ch), [&](const tbb::blocked_range<int>& r) {
+    for (int cy = r.begin(); cy < r.end(); ++cy)
+      for (int y = cy * b; y < std::min(height, (cy + 1) * b); ++y) {
+        const float* row = map + size_t(y) * size_t(width);
+        float* c = cells.data() + size_t(cy) * size_t(cw);
+        for (int cx = 0; cx < cw; ++cx) {
+          float m = c[cx];
+          for (int x = cx * b; x < std::min(width, (cx + 1) * b); ++x) m = std::max(m, row[x]);
+          c[cx] = m;
+        }
+      }
+  });
+  float top = 0.f;
+  for (float v : cells) top = std::max(top, v);
+  if (!(top > 0.f)) return 1.f;
+  double sum = 0;
+  size_t count = 0;
+  bool skipped_top = false;
+  for (int cy = 0; cy < ch; ++cy)
+    for (int cx = 0; cx < cw; ++cx) {
+      const float v = cells[size_t(cy) * size_t(cw) + size_t(cx)];
+      if (v < 0.1f * top) continue;
+      bool peak = true;
+      for (int dy = -1; dy <= 1 && peak; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx, y = cy + dy;
+          if ((dx || dy) && x >= 0 && y >= 0 && x < cw && y < ch &&
+              cells[size_t(y) * size_t(cw) + size_t(x)] > v) {
+            peak = false;
+            break;
+          }
+        }
+      if (!peak) continue;
+      if (v == top && !skipped_top) {
+        skipped_top = true;  // the global maximum itself
+        continue;
+      }
+      sum += v;
+      ++count;
+    }
+  const double m = count ? sum / double(count) / double(top) : 0.0;
+  return float((1.0 - m) * (1.0 - m));
+}
+
 void scale_span(float* __restrict m, size_t n, float s) {
 #pragma omp simd
   for (size_t i = 0; i < n; ++i) m[i] *= s;
@@ -382,6 +435,8 @@ struct Engine::Impl {
   Planes edges_up;
   Taps taps[kMaxLevels];
   std::vector<float> lum1;   // level 1's luminance (printed opponency keeps R, G, B)
+  std::vector<float> cells;  // itti_factor's
+  std::vector<float> model_sum;  // Combination::kModulate's model-space mean
   struct Scratch {
     std::vector<float> rows;     // per level and plane, one full-width row
     std::vector<float> display;  // one input row, tone-mapped, three planes
@@ -731,33 +786,64 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
 
   // Normalisation and composite.
   t0 = std::chrono::steady_clock::now();
+  st.factor.fill(0.f);
   st.raw_max = raw_max;
   float scale[kChannelCount], weight[kChannelCount];
   float* maps[kChannelCount];
-  float total = 0.f;
+  bool image[kChannelCount];
+  float total = 0.f, image_total = 0.f, model_total = 0.f;
   int active = 0;
   for (int c = 0; c < kChannelCount; ++c) {
     if (!computed(Channel(c))) continue;
     scale[active] = is_image_space(Channel(c)) ? 1.f / std::max(raw_max[size_t(c)], o.noise_floor) : 1.f;
     weight[active] = o.weights[size_t(c)];
     maps[active] = out.channel[size_t(c)].pixels.data();
+    image[active] = is_image_space(Channel(c));
     total += weight[active];
+    (image[active] ? image_total : model_total) += weight[active];
+    st.factor[size_t(c)] = 1.f;
+    if (o.normalization == Normalization::kItti && is_image_space(Channel(c))) {
+      st.factor[size_t(c)] = itti_factor(maps[active], W, H, &im.cells);
+      weight[active] *= st.factor[size_t(c)];
+    }
     ++active;
   }
+  // kModulate with both kinds computed: (image-space mean) x (model-space mean), each over its
+  // own weights; otherwise one mean over all.
+  const bool modulate =
+      o.combination == Combination::kModulate && image_total > 0.f && model_total > 0.f;
   out.composite.width = W;
   out.composite.height = H;
   out.composite.pixels.resize(N);
+  if (modulate) im.model_sum.resize(N);
   float* comp = out.composite.pixels.data();
-  const float inv_total = total > 0.f ? 1.f / total : 0.f;
+  float* model_sum = modulate ? im.model_sum.data() : nullptr;
+  float norm[kChannelCount];
+  for (int k = 0; k < active; ++k)
+    norm[k] = !modulate ? (total > 0.f ? weight[k] / total : 0.f)
+                        : weight[k] / (image[k] ? image_total : model_total);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
     const size_t a = r.begin(), b = r.end();
-    if (active == 0) std::fill(comp + a, comp + b, 0.f);
+    bool first_image = true, first_model = true;
     for (int k = 0; k < active; ++k) {
       if (scale[k] != 1.f) scale_span(maps[k] + a, b - a, scale[k]);
-      if (k == 0)
-        add_span<true>(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
+      const bool to_model = modulate && !image[k];
+      float* dst = to_model ? model_sum + a : comp + a;
+      bool& first = to_model ? first_model : first_image;
+      if (!modulate) first = first_image && first_model;
+      if (first)
+        add_span<true>(maps[k] + a, b - a, norm[k], dst);
       else
-        add_span<false>(maps[k] + a, b - a, weight[k] * inv_total, comp + a);
+        add_span<false>(maps[k] + a, b - a, norm[k], dst);
+      first = false;
+      if (!modulate) first_image = first_model = false;
+    }
+    if (active == 0) std::fill(comp + a, comp + b, 0.f);
+    if (modulate) {
+      float* __restrict c = comp + a;
+      const float* __restrict m = model_sum + a;
+#pragma omp simd
+      for (size_t i = 0; i < b - a; ++i) c[i] *= m[i];
     }
   });
   st.composite_s = seconds_since(t0);

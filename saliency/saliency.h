@@ -50,10 +50,30 @@ inline bool is_image_space(Channel c) { return int(c) <= int(Channel::kEdges); }
 //   kPrinted: R-G = ||Cg - Sr| - |Cr - Sg||,  B-Y = ||Cb - (Sg + Sr) / 2| - |(Cg + Cr) / 2 - Sb||
 enum class Opponency { kItti, kPrinted };
 
+// What the composite does with an image-space channel after dividing it by its maximum:
+//   kMax:  nothing more.
+//   kItti: Itti, Koch and Niebur's N(.) (1998): times (1 - m)^2, m the mean of the channel's
+//          local maxima other than the global one, relative to it, so that a channel with one
+//          strong peak keeps its weight and one active everywhere (Itti's double opponency on
+//          a uniformly coloured wall) loses it. Local maxima are taken on a grid of cells
+//          about 1/48 of the width across (Itti's scale 4 of a 640-pixel image), over cells
+//          at least 1/10 of the maximum.
+enum class Normalization { kMax, kItti };
+
+// How the composite combines the channels:
+//   kMean:     one weighted mean of all computed channels.
+//   kModulate: the weighted mean of the image-space channels times the weighted mean of the
+//              model-space ones (motion, depth, habituation), so that the model channels
+//              scale what the image shows instead of adding saliency where it shows nothing
+//              (depth alone is about 0.75 on every surface of a room).
+enum class Combination { kMean, kModulate };
+
 struct Options {
   // Composite weights; a channel with weight 0 is not computed. Defaults: all equal.
   std::array<float, kChannelCount> weights = {1, 1, 1, 1, 1, 1, 1};
   Opponency opponency = Opponency::kItti;
+  Normalization normalization = Normalization::kMax;
+  Combination combination = Combination::kMean;
   // Tone mapping before analysis: display = sRGB-encode(clamp(exposure * linear, 0, 1)), what
   // the project's PNG writer shows.
   float exposure = 1.f;
@@ -108,6 +128,8 @@ std::string_view state_name(ChannelState s);
 struct Stats {
   std::array<ChannelState, kChannelCount> state{};
   std::array<float, kChannelCount> raw_max{};  // before normalisation (image space)
+  // The composite's factor on each computed channel's weight: Itti's (1 - m)^2, or 1.
+  std::array<float, kChannelCount> factor{};
   int pyramid_levels = 0;  // levels 0..pyramid_levels - 1 exist
   int pairs_used = 0;      // (c, s) pairs whose levels exist
   // Non-finite inputs, sanitised: colour NaN -> 0, +-inf clamped by the tone map; depth NaN ->

@@ -798,6 +798,91 @@ TEST(SaliencyEngine, ChannelStatesAndWeightedComposite) {
   expect_weighted_mean(pr, Options{}, "rgb only");
 }
 
+// Itti's N(.): a map with one peak keeps most of its weight, one with sixteen equal peaks
+// loses nearly all of it ((1 - m)^2 with m, the other maxima's mean over the top one, near 1);
+// the composite is then the weighted mean with each weight times its factor.
+TEST(SaliencyEngine, IttiNormalizationKeepsOnePeakAndDampsMany) {
+  const int W = 256, H = 256;
+  Frame one(W, H, vec3(0.2f)), many(W, H, vec3(0.2f));
+  const auto square = [](Frame& f, int x0, int y0) {
+    for (int y = y0; y < y0 + 12; ++y)
+      for (int x = x0; x < x0 + 12; ++x) f.px(x, y) = vec3(1.f);
+  };
+  square(one, 120, 120);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) square(many, 26 + 64 * i, 26 + 64 * j);
+  Options o;
+  o.normalization = Normalization::kItti;
+  const Result r1 = run(one, o), r16 = run(many, o);
+  const int lum = int(Channel::kLuminance);
+  EXPECT_GT(r1.stats.factor[lum], 0.5f);
+  EXPECT_LT(r16.stats.factor[lum], 0.05f);
+  for (const Result* r : {&r1, &r16}) {
+    int bad = 0;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        double num = 0, den = 0;
+        for (int c = 0; c < kChannelCount; ++c)
+          if (r->stats.state[c] == ChannelState::kComputed) {
+            EXPECT_GE(r->stats.factor[c], 0.f);
+            EXPECT_LE(r->stats.factor[c], 1.f);
+            num += double(r->stats.factor[c]) * r->maps.channel[c].at(x, y);
+            den += 1.0;
+          }
+        if (std::abs(r->maps.composite.at(x, y) - num / den) > 1e-5) ++bad;
+      }
+    EXPECT_EQ(bad, 0);
+  }
+  // kMax leaves every factor at 1.
+  const Result plain = run(many);
+  for (int c = 0; c < kChannelCount; ++c)
+    if (plain.stats.state[c] == ChannelState::kComputed) EXPECT_EQ(plain.stats.factor[c], 1.f);
+}
+
+// kModulate: the image-space weighted mean times the model-space one, at every pixel; with no
+// model-space input it is the image-space mean alone.
+TEST(SaliencyEngine, ModulateMultipliesImageAndModelMeans) {
+  Frame f = structured(64, 64);
+  add_model_buffers(f);
+  f.still = false;
+  Options o;
+  o.combination = Combination::kModulate;
+  o.weights = {2.f, 1.f, 0.5f, 1.f, 1.5f, 1.f, 3.f};
+  const Result r = run(f, o);
+  expect_maps_sane(r, 64, 64, "modulate");
+  int bad = 0;
+  double largest = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      double img = 0, img_w = 0, model = 0, model_w = 0;
+      for (int c = 0; c < kChannelCount; ++c) {
+        if (r.stats.state[c] != ChannelState::kComputed) continue;
+        const double v = r.maps.channel[c].at(x, y);
+        if (is_image_space(Channel(c))) {
+          img += o.weights[c] * v;
+          img_w += o.weights[c];
+        } else {
+          model += o.weights[c] * v;
+          model_w += o.weights[c];
+        }
+      }
+      ASSERT_GT(model_w, 0.0);
+      const double expected = img / img_w * (model / model_w);
+      largest = std::max(largest, expected);
+      if (std::abs(r.maps.composite.at(x, y) - expected) > 1e-5) ++bad;
+    }
+  EXPECT_EQ(bad, 0);
+  EXPECT_GT(largest, 0.05);  // the check above is not on a map of zeros
+  const Frame plain = structured(64, 64);
+  const Result modulated = run(plain, o);
+  Options mean_weights = o;
+  mean_weights.combination = Combination::kMean;
+  const Result same = run(plain, mean_weights);
+  ASSERT_EQ(modulated.maps.composite.size(), same.maps.composite.size());
+  for (size_t i = 0; i < same.maps.composite.size(); ++i)
+    ASSERT_NEAR(modulated.maps.composite.pixels[i], same.maps.composite.pixels[i], 1e-6);
+}
+
 // Odd and tiny sizes: finite maps of the right size, a pyramid of floor(log2(min(w, h))) + 1
 // levels (at most 9), the pairs that fit, and kImageTooSmall where no pair or no level 1 exists.
 // Skipping changes nothing beyond float rounding: the map of a still frame (motion and

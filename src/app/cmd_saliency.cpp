@@ -100,12 +100,16 @@ void write_stats(const std::string& path, const std::string& source, int frame, 
   j.add_int("width", width).add_int("height", height);
   j.add_string("still", still ? "yes" : "no");
   j.add_string("opponency", o.opponency == sal::Opponency::kItti ? "itti" : "printed");
+  j.add_string("normalization", o.normalization == sal::Normalization::kItti ? "itti" : "max");
+  j.add_string("combination", o.combination == sal::Combination::kModulate ? "modulate" : "mean");
   for (int c = 0; c < sal::kChannelCount; ++c) {
     const std::string name(sal::kChannelNames[size_t(c)]);
     j.add_string("channel." + name, std::string(sal::state_name(st.state[size_t(c)])));
     j.add_number("weight." + name, o.weights[size_t(c)]);
     if (sal::is_image_space(sal::Channel(c)))
       j.add_number("raw_max." + name, st.raw_max[size_t(c)]);
+    if (st.state[size_t(c)] == sal::ChannelState::kComputed)
+      j.add_number("factor." + name, st.factor[size_t(c)]);
   }
   j.add_int("pyramid_levels", st.pyramid_levels).add_int("pairs_used", st.pairs_used);
   j.add_uint("nonfinite_rgb", st.nonfinite_rgb).add_uint("nonfinite_depth", st.nonfinite_depth);

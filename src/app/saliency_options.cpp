@@ -19,6 +19,11 @@ constexpr OptionSpec kModelOptions[] = {
                           "(default 1 each)"},
     {"--opponency", "M", "itti (default: |(Cr-Cg)-(Sg-Sr)|, ...) or printed (the design's "
                          "copy of the paper, with inner absolute values)"},
+    {"--normalization", "M", "max (default: each image-space channel over its maximum) or "
+                             "itti (then also times Itti's (1 - m)^2, m the mean of its other "
+                             "local maxima)"},
+    {"--combination", "M", "mean (default: one weighted mean of all channels) or modulate "
+                           "(image-space mean times model-space mean)"},
     {"--exposure", "E", "linear radiance scale before the sRGB tone map (default 1)"},
     {"--noise-floor", "F", "image-space channels are divided by max(their maximum, F) "
                            "(default 0.02)"},
@@ -109,6 +114,18 @@ sal::Options parse_saliency_model_options(const ParsedArgs& args) {
       o.opponency = sal::Opponency::kPrinted;
     else if (*m != "itti")
       throw UsageError("--opponency: expected itti or printed, got \"" + *m + "\"");
+  }
+  if (auto m = args.get("--normalization")) {
+    if (*m == "itti")
+      o.normalization = sal::Normalization::kItti;
+    else if (*m != "max")
+      throw UsageError("--normalization: expected max or itti, got \"" + *m + "\"");
+  }
+  if (auto m = args.get("--combination")) {
+    if (*m == "modulate")
+      o.combination = sal::Combination::kModulate;
+    else if (*m != "mean")
+      throw UsageError("--combination: expected mean or modulate, got \"" + *m + "\"");
   }
   o.exposure = positive_option(args, "--exposure", o.exposure);
   o.noise_floor = positive_option(args, "--noise-floor", o.noise_floor);

@@ -5,7 +5,7 @@
 // on stdout, progress on stderr.
 //
 //   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [--stretch]
-//                                 [SCENE...]
+//                                 [--itti] [--modulate] [--max-spp N] [--mean-spp X] [SCENE...]
 //
 // The frame is the middle one. The pipeline starts one frame earlier (drawing the frames
 // before that for visibility, as a shard would) and renders that frame untimed (a still: its
@@ -41,6 +41,13 @@ constexpr app::OptionSpec kOptions[] = {
      "also trace a reference at N spp (in passes of at most 255) and report both renders' "
      "error weighted by the reference's saliency (default: no reference)"},
     {"--stretch", "", "selective with the map divided by its maximum (render --stretch)"},
+    {"--itti", "", "both maps (selective's and the reference's weights) with Itti's N(.) "
+                   "normalisation (saliency --normalization itti)"},
+    {"--modulate", "", "both maps as image-space mean times model-space mean (saliency "
+                       "--combination modulate)"},
+    {"--max-spp", "N", "selective's most samples per pixel, 1 to 255 (render --max-spp; default 16)"},
+    {"--mean-spp", "X", "selective's budget, mean samples per pixel (render --mean-spp; default: "
+                        "the paper's mapping)"},
     {"--image-space", "", "selective from the image-space channels alone (render --channels "
                           "rg,by,luminance,edges); the reference's weights stay the defaults"},
 };
@@ -49,6 +56,9 @@ struct Settings {
   int width = 900, height = 900, reference_spp = 0;
   bool stretch = false;
   bool image_space = false;
+  int max_spp = 16;
+  double mean_spp = 0;
+  bool itti = false, modulate = false;
   std::vector<std::string> scenes;
 };
 
@@ -66,10 +76,12 @@ double weighted_rmse(const ImageRGB& image, const ImageRGB& reference, const Ima
 
 int run(const Settings& s) {
   std::printf(
-      "selective (paper mapping, 1-16 spp, default saliency) vs uniform 16 spp, %dx%d, middle "
-      "frame, 2 threads\n\n| scene | uniform 16 spp | selective | ratio | mean spp | snapshot "
+      "selective (%s, 1-%d spp%s%s%s%s) vs uniform 16 spp, %dx%d, middle frame, 2 threads\n\n| scene | uniform 16 spp | selective | ratio | mean spp | snapshot "
       "| map | allocation | trace |%s\n|---|---|---|---|---|---|---|---|---|%s\n",
-      s.width, s.height, s.reference_spp ? " weighted RMSE uniform | weighted RMSE selective |" : "",
+      s.mean_spp > 0 ? "budget" : "paper mapping", s.max_spp, s.stretch ? ", stretched" : "",
+      s.image_space ? ", image-space channels" : ", default saliency",
+      s.itti ? ", Itti N(.)" : "", s.modulate ? ", modulated" : "", s.width, s.height,
+      s.reference_spp ? " weighted RMSE uniform | weighted RMSE selective |" : "",
       s.reference_spp ? "---|---|" : "");
   std::fflush(stdout);
   for (const std::string& name : s.scenes) {
@@ -88,7 +100,11 @@ int run(const Settings& s) {
 
     saliency::AllocationOptions allocation;
     allocation.stretch = s.stretch;
+    allocation.max_spp = s.max_spp;
+    allocation.mean_spp = float(s.mean_spp);
     saliency::Options model;
+    if (s.itti) model.normalization = saliency::Normalization::kItti;
+    if (s.modulate) model.combination = saliency::Combination::kModulate;
     if (s.image_space)
       for (int c = int(saliency::Channel::kMotion); c < saliency::kChannelCount; ++c)
         model.weights[size_t(c)] = 0.f;
@@ -123,6 +139,8 @@ int run(const Settings& s) {
       const std::vector<float> no_time(scene.objects.size(), 0.f);
       saliency::Options o;
       o.fps = scene.fps;
+      o.normalization = model.normalization;
+      o.combination = model.combination;
       engine.compute(app::saliency_input(pipeline.buffers(), no_time, pipeline.still(),
                                          reference.pixels),
                      o, &maps);
@@ -161,6 +179,13 @@ int main(int argc, char** argv) {
     s.reference_spp = app::int_option(args, "--reference-spp", 1, 65535).value_or(0);
     s.stretch = args.has("--stretch");
     s.image_space = args.has("--image-space");
+    s.itti = args.has("--itti");
+    s.modulate = args.has("--modulate");
+    s.max_spp = app::int_option(args, "--max-spp", 1, 255).value_or(s.max_spp);
+    if (auto v = args.get("--mean-spp")) s.mean_spp = app::parse_number_open("--mean-spp", *v, 0.0, 256.0);
+    if (s.mean_spp > s.max_spp)
+      throw UsageError("--mean-spp " + std::to_string(s.mean_spp) + " is above --max-spp " +
+                       std::to_string(s.max_spp));
     s.scenes = args.positionals;
     if (s.scenes.empty()) s.scenes.assign(std::begin(kBundledScenes), std::end(kBundledScenes));
     return run(s);
