@@ -325,7 +325,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"saliency_image_and_scene",
                 {"saliency", "SCENE", "--image", "x.png"},
                 "give a SCENE or --image FILE, not both"},
-        BadCase{"compare", {"compare"}, "selective compare: not built yet (see issue 6)"},
+        BadCase{"compare_one_file", {"compare", "a.exr"}, "expected IMAGE and REFERENCE, got 1"},
+        BadCase{"compare_epsilon", {"compare", "a.exr", "b.exr", "--epsilon", "0"},
+                "--epsilon: expected a number"},
         BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
         BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
         BadCase{"analyze", {"analyze"}, "selective analyze: not built yet (see issue 7)"}),
@@ -632,6 +634,51 @@ TEST(Cli, SaliencyOfAPictureRunsTheImageChannels) {
                     dir.path());
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
+}
+
+// compare: the metrics of a constant offset, known without the library; a picture against
+// itself; a size mismatch and a map of the wrong size named in one line, exit 2; a missing file
+// named, exit 1.
+TEST(Cli, CompareReportsEveryMetric) {
+  TempDir dir("compare");
+  const fs::path a = dir / "a.exr", b = dir / "b.exr", small = dir / "small.exr";
+  sel::ImageRGB ref(32, 24, sel::vec3(0.2f, 0.5f, 0.0f)), img(32, 24, sel::vec3(0.3f, 0.6f, 0.1f));
+  for (int x = 0; x < 32; ++x) ref.at(x, 12) = img.at(x, 12) = sel::vec3(0.8f);  // some structure
+  sel::write_exr(a.string(), img);
+  sel::write_exr(b.string(), ref);
+  sel::write_exr(small.string(), sel::ImageRGB(16, 16, sel::vec3(0.5f)));
+  const fs::path json = dir / "m.json";
+  RunResult r = run_selective({"compare", a.string(), b.string(), "--json", json.string()},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"rmse", "relmse", "psnr", "ssim", "weighted", "luminance"})
+    EXPECT_NE(r.out.find(name), std::string::npos) << r.out;
+  const std::string j = slurp(json);
+  // 23 of 24 rows off by 0.1 in every channel, one row exact.
+  EXPECT_NEAR(json_value(j, "rmse"), 0.1 * std::sqrt(23.0 / 24.0), 1e-6) << j;
+  const double rel = (0.01 / 0.05 + 0.01 / 0.26 + 0.01 / 0.01) / 3.0 * 23.0 / 24.0;
+  EXPECT_NEAR(json_value(j, "relmse"), rel, 1e-6) << j;
+  EXPECT_LT(json_value(j, "ssim"), 1.0);
+  EXPECT_GT(json_value(j, "weighted_rmse"), 0.0);
+
+  r = run_selective({"compare", b.string(), b.string(), "--json", json.string()}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string same = slurp(json);
+  EXPECT_EQ(json_value(same, "rmse"), 0.0);
+  EXPECT_NEAR(json_value(same, "ssim"), 1.0, 1e-12);
+  EXPECT_NE(same.find("\"psnr_db\": null"), std::string::npos) << same;  // +inf
+
+  r = run_selective({"compare", a.string(), small.string()}, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
+  EXPECT_NE(r.err.find("is 32x24 but"), std::string::npos) << r.err;
+  r = run_selective({"compare", a.string(), b.string(), "--map", small.string()}, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--map: "), std::string::npos) << r.err;
+  r = run_selective({"compare", (dir / "missing.exr").string(), b.string()}, dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("missing.exr"), std::string::npos) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
 }
 

@@ -330,3 +330,94 @@ TEST(Pearson, ConstantOrNonFiniteIsNaNAndSizesMustMatch) {
 
 }  // namespace
 }  // namespace sel
+
+namespace sel {
+namespace {
+
+// sRGB decode (IEC 61966-2-1), written here rather than taken from image_io.
+double decode(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+
+ImageRGB rgb(int w, int h, vec3 v) { return ImageRGB(w, h, v); }
+
+TEST(ErrorMetrics, IdenticalImages) {
+  ImageRGB a(16, 12);
+  for (size_t i = 0; i < a.pixels.size(); ++i) a.pixels[i] = vec3(0.01f * float(i % 97), 0.3f, 2.f);
+  EXPECT_EQ(rmse(a, a), 0.0);
+  EXPECT_EQ(relmse(a, a), 0.0);
+  EXPECT_EQ(psnr(a, a), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(weighted_rmse(a, a, ImageF(16, 12, 1.f)), 0.0);
+}
+
+// A constant offset d: RMSE d, relMSE d^2 / (ref^2 + eps) per channel, PSNR of the display
+// values' difference.
+TEST(ErrorMetrics, ConstantOffset) {
+  const ImageRGB ref = rgb(20, 10, vec3(0.2f, 0.5f, 0.0f));
+  const ImageRGB a = rgb(20, 10, vec3(0.3f, 0.6f, 0.1f));
+  EXPECT_NEAR(rmse(a, ref), 0.1, 1e-6);
+  const double expected_rel =
+      (0.01 / (0.04 + 0.01) + 0.01 / (0.25 + 0.01) + 0.01 / (0.0 + 0.01)) / 3.0;
+  EXPECT_NEAR(relmse(a, ref), expected_rel, 1e-6);
+  EXPECT_NEAR(relmse(a, ref, 1.0), (0.01 / 1.04 + 0.01 / 1.25 + 0.01 / 1.0) / 3.0, 1e-6);
+  // Display values by hand: encode(v) = 1.055 v^(1/2.4) - 0.055 above 0.0031308.
+  const auto enc = [](double v) { return 1.055 * std::pow(v, 1.0 / 2.4) - 0.055; };
+  const double d0 = enc(0.3) - enc(0.2), d1 = enc(0.6) - enc(0.5), d2 = enc(0.1) - 0.0;
+  EXPECT_NEAR(psnr(a, ref), 10.0 * std::log10(3.0 / (d0 * d0 + d1 * d1 + d2 * d2)), 1e-4);
+}
+
+// Gaussian noise of standard deviation sigma added to the display values of a mid grey: PSNR
+// 10 log10(1 / sigma^2) within the sampling error of the variance (about sqrt(2 / N)).
+TEST(ErrorMetrics, PsnrOfGaussianNoiseOfKnownVariance) {
+  const int W = 128, H = 128;
+  const double sigma = 0.02;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, sigma);
+  ImageRGB ref(W, H), a(W, H);
+  for (size_t i = 0; i < ref.pixels.size(); ++i) {
+    ref.pixels[i] = vec3(float(decode(0.5)));
+    for (int c = 0; c < 3; ++c) a.pixels[i][c] = float(decode(0.5 + n(rng)));
+  }
+  const double expected = 10.0 * std::log10(1.0 / (sigma * sigma));  // 33.98 dB
+  const double tolerance = 10.0 * std::log10(1.0 + 4.0 * std::sqrt(2.0 / (3.0 * W * H)));
+  EXPECT_NEAR(psnr(a, ref), expected, tolerance);
+}
+
+// Uniform weights give the plain RMSE of display luma; a 0/1 mask gives it over the masked
+// pixels alone, whatever the error elsewhere.
+TEST(ErrorMetrics, WeightedRmseWeighsDisplayLuma) {
+  const int W = 8, H = 4;
+  ImageRGB ref = rgb(W, H, vec3(0.2f)), a = rgb(W, H, vec3(0.2f));
+  for (int x = 0; x < W; ++x) a.at(x, 0) = vec3(0.5f);  // row 0 off by a lot
+  a.at(3, 2) = vec3(0.25f);                             // one pixel of row 2 off a little
+  const auto luma = [](double v) { return 1.055 * std::pow(v, 1.0 / 2.4) - 0.055; };
+  const double big = luma(0.5) - luma(0.2), small = luma(0.25) - luma(0.2);
+  EXPECT_NEAR(weighted_rmse(a, ref, ImageF(W, H, 3.f)),
+              std::sqrt((W * big * big + small * small) / (W * H)), 1e-6);
+  ImageF mask(W, H, 0.f);
+  for (int x = 0; x < W; ++x) mask.at(x, 2) = 1.f;
+  EXPECT_NEAR(weighted_rmse(a, ref, mask), std::sqrt(small * small / W), 1e-6);
+}
+
+TEST(ErrorMetrics, RejectsBadInputAndPropagatesNonFinite) {
+  const ImageRGB a = rgb(8, 8, vec3(0.5f)), b = rgb(8, 9, vec3(0.5f));
+  EXPECT_THROW(rmse(a, b), std::invalid_argument);
+  EXPECT_THROW(relmse(a, b), std::invalid_argument);
+  EXPECT_THROW(psnr(a, b), std::invalid_argument);
+  EXPECT_THROW(relmse(a, a, 0.0), std::invalid_argument);
+  EXPECT_THROW(weighted_rmse(a, a, ImageF(8, 9, 1.f)), std::invalid_argument);
+  EXPECT_THROW(weighted_rmse(a, a, ImageF(8, 8, 0.f)), std::invalid_argument);
+  ImageF negative(8, 8, 1.f);
+  negative.at(2, 2) = -1.f;
+  EXPECT_THROW(weighted_rmse(a, a, negative), std::invalid_argument);
+  ImageRGB nan = a;
+  nan.at(1, 1).y = std::nanf("");
+  EXPECT_TRUE(std::isnan(rmse(nan, a)));
+  EXPECT_TRUE(std::isnan(relmse(a, nan)));
+  EXPECT_TRUE(std::isnan(psnr(nan, a)));
+  EXPECT_TRUE(std::isnan(weighted_rmse(nan, a, ImageF(8, 8, 1.f))));
+  ImageRGB inf = a;
+  inf.at(0, 0).x = INFINITY;
+  EXPECT_TRUE(std::isnan(rmse(inf, a)));
+}
+
+}  // namespace
+}  // namespace sel

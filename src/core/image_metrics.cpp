@@ -194,4 +194,83 @@ double pearson(const ImageF& a, const ImageF& b) {
   return sab / std::sqrt(saa * sbb);
 }
 
+namespace {
+
+template <class A, class B>
+void require_same_size(const A& a, const B& b, const char* what) {
+  if (a.width != b.width || a.height != b.height)
+    throw std::invalid_argument(std::string(what) + ": images differ in size (" + size_text(a) +
+                                " and " + size_text(b) + ")");
+}
+
+bool all_finite(const ImageRGB& a) {
+  for (const vec3& p : a.pixels)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return false;
+  return true;
+}
+
+}  // namespace
+
+double rmse(const ImageRGB& a, const ImageRGB& ref) {
+  require_same_size(a, ref, "rmse");
+  if (a.pixels.empty()) throw std::invalid_argument("rmse: empty images");
+  if (!all_finite(a) || !all_finite(ref)) return std::nan("");
+  double sum = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(a.pixels[i][c]) - double(ref.pixels[i][c]);
+      sum += d * d;
+    }
+  return std::sqrt(sum / (3.0 * double(a.pixels.size())));
+}
+
+double relmse(const ImageRGB& a, const ImageRGB& ref, double epsilon) {
+  require_same_size(a, ref, "relmse");
+  if (a.pixels.empty()) throw std::invalid_argument("relmse: empty images");
+  if (!(epsilon > 0.0)) throw std::invalid_argument("relmse: epsilon must be > 0");
+  if (!all_finite(a) || !all_finite(ref)) return std::nan("");
+  double sum = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double r = double(ref.pixels[i][c]), d = double(a.pixels[i][c]) - r;
+      sum += d * d / (r * r + epsilon);
+    }
+  return sum / (3.0 * double(a.pixels.size()));
+}
+
+double psnr(const ImageRGB& a, const ImageRGB& ref) {
+  require_same_size(a, ref, "psnr");
+  if (a.pixels.empty()) throw std::invalid_argument("psnr: empty images");
+  if (!all_finite(a) || !all_finite(ref)) return std::nan("");
+  double sum = 0.0;
+  for (size_t i = 0; i < a.pixels.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double d = double(srgb_encode(clamp01(a.pixels[i][c]))) -
+                       double(srgb_encode(clamp01(ref.pixels[i][c])));
+      sum += d * d;
+    }
+  const double mse = sum / (3.0 * double(a.pixels.size()));
+  return mse > 0.0 ? 10.0 * std::log10(1.0 / mse) : INFINITY;
+}
+
+double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights) {
+  require_same_size(a, ref, "weighted_rmse");
+  require_same_size(a, weights, "weighted_rmse (weights)");
+  double total = 0.0;
+  for (float w : weights.pixels) {
+    if (!std::isfinite(w) || w < 0.f)
+      throw std::invalid_argument("weighted_rmse: weights must be finite and >= 0");
+    total += double(w);
+  }
+  if (!(total > 0.0)) throw std::invalid_argument("weighted_rmse: the weights sum to 0");
+  if (!all_finite(a) || !all_finite(ref)) return std::nan("");
+  const ImageF ya = display_luminance(a), yr = display_luminance(ref);
+  double sum = 0.0;
+  for (size_t i = 0; i < ya.pixels.size(); ++i) {
+    const double d = double(ya.pixels[i]) - double(yr.pixels[i]);
+    sum += double(weights.pixels[i]) * d * d;
+  }
+  return std::sqrt(sum / total);
+}
+
 }  // namespace sel

@@ -26,6 +26,25 @@ ImageF display_luminance(const ImageRGB& linear);
 // differ or either side is under 11 pixels. Any non-finite input makes the result NaN.
 double ssim(const ImageF& a, const ImageF& b);
 
+// Errors of a render `a` against a reference `ref` (same size, else std::invalid_argument;
+// any non-finite value in either gives NaN, as for ssim):
+//
+// Root mean squared error over the three linear RGB channels of every pixel.
+double rmse(const ImageRGB& a, const ImageRGB& ref);
+// Relative MSE, mean over pixels and linear RGB channels of (a - ref)^2 / (ref^2 + epsilon):
+// the squared error relative to the reference's brightness, so dark regions count as much as
+// bright ones; epsilon (default 0.01, as in Rousselle et al. 2011) keeps black pixels finite.
+double relmse(const ImageRGB& a, const ImageRGB& ref, double epsilon = 0.01);
+// Peak signal-to-noise ratio in dB, 10 log10(1 / MSE), of the display-encoded channels (each
+// clamped to [0, 1] and sRGB-encoded, as the PNG shows them; peak 1); +inf for images equal
+// on display.
+double psnr(const ImageRGB& a, const ImageRGB& ref);
+// sqrt(sum w (Y'_a - Y'_ref)^2 / sum w) of display luma (display_luminance) with per-pixel
+// weights, typically the reference's saliency map (so that a strategy is not judged by the map
+// that guided it). Throws std::invalid_argument if `weights` has another size or a negative or
+// non-finite weight, or sums to 0.
+double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights);
+
 // Pixels with a NaN or infinite channel: mean_luminance leaves them out, so a caller that reports
 // a mean should report this count beside it.
 size_t count_non_finite(const ImageRGB& linear);

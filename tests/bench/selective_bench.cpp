@@ -62,18 +62,6 @@ struct Settings {
   std::vector<std::string> scenes;
 };
 
-// sqrt(sum w (Y - Y_ref)^2 / sum w) on display luma (clamped, sRGB-encoded, Rec. 709).
-double weighted_rmse(const ImageRGB& image, const ImageRGB& reference, const ImageF& weight) {
-  const ImageF a = display_luminance(image), b = display_luminance(reference);
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const double d = double(a.pixels[i]) - double(b.pixels[i]);
-    num += double(weight.pixels[i]) * d * d;
-    den += double(weight.pixels[i]);
-  }
-  return den > 0 ? std::sqrt(num / den) : std::nan("");
-}
-
 int run(const Settings& s) {
   std::printf(
       "selective (%s, 1-%d spp%s%s%s%s) vs uniform 16 spp, %dx%d, middle frame, 2 threads\n\n| scene | uniform 16 spp | selective | ratio | mean spp | snapshot "
