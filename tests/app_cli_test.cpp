@@ -328,7 +328,14 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"compare_one_file", {"compare", "a.exr"}, "expected IMAGE and REFERENCE, got 1"},
         BadCase{"compare_epsilon", {"compare", "a.exr", "b.exr", "--epsilon", "0"},
                 "--epsilon: expected a number"},
-        BadCase{"bench", {"bench"}, "selective bench: not built yet (see issue 6)"},
+        BadCase{"bench_no_out", {"bench", "SCENE"}, "--out DIR is required"},
+        BadCase{"bench_no_scene", {"bench", "--out", "OUT"}, "missing SCENE"},
+        BadCase{"bench_reference_spp", {"bench", "SCENE", "--out", "OUT", "--reference-spp", "8"},
+                "--reference-spp"},
+        BadCase{"bench_missing_scene", {"bench", "nowhere.json", "--out", "OUT"},
+                "nowhere.json: file not found"},
+        BadCase{"bench_out_unwritable", {"bench", "SCENE", "--out", "/proc/selective-bench"},
+                "/proc/selective-bench"},
         BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
         BadCase{"analyze", {"analyze"}, "selective analyze: not built yet (see issue 7)"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.label); });
@@ -680,6 +687,65 @@ TEST(Cli, CompareReportsEveryMetric) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("missing.exr"), std::string::npos) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
+}
+
+// bench at a tiny size: every strategy's row, the plots and the table; the reference cached
+// and reused (the second run renders no reference), and made again with --fresh-reference.
+TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
+  TempDir dir("bench");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const fs::path out = dir / "bench";
+  const std::vector<std::string> args = {"bench", scene.string(), "--out", out.string(),
+                                         "--width", "24", "--height", "20", "--reference-spp",
+                                         "32"};
+  RunResult r = run_selective(args, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("reference at 32 spp"), std::string::npos) << r.err;
+  std::ifstream csv(out / "bench.csv");
+  std::string line;
+  std::vector<std::string> strategies;
+  std::map<std::string, double> rmse;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("scene,strategy,family,", 0), 0u) << line;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    ASSERT_EQ(cells.size(), 16u) << line;
+    strategies.push_back(cells[1]);
+    rmse[cells[1]] = std::stod(cells[11]);
+  }
+  EXPECT_EQ(strategies,
+            (std::vector<std::string>{"uniform 1", "uniform 2", "uniform 4", "uniform 8",
+                                      "uniform 16", "selective", "selective@2", "selective@4",
+                                      "selective@8", "adaptive@4", "hybrid@4", "adaptive@8",
+                                      "hybrid@8"}));
+  EXPECT_LT(rmse["uniform 16"], rmse["uniform 1"]);
+  for (const char* m : {"weighted_rmse", "rmse", "relmse", "psnr", "dssim"})
+    EXPECT_TRUE(fs::is_regular_file(out / ("tiny." + std::string(m) + ".svg"))) << m;
+  const std::string md = slurp(out / "bench.md");
+  EXPECT_NE(md.find("| tiny | hybrid@8 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("selective / uniform time at equal weighted error"), std::string::npos);
+  const std::vector<std::string> refs = entries(out / "references");
+  ASSERT_EQ(refs.size(), 1u);
+  const auto written = fs::last_write_time(out / "references" / refs[0]);
+
+  r = run_selective(args, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("reference from"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("reference at"), std::string::npos) << r.err;
+  EXPECT_EQ(fs::last_write_time(out / "references" / refs[0]), written);
+
+  std::vector<std::string> fresh = args;
+  fresh.push_back("--fresh-reference");
+  r = run_selective(fresh, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("reference at 32 spp"), std::string::npos) << r.err;
+  // Another size is another key.
+  std::vector<std::string> other = args;
+  other[5] = "26";
+  ASSERT_EQ(run_selective(other, dir.path()).exit_code, 0);
+  EXPECT_EQ(entries(out / "references").size(), 2u);
 }
 
 // ---- selective rendering ----------------------------------------------------------------------

@@ -26,7 +26,7 @@ constexpr CommandInfo kCommands[] = {
     {"saliency", "saliency maps of frames or a picture: every channel and the composite",
      cmd_saliency, 0},
     {"compare", "error metrics of an image against a reference", cmd_compare, 0},
-    {"bench", "run time against error over sampling strategies", nullptr, 6},
+    {"bench", "run time against error over sampling strategies", cmd_bench, 0},
     {"pairs", "reference/selective image pairs for a 2AFC experiment", nullptr, 7},
     {"analyze", "proportion correct and binomial test of 2AFC answers", nullptr, 7},
 };

@@ -104,4 +104,9 @@ void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
   out->allocation_s = seconds_since(t0);
 }
 
+ImageU8 SelectivePipeline::reallocate(const ImageF& map, const saliency::AllocationOptions& o,
+                                      saliency::AllocationStats* stats) const {
+  return saliency::allocate(map, o, fixed_, stats);
+}
+
 }  // namespace sel::app

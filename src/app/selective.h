@@ -44,6 +44,10 @@ class SelectivePipeline {
   void map(int f, SelectiveFrame* out);
   // Frame `f` (the next in order): its counts. `map`, if given, replaces the saliency map.
   void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr);
+  // Counts for `map` with other allocation options, holding the last frame's background and
+  // directly seen emitters at o.min_spp as frame() does (frame() must have run).
+  ImageU8 reallocate(const ImageF& map, const saliency::AllocationOptions& o,
+                     saliency::AllocationStats* stats = nullptr) const;
   // A frame not rendered (complete already): its visibility still counts for habituation.
   void skip(int f);
 

@@ -1,0 +1,615 @@
+// selective bench SCENE... --out DIR [options]
+//
+// Run time against error for every sampling strategy, per scene, against a converged reference
+// (cached in DIR/references, keyed by the scene's content and the settings). Strategies, each
+// timed per stage:
+//   uniform N          N = 1, 2, 4, 8, 16 samples per pixel
+//   selective          the paper's mapping (1-16 spp from the preview's saliency map)
+//   selective@M        the same map at a budget of M mean spp (M = 2, 4, 8)
+//   adaptive@M         no saliency: two 1 spp half buffers, a per-pixel error estimate from their
+//                      difference, the other M - 2 samples per pixel spread in proportion to the
+//                      estimated standard deviation (n ~ sigma minimises the plain MSE)
+//   hybrid@M           the same pilot, spread in proportion to sqrt(saliency x variance)
+//                      (n ~ sqrt(w) sigma minimises the MSE weighted by w)
+// Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg (error against time, one
+// line per strategy).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/frame_saliency.h"
+#include "app/progress.h"
+#include "app/selective.h"
+#include "app/stats_json.h"
+#include "core/image_io.h"
+#include "core/image_metrics.h"
+#include "tracer/tracer.h"
+
+namespace sel::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr OptionSpec kOptions[] = {
+    {"--out", "DIR", "folder for bench.csv, bench.md, the SVG plots and the reference cache "
+                     "(required)"},
+    {"--width", "W", "image width, 16 to 16384 (default 900)"},
+    {"--height", "H", "image height, 16 to 16384 (default 900)"},
+    {"--frame", "N", "the frame to render (default: the middle one)"},
+    {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
+    {"--fresh-reference", "", "render the reference even if the cache has it (after a change "
+                              "to the tracer: the key is the scene and the settings only)"},
+    {"--quiet", "", "no progress lines"},
+};
+
+const std::string kHelp =
+    "usage: selective bench SCENE... --out DIR [options]\n\n"
+    "Renders each SCENE's frame with every strategy (uniform 1-16 spp, selective with the\n"
+    "paper's mapping and at budgets of 2, 4 and 8 mean spp, a variance-adaptive baseline and a\n"
+    "saliency x variance hybrid at 4 and 8) and measures each one's time and error (RMSE,\n"
+    "relMSE, PSNR, SSIM, saliency-weighted RMSE) against a converged reference, cached in\n"
+    "DIR/references. Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg.\n\n"
+    "options:\n";
+
+struct Settings {
+  std::vector<std::string> scenes;
+  std::string out;
+  int width = 900, height = 900;
+  std::optional<int> frame;
+  int reference_spp = 512;
+  bool fresh = false, quiet = false;
+};
+
+// One strategy's render of one scene.
+struct Row {
+  std::string scene, strategy;
+  std::string family;  // the plot's line: uniform, selective, adaptive, hybrid
+  double budget = 0;   // the requested mean spp (0: none)
+  double mean_spp = 0;
+  double snapshot_s = 0, map_s = 0, allocation_s = 0, pilot_s = 0, trace_s = 0;
+  double total_s() const { return snapshot_s + map_s + allocation_s + pilot_s + trace_s; }
+  double rmse = 0, relmse = 0, psnr = 0, ssim = 0, weighted = 0;
+};
+
+struct Metric {
+  const char* name;    // CSV column and file name
+  const char* label;   // axis label
+  bool log_scale;
+  double (*value)(const Row&);
+};
+
+const Metric kMetrics[] = {
+    {"weighted_rmse", "saliency-weighted RMSE (display luma)", true,
+     [](const Row& r) { return r.weighted; }},
+    {"rmse", "RMSE (linear RGB)", true, [](const Row& r) { return r.rmse; }},
+    {"relmse", "relMSE (linear RGB, epsilon 0.01)", true, [](const Row& r) { return r.relmse; }},
+    {"psnr", "PSNR, dB (display RGB)", false, [](const Row& r) { return r.psnr; }},
+    {"dssim", "1 - SSIM (display luma)", true, [](const Row& r) { return 1.0 - r.ssim; }},
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// FNV-1a, 64 bits, over the bytes of what decides the reference.
+struct Hash {
+  uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  }
+  template <class T>
+  void value(const T& v) {
+    bytes(&v, sizeof v);
+  }
+  template <class T>
+  void array(const std::vector<T>& v) {
+    value(v.size());
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
+  }
+};
+
+// The reference depends on the geometry, the materials, the frame's camera and transforms, the
+// background, the size, the samples and the depth (not on file names or formatting).
+uint64_t reference_key(const Scene& scene, int frame, int width, int height, int spp,
+                       const TraceOptions& o) {
+  Hash k;
+  for (const Object& obj : scene.objects) {
+    k.array(obj.mesh.positions);
+    k.array(obj.mesh.normals);
+    k.array(obj.mesh.triangles);
+    k.array(obj.mesh.material);
+  }
+  for (const Material& m : scene.materials) {
+    k.value(int(m.type));
+    k.value(m.colour);
+    k.value(m.specularity);
+    k.value(m.roughness);
+    k.value(m.ior);
+    k.value(m.emission);
+    k.value(m.two_sided);
+  }
+  const FrameView view = scene.frame_view(frame);
+  k.value(view.camera.eye);
+  k.value(view.camera.look_at);
+  k.value(view.camera.up);
+  k.value(view.camera.fov_deg);
+  k.array(view.object_to_world);
+  k.value(scene.background);
+  for (int v : {width, height, spp, o.max_depth, int(o.light_sampling), int(o.russian_roulette)})
+    k.value(v);
+  return k.h;
+}
+
+std::string hex(uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)v);
+  return buf;
+}
+
+// Passes of at most 255 spp (the tracer's per-pixel counts are 8 bits) with seeds from 1000,
+// independent of every strategy's seed, averaged.
+ImageRGB render_reference(Tracer& tracer, int width, int height, int spp, TraceOptions o,
+                          const std::string& scene, bool quiet) {
+  ImageRGB reference(width, height);
+  const int passes = (spp + 254) / 255;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int p = 0; p < passes; ++p) {
+    const int n = spp / passes + (p < spp % passes ? 1 : 0);
+    o.seed = 1000 + uint32_t(p);
+    const ImageRGB pass = tracer.render_uniform(width, height, n, o);
+    for (size_t i = 0; i < reference.size(); ++i)
+      reference.pixels[i] += float(n) / float(spp) * pass.pixels[i];
+    if (!quiet) {
+      const double t = seconds_since(t0);
+      std::fprintf(stderr, "%s: reference pass %d/%d done, %s elapsed, ETA %s\n", scene.c_str(),
+                   p + 1, passes, format_duration(t).c_str(),
+                   format_duration(t / double(p + 1) * double(passes - p - 1)).c_str());
+    }
+  }
+  return reference;
+}
+
+// The value at the `q` quantile of `v` (a copy is sorted).
+float quantile(std::vector<float> v, double q) {
+  if (v.empty()) return 0.f;
+  const size_t k = std::min(v.size() - 1, size_t(q * double(v.size())));
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+  return v[k];
+}
+
+// Values over their 99th percentile, clamped to [0, 1] (a handful of fireflies must not
+// flatten the rest).
+void normalise(ImageF* m) {
+  const float top = quantile(m->pixels, 0.99);
+  const float s = top > 0.f ? 1.f / top : 0.f;
+  for (float& v : m->pixels) v = std::clamp(v * s, 0.f, 1.f);
+}
+
+void fill_errors(Row* r, const ImageRGB& image, const ImageRGB& reference, const ImageF& w) {
+  r->rmse = rmse(image, reference);
+  r->relmse = relmse(image, reference);
+  r->psnr = psnr(image, reference);
+  r->ssim = ssim(display_luminance(image), display_luminance(reference));
+  r->weighted = weighted_rmse(image, reference, w);
+}
+
+double mean_of(const ImageU8& counts) {
+  double s = 0;
+  for (uint8_t c : counts.pixels) s += c;
+  return counts.pixels.empty() ? 0.0 : s / double(counts.pixels.size());
+}
+
+std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
+  const Scene scene = load_scene_reporting(path, {}, s.width, s.height);
+  const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
+  if (s.frame && (*s.frame < 0 || *s.frame >= scene.frame_count))
+    throw UsageError("--frame: expected a frame from 0 to " + std::to_string(scene.frame_count - 1) +
+                     " of " + path + ", got " + std::to_string(*s.frame));
+  const int frame = s.frame.value_or(scene.frame_count / 2);
+  const int W = s.width, H = s.height;
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(frame));
+  TraceOptions options;
+  options.max_depth = scene.settings.max_depth;
+
+  // The reference, from the cache when its key matches.
+  const uint64_t key = reference_key(scene, frame, W, H, s.reference_spp, options);
+  const std::string cached =
+      s.out + "/references/" + name + "." + std::to_string(frame) + "." + hex(key) + ".exr";
+  ImageRGB reference;
+  if (!s.fresh && fs::is_regular_file(cached)) {
+    reference = read_rgb(cached);
+    if (!s.quiet) std::fprintf(stderr, "%s: reference from %s\n", name.c_str(), cached.c_str());
+  } else {
+    if (!s.quiet)
+      std::fprintf(stderr, "%s: frame %d, reference at %d spp, %dx%d ...\n", name.c_str(), frame,
+                   s.reference_spp, W, H);
+    reference = render_reference(tracer, W, H, s.reference_spp, options, name, s.quiet);
+    ensure_parent_dir(cached);
+    write_exr(cached, reference);
+  }
+
+  // The selective pipeline: the frame before, untimed (llvmpipe compiles its shaders on the
+  // first draw, which an animation pays once), then the frame itself.
+  saliency::Options model;
+  model.fps = scene.fps;
+  SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
+  const int warm = frame > 0 ? frame - 1 : 0;
+  pipeline.start(warm);
+  SelectiveFrame sf;
+  pipeline.frame(warm, &sf);
+  pipeline.frame(frame, &sf);
+  const ImageF selective_map = pipeline.maps().composite;
+
+  // The reference's own saliency: the judge, not the map that guided the selective renders.
+  ImageF weights;
+  {
+    saliency::Engine engine;
+    saliency::Maps maps;
+    const std::vector<float> no_time(scene.objects.size(), 0.f);
+    engine.compute(saliency_input(pipeline.buffers(), no_time, pipeline.still(),
+                                  reference.pixels),
+                   model, &maps);
+    weights = std::move(maps.composite);
+  }
+
+  std::vector<Row> rows;
+  const auto add = [&](Row r, const ImageRGB& image) {
+    r.scene = name;
+    fill_errors(&r, image, reference, weights);
+    if (!s.quiet)
+      std::fprintf(stderr, "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f\n", name.c_str(),
+                   r.strategy.c_str(), r.mean_spp, r.total_s(), r.weighted);
+    rows.push_back(r);
+  };
+
+  for (int n : {1, 2, 4, 8, 16}) {
+    TraceStats ts;
+    const ImageRGB image = tracer.render_uniform(W, H, n, options, &ts);
+    Row r;
+    r.strategy = "uniform " + std::to_string(n);
+    r.family = "uniform";
+    r.mean_spp = n;
+    r.trace_s = ts.trace_s;
+    add(r, image);
+  }
+
+  const auto selective = [&](const std::string& label, const ImageU8& counts, double budget,
+                             double allocation_s) {
+    TraceStats ts;
+    const ImageRGB image = tracer.render(counts, options, &ts);
+    Row r;
+    r.strategy = label;
+    r.family = "selective";
+    r.budget = budget;
+    r.mean_spp = mean_of(counts);
+    r.snapshot_s = sf.snapshot_s;
+    r.map_s = sf.saliency_s;
+    r.allocation_s = allocation_s;
+    r.trace_s = ts.trace_s;
+    add(r, image);
+  };
+  selective("selective", sf.counts, 0, sf.allocation_s);
+  for (double m : {2.0, 4.0, 8.0}) {
+    saliency::AllocationOptions a;
+    a.mean_spp = float(m);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ImageU8 counts = pipeline.reallocate(selective_map, a);
+    selective("selective@" + std::to_string(int(m)), counts, m, seconds_since(t0));
+  }
+
+  // The pilot: two independent 1 spp buffers, their difference the error estimate.
+  TraceOptions pilot_a = options, pilot_b = options;
+  pilot_a.seed = 100;
+  pilot_b.seed = 101;
+  TraceStats ta, tb;
+  const ImageRGB a = tracer.render_uniform(W, H, 1, pilot_a, &ta);
+  const ImageRGB b = tracer.render_uniform(W, H, 1, pilot_b, &tb);
+  const double pilot_s = ta.trace_s + tb.trace_s;
+  const auto t_estimate = std::chrono::steady_clock::now();
+  const ImageF ya = display_luminance(a), yb = display_luminance(b);
+  ImageF sigma(W, H);  // |difference| ~ the standard deviation of one sample
+  for (size_t i = 0; i < sigma.size(); ++i) sigma.pixels[i] = std::abs(ya.pixels[i] - yb.pixels[i]);
+  const double estimate_s = seconds_since(t_estimate);
+
+  const auto adaptive = [&](const std::string& family, const ImageF& map_in, double m,
+                            bool with_saliency) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ImageF map = map_in;
+    normalise(&map);
+    saliency::AllocationOptions o;
+    o.min_spp = 1;
+    o.max_spp = 14;  // 16 with the pilot's two
+    o.mean_spp = float(m - 2.0);
+    o.smooth = 1.5f;  // one pilot pair is a noisy estimate
+    const ImageU8 extra = saliency::allocate(map, o);
+    const double allocation_s = seconds_since(t0) + estimate_s;
+    TraceOptions eo = options;
+    eo.seed = family == "adaptive" ? 200 : 300;
+    TraceStats ts;
+    const ImageRGB more = tracer.render(extra, eo, &ts);
+    ImageRGB image(W, H);
+    for (size_t i = 0; i < image.size(); ++i) {
+      const float n = float(extra.pixels[i]);
+      image.pixels[i] = (a.pixels[i] + b.pixels[i] + n * more.pixels[i]) / (2.f + n);
+    }
+    Row r;
+    r.strategy = family + "@" + std::to_string(int(m));
+    r.family = family;
+    r.budget = m;
+    r.mean_spp = 2.0 + mean_of(extra);
+    r.pilot_s = pilot_s;
+    r.allocation_s = allocation_s;
+    r.trace_s = ts.trace_s;
+    if (with_saliency) {
+      r.snapshot_s = sf.snapshot_s;
+      r.map_s = sf.saliency_s;
+    }
+    add(r, image);
+  };
+  ImageF hybrid_map(W, H);
+  for (size_t i = 0; i < hybrid_map.size(); ++i)
+    hybrid_map.pixels[i] = std::sqrt(selective_map.pixels[i]) * sigma.pixels[i];
+  for (double m : {4.0, 8.0}) {
+    adaptive("adaptive", sigma, m, false);
+    adaptive("hybrid", hybrid_map, m, true);
+  }
+  return rows;
+}
+
+std::string csv(const std::vector<Row>& rows) {
+  std::ostringstream o;
+  o << "scene,strategy,family,budget_spp,mean_spp,snapshot_s,map_s,allocation_s,pilot_s,trace_s,"
+       "total_s,rmse,relmse,psnr_db,ssim,weighted_rmse\n";
+  char buf[512];
+  for (const Row& r : rows) {
+    std::snprintf(buf, sizeof buf,
+                  "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g\n",
+                  r.scene.c_str(), r.strategy.c_str(), r.family.c_str(), r.budget, r.mean_spp,
+                  r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.total_s(),
+                  r.rmse, r.relmse, r.psnr, r.ssim, r.weighted);
+    o << buf;
+  }
+  return o.str();
+}
+
+// Uniform's time to reach `error` (log-log interpolation between its points), or NaN outside
+// their range.
+double uniform_time_at(const std::vector<const Row*>& uniform, double error) {
+  for (size_t i = 0; i + 1 < uniform.size(); ++i) {
+    const double e0 = uniform[i]->weighted, e1 = uniform[i + 1]->weighted;
+    if ((error <= e0 && error >= e1) || (error >= e0 && error <= e1)) {
+      if (e0 == e1) return uniform[i]->total_s();
+      const double t = (std::log(error) - std::log(e0)) / (std::log(e1) - std::log(e0));
+      return std::exp(std::log(uniform[i]->total_s()) +
+                      t * (std::log(uniform[i + 1]->total_s()) - std::log(uniform[i]->total_s())));
+    }
+  }
+  return std::nan("");
+}
+
+// A family's weighted error at time `t` (log-log between its points), or NaN outside them.
+double error_at_time(const std::vector<const Row*>& line, double t) {
+  for (size_t i = 0; i + 1 < line.size(); ++i) {
+    const double t0 = line[i]->total_s(), t1 = line[i + 1]->total_s();
+    if (t >= std::min(t0, t1) && t <= std::max(t0, t1)) {
+      if (t0 == t1) return line[i]->weighted;
+      const double u = (std::log(t) - std::log(t0)) / (std::log(t1) - std::log(t0));
+      return std::exp(std::log(line[i]->weighted) +
+                      u * (std::log(line[i + 1]->weighted) - std::log(line[i]->weighted)));
+    }
+  }
+  return std::nan("");
+}
+
+std::map<std::string, std::vector<const Row*>> families(const std::vector<Row>& rows,
+                                                        const std::string& scene) {
+  std::map<std::string, std::vector<const Row*>> f;
+  for (const Row& r : rows)
+    if (r.scene == scene && r.strategy != "selective") f[r.family].push_back(&r);
+  for (auto& [name, line] : f)
+    std::sort(line.begin(), line.end(),
+              [](const Row* a, const Row* b) { return a->total_s() < b->total_s(); });
+  return f;
+}
+
+std::string markdown(const std::vector<Row>& rows, const std::vector<std::string>& scenes,
+                     const Settings& s) {
+  std::ostringstream o;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "# selective bench\n\n%dx%d, reference %d spp; times in seconds (snapshot + map "
+                "+ allocation + pilot + trace); errors against the reference, the weighted one "
+                "by the reference's own saliency.\n\n",
+                s.width, s.height, s.reference_spp);
+  o << buf;
+  o << "| scene | strategy | mean spp | time | weighted RMSE | RMSE | relMSE | PSNR | SSIM |\n"
+       "|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& r : rows) {
+    std::snprintf(buf, sizeof buf, "| %s | %s | %.2f | %.2f | %.5f | %.5f | %.5f | %.2f | %.4f |\n",
+                  r.scene.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.weighted,
+                  r.rmse, r.relmse, r.psnr, r.ssim);
+    o << buf;
+  }
+  o << "\n| scene | selective / uniform time at equal weighted error | lowest weighted error at "
+       "uniform 4's time | at uniform 8's time |\n|---|---|---|---|\n";
+  for (const std::string& scene : scenes) {
+    auto f = families(rows, scene);
+    const Row* sel = nullptr;
+    for (const Row& r : rows)
+      if (r.scene == scene && r.strategy == "selective") sel = &r;
+    const auto& uniform = f["uniform"];
+    if (!sel || uniform.size() < 5) continue;
+    const double tu = uniform_time_at(uniform, sel->weighted);
+    std::string ratio = "-";
+    if (std::isfinite(tu)) {
+      std::snprintf(buf, sizeof buf, "%.2f", sel->total_s() / tu);
+      ratio = buf;
+    } else {
+      ratio = sel->weighted > uniform.front()->weighted ? "worse than uniform 1"
+                                                        : "better than uniform 16";
+    }
+    std::string best[2];
+    for (int k = 0; k < 2; ++k) {
+      const double t = uniform[k == 0 ? 2 : 3]->total_s();
+      double lowest = INFINITY;
+      for (const auto& [name, line] : f) {
+        const double e = error_at_time(line, t);
+        if (std::isfinite(e) && e < lowest) {
+          lowest = e;
+          std::snprintf(buf, sizeof buf, "%s (%.5f)", name.c_str(), e);
+          best[k] = buf;
+        }
+      }
+      if (best[k].empty()) best[k] = "-";
+    }
+    o << "| " << scene << " | " << ratio << " | " << best[0] << " | " << best[1] << " |\n";
+  }
+  return o.str();
+}
+
+// Error against time, log-log (PSNR: linear in dB), one polyline per family, the paper's
+// mapping as a single marker.
+std::string svg(const std::vector<Row>& rows, const std::string& scene, const Metric& m) {
+  const double W = 640, H = 420, left = 70, right = 150, top = 30, bottom = 50;
+  double tmin = INFINITY, tmax = 0, vmin = INFINITY, vmax = -INFINITY;
+  for (const Row& r : rows) {
+    if (r.scene != scene) continue;
+    const double v = m.value(r);
+    if (!std::isfinite(v) || (m.log_scale && v <= 0) || r.total_s() <= 0) continue;
+    tmin = std::min(tmin, r.total_s());
+    tmax = std::max(tmax, r.total_s());
+    vmin = std::min(vmin, v);
+    vmax = std::max(vmax, v);
+  }
+  std::ostringstream o;
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H
+    << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
+       "fill=\"white\"/>\n";
+  o << "<text x=\"" << left << "\" y=\"18\" font-size=\"14\">" << scene << ": " << m.label
+    << " against time</text>\n";
+  if (!(tmax > 0) || !std::isfinite(vmin)) {
+    o << "<text x=\"" << left << "\" y=\"60\">no finite values</text>\n</svg>\n";
+    return o.str();
+  }
+  if (tmax <= tmin) tmax = tmin * 1.1;
+  if (vmax <= vmin) vmax = m.log_scale ? vmin * 1.1 : vmin + 1;
+  const auto fx = [&](double t) {
+    return left + (std::log(t) - std::log(tmin)) / (std::log(tmax) - std::log(tmin)) *
+                      (W - left - right);
+  };
+  const auto fy = [&](double v) {
+    const double u = m.log_scale ? (std::log(v) - std::log(vmin)) / (std::log(vmax) - std::log(vmin))
+                                 : (v - vmin) / (vmax - vmin);
+    return H - bottom - u * (H - top - bottom);
+  };
+  o << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << W - left - right
+    << "\" height=\"" << H - top - bottom << "\" fill=\"none\" stroke=\"#888\"/>\n";
+  char buf[256];
+  for (double t : {tmin, std::sqrt(tmin * tmax), tmax}) {
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%.3g s</text>\n", fx(t),
+                  H - bottom + 16, t);
+    o << buf;
+  }
+  for (double v : {vmin, m.log_scale ? std::sqrt(vmin * vmax) : 0.5 * (vmin + vmax), vmax}) {
+    std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%.3g</text>\n",
+                  left - 6, fy(v) + 4, v);
+    o << buf;
+  }
+  std::snprintf(buf, sizeof buf,
+                "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">time (s, log)</text>\n",
+                left + 0.5 * (W - left - right), H - 12);
+  o << buf;
+  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
+  const char* names[] = {"uniform", "selective", "adaptive", "hybrid"};
+  auto f = families(rows, scene);
+  for (int k = 0; k < 4; ++k) {
+    const auto& line = f[names[k]];
+    std::string points;
+    for (const Row* r : line) {
+      const double v = m.value(*r);
+      if (!std::isfinite(v) || (m.log_scale && v <= 0)) continue;
+      std::snprintf(buf, sizeof buf, "%.1f,%.1f ", fx(r->total_s()), fy(v));
+      points += buf;
+      std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n",
+                    fx(r->total_s()), fy(v), colours[k]);
+      o << buf;
+    }
+    o << "<polyline fill=\"none\" stroke=\"" << colours[k] << "\" stroke-width=\"2\" points=\""
+      << points << "\"/>\n";
+    std::snprintf(buf, sizeof buf,
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
+                  "stroke-width=\"2\"/><text x=\"%.1f\" y=\"%.1f\">%s</text>\n",
+                  W - right + 12, top + 14 + 18 * k, W - right + 32, top + 14 + 18 * k,
+                  colours[k], W - right + 38, top + 18 + 18 * k, names[k]);
+    o << buf;
+  }
+  for (const Row& r : rows)
+    if (r.scene == scene && r.strategy == "selective" && std::isfinite(m.value(r)) &&
+        (!m.log_scale || m.value(r) > 0)) {
+      std::snprintf(buf, sizeof buf,
+                    "<rect x=\"%.1f\" y=\"%.1f\" width=\"8\" height=\"8\" fill=\"%s\"/>"
+                    "<text x=\"%.1f\" y=\"%.1f\">paper's mapping</text>\n",
+                    fx(r.total_s()) - 4, fy(m.value(r)) - 4, colours[1], fx(r.total_s()) + 7,
+                    fy(m.value(r)) - 6);
+      o << buf;
+    }
+  o << "</svg>\n";
+  return o.str();
+}
+
+}  // namespace
+
+int cmd_bench(std::span<const std::string> argv) {
+  const ParsedArgs args = parse_args(argv, kOptions);
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(kOptions).c_str());
+    return kExitOk;
+  }
+  Settings s;
+  s.scenes = args.positionals;
+  if (s.scenes.empty()) throw UsageError("missing SCENE (one or more .json scenes or .obj files)");
+  const auto out = args.get("--out");
+  if (!out || out->empty()) throw UsageError("--out DIR is required");
+  s.out = *out;
+  s.width = int_option(args, "--width", 16, 16384).value_or(s.width);
+  s.height = int_option(args, "--height", 16, 16384).value_or(s.height);
+  check_image_size(s.width, s.height);
+  s.frame = int_option(args, "--frame", 0, 1 << 30);
+  s.reference_spp = int_option(args, "--reference-spp", 16, 65536).value_or(s.reference_spp);
+  s.fresh = args.has("--fresh-reference");
+  s.quiet = args.has("--quiet");
+  for (const std::string& scene : s.scenes)
+    if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
+  check_output_folder(s.out);
+
+  std::vector<Row> rows;
+  std::vector<std::string> names;
+  for (const std::string& path : s.scenes) {
+    std::vector<Row> r = bench_scene(s, path);
+    if (!r.empty()) names.push_back(r.front().scene);
+    rows.insert(rows.end(), r.begin(), r.end());
+    // Written after every scene: a long run stopped part way keeps what it measured.
+    write_text_file_atomic(s.out + "/bench.csv", csv(rows));
+    write_text_file_atomic(s.out + "/bench.md", markdown(rows, names, s));
+    for (const Metric& m : kMetrics)
+      write_text_file_atomic(s.out + "/" + names.back() + "." + m.name + ".svg",
+                             svg(rows, names.back(), m));
+  }
+  if (!s.quiet) std::fprintf(stderr, "selective bench: %s/bench.md\n", s.out.c_str());
+  std::printf("%s", markdown(rows, names, s).c_str());
+  return kExitOk;
+}
+
+}  // namespace sel::app
