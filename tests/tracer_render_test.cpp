@@ -295,6 +295,28 @@ TEST(Sampler, LanesMatchTheScalarSequence) {
   }
 }
 
+// Lanes of different pixels (trace_tile packs samples across pixels): each lane with its own
+// seed gives what the one-seed version gives for that seed.
+TEST(Sampler, SeededLanesMatchOneSeedPerCall) {
+  uint32_t index[16], index_rev[16], seeds[16];
+  for (uint32_t k = 0; k < 16; ++k) {
+    index[k] = (k * 7) % 5;  // a few samples of each of several pixels
+    index_rev[k] = reverse_bits(index[k] & 255);
+    seeds[k] = hash_u32(k / 3 + 11);
+  }
+  float x[16], y[16], u[16];
+  sobol_2d_lanes_seeded(index_rev, seeds, 16, x, y);
+  unstratified_lanes_seeded(index, seeds, 16, u);
+  for (int k = 0; k < 16; ++k) {
+    float x1[16], y1[16], u1[16];
+    sobol_2d_lanes(index_rev, seeds[k], 16, x1, y1);
+    unstratified_lanes(index, seeds[k], 16, u1);
+    EXPECT_EQ(x[k], x1[k]) << k;
+    EXPECT_EQ(y[k], y1[k]) << k;
+    EXPECT_EQ(u[k], u1[k]) << k;
+  }
+}
+
 // The fast reversal (GFNI where the CPU has it) against the definition, bit by bit.
 TEST(Sampler, ReverseBitsMatchesTheDefinition) {
   uint32_t x = 0x12345678U;

@@ -154,6 +154,8 @@ struct alignas(64) Lanes {
   int active[kLanes];
   uint32_t index[kLanes];      // sample index within the pixel
   uint32_t index_rev[kLanes];  // reverse_bits(index & 255), for the sampler
+  uint32_t pixel_seed[kLanes];  // the lane's pixel's PixelDims seed
+  uint32_t pixel[kLanes];       // the lane's pixel, as trace_tile numbers them
   // The next ray of each path, and what it hit.
   RTCRayHit16 ray;
   // The current vertex, on the side the ray arrived from.
@@ -386,11 +388,28 @@ inline void stage_frames(Lanes& L) {
 }
 
 // The vertex's random numbers, each stream only when some lane uses it.
-inline void stage_samples(Lanes& L, const VertexSeeds& seeds, bool light, bool lobe, bool rr) {
-  if (light) sobol_2d_lanes(L.index_rev, seeds.light, kLanes, L.u_light[0], L.u_light[1]);
-  sobol_2d_lanes(L.index_rev, seeds.bsdf, kLanes, L.u_bsdf[0], L.u_bsdf[1]);
-  if (lobe) unstratified_lanes(L.index, seeds.lobe, kLanes, L.u_lobe);
-  if (rr) unstratified_lanes(L.index, seeds.roulette, kLanes, L.u_rr);
+// The vertex's pattern seeds (slots 0-3: light, BSDF, lobe, roulette), each lane's from its own
+// pixel's dimensions: lanes may belong to different pixels.
+inline void stage_samples(Lanes& L, int depth, bool light, bool lobe, bool rr) {
+  alignas(64) uint32_t seeds[kLanes];
+  const auto fill = [&](uint32_t slot) {
+    const uint32_t dim = PixelDims::vertex_dim(depth, slot);
+    for (int k = 0; k < kLanes; ++k) seeds[k] = hash_combine(L.pixel_seed[k], dim);
+  };
+  if (light) {
+    fill(0);
+    sobol_2d_lanes_seeded(L.index_rev, seeds, kLanes, L.u_light[0], L.u_light[1]);
+  }
+  fill(1);
+  sobol_2d_lanes_seeded(L.index_rev, seeds, kLanes, L.u_bsdf[0], L.u_bsdf[1]);
+  if (lobe) {
+    fill(2);
+    unstratified_lanes_seeded(L.index, seeds, kLanes, L.u_lobe);
+  }
+  if (rr) {
+    fill(3);
+    unstratified_lanes_seeded(L.index, seeds, kLanes, L.u_rr);
+  }
 }
 
 // Moves p off its surface along the geometric normal n (pointing to the side the new ray
@@ -547,25 +566,40 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
   counters->extension_rays += extended;
 }
 
-inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
-                        const TraceOptions& options, int x, int y, int n, PathCounters* counters) {
-  if (n <= 0) return vec3(0.f);
+// Every sample of the pixels [x0, x1) x [y0, y1) (at most kTileArea of them), `spp` samples
+// each, into `image`. Samples are packed into lanes across pixels, in pixel order and by sample
+// index within a pixel: a pixel of one sample fills one lane of sixteen, not a whole packet of
+// its own (one lane in sixteen busy made 1 spp cost a third of 16 spp). Each lane draws its
+// numbers from its own pixel's dimensions, so a sample is the same whichever lanes it shares,
+// and a pixel's samples are summed in index order.
+constexpr int kTileArea = 256;
+inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
+                       const TraceOptions& options, const ImageU8& spp, int x0, int y0, int x1,
+                       int y1, ImageRGB* image, PathCounters* counters) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
-  const PixelDims dims{pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y))};
-  const uint32_t jitter_seed = dims.seed(0);
-  vec3 sum(0.f);
+  const int tw = x1 - x0;
+  vec3 sum[kTileArea];
+  for (int i = 0; i < (y1 - y0) * tw; ++i) sum[i] = vec3(0.f);
   Lanes L;
   RTCRay16& r = L.ray.ray;
-  for (int base = 0; base < n; base += kLanes) {
-    const int lanes = std::min(kLanes, n - base);
+  float lane_x[kLanes], lane_y[kLanes];
+
+  const auto run = [&](int lanes) {
+    alignas(64) uint32_t jitter_seed[kLanes];
     for (int k = 0; k < kLanes; ++k) {
-      L.index[k] = uint32_t(base + k);
+      if (k >= lanes) {  // harmless values for lanes not in use
+        L.index[k] = 0;
+        L.pixel_seed[k] = 0;
+        L.pixel[k] = 0;
+        lane_x[k] = lane_y[k] = 0.f;
+      }
       L.index_rev[k] = reverse_bits_portable(L.index[k] & 255);
+      jitter_seed[k] = hash_combine(L.pixel_seed[k], 0u);  // PixelDims::seed(0)
     }
     float jx[kLanes], jy[kLanes];
-    sobol_2d_lanes(L.index_rev, jitter_seed, kLanes, jx, jy);
+    sobol_2d_lanes_seeded(L.index_rev, jitter_seed, kLanes, jx, jy);
     for (int k = 0; k < kLanes; ++k) {
       for (int c = 0; c < 3; ++c) {
         L.rad[c][k] = 0.f;
@@ -574,14 +608,15 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       L.prev_pdf[k] = 0.f;
       L.specular[k] = true;
       L.active[k] = k < lanes;
-      const vec3 d = glm::normalize(camera.direction(float(x) + jx[k], float(y) + jy[k]));
+      const vec3 d = glm::normalize(camera.direction(lane_x[k] + jx[k], lane_y[k] + jy[k]));
       set_lane_ray(r, k, camera.eye.x, camera.eye.y, camera.eye.z, d.x, d.y, d.z, INFINITY);
     }
     counters->camera_rays += uint64_t(lanes);
     for (int depth = 0;; ++depth) {
-      // Embree's traversal hint: a pixel's camera rays are coherent. Embree 3.13.5's coherent
-      // packet traversal never returns from rtcOccluded16 on scenes with instances (seen on the
-      // test room), so such scenes trace every packet with the default hint.
+      // Embree's traversal hint: camera rays of neighbouring pixels are coherent. Embree
+      // 3.13.5's coherent packet traversal never returns from rtcOccluded16 on scenes with
+      // instances (seen on the test room), so such scenes trace every packet with the default
+      // hint.
       ctx.flags = depth == 0 && im.coherent_camera_packets ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
                                                            : RTC_INTERSECT_CONTEXT_FLAG_NONE;
       trace_lanes(im, L, lanes, ctx);
@@ -589,7 +624,6 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
       bool any_scatter = false;
       for (int k = 0; k < kLanes; ++k) any_scatter = any_scatter || L.scatter[k];
       if (!any_scatter) break;
-      const VertexSeeds seeds(dims, depth);
       stage_frames(L);
       int any_nee = 0, any_lobe = 0;
       for (int k = 0; k < kLanes; ++k) {
@@ -597,7 +631,7 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
         any_lobe |= L.lobe[k];
       }
       const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
-      stage_samples(L, seeds, any_nee, any_lobe, rr);
+      stage_samples(L, depth, any_nee, any_lobe, rr);
       if (any_nee) {
         stage_lights(im, L);
         uint32_t shadows = 0;
@@ -612,13 +646,38 @@ inline vec3 trace_pixel(const Tracer::Impl& im, const CameraBasis& camera,
     for (int k = 0; k < lanes; ++k) {
       const vec3 rad(L.rad[0][k], L.rad[1][k], L.rad[2][k]);
       if (is_finite(rad)) {
-        sum += rad;
+        sum[L.pixel[k]] += rad;
       } else {
         ++counters->nonfinite_samples;
       }
     }
-  }
-  return sum * (1.f / float(n));
+  };
+
+  int filled = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const int n = spp.at(x, y);
+      if (n <= 0) continue;
+      const uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
+      const uint32_t slot = uint32_t((y - y0) * tw + (x - x0));
+      for (int s = 0; s < n; ++s) {
+        L.index[filled] = uint32_t(s);
+        L.pixel_seed[filled] = seed;
+        L.pixel[filled] = slot;
+        lane_x[filled] = float(x);
+        lane_y[filled] = float(y);
+        if (++filled == kLanes) {
+          run(kLanes);
+          filled = 0;
+        }
+      }
+    }
+  if (filled > 0) run(filled);
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const int n = spp.at(x, y);
+      image->at(x, y) = n > 0 ? sum[(y - y0) * tw + (x - x0)] * (1.f / float(n)) : vec3(0.f);
+    }
 }
 
 }  // namespace sel

@@ -124,17 +124,39 @@ inline void sobol_2d_lanes(const uint32_t* index_rev, uint32_t seed, int n, floa
   }
 }
 
+// The same with a pattern seed per lane (lanes of different pixels): lane k equals
+// sobol_2d_lanes with seed seeds[k].
+inline void sobol_2d_lanes_seeded(const uint32_t* index_rev, const uint32_t* seeds, int n,
+                                  float* x, float* y) {
+  const detail::SobolTables& t = detail::kSobol;
+  for (int k = 0; k < n; ++k) {
+    const uint32_t seed = seeds[k];
+    const uint32_t seed_x = seed * 0x9e3779b9U + 0x68bc21ebU;
+    const uint32_t seed_y = seed * 0x85ebca6bU + 0x02e5be93U;
+    const uint32_t i = t.rev8_32[laine_karras_permutation(index_rev[k], seed) >> 24];
+    x[k] = u32_to_unit_float(reverse_bits_portable(laine_karras_permutation(i, seed_x)));
+    y[k] = u32_to_unit_float(
+        reverse_bits_portable(laine_karras_permutation(t.dim1_reversed[i], seed_y)));
+  }
+}
+
 // A plain hashed uniform per sample, for decisions that gain little from stratification (lobe
 // choice, Russian roulette): a fraction of the cost of a stratified pair.
 inline void unstratified_lanes(const uint32_t* index, uint32_t seed, int n, float* u) {
   for (int k = 0; k < n; ++k) u[k] = u32_to_unit_float(hash_u32(seed ^ (index[k] * 0x9e3779b9U)));
 }
 
+inline void unstratified_lanes_seeded(const uint32_t* index, const uint32_t* seeds, int n,
+                                      float* u) {
+  for (int k = 0; k < n; ++k)
+    u[k] = u32_to_unit_float(hash_u32(seeds[k] ^ (index[k] * 0x9e3779b9U)));
+}
+
 // The random numbers of one pixel sample. Every decision on a path has a fixed dimension
 // (camera jitter 0, then kDimsPerVertex per vertex), so samples of a pixel stay stratified
 // against each other vertex by vertex even when one path skips a decision another makes.
-// A dimension's pattern seed depends on the pixel and the dimension only, so the paths of a
-// pixel, which advance in lockstep, share it: PixelDims makes it once per pixel and vertex.
+// A dimension's pattern seed depends on the pixel and the dimension only (PixelDims), so a
+// sample's numbers do not depend on which other samples share its packet.
 constexpr uint32_t kDimsPerVertex = 4;
 
 struct PixelDims {
@@ -143,16 +165,6 @@ struct PixelDims {
   static uint32_t vertex_dim(int depth, uint32_t slot) {
     return 1 + uint32_t(depth) * kDimsPerVertex + slot;
   }
-};
-
-// The pattern seeds of one path vertex's decisions.
-struct VertexSeeds {
-  uint32_t light, bsdf, lobe, roulette;
-  VertexSeeds(const PixelDims& d, int depth)
-      : light(d.seed(PixelDims::vertex_dim(depth, 0))),
-        bsdf(d.seed(PixelDims::vertex_dim(depth, 1))),
-        lobe(d.seed(PixelDims::vertex_dim(depth, 2))),
-        roulette(d.seed(PixelDims::vertex_dim(depth, 3))) {}
 };
 
 inline uint32_t pixel_seed(uint32_t seed, uint32_t frame, uint32_t x, uint32_t y) {

@@ -165,6 +165,7 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
 
   const CameraBasis camera(im.camera, width, height);
   constexpr int kTile = 16;
+  static_assert(kTile * kTile <= kTileArea, "trace_tile sums a tile's pixels on the stack");
   const int tiles_x = (width + kTile - 1) / kTile;
   const int tiles_y = (height + kTile - 1) / kTile;
   uint64_t total_samples = 0;
@@ -184,12 +185,9 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
     for (int tile = range.begin(); tile != range.end(); ++tile) {
       const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
       const int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, height);
+      trace_tile(im, camera, options, spp, x0, y0, x1, y1, &image, &counters);
       for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const int n = spp.at(x, y);
-          image.at(x, y) = trace_pixel(im, camera, options, x, y, n, &counters);
-          tile_samples += uint64_t(n);
-        }
+        for (int x = x0; x < x1; ++x) tile_samples += uint64_t(spp.at(x, y));
     }
     samples_done += tile_samples;
     camera_rays += counters.camera_rays;

@@ -1,6 +1,8 @@
 // Saliency map cost at 900x900 on the snapshot buffers of a bundled scene's middle frame:
 // all seven channels (issue #4's target: 10 ms on 2 cores), the image-space channels alone
-// (target 6 ms), and each stage's share (counters, from the engine's own stage timers).
+// (target 6 ms), and each stage's share (counters, from the engine's own stage timers: the
+// pyramid and the centre-surround kernels); then the sample allocation from that map (the
+// paper's mapping, the budget mode's bisection, and with smoothing and the jump cap).
 //
 //   ./build/bench/saliency_bench
 #include <benchmark/benchmark.h>
@@ -11,6 +13,7 @@
 
 #include "app/frame_saliency.h"
 #include "core/scene_load.h"
+#include "saliency/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 
@@ -76,6 +79,37 @@ BENCHMARK_CAPTURE(BM_SaliencyAll, corridor, "corridor")->Unit(benchmark::kMillis
 BENCHMARK_CAPTURE(BM_SaliencyAll, test_room, "test_room")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, cornell, "cornell")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The corridor's composite map, once.
+const ImageF& corridor_map() {
+  static const ImageF map = [] {
+    const Frame& f = frame("corridor");
+    saliency::Engine engine;
+    saliency::Maps maps;
+    engine.compute(app::saliency_input(f.buffers, f.screen_time, false), saliency::Options{}, &maps);
+    return maps.composite;
+  }();
+  return map;
+}
+
+void BM_Allocate(benchmark::State& state, float mean, float smooth, int jump) {
+  const ImageF& map = corridor_map();
+  saliency::AllocationOptions o;
+  o.mean_spp = mean;
+  o.smooth = smooth;
+  o.max_jump = jump;
+  saliency::AllocationStats st;
+  for (auto _ : state) {
+    const ImageU8 counts = saliency::allocate(map, o, {}, &st);
+    benchmark::DoNotOptimize(counts.pixels.data());
+  }
+  state.counters["mean_spp"] = st.mean;
+}
+BENCHMARK_CAPTURE(BM_Allocate, paper, 0.f, 0.f, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Allocate, budget4, 4.f, 0.f, 0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Allocate, budget4_smooth_jump, 4.f, 1.5f, 4)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace sel
