@@ -337,7 +337,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"bench_out_unwritable", {"bench", "SCENE", "--out", "/proc/selective-bench"},
                 "/proc/selective-bench"},
         BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
-        BadCase{"analyze", {"analyze"}, "selective analyze: not built yet (see issue 7)"}),
+        BadCase{"analyze_no_answers", {"analyze", "--manifest", "m.json"},
+                "missing ANSWERS.csv"},
+        BadCase{"analyze_no_manifest", {"analyze", "a.csv"}, "--manifest FILE is required"},
+        BadCase{"analyze_missing_manifest", {"analyze", "a.csv", "--manifest", "nowhere.json"},
+                "nowhere.json: cannot be read"},
+        BadCase{"analyze_alpha", {"analyze", "a.csv", "--manifest", "m.json", "--alpha", "1"},
+                "--alpha"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.label); });
 
 TEST(Cli, NoArgumentsIsUsageOnStderr) {
@@ -746,6 +752,35 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   other[5] = "26";
   ASSERT_EQ(run_selective(other, dir.path()).exit_code, 0);
   EXPECT_EQ(entries(out / "references").size(), 2u);
+}
+
+// analyze: the answers of two files against a manifest, the table on stdout and the three
+// files; a malformed answer file named with its line, exit 2.
+TEST(Cli, AnalyzeTalliesAnswersAgainstTheManifest) {
+  TempDir dir("analyze");
+  std::ofstream(dir / "manifest.json")
+      << R"({ "pairs": [ { "id": "a-0", "scene": "a", "kind": "still", "reference": 1 },
+                         { "id": "b-0", "scene": "b", "kind": "still", "reference": 2 } ] })";
+  std::ofstream(dir / "one.csv") << "participant,pair,picked\nann,a-0,1\nann,b-0,2\n";
+  std::ofstream(dir / "two.csv") << "participant,pair,picked\nbob,a-0,2\nbob,b-0,2\n";
+  RunResult r = run_selective({"analyze", (dir / "one.csv").string(), (dir / "two.csv").string(),
+                               "--manifest", (dir / "manifest.json").string()},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("4 answers from 2 participants"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| a-0 | a | 2 | 1 | 0.50 | 1 | indistinguishable at alpha = 0.05 |"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("| b | 2 | 2 | 1.00 | 0.5 |"), std::string::npos) << r.out;
+  for (const char* f : {"analysis.md", "analysis.csv", "analysis.svg"})
+    EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
+  std::ofstream(dir / "bad.csv") << "participant,pair,picked\nann,a-0,left\n";
+  r = run_selective({"analyze", (dir / "bad.csv").string(), "--manifest",
+                     (dir / "manifest.json").string()},
+                    dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.csv:2: picked must be 1 or 2"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err_lines(), 1u) << r.err;
 }
 
 // ---- selective rendering ----------------------------------------------------------------------
