@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -336,7 +337,13 @@ INSTANTIATE_TEST_SUITE_P(
                 "nowhere.json: file not found"},
         BadCase{"bench_out_unwritable", {"bench", "SCENE", "--out", "/proc/selective-bench"},
                 "/proc/selective-bench"},
-        BadCase{"pairs", {"pairs"}, "selective pairs: not built yet (see issue 7)"},
+        BadCase{"pairs_no_scene", {"pairs", "--out", "OUT"}, "missing SCENE"},
+        BadCase{"pairs_no_out", {"pairs", "SCENE"}, "--out DIR is required"},
+        BadCase{"pairs_frames_backwards", {"pairs", "SCENE", "--out", "OUT", "--frames", "5-2"},
+                "--frames"},
+        BadCase{"pairs_display_larger", {"pairs", "SCENE", "--out", "OUT", "--width", "32",
+                                         "--display-width", "64"},
+                "--display-width"},
         BadCase{"analyze_no_answers", {"analyze", "--manifest", "m.json"},
                 "missing ANSWERS.csv"},
         BadCase{"analyze_no_manifest", {"analyze", "a.csv"}, "--manifest FILE is required"},
@@ -752,6 +759,44 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   other[5] = "26";
   ASSERT_EQ(run_selective(other, dir.path()).exit_code, 0);
   EXPECT_EQ(entries(out / "references").size(), 2u);
+}
+
+// pairs: a still and an animated scene; the files, the display size, the manifest's fields and
+// the experiment page with the manifest inlined; the order within a pair follows the seed.
+TEST(Cli, PairsWritesStimuliManifestAndPage) {
+  TempDir dir("pairs");
+  const fs::path still = write_scene(dir, "still.json", 1);
+  const fs::path moving = write_scene(dir, "moving.json", 3);
+  const fs::path out = dir / "pairs";
+  RunResult r = run_selective({"pairs", still.string(), moving.string(), "--out", out.string(),
+                               "--width", "30", "--height", "24", "--frames", "0-1", "--quiet"},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"still-0/1.png", "still-0/2.png", "moving-0-1/1/0000.png",
+                        "moving-0-1/1/0001.png", "moving-0-1/2/0000.png", "moving-0-1/2/0001.png",
+                        "manifest.json", "manifest.csv", "experiment.html"})
+    EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  const sel::ImageRGB shown = sel::read_rgb((out / "still-0/1.png").string());
+  EXPECT_EQ(shown.width, 20);  // 2/3 of the render
+  EXPECT_EQ(shown.height, 16);
+  const std::string m = slurp(out / "manifest.json");
+  EXPECT_NE(m.find("\"kind\": \"animation\""), std::string::npos) << m;
+  EXPECT_NE(m.find("\"frames\": [0, 1]"), std::string::npos) << m;
+  EXPECT_GT(json_value(m, "ssim"), 0.0) << m;
+  EXPECT_GT(json_value(m, "selective_mean_spp"), 0.0) << m;
+  const std::string page = slurp(out / "experiment.html");
+  EXPECT_EQ(page.find("MANIFEST_JSON"), std::string::npos);
+  EXPECT_NE(page.find("\"id\": \"moving-0-1\""), std::string::npos);
+  // The reference's position over a few seeds: both occur.
+  std::set<int> positions;
+  for (int seed = 1; seed <= 8; ++seed) {
+    r = run_selective({"pairs", still.string(), "--out", (dir / "s").string(), "--width", "16",
+                       "--height", "16", "--seed", std::to_string(seed), "--quiet"},
+                      dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    positions.insert(int(json_value(slurp(dir / "s" / "manifest.json"), "reference")));
+  }
+  EXPECT_EQ(positions, (std::set<int>{1, 2}));
 }
 
 // analyze: the answers of two files against a manifest, the table on stdout and the three

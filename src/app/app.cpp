@@ -27,7 +27,7 @@ constexpr CommandInfo kCommands[] = {
      cmd_saliency, 0},
     {"compare", "error metrics of an image against a reference", cmd_compare, 0},
     {"bench", "run time against error over sampling strategies", cmd_bench, 0},
-    {"pairs", "reference/selective image pairs for a 2AFC experiment", nullptr, 7},
+    {"pairs", "reference/selective image pairs for a 2AFC experiment", cmd_pairs, 0},
     {"analyze", "proportion correct and binomial test of 2AFC answers", cmd_analyze, 0},
 };
 

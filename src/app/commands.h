@@ -28,6 +28,7 @@ int cmd_saliency(std::span<const std::string> args);
 int cmd_compare(std::span<const std::string> args);
 int cmd_bench(std::span<const std::string> args);
 int cmd_analyze(std::span<const std::string> args);
+int cmd_pairs(std::span<const std::string> args);
 
 // --eye, --look-at, --up, --fov: shared by every command that loads a scene.
 std::span<const OptionSpec> camera_option_specs();

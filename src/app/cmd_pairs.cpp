@@ -1,0 +1,267 @@
+// selective pairs SCENE... --out DIR [--frames A-B] [--seed S] [options]
+//
+// The stimuli of the paper's 2AFC experiment: per scene, the high-quality reference (uniform
+// 16 spp) and the selective render (the paper's mapping), rendered at 900x900 and filtered down
+// to 600x600 for display, as lossless PNG, in a seeded random order within each pair; for an
+// animated scene the pair is two frame sequences. Writes DIR/<pair>/{1,2}.png (stills) or
+// DIR/<pair>/{1,2}/NNNN.png (sequences), and the manifest (manifest.json, manifest.csv) with
+// per pair the files, the order, the settings, render times and the selective render's errors
+// against its reference; and experiment.html, the experiment itself (experiment_page.h).
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/experiment_page.h"
+#include "app/frame_saliency.h"
+#include "app/selective.h"
+#include "app/stats_json.h"
+#include "core/image_io.h"
+#include "core/image_metrics.h"
+#include "tracer/sampler.h"
+#include "tracer/tracer.h"
+
+namespace sel::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr OptionSpec kOptions[] = {
+    {"--out", "DIR", "folder for the pairs and the manifest (required)"},
+    {"--frames", "A-B", "frames of animated scenes, one sequence per scene (default 0-23, cut "
+                        "to the scene's length); still scenes give frame 0"},
+    {"--seed", "S", "seed of the order within each pair (default 1)"},
+    {"--width", "W", "render width, 16 to 4096 (default 900)"},
+    {"--height", "H", "render height, 16 to 4096 (default 900)"},
+    {"--display-width", "W", "display width the renders are filtered to (default 2/3 of the "
+                             "render: 600)"},
+    {"--display-height", "H", "display height (default 2/3 of the render: 600)"},
+    {"--quiet", "", "no progress lines"},
+};
+
+const std::string kHelp =
+    "usage: selective pairs SCENE... --out DIR [options]\n\n"
+    "Renders, per scene, the reference (uniform 16 spp) and the selective render (paper's\n"
+    "mapping), filters both to the display size and writes them as PNG in a seeded random\n"
+    "order, with manifest.json and manifest.csv (files, order, settings, times, errors).\n\n"
+    "options:\n";
+
+// Area filtering: each display pixel is the mean of the render over its footprint, partial
+// pixels weighted by the area covered (a box filter the size of a display pixel), in linear
+// radiance. For the 1.5x reduction this averages 2.25 render pixels per display pixel, so the
+// noise the observers see is what the renders have, not aliasing.
+ImageRGB area_filter(const ImageRGB& in, int w, int h) {
+  ImageRGB out(w, h);
+  const double sx = double(in.width) / w, sy = double(in.height) / h;
+  for (int y = 0; y < h; ++y) {
+    const double y0 = y * sy, y1 = (y + 1) * sy;
+    for (int x = 0; x < w; ++x) {
+      const double x0 = x * sx, x1 = (x + 1) * sx;
+      glm::dvec3 sum(0.0);
+      double area = 0;
+      for (int v = int(y0); v < std::min(in.height, int(std::ceil(y1))); ++v) {
+        const double wy = std::min(y1, v + 1.0) - std::max(y0, double(v));
+        if (wy <= 0) continue;
+        for (int u = int(x0); u < std::min(in.width, int(std::ceil(x1))); ++u) {
+          const double wx = std::min(x1, u + 1.0) - std::max(x0, double(u));
+          if (wx <= 0) continue;
+          sum += wx * wy * glm::dvec3(in.at(u, v));
+          area += wx * wy;
+        }
+      }
+      out.at(x, y) = vec3(area > 0 ? sum / area : glm::dvec3(0.0));
+    }
+  }
+  return out;
+}
+
+struct Errors {
+  double rmse = 0, relmse = 0, psnr = 0, ssim = 0, weighted = 0;
+  int frames = 0;
+  void add(const ImageRGB& image, const ImageRGB& reference, const ImageF& w) {
+    rmse += sel::rmse(image, reference);
+    relmse += sel::relmse(image, reference);
+    psnr += sel::psnr(image, reference);
+    ssim += sel::ssim(display_luminance(image), display_luminance(reference));
+    weighted += weighted_rmse(image, reference, w);
+    ++frames;
+  }
+  double mean(double v) const { return frames ? v / frames : std::nan(""); }
+};
+
+struct Pair {
+  std::string id, scene, kind;
+  std::vector<int> frames;
+  std::vector<std::string> first, second;  // files, relative to DIR, in showing order
+  int reference = 1;                       // which of the two is the reference
+  double reference_s = 0, selective_s = 0, mean_spp = 0;
+  double fps = 24;  // a sequence's playback rate
+  Errors errors;
+};
+
+std::string json_list(const std::vector<std::string>& v) {
+  std::string s = "[";
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + json_string(v[i]);
+  return s + "]";
+}
+
+std::string manifest_json(const std::vector<Pair>& pairs, uint32_t seed, int w, int h, int dw,
+                          int dh) {
+  std::ostringstream o;
+  o << "{\n  \"seed\": " << seed << ",\n  \"render_width\": " << w << ",\n  \"render_height\": "
+    << h << ",\n  \"display_width\": " << dw << ",\n  \"display_height\": " << dh
+    << ",\n  \"filter\": \"area (box over each display pixel's footprint, linear radiance)\","
+       "\n  \"reference_spp\": 16,\n  \"selective\": \"paper mapping, 1-16 spp, default "
+       "saliency\",\n  \"pairs\": [";
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const Pair& p = pairs[i];
+    std::string frames = "[";
+    for (size_t k = 0; k < p.frames.size(); ++k)
+      frames += (k ? ", " : "") + std::to_string(p.frames[k]);
+    frames += "]";
+    o << (i ? "," : "") << "\n    {\n      \"id\": " << json_string(p.id)
+      << ",\n      \"scene\": " << json_string(p.scene) << ",\n      \"kind\": "
+      << json_string(p.kind) << ",\n      \"frames\": " << frames
+      << ",\n      \"first\": " << json_list(p.first) << ",\n      \"second\": "
+      << json_list(p.second) << ",\n      \"fps\": " << json_number(p.fps)
+      << ",\n      \"reference\": " << p.reference
+      << ",\n      \"reference_s\": " << json_number(p.reference_s)
+      << ",\n      \"selective_s\": " << json_number(p.selective_s)
+      << ",\n      \"selective_mean_spp\": " << json_number(p.mean_spp)
+      << ",\n      \"rmse\": " << json_number(p.errors.mean(p.errors.rmse))
+      << ",\n      \"relmse\": " << json_number(p.errors.mean(p.errors.relmse))
+      << ",\n      \"psnr_db\": " << json_number(p.errors.mean(p.errors.psnr))
+      << ",\n      \"ssim\": " << json_number(p.errors.mean(p.errors.ssim))
+      << ",\n      \"weighted_rmse\": " << json_number(p.errors.mean(p.errors.weighted))
+      << "\n    }";
+  }
+  o << "\n  ]\n}\n";
+  return o.str();
+}
+
+std::string manifest_csv(const std::vector<Pair>& pairs) {
+  std::ostringstream o;
+  o << "id,scene,kind,frames,first,second,reference,reference_s,selective_s,selective_mean_spp,"
+       "rmse,relmse,psnr_db,ssim,weighted_rmse\n";
+  char buf[512];
+  for (const Pair& p : pairs) {
+    const std::string first = p.first.size() == 1 ? p.first[0] : fs::path(p.first[0]).parent_path().string() + "/";
+    const std::string second = p.second.size() == 1 ? p.second[0] : fs::path(p.second[0]).parent_path().string() + "/";
+    std::snprintf(buf, sizeof buf, "%s,%s,%s,%d-%d,%s,%s,%d,%.3f,%.3f,%.3f,%.6g,%.6g,%.4f,%.5f,%.6g\n",
+                  p.id.c_str(), p.scene.c_str(), p.kind.c_str(), p.frames.front(),
+                  p.frames.back(), first.c_str(), second.c_str(), p.reference, p.reference_s,
+                  p.selective_s, p.mean_spp, p.errors.mean(p.errors.rmse),
+                  p.errors.mean(p.errors.relmse), p.errors.mean(p.errors.psnr),
+                  p.errors.mean(p.errors.ssim), p.errors.mean(p.errors.weighted));
+    o << buf;
+  }
+  return o.str();
+}
+
+}  // namespace
+
+int cmd_pairs(std::span<const std::string> argv) {
+  const ParsedArgs args = parse_args(argv, kOptions);
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(kOptions).c_str());
+    return kExitOk;
+  }
+  if (args.positionals.empty()) throw UsageError("missing SCENE (one or more .json scenes)");
+  const auto out_opt = args.get("--out");
+  if (!out_opt || out_opt->empty()) throw UsageError("--out DIR is required");
+  const std::string out = *out_opt;
+  const int W = int_option(args, "--width", 16, 4096).value_or(900);
+  const int H = int_option(args, "--height", 16, 4096).value_or(900);
+  const int DW = int_option(args, "--display-width", 1, W).value_or(std::max(1, W * 2 / 3));
+  const int DH = int_option(args, "--display-height", 1, H).value_or(std::max(1, H * 2 / 3));
+  const uint32_t seed = uint32_t(int_option(args, "--seed", 0, 0x7fffffff).value_or(1));
+  FrameRange range{0, 23};
+  if (auto f = args.get("--frames")) range = parse_frame_range("--frames", *f);
+  const bool quiet = args.has("--quiet");
+  for (const std::string& s : args.positionals)
+    if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
+  check_output_folder(out);
+
+  std::vector<Pair> pairs;
+  for (const std::string& path : args.positionals) {
+    const Scene scene = load_scene_reporting(path, {}, W, H);
+    const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
+    const bool moving = scene.frame_count > 1;
+    Pair p;
+    p.scene = name;
+    p.kind = moving ? "animation" : "still";
+    p.fps = scene.fps;
+    const int first = moving ? std::min(range.first, scene.frame_count - 1) : 0;
+    const int last = moving ? std::min(range.last, scene.frame_count - 1) : 0;
+    for (int f = first; f <= last; ++f) p.frames.push_back(f);
+    p.id = name + "-" + std::to_string(first) + (moving ? "-" + std::to_string(last) : "");
+    // The order within the pair: a coin from the seed and the pair's name.
+    uint32_t h = hash_u32(seed);
+    for (unsigned char c : p.id) h = hash_combine(h, c);
+    p.reference = (h & 1) ? 2 : 1;
+
+    Tracer tracer(scene);
+    TraceOptions options;
+    options.max_depth = scene.settings.max_depth;
+    saliency::Options model;
+    model.fps = scene.fps;
+    SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
+    pipeline.start(first);
+    double spp_sum = 0;
+    for (int f : p.frames) {
+      tracer.set_frame(scene.frame_view(f));
+      TraceStats rs;
+      const ImageRGB reference = tracer.render_uniform(W, H, 16, options, &rs);
+      SelectiveFrame sf;
+      pipeline.frame(f, &sf);
+      TraceStats ss;
+      const ImageRGB selective = tracer.render(sf.counts, options, &ss);
+      p.reference_s += rs.trace_s;
+      p.selective_s += sf.snapshot_s + sf.saliency_s + sf.allocation_s + ss.trace_s;
+      spp_sum += sf.allocation.mean;
+      // The reference's own saliency weighs the errors (as in `compare` and `bench`).
+      saliency::Engine engine;
+      saliency::Maps maps;
+      const std::vector<float> no_time(scene.objects.size(), 0.f);
+      engine.compute(saliency_input(pipeline.buffers(), no_time, pipeline.still(),
+                                    reference.pixels),
+                     model, &maps);
+      p.errors.add(selective, reference, maps.composite);
+      char frame_name[32];
+      std::snprintf(frame_name, sizeof frame_name, "%04d.png", f);
+      for (int slot = 1; slot <= 2; ++slot) {
+        const ImageRGB& image = slot == p.reference ? reference : selective;
+        const std::string rel = moving ? p.id + "/" + std::to_string(slot) + "/" + frame_name
+                                       : p.id + "/" + std::to_string(slot) + ".png";
+        ensure_parent_dir(out + "/" + rel);
+        write_png(out + "/" + rel, area_filter(image, DW, DH));
+        (slot == 1 ? p.first : p.second).push_back(rel);
+      }
+      if (!quiet)
+        std::fprintf(stderr, "%s: frame %d: reference %.2f s, selective %.2f s (%.2f spp)\n",
+                     name.c_str(), f, rs.trace_s,
+                     sf.snapshot_s + sf.saliency_s + sf.allocation_s + ss.trace_s,
+                     sf.allocation.mean);
+    }
+    p.mean_spp = spp_sum / double(p.frames.size());
+    pairs.push_back(p);
+    // Rewritten after every scene: a run stopped part way keeps a manifest of what it made.
+    write_text_file_atomic(out + "/manifest.json", manifest_json(pairs, seed, W, H, DW, DH));
+    write_text_file_atomic(out + "/manifest.csv", manifest_csv(pairs));
+    std::string page = kExperimentPage;
+    const size_t at = page.find("MANIFEST_JSON");
+    page.replace(at, std::strlen("MANIFEST_JSON"), manifest_json(pairs, seed, W, H, DW, DH));
+    write_text_file_atomic(out + "/experiment.html", page);
+  }
+  if (!quiet)
+    std::fprintf(stderr, "selective pairs: %zu pairs -> %s/manifest.json\n", pairs.size(),
+                 out.c_str());
+  return kExitOk;
+}
+
+}  // namespace sel::app
