@@ -10,6 +10,10 @@ packages=(
   openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtinyobjloader-dev
+  # The experiment page's test: Debian's chromium, driven from Node by playwright-core. npm is
+  # not listed: some machines' nodejs package (NodeSource's) bundles it and conflicts with
+  # Debian's npm, which is installed below only when no npm command exists.
+  chromium nodejs
 )
 
 missing=()
@@ -21,12 +25,26 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+if ! command -v npm >/dev/null; then
+  echo "install-deps: installing npm"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends npm
+fi
+
+# playwright-core for the page test, pinned by tests/page/package-lock.json, into
+# tests/page/node_modules (not in git) from the npm registry.
+page="$(cd "$(dirname "$0")/.." && pwd)/tests/page"
+if [ ! -f "$page/node_modules/playwright-core/package.json" ]; then
+  echo "install-deps: npm ci in tests/page (playwright-core)"
+  (cd "$page" && npm ci --no-audit --no-fund --loglevel=error)
+fi

@@ -38,6 +38,14 @@ foreach(file ${app_tests})
   add_dependencies(${name} selective)
 endforeach()
 
+# The experiment page in Debian's chromium (tests/page; .ci/install-deps.sh installs chromium,
+# Node and playwright-core).
+add_test(NAME experiment_page_test.Browser.RunsTheProtocolAndAnalyzeReadsTheAnswers
+         COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/page/experiment_test.mjs $<TARGET_FILE:selective>
+                 ${PROJECT_SOURCE_DIR}/scenes)
+set_tests_properties(experiment_page_test.Browser.RunsTheProtocolAndAnalyzeReadsTheAnswers
+                     PROPERTIES TIMEOUT 120)
+
 if(SELECTIVE_BENCHMARKS)
   add_subdirectory(bench)
 endif()
