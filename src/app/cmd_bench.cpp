@@ -252,16 +252,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   const ImageF selective_map = pipeline.maps().composite;
 
   // The reference's own saliency: the judge, not the map that guided the selective renders.
-  ImageF weights;
-  {
-    saliency::Engine engine;
-    saliency::Maps maps;
-    const std::vector<float> no_time(scene.objects.size(), 0.f);
-    engine.compute(saliency_input(pipeline.buffers(), no_time, pipeline.still(),
-                                  reference.pixels),
-                   model, &maps);
-    weights = std::move(maps.composite);
-  }
+  const ImageF weights = pipeline.judging_map(reference.pixels);
 
   std::vector<Row> rows;
   const auto add = [&](Row r, const ImageRGB& image) {

@@ -224,14 +224,8 @@ int cmd_pairs(std::span<const std::string> argv) {
       p.reference_s += rs.trace_s;
       p.selective_s += sf.snapshot_s + sf.saliency_s + sf.allocation_s + ss.trace_s;
       spp_sum += sf.allocation.mean;
-      // The reference's own saliency weighs the errors (as in `compare` and `bench`).
-      saliency::Engine engine;
-      saliency::Maps maps;
-      const std::vector<float> no_time(scene.objects.size(), 0.f);
-      engine.compute(saliency_input(pipeline.buffers(), no_time, pipeline.still(),
-                                    reference.pixels),
-                     model, &maps);
-      p.errors.add(selective, reference, maps.composite);
+      // The reference's own saliency weighs the errors (as in `bench`).
+      p.errors.add(selective, reference, pipeline.judging_map(reference.pixels));
       char frame_name[32];
       std::snprintf(frame_name, sizeof frame_name, "%04d.png", f);
       for (int slot = 1; slot <= 2; ++slot) {

@@ -109,4 +109,12 @@ ImageU8 SelectivePipeline::reallocate(const ImageF& map, const saliency::Allocat
   return saliency::allocate(map, o, fixed_, stats);
 }
 
+ImageF SelectivePipeline::judging_map(std::span<const vec3> colour) const {
+  saliency::Engine engine;
+  saliency::Maps maps;
+  const std::vector<float> no_time(scene_.objects.size(), 0.f);
+  engine.compute(saliency_input(buffers_, no_time, still_, colour), model_, &maps);
+  return std::move(maps.composite);
+}
+
 }  // namespace sel::app

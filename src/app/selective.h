@@ -48,6 +48,11 @@ class SelectivePipeline {
   // directly seen emitters at o.min_spp as frame() does (frame() must have run).
   ImageU8 reallocate(const ImageF& map, const saliency::AllocationOptions& o,
                      saliency::AllocationStats* stats = nullptr) const;
+  // The saliency of `colour` (a render of the frame frame() or map() last made, e.g. a
+  // reference) with that frame's depth, motion and ids, the pipeline's model and no time on
+  // screen: the weights that judge a render of the frame (compare, bench, pairs), so that a
+  // render is not judged by the map that guided it.
+  ImageF judging_map(std::span<const vec3> colour) const;
   // A frame not rendered (complete already): its visibility still counts for habituation.
   void skip(int f);
 
