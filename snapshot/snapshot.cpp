@@ -273,8 +273,9 @@ struct Snapshot::Impl {
   std::vector<uint32_t> first_face;  // per object, into the face buffer; then the total
   std::vector<glm::vec4> object_faces;  // object-space normal, material * 2 + has_normals
   std::vector<glm::vec4> world_faces;   // staging for the updates
-  std::vector<mat4> faces_transform;    // per object: the transform face_ssbo holds it under
-  std::vector<bool> faces_placed;
+  // Per object: the transform face_ssbo holds its faces under (NaN before the first frame, so
+  // that it compares unequal to every transform).
+  std::vector<mat4> faces_transform;
   // face_ssbo for `view`'s transforms.
   void update_faces(const FrameView& view);
   GLuint empty_vao = 0;
@@ -460,8 +461,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glGenBuffers(1, &im.face_ssbo);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.face_ssbo);
   glBufferData(GL_SHADER_STORAGE_BUFFER, face_bytes, nullptr, GL_DYNAMIC_DRAW);
-  im.faces_transform.resize(scene.objects.size());
-  im.faces_placed.assign(scene.objects.size(), false);
+  im.faces_transform.assign(scene.objects.size(), mat4(std::nanf("")));
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, im.material_ssbo);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, im.face_ssbo);
@@ -622,7 +622,7 @@ void Snapshot::Impl::update_faces(const FrameView& view) {
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, face_ssbo);
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     const mat4& m = view.object_to_world[i];
-    if (faces_placed[i] && faces_transform[i] == m) continue;
+    if (faces_transform[i] == m) continue;
     const size_t first = first_face[i], count = first_face[i + 1] - first;
     if (count == 0) continue;
     const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
@@ -639,7 +639,6 @@ void Snapshot::Impl::update_faces(const FrameView& view) {
     glBufferSubData(GL_SHADER_STORAGE_BUFFER, GLintptr(first * sizeof(glm::vec4)),
                     GLsizeiptr(count * sizeof(glm::vec4)), world_faces.data());
     faces_transform[i] = m;
-    faces_placed[i] = true;
   }
 }
 

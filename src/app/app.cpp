@@ -13,22 +13,20 @@ namespace {
 struct CommandInfo {
   std::string_view name;
   std::string_view summary;
-  int (*run)(std::span<const std::string>);  // null: not built yet
-  int issue;                                 // tracking issue when not built
+  int (*run)(std::span<const std::string>);
 };
 
 constexpr CommandInfo kCommands[] = {
-    {"render", "path-trace a scene and write EXR, PNG, sample map and stats", cmd_render, 0},
-    {"info", "describe a scene: triangles, objects, lights, materials, frames, bounds", cmd_info,
-     0},
+    {"render", "path-trace a scene and write EXR, PNG, sample map and stats", cmd_render},
+    {"info", "describe a scene: triangles, objects, lights, materials, frames, bounds", cmd_info},
     {"snapshot", "rasterized preview buffers of a frame: ids, depth, motion, visibility",
-     cmd_snapshot, 0},
+     cmd_snapshot},
     {"saliency", "saliency maps of frames or a picture: every channel and the composite",
-     cmd_saliency, 0},
-    {"compare", "error metrics of an image against a reference", cmd_compare, 0},
-    {"bench", "run time against error over sampling strategies", cmd_bench, 0},
-    {"pairs", "reference/selective image pairs for a 2AFC experiment", cmd_pairs, 0},
-    {"analyze", "proportion correct and binomial test of 2AFC answers", cmd_analyze, 0},
+     cmd_saliency},
+    {"compare", "error metrics of an image against a reference", cmd_compare},
+    {"bench", "run time against error over sampling strategies", cmd_bench},
+    {"pairs", "reference/selective image pairs for a 2AFC experiment", cmd_pairs},
+    {"analyze", "proportion correct and binomial test of 2AFC answers", cmd_analyze},
 };
 
 std::string usage() {
@@ -41,7 +39,6 @@ std::string usage() {
     std::string line = "  " + std::string(c.name);
     line.append(12 - line.size(), ' ');
     line += c.summary;
-    if (!c.run) line += " (not built yet, issue #" + std::to_string(c.issue) + ")";
     s += line + "\n";
   }
   s += "\nexit status: 0 done, 1 the work failed (e.g. an image could not be written),\n"
@@ -78,11 +75,6 @@ int run(int argc, const char* const* argv) {
     std::fprintf(stderr, "selective: unknown command \"%s\" (see selective --help)\n", argv[1]);
     return kExitUsage;
   }
-  if (!command->run) {
-    std::fprintf(stderr, "selective %s: not built yet (see issue %d)\n", argv[1], command->issue);
-    return kExitUsage;
-  }
-
   const std::vector<std::string> args(argv + 2, argv + argc);
   try {
     return command->run(args);
