@@ -824,19 +824,19 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
                         : weight[k] / (image[k] ? image_total : model_total);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
     const size_t a = r.begin(), b = r.end();
-    bool first_image = true, first_model = true;
+    // Without modulation every channel goes into comp; with it the model-space ones into
+    // model_sum. The first channel into each writes instead of adding.
+    bool first_comp = true, first_model = true;
     for (int k = 0; k < active; ++k) {
       if (scale[k] != 1.f) scale_span(maps[k] + a, b - a, scale[k]);
       const bool to_model = modulate && !image[k];
+      bool& first = to_model ? first_model : first_comp;
       float* dst = to_model ? model_sum + a : comp + a;
-      bool& first = to_model ? first_model : first_image;
-      if (!modulate) first = first_image && first_model;
       if (first)
         add_span<true>(maps[k] + a, b - a, norm[k], dst);
       else
         add_span<false>(maps[k] + a, b - a, norm[k], dst);
       first = false;
-      if (!modulate) first_image = first_model = false;
     }
     if (active == 0) std::fill(comp + a, comp + b, 0.f);
     if (modulate) {

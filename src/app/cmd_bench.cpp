@@ -77,7 +77,7 @@ struct Row {
   double mean_spp = 0;
   double snapshot_s = 0, map_s = 0, allocation_s = 0, pilot_s = 0, trace_s = 0;
   double total_s() const { return snapshot_s + map_s + allocation_s + pilot_s + trace_s; }
-  double rmse = 0, relmse = 0, psnr = 0, ssim = 0, weighted = 0;
+  ImageErrors e;
 };
 
 struct Metric {
@@ -89,11 +89,11 @@ struct Metric {
 
 const Metric kMetrics[] = {
     {"weighted_rmse", "saliency-weighted RMSE (display luma)", true,
-     [](const Row& r) { return r.weighted; }},
-    {"rmse", "RMSE (linear RGB)", true, [](const Row& r) { return r.rmse; }},
-    {"relmse", "relMSE (linear RGB, epsilon 0.01)", true, [](const Row& r) { return r.relmse; }},
-    {"psnr", "PSNR, dB (display RGB)", false, [](const Row& r) { return r.psnr; }},
-    {"dssim", "1 - SSIM (display luma)", true, [](const Row& r) { return 1.0 - r.ssim; }},
+     [](const Row& r) { return r.e.weighted; }},
+    {"rmse", "RMSE (linear RGB)", true, [](const Row& r) { return r.e.rmse; }},
+    {"relmse", "relMSE (linear RGB, epsilon 0.01)", true, [](const Row& r) { return r.e.relmse; }},
+    {"psnr", "PSNR, dB (display RGB)", false, [](const Row& r) { return r.e.psnr; }},
+    {"dssim", "1 - SSIM (display luma)", true, [](const Row& r) { return 1.0 - r.e.ssim; }},
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -195,19 +195,7 @@ void normalise(ImageF* m) {
   for (float& v : m->pixels) v = std::clamp(v * s, 0.f, 1.f);
 }
 
-void fill_errors(Row* r, const ImageRGB& image, const ImageRGB& reference, const ImageF& w) {
-  r->rmse = rmse(image, reference);
-  r->relmse = relmse(image, reference);
-  r->psnr = psnr(image, reference);
-  r->ssim = ssim(display_luminance(image), display_luminance(reference));
-  r->weighted = weighted_rmse(image, reference, w);
-}
 
-double mean_of(const ImageU8& counts) {
-  double s = 0;
-  for (uint8_t c : counts.pixels) s += c;
-  return counts.pixels.empty() ? 0.0 : s / double(counts.pixels.size());
-}
 
 std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   const Scene scene = load_scene_reporting(path, {}, s.width, s.height);
@@ -257,10 +245,10 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   std::vector<Row> rows;
   const auto add = [&](Row r, const ImageRGB& image) {
     r.scene = name;
-    fill_errors(&r, image, reference, weights);
+    r.e = image_errors(image, reference, weights);
     if (!s.quiet)
       std::fprintf(stderr, "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f\n", name.c_str(),
-                   r.strategy.c_str(), r.mean_spp, r.total_s(), r.weighted);
+                   r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted);
     rows.push_back(r);
   };
 
@@ -275,28 +263,29 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     add(r, image);
   }
 
-  const auto selective = [&](const std::string& label, const ImageU8& counts, double budget,
-                             double allocation_s) {
+  const auto selective = [&](const std::string& label, const ImageU8& counts, double mean_spp,
+                             double budget, double allocation_s) {
     TraceStats ts;
     const ImageRGB image = tracer.render(counts, options, &ts);
     Row r;
     r.strategy = label;
     r.family = "selective";
     r.budget = budget;
-    r.mean_spp = mean_of(counts);
+    r.mean_spp = mean_spp;
     r.snapshot_s = sf.snapshot_s;
     r.map_s = sf.saliency_s;
     r.allocation_s = allocation_s;
     r.trace_s = ts.trace_s;
     add(r, image);
   };
-  selective("selective", sf.counts, 0, sf.allocation_s);
+  selective("selective", sf.counts, sf.allocation.mean, 0, sf.allocation_s);
   for (double m : {2.0, 4.0, 8.0}) {
     saliency::AllocationOptions a;
     a.mean_spp = float(m);
     const auto t0 = std::chrono::steady_clock::now();
-    const ImageU8 counts = pipeline.reallocate(selective_map, a);
-    selective("selective@" + std::to_string(int(m)), counts, m, seconds_since(t0));
+    saliency::AllocationStats st;
+    const ImageU8 counts = pipeline.reallocate(selective_map, a, &st);
+    selective("selective@" + std::to_string(int(m)), counts, st.mean, m, seconds_since(t0));
   }
 
   // The pilot: two independent 1 spp buffers, their difference the error estimate.
@@ -323,7 +312,8 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     o.max_spp = 14;  // 16 with the pilot's two
     o.mean_spp = float(m - 2.0);
     o.smooth = 1.5f;  // one pilot pair is a noisy estimate
-    const ImageU8 extra = saliency::allocate(map, o);
+    saliency::AllocationStats st;
+    const ImageU8 extra = saliency::allocate(map, o, {}, &st);
     const double allocation_s = seconds_since(t0) + estimate_s;
     TraceOptions eo = options;
     eo.seed = family == "adaptive" ? 200 : 300;
@@ -338,7 +328,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;
     r.budget = m;
-    r.mean_spp = 2.0 + mean_of(extra);
+    r.mean_spp = 2.0 + st.mean;
     r.pilot_s = pilot_s;
     r.allocation_s = allocation_s;
     r.trace_s = ts.trace_s;
@@ -368,7 +358,7 @@ std::string csv(const std::vector<Row>& rows) {
                   "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g\n",
                   r.scene.c_str(), r.strategy.c_str(), r.family.c_str(), r.budget, r.mean_spp,
                   r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.total_s(),
-                  r.rmse, r.relmse, r.psnr, r.ssim, r.weighted);
+                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted);
     o << buf;
   }
   return o.str();
@@ -378,7 +368,7 @@ std::string csv(const std::vector<Row>& rows) {
 // their range.
 double uniform_time_at(const std::vector<const Row*>& uniform, double error) {
   for (size_t i = 0; i + 1 < uniform.size(); ++i) {
-    const double e0 = uniform[i]->weighted, e1 = uniform[i + 1]->weighted;
+    const double e0 = uniform[i]->e.weighted, e1 = uniform[i + 1]->e.weighted;
     if ((error <= e0 && error >= e1) || (error >= e0 && error <= e1)) {
       if (e0 == e1) return uniform[i]->total_s();
       const double t = (std::log(error) - std::log(e0)) / (std::log(e1) - std::log(e0));
@@ -394,10 +384,10 @@ double error_at_time(const std::vector<const Row*>& line, double t) {
   for (size_t i = 0; i + 1 < line.size(); ++i) {
     const double t0 = line[i]->total_s(), t1 = line[i + 1]->total_s();
     if (t >= std::min(t0, t1) && t <= std::max(t0, t1)) {
-      if (t0 == t1) return line[i]->weighted;
+      if (t0 == t1) return line[i]->e.weighted;
       const double u = (std::log(t) - std::log(t0)) / (std::log(t1) - std::log(t0));
-      return std::exp(std::log(line[i]->weighted) +
-                      u * (std::log(line[i + 1]->weighted) - std::log(line[i]->weighted)));
+      return std::exp(std::log(line[i]->e.weighted) +
+                      u * (std::log(line[i + 1]->e.weighted) - std::log(line[i]->e.weighted)));
     }
   }
   return std::nan("");
@@ -428,8 +418,8 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
        "|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     std::snprintf(buf, sizeof buf, "| %s | %s | %.2f | %.2f | %.5f | %.5f | %.5f | %.2f | %.4f |\n",
-                  r.scene.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.weighted,
-                  r.rmse, r.relmse, r.psnr, r.ssim);
+                  r.scene.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted,
+                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim);
     o << buf;
   }
   o << "\n| scene | selective / uniform time at equal weighted error | lowest weighted error at "
@@ -441,13 +431,13 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
       if (r.scene == scene && r.strategy == "selective") sel = &r;
     const auto& uniform = f["uniform"];
     if (!sel || uniform.size() < 5) continue;
-    const double tu = uniform_time_at(uniform, sel->weighted);
+    const double tu = uniform_time_at(uniform, sel->e.weighted);
     std::string ratio = "-";
     if (std::isfinite(tu)) {
       std::snprintf(buf, sizeof buf, "%.2f", sel->total_s() / tu);
       ratio = buf;
     } else {
-      ratio = sel->weighted > uniform.front()->weighted ? "worse than uniform 1"
+      ratio = sel->e.weighted > uniform.front()->e.weighted ? "worse than uniform 1"
                                                         : "better than uniform 16";
     }
     std::string best[2];

@@ -94,14 +94,10 @@ int cmd_compare(std::span<const std::string> argv) {
                  "warning: non-finite pixels (%zu in %s, %zu in %s): every metric but the mean "
                  "luminance ratio is NaN\n",
                  bad_image, image_path.c_str(), bad_reference, reference_path.c_str());
-  const double e_rmse = rmse(image, reference);
-  const double e_relmse = relmse(image, reference, epsilon);
-  const double e_psnr = psnr(image, reference);
+  const ImageErrors e = image_errors(image, reference, weights, epsilon);
+  const double e_rmse = e.rmse, e_relmse = e.relmse, e_psnr = e.psnr, e_ssim = e.ssim,
+               e_weighted = e.weighted;
   const bool ssim_fits = image.width >= 11 && image.height >= 11;
-  const double e_ssim = ssim_fits ? ssim(display_luminance(image), display_luminance(reference))
-                                  : std::nan("");
-  const double e_weighted =
-      weight_sum > 0 ? weighted_rmse(image, reference, weights) : std::nan("");
   double ratio = std::nan("");
   try {
     ratio = mean_luminance_ratio(image, reference);

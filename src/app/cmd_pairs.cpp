@@ -80,15 +80,17 @@ ImageRGB area_filter(const ImageRGB& in, int w, int h) {
   return out;
 }
 
+// The selective render's errors against its reference, summed over a sequence's frames.
 struct Errors {
-  double rmse = 0, relmse = 0, psnr = 0, ssim = 0, weighted = 0;
+  ImageErrors sum;
   int frames = 0;
   void add(const ImageRGB& image, const ImageRGB& reference, const ImageF& w) {
-    rmse += sel::rmse(image, reference);
-    relmse += sel::relmse(image, reference);
-    psnr += sel::psnr(image, reference);
-    ssim += sel::ssim(display_luminance(image), display_luminance(reference));
-    weighted += weighted_rmse(image, reference, w);
+    const ImageErrors e = image_errors(image, reference, w);
+    sum.rmse += e.rmse;
+    sum.relmse += e.relmse;
+    sum.psnr += e.psnr;
+    sum.ssim += e.ssim;
+    sum.weighted += e.weighted;
     ++frames;
   }
   double mean(double v) const { return frames ? v / frames : std::nan(""); }
@@ -133,11 +135,11 @@ std::string manifest_json(const std::vector<Pair>& pairs, uint32_t seed, int w, 
       << ",\n      \"reference_s\": " << json_number(p.reference_s)
       << ",\n      \"selective_s\": " << json_number(p.selective_s)
       << ",\n      \"selective_mean_spp\": " << json_number(p.mean_spp)
-      << ",\n      \"rmse\": " << json_number(p.errors.mean(p.errors.rmse))
-      << ",\n      \"relmse\": " << json_number(p.errors.mean(p.errors.relmse))
-      << ",\n      \"psnr_db\": " << json_number(p.errors.mean(p.errors.psnr))
-      << ",\n      \"ssim\": " << json_number(p.errors.mean(p.errors.ssim))
-      << ",\n      \"weighted_rmse\": " << json_number(p.errors.mean(p.errors.weighted))
+      << ",\n      \"rmse\": " << json_number(p.errors.mean(p.errors.sum.rmse))
+      << ",\n      \"relmse\": " << json_number(p.errors.mean(p.errors.sum.relmse))
+      << ",\n      \"psnr_db\": " << json_number(p.errors.mean(p.errors.sum.psnr))
+      << ",\n      \"ssim\": " << json_number(p.errors.mean(p.errors.sum.ssim))
+      << ",\n      \"weighted_rmse\": " << json_number(p.errors.mean(p.errors.sum.weighted))
       << "\n    }";
   }
   o << "\n  ]\n}\n";
@@ -155,9 +157,9 @@ std::string manifest_csv(const std::vector<Pair>& pairs) {
     std::snprintf(buf, sizeof buf, "%s,%s,%s,%d-%d,%s,%s,%d,%.3f,%.3f,%.3f,%.6g,%.6g,%.4f,%.5f,%.6g\n",
                   p.id.c_str(), p.scene.c_str(), p.kind.c_str(), p.frames.front(),
                   p.frames.back(), first.c_str(), second.c_str(), p.reference, p.reference_s,
-                  p.selective_s, p.mean_spp, p.errors.mean(p.errors.rmse),
-                  p.errors.mean(p.errors.relmse), p.errors.mean(p.errors.psnr),
-                  p.errors.mean(p.errors.ssim), p.errors.mean(p.errors.weighted));
+                  p.selective_s, p.mean_spp, p.errors.mean(p.errors.sum.rmse),
+                  p.errors.mean(p.errors.sum.relmse), p.errors.mean(p.errors.sum.psnr),
+                  p.errors.mean(p.errors.sum.ssim), p.errors.mean(p.errors.sum.weighted));
     o << buf;
   }
   return o.str();

@@ -273,4 +273,18 @@ double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weigh
   return std::sqrt(sum / total);
 }
 
+ImageErrors image_errors(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights,
+                         double relmse_epsilon) {
+  ImageErrors e;
+  e.rmse = rmse(a, ref);
+  e.relmse = relmse(a, ref, relmse_epsilon);
+  e.psnr = psnr(a, ref);
+  e.ssim = a.width >= 11 && a.height >= 11 ? ssim(display_luminance(a), display_luminance(ref))
+                                           : std::nan("");
+  double total = 0.0;
+  for (float w : weights.pixels) total += double(w);
+  e.weighted = total > 0.0 ? weighted_rmse(a, ref, weights) : std::nan("");
+  return e;
+}
+
 }  // namespace sel

@@ -45,6 +45,14 @@ double psnr(const ImageRGB& a, const ImageRGB& ref);
 // non-finite weight, or sums to 0.
 double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights);
 
+// All of the above for one render: what `compare`, `bench` and `pairs` report. ssim is NaN for
+// images under 11 pixels on a side, weighted NaN when the weights sum to 0.
+struct ImageErrors {
+  double rmse = 0, relmse = 0, psnr = 0, ssim = 0, weighted = 0;
+};
+ImageErrors image_errors(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights,
+                         double relmse_epsilon = 0.01);
+
 // Pixels with a NaN or infinite channel: mean_luminance leaves them out, so a caller that reports
 // a mean should report this count beside it.
 size_t count_non_finite(const ImageRGB& linear);
