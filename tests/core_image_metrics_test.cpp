@@ -428,14 +428,14 @@ namespace {
 // image_errors gathers the metrics; SSIM is NaN under 11 pixels on a side and the weighted
 // error NaN for weights that sum to 0 (compare reports both rather than failing).
 TEST(ErrorMetrics, ImageErrorsGathersEveryMetric) {
-  const ImageRGB ref(20, 10, vec3(0.2f, 0.5f, 0.0f)), a(20, 10, vec3(0.3f, 0.6f, 0.1f));
-  const ImageErrors e = image_errors(a, ref, ImageF(20, 10, 1.f), 1.0);
+  const ImageRGB ref(20, 12, vec3(0.2f, 0.5f, 0.0f)), a(20, 12, vec3(0.3f, 0.6f, 0.1f));
+  const ImageErrors e = image_errors(a, ref, ImageF(20, 12, 1.f), 1.0);
   EXPECT_NEAR(e.rmse, 0.1, 1e-6);
   EXPECT_NEAR(e.relmse, (0.01 / 1.04 + 0.01 / 1.25 + 0.01 / 1.0) / 3.0, 1e-6);
   EXPECT_GT(e.psnr, 0.0);
   EXPECT_LT(e.ssim, 1.0);
   EXPECT_GT(e.weighted, 0.0);
-  const ImageErrors none = image_errors(a, ref, ImageF(20, 10, 0.f));
+  const ImageErrors none = image_errors(a, ref, ImageF(20, 12, 0.f));
   EXPECT_TRUE(std::isnan(none.weighted));
   const ImageRGB small(8, 8, vec3(0.5f));
   EXPECT_TRUE(std::isnan(image_errors(small, small, ImageF(8, 8, 1.f)).ssim));
