@@ -12,6 +12,7 @@ endif()
 option(SELECTIVE_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 option(SELECTIVE_TESTS "Build the test suite" ON)
 option(SELECTIVE_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SELECTIVE_FUZZ "Build the libFuzzer targets with clang++ and run them briefly in ctest" ON)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # sqrt and friends without errno checks: nothing reads errno, and the check costs a branch and
@@ -29,7 +30,6 @@ find_package(glm REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
-find_package(tinyobjloader REQUIRED)
 
 # One library per part, each linked only to what it may use, so the build keeps the design's
 # dependency direction: core <- tracer, snapshot, saliency <- app.
@@ -37,7 +37,7 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
 add_library(sel_core STATIC ${CORE_SOURCES})
 target_include_directories(sel_core PUBLIC src)
-target_link_libraries(sel_core PUBLIC glm::glm PRIVATE tinyobjloader::tinyobjloader)
+target_link_libraries(sel_core PUBLIC glm::glm)
 
 add_library(sel_core_io STATIC src/core/image_io.cpp)
 target_link_libraries(sel_core_io PUBLIC sel_core PRIVATE OpenImageIO::OpenImageIO)
@@ -74,4 +74,29 @@ set_target_properties(selective PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINA
 if(SELECTIVE_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# The fuzz targets need clang (libFuzzer, AddressSanitizer, UBSan) while the rest is built with
+# the default compiler, so tests/fuzz is a project of its own, configured and built here.
+if(SELECTIVE_TESTS AND SELECTIVE_FUZZ)
+  find_program(SELECTIVE_CLANGXX NAMES clang++ clang++-14)
+  if(NOT SELECTIVE_CLANGXX)
+    message(FATAL_ERROR "SELECTIVE_FUZZ needs clang++ and libFuzzer (Debian: clang "
+                        "libclang-rt-14-dev; bash .ci/install-deps.sh installs them), or "
+                        "configure with -DSELECTIVE_FUZZ=OFF")
+  endif()
+  include(ExternalProject)
+  ExternalProject_Add(fuzz_targets
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz
+    BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${SELECTIVE_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND "")
+  foreach(target fuzz_scene fuzz_obj)
+    string(REPLACE "fuzz_" "" short ${target})
+    add_test(NAME fuzz.${short}.RunsCleanFor30Seconds
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz
+                     ${target} 30)
+    set_tests_properties(fuzz.${short}.RunsCleanFor30Seconds PROPERTIES TIMEOUT 300)
+  endforeach()
 endif()

@@ -9,7 +9,8 @@ packages=(
   # OpenImageIO's CMake config refers to files from these two; without them find_package fails.
   openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libtinyobjloader-dev
+  # The fuzz targets (tests/fuzz): clang with libFuzzer and the sanitizer runtimes.
+  clang libclang-rt-14-dev
   # The experiment page's test: Debian's chromium, driven from Node by playwright-core. npm is
   # not listed: some machines' nodejs package (NodeSource's) bundles it and conflicts with
   # Debian's npm, which is installed below only when no npm command exists.

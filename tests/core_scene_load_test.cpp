@@ -328,24 +328,38 @@ TEST(SceneLoad, MissingFilesAreNamed) {
 
 struct ObjCase {
   const char* file;
-  const char* prefix_suffix;  // after the path: ":4: " when tinyobjloader names a line
+  int line;  // the OBJ line the message must point at
   const char* substring;
 };
 
-TEST(SceneLoad, MalformedObjContentIsAnErrorNamingTheFile) {
+// Every broken OBJ (and, through it, MTL) in tests/data/obj: each message is "file:line: ..."
+// on one line, with the MTL's own position when the problem is in the MTL.
+TEST(SceneLoad, MalformedObjContentIsAnErrorNamingTheFileAndLine) {
   const ObjCase cases[] = {
-      {"bad_index.obj", ": ", "face 1 refers to vertex 9, but the file has 3 vertices"},
-      {"bad_index_quad.obj", ": ", "invalid vertex index"},
-      {"bad_normal.obj", ": ", "refers to normal 4"},
-      {"zero_index.obj", ":4: ", "zero value for face index"},
-      {"short_face.obj", ": ", "fewer than 3 vertices"},
+      {"bad_index.obj", 4, "face refers to vertex 9, but the file has 3 vertices"},
+      {"bad_index_quad.obj", 5, "face refers to vertex 7, but the file has 4 vertices"},
+      {"bad_normal.obj", 5, "face refers to normal 4, but the file has 1 normals"},
+      {"bad_texcoord.obj", 4, "face refers to texture coordinate 5, but the file has 0"},
+      {"zero_index.obj", 4, "vertex index 0 (OBJ indices start at 1)"},
+      {"short_face.obj", 4, "a face needs at least 3 vertices, got 2"},
+      {"relative_before_first.obj", 4, "vertex index -4 reaches before the first vertex (3 so far)"},
+      {"truncated_vertex.obj", 2, "v needs at least 3 numbers, got 2"},
+      {"index_not_integer.obj", 4, "vertex index is not an integer: \"three\""},
+      {"index_overflow.obj", 4, "vertex index is not an integer: \"99999999999999999999\""},
+      {"float_overflow.obj", 2, "v value \"1e39\" is too large for a float"},
+      {"non_utf8.obj", 4, "unknown statement \"\\xff\\xfe\""},
+      {"corner_four_parts.obj", 4, "face corner \"1/1/1/1\" has more than three parts"},
+      {"bad_mtl.obj", 1, "bad_colour.mtl:2: Kd must be finite"},
+      {"bad_illum.obj", 1, "bad_illum.mtl:4: illum must be an integer from 0 to 10, got \"99\""},
+      {"before_newmtl.obj", 1, "before_newmtl.mtl:1: Kd comes before any newmtl"},
   };
   for (const ObjCase& c : cases) {
     const std::string path = kData + "/obj/" + c.file;
     SCOPED_TRACE(path);
     const std::string e = load_error(path);
-    EXPECT_TRUE(starts_with(e, path + c.prefix_suffix)) << e;
+    EXPECT_TRUE(starts_with(e, path + ":" + std::to_string(c.line) + ": ")) << e;
     EXPECT_TRUE(contains(e, c.substring)) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << "one line per message";
   }
 }
 
@@ -358,7 +372,7 @@ struct MalformedCase {
 // Every file in tests/data/malformed/ with the line its error must point at. The CLI tests rely
 // on every file there being malformed, so the table and the folder must match exactly.
 const MalformedCase kMalformed[] = {
-    {"bad_obj_content", 8, "obj/bad_index.obj: face 1 refers to vertex 9"},
+    {"bad_obj_content", 8, "obj/bad_index.obj:4: face refers to vertex 9"},
     {"camera_keys_decreasing", 3, "camera key frame 2 must be greater than the previous key's 10"},
     {"comment", 2, "comments are not allowed"},
     {"control_char", 8, "control character"},
@@ -432,11 +446,11 @@ TEST(SceneLoad, InlineShapesAndTransformsRejectBadValues) {
   EXPECT_TRUE(contains(error(R"({ "shape": "mesh", "material": "m", "vertices": [], "faces": [] })"), "must not be empty"));
   EXPECT_TRUE(contains(error(R"({ "shape": "mesh", "material": "m", "vertices": [[0,0,0]], "faces": [[0, 0]] })"), "at least 3"));
   EXPECT_TRUE(contains(error(R"({ "shape": "box", "material": "m", "size": [1, 1, 1], "animation": [] })"), "at least one key"));
-  EXPECT_TRUE(contains(error(R"({ "shape": "sphere", "material": "m", "radius": 1, "segments": 65536, "rings": 65536 })"), "more than the limit"));
-  EXPECT_TRUE(contains(error(R"({ "shape": "box", "material": "m", "size": [1, 1, 1], "repeat": { "count": [1000, 1000, 1000], "step": [1, 0, 0] } })"), "more than the limit"));
+  EXPECT_TRUE(contains(error(R"({ "shape": "sphere", "material": "m", "radius": 1, "segments": 65536, "rings": 65536 })"), "more than the scene's limit"));
+  EXPECT_TRUE(contains(error(R"({ "shape": "box", "material": "m", "size": [1, 1, 1], "repeat": { "count": [1000, 1000, 1000], "step": [1, 0, 0] } })"), "more than the scene's limit"));
   EXPECT_TRUE(contains(error(R"({ "shape": "box", "material": "m", "size": [1, 1, 1], "transform": { "scale": 0 } })"), "scale must be non-zero"));
   // 10^18 copies of a sphere: the triangle count overflows 64 bits unless the check divides.
-  EXPECT_TRUE(contains(error(R"({ "shape": "sphere", "material": "m", "radius": 1, "segments": 128, "rings": 64, "repeat": { "count": [1000000, 1000000, 1000000], "step": [1, 0, 0] } })"), "more than the limit"));
+  EXPECT_TRUE(contains(error(R"({ "shape": "sphere", "material": "m", "radius": 1, "segments": 128, "rings": 64, "repeat": { "count": [1000000, 1000000, 1000000], "step": [1, 0, 0] } })"), "more than the scene's limit"));
   // Few triangles but many vertices: indices must stay below 2^32.
   std::string many = R"({ "shape": "mesh", "material": "m", "faces": [[0, 1, 2]], "repeat": { "count": [100, 100, 100], "step": [1, 0, 0] }, "vertices": [[0,0,0], [1,0,0], [0,1,0])";
   for (int i = 0; i < 5000; ++i) many += ", [0,0,0]";
@@ -444,6 +458,29 @@ TEST(SceneLoad, InlineShapesAndTransformsRejectBadValues) {
   const std::string both = parse_error(R"({ "camera": { "eye": [0, 0, -5], "look_at": [0, 0, 0] },
 "materials": { "m": { "type": "plastic", "colour": [1, 1, 1], "color": [1, 1, 1] } }, "objects": [] })");
   EXPECT_TRUE(contains(both, "not both")) << both;
+}
+
+// The triangle limit is the scene's, not each object's: many objects under it cannot add up to
+// more, and a bare OBJ is held to it while it is read.
+TEST(SceneLoad, TriangleLimitCoversTheWholeScene) {
+  SceneLoadOptions o;
+  o.max_triangles = 20000;
+  const std::string head = R"({ "camera": { "eye": [0, 0, -5], "look_at": [0, 0, 0] },
+"materials": { "m": { "type": "plastic" } },
+"objects": [ )";
+  const std::string sphere = R"({ "shape": "sphere", "material": "m", "radius": 1, "segments": 64, "rings": 64 })";
+  // 8064 triangles each: two fit, the third does not.
+  EXPECT_NO_THROW(parse_scene_json(head + sphere + ", " + sphere + " ] }", "s.json", o));
+  try {
+    parse_scene_json(head + sphere + ", " + sphere + ",\n" + sphere + " ] }", "s.json", o);
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_TRUE(starts_with(e.what(), "s.json:4:1: ")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "more than the scene's limit of 20000")) << e.what();
+  }
+  o.max_triangles = 11;  // the cube has 12
+  const std::string e = load_error(kData + "/obj/cube.obj", o);
+  EXPECT_TRUE(contains(e, "cube.obj:27: more than 11 triangles")) << e;
 }
 
 // Not an assertion (timings on a shared machine are noise), but the number is worth seeing.

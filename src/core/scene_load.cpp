@@ -3,7 +3,6 @@
 // no degenerate triangles, a well-posed camera.
 #include "core/scene_load.h"
 
-#include <tiny_obj_loader.h>
 
 #include <algorithm>
 #include <cfloat>
@@ -13,6 +12,7 @@
 #include <sstream>
 
 #include "core/json.h"
+#include "core/obj_reader.h"
 #include "core/shapes.h"
 
 namespace sel {
@@ -29,9 +29,6 @@ constexpr int kMaxSpp = 255;
 constexpr int kMaxDepth = 1024;
 constexpr int64_t kMaxFrames = 1000000;
 constexpr int kMaxSegments = 1 << 16;
-// Per object after `repeat`: 2^27 triangles are ~3 GB of mesh data, far beyond the bundled
-// scenes, and keep every index below 2^32.
-constexpr size_t kMaxObjectTriangles = size_t(1) << 27;
 constexpr uint32_t kNoMaterial = UINT32_MAX;
 constexpr uint32_t kNoIndex = UINT32_MAX;
 constexpr float kBareObjFovDeg = 40.f;
@@ -110,26 +107,12 @@ struct ObjModel {
   std::vector<Material> materials;
 };
 
-[[noreturn]] void obj_fail(const fs::path& file, std::string message) {
-  // tinyobjloader embeds "line N" in some messages; lift it into the position.
-  while (!message.empty() && (message.back() == '\n' || message.back() == '.')) message.pop_back();
-  std::string where = file.string();
-  const size_t at = message.find("line ");
-  if (at != std::string::npos) {
-    const int line = std::atoi(message.c_str() + at + 5);
-    if (line > 0) where += ":" + std::to_string(line);
-  }
-  throw SceneError(where + ": " + message);
-}
-
-Material material_from_mtl(const tinyobj::material_t& m) {
-  const auto v3 = [](const tinyobj::real_t* c) {
-    return glm::clamp(vec3(float(c[0]), float(c[1]), float(c[2])), vec3(0.f), vec3(FLT_MAX));
-  };
-  const vec3 kd = glm::min(v3(m.diffuse), vec3(1.f));
-  const vec3 ks = glm::min(v3(m.specular), vec3(1.f));
-  const vec3 ke = v3(m.emission);
-  const vec3 tf = glm::min(v3(m.transmittance), vec3(1.f));
+Material material_from_mtl(const MtlMaterial& m) {
+  const auto v3 = [](const vec3& c) { return glm::clamp(c, vec3(0.f), vec3(FLT_MAX)); };
+  const vec3 kd = glm::min(v3(m.kd), vec3(1.f));
+  const vec3 ks = glm::min(v3(m.ks), vec3(1.f));
+  const vec3 ke = v3(m.ke);
+  const vec3 tf = glm::min(v3(m.tf), vec3(1.f));
   const bool kd_zero = kd == vec3(0.f);
   Material out;
   out.name = m.name;
@@ -137,17 +120,17 @@ Material material_from_mtl(const tinyobj::material_t& m) {
     out.type = MaterialType::Light;
     out.colour = vec3(0.f);
     out.emission = ke;
-  } else if (m.illum == 4 || m.illum == 6 || m.illum == 7 || m.dissolve < 1.f) {
+  } else if (m.illum == 4 || m.illum == 6 || m.illum == 7 || m.d < 1.f) {
     out.type = MaterialType::Glass;
-    // tinyobjloader initialises Ni to 1 and Tf to 0, so those values stand for "not given".
-    out.ior = m.ior > 1.f && std::isfinite(m.ior) ? float(m.ior) : 1.5f;
+    // Ni 1 and Tf 0 are the values of absent statements, so they stand for "not given".
+    out.ior = m.ni > 1.f ? m.ni : 1.5f;
     out.colour = tf == vec3(0.f) ? vec3(1.f) : tf;
   } else if ((m.illum == 3 || m.illum == 5) && kd_zero) {
     out.type = MaterialType::Mirror;
     out.colour = ks;
   } else {
     // Phong exponent to microfacet alpha (Walter et al. 2007): alpha = sqrt(2 / (Ns + 2)).
-    const float ns = std::isfinite(m.shininess) ? std::max(float(m.shininess), 0.f) : 0.f;
+    const float ns = std::max(m.ns, 0.f);
     out.roughness = std::sqrt(2.f / (ns + 2.f));
     if (kd_zero && std::max({ks.r, ks.g, ks.b}) > 0.f) {
       out.type = MaterialType::Metal;
@@ -164,58 +147,28 @@ Material material_from_mtl(const tinyobj::material_t& m) {
   return out;
 }
 
-ObjModel read_obj(const fs::path& file, std::vector<std::string>* warnings) {
-  tinyobj::ObjReaderConfig config;
-  config.triangulate = true;
-  config.vertex_color = false;
-  tinyobj::ObjReader reader;
-  if (!reader.ParseFromFile(file.string(), config)) obj_fail(file, reader.Error());
-
-  // tinyobjloader skips some malformed faces with only a warning; a silently missing face is
-  // worse than an error.
-  std::istringstream lines(reader.Warning());
-  for (std::string line; std::getline(lines, line);) {
-    if (line.empty()) continue;
-    // Out-of-bounds indices are reported below, per face; tinyobjloader only names the last line.
-    if (line == "." || line.find("out of bounds") != std::string::npos) continue;
-    if (line.find("invalid vertex index") != std::string::npos) obj_fail(file, line);
-    if (line.find("Degenerated face") != std::string::npos)
-      obj_fail(file, "a face has fewer than 3 vertices");
-    if (warnings) warnings->push_back(file.string() + ": " + line);
-  }
-
-  const tinyobj::attrib_t& attrib = reader.GetAttrib();
-  const size_t nv = attrib.vertices.size() / 3;
-  const size_t nn = attrib.normals.size() / 3;
-  if (nv >= kNoIndex) obj_fail(file, "too many vertices");
+ObjModel read_obj(const fs::path& file, size_t max_triangles, std::vector<std::string>* warnings) {
+  const ObjData obj = read_obj_file(file, max_triangles, warnings);
+  const size_t nv = obj.positions.size();
   ObjModel model;
-  for (const tinyobj::material_t& m : reader.GetMaterials())
-    model.materials.push_back(material_from_mtl(m));
-
-  size_t triangles = 0;
-  for (const tinyobj::shape_t& s : reader.GetShapes()) triangles += s.mesh.num_face_vertices.size();
-  if (triangles > kMaxObjectTriangles) obj_fail(file, "more than 2^27 triangles");
+  for (const MtlMaterial& m : obj.materials) model.materials.push_back(material_from_mtl(m));
 
   // Output vertices are (position, normal) pairs; a chain per position finds the existing pair
   // without hashing, and usually has length 1.
   std::vector<uint32_t> head(nv, kNoIndex), next, out_normal;
   Mesh& mesh = model.mesh;
-  mesh.triangles.reserve(triangles);
-  mesh.material.reserve(triangles);
+  mesh.triangles.reserve(obj.triangles.size());
+  mesh.material.reserve(obj.triangles.size());
   mesh.positions.reserve(nv);
   std::vector<vec3> normals;
-  normals.reserve(nn ? nv : 0);
+  normals.reserve(obj.normals.empty() ? 0 : nv);
   bool any_normals = false;
 
-  const auto position = [&](int i) {
-    return vec3(attrib.vertices[3 * size_t(i)], attrib.vertices[3 * size_t(i) + 1],
-                attrib.vertices[3 * size_t(i) + 2]);
-  };
   const auto vertex = [&](uint32_t v, uint32_t n, const vec3& normal) {
     for (uint32_t o = head[v]; o != kNoIndex; o = next[o])
       if (out_normal[o] == n) return o;
     const uint32_t o = uint32_t(mesh.positions.size());
-    mesh.positions.push_back(position(int(v)));
+    mesh.positions.push_back(obj.positions[v]);
     normals.push_back(normal);
     out_normal.push_back(n);
     next.push_back(head[v]);
@@ -223,52 +176,32 @@ ObjModel read_obj(const fs::path& file, std::vector<std::string>* warnings) {
     return o;
   };
 
-  size_t face_number = 0;
-  for (const tinyobj::shape_t& s : reader.GetShapes()) {
-    const auto& idx = s.mesh.indices;
-    for (size_t f = 0; f < s.mesh.num_face_vertices.size(); ++f, ++face_number) {
-      if (s.mesh.num_face_vertices[f] != 3 || 3 * f + 2 >= idx.size())
-        obj_fail(file, "face " + std::to_string(face_number + 1) + " was not triangulated");
-      const tinyobj::index_t* c = &idx[3 * f];
-      bool has_normals = true;
-      vec3 n[3];
-      for (int k = 0; k < 3; ++k) {
-        if (c[k].vertex_index < 0 || size_t(c[k].vertex_index) >= nv)
-          obj_fail(file, "face " + std::to_string(face_number + 1) + " refers to vertex " +
-                             std::to_string(c[k].vertex_index + 1) + ", but the file has " +
-                             std::to_string(nv) + " vertices");
-        if (c[k].normal_index >= 0 && size_t(c[k].normal_index) >= nn)
-          obj_fail(file, "face " + std::to_string(face_number + 1) + " refers to normal " +
-                             std::to_string(c[k].normal_index + 1) + ", but the file has " +
-                             std::to_string(nn) + " normals");
-        if (c[k].normal_index < 0) {
-          has_normals = false;
-          continue;
-        }
-        const float* p = &attrib.normals[3 * size_t(c[k].normal_index)];
-        n[k] = vec3(p[0], p[1], p[2]);
-        const float len = glm::length(n[k]);
-        if (!(len > 0.f) || !std::isfinite(len))
-          has_normals = false;
-        else
-          n[k] /= len;
+  for (const ObjTriangle& tri : obj.triangles) {
+    bool has_normals = true;
+    vec3 n[3];
+    for (int k = 0; k < 3; ++k) {
+      if (tri.c[k].n == ObjData::kNone) {
+        has_normals = false;
+        continue;
       }
-      glm::uvec3 t;
-      if (has_normals) {
-        any_normals = true;
-        for (int k = 0; k < 3; ++k)
-          t[k] = vertex(uint32_t(c[k].vertex_index), uint32_t(c[k].normal_index), n[k]);
-      } else {
-        // Without normals at every corner the face shades flat: its corners share the key
-        // "no normal" and get the face's normal filled in below if the mesh has normals at all.
-        for (int k = 0; k < 3; ++k) t[k] = vertex(uint32_t(c[k].vertex_index), kNoIndex, vec3(0.f));
-      }
-      const int mat = s.mesh.material_ids.empty() ? -1 : s.mesh.material_ids[f];
-      if (mat >= int(model.materials.size()))
-        obj_fail(file, "face " + std::to_string(face_number + 1) + " has an undefined material");
-      mesh.triangles.push_back(t);
-      mesh.material.push_back(mat < 0 ? kNoMaterial : uint32_t(mat));
+      n[k] = obj.normals[tri.c[k].n];
+      const float len = glm::length(n[k]);
+      if (!(len > 0.f) || !std::isfinite(len))
+        has_normals = false;
+      else
+        n[k] /= len;
     }
+    glm::uvec3 t;
+    if (has_normals) {
+      any_normals = true;
+      for (int k = 0; k < 3; ++k) t[k] = vertex(tri.c[k].v, tri.c[k].n, n[k]);
+    } else {
+      // Without normals at every corner the face shades flat: its corners share the key
+      // "no normal" and get the face's normal filled in below if the mesh has normals at all.
+      for (int k = 0; k < 3; ++k) t[k] = vertex(tri.c[k].v, kNoIndex, vec3(0.f));
+    }
+    mesh.triangles.push_back(t);
+    mesh.material.push_back(tri.material < 0 ? kNoMaterial : uint32_t(tri.material));
   }
 
   if (any_normals) {
@@ -372,6 +305,7 @@ class JsonLoader {
   std::string path_;
   fs::path dir_;
   const SceneLoadOptions& options_;
+  size_t scene_triangles_ = 0;  // of the objects read so far, after repeat
   std::vector<std::string>* warnings_;
   Scene scene_;
   std::map<std::string, uint32_t, std::less<>> material_index_;
@@ -650,7 +584,7 @@ class JsonLoader {
     CachedObj& cached = it->second;
     if (fresh) {
       try {
-        cached.model = read_obj(file, warnings_);
+        cached.model = read_obj(file, triangles_left(), warnings_);
       } catch (const SceneError& e) {
         obj_cache_.erase(it);
         file_v.fail(e.what());
@@ -732,11 +666,14 @@ class JsonLoader {
       obj.mesh = read_shape(o, shape, obj.name, mat);
       const size_t dropped = drop_degenerate_triangles(obj.mesh) * copies;
       // Divisions, since the products can overflow 64 bits for absurd counts.
-      if (obj.mesh.triangles.size() > kMaxObjectTriangles / copies ||
+      if (obj.mesh.triangles.size() > triangles_left() / copies ||
           obj.mesh.positions.size() > (size_t(kNoIndex) - 1) / copies)
         (repeat_v ? *repeat_v : o)
-            .fail("object " + in_quotes(obj.name) +
-                  " has more than 2^27 triangles or 2^32 vertices");
+            .fail("object " + in_quotes(obj.name) + " has " +
+                  std::to_string(obj.mesh.triangles.size()) + " x " + std::to_string(copies) +
+                  " triangles, more than the scene's limit of " +
+                  std::to_string(options_.max_triangles) + " (or 2^32 vertices)");
+      scene_triangles_ += obj.mesh.triangles.size() * copies;
       if (copies > 1) obj.mesh = repeat(obj.mesh, count, step);
       dropped_total += dropped;
       if (dropped)
@@ -766,10 +703,15 @@ class JsonLoader {
       triangles = 12;
     else
       triangles = 2;  // quad; mesh and obj are checked again once loaded
-    if (triangles > kMaxObjectTriangles / copies)
+    if (triangles > triangles_left() / copies)
       (repeat_v ? *repeat_v : o)
           .fail("object would have " + std::to_string(triangles) + " x " + std::to_string(copies) +
-                " triangles, more than the limit of 2^27");
+                " triangles, more than the scene's limit of " +
+                std::to_string(options_.max_triangles));
+  }
+
+  size_t triangles_left() const {
+    return options_.max_triangles > scene_triangles_ ? options_.max_triangles - scene_triangles_ : 0;
   }
 };
 
@@ -790,7 +732,7 @@ Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
   if (!fs::is_regular_file(path, ec))
     throw SceneError(path + ": file not found or not a regular file");
   check_overrides(path, options.camera);
-  ObjModel model = read_obj(path, warnings);
+  ObjModel model = read_obj(path, options.max_triangles, warnings);
   Scene scene;
   scene.name = fs::path(path).stem().string();
   scene.source_path = path;

@@ -33,6 +33,10 @@ struct SceneLoadOptions {
   // The image size a bare OBJ is framed for and rendered at by default (0: 512).
   int width = 0;
   int height = 0;
+  // Triangles the whole scene may have after `repeat` (2^27, ~3 GB of mesh data, keeps every
+  // index below 2^32). Checked before a shape is generated or an OBJ is expanded, so a small
+  // file cannot claim gigabytes; the fuzz targets lower it.
+  size_t max_triangles = size_t(1) << 27;
 };
 
 // Warnings (dropped degenerate triangles, a scene without emitters, ...) are appended to

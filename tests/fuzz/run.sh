@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs one fuzz target for a bounded time, starting from its committed corpus.
+#   tests/fuzz/run.sh FUZZ_BUILD_DIR TARGET SECONDS
+# FUZZ_BUILD_DIR is build/fuzz for the main build; TARGET is fuzz_scene or fuzz_obj. New inputs
+# go to FUZZ_BUILD_DIR/work-TARGET (the committed corpus is only read); a crash, leak, hang
+# (10 s) or an allocation over 2 GB stops the run with a non-zero exit and leaves the input in
+# FUZZ_BUILD_DIR/artifacts-TARGET/. The README's "Reliability" section has the rest.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+build="$1"
+target="$2"
+seconds="$3"
+case "$target" in
+  fuzz_scene) corpus="$here/corpus/scene" ;;
+  fuzz_obj) corpus="$here/corpus/obj" ;;
+  *) echo "run.sh: unknown target '$target' (fuzz_scene or fuzz_obj)" >&2; exit 2 ;;
+esac
+exe="$build/$target"
+[ -x "$exe" ] || { echo "run.sh: $exe is not built" >&2; exit 2; }
+work="$build/work-$target"
+artifacts="$build/artifacts-$target"
+mkdir -p "$work" "$artifacts"
+exec "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=16384 \
+  -print_final_stats=1 -artifact_prefix="$artifacts/" "$work" "$corpus"
