@@ -8,11 +8,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -682,7 +684,13 @@ TEST(Cli, CompareReportsEveryMetric) {
   EXPECT_LT(json_value(j, "ssim"), 1.0);
   EXPECT_GT(json_value(j, "weighted_rmse"), 0.0);
 
+  // The JSON of the first run is not replaced without --force.
   r = run_selective({"compare", b.string(), b.string(), "--json", json.string()}, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("m.json\" exists; --force overwrites"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(json), j);
+  r = run_selective({"compare", b.string(), b.string(), "--json", json.string(), "--force"},
+                    dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string same = slurp(json);
   EXPECT_EQ(json_value(same, "rmse"), 0.0);
@@ -708,7 +716,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   TempDir dir("bench");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
   const fs::path out = dir / "bench";
-  const std::vector<std::string> args = {"bench", scene.string(), "--out", out.string(),
+  std::vector<std::string> args = {"bench", scene.string(), "--out", out.string(),
                                          "--width", "24", "--height", "20", "--reference-spp",
                                          "32"};
   RunResult r = run_selective(args, dir.path());
@@ -743,6 +751,11 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   ASSERT_EQ(refs.size(), 1u);
   const auto written = fs::last_write_time(out / "references" / refs[0]);
 
+  // A second run needs --force for its tables; the cached reference is reused.
+  r = run_selective(args, dir.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bench.csv\" exists"), std::string::npos) << r.err;
+  args.push_back("--force");
   r = run_selective(args, dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("reference from"), std::string::npos) << r.err;
@@ -791,7 +804,7 @@ TEST(Cli, PairsWritesStimuliManifestAndPage) {
   std::set<int> positions;
   for (int seed = 1; seed <= 8; ++seed) {
     r = run_selective({"pairs", still.string(), "--out", (dir / "s").string(), "--width", "16",
-                       "--height", "16", "--seed", std::to_string(seed), "--quiet"},
+                       "--height", "16", "--seed", std::to_string(seed), "--quiet", "--force"},
                       dir.path());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     positions.insert(int(json_value(slurp(dir / "s" / "manifest.json"), "reference")));
@@ -967,6 +980,116 @@ TEST(Cli, RenderResumesAfterAKill) {
   }
 }
 
+// kill -9 at seeded random moments of an animation render, each time resumed: after every kill
+// each file under a final name is complete (the EXR and PNGs equal the uninterrupted run's, the
+// stats are whole JSON), and the last resume leaves exactly the uninterrupted run's files.
+// SELECTIVE_STRESS_KILLS sets the number of kills (default 4; tests/stress/run.sh uses more).
+TEST(Cli, RenderSurvivesKillsAtRandomMoments) {
+  TempDir dir("kills");
+  const fs::path scene = write_scene(dir, "tiny.json", 5);
+  const std::vector<std::string> common = {"render", scene.string(), "--width", "64",
+                                           "--height", "48", "--max-spp", "32", "--quiet"};
+  std::vector<std::string> whole = common, killed = common;
+  whole.insert(whole.end(), {"--out", (dir / "whole" / "f.####.exr").string()});
+  killed.insert(killed.end(), {"--out", (dir / "killed" / "f.####.exr").string(), "--resume"});
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run_selective(whole, dir.path()).exit_code, 0);
+  const double run_us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+
+  const char* env = std::getenv("SELECTIVE_STRESS_KILLS");
+  const int kills = env ? std::max(1, std::atoi(env)) : 4;
+  std::mt19937 rng(20261216);
+  // Up to the length of a whole run: early kills land in start-up and the first frame, later
+  // ones in the writes; every run resumes from where the last one stopped.
+  std::uniform_real_distribution<double> delay(0.0, run_us);
+  const fs::path out = dir / "killed";
+  const std::vector<std::string> expected = entries(dir / "whole");
+  const auto check_complete = [&](int round) {
+    std::error_code ec;
+    if (!fs::exists(out, ec)) return;
+    for (const std::string& name : entries(out)) {
+      SCOPED_TRACE("after kill " + std::to_string(round) + ": " + name);
+      if (name[0] == '.') continue;  // a killed writer's temporary (removed on resume)
+      ASSERT_NE(std::find(expected.begin(), expected.end(), name), expected.end());
+      const fs::path got = out / name, want = dir / "whole" / name;
+      if (name.ends_with(".exr")) {
+        EXPECT_EQ(sel::read_rgb(got.string()).pixels, sel::read_rgb(want.string()).pixels);
+      } else if (name.ends_with(".png")) {
+        EXPECT_EQ(slurp(got), slurp(want));
+      } else {
+        const std::string j = slurp(got);
+        EXPECT_TRUE(j.starts_with("{") && j.ends_with("}\n")) << j;
+      }
+    }
+  };
+  int killed_mid_run = 0;
+  for (int k = 0; k < kills; ++k) {
+    const Spawned sp = spawn_selective(killed, dir.path());
+    ASSERT_GT(sp.pid, 0);
+    usleep(useconds_t(delay(rng)));
+    int status = 0;
+    if (waitpid(sp.pid, &status, WNOHANG) == 0) {  // still running
+      kill(sp.pid, SIGKILL);
+      ++killed_mid_run;
+    }
+    finish(sp);  // reaps it (if not yet) and removes the captured output
+    check_complete(k);
+    if (HasFatalFailure()) return;
+  }
+  const RunResult r = run_selective(killed, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(entries(out), expected);  // every frame, no temporaries
+  check_complete(kills);
+  std::printf("[ kills    ] %d of %d landed while the render ran\n", killed_mid_run, kills);
+}
+
+// A second run into the same place stops before any work (exit 2, naming a file) and leaves
+// every file as it was; --force replaces them, and render's --resume skips the complete frames.
+TEST(Cli, ExistingOutputsAreKeptWithoutForce) {
+  TempDir dir("force");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const std::vector<std::vector<std::string>> commands = {
+      {"render", scene.string(), "--width", "8", "--height", "6", "--spp", "1", "--quiet"},
+      {"snapshot", scene.string(), "--width", "8", "--height", "6", "--quiet"},
+      {"saliency", scene.string(), "--width", "16", "--height", "12", "--quiet"},
+  };
+  for (const std::vector<std::string>& c : commands) {
+    SCOPED_TRACE(c[0]);
+    const fs::path out = dir / ("out-" + c[0]);
+    std::vector<std::string> args = c;
+    args.insert(args.end(), {"--out", out.string() + "/"});
+    ASSERT_EQ(run_selective(args, dir.path()).exit_code, 0);
+    const std::vector<std::string> files = entries(out);
+    std::map<std::string, std::string> before;
+    for (const std::string& f : files) {
+      // Mark each file, so that a rewrite with the same content would still show.
+      std::ofstream(out / f, std::ios::app) << "mark";
+      before[f] = slurp(out / f);
+    }
+    RunResult r = run_selective(args, dir.path());
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.err_lines(), 1u) << r.err;
+    EXPECT_NE(r.err.find("\" exists (and " + std::to_string(files.size() - 1) + " more"),
+              std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("--force overwrites"), std::string::npos) << r.err;
+    EXPECT_EQ(entries(out), files);
+    for (const std::string& f : files) EXPECT_EQ(slurp(out / f), before[f]) << f;
+    if (c[0] == "render") {
+      std::vector<std::string> resume = args;
+      resume.push_back("--resume");
+      EXPECT_EQ(run_selective(resume, dir.path()).exit_code, 0);
+      for (const std::string& f : files) EXPECT_EQ(slurp(out / f), before[f]) << f;
+    }
+    args.push_back("--force");
+    r = run_selective(args, dir.path());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(entries(out), files);
+    for (const std::string& f : files) EXPECT_NE(slurp(out / f), before[f]) << f;
+  }
+}
+
 TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
   TempDir dir("anim");
   const fs::path scene = write_scene(dir, "tiny.json", 3);
@@ -1002,10 +1125,12 @@ TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
 TEST(Cli, WriteFailureAfterValidationExitsOne) {
   TempDir dir("iofail");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
-  // The folder is writable, but a non-empty directory sits where the PNG must go.
+  // The folder is writable, but a non-empty directory sits where the PNG must go (--force, or
+  // the check for existing outputs would stop it first with exit code 2).
   fs::create_directories(dir / "o" / "x.png" / "keep");
   const RunResult r = run_selective(
-      {"render", scene.string(), "--out", (dir / "o" / "x.exr").string(), "--quiet"}, dir.path());
+      {"render", scene.string(), "--out", (dir / "o" / "x.exr").string(), "--quiet", "--force"},
+      dir.path());
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
   EXPECT_EQ(

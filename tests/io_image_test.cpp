@@ -225,8 +225,40 @@ TEST(ImageIo, WritesLeaveNoTemporaryFiles) {
   write_exr((dir / "a.y.exr").string(), grey);
   write_png((dir / "a.png").string(), img);
   write_png((dir / "a.spp.png").string(), grey);
-  write_exr((dir / "a.exr").string(), img);  // overwriting replaces the file in place
+  write_exr((dir / "a.exr").string(), img);  // its own file: replaced in place
   EXPECT_EQ(dir.entries(), (std::vector<std::string>{"a.exr", "a.png", "a.spp.png", "a.y.exr"}));
+}
+
+// Without overwriting allowed, a file that was there before the process started is kept (and
+// the temporary removed); one the process wrote itself may be written again; with it allowed,
+// any file is replaced.
+TEST(ImageIo, ExistingFilesAreKeptUnlessOverwritingIsAllowed) {
+  TempDir dir;
+  const std::string theirs = (dir / "theirs.png").string();
+  { std::ofstream(theirs) << "the user's file"; }
+  ASSERT_FALSE(overwrite_allowed());  // the default
+  try {
+    write_png(theirs, gradient(4, 4));
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find(theirs + "\": the file exists (--force overwrites it)"),
+              std::string::npos)
+        << e.what();
+  }
+  std::ifstream in(theirs);
+  std::string kept((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(kept, "the user's file");
+  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"theirs.png"}));  // no temporary left
+
+  const std::string ours = (dir / "ours.exr").string();
+  write_exr(ours, gradient(4, 4));
+  write_exr(ours, gradient(8, 8));  // ours: may be rewritten
+  EXPECT_EQ(read_rgb(ours).width, 8);
+
+  set_overwrite_allowed(true);
+  write_png(theirs, gradient(4, 4));
+  set_overwrite_allowed(false);
+  EXPECT_EQ(read_rgb(theirs).width, 4);
 }
 
 TEST(ImageIo, MissingDirectoryThrowsNamingThePath) {

@@ -21,6 +21,7 @@ constexpr OptionSpec kOptions[] = {
     {"--alpha", "A", "significance level of the binomial test, in (0, 1) (default 0.05)"},
     {"--out", "DIR", "folder for analysis.md, analysis.csv and analysis.svg (default: the "
                      "manifest's folder)"},
+    kForceOption,
 };
 
 const std::string kHelp =
@@ -70,6 +71,8 @@ int cmd_analyze(std::span<const std::string> argv) {
     throw UsageError(e.what());
   }
   check_output_folder(out);
+  claim_outputs({out + "/analysis.md", out + "/analysis.csv", out + "/analysis.svg"},
+                args.has("--force"));
   write_text_file_atomic(out + "/analysis.md", analysis_markdown(a, alpha));
   write_text_file_atomic(out + "/analysis.csv", analysis_csv(a, alpha));
   write_text_file_atomic(out + "/analysis.svg", analysis_svg(a, alpha));

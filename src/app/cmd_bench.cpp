@@ -48,6 +48,7 @@ constexpr OptionSpec kOptions[] = {
     {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
     {"--fresh-reference", "", "render the reference even if the cache has it (after a change "
                               "to the tracer: the key is the scene and the settings only)"},
+    kForceOption,
     {"--quiet", "", "no progress lines"},
 };
 
@@ -224,6 +225,9 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
                    s.reference_spp, W, H);
     reference = render_reference(tracer, W, H, s.reference_spp, options, name, s.quiet);
     ensure_parent_dir(cached);
+    // The cache is the command's own: --fresh-reference replaces its entry without --force.
+    std::error_code ec;
+    if (s.fresh) fs::remove(cached, ec);
     write_exr(cached, reference);
   }
 
@@ -574,6 +578,13 @@ int cmd_bench(std::span<const std::string> argv) {
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
   check_output_folder(s.out);
+  {
+    std::vector<std::string> outputs = {s.out + "/bench.csv", s.out + "/bench.md"};
+    for (const std::string& scene : s.scenes)
+      for (const Metric& m : kMetrics)
+        outputs.push_back(s.out + "/" + fs::path(scene).stem().string() + "." + m.name + ".svg");
+    claim_outputs(outputs, args.has("--force"), " (the cached references are kept either way)");
+  }
 
   std::vector<Row> rows;
   std::vector<std::string> names;

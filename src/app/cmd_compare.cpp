@@ -25,6 +25,7 @@ constexpr OptionSpec kOptions[] = {
                       "images' size (default: the reference's image-space saliency)"},
     {"--epsilon", "E", "relMSE's epsilon in (a - ref)^2 / (ref^2 + E) (default 0.01)"},
     {"--json", "FILE", "also write the metrics to FILE as JSON"},
+    kForceOption,
 };
 
 const std::string kHelp =
@@ -53,6 +54,7 @@ int cmd_compare(std::span<const std::string> argv) {
   if (auto j = args.get("--json")) {
     if (j->empty()) throw UsageError("--json: expected a file, got \"\"");
     json_path = *j;
+    claim_outputs({json_path}, args.has("--force"));
   }
   const std::string& image_path = args.positionals[0];
   const std::string& reference_path = args.positionals[1];

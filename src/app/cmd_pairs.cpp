@@ -41,6 +41,7 @@ constexpr OptionSpec kOptions[] = {
     {"--display-width", "W", "display width the renders are filtered to (default 2/3 of the "
                              "render: 600)"},
     {"--display-height", "H", "display height (default 2/3 of the render: 600)"},
+    kForceOption,
     {"--quiet", "", "no progress lines"},
 };
 
@@ -188,6 +189,8 @@ int cmd_pairs(std::span<const std::string> argv) {
   for (const std::string& s : args.positionals)
     if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
   check_output_folder(out);
+  claim_outputs({out + "/manifest.json", out + "/manifest.csv", out + "/experiment.html"},
+                args.has("--force"));
 
   std::vector<Pair> pairs;
   for (const std::string& path : args.positionals) {

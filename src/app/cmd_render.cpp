@@ -73,6 +73,7 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
+    kForceOption,
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
     {"--out", "PATH",
@@ -209,6 +210,14 @@ int cmd_render(std::span<const std::string> argv) {
   const bool out_is_dir = !out_arg.empty() && fs::is_directory(out_arg, ec);
   const OutputPattern pattern = make_output_pattern(out_arg, scene.name, s.frame_range, out_is_dir);
   check_output_folder(pattern.directory());
+  {
+    std::vector<std::string> outputs;
+    for (int f = s.frames.first; f <= s.frames.last; ++f) {
+      const FramePaths p = pattern.paths(f);
+      outputs.insert(outputs.end(), {p.exr, p.png, p.spp_png, p.stats_json});
+    }
+    claim_outputs(outputs, args.has("--force") || resume, ", --resume skips complete frames");
+  }
 
   // A --map without a frame field is read now, so a missing file or a wrong size stops the
   // command before any work.

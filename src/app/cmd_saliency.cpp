@@ -39,6 +39,7 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
     {"--colormap", "", "also write <name>.colour.png in false colour (viridis)"},
+    kForceOption,
     {"--quiet", "", "no progress or summary lines"},
 };
 
@@ -89,6 +90,18 @@ void write_map(const std::string& base, std::string_view name, const ImageF& map
     for (size_t i = 0; i < map.pixels.size(); ++i) c.pixels[i] = viridis(map.pixels[i]);
     write_png(path + ".colour.png", c);
   }
+}
+
+// Every file a frame could write (which channels are computed is only known afterwards): any
+// that exists stops the command before the work, unless --force.
+std::vector<std::string> possible_outputs(const std::string& base) {
+  std::vector<std::string> out = {base + ".saliency.json"};
+  std::vector<std::string_view> names(sal::kChannelNames.begin(), sal::kChannelNames.end());
+  names.push_back("saliency");
+  for (std::string_view n : names)
+    for (const char* ext : {".exr", ".png", ".colour.png"})
+      out.push_back(base + "." + std::string(n) + ext);
+  return out;
 }
 
 void write_stats(const std::string& path, const std::string& source, int frame, bool still,
@@ -144,6 +157,8 @@ int run_image(const ParsedArgs& args, const std::string& file, const std::string
     throw UsageError("give a SCENE or --image FILE, not both");
   const ImageRGB image = read_rgb(file);
   check_output_folder(out_dir);
+  const std::string base = out_dir + "/" + std::filesystem::path(file).stem().string();
+  claim_outputs(possible_outputs(base), args.has("--force"));
   if (o.fps <= 0.f) o.fps = 24.f;
   sal::Input in;
   in.width = image.width;
@@ -154,8 +169,6 @@ int run_image(const ParsedArgs& args, const std::string& file, const std::string
   sal::Maps maps;
   sal::Stats st;
   engine.compute(in, o, &maps, &st);
-  const std::string stem = std::filesystem::path(file).stem().string();
-  const std::string base = out_dir + "/" + stem;
   warn_nonfinite(st, file);
   for (int c = 0; c < sal::kChannelCount; ++c)
     if (st.state[size_t(c)] == sal::ChannelState::kComputed)
@@ -204,6 +217,15 @@ int cmd_saliency(std::span<const std::string> argv) {
   if (o.fps <= 0.f) o.fps = scene.fps;
   const bool still = is_still(scene);
   check_output_folder(out_dir);
+  {
+    std::vector<std::string> outputs;
+    for (int f = frames.first; f <= frames.last; ++f) {
+      const std::vector<std::string> o =
+          possible_outputs(out_dir + "/" + scene.name + "." + zero_padded(f, 4));
+      outputs.insert(outputs.end(), o.begin(), o.end());
+    }
+    claim_outputs(outputs, args.has("--force"));
+  }
 
   const bool interactive = !quiet && ::isatty(STDERR_FILENO);
   try {

@@ -37,6 +37,7 @@ constexpr OptionSpec kOwnOptions[] = {
      "object, shading the pixels with none) or full (shade every pixel)"},
     {"--ambient", "S", "scale of the ambient term standing in for indirect light, 0 to 100 "
                        "(default 1)"},
+    kForceOption,
     {"--quiet", "", "no summary line"},
 };
 
@@ -131,6 +132,14 @@ int cmd_snapshot(std::span<const std::string> argv) {
   const int height = height_opt.value_or(scene.settings.height);
   check_image_size(width, height);
   check_output_folder(out_dir);
+  const std::string base = out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
+  {
+    std::vector<std::string> outputs;
+    for (const char* kind : {"preview", "ids", "depth", "motion"})
+      for (const char* ext : {".exr", ".png"}) outputs.push_back(base + "." + kind + ext);
+    outputs.push_back(base + ".visibility.json");
+    claim_outputs(outputs, args.has("--force"));
+  }
 
   SnapshotStats stats;
   SnapshotBuffers b;
@@ -168,7 +177,6 @@ int cmd_snapshot(std::span<const std::string> argv) {
         len > 0.f ? hsv(std::atan2(m.y, m.x) / (2.f * kPi) + 0.5f, 1.f, len / std::max(mmax, 1e-6f))
                   : vec3(0.f);
   }
-  const std::string base = out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
   ImageRGB preview(width, height);
   preview.pixels = b.colour;
   write_exr(base + ".preview.exr", preview);

@@ -70,4 +70,14 @@ std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int
 // reported before the work rather than after (UsageError pointing at --out).
 void check_output_folder(const std::string& folder);
 
+// The --force option of every command that writes files.
+inline constexpr OptionSpec kForceOption = {
+    "--force", "", "replace existing output files (without it the command stops if one exists)"};
+
+// Sets whether this command's writers may replace existing files (--force, --resume), and when
+// they may not, stops it before any work with a UsageError naming the first of `outputs` that
+// exists. `hint` is appended to the message (e.g. "; --resume skips complete frames").
+void claim_outputs(const std::vector<std::string>& outputs, bool overwrite,
+                   const std::string& hint = "");
+
 }  // namespace sel::app

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "app/commands.h"
+#include "core/image_io.h"
 
 namespace fs = std::filesystem;
 
@@ -134,6 +135,24 @@ void check_output_folder(const std::string& folder) {
                      " (choose another with --out)");
   ::close(fd);
   ::unlink(probe.c_str());
+}
+
+void claim_outputs(const std::vector<std::string>& outputs, bool overwrite,
+                   const std::string& hint) {
+  set_overwrite_allowed(overwrite);
+  if (overwrite) return;
+  std::error_code ec;
+  const std::string* first = nullptr;
+  size_t count = 0;
+  for (const std::string& p : outputs)
+    if (fs::exists(p, ec)) {
+      if (!first) first = &p;
+      ++count;
+    }
+  if (!first) return;
+  std::string msg = "\"" + *first + "\" exists";
+  if (count > 1) msg += " (and " + std::to_string(count - 1) + " more of this command's outputs)";
+  throw UsageError(msg + "; --force overwrites" + hint);
 }
 
 }  // namespace sel::app

@@ -212,9 +212,7 @@ void write_text_file_atomic(const std::string& path, std::string_view text) {
     done += size_t(n);
   }
   if (::close(fd) != 0) fail(std::strerror(errno));
-  std::error_code ec;
-  fs::rename(temp, target, ec);
-  if (ec) fail(ec.message());
+  commit_temporary(temp.string(), path);
 }
 
 }  // namespace sel::app

@@ -2,13 +2,19 @@
 
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <system_error>
 
 namespace sel {
@@ -98,13 +104,12 @@ void write_atomic(const std::string& path, int width, int height, int channels, 
     remove_quietly(temp);
     throw IoError("cannot write " + quoted(path) + ": " + reason);
   }
-  std::error_code ec;
-  fs::rename(temp, target, ec);
-  if (ec) {
-    remove_quietly(temp);
-    throw IoError("cannot write " + quoted(path) + ": " + ec.message());
-  }
+  commit_temporary(temp.string(), path);
 }
+
+std::atomic<bool> g_overwrite_allowed{false};
+std::mutex g_written_mutex;
+std::set<std::string> g_written;  // targets this process committed
 
 uint8_t to_u8(float encoded) {
   // NaN fails both comparisons and lands on 0, as documented for PNG output.
@@ -228,6 +233,27 @@ void ensure_parent_dir(const std::string& path) {
   if (!fs::is_directory(parent, ec))
     throw IoError("cannot create directory " + quoted(parent.string()) + " for " + quoted(path) +
                   ": a file of that name exists");
+}
+
+void set_overwrite_allowed(bool allowed) { g_overwrite_allowed = allowed; }
+bool overwrite_allowed() { return g_overwrite_allowed; }
+
+void commit_temporary(const std::string& temporary, const std::string& target) {
+  int rc = 0;
+  std::lock_guard<std::mutex> lock(g_written_mutex);
+  if (g_overwrite_allowed || g_written.count(target)) {
+    rc = ::rename(temporary.c_str(), target.c_str());
+  } else {
+    rc = ::renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, target.c_str(), RENAME_NOREPLACE);
+  }
+  if (rc != 0) {
+    const int err = errno;
+    remove_quietly(temporary);
+    throw IoError("cannot write " + quoted(target) + ": " +
+                  (err == EEXIST ? std::string("the file exists (--force overwrites it)")
+                                 : std::string(std::strerror(err))));
+  }
+  g_written.insert(target);
 }
 
 std::string temporary_path_for(const std::string& target) {

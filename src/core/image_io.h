@@ -38,6 +38,17 @@ std::string temporary_path_for(const std::string& target);
 // Removes the temporaries of `target` that killed writers left behind (that naming, any pid).
 void remove_stale_temporaries(const std::string& target);
 
+// Whether the writers may replace an existing file. Off by default: then a write whose target
+// exists fails with an IoError naming it, and the final rename refuses to replace a file that
+// appeared meanwhile (renameat2 with RENAME_NOREPLACE), so nothing the user has is lost. The
+// commands turn it on for --force and --resume. A file this process wrote itself may always be
+// written again (bench rewrites its table after every scene).
+void set_overwrite_allowed(bool allowed);
+bool overwrite_allowed();
+// Renames a finished temporary onto `target` under that rule; removes the temporary and throws
+// IoError naming `target` when it cannot.
+void commit_temporary(const std::string& temporary, const std::string& target);
+
 // Creates the parent directory of `path` if needed; throws IoError naming the path if it cannot.
 void ensure_parent_dir(const std::string& path);
 
