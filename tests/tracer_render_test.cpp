@@ -76,26 +76,6 @@ TEST(WhiteFurnace, TruncatedSumAtMaxDepth) {
   EXPECT_NEAR(m.mean, expected, 0.005 * expected);
 }
 
-// Radiance leaving a diffuse floor point (px, 0, pz) under the light, from the point-to-
-// rectangle form factor of a parallel rectangle (sum of four corner rectangles).
-double corner_form_factor(double a, double b, double h) {
-  const double x = a / h, y = b / h;
-  const double sx = std::sqrt(1 + x * x), sy = std::sqrt(1 + y * y);
-  return (x / sx * std::atan(y / sx) + y / sy * std::atan(x / sy)) / (2 * M_PI);
-}
-
-double signed_corner(double u, double v, double h) {
-  const double s = (u < 0 ? -1 : 1) * (v < 0 ? -1 : 1);
-  return s * corner_form_factor(std::abs(u), std::abs(v), h);
-}
-
-double floor_radiance(const test::PlaneUnderLight& p, double px, double pz) {
-  const double a = p.light_half, h = p.light_height;
-  const double f = signed_corner(a - px, a - pz, h) - signed_corner(-a - px, a - pz, h) -
-                   signed_corner(a - px, -a - pz, h) + signed_corner(-a - px, -a - pz, h);
-  return p.albedo * p.radiance * f;  // (rho / pi) * E, E = pi L F
-}
-
 void expect_plane_matches_analytic(float scale) {
   const test::PlaneUnderLight p = test::plane_under_light(scale);
   Tracer tracer(p.scene);
@@ -115,7 +95,7 @@ void expect_plane_matches_analytic(float scale) {
         for (int i = 0; i < 4; ++i) {
           const vec3 d = cam.direction(x + (i + 0.5f) / 4, y + (j + 0.5f) / 4);
           const double t = -double(cam.eye.y) / d.y;
-          expected += floor_radiance(p, cam.eye.x + t * d.x, cam.eye.z + t * d.z) / 16;
+          expected += test::floor_radiance(p, cam.eye.x + t * d.x, cam.eye.z + t * d.z) / 16;
         }
   expected /= w * h;
   // The floor's radiance varies across the image, so the noise comes from two independent

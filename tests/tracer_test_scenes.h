@@ -1,6 +1,7 @@
 // Scenes built in code for the tracer's analytic tests (no loader involved).
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include "core/scene.h"
@@ -98,6 +99,26 @@ inline PlaneUnderLight plane_under_light(float scale) {
   s.camera.keys.push_back({0.f, Camera{vec3(0.f, 0.6f, -1.2f) * scale, vec3(0.f, 0.f, 0.f),
                                        vec3(0.f, 1.f, 0.f), 30.f}});
   return p;
+}
+
+// Radiance leaving a diffuse floor point (px, 0, pz) under the light, from the point-to-
+// rectangle form factor of a parallel rectangle (sum of four corner rectangles).
+inline double corner_form_factor(double a, double b, double h) {
+  const double x = a / h, y = b / h;
+  const double sx = std::sqrt(1 + x * x), sy = std::sqrt(1 + y * y);
+  return (x / sx * std::atan(y / sx) + y / sy * std::atan(x / sy)) / (2 * M_PI);
+}
+
+inline double signed_corner(double u, double v, double h) {
+  const double s = (u < 0 ? -1 : 1) * (v < 0 ? -1 : 1);
+  return s * corner_form_factor(std::abs(u), std::abs(v), h);
+}
+
+inline double floor_radiance(const PlaneUnderLight& p, double px, double pz) {
+  const double a = p.light_half, h = p.light_height;
+  const double f = signed_corner(a - px, a - pz, h) - signed_corner(-a - px, a - pz, h) -
+                   signed_corner(a - px, -a - pz, h) + signed_corner(-a - px, -a - pz, h);
+  return p.albedo * p.radiance * f;  // (rho / pi) * E, E = pi L F
 }
 
 }  // namespace sel::test

@@ -46,7 +46,7 @@ struct Tracer::Impl {
   vec3 background{0.f};
   Camera camera;
   uint32_t frame = 0;
-  float offset_abs = 1e-6f;             // absolute part of the ray offset, from the scene's extent
+  float offset_abs = 1e-12f;            // smallest ray offset, from the scene's extent (tiny)
   bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
   double build_s = 0;
 };
@@ -56,10 +56,13 @@ struct PathCounters {
   uint64_t extension_rays = 0;
   uint64_t shadow_rays = 0;
   uint64_t nonfinite_samples = 0;
+  uint64_t nonfinite_pixels = 0;                // pixels that lost at least one sample
+  uint64_t first_nonfinite = UINT64_MAX;        // lowest y * width + x among them
 };
 
 struct SurfaceHit {
   vec3 p;   // world position (from barycentrics: more accurate than o + t d)
+  vec3 err; // per-component bound on p's rounding error (see point_error)
   vec3 ng;  // unit geometric normal, front side (counter-clockwise winding)
   vec3 ns;  // unit shading normal, same hemisphere as ng
   uint32_t object;
@@ -76,6 +79,16 @@ struct HitRecord {
   float t;
 };
 
+// Per component, a bound on the rounding error of the point w a + u b + v c on a triangle:
+// pbrt's gamma(7) (|w a| + |u b| + |v c|), doubled for Embree's own intersection arithmetic on
+// the same coordinates. Per component, so a plane whose vertices share an exact coordinate (a
+// floor at y = 0) is offset by almost nothing along it, however large it is.
+constexpr float kPointError = 16.f * 0x1p-24f;
+inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c, float u, float v, float w) {
+  return kPointError * (std::abs(w) * glm::abs(a) + std::abs(u) * glm::abs(b) +
+                        std::abs(v) * glm::abs(c));
+}
+
 [[gnu::always_inline]] inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
   SurfaceHit h;
   const uint32_t top_id = rh.inst_id != RTC_INVALID_GEOMETRY_ID ? rh.inst_id : rh.geom_id;
@@ -86,6 +99,7 @@ struct HitRecord {
   const vec3 a = og.positions[t.x], b = og.positions[t.y], c = og.positions[t.z];
   const float u = rh.u, v = rh.v, w = 1.f - u - v;
   h.p = w * a + u * b + v * c;
+  h.err = point_error(a, b, c, u, v, w);
   h.material = og.material[h.prim];
   if (!og.instanced) {
     // Static geometry: the unit face normal was computed once, at build.
@@ -96,6 +110,11 @@ struct HitRecord {
     }
   } else {
     h.p = vec3(og.to_world * vec4(h.p, 1.f));
+    // The object-space bound carried through |M|, plus the transform's own rounding.
+    const mat3 m(og.to_world);
+    const mat3 abs_m(glm::abs(m[0]), glm::abs(m[1]), glm::abs(m[2]));
+    h.err = 2.f * abs_m * h.err +
+            kPointError * (glm::abs(vec3(og.to_world[3])) + glm::abs(h.p));
     h.ng = glm::normalize(og.normal_to_world * glm::cross(b - a, c - a));
     if (!og.normals) {
       h.ns = h.ng;
@@ -160,6 +179,7 @@ struct alignas(64) Lanes {
   RTCRayHit16 ray;
   // The current vertex, on the side the ray arrived from.
   float p[3][kLanes];
+  float err[3][kLanes];  // per-component rounding bound of p
   float ng[3][kLanes];
   float ns[3][kLanes];
   int front[kLanes];
@@ -323,6 +343,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     const float side = front ? 1.f : -1.f;
     for (int c = 0; c < 3; ++c) {
       L.p[c][k] = hit.p[c];
+      L.err[c][k] = hit.err[c];
       L.ng[c][k] = side * hit.ng[c];
       L.ns[c][k] = side * hit.ns[c];
       L.kd[c][k] = m.kd[c];
@@ -343,6 +364,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     if (L.scatter[k]) continue;
     for (int c = 0; c < 3; ++c) {
       L.p[c][k] = L.ng[c][k] = L.ns[c][k] = c == 2 ? 1.f : 0.f;
+      L.err[c][k] = 0.f;
       L.kd[c][k] = L.ks[c][k] = 0.f;
     }
     L.alpha[k] = 1.f;
@@ -413,17 +435,19 @@ inline void stage_samples(Lanes& L, int depth, bool light, bool lobe, bool rr) {
 }
 
 // Moves p off its surface along the geometric normal n (pointing to the side the new ray
-// leaves on) by more than the error of the computed hit point: a relative part that scales with
-// |p| (256 ulps, as in Waechter and Binder 2019, "A Fast and Robust Method for Avoiding
-// Self-Intersection") and an absolute part scaled to the scene's extent, which replaces their
-// fixed constants near the origin so the same rule holds for scenes of size 1e-3 and 1e4.
+// leaves on) by more than the error of the computed point: d = dot(|n|, err) + offset_abs, with
+// err the per-component bound of point_error (as pbrt-v4's OffsetRayOrigin). Before, the offset
+// was 256 ulps of |p| (Waechter and Binder 2019) plus 2^-18 of the scene's extent: 2 units at
+// 1e5 from the origin, which lit a 4-unit room through its walls, and 0.1 above a floor 2e4
+// wide, which put shadow rays above a lamp 0.1 over it (the stress tests
+// ScaleInvariance.FarFromTheOrigin and GrazingLight.LargePlaneMatchesTheClosedForm).
 // On plain floats, so the lane loops that call it vectorise.
-inline void offset_lane(float px, float py, float pz, float nx, float ny, float nz,
-                        float offset_abs, float* o) {
-  constexpr float kRel = 256.f * 0x1p-23f;
-  o[0] = px + nx * (std::abs(px) * kRel + offset_abs);
-  o[1] = py + ny * (std::abs(py) * kRel + offset_abs);
-  o[2] = pz + nz * (std::abs(pz) * kRel + offset_abs);
+inline void offset_lane(float px, float py, float pz, float nx, float ny, float nz, float ex,
+                        float ey, float ez, float offset_abs, float* o) {
+  const float d = std::abs(nx) * ex + std::abs(ny) * ey + std::abs(nz) * ez + offset_abs;
+  o[0] = px + nx * d;
+  o[1] = py + ny * d;
+  o[2] = pz + nz * d;
 }
 
 // All lanes: a point on a light picked by power, the BSDF there (smooth lobes), the MIS-weighted
@@ -482,9 +506,15 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     // Aim from the offset origin at the light point offset towards us: reusing the direction
     // from the unshifted points can end the ray just past the light and hit it.
     float o[3], lq[3];
-    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], L.ng[0][k], L.ng[1][k], L.ng[2][k], offset_abs, o);
+    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], L.ng[0][k], L.ng[1][k], L.ng[2][k],
+                L.err[0][k], L.err[1][k], L.err[2][k], offset_abs, o);
     const float ls = cos_signed > 0.f ? 1.f : -1.f;
-    offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], offset_abs, lq);
+    // The light point's own bound, p0 + bu e1 + bv e2 (e1, e2 rounded once more).
+    const float lx = kPointError * (std::abs(lp[0][k]) + bu * std::abs(le1[0][k]) + bv * std::abs(le2[0][k]));
+    const float ly = kPointError * (std::abs(lp[1][k]) + bu * std::abs(le1[1][k]) + bv * std::abs(le2[1][k]));
+    const float lz = kPointError * (std::abs(lp[2][k]) + bu * std::abs(le1[2][k]) + bv * std::abs(le2[2][k]));
+    offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], lx, ly, lz, offset_abs,
+                lq);
     const float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];
     const float len = std::sqrt(sx * sx + sy * sy + sz * sz);
     const float inv_len = 1.f / len;
@@ -541,7 +571,7 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
     const float side = cos_g > 0.f ? 1.f : -1.f;
     float o[3];
     offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], side * L.ng[0][k], side * L.ng[1][k],
-                side * L.ng[2][k], im.offset_abs, o);
+                side * L.ng[2][k], L.err[0][k], L.err[1][k], L.err[2][k], im.offset_abs, o);
     // Dead lanes keep their values (selects, not branches, so the loop vectorises).
     L.beta[0][k] = alive ? b0 : L.beta[0][k];
     L.beta[1][k] = alive ? b1 : L.beta[1][k];
@@ -580,8 +610,14 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
   rtcInitIntersectContext(&ctx);
   const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
   const int tw = x1 - x0;
-  vec3 sum[kTileArea];
-  for (int i = 0; i < (y1 - y0) * tw; ++i) sum[i] = vec3(0.f);
+  // Double: 255 finite samples near FLT_MAX (emission may be that bright) must not add up to
+  // infinity.
+  glm::dvec3 sum[kTileArea];
+  uint8_t dropped[kTileArea];  // non-finite samples per pixel, left out of its mean
+  for (int i = 0; i < (y1 - y0) * tw; ++i) {
+    sum[i] = glm::dvec3(0.0);
+    dropped[i] = 0;
+  }
   Lanes L;
   RTCRay16& r = L.ray.ray;
   float lane_x[kLanes], lane_y[kLanes];
@@ -645,10 +681,13 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
     }
     for (int k = 0; k < lanes; ++k) {
       const vec3 rad(L.rad[0][k], L.rad[1][k], L.rad[2][k]);
+      // The guard of every sample (as pbrt-v4's): a NaN or infinite contribution is never
+      // written; it is counted, and its pixel reported.
       if (is_finite(rad)) {
-        sum[L.pixel[k]] += rad;
+        sum[L.pixel[k]] += glm::dvec3(rad);
       } else {
         ++counters->nonfinite_samples;
+        ++dropped[L.pixel[k]];
       }
     }
   };
@@ -675,8 +714,15 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
   if (filled > 0) run(filled);
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
-      const int n = spp.at(x, y);
-      image->at(x, y) = n > 0 ? sum[(y - y0) * tw + (x - x0)] * (1.f / float(n)) : vec3(0.f);
+      const int slot = (y - y0) * tw + (x - x0);
+      // The mean of the samples that are left: a dropped one is not counted as black.
+      const int n = spp.at(x, y) - dropped[slot];
+      image->at(x, y) = n > 0 ? vec3(sum[slot] / double(n)) : vec3(0.f);
+      if (dropped[slot]) {
+        ++counters->nonfinite_pixels;
+        counters->first_nonfinite =
+            std::min(counters->first_nonfinite, uint64_t(y) * uint64_t(image->width) + uint64_t(x));
+      }
     }
 }
 

@@ -57,7 +57,9 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
 
   Bounds b = scene.bounds(0);
   const float extent = b.empty() ? 1.f : std::max(glm::length(b.extent()), 1e-30f);
-  im.offset_abs = extent * 0x1p-18f;
+  // A floor under the per-point bound (which is 0 along an exact coordinate): far below any
+  // feature, above float underflow.
+  im.offset_abs = std::max(extent * 0x1p-32f, 1e-30f);
 
   im.top = rtcNewScene(device);
   im.objects.resize(scene.objects.size());
@@ -172,7 +174,7 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
   for (uint8_t n : spp.pixels) total_samples += n;
 
   std::atomic<uint64_t> samples_done{0}, camera_rays{0}, extension_rays{0}, shadow_rays{0},
-      nonfinite{0};
+      nonfinite{0}, nonfinite_pixels{0}, first_nonfinite{UINT64_MAX};
   std::mutex progress_mutex;
   const auto t0 = std::chrono::steady_clock::now();
 
@@ -194,6 +196,11 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
     extension_rays += counters.extension_rays;
     shadow_rays += counters.shadow_rays;
     nonfinite += counters.nonfinite_samples;
+    nonfinite_pixels += counters.nonfinite_pixels;
+    for (uint64_t seen = first_nonfinite.load();
+         counters.first_nonfinite < seen &&
+         !first_nonfinite.compare_exchange_weak(seen, counters.first_nonfinite);) {
+    }
     if (progress && progress_mutex.try_lock()) {
       progress(samples_done.load(), total_samples);
       progress_mutex.unlock();
@@ -212,6 +219,10 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
     stats->extension_rays = extension_rays.load();
     stats->shadow_rays = shadow_rays.load();
     stats->nonfinite_samples = nonfinite.load();
+    stats->nonfinite_pixels = nonfinite_pixels.load();
+    const uint64_t first = first_nonfinite.load();
+    stats->first_nonfinite_x = first == UINT64_MAX ? -1 : int(first % uint64_t(width));
+    stats->first_nonfinite_y = first == UINT64_MAX ? -1 : int(first / uint64_t(width));
   }
   return image;
 }

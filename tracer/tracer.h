@@ -35,8 +35,13 @@ struct TraceStats {
   uint64_t camera_rays = 0;
   uint64_t extension_rays = 0;  // bounce rays after the camera ray
   uint64_t shadow_rays = 0;
-  uint64_t nonfinite_samples =
-      0;  // samples dropped because they were NaN or infinite (a bug if > 0)
+  // Samples dropped because they were NaN or infinite (a bug if > 0), the pixels they were in,
+  // and the first such pixel in scanline order (-1, -1 when none). A pixel's value is the mean
+  // of its finite samples.
+  uint64_t nonfinite_samples = 0;
+  uint64_t nonfinite_pixels = 0;
+  int first_nonfinite_x = -1;
+  int first_nonfinite_y = -1;
   uint64_t rays() const { return camera_rays + extension_rays + shadow_rays; }
   double rays_per_s() const { return trace_s > 0 ? double(rays()) / trace_s : 0.0; }
 };

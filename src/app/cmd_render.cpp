@@ -382,8 +382,11 @@ int cmd_render(std::span<const std::string> argv) {
     if (stats.nonfinite_samples > 0) {
       progress.clear();
       std::fprintf(stderr,
-                   "warning: frame %d: %llu samples were NaN or infinite and were dropped\n", f,
-                   static_cast<unsigned long long>(stats.nonfinite_samples));
+                   "warning: frame %d: %llu samples in %llu pixels were NaN or infinite and were "
+                   "dropped (first at pixel %d,%d; those pixels average their other samples)\n",
+                   f, static_cast<unsigned long long>(stats.nonfinite_samples),
+                   static_cast<unsigned long long>(stats.nonfinite_pixels),
+                   stats.first_nonfinite_x, stats.first_nonfinite_y);
     }
     total.trace_s += stats.trace_s;
     total.samples += stats.samples;

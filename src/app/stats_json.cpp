@@ -165,6 +165,9 @@ std::string frame_stats_json(const FrameStats& s) {
       .add_uint("rays", s.trace.rays())
       .add_number("rays_per_s", s.trace.rays_per_s())
       .add_uint("nonfinite_samples", s.trace.nonfinite_samples)
+      .add_uint("nonfinite_pixels", s.trace.nonfinite_pixels)
+      .add_int("first_nonfinite_x", s.trace.first_nonfinite_x)
+      .add_int("first_nonfinite_y", s.trace.first_nonfinite_y)
       .add_string("exr", s.exr)
       .add_string("png", s.png)
       .add_string("spp_png", s.spp_png);

@@ -8,6 +8,7 @@
 //   same in every frame's file), set_frame_s, trace_s, write_s (images of this frame), total_s
 //   (wall time from the start of the run to the end of this frame's images), samples,
 //   camera_rays, extension_rays, shadow_rays, rays, rays_per_s, nonfinite_samples,
+//   nonfinite_pixels, first_nonfinite_x, first_nonfinite_y (-1 when none),
 //   exr, png, spp_png (file names); in selective mode also snapshot_s, saliency_s,
 //   allocation_s, min_spp, max_spp, mean_spp, samples_saved, fixed_pixels, map, channels,
 //   lights_used, shadow_maps, environment_maps.
