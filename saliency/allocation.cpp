@@ -106,31 +106,46 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
     for (size_t i = 0; i < n; ++i)
       counts[i] = o.min_spp + (held(i) ? 0 : int(std::floor(s.pixels[i] * range + 0.5f)));
   } else {
-    // Budget: continuous counts min + clamp(k S) (max - min), capped, are continuous and
-    // monotone in k, so bisection finds the k whose total is the goal; the largest remainders
-    // then make the integer total exactly round(goal).
+    // Budget: continuous counts min + clamp(k S + t) (max - min), capped, are continuous and
+    // monotone in k and t, so bisection finds the k whose total is the goal (t = 0); the
+    // largest remainders then make the integer total exactly round(goal). When even every
+    // salient pixel at the maximum falls short (a flat or black preview has S = 0 everywhere),
+    // the rest of the budget lifts all free pixels alike (t > 0) instead of being lost.
     const double target = double(o.mean_spp) * double(n);
     std::vector<double> v(n);
+    double lift = 0.0;  // t
     auto fill = [&](double k) {
       double total = 0;
       for (size_t i = 0; i < n; ++i)
-        v[i] = o.min_spp + (held(i) ? 0.0 : std::min(k * s.pixels[i], 1.0) * range);
+        v[i] = o.min_spp + (held(i) ? 0.0 : std::min(k * s.pixels[i] + lift, 1.0) * range);
       if (o.max_jump > 0) cap_jumps(&v, w, h, double(o.max_jump));
       for (double x : v) total += x;
       return total;
     };
     auto integer_counts = [&](double goal) {
+      lift = 0.0;
       double lo = 0.0, hi = 1.0;
       while (fill(hi) < goal && hi < 1e12) {
         lo = hi;
         hi *= 4.0;
       }
-      for (int it = 0; it < 100 && hi - lo > 1e-14 * hi; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (fill(mid) < goal ? lo : hi) = mid;
+      if (fill(hi) < goal) {
+        // Every pixel with S > 0 is at the maximum: lift the others.
+        double tlo = 0.0, thi = 1.0;
+        for (int it = 0; it < 100 && thi - tlo > 1e-14; ++it) {
+          lift = 0.5 * (tlo + thi);
+          (fill(hi) < goal ? tlo : thi) = lift;
+        }
+        lift = thi;
+      } else {
+        for (int it = 0; it < 100 && hi - lo > 1e-14 * hi; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (fill(mid) < goal ? lo : hi) = mid;
+        }
       }
       const double reached = fill(hi);  // >= goal unless the goal is out of reach
       st.scale = hi;
+      st.lift = lift;
       std::vector<size_t> order;
       int64_t floor_total = 0;
       for (size_t i = 0; i < n; ++i) {

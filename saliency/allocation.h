@@ -28,6 +28,8 @@ struct AllocationStats {
   uint64_t total = 0;   // samples
   double mean = 0;      // total / pixels
   double scale = 1;     // the budget mode's factor on S (1 for the paper's mapping)
+  double lift = 0;      // budget mode: what was added to every free pixel's S (0 unless the map
+                        // could not reach the budget alone, e.g. a black preview)
   uint64_t fixed = 0;   // pixels held at min_spp by the caller's mask
   uint64_t raised = 0;  // pixels the jump cap raised
 };

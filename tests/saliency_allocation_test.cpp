@@ -81,6 +81,35 @@ TEST(Allocation, BudgetReachesItsTarget) {
   }
 }
 
+// A budget the map cannot reach by scaling (a black preview has S = 0 everywhere; a single
+// salient pixel saturates at the maximum) is spent evenly on the other free pixels, not lost.
+TEST(Allocation, BudgetBeyondTheMapLiftsThePixelsEvenly) {
+  ImageF black(20, 10, 0.f);
+  AllocationOptions o;
+  o.mean_spp = 6.f;
+  AllocationStats st;
+  ImageU8 n = allocate(black, o, {}, &st);
+  EXPECT_NEAR(st.mean, 6.0, 1e-9);
+  EXPECT_GT(st.lift, 0.0);
+  for (uint8_t c : n.pixels) EXPECT_TRUE(c == 6) << int(c);  // 1 + 5/15 of the range, exactly
+  ImageF one = black;
+  one.at(3, 3) = 0.01f;
+  n = allocate(one, o, {}, &st);
+  EXPECT_EQ(n.at(3, 3), 16);
+  EXPECT_NEAR(st.mean, 6.0, 0.005 * 6.0);
+  int lo = 255, hi = 0;  // the other pixels: all alike, within the integer rounding
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 20; ++x)
+      if (x != 3 || y != 3) lo = std::min(lo, int(n.at(x, y))), hi = std::max(hi, int(n.at(x, y)));
+  EXPECT_LE(hi - lo, 1);
+  EXPECT_GE(lo, 5);
+  // A map that reaches the budget by itself is not lifted.
+  ImageF ramp(20, 10);
+  for (size_t i = 0; i < ramp.pixels.size(); ++i) ramp.pixels[i] = float(i) / 200.f;
+  allocate(ramp, o, {}, &st);
+  EXPECT_EQ(st.lift, 0.0);
+}
+
 TEST(Allocation, FixedPixelsGetTheMinimum) {
   const ImageF m(8, 8, 1.f);
   std::vector<uint8_t> fixed(64, 0);

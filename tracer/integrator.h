@@ -28,6 +28,8 @@ struct ObjectGeometry {
   bool instanced = false;
   mat4 to_world{1.f};
   mat3 normal_to_world{1.f};
+  mat3 abs_linear{1.f};        // |to_world|'s 3x3 part, for error bounds (set_frame)
+  vec3 abs_translate{0.f};     // |to_world|'s translation
   std::vector<vec3> world_positions;  // storage for static objects
   std::vector<vec3> world_normals;
   std::vector<vec3> face_normals;  // unit geometric normal per triangle (static objects)
@@ -80,13 +82,17 @@ struct HitRecord {
 };
 
 // Per component, a bound on the rounding error of the point w a + u b + v c on a triangle:
-// pbrt's gamma(7) (|w a| + |u b| + |v c|), doubled for Embree's own intersection arithmetic on
-// the same coordinates. Per component, so a plane whose vertices share an exact coordinate (a
-// floor at y = 0) is offset by almost nothing along it, however large it is.
+// pbrt's gamma(7) (|w a| + |u b| + |v c|) <= gamma(7) max(|a|, |b|, |c|), doubled for Embree's
+// own intersection arithmetic on the same coordinates. Per component, so a plane whose vertices
+// share an exact coordinate (a floor at y = 0) is offset by almost nothing along it, however
+// large it is.
 constexpr float kPointError = 16.f * 0x1p-24f;
-inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c, float u, float v, float w) {
-  return kPointError * (std::abs(w) * glm::abs(a) + std::abs(u) * glm::abs(b) +
-                        std::abs(v) * glm::abs(c));
+inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c) {
+  // std::abs and std::max per component: glm::abs compiles to compares and branches here.
+  vec3 e;
+  for (int i = 0; i < 3; ++i)
+    e[i] = kPointError * std::max(std::max(std::abs(a[i]), std::abs(b[i])), std::abs(c[i]));
+  return e;
 }
 
 [[gnu::always_inline]] inline SurfaceHit surface_hit(const Tracer::Impl& im, const HitRecord& rh) {
@@ -99,7 +105,7 @@ inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c, float u, fl
   const vec3 a = og.positions[t.x], b = og.positions[t.y], c = og.positions[t.z];
   const float u = rh.u, v = rh.v, w = 1.f - u - v;
   h.p = w * a + u * b + v * c;
-  h.err = point_error(a, b, c, u, v, w);
+  h.err = point_error(a, b, c);
   h.material = og.material[h.prim];
   if (!og.instanced) {
     // Static geometry: the unit face normal was computed once, at build.
@@ -110,11 +116,9 @@ inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c, float u, fl
     }
   } else {
     h.p = vec3(og.to_world * vec4(h.p, 1.f));
-    // The object-space bound carried through |M|, plus the transform's own rounding.
-    const mat3 m(og.to_world);
-    const mat3 abs_m(glm::abs(m[0]), glm::abs(m[1]), glm::abs(m[2]));
-    h.err = 2.f * abs_m * h.err +
-            kPointError * (glm::abs(vec3(og.to_world[3])) + glm::abs(h.p));
+    // The object-space bound carried through |M| (doubled), plus the transform's own rounding.
+    const vec3 abs_p(std::abs(h.p.x), std::abs(h.p.y), std::abs(h.p.z));
+    h.err = 2.f * (og.abs_linear * h.err) + kPointError * (og.abs_translate + abs_p);
     h.ng = glm::normalize(og.normal_to_world * glm::cross(b - a, c - a));
     if (!og.normals) {
       h.ns = h.ng;
@@ -510,9 +514,9 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
                 L.err[0][k], L.err[1][k], L.err[2][k], offset_abs, o);
     const float ls = cos_signed > 0.f ? 1.f : -1.f;
     // The light point's own bound, p0 + bu e1 + bv e2 (e1, e2 rounded once more).
-    const float lx = kPointError * (std::abs(lp[0][k]) + bu * std::abs(le1[0][k]) + bv * std::abs(le2[0][k]));
-    const float ly = kPointError * (std::abs(lp[1][k]) + bu * std::abs(le1[1][k]) + bv * std::abs(le2[1][k]));
-    const float lz = kPointError * (std::abs(lp[2][k]) + bu * std::abs(le1[2][k]) + bv * std::abs(le2[2][k]));
+    const float lx = kPointError * (std::abs(lp[0][k]) + std::abs(le1[0][k]) + std::abs(le2[0][k]));
+    const float ly = kPointError * (std::abs(lp[1][k]) + std::abs(le1[1][k]) + std::abs(le2[1][k]));
+    const float lz = kPointError * (std::abs(lp[2][k]) + std::abs(le1[2][k]) + std::abs(le2[2][k]));
     offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], lx, ly, lz, offset_abs,
                 lq);
     const float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];

@@ -142,6 +142,9 @@ void Tracer::set_frame(const FrameView& view) {
     if (!og.instanced) continue;
     og.to_world = view.object_to_world[i];
     og.normal_to_world = glm::transpose(glm::inverse(mat3(og.to_world)));
+    const mat3 m(og.to_world);
+    og.abs_linear = mat3(glm::abs(m[0]), glm::abs(m[1]), glm::abs(m[2]));
+    og.abs_translate = glm::abs(vec3(og.to_world[3]));
     if (og.instance) {
       rtcSetGeometryTransform(og.instance, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &og.to_world[0][0]);
       rtcCommitGeometry(og.instance);
