@@ -27,22 +27,20 @@ vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, c
 // fragment rebuilds its point from the depth. The reflective pass tests depth EQUAL against
 // this pass, so both compute gl_Position alike: invariant.
 inline const char* kGbufferVertex = R"(
-layout(location = 0) in vec3 position;
+layout(location = 0) in vec3 position;  // relative to the object's local origin
 layout(location = 1) in vec3 normal;
-uniform mat4 model;
 uniform mat3 normal_matrix;
-uniform mat4 view;
-uniform mat4 view_proj;
+uniform mat4 model_view;       // view * model, both made in double on the CPU
+uniform mat4 model_view_proj;
 uniform mat4 prev_clip_from_object;  // previous view_proj * previous model
 out vec4 prev_clip;
 out float view_depth;
 out vec3 world_normal;
 invariant gl_Position;
 void main() {
-  vec4 world = model * vec4(position, 1.0);
-  gl_Position = view_proj * world;
+  gl_Position = model_view_proj * vec4(position, 1.0);
   prev_clip = prev_clip_from_object * vec4(position, 1.0);
-  view_depth = -(view * world).z;
+  view_depth = -(model_view * vec4(position, 1.0)).z;
   world_normal = normal_matrix * normal;
 }
 )";
@@ -50,18 +48,18 @@ void main() {
 // Geometry for the forward and reflective passes: world position and normal, and a clip plane
 // for the mirrored pass.
 inline const char* kSurfaceVertex = R"(
-layout(location = 0) in vec3 position;
+layout(location = 0) in vec3 position;  // relative to the object's local origin
 layout(location = 1) in vec3 normal;
 uniform mat4 model;
 uniform mat3 normal_matrix;
-uniform mat4 view_proj;
+uniform mat4 model_view_proj;
 uniform vec4 clip_plane;  // world-space plane; points with dot(clip_plane, p) < 0 are clipped
 out vec3 world_pos;
 out vec3 world_normal;
 invariant gl_Position;
 void main() {
   vec4 world = model * vec4(position, 1.0);
-  gl_Position = view_proj * world;
+  gl_Position = model_view_proj * vec4(position, 1.0);
   gl_ClipDistance[0] = dot(clip_plane, world);
   world_pos = world.xyz;
   world_normal = normal_matrix * normal;

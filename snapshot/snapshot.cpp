@@ -22,6 +22,9 @@
 
 namespace sel {
 
+using glm::dmat4;
+using glm::dvec3;
+
 namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -85,7 +88,7 @@ struct GpuMesh {
 
 // `faces`, if given, gets each triangle's object-space geometric normal and material, in the
 // order of the index buffer (the deferred pass finds them by face index).
-GpuMesh upload_mesh(const Mesh& m, std::vector<glm::vec4>* faces = nullptr) {
+GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* faces = nullptr) {
   std::vector<uint32_t> order(m.triangles.size());
   for (uint32_t t = 0; t < order.size(); ++t) order[t] = t;
   std::stable_sort(order.begin(), order.end(),
@@ -114,7 +117,9 @@ GpuMesh upload_mesh(const Mesh& m, std::vector<glm::vec4>* faces = nullptr) {
   glBindVertexArray(g.vao);
   glGenBuffers(1, &g.vbo);
   glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
-  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.positions.size() * sizeof(vec3)), m.positions.data(),
+  std::vector<vec3> local(m.positions.size());
+  for (size_t v = 0; v < local.size(); ++v) local[v] = m.positions[v] - origin;
+  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(local.size() * sizeof(vec3)), local.data(),
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
@@ -138,19 +143,32 @@ GpuMesh upload_mesh(const Mesh& m, std::vector<glm::vec4>* faces = nullptr) {
 // Right-handed look-at and a reversed-Z perspective (depth 1 at near, 0 at far, float depth
 // buffer): precision relative to distance everywhere, so coplanar-looking layers a thousandth
 // of the scene apart (the Cornell light under its ceiling) still sort.
-mat4 view_matrix(const Camera& c) { return glm::lookAt(c.eye, c.look_at, c.up); }
+// Cameras and their products with object transforms are made in double and rounded once: far
+// from the origin (1e5), a float view matrix's translation cancels against the vertices' and
+// leaves depth wrong by an ulp of 1e5 (0.008), 0.2 % of a room-sized depth.
+dmat4 look_at(const vec3& eye, const vec3& centre, const vec3& up) {
+  return glm::lookAt(dvec3(eye), dvec3(centre), dvec3(up));
+}
 
-mat4 projection(float tan_half_fov, float aspect, float near_z) {
-  mat4 p(0.f);
-  p[0][0] = 1.f / (tan_half_fov * aspect);
-  p[1][1] = 1.f / tan_half_fov;
-  p[2][3] = -1.f;
+dmat4 view_matrix(const Camera& c) { return look_at(c.eye, c.look_at, c.up); }
+
+dmat4 projection(float tan_half_fov, float aspect, float near_z) {
+  dmat4 p(0.0);
+  p[0][0] = 1.0 / (double(tan_half_fov) * aspect);
+  p[1][1] = 1.0 / double(tan_half_fov);
+  p[2][3] = -1.0;
   p[3][2] = near_z;  // infinite far plane: z_ndc = near / -z_view
   return p;
 }
 
-mat4 projection(const Camera& c, float aspect, float near_z) {
+dmat4 projection(const Camera& c, float aspect, float near_z) {
   return projection(std::tan(glm::radians(c.fov_deg) * 0.5f), aspect, near_z);
+}
+
+// An object's transform with its meshes' local origin folded in (the vertex buffers hold
+// positions minus that origin, so they stay small wherever the object is).
+dmat4 placed(const mat4& object_to_world, const vec3& origin) {
+  return glm::translate(dmat4(object_to_world), dvec3(origin));
 }
 
 // GL's cube-map faces (+x, -x, +y, -y, +z, -z): the axis and the up vector that make a look-at
@@ -230,11 +248,13 @@ MaterialGpu gpu_material(const Material& m) {
 struct Program {
   GLuint id = 0;
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
-  GLint model = -1, prev_clip_from_object = -1, normal_matrix = -1, object_id = -1,
-        has_normals = -1, material = -1, face_base = -1;
+  GLint model = -1, model_view = -1, model_view_proj = -1, prev_clip_from_object = -1,
+        normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
+    model_view = loc("model_view");
+    model_view_proj = loc("model_view_proj");
     prev_clip_from_object = loc("prev_clip_from_object");
     normal_matrix = loc("normal_matrix");
     object_id = loc("object_id");
@@ -331,10 +351,12 @@ struct Snapshot::Impl {
   void begin_main_pass(int width, int height, int targets);
   void ensure_shadow_maps(int count);
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
-  void set_surface_camera(const Program& p, const mat4& v, const mat4& vp, const vec3& eye,
+  void set_surface_camera(const Program& p, const dmat4& v, const dmat4& vp, const vec3& eye,
                           int w, int h);
   // The previous frame's view_proj, for the G-buffer's motion (draw_surface).
-  mat4 prev_view_proj{1.f};
+  dmat4 prev_view_proj{1.0};
+  dmat4 pass_view{1.0}, pass_view_proj{1.0};  // the current pass's camera (set_surface_camera)
+  std::vector<vec3> origin;                   // per object: its vertex buffers' local origin
   void set_lighting(const Program& p, int light_count, bool environment);
   // Binds a program with kDeferredShade and sets its uniforms.
   void use_deferred(const Program& p, const CameraBasis& basis, bool mirror, uint32_t lights,
@@ -423,7 +445,8 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     im.is_planar_mirror[i] = planar_mirror(m, scene.materials);
 
     im.first_face.push_back(uint32_t(faces.size()));
-    im.meshes[i] = upload_mesh(m, &faces);
+    im.origin.push_back(im.object_boxes[i].empty() ? vec3(0.f) : im.object_boxes[i].centre());
+    im.meshes[i] = upload_mesh(m, im.origin[i], &faces);
     const float normals_flag = m.has_normals() ? 1.f : 0.f;
     for (size_t f = im.first_face[i]; f < faces.size(); ++f) faces[f].w = 2.f * faces[f].w + normals_flag;
     size_t triangles = m.triangles.size();
@@ -433,7 +456,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       Mesh coarse = cluster_vertices(m, cells);
       if (4 * coarse.triangles.size() > 3 * triangles) continue;
       triangles = coarse.triangles.size();
-      im.lods[i].push_back({upload_mesh(coarse), longest / float(cells)});
+      im.lods[i].push_back({upload_mesh(coarse, im.origin[i]), longest / float(cells)});
     }
   }
   glBindVertexArray(0);
@@ -715,10 +738,10 @@ void Snapshot::Impl::background_pass() {
   glBindVertexArray(0);
 }
 
-void Snapshot::Impl::set_surface_camera(const Program& p, const mat4& v, const mat4& vp,
+void Snapshot::Impl::set_surface_camera(const Program& p, const dmat4& v, const dmat4& vp,
                                         const vec3& eye, int w, int h) {
-  glUniformMatrix4fv(p.loc("view"), 1, GL_FALSE, glm::value_ptr(v));
-  glUniformMatrix4fv(p.loc("view_proj"), 1, GL_FALSE, glm::value_ptr(vp));
+  pass_view = v;
+  pass_view_proj = vp;
   glUniform3fv(p.loc("eye"), 1, glm::value_ptr(eye));
   glUniform2f(p.loc("viewport"), float(w), float(h));
   glUniform4f(p.loc("clip_plane"), 0.f, 0.f, 0.f, 1.f);
@@ -743,9 +766,13 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
 void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t i,
                                   const FrameView& view) {
   const mat4& m = view.object_to_world[i];
-  glUniformMatrix4fv(p.model, 1, GL_FALSE, glm::value_ptr(m));
+  const dmat4 world = placed(m, origin[i]);
+  const mat4 model(world), model_view(pass_view * world), model_view_proj(pass_view_proj * world);
+  glUniformMatrix4fv(p.model, 1, GL_FALSE, glm::value_ptr(model));
+  if (p.model_view >= 0) glUniformMatrix4fv(p.model_view, 1, GL_FALSE, glm::value_ptr(model_view));
+  glUniformMatrix4fv(p.model_view_proj, 1, GL_FALSE, glm::value_ptr(model_view_proj));
   if (p.prev_clip_from_object >= 0) {
-    const mat4 prev = prev_view_proj * view.prev_object_to_world[i];
+    const mat4 prev(prev_view_proj * placed(view.prev_object_to_world[i], origin[i]));
     glUniformMatrix4fv(p.prev_clip_from_object, 1, GL_FALSE, glm::value_ptr(prev));
   }
   const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
@@ -784,7 +811,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
     const float lift = 1e-3f * std::sqrt(l.area);
     const vec3 apex = l.position + (l.planar && !l.two_sided ? lift * l.normal : vec3(0.f));
     const float shadow_near = std::max(1e-4f * std::sqrt(l.area), near_z);
-    const mat4 proj = projection(1.f, 1.f, shadow_near);
+    const dmat4 proj = projection(1.f, 1.f, shadow_near);
     gpu[k].position_range = glm::vec4(apex, l.range);
     gpu[k].normal_area = glm::vec4(l.normal, l.area);
     gpu[k].radiance_sides = glm::vec4(l.radiance, l.two_sided ? 1.f : 0.f);
@@ -812,11 +839,11 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       if (state) *state = receives ? Face::kMade : Face::kCleared;
       if (!receives) continue;
       ++st->shadow_faces;
-      const mat4 vp = proj * glm::lookAt(apex, apex + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
+      const dmat4 vp = proj * look_at(apex, apex + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
       for (size_t i = 0; i < n_objects; ++i) {
         if (i == l.object || !l.reaches(world_boxes[i]) || !box_in_face(world_boxes[i], apex, f))
           continue;
-        const mat4 mvp = vp * view.object_to_world[i];
+        const mat4 mvp(vp * placed(view.object_to_world[i], origin[i]));
         glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
         const GpuMesh& mesh = lod(i, apex, texels_per_unit);
         glBindVertexArray(mesh.vao);
@@ -855,7 +882,7 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
   glDepthFunc(GL_GREATER);
   glUseProgram(forward.id);
   set_lighting(forward, st->lights_used, false);
-  const mat4 proj = projection(1.f, 1.f, near_z);
+  const dmat4 proj = projection(1.f, 1.f, near_z);
   const vec3 bg = scene->background;
   const GLfloat clear_colour[] = {bg.r, bg.g, bg.b, 1.f};
   const GLfloat far_depth = 0.f;
@@ -866,8 +893,8 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
     glDrawBuffer(GL_COLOR_ATTACHMENT0);
     glClearBufferfv(GL_COLOR, 0, clear_colour);
     glClearBufferfv(GL_DEPTH, 0, &far_depth);
-    const mat4 v = glm::lookAt(centre, centre + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
-    const mat4 vp = proj * v;
+    const dmat4 v = look_at(centre, centre + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
+    const dmat4 vp = proj * v;
     set_surface_camera(forward, v, vp, centre, res, res);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
@@ -906,8 +933,8 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   for (int col = 0; col < 3; ++col)
     for (int row = 0; row < 3; ++row) reflect[col][row] -= 2.f * n[row] * n[col];
   reflect[3] = vec4(2.f * d * n, 1.f);
-  const mat4 v = view_matrix(view.camera) * reflect;
-  const mat4 vp = projection(view.camera, float(w) / float(h), near_z) * v;
+  const dmat4 v = view_matrix(view.camera) * dmat4(reflect);
+  const dmat4 vp = projection(view.camera, float(w) / float(h), near_z) * v;
   const vec3 eye = vec3(reflect * vec4(view.camera.eye, 1.f));
 
   glBindFramebuffer(GL_FRAMEBUFFER, mirror_fbo);
@@ -1129,8 +1156,8 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   im.context.make_current();
   im.begin_main_pass(width, height, 1);
   const float aspect = float(width) / float(height);
-  const mat4 v = view_matrix(view.camera);
-  const mat4 vp = projection(view.camera, aspect, im.near_z) * v;
+  const dmat4 v = view_matrix(view.camera);
+  const dmat4 vp = projection(view.camera, aspect, im.near_z) * v;
   glUseProgram(im.ids.id);
   im.set_surface_camera(im.ids, v, vp, view.camera.eye, width, height);
   im.sort_nearest_first(vp, view.camera.eye);
@@ -1161,9 +1188,9 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   im.begin_main_pass(width, height, 2);
 
   const float aspect = float(width) / float(height);
-  const mat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
-  const mat4 vp = projection(view.camera, aspect, im.near_z) * v;
-  const mat4 prev_vp = projection(view.prev_camera, aspect, im.near_z) * pv;
+  const dmat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
+  const dmat4 vp = projection(view.camera, aspect, im.near_z) * v;
+  const dmat4 prev_vp = projection(view.prev_camera, aspect, im.near_z) * pv;
   const Program& g = im.gbuffer;
   glUseProgram(g.id);
   im.set_surface_camera(g, v, vp, view.camera.eye, width, height);

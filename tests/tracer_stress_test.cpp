@@ -12,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include "core/shapes.h"
 #include "tracer/tracer.h"
 #include "tracer_test_scenes.h"
 
@@ -21,57 +20,11 @@ namespace {
 
 using test::add_material;
 using test::add_quad;
+using test::light;
 using test::make_object;
-
-Material plastic(vec3 colour, float specularity = 0.f, float roughness = 0.f) {
-  Material m;
-  m.name = "plastic";
-  m.colour = colour;
-  m.specularity = specularity;
-  m.roughness = roughness;
-  return m;
-}
-
-Material light(vec3 radiance) {
-  Material m;
-  m.name = "light";
-  m.type = MaterialType::Light;
-  m.colour = vec3(0.f);
-  m.emission = radiance;
-  return m;
-}
-
-Mesh transformed(Mesh m, float scale, vec3 offset) {
-  for (vec3& p : m.positions) p = p * scale + offset;
-  return m;
-}
-
-// A small room: floor, back wall, a box that casts a shadow, a glossy sphere and a ceiling
-// light, every position multiplied by `scale` and moved by `offset` (emission is radiance, so
-// the image does not depend on either).
-Scene stress_room(float scale, vec3 offset) {
-  Scene s;
-  s.name = "stress";
-  const uint32_t white = add_material(s, plastic(vec3(0.7f)));
-  const uint32_t red = add_material(s, plastic(vec3(0.7f, 0.2f, 0.1f), 0.3f, 0.2f));
-  const uint32_t lamp = add_material(s, light(vec3(8.f)));
-  Mesh room;
-  add_quad(room, {-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, white);  // floor, +y
-  add_quad(room, {-2, 0, 2}, {-2, 2, 2}, {2, 2, 2}, {2, 0, 2}, white);    // back wall, -z
-  Mesh lamp_mesh;
-  add_quad(lamp_mesh, {-0.4f, 1.9f, -0.4f}, {0.4f, 1.9f, -0.4f}, {0.4f, 1.9f, 0.4f},
-           {-0.4f, 1.9f, 0.4f}, lamp);  // faces down
-  s.objects.push_back(make_object("room", transformed(room, scale, offset)));
-  s.objects.push_back(make_object("lamp", transformed(lamp_mesh, scale, offset)));
-  s.objects.push_back(make_object(
-      "box", transformed(make_box(vec3(0.6f), vec3(-0.5f, 0.3f, 0.5f), white), scale, offset)));
-  s.objects.push_back(make_object(
-      "ball", transformed(make_sphere(0.35f, vec3(0.7f, 0.35f, 0.f), 24, 12, red), scale, offset)));
-  s.camera.keys.push_back({0.f, Camera{vec3(0.f, 1.2f, -3.5f) * scale + offset,
-                                       vec3(0.f, 0.6f, 0.5f) * scale + offset,
-                                       vec3(0.f, 1.f, 0.f), 50.f}});
-  return s;
-}
+using test::plastic;
+using test::stress_room;
+using test::transformed;
 
 struct PixelStats {
   std::vector<double> mean;  // per pixel and channel (luminance-free: red, green, blue)

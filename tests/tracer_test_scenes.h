@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/scene.h"
+#include "core/shapes.h"
 
 namespace sel::test {
 
@@ -119,6 +120,56 @@ inline double floor_radiance(const PlaneUnderLight& p, double px, double pz) {
   const double f = signed_corner(a - px, a - pz, h) - signed_corner(-a - px, a - pz, h) -
                    signed_corner(a - px, -a - pz, h) + signed_corner(-a - px, -a - pz, h);
   return p.albedo * p.radiance * f;  // (rho / pi) * E, E = pi L F
+}
+
+inline Material plastic(vec3 colour, float specularity = 0.f, float roughness = 0.f) {
+  Material m;
+  m.name = "plastic";
+  m.colour = colour;
+  m.specularity = specularity;
+  m.roughness = roughness;
+  return m;
+}
+
+inline Material light(vec3 radiance) {
+  Material m;
+  m.name = "light";
+  m.type = MaterialType::Light;
+  m.colour = vec3(0.f);
+  m.emission = radiance;
+  return m;
+}
+
+inline Mesh transformed(Mesh m, float scale, vec3 offset) {
+  for (vec3& p : m.positions) p = p * scale + offset;
+  return m;
+}
+
+// A small room: floor, back wall, a box that casts a shadow, a glossy sphere and a ceiling
+// light, every position multiplied by `scale` and moved by `offset` (emission is radiance, so
+// the image does not depend on either).
+inline Scene stress_room(float scale, vec3 offset) {
+  Scene s;
+  s.name = "stress";
+  const uint32_t white = add_material(s, plastic(vec3(0.7f)));
+  const uint32_t red = add_material(s, plastic(vec3(0.7f, 0.2f, 0.1f), 0.3f, 0.2f));
+  const uint32_t lamp = add_material(s, light(vec3(8.f)));
+  Mesh room;
+  add_quad(room, {-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, white);  // floor, +y
+  add_quad(room, {-2, 0, 2}, {-2, 2, 2}, {2, 2, 2}, {2, 0, 2}, white);    // back wall, -z
+  Mesh lamp_mesh;
+  add_quad(lamp_mesh, {-0.4f, 1.9f, -0.4f}, {0.4f, 1.9f, -0.4f}, {0.4f, 1.9f, 0.4f},
+           {-0.4f, 1.9f, 0.4f}, lamp);  // faces down
+  s.objects.push_back(make_object("room", transformed(room, scale, offset)));
+  s.objects.push_back(make_object("lamp", transformed(lamp_mesh, scale, offset)));
+  s.objects.push_back(make_object(
+      "box", transformed(make_box(vec3(0.6f), vec3(-0.5f, 0.3f, 0.5f), white), scale, offset)));
+  s.objects.push_back(make_object(
+      "ball", transformed(make_sphere(0.35f, vec3(0.7f, 0.35f, 0.f), 24, 12, red), scale, offset)));
+  s.camera.keys.push_back({0.f, Camera{vec3(0.f, 1.2f, -3.5f) * scale + offset,
+                                       vec3(0.f, 0.6f, 0.5f) * scale + offset,
+                                       vec3(0.f, 1.f, 0.f), 50.f}});
+  return s;
 }
 
 }  // namespace sel::test

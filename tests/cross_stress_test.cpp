@@ -1,0 +1,71 @@
+// The snapshot under the tracer's stress scenes (issue 8): the same room at scales 1e-3 to 1e5
+// and 1e5 from the origin. The preview stays finite, its ids and depth line up with the
+// tracer's primary rays as on the bundled scenes, and its mean luminance is the same at every
+// scale (near and far planes, shadow and depth ranges must follow the scene, not fixed
+// constants).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "snapshot/snapshot.h"
+#include "tracer/tracer.h"
+#include "tracer_test_scenes.h"
+
+namespace sel {
+namespace {
+
+struct Look {
+  double mean_luminance = 0;
+  double id_agreement = 0;
+  int depth_bad = 0, compared = 0;
+};
+
+Look look(float scale, vec3 offset) {
+  const Scene scene = test::stress_room(scale, offset);
+  constexpr int kW = 96, kH = 72;
+  const FrameView view = scene.frame_view(0);
+  Tracer tracer(scene);
+  const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
+  Snapshot snap(scene);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  const CameraBasis cam(view.camera, kW, kH);
+  Look l;
+  int agree = 0;
+  for (size_t i = 0; i < hits.size(); ++i) {
+    const vec3 c = b.colour[i];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(std::isfinite(c[k]) && c[k] >= 0.f) << "pixel " << i << ": " << c[k];
+    }
+    l.mean_luminance += (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) / double(hits.size());
+    const Tracer::PrimaryHit& h = hits[i];
+    const uint32_t expected = h.object < 0 ? 0u : uint32_t(h.object) + 1;
+    if (b.object_id[i] != expected) continue;
+    ++agree;
+    if (h.object < 0) continue;
+    ++l.compared;
+    const float depth = h.t * glm::dot(h.dir, cam.forward);
+    if (!(std::abs(b.depth[i] - depth) <= 1e-3f * depth)) ++l.depth_bad;
+  }
+  l.id_agreement = double(agree) / double(hits.size());
+  return l;
+}
+
+TEST(SnapshotStress, SameRoomAtEveryScaleAndFarFromTheOrigin) {
+  const Look base = look(1.f, vec3(0.f));
+  ASSERT_GT(base.mean_luminance, 0.0);
+  const struct {
+    float scale;
+    vec3 offset;
+  } cases[] = {{1e-3f, vec3(0.f)}, {1e3f, vec3(0.f)}, {1e5f, vec3(0.f)},
+               {1.f, vec3(1e5f, 1e5f, -1e5f)}};
+  for (const auto& c : {cases[0], cases[1], cases[2], cases[3]}) {
+    SCOPED_TRACE("scale " + std::to_string(c.scale) + ", offset " + std::to_string(c.offset.x));
+    const Look l = look(c.scale, c.offset);
+    EXPECT_GE(l.id_agreement, 0.995);
+    EXPECT_LE(l.depth_bad, l.compared / 1000 + 1) << "of " << l.compared;
+    EXPECT_NEAR(l.mean_luminance, base.mean_luminance, 0.01 * base.mean_luminance);
+  }
+}
+
+}  // namespace
+}  // namespace sel
