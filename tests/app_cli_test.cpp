@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <csignal>
 #include <cmath>
@@ -393,13 +394,20 @@ TEST(Cli, HelpAndVersion) {
 
 // ---- malformed scenes -------------------------------------------------------------------------
 
+// Every broken scene and OBJ in tests/data: exit code 2 and one message that starts with the
+// file and the line ("file:line:"), never a crash.
 TEST(Cli, MalformedScenesReportTheirPath) {
   const fs::path folder = fs::path(SELECTIVE_TEST_DATA) / "malformed";
   std::vector<fs::path> files;
   if (fs::is_directory(folder))
     for (const auto& e : fs::directory_iterator(folder))
       if (e.is_regular_file() && e.path().filename().string()[0] != '.') files.push_back(e.path());
-  if (files.empty()) GTEST_SKIP() << "no files in " << folder;
+  ASSERT_GE(files.size(), 40u) << folder;
+  // The OBJ corpus, except the two files that load (the cube, and one with a dropped face).
+  for (const auto& e : fs::directory_iterator(fs::path(SELECTIVE_TEST_DATA) / "obj"))
+    if (e.path().extension() == ".obj" && e.path().filename() != "cube.obj" &&
+        e.path().filename() != "degenerate.obj")
+      files.push_back(e.path());
   std::sort(files.begin(), files.end());
   TempDir dir("malformed");
   // A few at a time: most of each run is the program's start-up (dynamic loading), which
@@ -414,7 +422,12 @@ TEST(Cli, MalformedScenesReportTheirPath) {
       const fs::path& f = files[i];
       const RunResult r = finish(running[i - begin]);
       EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
-      EXPECT_EQ(r.first_err_line().rfind(f.string(), 0), 0u) << f << "\n" << r.err;
+      const std::string line = r.first_err_line();
+      EXPECT_EQ(line.rfind(f.string() + ":", 0), 0u) << f << "\n" << r.err;
+      // A line number follows, except for the whole-file problems of a scene.
+      const bool numbered = line.size() > f.string().size() + 1 &&
+                            std::isdigit(static_cast<unsigned char>(line[f.string().size() + 1]));
+      EXPECT_TRUE(numbered) << line;
       EXPECT_EQ(r.err.find("terminate called"), std::string::npos) << r.err;
     }
   }
