@@ -1,5 +1,7 @@
 #include "snapshot/preview_lights.h"
 
+#include <cfloat>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -46,7 +48,8 @@ float PreviewLight::peak_irradiance(const Bounds& box) const {
 
 LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : scene_(&scene) {
   std::map<std::pair<uint32_t, uint32_t>, size_t> index;
-  vec3 power(0.f), reflected(0.f);
+  // Double: a 1e38 emitter over 1e12 of area is a power far beyond float.
+  glm::dvec3 power(0.0), reflected(0.0);
   double total_area = 0;
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
     const Mesh& mesh = scene.objects[o].mesh;
@@ -56,19 +59,23 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
       const float area = 0.5f * glm::length(triangle_cross(mesh, m0, t));
       if (!std::isfinite(area)) continue;
       total_area += area;
-      reflected += area * material_albedo(mat);
+      reflected += double(area) * glm::dvec3(material_albedo(mat));
       if (!mat.emissive()) continue;
-      power += area * kPi * mat.emission * (mat.two_sided ? 2.f : 1.f);
+      power += double(area) * double(kPi) * glm::dvec3(mat.emission) * (mat.two_sided ? 2.0 : 1.0);
       auto [it, fresh] = index.try_emplace({o, mesh.material[t]}, groups_.size());
       if (fresh) groups_.push_back({o, mesh.material[t], {}});
       groups_[it->second].triangles.push_back(t);
     }
   }
   if (total_area > 0) {
-    const vec3 rho = glm::min(reflected / float(total_area), vec3(kMaxReflectance));
-    const vec3 e = power * rho / ((vec3(1.f) - rho) * float(total_area));
-    ambient_ = ambient_scale * e * kInvPi;
-    cutoff_irradiance_ = cutoff * luminance(e);
+    const glm::dvec3 rho = glm::min(reflected / total_area, glm::dvec3(kMaxReflectance));
+    const glm::dvec3 e = power * rho / ((glm::dvec3(1.0) - rho) * total_area);
+    // Rounded to float within its range (the shaders cap radiance at 1e30 anyway).
+    const auto to_float = [](const glm::dvec3& v) {
+      return vec3(glm::min(v, glm::dvec3(double(FLT_MAX))));
+    };
+    ambient_ = ambient_scale * to_float(e * double(kInvPi));
+    cutoff_irradiance_ = cutoff * luminance(to_float(e));
   }
 }
 

@@ -5,7 +5,16 @@
 
 namespace sel::shaders {
 
-inline const char* kHeader = "#version 450 core\nuniform vec3 eye;\n";
+// Every pass's colour goes through finite_radiance: NaN to 0 and at most 1e30, so a preview of
+// emitters near FLT_MAX (a 1e38 light over 1e12 of area) stays finite, even where the
+// reflective pass adds its share to the deferred one.
+inline const char* kHeader =
+    "#version 450 core\nuniform vec3 eye;\n"
+    "vec3 finite_radiance(vec3 c) {\n"
+    "  bvec3 bad = isnan(c);\n"
+    "  c = min(c, vec3(1.0e30));\n"
+    "  return vec3(bad.x ? 0.0 : c.x, bad.y ? 0.0 : c.y, bad.z ? 0.0 : c.z);\n"
+    "}\n";
 
 // The pixel's ray as CameraBasis::direction builds it (GL's y is up, raster y down), and the
 // point at linear view depth `depth` along it.
@@ -266,8 +275,9 @@ void main() {
   bool front;
   surface_normals(world_pos, world_normal, ns, front);
   vec3 wo = normalize(eye - world_pos);
-  out_colour = vec4(shade_opaque(world_pos, ns, front, material, wo) +
-                    shade_reflective(ns, front, material, wo, false, vec3(0.0)), 1.0);
+  out_colour = vec4(finite_radiance(shade_opaque(world_pos, ns, front, material, wo) +
+                                    shade_reflective(ns, front, material, wo, false, vec3(0.0))),
+                    1.0);
 }
 )";
 
@@ -286,8 +296,10 @@ void main() {
   surface_normals(world_pos, world_normal, ns, front);
   bool has_mirror = object_id == mirror_object;
   vec3 mirror = has_mirror ? texelFetch(mirror_image, ivec2(gl_FragCoord.xy), 0).rgb : vec3(0.0);
-  out_colour = vec4(shade_reflective(ns, front, material, normalize(eye - world_pos), has_mirror,
-                                     mirror), 0.0);
+  out_colour = vec4(finite_radiance(shade_reflective(ns, front, material,
+                                                     normalize(eye - world_pos), has_mirror,
+                                                     mirror)),
+                    0.0);
 }
 )";
 
@@ -311,7 +323,7 @@ uniform vec3 background;
 vec4 shade_pixel(ivec2 px) {
   vec4 b = texelFetch(buffers, px, 0);
   uint id = uint(b.x);
-  if (id == 0u) return vec4(background, 0.0);
+  if (id == 0u) return vec4(finite_radiance(background), 0.0);
   vec4 s = texelFetch(surface, px, 0);
   vec3 dir = pixel_ray(vec2(px) + 0.5);
   vec3 p = pixel_point(dir, b.y);
@@ -325,7 +337,7 @@ vec4 shade_pixel(ivec2 px) {
     if (dot(sn, n) < 0.0) sn = -sn;  // agreeing with the viewer-side geometric normal
     if (!any(isnan(sn))) n = sn;
   }
-  return vec4(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo), b.x);
+  return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo)), b.x);
 }
 )";
 

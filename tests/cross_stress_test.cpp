@@ -6,6 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
@@ -64,6 +67,47 @@ TEST(SnapshotStress, SameRoomAtEveryScaleAndFarFromTheOrigin) {
     EXPECT_GE(l.id_agreement, 0.995);
     EXPECT_LE(l.depth_bad, l.compared / 1000 + 1) << "of " << l.compared;
     EXPECT_NEAR(l.mean_luminance, base.mean_luminance, 0.01 * base.mean_luminance);
+  }
+}
+
+// The preview of the tracer's degenerate cases stays finite and non-negative: the camera inside
+// the box, needle and zero-area triangles, and emitters 1e-6 and 1e6 across of radiance 1e38.
+TEST(SnapshotStress, DegenerateScenesGiveAFinitePreview) {
+  std::vector<std::pair<std::string, Scene>> cases;
+  {
+    Scene s = test::stress_room(1.f, vec3(0.f));
+    s.camera.keys[0].camera.eye = vec3(-0.5f, 0.3f, 0.5f);
+    s.camera.keys[0].camera.look_at = vec3(0.f, 0.3f, 2.f);
+    cases.emplace_back("camera inside the box", std::move(s));
+  }
+  {
+    Scene s = test::stress_room(1.f, vec3(0.f));
+    Mesh bad;
+    bad.positions = {{-1, 0.5f, 0}, {1, 0.5f, 0}, {0, 0.5f + 1e-7f, 0}, {0, 1, 0}, {0, 1, 0}, {0, 1, 0}};
+    bad.triangles = {{0, 1, 2}, {3, 4, 5}};
+    bad.material.assign(2, 0);
+    s.objects.push_back(test::make_object("bad", std::move(bad)));
+    cases.emplace_back("needle and zero-area triangles", std::move(s));
+  }
+  for (float size : {1e-6f, 1e6f}) {
+    Scene s = test::stress_room(1.f, vec3(0.f));
+    const uint32_t lamp = test::add_material(s, test::light(vec3(1e38f)));
+    const float a = 0.5f * size, y = size > 1.f ? 1e3f : 1.5f;
+    Mesh m;
+    test::add_quad(m, {-a, y, -a}, {a, y, -a}, {a, y, a}, {-a, y, a}, lamp);
+    s.objects.push_back(test::make_object("extreme light", std::move(m)));
+    cases.emplace_back("emitter " + std::to_string(size) + " across at 1e38", std::move(s));
+  }
+  for (const auto& [name, scene] : cases) {
+    SCOPED_TRACE(name);
+    Snapshot snap(scene);
+    const SnapshotBuffers b = snap.render(scene.frame_view(0), 64, 48);
+    for (size_t i = 0; i < b.colour.size(); ++i)
+      for (int k = 0; k < 3; ++k)
+        ASSERT_TRUE(std::isfinite(b.colour[i][k]) && b.colour[i][k] >= 0.f)
+            << "pixel " << i << ": " << b.colour[i][k];
+    for (size_t i = 0; i < b.depth.size(); ++i)
+      ASSERT_TRUE(b.depth[i] > 0.f) << "pixel " << i << ": " << b.depth[i];  // +inf on background
   }
 }
 
