@@ -53,6 +53,24 @@ struct Tokens {
   }
 };
 
+// The statements of an OBJ or MTL text: one a line, a comment ('#' to the end) cut, blank lines
+// skipped, the keyword split from its arguments.
+struct Statements {
+  std::string_view rest;
+  size_t line = 0;  // of the statement next() returned
+  bool next(std::string_view& key, Tokens& args) {
+    while (!rest.empty()) {
+      const size_t eol = rest.find('\n');
+      std::string_view text = rest.substr(0, eol);
+      rest.remove_prefix(eol == std::string_view::npos ? rest.size() : eol + 1);
+      ++line;
+      args = Tokens{text.substr(0, text.find('#'))};
+      if (args.next(key)) return true;
+    }
+    return false;
+  }
+};
+
 enum class Num { ok, invalid, overflow };
 
 // A decimal number as OBJ and MTL writers produce it ("1", "-0.5", "+2e3", "nan", "inf").
@@ -116,12 +134,10 @@ void read_mtl(const fs::path& file, std::vector<MtlMaterial>& out,
               std::map<std::string, size_t, std::less<>>& by_name,
               std::vector<std::string>* warnings) {
   const std::string text = read_all(file);
-  std::string_view rest(text);
   std::set<std::string, std::less<>> warned;
   MtlMaterial* m = nullptr;
   std::vector<MtlMaterial> local;
   std::vector<size_t> local_lines;
-  size_t line_no = 0;
   const auto warn = [&](size_t line, const std::string& msg) {
     if (warnings) warnings->push_back(file.string() + ":" + std::to_string(line) + ": " + msg);
   };
@@ -143,15 +159,11 @@ void read_mtl(const fs::path& file, std::vector<MtlMaterial>& out,
     if (!std::isfinite(x)) fail(file, line, std::string(key) + " must be finite");
     return x;
   };
-  while (!rest.empty()) {
-    const size_t eol = rest.find('\n');
-    std::string_view line = rest.substr(0, eol);
-    rest.remove_prefix(eol == std::string_view::npos ? rest.size() : eol + 1);
-    ++line_no;
-    line = line.substr(0, line.find('#'));
-    Tokens tok{line};
-    std::string_view key;
-    if (!tok.next(key)) continue;
+  Statements statements{text};
+  std::string_view key;
+  Tokens tok;
+  while (statements.next(key, tok)) {
+    const size_t line_no = statements.line;
     if (key == "newmtl") {
       const std::string_view name = trim(tok.rest);
       if (name.empty()) fail(file, line_no, "newmtl needs a material name");
@@ -282,17 +294,11 @@ ObjData read_obj_file(const fs::path& file, size_t max_triangles,
     return uint32_t(i - 1);
   };
 
-  std::string_view rest(text);
-  size_t line_no = 0;
-  while (!rest.empty()) {
-    const size_t eol = rest.find('\n');
-    std::string_view line = rest.substr(0, eol);
-    rest.remove_prefix(eol == std::string_view::npos ? rest.size() : eol + 1);
-    ++line_no;
-    line = line.substr(0, line.find('#'));
-    Tokens tok{line};
-    std::string_view key;
-    if (!tok.next(key)) continue;
+  Statements statements{text};
+  std::string_view key;
+  Tokens tok;
+  while (statements.next(key, tok)) {
+    const size_t line_no = statements.line;
     if (key == "v") {
       const std::vector<float> c = read_floats(file, line_no, tok, 3, 7, "v");
       if (out.positions.size() + 1 >= ObjData::kNone) fail(file, line_no, "too many vertices");
