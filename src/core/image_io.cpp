@@ -238,7 +238,30 @@ void ensure_parent_dir(const std::string& path) {
 void set_overwrite_allowed(bool allowed) { g_overwrite_allowed = allowed; }
 bool overwrite_allowed() { return g_overwrite_allowed; }
 
+namespace {
+
+// fsync of a file or folder; false with errno set when it fails.
+bool sync_path(const std::string& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  errno = err;
+  return ok;
+}
+
+}  // namespace
+
 void commit_temporary(const std::string& temporary, const std::string& target) {
+  // The data reaches the disk before the name does, and the folder's entry after the rename:
+  // a power cut leaves the old file or the whole new one, never an empty or partial one under
+  // the final name.
+  if (!sync_path(temporary, O_RDONLY)) {
+    const int err = errno;
+    remove_quietly(temporary);
+    throw IoError("cannot write " + quoted(target) + ": " + std::strerror(err));
+  }
   int rc = 0;
   std::lock_guard<std::mutex> lock(g_written_mutex);
   if (g_overwrite_allowed || g_written.count(target)) {
@@ -254,6 +277,8 @@ void commit_temporary(const std::string& temporary, const std::string& target) {
                                  : std::string(std::strerror(err))));
   }
   g_written.insert(target);
+  const std::string folder = fs::path(target).parent_path().string();
+  sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY);  // best effort
 }
 
 std::string temporary_path_for(const std::string& target) {
