@@ -403,6 +403,7 @@ const MalformedCase kMalformed[] = {
     {"syntax_error", 9, "expected ',' or ']'"},
     {"too_many_pixels", 2, "exceeds the limit of 2^26 pixels"},
     {"trailing_garbage", 12, "after the end of the document"},
+    {"truncated", 13, "got end of input"},  // the Cornell box cut after 700 bytes
     {"undefined_material", 8, "material \"whte\" is not defined"},
     {"unknown_key", 4, "unknown key \"colr\" in material \"white\"; allowed: type, colour, color,"},
     {"unknown_shape", 8, "unknown shape \"torus\""},
