@@ -331,6 +331,10 @@ struct Snapshot::Impl {
   float near_z = 1e-6f;
   std::vector<GLuint> queries;
   std::vector<Bounds> world_boxes;  // per frame
+  // Per frame (place_objects): each object's transform with its local origin folded in, now and
+  // in the previous frame, and its normal matrix; every pass's draws reuse them.
+  std::vector<dmat4> placed_now, placed_prev;
+  std::vector<glm::mat3> normal_matrices;
   std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first, in view only
   std::vector<float> id_readback;    // count_visible's
   std::vector<float> eye_distance;
@@ -350,7 +354,8 @@ struct Snapshot::Impl {
   // cleared, drawing to its first `targets` colour targets.
   void begin_main_pass(int width, int height, int targets);
   void ensure_shadow_maps(int count);
-  void draw_surface(const Program& p, const GpuMesh& mesh, size_t i, const FrameView& view);
+  // Draws object i with this frame's placement (place_objects) and the pass's camera.
+  void draw_surface(const Program& p, const GpuMesh& mesh, size_t i);
   void set_surface_camera(const Program& p, const dmat4& v, const dmat4& vp, const vec3& eye,
                           int w, int h);
   // The previous frame's view_proj, for the G-buffer's motion (draw_surface).
@@ -671,8 +676,14 @@ void Snapshot::Impl::place_objects(const FrameView& view) {
     throw std::invalid_argument("FrameView does not match the scene's objects");
   world_boxes.resize(n);
   object_scale.resize(n);
+  placed_now.resize(n);
+  placed_prev.resize(n);
+  normal_matrices.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const mat4& m = view.object_to_world[i];
+    placed_now[i] = placed(m, origin[i]);
+    placed_prev[i] = placed(view.prev_object_to_world[i], origin[i]);
+    normal_matrices[i] = glm::transpose(glm::inverse(glm::mat3(m)));
     world_boxes[i] = transform_bounds(object_boxes[i], m);
     object_scale[i] =
         std::max({glm::length(vec3(m[0])), glm::length(vec3(m[1])), glm::length(vec3(m[2]))});
@@ -763,20 +774,17 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
   glBindTexture(GL_TEXTURE_CUBE_MAP, environment ? tex_env : 0);
 }
 
-void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t i,
-                                  const FrameView& view) {
-  const mat4& m = view.object_to_world[i];
-  const dmat4 world = placed(m, origin[i]);
+void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t i) {
+  const dmat4& world = placed_now[i];
   const mat4 model(world), model_view(pass_view * world), model_view_proj(pass_view_proj * world);
   glUniformMatrix4fv(p.model, 1, GL_FALSE, glm::value_ptr(model));
   if (p.model_view >= 0) glUniformMatrix4fv(p.model_view, 1, GL_FALSE, glm::value_ptr(model_view));
   glUniformMatrix4fv(p.model_view_proj, 1, GL_FALSE, glm::value_ptr(model_view_proj));
   if (p.prev_clip_from_object >= 0) {
-    const mat4 prev(prev_view_proj * placed(view.prev_object_to_world[i], origin[i]));
+    const mat4 prev(prev_view_proj * placed_prev[i]);
     glUniformMatrix4fv(p.prev_clip_from_object, 1, GL_FALSE, glm::value_ptr(prev));
   }
-  const glm::mat3 nm = glm::transpose(glm::inverse(glm::mat3(m)));
-  glUniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, glm::value_ptr(nm));
+  glUniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, glm::value_ptr(normal_matrices[i]));
   glUniform1ui(p.object_id, GLuint(i + 1));
   glUniform1i(p.has_normals, mesh.has_normals ? 1 : 0);
   glBindVertexArray(mesh.vao);
@@ -843,7 +851,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       for (size_t i = 0; i < n_objects; ++i) {
         if (i == l.object || !l.reaches(world_boxes[i]) || !box_in_face(world_boxes[i], apex, f))
           continue;
-        const mat4 mvp(vp * placed(view.object_to_world[i], origin[i]));
+        const mat4 mvp(vp * placed_now[i]);
         glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
         const GpuMesh& mesh = lod(i, apex, texels_per_unit);
         glBindVertexArray(mesh.vao);
@@ -899,7 +907,7 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
       const GpuMesh& mesh = lod(i, centre, 0.5f * float(res));
-      draw_surface(forward, mesh, i, view);
+      draw_surface(forward, mesh, i);
       st->environment_triangles += mesh.triangles;
     }
   }
@@ -954,7 +962,7 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   glUniform4f(forward.loc("clip_plane"), n.x, n.y, n.z, -d);
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     if (i == o) continue;
-    draw_surface(forward, meshes[i], i, view);
+    draw_surface(forward, meshes[i], i);
     st->mirror_triangles += meshes[i].triangles;
   }
   glDisable(GL_CLIP_DISTANCE0);
@@ -1161,7 +1169,7 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   glUseProgram(im.ids.id);
   im.set_surface_camera(im.ids, v, vp, view.camera.eye, width, height);
   im.sort_nearest_first(vp, view.camera.eye);
-  for (uint32_t i : im.draw_order) im.draw_surface(im.ids, im.meshes[i], i, view);
+  for (uint32_t i : im.draw_order) im.draw_surface(im.ids, im.meshes[i], i);
   im.background_pass();
   const size_t n = size_t(width) * size_t(height);
   im.id_readback.resize(n);
@@ -1211,12 +1219,12 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     std::sort(im.draw_order.begin(), im.draw_order.end());
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
-    for (uint32_t i : im.draw_order) im.draw_surface(g, im.meshes[i], i, view);
+    for (uint32_t i : im.draw_order) im.draw_surface(g, im.meshes[i], i);
     glDepthMask(GL_FALSE);
     glDepthFunc(GL_EQUAL);
     for (uint32_t i : im.draw_order) {
       glBeginQuery(GL_SAMPLES_PASSED, im.queries[i]);
-      im.draw_surface(g, im.meshes[i], i, view);
+      im.draw_surface(g, im.meshes[i], i);
       glEndQuery(GL_SAMPLES_PASSED);
     }
     st.occlusion_queries = uint32_t(im.draw_order.size());
@@ -1229,7 +1237,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     // The buffers: visible objects only, depth EQUAL against the pre-pass.
     for (size_t i = 0; i < n_objects; ++i) {
       if (out.visible_pixels[i] == 0) continue;
-      im.draw_surface(g, im.meshes[i], i, view);
+      im.draw_surface(g, im.meshes[i], i);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
@@ -1237,7 +1245,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   } else {
     glDepthFunc(GL_GREATER);
     for (uint32_t i : im.draw_order) {
-      im.draw_surface(g, im.meshes[i], i, view);
+      im.draw_surface(g, im.meshes[i], i);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
@@ -1377,7 +1385,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     glEnable(GL_BLEND);
     glBlendFunc(GL_ONE, GL_ONE);
     for (size_t i = 0; i < n_objects; ++i)
-      if (reflecting[i] || int64_t(i) == mirror) im.draw_surface(r, im.meshes[i], i, view);
+      if (reflecting[i] || int64_t(i) == mirror) im.draw_surface(r, im.meshes[i], i);
     glDisable(GL_BLEND);
     glDepthMask(GL_TRUE);
     glDisable(GL_DEPTH_TEST);
