@@ -262,21 +262,22 @@ void commit_temporary(const std::string& temporary, const std::string& target) {
     remove_quietly(temporary);
     throw IoError("cannot write " + quoted(target) + ": " + std::strerror(err));
   }
-  int rc = 0;
-  std::lock_guard<std::mutex> lock(g_written_mutex);
-  if (g_overwrite_allowed || g_written.count(target)) {
-    rc = ::rename(temporary.c_str(), target.c_str());
-  } else {
-    rc = ::renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, target.c_str(), RENAME_NOREPLACE);
+  {
+    // Held over the rename only: the check of the written set and the rename must not be split.
+    std::lock_guard<std::mutex> lock(g_written_mutex);
+    const int rc =
+        g_overwrite_allowed || g_written.count(target)
+            ? ::rename(temporary.c_str(), target.c_str())
+            : ::renameat2(AT_FDCWD, temporary.c_str(), AT_FDCWD, target.c_str(), RENAME_NOREPLACE);
+    if (rc != 0) {
+      const int err = errno;
+      remove_quietly(temporary);
+      throw IoError("cannot write " + quoted(target) + ": " +
+                    (err == EEXIST ? std::string("the file exists (--force overwrites it)")
+                                   : std::string(std::strerror(err))));
+    }
+    g_written.insert(target);
   }
-  if (rc != 0) {
-    const int err = errno;
-    remove_quietly(temporary);
-    throw IoError("cannot write " + quoted(target) + ": " +
-                  (err == EEXIST ? std::string("the file exists (--force overwrites it)")
-                                 : std::string(std::strerror(err))));
-  }
-  g_written.insert(target);
   const std::string folder = fs::path(target).parent_path().string();
   sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY);  // best effort
 }
