@@ -5,6 +5,9 @@
 #include <GL/glext.h>
 #include <GL/osmesa.h>
 
+#include <malloc.h>
+
+#include <mutex>
 #include <vector>
 
 namespace sel {
@@ -15,7 +18,26 @@ struct GlContext::Impl {
   std::vector<unsigned char> buffer = std::vector<unsigned char>(4);
 };
 
+namespace {
+
+// llvmpipe allocates and frees its binned scenes and vertex buffers (tens of MB) on every
+// frame. glibc's default returns the heap's free top to the system above 128 KiB, so each
+// frame faulted those pages in again: a 750k-triangle G-buffer pass took 170 ms instead of 60,
+// and varied 2x from frame to frame. Keeping up to 1 GiB free in the heap, and serving blocks
+// up to 32 MiB from it instead of mmap, keeps the pages (the price: peak memory stays
+// resident, which an offline renderer keeps anyway). Process-wide, set once.
+void keep_freed_memory() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  });
+}
+
+}  // namespace
+
 GlContext::GlContext() : impl_(std::make_unique<Impl>()) {
+  keep_freed_memory();
   const int attribs[] = {OSMESA_FORMAT,
                          OSMESA_RGBA,
                          OSMESA_DEPTH_BITS,
