@@ -32,9 +32,11 @@ vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, c
 )";
 
 // The G-buffer pass's geometry, kept to what llvmpipe must interpolate per triangle (its cost
-// in the 750k-triangle kitchen): the previous clip position, depth and the mesh normal; the
-// fragment rebuilds its point from the depth. The reflective pass tests depth EQUAL against
-// this pass, so both compute gl_Position alike: invariant.
+// in the 750k-triangle kitchen): depth, and only where they are needed the previous clip
+// position (MOTION: something moves this frame) and the mesh normal (NORMALS: the mesh has
+// them); the fragment rebuilds its point from the depth. On a still Cornell frame the two
+// unused varyings and their targets cost the pass 2.5 of its 6 ms. The reflective pass tests
+// depth EQUAL against this pass, so both compute gl_Position alike: invariant.
 inline const char* kGbufferVertex = R"(
 layout(location = 0) in vec3 position;  // relative to the object's local origin
 layout(location = 1) in vec3 normal;
@@ -42,15 +44,23 @@ uniform mat3 normal_matrix;
 uniform mat4 model_view;       // view * model, both made in double on the CPU
 uniform mat4 model_view_proj;
 uniform mat4 prev_clip_from_object;  // previous view_proj * previous model
-out vec4 prev_clip;
 out float view_depth;
+#ifdef MOTION
+out vec4 prev_clip;
+#endif
+#ifdef NORMALS
 out vec3 world_normal;
+#endif
 invariant gl_Position;
 void main() {
   gl_Position = model_view_proj * vec4(position, 1.0);
-  prev_clip = prev_clip_from_object * vec4(position, 1.0);
   view_depth = -(model_view * vec4(position, 1.0)).z;
+#ifdef MOTION
+  prev_clip = prev_clip_from_object * vec4(position, 1.0);
+#endif
+#ifdef NORMALS
   world_normal = normal_matrix * normal;
+#endif
 }
 )";
 
@@ -94,39 +104,72 @@ void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
 }
 )";
 
-// Target 0: id (an exact float below 2^24), depth, motion x, motion y, read back in one go.
-// Target 1: the interpolated mesh normal (unnormalised; zero without normals) and
-// face * 2 + front, the face numbered across the scene (objects in order, each one's triangles
-// as its index buffer has them). The deferred pass makes the normals from these for the
-// quarter of the pixels it shades: a geometric normal from dFdx/dFdy here cost 3 ms of a
-// 900x900 Cornell frame.
+// The G-buffer's targets, integer so that every code is exact:
+//   0 (RG32UI): the face code, face * 2 + front, with the face numbered across the scene
+//     (objects in order, each one's triangles as its index buffer has them; the CPU finds the
+//     object id from it), or kBackgroundCode; and the linear view depth's bits.
+//   1 (RG32F, MOTION only): screen motion in raster pixels, x right, y down. A frame where
+//     nothing moves has none: its motion is zero without being drawn.
+//   2 (R32UI, NORMALS only): the interpolated mesh normal, octahedral in two snorm16 halves
+//     (kNoNormal where it has no direction). The deferred pass reads it only for faces of
+//     meshes with normals, so the other meshes leave it unwritten.
+// The deferred pass makes the normals for the quarter of the pixels it shades: a geometric
+// normal from dFdx/dFdy here cost 3 ms of a 900x900 Cornell frame.
+inline const char* kGbufferCodes = R"(
+const uint kBackgroundCode = 0xffffffffu;
+const uint kNoNormal = 0x80008000u;  // -32768 twice: packSnorm2x16 never makes it
+vec2 sign_not_zero(vec2 v) { return vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0); }
+uint encode_normal(vec3 n) {
+  float l1 = abs(n.x) + abs(n.y) + abs(n.z);
+  if (!(l1 > 0.0) || isinf(l1)) return kNoNormal;
+  vec2 p = n.xy / l1;
+  if (n.z < 0.0) p = (1.0 - abs(p.yx)) * sign_not_zero(p);
+  return packSnorm2x16(p);
+}
+vec3 decode_normal(uint e) {
+  vec2 p = unpackSnorm2x16(e);
+  vec3 n = vec3(p, 1.0 - abs(p.x) - abs(p.y));
+  if (n.z < 0.0) n.xy = (1.0 - abs(n.yx)) * sign_not_zero(n.xy);
+  return normalize(n);
+}
+)";
+
 inline const char* kGbufferFragment = R"(
-in vec4 prev_clip;
 in float view_depth;
-in vec3 world_normal;
-uniform uint object_id;
 uniform uint face_base;  // the draw's first face: gl_PrimitiveID restarts with every draw
-layout(location = 0) out vec4 out_buffers;
-layout(location = 1) out vec4 out_surface;
+layout(location = 0) out uvec2 out_surface;
+#ifdef MOTION
+in vec4 prev_clip;
+layout(location = 1) out vec2 out_motion;
+#endif
+#ifdef NORMALS
+in vec3 world_normal;
+layout(location = 2) out uint out_normal;
+#endif
 void main() {
+  uint face = face_base + uint(gl_PrimitiveID);
+  out_surface = uvec2(face * 2u + (gl_FrontFacing ? 1u : 0u), floatBitsToUint(view_depth));
+#ifdef MOTION
   vec2 prev = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * viewport;
   vec2 m = gl_FragCoord.xy - prev;  // window space, y up
-  out_buffers = vec4(float(object_id), view_depth, m.x, -m.y);  // motion in raster space, y down
-  uint face = face_base + uint(gl_PrimitiveID);
-  out_surface = vec4(world_normal, float(face * 2u + (gl_FrontFacing ? 1u : 0u)));
+  out_motion = vec2(m.x, -m.y);     // raster space, y down
+#endif
+#ifdef NORMALS
+  out_normal = encode_normal(world_normal);
+#endif
 }
 )";
 
 // The G-buffer's background, drawn last over the pixels no object covered (depth EQUAL to the
-// cleared far value) instead of clearing both colour targets first: on llvmpipe a clear of a
-// 900x900 RGBA32F target costs ~2 ms, a full-screen pass that early depth testing rejects
-// almost everywhere well under 1 ms.
+// cleared far value) instead of clearing the targets first: on llvmpipe a clear of a 900x900
+// RGBA32F target costs ~2 ms, a full-screen pass that early depth testing rejects almost
+// everywhere well under 1 ms.
 inline const char* kBackgroundFragment = R"(
-layout(location = 0) out vec4 out_buffers;
-layout(location = 1) out vec4 out_surface;
+layout(location = 0) out uvec2 out_surface;
+layout(location = 1) out vec2 out_motion;
 void main() {
-  out_buffers = vec4(0.0, uintBitsToFloat(0x7f800000u), 0.0, 0.0);  // id 0, depth +inf, no motion
-  out_surface = vec4(0.0);
+  out_surface = uvec2(kBackgroundCode, 0x7f800000u);  // depth +inf
+  out_motion = vec2(0.0);
 }
 )";
 
@@ -134,8 +177,8 @@ void main() {
 // the G-buffer does).
 inline const char* kIdFragment = R"(
 uniform uint object_id;
-layout(location = 0) out vec4 out_buffers;
-void main() { out_buffers = vec4(float(object_id), 0.0, 0.0, 0.0); }
+layout(location = 0) out uvec2 out_surface;
+void main() { out_surface = uvec2(object_id, 0u); }
 )";
 
 inline const char* kDepthVertex = R"(
@@ -310,34 +353,34 @@ void main() {
 }
 )";
 
-// Shading one pixel from the G-buffer (the geometry was drawn once, in the first pass), its
-// alpha the object id (the half-size shading's fill matches pixels of the same object). The
-// normals as kSurfaceNormals makes them, the geometric one from the face's object-space normal.
+// Shading one pixel from the G-buffer (the geometry was drawn once, in the first pass). The
+// normals as kSurfaceNormals makes them, the geometric one from the face's world-space normal.
 inline const char* kDeferredShade = R"(
 // Per face in the G-buffer's numbering: the world-space geometric normal (unit length) and
 // material * 2 + 1 if its mesh has normals.
 layout(std430, binding = 2) readonly buffer Faces { vec4 faces[]; };
-uniform sampler2D buffers;  // id, depth, motion
-uniform sampler2D surface;  // mesh normal, face * 2 + front
+uniform usampler2D surface;  // face code, depth bits
+uniform usampler2D normals;  // encoded mesh normal (meshes with normals only)
 uniform vec3 background;
 vec4 shade_pixel(ivec2 px) {
-  vec4 b = texelFetch(buffers, px, 0);
-  uint id = uint(b.x);
-  if (id == 0u) return vec4(finite_radiance(background), 0.0);
-  vec4 s = texelFetch(surface, px, 0);
+  uvec2 b = texelFetch(surface, px, 0).xy;
+  uint code = b.x;
+  if (code == kBackgroundCode) return vec4(finite_radiance(background), 0.0);
   vec3 dir = pixel_ray(vec2(px) + 0.5);
-  vec3 p = pixel_point(dir, b.y);
+  vec3 p = pixel_point(dir, uintBitsToFloat(b.y));
   vec3 wo = normalize(-dir);
-  uint code = uint(s.w);
   vec4 f = faces[code >> 1];
   uint face_code = uint(f.w);
   vec3 n = dot(f.xyz, wo) < 0.0 ? -f.xyz : f.xyz;
   if ((face_code & 1u) == 1u) {
-    vec3 sn = normalize(s.xyz);
-    if (dot(sn, n) < 0.0) sn = -sn;  // agreeing with the viewer-side geometric normal
-    if (!any(isnan(sn))) n = sn;
+    uint e = texelFetch(normals, px, 0).x;
+    if (e != kNoNormal) {
+      vec3 sn = decode_normal(e);
+      if (dot(sn, n) < 0.0) sn = -sn;  // agreeing with the viewer-side geometric normal
+      n = sn;
+    }
   }
-  return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo)), b.x);
+  return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo)), 1.0);
 }
 )";
 

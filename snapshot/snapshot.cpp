@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
@@ -26,6 +27,12 @@ using glm::dmat4;
 using glm::dvec3;
 
 namespace {
+
+constexpr uint32_t kBackgroundCode = 0xffffffffu;  // shaders.h's kGbufferCodes
+
+bool same_camera(const Camera& a, const Camera& b) {
+  return a.eye == b.eye && a.look_at == b.look_at && a.up == b.up && a.fov_deg == b.fov_deg;
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -271,7 +278,9 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  Program gbuffer, ids, background, depth_only, forward, deferred, reflective_pass, fixup;
+  // The G-buffer's programs: gbuffer[moving * 2 + has_normals] (kGbufferVertex's variants).
+  std::array<Program, 4> gbuffer;
+  Program ids, background, depth_only, forward, deferred, reflective_pass, fixup;
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
   // object space (object i's level 0 is meshes[i], exact).
@@ -299,8 +308,8 @@ struct Snapshot::Impl {
   // face_ssbo for `view`'s transforms.
   void update_faces(const FrameView& view);
   GLuint empty_vao = 0;
-  // Main framebuffer: buffers (id, depth, motion), surface (mesh normal, face), depth.
-  GLuint fbo = 0, tex_buffers = 0, tex_surface = 0, rb_z = 0;
+  // Main framebuffer (kGbufferCodes): surface (face code, depth), motion, mesh normals, depth.
+  GLuint fbo = 0, tex_surface = 0, tex_motion = 0, tex_normals = 0, rb_z = 0;
   GLuint shade_fbo = 0, tex_colour = 0;
   GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
   // The fix-up pass's points and its target (kFixupWidth wide, fixup_rows high).
@@ -325,7 +334,10 @@ struct Snapshot::Impl {
   GLuint env_fbo = 0, tex_env = 0, rb_env_z = 0;
   GLuint mirror_fbo = 0, tex_mirror = 0, rb_mirror_z = 0;
   int mirror_width = 0, mirror_height = 0;
-  std::vector<glm::vec4> readback;  // the G-buffer's target 0 (GL's row order), reused: fresh pages cost ~8 us each on these machines
+  // Readbacks in GL's row order, reused: fresh pages cost ~8 us each on these machines.
+  std::vector<glm::vec4> readback;  // colour
+  std::vector<glm::uvec2> surface_readback;
+  std::vector<vec2> motion_readback;
   // Near plane: far enough to keep precision, near enough to clip nothing the tracer sees (the
   // tracer starts its rays at the eye). From the scene's size, once: bounds walk every vertex.
   float near_z = 1e-6f;
@@ -336,7 +348,7 @@ struct Snapshot::Impl {
   std::vector<dmat4> placed_now, placed_prev;
   std::vector<glm::mat3> normal_matrices;
   std::vector<uint32_t> draw_order;  // the G-buffer's, nearest object first, in view only
-  std::vector<float> id_readback;    // count_visible's
+  std::vector<glm::uvec2> id_readback;  // count_visible's
   std::vector<float> eye_distance;
 
   Impl(const Scene& s, const SnapshotOptions& o)
@@ -348,11 +360,14 @@ struct Snapshot::Impl {
   // draw_order: the objects whose world box meets the view pyramid of `view_proj` (the others
   // cover no pixel centre), nearest `eye` first (ties by index). Returns how many were left out.
   uint32_t sort_nearest_first(const mat4& view_proj, const vec3& eye);
-  // The pixels no object covered (depth still at the cleared far value): id 0, depth +inf.
+  // The pixels no object covered (depth still at the cleared far value): kBackgroundCode,
+  // depth +inf, and no motion, into the targets the pass before it drew.
   void background_pass();
   // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth
-  // cleared, drawing to its first `targets` colour targets.
-  void begin_main_pass(int width, int height, int targets);
+  // cleared.
+  void begin_main_pass(int width, int height);
+  // The G-buffer targets a draw writes: the surface always, motion and normals when asked.
+  void set_gbuffer_targets(bool motion, bool normals);
   void ensure_shadow_maps(int count);
   // Draws object i with this frame's placement (place_objects) and the pass's camera.
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i);
@@ -387,11 +402,6 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   if (options.shadow_resolution < 8 || options.shadow_resolution > 4096 ||
       options.environment_resolution < 8 || options.environment_resolution > 4096)
     throw std::invalid_argument("snapshot: map resolutions must be 8 to 4096");
-  if (scene.objects.size() >= (size_t(1) << 24))
-    throw GlError(
-        "the snapshot stores object ids as exact floats: at most 16777215 objects, the "
-        "scene has " +
-        std::to_string(scene.objects.size()));
   // glClipControl is not exported by libOSMesa; its 4.5 context has it.
   auto clip_control = reinterpret_cast<PFNGLCLIPCONTROLPROC>(OSMesaGetProcAddress("glClipControl"));
   if (!clip_control) throw GlError("OSMesa does not provide glClipControl (OpenGL 4.5)");
@@ -400,15 +410,20 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.near_z = 1e-6f * (bounds.empty() ? 1.f : std::max(glm::length(bounds.extent()), 1e-30f));
 
   using namespace shaders;
-  im.gbuffer.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
-      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kGbufferFragment}));
+  for (int k = 0; k < 4; ++k) {
+    const char* defines = k == 0 ? "" : k == 1 ? "#define NORMALS\n"
+                                    : k == 2 ? "#define MOTION\n"
+                                             : "#define MOTION\n#define NORMALS\n";
+    im.gbuffer[size_t(k)].id = link_program(
+        compile(GL_VERTEX_SHADER, {kHeader, defines, kGbufferVertex}),
+        compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes, kGbufferFragment}));
+  }
   // The visibility pass: the G-buffer's vertex shader, so it rasterises the same pixels.
   im.ids.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
                            compile(GL_FRAGMENT_SHADER, {kHeader, kIdFragment}));
   im.background.id =
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-                   compile(GL_FRAGMENT_SHADER, {kHeader, kBackgroundFragment}));
+                   compile(GL_FRAGMENT_SHADER, {kHeader, kGbufferCodes, kBackgroundFragment}));
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
   im.forward.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
@@ -417,22 +432,23 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.deferred.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
       compile(GL_FRAGMENT_SHADER,
-              {kHeader, kPixelRay, kLighting, kDeferredShade, kDeferredFragment}));
+              {kHeader, kPixelRay, kGbufferCodes, kLighting, kDeferredShade, kDeferredFragment}));
   im.fixup.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
-      compile(GL_FRAGMENT_SHADER, {kHeader, kPixelRay, kLighting, kDeferredShade, kFixupFragment}));
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, kPixelRay, kGbufferCodes, kLighting, kDeferredShade, kFixupFragment}));
   im.reflective_pass.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
               {kHeader, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
-  for (Program* p : {&im.gbuffer, &im.ids, &im.forward, &im.reflective_pass})
-    p->find_draw_uniforms();
+  for (Program& p : im.gbuffer) p.find_draw_uniforms();
+  for (Program* p : {&im.ids, &im.forward, &im.reflective_pass}) p->find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
-  // Face indices go to the G-buffer as exact floats, face * 2 + 1 < 2^24.
-  if (scene.triangle_count() >= (size_t(1) << 23))
-    throw GlError("the snapshot numbers faces with exact floats: at most 8388607 triangles, "
-                  "the scene has " + std::to_string(scene.triangle_count()));
+  // Face codes, face * 2 + 1, are below kBackgroundCode (2^32 - 1).
+  if (scene.triangle_count() >= (size_t(1) << 31))
+    throw GlError("the snapshot numbers faces in 31 bits: at most 2147483647 triangles, the "
+                  "scene has " + std::to_string(scene.triangle_count()));
   std::vector<glm::vec4>& faces = im.object_faces;
   faces.reserve(scene.triangle_count());
   im.meshes.resize(scene.objects.size());
@@ -521,8 +537,9 @@ Snapshot::~Snapshot() {
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
   const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,  im.shadow_fbo,
                          im.env_fbo,    im.mirror_fbo, im.fixup_fbo};
-  const GLuint textures[] = {im.tex_buffers, im.tex_surface, im.tex_colour, im.tex_half,
-                             im.tex_shadow,  im.tex_env,     im.tex_mirror, im.tex_fixup};
+  const GLuint textures[] = {im.tex_surface, im.tex_motion, im.tex_normals, im.tex_colour,
+                             im.tex_half,    im.tex_shadow, im.tex_env,     im.tex_mirror,
+                             im.tex_fixup};
   if (im.fixup_vbo) glDeleteBuffers(1, &im.fixup_vbo);
   if (im.fixup_vao) glDeleteVertexArrays(1, &im.fixup_vao);
   const GLuint renderbuffers[] = {im.rb_z, im.rb_env_z, im.rb_mirror_z};
@@ -536,8 +553,9 @@ Snapshot::~Snapshot() {
   glDeleteBuffers(1, &im.light_ssbo);
   glDeleteBuffers(1, &im.face_ssbo);
   glDeleteVertexArrays(1, &im.empty_vao);
+  for (const Program& p : im.gbuffer) glDeleteProgram(p.id);
   for (const Program* p :
-       {&im.gbuffer, &im.ids, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
+       {&im.ids, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
         &im.fixup})
     glDeleteProgram(p->id);
 }
@@ -575,7 +593,8 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
     const GLuint fbos[] = {fbo, shade_fbo, half_fbo, mirror_fbo};
-    const GLuint textures[] = {tex_buffers, tex_surface, tex_colour, tex_half, tex_mirror};
+    const GLuint textures[] = {tex_surface, tex_motion, tex_normals, tex_colour, tex_half,
+                               tex_mirror};
     const GLuint rbs[] = {rb_z, rb_mirror_z};
     for (GLuint f : fbos)
       if (f) glDeleteFramebuffers(1, &f);
@@ -585,8 +604,9 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
       if (r) glDeleteRenderbuffers(1, &r);
     mirror_fbo = tex_mirror = rb_mirror_z = 0;
   }
-  tex_buffers = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
-  tex_surface = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
+  tex_surface = make_texture_2d(GL_RG32UI, w, h, GL_NEAREST);
+  tex_motion = make_texture_2d(GL_RG32F, w, h, GL_NEAREST);
+  tex_normals = make_texture_2d(GL_R32UI, w, h, GL_NEAREST);
   // Depth alone: a packed depth-stencil buffer made llvmpipe's depth test and clear dearer
   // (Cornell's G-buffer pass 11 -> 9 ms at 900x900), and nothing uses a stencil.
   glGenRenderbuffers(1, &rb_z);
@@ -594,10 +614,11 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
   glGenFramebuffers(1, &fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_buffers, 0);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_surface, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_surface, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_motion, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, tex_normals, 0);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("G-buffer (RGBA32F x2, DEPTH32F)");
+  check_framebuffer("G-buffer (RG32UI, RG32F, R32UI, DEPTH32F)");
   tex_colour = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   glGenFramebuffers(1, &shade_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
@@ -722,13 +743,25 @@ uint32_t Snapshot::Impl::sort_nearest_first(const mat4& view_proj, const vec3& e
   return uint32_t(n - draw_order.size());
 }
 
-void Snapshot::Impl::begin_main_pass(int width, int height, int targets) {
+void Snapshot::Impl::set_gbuffer_targets(bool motion, bool normals) {
+  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0,
+                                 motion ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE),
+                                 normals ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE)};
+  glDrawBuffers(3, draw_buffers);
+}
+
+void Snapshot::Impl::begin_main_pass(int width, int height) {
   ensure_framebuffer(width, height);
+  // The G-buffer's textures unbound from the deferred pass's units: llvmpipe flushes before
+  // every draw into a texture that is also bound for sampling (the kitchen's 145 objects took
+  // the pass from 60 to 170 ms).
+  for (GLenum unit : {GL_TEXTURE2, GL_TEXTURE3}) {
+    glActiveTexture(unit);
+    glBindTexture(GL_TEXTURE_2D, 0);
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glViewport(0, 0, width, height);
-  const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0,
-                                 targets > 1 ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE)};
-  glDrawBuffers(2, draw_buffers);
+  set_gbuffer_targets(false, false);
   // Reversed Z: far is 0. The colour targets are not cleared: the background pass writes the
   // pixels nothing covered.
   const GLfloat far_z = 0.f;
@@ -1030,17 +1063,22 @@ void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& 
         const bool odd_y = (y & 1) != 0;
         const glm::vec4* h0 = half.data() + size_t(qy0) * size_t(hw);
         const glm::vec4* h1 = half.data() + size_t(qy1) * size_t(hw);
-        // The depth of the pixels the half-size pass shaded (even x of GL rows 2 qy).
-        const float* d0 = depth.data() + row(std::min(2 * qy0, height - 1));
-        const float* d1 = depth.data() + row(std::min(2 * qy1, height - 1));
+        // The object and depth of the pixels the half-size pass shaded (even x of GL rows
+        // 2 qy).
+        const size_t r0 = row(std::min(2 * qy0, height - 1)), r1 = row(std::min(2 * qy1, height - 1));
+        const float* d0 = depth.data() + r0;
+        const float* d1 = depth.data() + r1;
+        const uint32_t* i0 = ids.data() + r0;
+        const uint32_t* i1 = ids.data() + r1;
         for (int x = 0; x < width; ++x) {
-          const float id = float(id_row[x]), z = depth_row[x];
-          const bool background = id_row[x] == 0;
+          const uint32_t id = id_row[x];
+          const float z = depth_row[x];
+          const bool background = id == 0;
           vec3 sum(0.f);
           float weight = 0.f;
           // Background (depth +inf) matches background only through the id.
-          const auto take = [&](const glm::vec4& c, float d, float wt) {
-            if (c.w == id && (background || std::abs(d - z) <= 0.05f * z)) {
+          const auto take = [&](const glm::vec4& c, uint32_t i, float d, float wt) {
+            if (i == id && (background || std::abs(d - z) <= 0.05f * z)) {
               sum += wt * vec3(c);
               weight += wt;
             }
@@ -1049,22 +1087,22 @@ void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& 
           if ((x & 1) == 0) {
             const int dx = 2 * qx0;
             if (!odd_y) {
-              take(h0[qx0], d0[dx], 1.f);
+              take(h0[qx0], i0[dx], d0[dx], 1.f);
             } else {
-              take(h0[qx0], d0[dx], 0.5f);
-              take(h1[qx0], d1[dx], 0.5f);
+              take(h0[qx0], i0[dx], d0[dx], 0.5f);
+              take(h1[qx0], i1[dx], d1[dx], 0.5f);
             }
           } else {
             const int qx1 = std::min(qx0 + 1, hw - 1);
             const int dx0 = 2 * qx0, dx1 = std::min(2 * qx1, width - 1);
             if (!odd_y) {
-              take(h0[qx0], d0[dx0], 0.5f);
-              take(h0[qx1], d0[dx1], 0.5f);
+              take(h0[qx0], i0[dx0], d0[dx0], 0.5f);
+              take(h0[qx1], i0[dx1], d0[dx1], 0.5f);
             } else {
-              take(h0[qx0], d0[dx0], 0.25f);
-              take(h0[qx1], d0[dx1], 0.25f);
-              take(h1[qx0], d1[dx0], 0.25f);
-              take(h1[qx1], d1[dx1], 0.25f);
+              take(h0[qx0], i0[dx0], d0[dx0], 0.25f);
+              take(h0[qx1], i0[dx1], d0[dx1], 0.25f);
+              take(h1[qx0], i1[dx0], d1[dx0], 0.25f);
+              take(h1[qx1], i1[dx1], d1[dx1], 0.25f);
             }
           }
           const bool none = weight == 0.f;
@@ -1094,13 +1132,13 @@ void Snapshot::Impl::use_deferred(const Program& p, const CameraBasis& basis, bo
   glUseProgram(p.id);
   set_lighting(p, int(lights), environment);
   glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_2D, tex_buffers);
-  glActiveTexture(GL_TEXTURE3);
   glBindTexture(GL_TEXTURE_2D, tex_surface);
+  glActiveTexture(GL_TEXTURE3);
+  glBindTexture(GL_TEXTURE_2D, tex_normals);
   glActiveTexture(GL_TEXTURE4);
   glBindTexture(GL_TEXTURE_2D, mirror ? tex_mirror : 0);
-  glUniform1i(p.loc("buffers"), 2);
-  glUniform1i(p.loc("surface"), 3);
+  glUniform1i(p.loc("surface"), 2);
+  glUniform1i(p.loc("normals"), 3);
   glUniform3fv(p.loc("background"), 1, glm::value_ptr(scene->background));
   glUniform3fv(p.loc("eye"), 1, glm::value_ptr(basis.eye));
   set_pixel_ray(p, basis);
@@ -1162,7 +1200,7 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   if (width <= 0 || height <= 0) throw std::invalid_argument("snapshot size must be positive");
   im.place_objects(view);
   im.context.make_current();
-  im.begin_main_pass(width, height, 1);
+  im.begin_main_pass(width, height);
   const float aspect = float(width) / float(height);
   const dmat4 v = view_matrix(view.camera);
   const dmat4 vp = projection(view.camera, aspect, im.near_z) * v;
@@ -1175,11 +1213,11 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   im.id_readback.resize(n);
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, width, height, GL_RED, GL_FLOAT, im.id_readback.data());
+  glReadPixels(0, 0, width, height, GL_RG_INTEGER, GL_UNSIGNED_INT, im.id_readback.data());
   check_gl("counting visible pixels");
   visible->assign(im.scene->objects.size(), 0);
-  for (float id : im.id_readback)
-    if (id > 0.f) ++(*visible)[size_t(id) - 1];
+  for (const glm::uvec2& v : im.id_readback)
+    if (v.x != kBackgroundCode) ++(*visible)[v.x - 1];
 }
 
 void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
@@ -1193,25 +1231,45 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   if (width <= 0 || height <= 0) throw std::invalid_argument("snapshot size must be positive");
   const auto t0 = std::chrono::steady_clock::now();
   im.context.make_current();
-  im.begin_main_pass(width, height, 2);
+  im.begin_main_pass(width, height);
 
   const float aspect = float(width) / float(height);
   const dmat4 v = view_matrix(view.camera), pv = view_matrix(view.prev_camera);
   const dmat4 vp = projection(view.camera, aspect, im.near_z) * v;
   const dmat4 prev_vp = projection(view.prev_camera, aspect, im.near_z) * pv;
-  const Program& g = im.gbuffer;
-  glUseProgram(g.id);
-  im.set_surface_camera(g, v, vp, view.camera.eye, width, height);
-  im.prev_view_proj = prev_vp;
+  // Nothing moves: the motion is zero everywhere, and the G-buffer draws none.
+  const bool moving = !same_camera(view.camera, view.prev_camera) ||
+                      view.object_to_world != view.prev_object_to_world;
   const CameraBasis basis(view.camera, width, height);
-  set_pixel_ray(g, basis);
+  for (const Program& g : im.gbuffer) {
+    glUseProgram(g.id);
+    im.set_surface_camera(g, v, vp, view.camera.eye, width, height);
+    set_pixel_ray(g, basis);
+  }
+  im.prev_view_proj = prev_vp;
+  // Object i's program. The targets stay the same for the whole pass (a change of draw
+  // buffers makes llvmpipe flush what it has binned: the kitchen's pass took 3x as long):
+  // meshes without normals leave the normal target as it was, where it is never read.
+  const Program* bound = nullptr;
+  const auto gbuffer_for = [&](size_t i) -> const Program& {
+    const Program& g = im.gbuffer[size_t(moving) * 2 + size_t(im.meshes[i].has_normals)];
+    if (&g != bound) {
+      glUseProgram(g.id);
+      bound = &g;
+    }
+    return g;
+  };
 
   SnapshotStats st;
+  st.moving = moving;
   out.width = width;
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
   im.place_objects(view);
   st.objects_culled = im.sort_nearest_first(vp, view.camera.eye);
+  bool normals = false;
+  for (uint32_t i : im.draw_order) normals = normals || im.meshes[i].has_normals;
+  im.set_gbuffer_targets(moving, normals);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface. Objects outside the
@@ -1219,12 +1277,12 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     std::sort(im.draw_order.begin(), im.draw_order.end());
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
-    for (uint32_t i : im.draw_order) im.draw_surface(g, im.meshes[i], i);
+    for (uint32_t i : im.draw_order) im.draw_surface(gbuffer_for(i), im.meshes[i], i);
     glDepthMask(GL_FALSE);
     glDepthFunc(GL_EQUAL);
     for (uint32_t i : im.draw_order) {
       glBeginQuery(GL_SAMPLES_PASSED, im.queries[i]);
-      im.draw_surface(g, im.meshes[i], i);
+      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
       glEndQuery(GL_SAMPLES_PASSED);
     }
     st.occlusion_queries = uint32_t(im.draw_order.size());
@@ -1237,7 +1295,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     // The buffers: visible objects only, depth EQUAL against the pre-pass.
     for (size_t i = 0; i < n_objects; ++i) {
       if (out.visible_pixels[i] == 0) continue;
-      im.draw_surface(g, im.meshes[i], i);
+      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
@@ -1245,7 +1303,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   } else {
     glDepthFunc(GL_GREATER);
     for (uint32_t i : im.draw_order) {
-      im.draw_surface(g, im.meshes[i], i);
+      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
@@ -1257,21 +1315,45 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
 
   const auto t1 = std::chrono::steady_clock::now();
   const size_t n = size_t(width) * size_t(height);
-  im.readback.resize(n);
+  im.surface_readback.resize(n);
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
+  glReadPixels(0, 0, width, height, GL_RG_INTEGER, GL_UNSIGNED_INT, im.surface_readback.data());
+  if (moving) {
+    im.motion_readback.resize(n);
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, width, height, GL_RG, GL_FLOAT, im.motion_readback.data());
+  }
   check_gl("reading the snapshot back");
   out.object_id.resize(n);
   out.depth.resize(n);
   out.motion.resize(n);
+  const std::vector<uint32_t>& first_face = im.first_face;
   for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
-    const glm::vec4* src = im.readback.data() + src_row;
+    const glm::uvec2* src = im.surface_readback.data() + src_row;
+    // The object of a face: runs of one object are long, so the last one is tried first.
+    uint32_t lo = 0, hi = 0, id = 0;
     for (int x = 0; x < width; ++x) {
-      out.object_id[row + size_t(x)] = uint32_t(src[x].x);
-      out.depth[row + size_t(x)] = src[x].y;
-      out.motion[row + size_t(x)] = vec2(src[x].z, src[x].w);
+      const uint32_t code = src[x].x;
+      if (code == kBackgroundCode) {
+        out.object_id[row + size_t(x)] = 0;
+      } else {
+        const uint32_t face = code >> 1;
+        if (face - lo >= hi - lo) {
+          id = uint32_t(std::upper_bound(first_face.begin(), first_face.end() - 1, face) -
+                        first_face.begin());  // first_face ends with the total
+          lo = first_face[id - 1];
+          hi = first_face[id];
+        }
+        out.object_id[row + size_t(x)] = id;
+      }
+      out.depth[row + size_t(x)] = std::bit_cast<float>(src[x].y);
     }
+    vec2* motion = out.motion.data() + row;
+    if (moving)
+      std::copy_n(im.motion_readback.data() + src_row, width, motion);
+    else
+      std::fill_n(motion, width, vec2(0.f));
   });
   if (visibility == VisibilityMethod::kHistogram)
     for (uint32_t id : out.object_id)
@@ -1392,6 +1474,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   }
   glBindVertexArray(0);
   if (im.options.shading_step == 1 || reflections) {
+    im.readback.resize(n);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, width, height, GL_RGBA, GL_FLOAT, im.readback.data());
     const bool add = im.options.shading_step != 1;

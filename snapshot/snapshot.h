@@ -62,6 +62,7 @@ struct SnapshotStats {
   double shade_s = 0;     // deferred shading and its readback
   double fill_s = 0;      // of shade_s: the half-size shading's fill on the CPU
   double total_s = 0;     // the whole frame, readbacks included
+  bool moving = false;    // camera or objects moved since the previous frame (else no motion pass)
   uint64_t triangles_drawn = 0;  // G-buffer pass
   uint32_t objects_drawn = 0;
   uint32_t objects_culled = 0;   // outside the view pyramid: not drawn, no query

@@ -551,6 +551,7 @@ TEST(Cli, SnapshotWritesItsBuffers) {
   EXPECT_GT(covered, 0);
   const std::string json = slurp(out / "tiny.0000.visibility.json");
   EXPECT_NE(json.find("\"visibility\": \"queries\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"motion_pass\": \"no\""), std::string::npos) << json;  // a still
   double counted = 0;
   for (size_t at = json.find("\"pixels."); at != std::string::npos;
        at = json.find("\"pixels.", at + 1))
@@ -877,6 +878,7 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   std::string json = slurp(dir / "a" / "shot.stats.json");
   EXPECT_NE(json.find("\"mode\": \"selective\""), std::string::npos) << json;
   EXPECT_NE(json.find("motion (still frame)"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"motion_pass\": \"no\""), std::string::npos) << json;
   const std::vector<uint64_t> n = spp_counts(dir / "a" / "shot.spp.png", 16);
   uint64_t sum = 0, lo = 255, hi = 0;
   for (uint64_t v : n) sum += v, lo = std::min(lo, v), hi = std::max(hi, v);
@@ -944,6 +946,11 @@ TEST(Cli, RenderShardGivesTheFullRunsFrames) {
   }
   // Habituation matters here: frame 4's allocation differs from frame 0's.
   EXPECT_NE(slurp(dir / "full" / "f.0000.spp.png"), slurp(dir / "full" / "f.0004.spp.png"));
+  // Frame 0 has no previous frame, so nothing moved: the snapshot drew no motion then.
+  EXPECT_NE(slurp(dir / "full" / "f.0000.stats.json").find("\"motion_pass\": \"no\""),
+            std::string::npos);
+  EXPECT_NE(slurp(dir / "full" / "f.0004.stats.json").find("\"motion_pass\": \"yes\""),
+            std::string::npos);
 }
 
 // A render killed mid-run, then run again with --resume: only complete files remain, only the

@@ -44,8 +44,9 @@ TEST(SnapshotBuffers, QuadIdDepthAndBackground) {
   EXPECT_NEAR(b.depth[centre], 2.f, 1e-5f);
   EXPECT_EQ(b.object_id[corner], 0u);
   EXPECT_TRUE(std::isinf(b.depth[corner]));
-  EXPECT_NEAR(b.motion[centre].x, 0.f, 1e-4f);  // nothing moves
-  EXPECT_NEAR(b.motion[centre].y, 0.f, 1e-4f);
+  // Nothing moves: no motion pass, and no motion anywhere.
+  EXPECT_FALSE(stats.moving);
+  for (const vec2& m : b.motion) ASSERT_EQ(m, vec2(0.f));
   // The quad spans [-0.5, 0.5]^2 at distance 2 under a 45 degree fov: tan(22.5) * 2 = 0.828
   // half-height, so it covers 0.5 / 0.828 of the half-height: rows 24 +- 14.5.
   uint64_t covered = 0;
@@ -62,7 +63,10 @@ TEST(SnapshotBuffers, QuadIdDepthAndBackground) {
 TEST(SnapshotBuffers, MotionOfATranslatedQuad) {
   const Scene s = quad_scene(true);
   Snapshot snap(s);
-  const SnapshotBuffers b = snap.render(s.frame_view(1), 64, 48);
+  SnapshotStats stats;
+  const SnapshotBuffers b =
+      snap.render(s.frame_view(1), 64, 48, VisibilityMethod::kHistogram, &stats);
+  EXPECT_TRUE(stats.moving);
   const double px_per_unit = 24.0 / (std::tan(glm::radians(22.5)) * 2.0);
   const size_t centre = size_t(24) * 64 + 32;
   ASSERT_EQ(b.object_id[centre], 1u);

@@ -109,6 +109,40 @@ TEST(SnapshotPreview, TiltedFloorFollowsItsTransform) {
   EXPECT_LT(worst, 0.015);
 }
 
+// The floor with mesh normals tilted by 20 degrees (every vertex the same): the preview's
+// point-light model then scales each pixel by cos(tilted normal, light) / cos(floor normal,
+// light), the light's centre seen from the pixel. Checks that the G-buffer carries the mesh
+// normal (octahedral, 2 x 16 bits) to the deferred pass, and that a mesh without normals in
+// the same frame keeps its geometric one.
+TEST(SnapshotPreview, MeshNormalsReachTheShading) {
+  const test::PlaneUnderLight flat = test::plane_under_light(1.f);
+  test::PlaneUnderLight tilted = test::plane_under_light(1.f);
+  // Towards the camera, so that the viewer stays on the shading normal's front side.
+  const vec3 n(0.f, std::cos(glm::radians(20.f)), -std::sin(glm::radians(20.f)));
+  Mesh& floor = tilted.scene.objects[0].mesh;
+  floor.normals.assign(floor.positions.size(), n);
+  Snapshot a(flat.scene, no_ambient()), b(tilted.scene, no_ambient());
+  const FrameView view = flat.scene.frame_view(0);
+  const SnapshotBuffers fa = a.render(view, kW, kH), fb = b.render(view, kW, kH);
+  const vec3 light(0.f, flat.light_height, 0.f);
+  size_t checked = 0;
+  double worst = 0;
+  for (size_t i = 0; i < fa.colour.size(); ++i) {
+    if (fa.object_id[i] != 1) continue;
+    const vec3 q = pixel_position(fa, view.camera, i);
+    const vec3 wi = glm::normalize(light - q);
+    const double cos_tilted = glm::dot(n, wi), cos_flat = wi.y;
+    if (cos_tilted < 0.2 || glm::dot(n, view.camera.eye - q) <= 0.f) continue;
+    ++checked;
+    worst = std::max(worst, std::abs(double(fb.colour[i].g) / (fa.colour[i].g * cos_tilted / cos_flat) - 1.0));
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 3));
+  EXPECT_LT(worst, 0.01);
+  // The lamp (no normals) looks the same in both.
+  for (size_t i = 0; i < fa.colour.size(); ++i)
+    if (fa.object_id[i] == 2) EXPECT_EQ(fa.colour[i], fb.colour[i]) << i;
+}
+
 // The same floor with the ambient term: everything brighter by albedo times the ambient
 // radiance of preview_lights.h, computed here from its formula.
 TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {

@@ -326,6 +326,7 @@ int cmd_render(std::span<const std::string> argv) {
       record.lights_used = sf.snapshot.lights_used;
       record.shadow_maps = sf.snapshot.shadow_maps;
       record.environment_maps = sf.snapshot.environment_maps;
+      record.motion_pass = sf.snapshot.moving;
       if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
         progress.clear();
         std::fprintf(stderr,

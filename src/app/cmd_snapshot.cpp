@@ -209,6 +209,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
       .add_uint("environment_triangles", stats.environment_triangles);
   j.add_uint("planar_mirrors", stats.planar_mirrors)
       .add_uint("mirror_triangles", stats.mirror_triangles);
+  j.add_string("motion_pass", stats.moving ? "yes" : "no");
   uint64_t visible_objects = 0;
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     j.add_uint("pixels." + std::to_string(i) + "." + scene.objects[i].name, b.visible_pixels[i]);

@@ -184,7 +184,8 @@ std::string frame_stats_json(const FrameStats& s) {
         .add_string("channels", s.channels)
         .add_uint("lights_used", s.lights_used)
         .add_uint("shadow_maps", s.shadow_maps)
-        .add_uint("environment_maps", s.environment_maps);
+        .add_uint("environment_maps", s.environment_maps)
+        .add_string("motion_pass", s.motion_pass ? "yes" : "no");
   }
   return j.str();
 }

@@ -11,7 +11,8 @@
 //   nonfinite_pixels, first_nonfinite_x, first_nonfinite_y (-1 when none),
 //   exr, png, spp_png (file names); in selective mode also snapshot_s, saliency_s,
 //   allocation_s, min_spp, max_spp, mean_spp, samples_saved, fixed_pixels, map, channels,
-//   lights_used, shadow_maps, environment_maps.
+//   lights_used, shadow_maps, environment_maps, motion_pass ("yes", or "no" when nothing moved
+//   since the previous frame: the snapshot then draws no motion).
 #pragma once
 
 #include <cstdint>
@@ -71,6 +72,7 @@ struct FrameStats {
   std::string map_source;        // "saliency" or the --map file
   std::string channels;          // each channel's state, e.g. "rg, ..., motion (still frame)"
   uint32_t shadow_maps = 0, environment_maps = 0, lights_used = 0;
+  bool motion_pass = false;
 };
 
 std::string frame_stats_json(const FrameStats& s);

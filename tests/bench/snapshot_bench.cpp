@@ -55,6 +55,7 @@ void run(benchmark::State& state, const std::string& name, VisibilityMethod visi
   }
   const double n = double(state.iterations());
   state.counters["gbuffer_ms"] = 1e3 * (draw + readback) / n;
+  state.counters["readback_ms"] = 1e3 * readback / n;
   state.counters["triangles"] = double(s.triangle_count());
   if (!shade) return;
   state.counters["shadow_ms"] = 1e3 * shadow / n;
