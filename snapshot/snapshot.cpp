@@ -1039,6 +1039,14 @@ void for_rows_flipped(int width, int height, F&& f) {
 // go to `fixups`, in GL's coordinates and row order. On the CPU: the same fill as a
 // full-screen GL pass cost 12 ms of a 900x900 frame (eight texel fetches per pixel). `half` is
 // in GL's row order, ids, depth and colour in ours; `marks` and `block_fixups` are scratch.
+// One shaded pixel a full-size pixel may take from.
+struct Tap {
+  const glm::vec4* colour;
+  uint32_t id;
+  float depth;
+  float weight;
+};
+
 void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& depth,
                     const std::vector<glm::vec4>& half, int width, int height,
                     std::vector<vec3>* colour, std::vector<glm::ivec2>* fixups,
@@ -1070,45 +1078,41 @@ void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& 
         const float* d1 = depth.data() + r1;
         const uint32_t* i0 = ids.data() + r0;
         const uint32_t* i1 = ids.data() + r1;
-        for (int x = 0; x < width; ++x) {
+        // Pixel x from up to four shaded pixels: those of its object within 5 % of its depth.
+        // Background (depth +inf) matches background only through the id.
+        const auto blend = [&](int x, std::initializer_list<Tap> taps) {
           const uint32_t id = id_row[x];
           const float z = depth_row[x];
           const bool background = id == 0;
           vec3 sum(0.f);
           float weight = 0.f;
-          // Background (depth +inf) matches background only through the id.
-          const auto take = [&](const glm::vec4& c, uint32_t i, float d, float wt) {
-            if (i == id && (background || std::abs(d - z) <= 0.05f * z)) {
-              sum += wt * vec3(c);
-              weight += wt;
+          for (const Tap& t : taps)
+            if (t.id == id && (background || std::abs(t.depth - z) <= 0.05f * z)) {
+              sum += t.weight * vec3(*t.colour);
+              weight += t.weight;
             }
-          };
-          const int qx0 = x >> 1;
-          if ((x & 1) == 0) {
-            const int dx = 2 * qx0;
-            if (!odd_y) {
-              take(h0[qx0], i0[dx], d0[dx], 1.f);
-            } else {
-              take(h0[qx0], i0[dx], d0[dx], 0.5f);
-              take(h1[qx0], i1[dx], d1[dx], 0.5f);
-            }
-          } else {
-            const int qx1 = std::min(qx0 + 1, hw - 1);
-            const int dx0 = 2 * qx0, dx1 = std::min(2 * qx1, width - 1);
-            if (!odd_y) {
-              take(h0[qx0], i0[dx0], d0[dx0], 0.5f);
-              take(h0[qx1], i0[dx1], d0[dx1], 0.5f);
-            } else {
-              take(h0[qx0], i0[dx0], d0[dx0], 0.25f);
-              take(h0[qx1], i0[dx1], d0[dx1], 0.25f);
-              take(h1[qx0], i1[dx0], d1[dx0], 0.25f);
-              take(h1[qx1], i1[dx1], d1[dx1], 0.25f);
-            }
-          }
           const bool none = weight == 0.f;
           out[x] = none ? vec3(0.f) : sum / weight;
           mark[x] = none ? 1 : 0;
           missing += none ? 1u : 0u;
+        };
+        for (int x = 0; x < width; x += 2) {
+          const int qx0 = x >> 1, qx1 = std::min(qx0 + 1, hw - 1);
+          const int dx1 = std::min(2 * qx1, width - 1);  // x itself is the even one
+          if (!odd_y) {
+            // The shaded pixel itself (its one tap always passes).
+            out[x] = vec3(h0[qx0]);
+            mark[x] = 0;
+            if (x + 1 < width)
+              blend(x + 1, {{&h0[qx0], i0[x], d0[x], 0.5f}, {&h0[qx1], i0[dx1], d0[dx1], 0.5f}});
+          } else {
+            blend(x, {{&h0[qx0], i0[x], d0[x], 0.5f}, {&h1[qx0], i1[x], d1[x], 0.5f}});
+            if (x + 1 < width)
+              blend(x + 1, {{&h0[qx0], i0[x], d0[x], 0.25f},
+                            {&h0[qx1], i0[dx1], d0[dx1], 0.25f},
+                            {&h1[qx0], i1[x], d1[x], 0.25f},
+                            {&h1[qx1], i1[dx1], d1[dx1], 0.25f}});
+          }
         }
       }
       (*block_fixups)[size_t(b)] = missing;
@@ -1331,23 +1335,21 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   const std::vector<uint32_t>& first_face = im.first_face;
   for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
     const glm::uvec2* src = im.surface_readback.data() + src_row;
+    uint32_t* ids = out.object_id.data() + row;
+    float* depth = out.depth.data() + row;
     // The object of a face: runs of one object are long, so the last one is tried first.
     uint32_t lo = 0, hi = 0, id = 0;
     for (int x = 0; x < width; ++x) {
       const uint32_t code = src[x].x;
-      if (code == kBackgroundCode) {
-        out.object_id[row + size_t(x)] = 0;
-      } else {
-        const uint32_t face = code >> 1;
-        if (face - lo >= hi - lo) {
-          id = uint32_t(std::upper_bound(first_face.begin(), first_face.end() - 1, face) -
-                        first_face.begin());  // first_face ends with the total
-          lo = first_face[id - 1];
-          hi = first_face[id];
-        }
-        out.object_id[row + size_t(x)] = id;
+      const uint32_t face = code >> 1;
+      if (face - lo >= hi - lo && code != kBackgroundCode) {
+        id = uint32_t(std::upper_bound(first_face.begin(), first_face.end() - 1, face) -
+                      first_face.begin());  // first_face ends with the total
+        lo = first_face[id - 1];
+        hi = first_face[id];
       }
-      out.depth[row + size_t(x)] = std::bit_cast<float>(src[x].y);
+      ids[x] = code == kBackgroundCode ? 0u : id;
+      depth[x] = std::bit_cast<float>(src[x].y);
     }
     vec2* motion = out.motion.data() + row;
     if (moving)
