@@ -204,7 +204,13 @@ struct LightGpu {
   vec4 radiance_sides;  // w: 1 if two-sided
   vec4 params;          // x: 1 if planar, y: shadow layer (cube index), z: shadow near plane
 };
-layout(std430, binding = 0) readonly buffer Materials { MaterialGpu materials[]; };
+// Four RGBA32F texels per material, a texture buffer (see snapshot.cpp's material_buffer).
+uniform samplerBuffer material_texels;
+MaterialGpu material_at(uint i) {
+  int t = int(i) * 4;
+  return MaterialGpu(texelFetch(material_texels, t), texelFetch(material_texels, t + 1),
+                     texelFetch(material_texels, t + 2), texelFetch(material_texels, t + 3));
+}
 layout(std430, binding = 1) readonly buffer Lights { LightGpu lights[]; };
 uniform int light_count;
 uniform vec3 ambient;
@@ -262,7 +268,7 @@ vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
 
 // Emission, and for plastic and metal the direct light and the ambient term.
 vec3 shade_opaque(vec3 p, vec3 n, bool front, uint material, vec3 wo) {
-  MaterialGpu m = materials[material];
+  MaterialGpu m = material_at(material);
   vec3 c = vec3(0.0);
   if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb;
   if (m.kd_type.w < 1.5) {
@@ -292,7 +298,7 @@ vec3 env(vec3 dir) { return has_environment ? texture(environment, dir).rgb : am
 // n on the viewer's side; `mirror` is the planar mirror's image at this pixel when there is one.
 // Emission is shade_opaque's.
 vec3 shade_reflective(vec3 n, bool front, uint material, vec3 wo, bool has_mirror, vec3 mirror) {
-  MaterialGpu m = materials[material];
+  MaterialGpu m = material_at(material);
   int type = int(m.kd_type.w);
   vec3 c = vec3(0.0);
   if (type == 3) {
@@ -356,9 +362,9 @@ void main() {
 // Shading one pixel from the G-buffer (the geometry was drawn once, in the first pass). The
 // normals as kSurfaceNormals makes them, the geometric one from the face's world-space normal.
 inline const char* kDeferredShade = R"(
-// Per face in the G-buffer's numbering: the world-space geometric normal (unit length) and
-// material * 2 + 1 if its mesh has normals.
-layout(std430, binding = 2) readonly buffer Faces { vec4 faces[]; };
+// Per face in the G-buffer's numbering (a texture buffer): the world-space geometric normal
+// (unit length) and material * 2 + 1 if its mesh has normals.
+uniform samplerBuffer faces;
 uniform usampler2D surface;  // face code, depth bits
 uniform usampler2D normals;  // encoded mesh normal (meshes with normals only)
 uniform vec3 background;
@@ -369,7 +375,7 @@ vec4 shade_pixel(ivec2 px) {
   vec3 dir = pixel_ray(vec2(px) + 0.5);
   vec3 p = pixel_point(dir, uintBitsToFloat(b.y));
   vec3 wo = normalize(-dir);
-  vec4 f = faces[code >> 1];
+  vec4 f = texelFetch(faces, int(code >> 1));
   uint face_code = uint(f.w);
   vec3 n = dot(f.xyz, wo) < 0.0 ? -f.xyz : f.xyz;
   if ((face_code & 1u) == 1u) {

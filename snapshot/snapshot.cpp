@@ -295,17 +295,20 @@ struct Snapshot::Impl {
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
-  GLuint material_ssbo = 0, light_ssbo = 0;
+  // Materials and faces are texture buffers: a texelFetch at a per-pixel index is a vector
+  // gather in llvmpipe, where a storage buffer's indexed read cost Cornell's half-size shading
+  // 1.2 ms more (of 7). The lights, read at one index for every pixel, stay a storage buffer.
+  GLuint material_buffer = 0, tex_materials = 0, light_ssbo = 0;
   // The deferred pass's faces (kDeferredShade): world-space geometric normal and
   // material * 2 + has_normals, remade for an object when its transform changes.
-  GLuint face_ssbo = 0;
+  GLuint face_buffer = 0, tex_faces = 0;
   std::vector<uint32_t> first_face;  // per object, into the face buffer; then the total
   std::vector<glm::vec4> object_faces;  // object-space normal, material * 2 + has_normals
   std::vector<glm::vec4> world_faces;   // staging for the updates
-  // Per object: the transform face_ssbo holds its faces under (NaN before the first frame, so
+  // Per object: the transform face_buffer holds its faces under (NaN before the first frame, so
   // that it compares unequal to every transform).
   std::vector<mat4> faces_transform;
-  // face_ssbo for `view`'s transforms.
+  // face_buffer for `view`'s transforms.
   void update_faces(const FrameView& view);
   GLuint empty_vao = 0;
   // Main framebuffer (kGbufferCodes): surface (face code, depth), motion, mesh normals, depth.
@@ -485,30 +488,35 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   std::vector<MaterialGpu> mats;
   for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
   if (mats.empty()) mats.push_back({});
-  glGenBuffers(1, &im.material_ssbo);
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.material_ssbo);
-  glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
+  glGenBuffers(1, &im.material_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
                mats.data(), GL_STATIC_DRAW);
   glGenBuffers(1, &im.light_ssbo);
   glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.light_ssbo);
   glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
                nullptr, GL_DYNAMIC_DRAW);
-  GLint64 max_block = 0;
-  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &max_block);
+  GLint max_texels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
   im.first_face.push_back(uint32_t(faces.size()));
-  const GLint64 face_bytes = GLint64(std::max<size_t>(faces.size(), 1) * sizeof(glm::vec4));
-  if (face_bytes > max_block)
-    throw GlError("the scene's " + std::to_string(faces.size()) +
-                  " triangles need a " + std::to_string(face_bytes >> 20) +
-                  " MiB face buffer; this OpenGL allows " + std::to_string(max_block >> 20) +
-                  " MiB");
-  glGenBuffers(1, &im.face_ssbo);
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.face_ssbo);
-  glBufferData(GL_SHADER_STORAGE_BUFFER, face_bytes, nullptr, GL_DYNAMIC_DRAW);
+  const size_t face_texels = std::max<size_t>(faces.size(), 1);
+  if (face_texels > size_t(max_texels) || 4 * mats.size() > size_t(max_texels))
+    throw GlError("the scene's " + std::to_string(faces.size()) + " triangles and " +
+                  std::to_string(mats.size()) +
+                  " materials do not fit the texture buffers of this OpenGL (" +
+                  std::to_string(max_texels) + " texels)");
+  glGenBuffers(1, &im.face_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.face_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(face_texels * sizeof(glm::vec4)), nullptr,
+               GL_DYNAMIC_DRAW);
   im.faces_transform.assign(scene.objects.size(), mat4(std::nanf("")));
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, im.material_ssbo);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, im.face_ssbo);
+  glGenTextures(1, &im.tex_faces);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_faces);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.face_buffer);
+  glGenTextures(1, &im.tex_materials);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_materials);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.material_buffer);
 
   // A face depends on the light and the casters only, not the camera: while nothing moves, it
   // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
@@ -549,9 +557,11 @@ Snapshot::~Snapshot() {
     if (t) glDeleteTextures(1, &t);
   for (GLuint r : renderbuffers)
     if (r) glDeleteRenderbuffers(1, &r);
-  glDeleteBuffers(1, &im.material_ssbo);
+  glDeleteBuffers(1, &im.material_buffer);
   glDeleteBuffers(1, &im.light_ssbo);
-  glDeleteBuffers(1, &im.face_ssbo);
+  glDeleteBuffers(1, &im.face_buffer);
+  glDeleteTextures(1, &im.tex_faces);
+  glDeleteTextures(1, &im.tex_materials);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program& p : im.gbuffer) glDeleteProgram(p.id);
   for (const Program* p :
@@ -668,7 +678,7 @@ const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) cons
 // An object's faces are transformed when its transform differs from the one they were placed
 // with: once for what does not move, every frame for what does.
 void Snapshot::Impl::update_faces(const FrameView& view) {
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, face_ssbo);
+  glBindBuffer(GL_TEXTURE_BUFFER, face_buffer);
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     const mat4& m = view.object_to_world[i];
     if (faces_transform[i] == m) continue;
@@ -685,7 +695,7 @@ void Snapshot::Impl::update_faces(const FrameView& view) {
                           world_faces[f] = glm::vec4(len > 0.f ? w / len : vec3(0.f, 0.f, 1.f), o.w);
                         }
                       });
-    glBufferSubData(GL_SHADER_STORAGE_BUFFER, GLintptr(first * sizeof(glm::vec4)),
+    glBufferSubData(GL_TEXTURE_BUFFER, GLintptr(first * sizeof(glm::vec4)),
                     GLsizeiptr(count * sizeof(glm::vec4)), world_faces.data());
     faces_transform[i] = m;
   }
@@ -801,6 +811,9 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
   glUniform1i(p.loc("environment"), 1);
   glUniform1i(p.loc("has_environment"), environment ? 1 : 0);
   glUniform1i(p.loc("mirror_image"), 4);
+  glUniform1i(p.loc("material_texels"), 6);
+  glActiveTexture(GL_TEXTURE6);
+  glBindTexture(GL_TEXTURE_BUFFER, tex_materials);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
   glActiveTexture(GL_TEXTURE1);
@@ -1141,6 +1154,9 @@ void Snapshot::Impl::use_deferred(const Program& p, const CameraBasis& basis, bo
   glBindTexture(GL_TEXTURE_2D, tex_normals);
   glActiveTexture(GL_TEXTURE4);
   glBindTexture(GL_TEXTURE_2D, mirror ? tex_mirror : 0);
+  glActiveTexture(GL_TEXTURE5);
+  glBindTexture(GL_TEXTURE_BUFFER, tex_faces);
+  glUniform1i(p.loc("faces"), 5);
   glUniform1i(p.loc("surface"), 2);
   glUniform1i(p.loc("normals"), 3);
   glUniform3fv(p.loc("background"), 1, glm::value_ptr(scene->background));
