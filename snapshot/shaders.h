@@ -211,7 +211,12 @@ MaterialGpu material_at(uint i) {
   return MaterialGpu(texelFetch(material_texels, t), texelFetch(material_texels, t + 1),
                      texelFetch(material_texels, t + 2), texelFetch(material_texels, t + 3));
 }
-layout(std430, binding = 1) readonly buffer Lights { LightGpu lights[]; };
+uniform samplerBuffer light_texels;  // four texels per light, as LightGpu
+LightGpu light_at(int i) {
+  int t = i * 4;
+  return LightGpu(texelFetch(light_texels, t), texelFetch(light_texels, t + 1),
+                  texelFetch(light_texels, t + 2), texelFetch(light_texels, t + 3));
+}
 uniform int light_count;
 uniform vec3 ambient;
 uniform float min_alpha;
@@ -246,7 +251,7 @@ vec3 lobes(vec3 kd, vec3 ks, float alpha, vec3 n, vec3 wo, vec3 wi) {
 vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
   vec3 sum = vec3(0.0);
   for (int i = 0; i < light_count; ++i) {
-    LightGpu l = lights[i];
+    LightGpu l = light_at(i);
     vec3 d = l.position_range.xyz - p;
     float d2 = dot(d, d);
     float r2 = l.position_range.w * l.position_range.w;

@@ -295,10 +295,10 @@ struct Snapshot::Impl {
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
-  // Materials and faces are texture buffers: a texelFetch at a per-pixel index is a vector
-  // gather in llvmpipe, where a storage buffer's indexed read cost Cornell's half-size shading
-  // 1.2 ms more (of 7). The lights, read at one index for every pixel, stay a storage buffer.
-  GLuint material_buffer = 0, tex_materials = 0, light_ssbo = 0;
+  // Materials, faces and lights are texture buffers (four RGBA32F texels per material or
+  // light, one per face): llvmpipe gathers a texelFetch per vector, where storage-buffer reads
+  // made Cornell's half-size shading 8.1 ms instead of 5.9, the corridor's 62 instead of 41.
+  GLuint material_buffer = 0, tex_materials = 0, light_buffer = 0, tex_lights = 0;
   // The deferred pass's faces (kDeferredShade): world-space geometric normal and
   // material * 2 + has_normals, remade for an object when its transform changes.
   GLuint face_buffer = 0, tex_faces = 0;
@@ -492,9 +492,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
   glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
                mats.data(), GL_STATIC_DRAW);
-  glGenBuffers(1, &im.light_ssbo);
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, im.light_ssbo);
-  glBufferData(GL_SHADER_STORAGE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
+  glGenBuffers(1, &im.light_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.light_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
                nullptr, GL_DYNAMIC_DRAW);
   GLint max_texels = 0;
   glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
@@ -510,7 +510,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(face_texels * sizeof(glm::vec4)), nullptr,
                GL_DYNAMIC_DRAW);
   im.faces_transform.assign(scene.objects.size(), mat4(std::nanf("")));
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, im.light_ssbo);
+  glGenTextures(1, &im.tex_lights);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_lights);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.light_buffer);
   glGenTextures(1, &im.tex_faces);
   glBindTexture(GL_TEXTURE_BUFFER, im.tex_faces);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.face_buffer);
@@ -558,7 +560,8 @@ Snapshot::~Snapshot() {
   for (GLuint r : renderbuffers)
     if (r) glDeleteRenderbuffers(1, &r);
   glDeleteBuffers(1, &im.material_buffer);
-  glDeleteBuffers(1, &im.light_ssbo);
+  glDeleteBuffers(1, &im.light_buffer);
+  glDeleteTextures(1, &im.tex_lights);
   glDeleteBuffers(1, &im.face_buffer);
   glDeleteTextures(1, &im.tex_faces);
   glDeleteTextures(1, &im.tex_materials);
@@ -814,6 +817,9 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
   glUniform1i(p.loc("material_texels"), 6);
   glActiveTexture(GL_TEXTURE6);
   glBindTexture(GL_TEXTURE_BUFFER, tex_materials);
+  glUniform1i(p.loc("light_texels"), 7);
+  glActiveTexture(GL_TEXTURE7);
+  glBindTexture(GL_TEXTURE_BUFFER, tex_lights);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
   glActiveTexture(GL_TEXTURE1);
@@ -906,9 +912,9 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       }
     }
   }
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, light_ssbo);
+  glBindBuffer(GL_TEXTURE_BUFFER, light_buffer);
   if (!gpu.empty())
-    glBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, GLsizeiptr(gpu.size() * sizeof(LightGpu)),
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(gpu.size() * sizeof(LightGpu)),
                     gpu.data());
   check_gl("drawing the shadow maps");
 }
