@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -295,9 +296,9 @@ struct Snapshot::Impl {
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
-  // Materials, faces and lights are texture buffers (four RGBA32F texels per material or
-  // light, one per face): llvmpipe gathers a texelFetch per vector, where storage-buffer reads
-  // made Cornell's half-size shading 8.1 ms instead of 5.9, the corridor's 62 instead of 41.
+  // Materials and faces are texture buffers: a texelFetch at a per-pixel index is a vector
+  // gather in llvmpipe, where a storage buffer's indexed read cost Cornell's half-size shading
+  // 1.2 ms more (of 7). The lights, read at one index for every pixel, stay a storage buffer.
   GLuint material_buffer = 0, tex_materials = 0, light_buffer = 0, tex_lights = 0;
   // The deferred pass's faces (kDeferredShade): world-space geometric normal and
   // material * 2 + has_normals, remade for an object when its transform changes.
@@ -1355,33 +1356,45 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.depth.resize(n);
   out.motion.resize(n);
   const std::vector<uint32_t>& first_face = im.first_face;
+  const bool histogram = visibility == VisibilityMethod::kHistogram;
   for_rows_flipped(width, height, [&](size_t src_row, size_t row) {
     const glm::uvec2* src = im.surface_readback.data() + src_row;
     uint32_t* ids = out.object_id.data() + row;
     float* depth = out.depth.data() + row;
-    // The object of a face: runs of one object are long, so the last one is tried first.
-    uint32_t lo = 0, hi = 0, id = 0;
+    // The object of a face: runs of one object are long, so the last one is tried first. The
+    // histogram counts runs: a serial ++count per pixel waited on its own store (0.8 ms of
+    // Cornell's 900x900 frame).
+    uint32_t lo = 0, hi = 0, id = 0, run = 0;
+    const auto count_run = [&] {
+      if (histogram && id != 0 && run != 0)
+        std::atomic_ref<uint64_t>(out.visible_pixels[id - 1]).fetch_add(run, std::memory_order_relaxed);
+      run = 0;
+    };
     for (int x = 0; x < width; ++x) {
       const uint32_t code = src[x].x;
       const uint32_t face = code >> 1;
-      if (face - lo >= hi - lo && code != kBackgroundCode) {
-        id = uint32_t(std::upper_bound(first_face.begin(), first_face.end() - 1, face) -
-                      first_face.begin());  // first_face ends with the total
-        lo = first_face[id - 1];
-        hi = first_face[id];
+      if (code == kBackgroundCode) {
+        ids[x] = 0;
+      } else {
+        if (face - lo >= hi - lo) {
+          count_run();
+          id = uint32_t(std::upper_bound(first_face.begin(), first_face.end() - 1, face) -
+                        first_face.begin());  // first_face ends with the total
+          lo = first_face[id - 1];
+          hi = first_face[id];
+        }
+        ids[x] = id;
+        ++run;
       }
-      ids[x] = code == kBackgroundCode ? 0u : id;
       depth[x] = std::bit_cast<float>(src[x].y);
     }
+    count_run();
     vec2* motion = out.motion.data() + row;
     if (moving)
       std::copy_n(im.motion_readback.data() + src_row, width, motion);
     else
       std::fill_n(motion, width, vec2(0.f));
   });
-  if (visibility == VisibilityMethod::kHistogram)
-    for (uint32_t id : out.object_id)
-      if (id) ++out.visible_pixels[id - 1];
   st.readback_s = seconds_since(t1);
 
   if (!im.options.shade) {
