@@ -1243,8 +1243,18 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   glReadPixels(0, 0, width, height, GL_RG_INTEGER, GL_UNSIGNED_INT, im.id_readback.data());
   check_gl("counting visible pixels");
   visible->assign(im.scene->objects.size(), 0);
-  for (const glm::uvec2& v : im.id_readback)
-    if (v.x != kBackgroundCode) ++(*visible)[v.x - 1];
+  // Counted per run of one id: a ++count per pixel waits on its own store.
+  uint32_t id = kBackgroundCode;
+  uint64_t run = 0;
+  for (const glm::uvec2& v : im.id_readback) {
+    if (v.x != id) {
+      if (id != kBackgroundCode) (*visible)[id - 1] += run;
+      id = v.x;
+      run = 0;
+    }
+    ++run;
+  }
+  if (id != kBackgroundCode) (*visible)[id - 1] += run;
 }
 
 void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuffers* out_ptr,
