@@ -766,13 +766,6 @@ void Snapshot::Impl::set_gbuffer_targets(bool motion, bool normals) {
 
 void Snapshot::Impl::begin_main_pass(int width, int height) {
   ensure_framebuffer(width, height);
-  // The G-buffer's textures unbound from the deferred pass's units: llvmpipe flushes before
-  // every draw into a texture that is also bound for sampling (the kitchen's 145 objects took
-  // the pass from 60 to 170 ms).
-  for (GLenum unit : {GL_TEXTURE2, GL_TEXTURE3}) {
-    glActiveTexture(unit);
-    glBindTexture(GL_TEXTURE_2D, 0);
-  }
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glViewport(0, 0, width, height);
   set_gbuffer_targets(false, false);
@@ -1051,6 +1044,14 @@ void for_rows_flipped(int width, int height, F&& f) {
   });
 }
 
+// One shaded pixel a full-size pixel may take from (fill_half_size).
+struct Tap {
+  const glm::vec4* colour;
+  uint32_t id;
+  float depth;
+  float weight;
+};
+
 // shading_step 2's fill, after the half-size pass: each full-size pixel blends the (up to four)
 // nearest shaded pixels bilinearly, keeping only those of its own object within 5 % of its
 // depth, so colours neither bleed across silhouettes nor smear along surfaces seen edge-on.
@@ -1059,14 +1060,6 @@ void for_rows_flipped(int width, int height, F&& f) {
 // go to `fixups`, in GL's coordinates and row order. On the CPU: the same fill as a
 // full-screen GL pass cost 12 ms of a 900x900 frame (eight texel fetches per pixel). `half` is
 // in GL's row order, ids, depth and colour in ours; `marks` and `block_fixups` are scratch.
-// One shaded pixel a full-size pixel may take from.
-struct Tap {
-  const glm::vec4* colour;
-  uint32_t id;
-  float depth;
-  float weight;
-};
-
 void fill_half_size(const std::vector<uint32_t>& ids, const std::vector<float>& depth,
                     const std::vector<glm::vec4>& half, int width, int height,
                     std::vector<vec3>* colour, std::vector<glm::ivec2>* fixups,
@@ -1284,9 +1277,10 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     set_pixel_ray(g, basis);
   }
   im.prev_view_proj = prev_vp;
-  // Object i's program. The targets stay the same for the whole pass (a change of draw
-  // buffers makes llvmpipe flush what it has binned: the kitchen's pass took 3x as long):
-  // meshes without normals leave the normal target as it was, where it is never read.
+  // Object i's program. The targets stay the same for the whole pass: meshes without normals
+  // leave the normal target as it was, where it is never read. (Switching the draw buffers
+  // with the program cost the kitchen's pass 54 -> 61-73 ms, in llvmpipe's state changes on
+  // the calling thread, and gained the tables room 2-4 ms.)
   const Program* bound = nullptr;
   const auto gbuffer_for = [&](size_t i) -> const Program& {
     const Program& g = im.gbuffer[size_t(moving) * 2 + size_t(im.meshes[i].has_normals)];
