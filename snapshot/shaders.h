@@ -35,7 +35,7 @@ vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, c
 // in the 750k-triangle kitchen): depth, and only where they are needed the previous clip
 // position (MOTION: something moves this frame) and the mesh normal (NORMALS: the mesh has
 // them); the fragment rebuilds its point from the depth. On a still Cornell frame the two
-// unused varyings and their targets cost the pass 2.5 of its 6 ms. The reflective pass tests
+// unused varyings and their targets cost the pass 3 of its 6 ms. The reflective pass tests
 // depth EQUAL against this pass, so both compute gl_Position alike: invariant.
 inline const char* kGbufferVertex = R"(
 layout(location = 0) in vec3 position;  // relative to the object's local origin
