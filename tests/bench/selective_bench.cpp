@@ -7,10 +7,12 @@
 //   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [--stretch]
 //                                 [--itti] [--modulate] [--max-spp N] [--mean-spp X] [SCENE...]
 //
-// The frame is the middle one. The pipeline starts one frame earlier (drawing the frames
-// before that for visibility, as a shard would) and renders that frame untimed (a still: its
-// frame 0 once untimed): llvmpipe compiles its shaders on the first draw, which an animation
-// pays once.
+// The frame is the middle one. The pipeline starts two frames earlier (drawing the frames
+// before that for visibility, as a shard would) and renders those two untimed (a still: its
+// frame 0 twice untimed), the steady state of an animation: llvmpipe compiles its shaders on
+// the first draw, and its per-frame buffers grow into fresh pages over the first two (the
+// kitchen's second snapshot took 250 ms, its third 85 ms).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -97,11 +99,15 @@ int run(const Settings& s) {
       for (int c = int(saliency::Channel::kMotion); c < saliency::kChannelCount; ++c)
         model.weights[size_t(c)] = 0.f;
     app::SelectivePipeline pipeline(scene, s.width, s.height, model, allocation);
-    const int warm = frame > 0 ? frame - 1 : 0;
+    const int warm = std::max(frame - 2, 0);
     pipeline.start(warm);
     app::SelectiveFrame sf;
-    // Warm-up, untimed (a still's frame 0 twice: it has no habituation to disturb).
-    pipeline.frame(warm, &sf);
+    // Warm-up, untimed: the two frames before (fewer at an animation's start); a still, which
+    // has no habituation to disturb, renders its frame again instead.
+    int warmed = 0;
+    for (int f = warm; f < frame; ++f, ++warmed) pipeline.frame(f, &sf);
+    if (app::is_still(scene))
+      for (; warmed < 2; ++warmed) pipeline.frame(frame, &sf);
     pipeline.frame(frame, &sf);
     TraceStats selective_stats;
     const ImageRGB selective = tracer.render(sf.counts, options, &selective_stats);
