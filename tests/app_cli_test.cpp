@@ -390,13 +390,6 @@ TEST(Cli, HelpAndVersion) {
   r = run_selective({"--version"}, dir.path());
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_EQ(r.out.rfind("selective " + m[1].str() + " ", 0), 0u) << r.out;
-  // main() restarts itself on glibc's huge-page malloc, unless SELECTIVE_NO_HUGE_PAGES is set.
-  EXPECT_NE(r.out.find("\nmalloc: huge pages (glibc.malloc.hugetlb=1)\n"), std::string::npos)
-      << r.out;
-  ASSERT_EQ(setenv("SELECTIVE_NO_HUGE_PAGES", "1", 1), 0);
-  r = run_selective({"--version"}, dir.path());
-  unsetenv("SELECTIVE_NO_HUGE_PAGES");
-  EXPECT_NE(r.out.find("\nmalloc: glibc's default\n"), std::string::npos) << r.out;
 }
 
 // ---- malformed scenes -------------------------------------------------------------------------

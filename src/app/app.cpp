@@ -1,6 +1,4 @@
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <exception>
 #include <new>
 
@@ -68,10 +66,6 @@ int run(int argc, const char* const* argv) {
   }
   if (first == "--version") {
     std::printf("%s\n", version_string());
-    // main() restarts the process with glibc's huge-page malloc unless told not to.
-    const char* tunables = std::getenv("GLIBC_TUNABLES");
-    const bool huge = tunables && std::strstr(tunables, "glibc.malloc.hugetlb=1");
-    std::printf("malloc: %s\n", huge ? "huge pages (glibc.malloc.hugetlb=1)" : "glibc's default");
     return kExitOk;
   }
   const CommandInfo* command = nullptr;
