@@ -1366,8 +1366,8 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     uint32_t* ids = out.object_id.data() + row;
     float* depth = out.depth.data() + row;
     // The object of a face: runs of one object are long, so the last one is tried first. The
-    // histogram counts runs: a serial ++count per pixel waited on its own store (0.8 ms of
-    // Cornell's 900x900 frame).
+    // histogram counts runs: a serial ++count per pixel after the split waited on its own
+    // store (Cornell's readback 1.5 -> 1.3 ms at 900x900).
     uint32_t lo = 0, hi = 0, id = 0, run = 0;
     const auto count_run = [&] {
       if (histogram && id != 0 && run != 0)
