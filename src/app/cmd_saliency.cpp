@@ -1,19 +1,23 @@
 // selective saliency SCENE [--frame N | --frames A-B] [--out DIR] [--channels LIST] ...
-// selective saliency --image FILE [--out DIR] ...
+// selective saliency --image PATH [PATH...] [--fixations FILE.csv] [--out DIR] ...
 //
 // The saliency map of frames of a scene (from the snapshot's preview and buffers, with the
-// habituation history of the frames before) or of any picture (image-space channels only):
-// every channel computed and the composite, as float EXR and grey PNG, with the statistics.
+// habituation history of the frames before) or of pictures (image-space channels only): every
+// channel computed and the composite, as float EXR and grey PNG, with the statistics; with
+// --fixations, each picture's maps scored against where people looked (fixation_report.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iterator>
 #include <filesystem>
+#include <set>
 #include <unistd.h>
 #include <vector>
 
 #include "app/commands.h"
+#include "app/fixation_report.h"
+#include "app/progress.h"
 #include "app/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/saliency_options.h"
@@ -31,13 +35,26 @@ namespace {
 namespace sal = sel::saliency;
 
 constexpr OptionSpec kOwnOptions[] = {
-    {"--image", "FILE", "analyse a picture (EXR, HDR: linear; PNG, JPEG: sRGB) instead of a "
-                        "scene: image-space channels only"},
+    {"--image", "PATH", "analyse pictures (EXR, HDR: linear; PNG, JPEG: sRGB) instead of a "
+                        "scene: a file or a folder (its .jpg, .jpeg, .png, .exr, .hdr files); "
+                        "more files or folders may follow as arguments; image-space channels "
+                        "only"},
     {"--frame", "N", "frame to analyse (default: frame 0 of a still, every frame of an animation)"},
     {"--frames", "A-B", "frames A to B inclusive"},
     {"--out", "DIR", "output folder (default out)"},
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
+    {"--fixations", "FILE", "with --image: score each picture's maps against FILE.csv's "
+                            "fixations (image,subject,index,x,y,duration_ms; image = file "
+                            "stem); writes <out>/fixations.json and fixations.md"},
+    {"--maps", "M", "with --image: maps to write: all, saliency (the composite only) or none "
+                    "(default all; none with --fixations)"},
+    {"--stems", "LIST", "with --image: only the pictures with these stems, e.g. 1351-1500 "
+                        "(numbers) or a,b,1001-1010"},
+    {"--skip-first-fixation", "", "with --fixations: drop each scanpath's first fixation "
+                                  "(default: kept)"},
+    {"--fixation-sigma", "PX", "with --fixations: the density's blur (default 24 px x long "
+                               "side / 800, one degree in OSIE)"},
     {"--colormap", "", "also write <name>.colour.png in false colour (viridis)"},
     kForceOption,
     {"--quiet", "", "no progress or summary lines"},
@@ -55,17 +72,27 @@ const std::vector<OptionSpec>& saliency_options() {
 
 const std::string kHelp =
     "usage: selective saliency SCENE [options]\n"
-    "       selective saliency --image FILE [options]\n\n"
+    "       selective saliency --image PATH [PATH...] [--fixations FILE.csv] [options]\n\n"
     "Computes the saliency map of frames of SCENE (from the rasterized snapshot: colour,\n"
     "depth, motion, object ids, and each object's time on screen over the frames before)\n"
     "or of a picture, and writes in the output folder, per frame, for each channel computed\n"
     "and for the composite (\"saliency\"): <base>.<name>.exr (float) and <base>.<name>.png\n"
     "(grey, 0 black to 1 white), and <base>.saliency.json (what was computed or skipped and\n"
     "why, stage times, non-finite inputs). <base> is <scene>.<frame> or the picture's name.\n"
-    "A still (one frame, or nothing moves) has no motion or habituation channel.\n\noptions:\n";
+    "A still (one frame, or nothing moves) has no motion or habituation channel.\n"
+    "With --fixations, every map of each picture is scored against the fixations on it\n"
+    "(AUC-Judd, sAUC, NSS, CC, KL, SIM, f, gain), beside a centred Gaussian (floor) and each\n"
+    "observer predicted from the others (ceiling): a table on stdout, <out>/fixations.json\n"
+    "and <out>/fixations.md.\n\noptions:\n";
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string fixed_seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", s);
+  return b;
 }
 
 // viridis (matplotlib's, sampled at nine points, sRGB display values), linear between them.
@@ -92,11 +119,16 @@ void write_map(const std::string& base, std::string_view name, const ImageF& map
   }
 }
 
+enum class MapsToWrite { kAll, kSaliency, kNone };
+
 // Every file a frame could write (which channels are computed is only known afterwards): any
 // that exists stops the command before the work, unless --force.
-std::vector<std::string> possible_outputs(const std::string& base) {
+std::vector<std::string> possible_outputs(const std::string& base,
+                                          MapsToWrite maps = MapsToWrite::kAll) {
+  if (maps == MapsToWrite::kNone) return {};
   std::vector<std::string> out = {base + ".saliency.json"};
-  std::vector<std::string_view> names(sal::kChannelNames.begin(), sal::kChannelNames.end());
+  std::vector<std::string_view> names;
+  if (maps == MapsToWrite::kAll) names.assign(sal::kChannelNames.begin(), sal::kChannelNames.end());
   names.push_back("saliency");
   for (std::string_view n : names)
     for (const char* ext : {".exr", ".png", ".colour.png"})
@@ -147,38 +179,253 @@ void warn_nonfinite(const sal::Stats& st, const std::string& what) {
                  what.c_str(), (unsigned long long)st.nonfinite_motion);
 }
 
-int run_image(const ParsedArgs& args, const std::string& file, const std::string& out_dir,
-              sal::Options o, bool colormap, bool quiet) {
+bool is_picture_extension(std::string ext) {
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".exr" || ext == ".hdr";
+}
+
+// --image's value and the arguments after it: files as given, folders as their pictures,
+// sorted by name.
+std::vector<std::string> picture_paths(const std::string& first,
+                                       const std::vector<std::string>& rest) {
+  std::vector<std::string> args = {first};
+  args.insert(args.end(), rest.begin(), rest.end());
+  for (const std::string& a : rest) {
+    const std::string ext = std::filesystem::path(a).extension().string();
+    if (ext == ".json" || ext == ".obj") throw UsageError("give a SCENE or --image FILE, not both");
+  }
+  std::vector<std::string> files;
+  for (const std::string& a : args) {
+    if (a.empty()) throw UsageError("--image: expected a file or a folder, got \"\"");
+    std::error_code ec;
+    if (std::filesystem::is_directory(a, ec)) {
+      std::vector<std::string> found;
+      for (const auto& e : std::filesystem::directory_iterator(a, ec))
+        if (e.is_regular_file(ec) && is_picture_extension(e.path().extension().string()))
+          found.push_back(e.path().string());
+      if (ec) throw IoError("cannot read the folder \"" + a + "\": " + ec.message());
+      if (found.empty())
+        throw UsageError("--image: no .jpg, .jpeg, .png, .exr or .hdr files in the folder \"" +
+                         a + "\"");
+      std::sort(found.begin(), found.end());
+      files.insert(files.end(), found.begin(), found.end());
+      continue;
+    }
+    if (!std::filesystem::exists(a, ec)) throw IoError("cannot read \"" + a + "\": no such file");
+    files.push_back(a);
+  }
+  return files;
+}
+
+// --stems: names, and ranges A-B of numeric names.
+bool stem_selected(const std::string& stem, std::string_view list) {
+  auto is_number = [](std::string_view s) {
+    return !s.empty() && s.size() <= 18 &&
+           std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t comma = list.find(',', start);
+    if (comma == std::string_view::npos) comma = list.size();
+    const std::string_view item = list.substr(start, comma - start);
+    const size_t dash = item.find('-');
+    if (dash != std::string_view::npos && is_number(item.substr(0, dash)) &&
+        is_number(item.substr(dash + 1))) {
+      const long long a = std::stoll(std::string(item.substr(0, dash)));
+      const long long b = std::stoll(std::string(item.substr(dash + 1)));
+      if (is_number(stem) && std::stoll(stem) >= a && std::stoll(stem) <= b) return true;
+    } else if (item == stem) {
+      return true;
+    }
+    start = comma + 1;
+  }
+  return false;
+}
+
+void check_stems_option(std::string_view list) {
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t comma = list.find(',', start);
+    if (comma == std::string_view::npos) comma = list.size();
+    const std::string item(list.substr(start, comma - start));
+    if (item.empty())
+      throw UsageError("--stems: expected names or ranges A-B separated by commas, got \"" +
+                       std::string(list) + "\"");
+    const size_t dash = item.find('-');
+    if (dash != std::string::npos && dash > 0 && dash + 1 < item.size() &&
+        std::all_of(item.begin(), item.end(), [](char c) { return c == '-' || std::isdigit(c); })) {
+      if (item.size() > 37 || item.find('-', dash + 1) != std::string::npos)
+        throw UsageError("--stems: bad range \"" + item + "\"");
+      if (std::stoll(item.substr(0, dash)) > std::stoll(item.substr(dash + 1)))
+        throw UsageError("--stems: range \"" + item + "\" ends before it starts");
+    }
+    start = comma + 1;
+  }
+}
+
+int run_images(const ParsedArgs& args, const std::string& first, const std::string& out_dir,
+               sal::Options o, bool colormap, bool quiet) {
+  const auto t_start = std::chrono::steady_clock::now();
   for (const char* scene_only : {"--frame", "--frames", "--width", "--height", "--eye",
                                  "--look-at", "--up", "--fov"})
     if (args.has(scene_only))
       throw UsageError(std::string(scene_only) + " applies to scenes, not to --image");
-  if (!args.positionals.empty())
-    throw UsageError("give a SCENE or --image FILE, not both");
-  const ImageRGB image = read_rgb(file);
+  const std::optional<std::string> fixations_path = args.get("--fixations");
+  for (const char* needs_fixations : {"--skip-first-fixation", "--fixation-sigma"})
+    if (args.has(needs_fixations) && !fixations_path)
+      throw UsageError(std::string(needs_fixations) + " needs --fixations FILE.csv");
+  if (fixations_path && fixations_path->empty())
+    throw UsageError("--fixations: expected a file, got \"\"");
+  MapsToWrite maps_mode = fixations_path ? MapsToWrite::kNone : MapsToWrite::kAll;
+  if (auto m = args.get("--maps")) {
+    if (*m == "all") maps_mode = MapsToWrite::kAll;
+    else if (*m == "saliency") maps_mode = MapsToWrite::kSaliency;
+    else if (*m == "none") maps_mode = MapsToWrite::kNone;
+    else throw UsageError("--maps: expected all, saliency or none, got \"" + *m + "\"");
+  }
+  if (maps_mode == MapsToWrite::kNone && !fixations_path)
+    throw UsageError("--maps none writes nothing without --fixations FILE.csv");
+  double sigma_px = 0;
+  if (auto s = args.get("--fixation-sigma"))
+    sigma_px = parse_number_open("--fixation-sigma", *s, 0, 1000);
+  const std::optional<std::string> stems_list = args.get("--stems");
+  if (stems_list) check_stems_option(*stems_list);
+
+  std::vector<std::string> files = picture_paths(first, args.positionals);
+  if (stems_list) {
+    const size_t given = files.size();
+    std::erase_if(files, [&](const std::string& f) {
+      return !stem_selected(std::filesystem::path(f).stem().string(), *stems_list);
+    });
+    if (files.empty())
+      throw UsageError("--stems " + *stems_list + ": none of the " + std::to_string(given) +
+                       " pictures has such a name");
+  }
+  std::vector<std::string> stems;
+  {
+    std::map<std::string, std::string> seen;
+    for (const std::string& f : files) {
+      const std::string stem = std::filesystem::path(f).stem().string();
+      if (auto it = seen.find(stem); it != seen.end())
+        throw UsageError("--image: \"" + it->second + "\" and \"" + f + "\" have the same name " +
+                         stem + " (their outputs and fixations would be mixed up)");
+      seen.emplace(stem, f);
+      stems.push_back(stem);
+    }
+  }
+
+  std::optional<FixationScorer> scorer;
+  if (fixations_path) {
+    std::vector<ScoredPicture> pictures;
+    for (size_t i = 0; i < files.size(); ++i) {
+      const ImageSize size = read_image_size(files[i]);
+      pictures.push_back({stems[i], size.width, size.height});
+    }
+    FixationScoringOptions so;
+    so.csv_path = *fixations_path;
+    so.skip_first = args.has("--skip-first-fixation");
+    so.sigma_px = sigma_px;
+    try {
+      scorer.emplace(so, std::move(pictures));
+    } catch (const FixationError& e) {
+      throw UsageError(e.what());
+    }
+    const std::vector<std::string> missing = scorer->stems_without_fixations();
+    if (missing.size() == files.size())
+      throw UsageError("--fixations " + *fixations_path + " has no fixations on any of the " +
+                       std::to_string(files.size()) + " pictures (its image column names file "
+                       "stems, e.g. \"" + stems[0] + "\")");
+  }
+
   check_output_folder(out_dir);
-  const std::string base = out_dir + "/" + std::filesystem::path(file).stem().string();
-  claim_outputs(possible_outputs(base), args.has("--force"));
+  {
+    std::vector<std::string> outputs;
+    for (const std::string& stem : stems) {
+      const std::vector<std::string> p = possible_outputs(out_dir + "/" + stem, maps_mode);
+      outputs.insert(outputs.end(), p.begin(), p.end());
+    }
+    if (scorer) {
+      outputs.push_back(out_dir + "/fixations.json");
+      outputs.push_back(out_dir + "/fixations.md");
+    }
+    claim_outputs(outputs, args.has("--force"));
+  }
+  if (scorer && !quiet)
+    for (const std::string& stem : scorer->stems_without_fixations())
+      std::fprintf(stderr, "warning: %s: no fixations in %s (not scored)\n", stem.c_str(),
+                   fixations_path->c_str());
+
   if (o.fps <= 0.f) o.fps = 24.f;
-  sal::Input in;
-  in.width = image.width;
-  in.height = image.height;
-  in.rgb = image.pixels;
-  in.still = true;
-  sal::Engine engine;
+  const bool several = files.size() > 1;
+  const bool interactive = !quiet && several && ::isatty(STDERR_FILENO);
+  ProgressThrottle throttle;
+  bool drawn = false;
+  sal::Engine engine;  // one for all pictures: its buffers are kept across images of one size
   sal::Maps maps;
   sal::Stats st;
-  engine.compute(in, o, &maps, &st);
-  warn_nonfinite(st, file);
-  for (int c = 0; c < sal::kChannelCount; ++c)
-    if (st.state[size_t(c)] == sal::ChannelState::kComputed)
-      write_map(base, sal::kChannelNames[size_t(c)], maps.channel[size_t(c)], colormap);
-  write_map(base, "saliency", maps.composite, colormap);
-  write_stats(base + ".saliency.json", file, -1, true, o, st, image.width, image.height, -1);
-  if (!quiet)
-    std::fprintf(stderr, "selective saliency: %s, %dx%d, %s; %.1f ms -> %s.*\n", file.c_str(),
-                 image.width, image.height, channel_summary(st).c_str(), 1e3 * st.total_s,
-                 base.c_str());
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string& file = files[i];
+    const ImageRGB image = read_rgb(file);
+    const std::string base = out_dir + "/" + stems[i];
+    sal::Input in;
+    in.width = image.width;
+    in.height = image.height;
+    in.rgb = image.pixels;
+    in.still = true;
+    engine.compute(in, o, &maps, &st);
+    if (!quiet) {
+      if (drawn) std::fprintf(stderr, "\r\033[K");
+      drawn = false;
+      warn_nonfinite(st, file);
+    }
+    if (maps_mode == MapsToWrite::kAll)
+      for (int c = 0; c < sal::kChannelCount; ++c)
+        if (st.state[size_t(c)] == sal::ChannelState::kComputed)
+          write_map(base, sal::kChannelNames[size_t(c)], maps.channel[size_t(c)], colormap);
+    if (maps_mode != MapsToWrite::kNone) {
+      write_map(base, "saliency", maps.composite, colormap);
+      write_stats(base + ".saliency.json", file, -1, true, o, st, image.width, image.height, -1);
+    }
+    if (scorer && scorer->has_fixations(stems[i])) {
+      std::vector<std::pair<std::string, const ImageF*>> scored = {{"saliency", &maps.composite}};
+      for (int c = 0; c < sal::kChannelCount; ++c)
+        if (st.state[size_t(c)] == sal::ChannelState::kComputed)
+          scored.emplace_back(std::string(sal::kChannelNames[size_t(c)]),
+                              &maps.channel[size_t(c)]);
+      scorer->score(i, scored);
+    }
+    if (interactive) {
+      const double elapsed = seconds_since(t_start);
+      if (throttle.due(elapsed) || i + 1 == files.size()) {
+        const double eta = elapsed / double(i + 1) * double(files.size() - i - 1);
+        std::fprintf(stderr, "\rselective saliency: %zu/%zu pictures  %s  ETA %s", i + 1,
+                     files.size(), stems[i].c_str(), format_duration(eta).c_str());
+        drawn = true;
+      }
+    } else if (!quiet) {
+      std::string where = maps_mode == MapsToWrite::kNone ? "" : " -> " + base + ".*";
+      std::string count = several ? " (" + std::to_string(i + 1) + "/" +
+                                        std::to_string(files.size()) + ")"
+                                  : "";
+      std::fprintf(stderr, "selective saliency: %s%s, %dx%d, %s; %.1f ms%s\n", file.c_str(),
+                   count.c_str(), image.width, image.height, channel_summary(st).c_str(),
+                   1e3 * st.total_s, where.c_str());
+    }
+  }
+  if (drawn) std::fprintf(stderr, "\r\033[K");
+  if (scorer) {
+    write_text_file_atomic(out_dir + "/fixations.json", scorer->json());
+    write_text_file_atomic(out_dir + "/fixations.md", scorer->markdown());
+    std::fputs(scorer->table().c_str(), stdout);
+  }
+  if (!quiet && (several || scorer)) {
+    std::string scoring;
+    if (scorer)
+      scoring = " (scoring " + fixed_seconds(scorer->scoring_s()) + ") -> " + out_dir +
+                "/fixations.json, fixations.md";
+    std::fprintf(stderr, "selective saliency: %zu pictures in %s s%s\n", files.size(),
+                 fixed_seconds(seconds_since(t_start)).c_str(), scoring.c_str());
+  }
   return kExitOk;
 }
 
@@ -196,10 +443,11 @@ int cmd_saliency(std::span<const std::string> argv) {
   const std::string out_dir = args.get("--out").value_or("out");
   if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
   const bool quiet = args.has("--quiet");
-  if (auto file = args.get("--image")) {
-    if (file->empty()) throw UsageError("--image: expected a file, got \"\"");
-    return run_image(args, *file, out_dir, o, colormap, quiet);
-  }
+  if (auto file = args.get("--image")) return run_images(args, *file, out_dir, o, colormap, quiet);
+  for (const char* image_only :
+       {"--fixations", "--maps", "--stems", "--skip-first-fixation", "--fixation-sigma"})
+    if (args.has(image_only))
+      throw UsageError(std::string(image_only) + " applies to --image, not to scenes");
 
   if (args.positionals.empty())
     throw UsageError("missing SCENE (a .json scene or an .obj file) or --image FILE");

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <system_error>
@@ -127,8 +128,8 @@ struct RawImage {
   std::vector<float> pixels;
 };
 
-// Reads the first `max_channels` channels as float.
-RawImage read_raw(const std::string& path, int max_channels, bool single_channel_is_data) {
+// Opens `path` and checks its size against the readers' limits.
+std::unique_ptr<OIIO::ImageInput> open_checked(const std::string& path) {
   auto in = OIIO::ImageInput::open(path);
   if (!in) {
     std::string msg = OIIO::geterror();
@@ -142,6 +143,13 @@ RawImage read_raw(const std::string& path, int max_channels, bool single_channel
     throw IoError("cannot read " + quoted(path) + ": unsupported image size " +
                   std::to_string(spec.width) + "x" + std::to_string(spec.height) + "x" +
                   std::to_string(spec.nchannels));
+  return in;
+}
+
+// Reads the first `max_channels` channels as float.
+RawImage read_raw(const std::string& path, int max_channels, bool single_channel_is_data) {
+  auto in = open_checked(path);
+  const OIIO::ImageSpec& spec = in->spec();
 
   RawImage img;
   img.width = spec.width;
@@ -212,6 +220,13 @@ ImageRGB read_rgb(const std::string& path) {
     img.pixels[i] = c;
   }
   return img;
+}
+
+ImageSize read_image_size(const std::string& path) {
+  auto in = open_checked(path);
+  const ImageSize size{in->spec().width, in->spec().height};
+  in->close();
+  return size;
 }
 
 ImageF read_grey(const std::string& path) {

@@ -30,6 +30,11 @@ void write_png(const std::string& path, const ImageF& image, float scale = 1.f);
 // EXR/HDR read as linear; 8-bit formats (PNG, JPEG) are decoded from sRGB to linear.
 ImageRGB read_rgb(const std::string& path);
 ImageF read_grey(const std::string& path);  // first channel
+// Width and height from the file's header, without decoding the pixels (IoError as read_rgb).
+struct ImageSize {
+  int width = 0, height = 0;
+};
+ImageSize read_image_size(const std::string& path);
 
 // The temporary a writer uses for `target` before renaming it into place:
 // ".<stem>.tmp-<pid>-<n><ext>" in the same directory (rename() is then atomic; hidden, so a
