@@ -15,6 +15,8 @@ packages=(
   # not listed: some machines' nodejs package (NodeSource's) bundles it and conflicts with
   # Debian's npm, which is installed below only when no npm command exists.
   chromium nodejs
+  # The fixation metrics' cross-check against ../shared/tools/fixation-metrics (Python).
+  python3-numpy python3-scipy python3-opencv
 )
 
 missing=()

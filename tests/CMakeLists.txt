@@ -46,6 +46,21 @@ add_test(NAME experiment_page_test.Browser.RunsTheProtocolAndAnalyzeReadsTheAnsw
 set_tests_properties(experiment_page_test.Browser.RunsTheProtocolAndAnalyzeReadsTheAnswers
                      PROPERTIES TIMEOUT 120)
 
+# The fixation metrics against the Python reference in ../shared/tools/fixation-metrics, on the
+# same OSIE maps. The script exits 77 (skipped) without numpy, scipy, cv2 or ../shared.
+set(SELECTIVE_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared)
+if(EXISTS /usr/bin/python3)
+  add_test(NAME fixations_crosscheck.Python.AgreesWithTheReferenceScripts
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fixations_crosscheck.py
+                   $<TARGET_FILE:selective> ${SELECTIVE_SHARED_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/fixations_crosscheck --stems 1351-1360)
+else()
+  add_test(NAME fixations_crosscheck.Python.AgreesWithTheReferenceScripts
+           COMMAND sh -c "echo 'skipped: needs /usr/bin/python3 (Debian python3-numpy, python3-scipy, python3-opencv)'; exit 77")
+endif()
+set_tests_properties(fixations_crosscheck.Python.AgreesWithTheReferenceScripts
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 if(SELECTIVE_BENCHMARKS)
   add_subdirectory(bench)
 endif()
