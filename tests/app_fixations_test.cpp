@@ -37,11 +37,14 @@ std::string slurp(const fs::path& p) {
 }
 
 RunResult run_selective(const std::vector<std::string>& args, const fs::path& dir) {
-  const std::string out_path = (dir / "stdout.txt").string(), err_path = (dir / "stderr.txt").string();
+  const std::string out_path = (dir / "stdout.txt").string(),
+                    err_path = (dir / "stderr.txt").string();
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
   std::vector<std::string> all = {SELECTIVE_EXE};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> cargs;
@@ -133,10 +136,10 @@ std::vector<std::string> entries(const fs::path& dir) {
 TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
   Fixture f;
   const fs::path out = f.dir / "out";
-  RunResult r = run_selective({"saliency", "--image", (f.dir / "pictures").string(),
-                               (f.dir / "c.png").string(), "--fixations", f.csv.string(),
-                               "--out", out.string()},
-                              f.dir.path());
+  RunResult r = run_selective(
+      {"saliency", "--image", (f.dir / "pictures").string(), (f.dir / "c.png").string(),
+       "--fixations", f.csv.string(), "--out", out.string()},
+      f.dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // With --fixations the maps are not written unless asked for.
   EXPECT_EQ(entries(out), (std::vector<std::string>{"fixations.json", "fixations.md"}));
@@ -150,12 +153,14 @@ TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
   EXPECT_NE(json.find("\"images_without_fixations\": [\"c\"]"), std::string::npos) << json;
   // The map peaks on the square the observers looked at: well above chance.
   EXPECT_GT(json_number_after(json, "\"saliency\": \\{\"images\": 2, \"auc_judd\": "), 0.8) << json;
-  EXPECT_GT(json_number_after(json, "\"saliency\": \\{\"images\": 2, \"auc_judd\": [^,]*, "
-                                    "\"sauc\": [^,]*, \"nss\": "),
+  EXPECT_GT(json_number_after(json,
+                              "\"saliency\": \\{\"images\": 2, \"auc_judd\": [^,]*, "
+                              "\"sauc\": [^,]*, \"nss\": "),
             1.0);
   // Humans: each observer from the other four, all on the same square.
-  EXPECT_GT(json_number_after(json, "\"humans\": \\{\"images\": 2, \"auc_judd\": null, \"sauc\": "
-                                    "null, \"nss\": "),
+  EXPECT_GT(json_number_after(json,
+                              "\"humans\": \\{\"images\": 2, \"auc_judd\": null, \"sauc\": "
+                              "null, \"nss\": "),
             2.0);
   const std::string md = slurp(out / "fixations.md");
   EXPECT_NE(md.find("| centre (floor"), std::string::npos) << md;
@@ -172,10 +177,10 @@ TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
 TEST(SaliencyFixations, MapsAndStemsChooseWhatIsWrittenAndScored) {
   Fixture f;
   const fs::path out = f.dir / "out";
-  RunResult r = run_selective({"saliency", "--image", (f.dir / "pictures").string(), "--stems",
-                               "b", "--fixations", f.csv.string(), "--maps", "saliency", "--out",
-                               out.string(), "--quiet"},
-                              f.dir.path());
+  RunResult r = run_selective(
+      {"saliency", "--image", (f.dir / "pictures").string(), "--stems", "b", "--fixations",
+       f.csv.string(), "--maps", "saliency", "--out", out.string(), "--quiet"},
+      f.dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   EXPECT_EQ(entries(out),
@@ -184,9 +189,9 @@ TEST(SaliencyFixations, MapsAndStemsChooseWhatIsWrittenAndScored) {
   EXPECT_EQ(json_number_after(slurp(out / "fixations.json"), "\"images_scored\": "), 1);
   // Without --fixations every map is written, for each picture of the folder.
   const fs::path all = f.dir / "all";
-  r = run_selective({"saliency", "--image", (f.dir / "pictures").string(), "--out", all.string(),
-                     "--quiet"},
-                    f.dir.path());
+  r = run_selective(
+      {"saliency", "--image", (f.dir / "pictures").string(), "--out", all.string(), "--quiet"},
+      f.dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> names = entries(all);
   EXPECT_EQ(std::count(names.begin(), names.end(), "a.edges.exr"), 1);
@@ -235,15 +240,13 @@ TEST(SaliencyFixations, BadInputExitsTwoWithOneLine) {
     const bool missing_file = c.expected == "no such file";
     EXPECT_EQ(r.exit_code, missing_file ? 1 : 2) << c.expected << ": " << r.err;
     EXPECT_EQ(r.err_lines(), 1u) << r.err;
-    EXPECT_NE(r.err.find(c.expected), std::string::npos) << "expected \"" << c.expected
-                                                         << "\" in: " << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos)
+        << "expected \"" << c.expected << "\" in: " << r.err;
     EXPECT_FALSE(fs::exists(f.dir / "out" / "fixations.json")) << c.expected;
   }
-  const RunResult r = run_selective({"saliency", "--image", (f.dir / "nothing").string(), "--out",
-                                     out},
-                                    f.dir.path());
+  const RunResult r = run_selective(
+      {"saliency", "--image", (f.dir / "nothing").string(), "--out", out}, f.dir.path());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("no .jpg, .jpeg, .png, .exr or .hdr files in the folder"),
-            std::string::npos)
+  EXPECT_NE(r.err.find("no .jpg, .jpeg, .png, .exr or .hdr files in the folder"), std::string::npos)
       << r.err;
 }

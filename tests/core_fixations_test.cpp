@@ -1,8 +1,6 @@
 // The fixation metrics against values worked out by hand on maps of a few pixels, their known
 // properties, the CSV reader's messages, and (when ../shared holds OSIE) the centre and humans
 // baselines on real fixations.
-#include "core/fixations.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +8,8 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include "core/fixations.h"
 
 namespace sel {
 namespace {
@@ -177,8 +177,7 @@ TEST(FixationDensity, RoundsHalfToEvenAndClamps) {
   EXPECT_EQ(q.pixels, (std::vector<uint32_t>{5}));
   EXPECT_EQ(q.counts, (std::vector<uint32_t>{2}));
   // Scaled from a 8x8 image to 4x4.
-  EXPECT_EQ(fixation_pixels({{0, 0, 6, 2, 0}}, 4, 4, 0.5, 0.5).pixels,
-            (std::vector<uint32_t>{7}));
+  EXPECT_EQ(fixation_pixels({{0, 0, 6, 2, 0}}, 4, 4, 0.5, 0.5).pixels, (std::vector<uint32_t>{7}));
 }
 
 // sigma 1: radius int(3.5 + 0.5) = 4, kernel exp(-i^2 / 2) / Z over -4..4; zero outside the
@@ -346,11 +345,12 @@ TEST(FixationMetrics, DeterministicForASeed) {
 // ---- CSV ---------------------------------------------------------------------------------------
 
 TEST(FixationCsv, ReadsGroupsAndSkipsFirst) {
-  const std::string text = "\xEF\xBB\xBFimage,subject,index,x,y,duration_ms\r\n"
-                           "a,0,0,1.5,2,100\r\n"
-                           "b, 1 ,0, 3 ,4,50\n"
-                           "\n"
-                           "a,0,1,5,6.25,120\n";
+  const std::string text =
+      "\xEF\xBB\xBFimage,subject,index,x,y,duration_ms\r\n"
+      "a,0,0,1.5,2,100\r\n"
+      "b, 1 ,0, 3 ,4,50\n"
+      "\n"
+      "a,0,1,5,6.25,120\n";
   const FixationSet all = parse_fixations(text, "f.csv");
   ASSERT_EQ(all.size(), 2u);
   ASSERT_EQ(all.at("a").size(), 2u);
@@ -435,7 +435,9 @@ TEST(FixationCsv, MissingFileNamesIt) {
 
 // ---- real fixations (OSIE, only when ../shared holds it) -----------------------------------
 
-fs::path osie_dir() { return fs::path(SELECTIVE_SOURCE_DIR) / ".." / "shared" / "fixations" / "osie"; }
+fs::path osie_dir() {
+  return fs::path(SELECTIVE_SOURCE_DIR) / ".." / "shared" / "fixations" / "osie";
+}
 
 // The centre prior and the humans on 40 OSIE images of the held-out split, against the data
 // set's README (AUC-Judd about 0.74, NSS about 0.8, CC about 0.3; one observer from the other 14,
@@ -445,8 +447,8 @@ TEST(FixationOsie, CentreAndHumansBaselines) {
   const fs::path csv_path = osie_dir() / "fixations.csv";
   if (!fs::exists(csv_path))
     GTEST_SKIP() << "needs the OSIE fixations (Xu et al. 2014, 500 images of the NUS VIP lab's "
-                    "data set) at " << csv_path.string()
-                 << ": CI puts shared/ beside the clone";
+                    "data set) at "
+                 << csv_path.string() << ": CI puts shared/ beside the clone";
   const FixationSet fixations = read_fixations(csv_path.string());
   ASSERT_EQ(fixations.size(), 500u);
   const int w = 800, h = 600;  // every OSIE image (README)
@@ -460,14 +462,15 @@ TEST(FixationOsie, CentreAndHumansBaselines) {
     std::vector<SizedFixations> others;
     for (size_t o : pick_others(stems.size(), i, 10, seed))
       others.push_back({&fixations.at(stems[o]), w, h});
-    const ImageFixations f =
-        image_fixations(list, w, h, 24.0, negative_pixels(others, w, h), seed);
+    const ImageFixations f = image_fixations(list, w, h, 24.0, negative_pixels(others, w, h), seed);
     centre_scores.push_back(score_map(centre, f));
     human_scores.push_back(score_humans(list, f));
   }
   const MapScores c = mean_scores(centre_scores).mean;
-  std::printf("OSIE 1351-1390, centre: AUC-Judd %.4f sAUC %.4f NSS %.4f CC %.4f KL %.4f SIM %.4f f %.4f gain %.4f %.4f\n",
-              c.auc_judd, c.sauc, c.nss, c.cc, c.kl, c.sim, c.f_map, c.gain_linear, c.gain_sqrt);
+  std::printf(
+      "OSIE 1351-1390, centre: AUC-Judd %.4f sAUC %.4f NSS %.4f CC %.4f KL %.4f SIM %.4f f %.4f "
+      "gain %.4f %.4f\n",
+      c.auc_judd, c.sauc, c.nss, c.cc, c.kl, c.sim, c.f_map, c.gain_linear, c.gain_sqrt);
   const MapScores hu = mean_scores(human_scores).mean;
   EXPECT_NEAR(c.auc_judd, 0.74, 0.05);
   EXPECT_NEAR(c.nss, 0.85, 0.25);

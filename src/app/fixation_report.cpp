@@ -90,8 +90,7 @@ void FixationScorer::score(size_t index,
   const ScoredPicture& pic = pictures_.at(index);
   const std::vector<Fixation>& list = fixations_.find(pic.stem)->second;
   const int w = pic.width, h = pic.height;
-  const double sigma =
-      options_.sigma_px > 0 ? options_.sigma_px : default_density_sigma_px(w, h);
+  const double sigma = options_.sigma_px > 0 ? options_.sigma_px : default_density_sigma_px(w, h);
   const uint64_t seed = seed_from_name(pic.stem);
 
   // sAUC's negatives: the fixations of other_images other pictures of the run, each scaled from
@@ -105,7 +104,8 @@ void FixationScorer::score(size_t index,
   const ImageFixations f = image_fixations(list, w, h, sigma, negative_pixels(others, w, h), seed);
 
   auto centre_it = centre_.find({w, h});
-  if (centre_it == centre_.end()) centre_it = centre_.emplace(std::pair{w, h}, centre_prior(w, h)).first;
+  if (centre_it == centre_.end())
+    centre_it = centre_.emplace(std::pair{w, h}, centre_prior(w, h)).first;
   const ImageD& centre = centre_it->second;
 
   ImageScores row;
@@ -273,8 +273,8 @@ std::string FixationScorer::markdown() const {
   md += "\n";
   for (const auto& [name, m] : means()) {
     const std::string role = describe_role(name);
-    md += "| " + name + (role.empty() ? "" : " (" + role + ")") + " | " +
-          std::to_string(m.images) + " |";
+    md += "| " + name + (role.empty() ? "" : " (" + role + ")") + " | " + std::to_string(m.images) +
+          " |";
     for (const Column& c : kColumns) {
       md += ' ';
       md += fixed(m.mean.*c.field);
@@ -282,16 +282,15 @@ std::string FixationScorer::markdown() const {
     }
     md += '\n';
   }
-  md +=
-      "\nAUC-Judd: ROC area with every fixated value as a threshold. sAUC: negatives from " +
-      std::to_string(options_.other_images) +
-      " other images' fixations, thresholds in steps of 0.1, mean of " +
-      std::to_string(options_.score.sauc_splits) +
-      " draws. NSS: the map's z-score at fixated pixels. CC: Pearson's r with the density. KL: "
-      "of the density from the map (lower is better). SIM: histogram intersection. f: (sum "
-      "sqrt m)^2 / (N sum m), the least share of samples the map could save. Gain: uniform's "
-      "Monte Carlo variance over that of samples shared out by the map (n = clamp(1 + k m, 1, "
-      "16), or by sqrt m), weighted by the fixation density.\n";
+  md += "\nAUC-Judd: ROC area with every fixated value as a threshold. sAUC: negatives from " +
+        std::to_string(options_.other_images) +
+        " other images' fixations, thresholds in steps of 0.1, mean of " +
+        std::to_string(options_.score.sauc_splits) +
+        " draws. NSS: the map's z-score at fixated pixels. CC: Pearson's r with the density. KL: "
+        "of the density from the map (lower is better). SIM: histogram intersection. f: (sum "
+        "sqrt m)^2 / (N sum m), the least share of samples the map could save. Gain: uniform's "
+        "Monte Carlo variance over that of samples shared out by the map (n = clamp(1 + k m, 1, "
+        "16), or by sqrt m), weighted by the fixation density.\n";
   const std::vector<std::string> missing = stems_without_fixations();
   if (!missing.empty()) {
     md += "\nWithout fixations:";

@@ -136,9 +136,9 @@ double auc_judd_with(const ImageD& map, const std::vector<uint32_t>& fixated,
   constexpr int kCells = 4096;
   std::vector<uint32_t> first_above(kCells + 1);
   for (int c = 0; c <= kCells; ++c)
-    first_above[size_t(c)] = uint32_t(
-        std::upper_bound(thresholds.begin(), thresholds.end(), double(c) / kCells) -
-        thresholds.begin());
+    first_above[size_t(c)] =
+        uint32_t(std::upper_bound(thresholds.begin(), thresholds.end(), double(c) / kCells) -
+                 thresholds.begin());
   std::vector<uint64_t> at_or_above(n + 1, 0);
   for (size_t i = 0; i < total; ++i) {
     const double v = scaled(i);
@@ -294,8 +294,7 @@ FixationSet read_fixations(const std::string& path, const FixationReadOptions& o
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
   if (size < 0) throw FixationError(path + ":1: cannot be read");
-  if (uint64_t(size) > kMaxFixationFileBytes)
-    throw FixationError(path + ":1: larger than 1 GiB");
+  if (uint64_t(size) > kMaxFixationFileBytes) throw FixationError(path + ":1: larger than 1 GiB");
   in.seekg(0);
   std::string text(size_t(size), '\0');
   in.read(text.data(), size);
@@ -618,8 +617,8 @@ std::vector<uint32_t> negative_pixels(const std::vector<SizedFixations>& others,
   std::vector<uint32_t> all;
   for (const SizedFixations& o : others) {
     if (!o.fixations || o.width <= 0 || o.height <= 0) continue;
-    const FixationPixels p = fixation_pixels(*o.fixations, width, height,
-                                             double(width) / o.width, double(height) / o.height);
+    const FixationPixels p = fixation_pixels(*o.fixations, width, height, double(width) / o.width,
+                                             double(height) / o.height);
     all.insert(all.end(), p.pixels.begin(), p.pixels.end());
   }
   std::sort(all.begin(), all.end());
@@ -654,8 +653,8 @@ MapScores score_map(const ImageD& map, const ImageFixations& f, const ScoreOptio
   MapScores s;
   const std::vector<uint32_t>& px = f.points.pixels;
   check_pixels(map, px, "score_map");
-  s.auc_judd = f.jitter.size() == map.size() ? auc_judd_with(map, px, f.jitter)
-                                             : auc_judd(map, px, f.seed);
+  s.auc_judd =
+      f.jitter.size() == map.size() ? auc_judd_with(map, px, f.jitter) : auc_judd(map, px, f.seed);
   s.sauc = shuffled_auc(map, px, f.negatives, o.sauc_splits, f.seed + 1);
   s.nss = nss(map, px);
   s.cc = cc(map, f.density);
@@ -663,10 +662,9 @@ MapScores score_map(const ImageD& map, const ImageFixations& f, const ScoreOptio
   s.sim = similarity(map, f.density);
   s.f_map = concentration(map);
   s.gain_linear =
-      allocation_gain(map, f.count_density, GainMapping::kLinear, o.mean_spp, o.min_spp,
-                      o.max_spp);
-  s.gain_sqrt = allocation_gain(map, f.count_density, GainMapping::kSqrt, o.mean_spp, o.min_spp,
-                                o.max_spp);
+      allocation_gain(map, f.count_density, GainMapping::kLinear, o.mean_spp, o.min_spp, o.max_spp);
+  s.gain_sqrt =
+      allocation_gain(map, f.count_density, GainMapping::kSqrt, o.mean_spp, o.min_spp, o.max_spp);
   return s;
 }
 

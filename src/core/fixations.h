@@ -38,7 +38,7 @@ class FixationError : public std::runtime_error {
 
 struct Fixation {
   int subject = 0;
-  int index = 0;  // place in the observer's scanpath, 0 first
+  int index = 0;        // place in the observer's scanpath, 0 first
   double x = 0, y = 0;  // pixels from the top-left corner, 0-based, sub-pixel
   double duration_ms = 0;
 };
