@@ -565,3 +565,64 @@ TEST(EqualErrorFraction, RejectsBadInput) {
 
 }  // namespace
 }  // namespace sel
+
+namespace sel {
+namespace {
+
+// The most salient quarter of 4x2 pixels is the two highest weights; at the boundary a tie goes
+// to the lower row-major index, so the set does not depend on the sort.
+TEST(MostSalientPixels, HighestWeightsTiesToTheLowerIndex) {
+  ImageF w(4, 2, 0.f);
+  w.pixels = {0.5f, 1.f, 0.2f, 0.5f, 0.f, 0.5f, 0.9f, 0.f};
+  EXPECT_EQ(most_salient_pixels(w), (std::vector<size_t>{1, 6}));
+  // 3 of 8: 1, 6 and the first of the three 0.5s.
+  EXPECT_EQ(most_salient_pixels(w, 3.0 / 8.0), (std::vector<size_t>{0, 1, 6}));
+  EXPECT_EQ(most_salient_pixels(w, 5.0 / 8.0), (std::vector<size_t>{0, 1, 3, 5, 6}));
+  // Flat weights: the first pixels. The whole image: every pixel, in order.
+  EXPECT_EQ(most_salient_pixels(ImageF(4, 2, 1.f)), (std::vector<size_t>{0, 1}));
+  EXPECT_EQ(most_salient_pixels(w, 1.0).size(), 8u);
+  // ceil(fraction x N), at least one pixel; 0.1 x 30 is 3 (not 4 from its rounding in double).
+  EXPECT_EQ(most_salient_pixels(ImageF(10, 3, 1.f), 0.1).size(), 3u);
+  EXPECT_EQ(most_salient_pixels(ImageF(10, 3, 1.f), 0.11).size(), 4u);
+  EXPECT_EQ(most_salient_pixels(ImageF(4, 2, 1.f), 0.01).size(), 1u);
+}
+
+// The error over the most salient quarter, by hand: the two most salient pixels of 4x2 are off
+// by 0.1 and 0.3 in display luma, the rest by 0.5, which the quarter ignores.
+TEST(SalientRmse, ErrorOverTheMostSalientQuarterByHand) {
+  const int W = 4, H = 2;
+  ImageF w(W, H, 0.1f);
+  w.at(2, 0) = 0.8f;
+  w.at(1, 1) = 0.6f;
+  const ImageRGB ref(W, H, grey_of_luma(0.2));
+  ImageRGB a(W, H, grey_of_luma(0.7));
+  a.at(2, 0) = grey_of_luma(0.3);
+  a.at(1, 1) = grey_of_luma(0.5);
+  EXPECT_NEAR(salient_rmse(a, ref, w), std::sqrt((0.1 * 0.1 + 0.3 * 0.3) / 2.0), 1e-6);
+  // Over every pixel it is the plain RMSE of display luma.
+  EXPECT_NEAR(salient_rmse(a, ref, w, 1.0),
+              std::sqrt((0.1 * 0.1 + 0.3 * 0.3 + 6 * 0.5 * 0.5) / 8.0), 1e-6);
+  EXPECT_EQ(salient_rmse(ref, ref, w), 0.0);
+  // Only the order of the weights counts, not their size.
+  ImageF scaled = w;
+  for (float& v : scaled.pixels) v = v * v * 7.f;
+  EXPECT_EQ(salient_rmse(a, ref, scaled), salient_rmse(a, ref, w));
+}
+
+TEST(SalientRmse, RejectsBadInput) {
+  const ImageRGB a(8, 8, vec3(0.5f)), b(8, 9, vec3(0.5f));
+  EXPECT_THROW(salient_rmse(a, b, ImageF(8, 8, 1.f)), std::invalid_argument);
+  EXPECT_THROW(salient_rmse(a, a, ImageF(8, 9, 1.f)), std::invalid_argument);
+  EXPECT_THROW(salient_rmse(a, a, ImageF(8, 8, 0.f)), std::invalid_argument);
+  for (double f : {0.0, -0.25, 1.5, double(std::nanf(""))})
+    EXPECT_THROW(salient_rmse(a, a, ImageF(8, 8, 1.f), f), std::invalid_argument) << f;
+  ImageF negative(8, 8, 1.f);
+  negative.at(2, 2) = -1.f;
+  EXPECT_THROW(salient_rmse(a, a, negative), std::invalid_argument);
+  ImageRGB nan = a;
+  nan.at(1, 1).y = std::nanf("");
+  EXPECT_TRUE(std::isnan(salient_rmse(nan, a, ImageF(8, 8, 1.f))));
+}
+
+}  // namespace
+}  // namespace sel

@@ -284,6 +284,40 @@ double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weigh
   return std::sqrt(sum / total);
 }
 
+std::vector<size_t> most_salient_pixels(const ImageF& weights, double fraction) {
+  if (!(fraction > 0.0 && fraction <= 1.0))
+    throw std::invalid_argument("most_salient_pixels: the fraction must be in (0, 1]");
+  weight_sum(weights, "most_salient_pixels");
+  const size_t n = weights.pixels.size();
+  // ceil, less a hair so that e.g. 0.1 x 30 (3.0000000000000004 in double) is 3.
+  const size_t k = std::clamp<size_t>(size_t(std::ceil(fraction * double(n) - 1e-6)), 1, n);
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = i;
+  const auto first = [&](size_t a, size_t b) {
+    const float wa = weights.pixels[a], wb = weights.pixels[b];
+    return wa > wb || (wa == wb && a < b);
+  };
+  if (k < n) std::nth_element(order.begin(), order.begin() + std::ptrdiff_t(k), order.end(), first);
+  order.resize(k);
+  std::sort(order.begin(), order.end());
+  return order;
+}
+
+double salient_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights,
+                    double fraction) {
+  require_same_size(a, ref, "salient_rmse");
+  require_same_size(a, weights, "salient_rmse (weights)");
+  const std::vector<size_t> top = most_salient_pixels(weights, fraction);
+  if (!all_finite(a) || !all_finite(ref)) return std::nan("");
+  const ImageF ya = display_luminance(a), yr = display_luminance(ref);
+  double sum = 0.0;
+  for (size_t i : top) {
+    const double d = double(ya.pixels[i]) - double(yr.pixels[i]);
+    sum += d * d;
+  }
+  return std::sqrt(sum / double(top.size()));
+}
+
 EqualErrorFraction equal_error_fraction(const ImageRGB& uniform, const ImageRGB& ref,
                                         const ImageF& weights, int radius) {
   require_same_size(uniform, ref, "equal_error_fraction");

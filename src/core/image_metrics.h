@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 #include "core/image.h"
 
@@ -44,6 +45,18 @@ double psnr(const ImageRGB& a, const ImageRGB& ref);
 // that guided it). Throws std::invalid_argument if `weights` has another size or a negative or
 // non-finite weight, or sums to 0.
 double weighted_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights);
+
+// The pixels a map rates most salient: the ceil(fraction x N) of the N pixels with the highest
+// weights, ties to the lower row-major index, so every render judged by one map is judged on the
+// same pixels; returned as row-major indices in increasing order. Throws std::invalid_argument
+// as weighted_rmse does for the weights, and for a fraction outside (0, 1].
+std::vector<size_t> most_salient_pixels(const ImageF& weights, double fraction = 0.25);
+// RMSE of display luma (display_luminance) over most_salient_pixels(weights, fraction): the
+// error where the map says people look, unweighted there (default: the most salient quarter).
+// Throws std::invalid_argument as weighted_rmse and most_salient_pixels do; NaN for non-finite
+// images.
+double salient_rmse(const ImageRGB& a, const ImageRGB& ref, const ImageF& weights,
+                    double fraction = 0.25);
 
 // How few samples any per-pixel allocation could use and still match a uniform render's
 // weighted error (weighted_rmse's measure), as a fraction of the uniform render's samples: the
