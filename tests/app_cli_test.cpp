@@ -739,16 +739,21 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   std::ifstream csv(out / "bench.csv");
   std::string line;
   std::vector<std::string> strategies;
-  std::map<std::string, double> rmse;
+  std::map<std::string, double> rmse, salient, vs_uniform;
   std::getline(csv, line);
   EXPECT_EQ(line.rfind("scene,strategy,family,", 0), 0u) << line;
+  EXPECT_NE(line.find(",weighted_rmse,salient_rmse,weighted_rmse_vs_uniform"), std::string::npos)
+      << line;
   while (std::getline(csv, line)) {
     std::vector<std::string> cells;
     std::stringstream ss(line);
     for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    ASSERT_EQ(cells.size(), 16u) << line;
+    if (line.back() == ',') cells.push_back("");  // getline drops an empty last cell
+    ASSERT_EQ(cells.size(), 18u) << line;
     strategies.push_back(cells[1]);
     rmse[cells[1]] = std::stod(cells[11]);
+    salient[cells[1]] = std::stod(cells[16]);
+    if (!cells[17].empty()) vs_uniform[cells[1]] = std::stod(cells[17]);
   }
   EXPECT_EQ(strategies,
             (std::vector<std::string>{"uniform 1", "uniform 2", "uniform 4", "uniform 8",
@@ -756,7 +761,22 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
                                       "selective@8", "adaptive@4", "hybrid@4", "adaptive@8",
                                       "hybrid@8"}));
   EXPECT_LT(rmse["uniform 16"], rmse["uniform 1"]);
-  for (const char* m : {"weighted_rmse", "rmse", "relmse", "psnr", "dssim"})
+  // The error over the reference map's most salient quarter, on every row; the weighted error
+  // over uniform's at equal mean spp on the rows with a budget, and only there.
+  for (const std::string& strategy : strategies) {
+    EXPECT_TRUE(std::isfinite(salient[strategy])) << strategy;
+    EXPECT_GE(salient[strategy], 0.0) << strategy;
+  }
+  EXPECT_GT(salient["uniform 1"], salient["uniform 16"]);
+  for (const char* strategy : {"selective@2", "selective@4", "selective@8", "adaptive@4",
+                               "hybrid@4", "adaptive@8", "hybrid@8"}) {
+    ASSERT_EQ(vs_uniform.count(strategy), 1u) << strategy;
+    EXPECT_TRUE(std::isfinite(vs_uniform[strategy])) << strategy;
+    EXPECT_GT(vs_uniform[strategy], 0.0) << strategy;
+  }
+  for (const char* strategy : {"uniform 4", "uniform 16", "selective"})
+    EXPECT_EQ(vs_uniform.count(strategy), 0u) << strategy;
+  for (const char* m : {"weighted_rmse", "salient_rmse", "rmse", "relmse", "psnr", "dssim"})
     EXPECT_TRUE(fs::is_regular_file(out / ("tiny." + std::string(m) + ".svg"))) << m;
   const std::string md = slurp(out / "bench.md");
   EXPECT_NE(md.find("| tiny | hybrid@8 |"), std::string::npos) << md;
@@ -773,6 +793,21 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     EXPECT_GT(fraction, 0.0) << cells[k];
     EXPECT_LE(fraction, 1.0) << cells[k];
   }
+  // Equal work: selective@M over uniform M, then the paper's mapping's mean spp, its time over
+  // uniform 16's and both one's error on the salient quarter, every cell a finite number.
+  const size_t work = md.find("| tiny | ", md.find("selective@4 / uniform 4"));
+  ASSERT_NE(work, std::string::npos) << md;
+  cells.clear();
+  std::stringstream ws(md.substr(work, md.find('\n', work) - work));
+  for (std::string c; std::getline(ws, c, '|');) cells.push_back(c);
+  ASSERT_EQ(cells.size(), 9u) << md;  // "", the scene, 7 columns
+  for (size_t k = 2; k < 9; ++k) {
+    const double v = std::stod(cells[k]);
+    EXPECT_TRUE(std::isfinite(v)) << cells[k];
+    EXPECT_GT(v, 0.0) << cells[k];
+  }
+  EXPECT_NEAR(std::stod(cells[4]), vs_uniform["selective@8"], 1e-3);
+  EXPECT_NEAR(std::stod(cells[8]), salient["uniform 16"], 1e-5);
   const std::vector<std::string> refs = entries(out / "references");
   ASSERT_EQ(refs.size(), 1u);
   const auto written = fs::last_write_time(out / "references" / refs[0]);

@@ -11,9 +11,15 @@
 //                      estimated standard deviation (n ~ sigma minimises the plain MSE)
 //   hybrid@M           the same pilot, spread in proportion to sqrt(saliency x variance)
 //                      (n ~ sqrt(w) sigma minimises the MSE weighted by w)
+// Each render is judged against the reference by every compare metric, the weighted RMSE by the
+// reference's own saliency (SelectivePipeline::judging_map: the pipeline's model on the
+// reference's colour and the frame's depth, motion and ids), and by the RMSE over the quarter of
+// the pixels that map rates most salient (salient_rmse).
 // Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg (error against time, one
 // line per strategy). bench.md's summary also gives, per scene, the fewest samples with which
-// any allocation could match uniform 16's weighted error (equal_error_fraction).
+// any allocation could match uniform 16's weighted error (equal_error_fraction), and the equal
+// work comparison: each budget's weighted RMSE over uniform's at the same mean spp, and the
+// paper's mapping's time against uniform 16's beside both one's error on the salient quarter.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -58,8 +64,9 @@ const std::string kHelp =
     "Renders each SCENE's frame with every strategy (uniform 1-16 spp, selective with the\n"
     "paper's mapping and at budgets of 2, 4 and 8 mean spp, a variance-adaptive baseline and a\n"
     "saliency x variance hybrid at 4 and 8) and measures each one's time and error (RMSE,\n"
-    "relMSE, PSNR, SSIM, saliency-weighted RMSE) against a converged reference, cached in\n"
-    "DIR/references. Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg.\n\n"
+    "relMSE, PSNR, SSIM, the RMSE weighted by the reference's saliency and the RMSE over the\n"
+    "quarter of the pixels that saliency rates highest) against a converged reference, cached\n"
+    "in DIR/references. Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg.\n\n"
     "options:\n";
 
 struct Settings {
@@ -80,6 +87,9 @@ struct Row {
   double snapshot_s = 0, map_s = 0, allocation_s = 0, pilot_s = 0, trace_s = 0;
   double total_s() const { return snapshot_s + map_s + allocation_s + pilot_s + trace_s; }
   ImageErrors e;
+  // RMSE of display luma over the most salient quarter of the reference's map (salient_rmse);
+  // NaN when the map is 0 everywhere, as e.weighted.
+  double salient = std::nan("");
   // uniform 16 only: the fewest samples with which any allocation could match its weighted
   // error, as a fraction of its own (equal_error_fraction); NaN on other rows.
   EqualErrorFraction equal{std::nan(""), std::nan("")};
@@ -95,6 +105,8 @@ struct Metric {
 const Metric kMetrics[] = {
     {"weighted_rmse", "saliency-weighted RMSE (display luma)", true,
      [](const Row& r) { return r.e.weighted; }},
+    {"salient_rmse", "RMSE over the most salient quarter (display luma)", true,
+     [](const Row& r) { return r.salient; }},
     {"rmse", "RMSE (linear RGB)", true, [](const Row& r) { return r.e.rmse; }},
     {"relmse", "relMSE (linear RGB, epsilon 0.01)", true, [](const Row& r) { return r.e.relmse; }},
     {"psnr", "PSNR, dB (display RGB)", false, [](const Row& r) { return r.e.psnr; }},
@@ -239,6 +251,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   // first draw, which an animation pays once), then the frame itself.
   saliency::Options model;
   model.fps = scene.fps;
+  model.channel_maps = false;  // only the composite is used (and judging_map's)
   SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
   const int warm = frame > 0 ? frame - 1 : 0;
   pipeline.start(warm);
@@ -249,14 +262,19 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
 
   // The reference's own saliency: the judge, not the map that guided the selective renders.
   const ImageF weights = pipeline.judging_map(reference.pixels);
+  double weights_sum = 0.0;
+  for (float w : weights.pixels) weights_sum += double(w);
 
   std::vector<Row> rows;
   const auto add = [&](Row r, const ImageRGB& image) {
     r.scene = name;
     r.e = image_errors(image, reference, weights);
+    if (weights_sum > 0.0) r.salient = salient_rmse(image, reference, weights);
     if (!s.quiet)
-      std::fprintf(stderr, "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f\n", name.c_str(),
-                   r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted);
+      std::fprintf(stderr,
+                   "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f  salient quarter %.5f\n",
+                   name.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted,
+                   r.salient);
     rows.push_back(r);
   };
 
@@ -357,18 +375,41 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   return rows;
 }
 
+// The row `strategy` of `scene`, or null.
+const Row* find_row(const std::vector<Row>& rows, const std::string& scene,
+                    const std::string& strategy) {
+  for (const Row& r : rows)
+    if (r.scene == scene && r.strategy == strategy) return &r;
+  return nullptr;
+}
+
+// A budget's weighted RMSE over uniform's at the same mean spp (equal work: the same seed and
+// the same samples in all), NaN for rows without a budget or without that uniform row.
+double weighted_vs_uniform(const std::vector<Row>& rows, const Row& r) {
+  if (!(r.budget > 0)) return std::nan("");
+  const Row* u = find_row(rows, r.scene, "uniform " + std::to_string(int(r.budget)));
+  return u && u->e.weighted > 0 ? r.e.weighted / u->e.weighted : std::nan("");
+}
+
 std::string csv(const std::vector<Row>& rows) {
   std::ostringstream o;
   o << "scene,strategy,family,budget_spp,mean_spp,snapshot_s,map_s,allocation_s,pilot_s,trace_s,"
-       "total_s,rmse,relmse,psnr_db,ssim,weighted_rmse\n";
+       "total_s,rmse,relmse,psnr_db,ssim,weighted_rmse,salient_rmse,weighted_rmse_vs_uniform\n";
   char buf[512];
   for (const Row& r : rows) {
+    const double vs = weighted_vs_uniform(rows, r);
     std::snprintf(buf, sizeof buf,
-                  "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g\n",
+                  "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g,%.7g,",
                   r.scene.c_str(), r.strategy.c_str(), r.family.c_str(), r.budget, r.mean_spp,
                   r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.total_s(),
-                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted);
+                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted, r.salient);
     o << buf;
+    // Empty where there is no budget (uniform itself, the paper's mapping).
+    if (std::isfinite(vs)) {
+      std::snprintf(buf, sizeof buf, "%.5f", vs);
+      o << buf;
+    }
+    o << "\n";
   }
   return o.str();
 }
@@ -420,15 +461,18 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
   std::snprintf(buf, sizeof buf,
                 "# selective bench\n\n%dx%d, reference %d spp; times in seconds (snapshot + map "
                 "+ allocation + pilot + trace); errors against the reference, the weighted one "
-                "by the reference's own saliency.\n\n",
+                "by the reference's own saliency, the salient quarter's over the quarter of the "
+                "pixels that saliency rates highest (display luma, unweighted there).\n\n",
                 s.width, s.height, s.reference_spp);
   o << buf;
-  o << "| scene | strategy | mean spp | time | weighted RMSE | RMSE | relMSE | PSNR | SSIM |\n"
-       "|---|---|---|---|---|---|---|---|---|\n";
+  o << "| scene | strategy | mean spp | time | weighted RMSE | salient quarter's RMSE | RMSE | "
+       "relMSE | PSNR | SSIM |\n"
+       "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
-    std::snprintf(buf, sizeof buf, "| %s | %s | %.2f | %.2f | %.5f | %.5f | %.5f | %.2f | %.4f |\n",
+    std::snprintf(buf, sizeof buf,
+                  "| %s | %s | %.2f | %.2f | %.5f | %.5f | %.5f | %.5f | %.2f | %.4f |\n",
                   r.scene.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted,
-                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim);
+                  r.salient, r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim);
     o << buf;
   }
   o << "\n| scene | selective / uniform time at equal weighted error | lowest weighted error at "
@@ -471,6 +515,31 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
     std::snprintf(buf, sizeof buf, " %.2f | %.2f |", equal.flat, equal.oracle);
     o << "| " << scene << " | " << ratio << " | " << best[0] << " | " << best[1] << " |" << buf
       << "\n";
+  }
+
+  // Equal work: each budget against uniform at its mean spp (the same seed, the same number of
+  // samples); the paper's mapping against uniform 16, by time and by the salient quarter.
+  o << "\n| scene | weighted RMSE, selective@2 / uniform 2 | selective@4 / uniform 4 | "
+       "selective@8 / uniform 8 | selective: mean spp | selective's time / uniform 16's | "
+       "salient quarter's RMSE, selective | uniform 16 |\n"
+       "|---|---|---|---|---|---|---|---|\n";
+  const auto cell = [&](double v, const char* format) {
+    if (!std::isfinite(v)) return std::string("-");
+    std::snprintf(buf, sizeof buf, format, v);
+    return std::string(buf);
+  };
+  for (const std::string& scene : scenes) {
+    const Row* sel = find_row(rows, scene, "selective");
+    const Row* u16 = find_row(rows, scene, "uniform 16");
+    if (!sel || !u16) continue;
+    o << "| " << scene << " |";
+    for (int m : {2, 4, 8}) {
+      const Row* r = find_row(rows, scene, "selective@" + std::to_string(m));
+      o << " " << cell(r ? weighted_vs_uniform(rows, *r) : std::nan(""), "%.3f") << " |";
+    }
+    o << " " << cell(sel->mean_spp, "%.2f") << " | "
+      << cell(u16->total_s() > 0 ? sel->total_s() / u16->total_s() : std::nan(""), "%.3f")
+      << " | " << cell(sel->salient, "%.5f") << " | " << cell(u16->salient, "%.5f") << " |\n";
   }
   return o.str();
 }

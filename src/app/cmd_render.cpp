@@ -174,6 +174,8 @@ int cmd_render(std::span<const std::string> argv) {
   alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
   alloc.stretch = args.has("--stretch");
   saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
+  // The counts need the composite alone; render writes no channel map, so none is upsampled.
+  model.channel_maps = false;
   const std::string map_arg = args.get("--map").value_or("");
   if (args.has("--map") && map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");
   const bool resume = args.has("--resume");
