@@ -1,5 +1,7 @@
 #include "saliency/saliency.h"
 
+#include "saliency/attention.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -26,6 +28,7 @@ std::string_view state_name(ChannelState s) {
     case ChannelState::kStill: return "still frame";
     case ChannelState::kNoInput: return "no input";
     case ChannelState::kImageTooSmall: return "image too small";
+    case ChannelState::kNotInModel: return "not in the classic model";
   }
   return "?";
 }
@@ -381,6 +384,14 @@ void add_span(const float* __restrict m, size_t n, float w, float* __restrict ou
 
 }  // namespace
 
+Options Options::classic() {
+  Options o;
+  o.model = Model::kClassic;
+  o.weights = {1, 1, 1, 1, 0, 1, 1, 1, 0};
+  o.habituation_h = 8.f;
+  return o;
+}
+
 void validate(const Options& o) {
   float total = 0.f;
   for (int i = 0; i < kChannelCount; ++i) {
@@ -407,6 +418,16 @@ void validate(const Options& o) {
           "saliency: depth unit must be >= 0 (0: the frame's depth range)");
   require(positive(o.habituation_h) && positive(o.habituation_a),
           "saliency: habituation h and A_H must be > 0");
+  require(o.competition_iterations >= 0 && o.competition_iterations <= 20,
+          "saliency: competition iterations must be 0 to 20");
+  require(std::isfinite(o.blur_deg) && o.blur_deg >= 0.f && o.blur_deg <= 90.f,
+          "saliency: the final blur must be 0 to 90 degrees");
+  require(positive(o.centre_sigma), "saliency: the centre prior's sigma must be > 0");
+  require(positive(o.calibration_gamma) && o.calibration_gamma <= 10.f,
+          "saliency: the calibration gamma must be in (0, 10]");
+  require(positive(o.motion_surround), "saliency: the motion surround must be > 0");
+  require(std::isfinite(o.object_pooling) && o.object_pooling >= 0.f && o.object_pooling <= 1.f,
+          "saliency: object pooling must be 0 to 1");
 }
 
 float tonemap_display(float linear, float exposure) {
@@ -443,6 +464,15 @@ struct Engine::Impl {
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
   std::vector<float> habituation_of_object;
+  // Attention model: per channel, its map at the working level; the pair maps; the composite
+  // at the working level; relative motion; per-object sums for pooling.
+  std::vector<float> att[kChannelCount];
+  std::vector<float> pair_maps;
+  std::vector<float> work_map, motion_x, motion_y, motion_qx, motion_qy;
+  float depth_background = 0.f;  // S_D of the farthest visible depth
+  std::vector<double> object_sum;
+  std::vector<uint64_t> object_count;
+  tbb::enumerable_thread_specific<attention::Scratch> att_scratch;
 };
 
 Engine::Engine() : impl_(std::make_unique<Impl>()) {}
@@ -475,6 +505,11 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   auto set_state = [&](Channel c, ChannelState s) {
     if (state[size_t(c)] == ChannelState::kComputed) state[size_t(c)] = s;
   };
+  const bool attention = o.model == Model::kAttention;
+  if (!attention) {
+    set_state(Channel::kSpectral, ChannelState::kNotInModel);
+    set_state(Channel::kCentre, ChannelState::kNotInModel);
+  }
 
   // Which image-space work exists.
   int levels = 1;
@@ -488,20 +523,34 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       ++n_pairs;
     }
   st.pairs_used = n_pairs;
-  for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges}) {
+  // The attention model's working level: 3 (1/8 of the size), or the coarsest there is.
+  const int work = std::min(3, levels - 1);
+  for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges,
+                    Channel::kSpectral}) {
     if (in.rgb.empty()) set_state(c, ChannelState::kNoInput);
-    if (c != Channel::kEdges && n_pairs == 0) set_state(c, ChannelState::kImageTooSmall);
-    if (c == Channel::kEdges && levels < 2) set_state(c, ChannelState::kImageTooSmall);
+    if (c != Channel::kEdges && c != Channel::kSpectral && n_pairs == 0)
+      set_state(c, ChannelState::kImageTooSmall);
+    if ((c == Channel::kEdges || c == Channel::kSpectral) && levels < 2)
+      set_state(c, ChannelState::kImageTooSmall);
   }
   auto computed = [&](Channel c) { return state[size_t(c)] == ChannelState::kComputed; };
   const bool need_cs =
       computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
   const bool need_edges = computed(Channel::kEdges);
-  const bool itti = o.opponency == Opponency::kItti;
+  const bool need_spectral = computed(Channel::kSpectral);
+  // The attention model always works on the opponent planes.
+  const bool itti = attention || o.opponency == Opponency::kItti;
+  // Full-resolution maps: every computed channel in the classic model; in the attention model
+  // depth and habituation (they multiply the full-resolution composite), the rest only when
+  // asked for.
+  auto full_res = [&](Channel c) {
+    return computed(c) && (!attention || o.channel_maps || c == Channel::kDepth ||
+                           c == Channel::kHabituation);
+  };
 
   for (int c = 0; c < kChannelCount; ++c) {
     ImageF& m = out.channel[size_t(c)];
-    if (computed(Channel(c))) {
+    if (full_res(Channel(c))) {
       m.width = W;
       m.height = H;
       m.pixels.resize(N);
@@ -515,7 +564,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   // R-G, B-Y, L, which are linear in the display values and so commute with the filter), then
   // filtered in x; level 1 from those rows filtered in y.
   auto t0 = std::chrono::steady_clock::now();
-  if (need_cs || need_edges) {
+  if (need_cs || need_edges || need_spectral) {
     const int w1 = W / 2;
     im.tmp0.resize(w1, H);
     tbb::enumerable_thread_specific<uint64_t> bad_rgb(0);
@@ -550,10 +599,9 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
             dst[x] = 0.125f * (a[x] + d[x]) + 0.375f * (b[x] + c[x]);
         }
     });
-    if (need_cs) {
-      const int top = pairs[n_pairs - 1][1];
-      for (int l = 2; l <= top; ++l) downsample(im.level[l - 1], &im.level[l], &im.tmp, 3);
-    }
+    int top = need_cs ? pairs[n_pairs - 1][1] : 1;
+    if (attention) top = std::max(top, work);
+    for (int l = 2; l <= top; ++l) downsample(im.level[l - 1], &im.level[l], &im.tmp, 3);
   }
   st.tonemap_pyramid_s = seconds_since(t0);
 
@@ -562,7 +610,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   // row buffer, from which all six pairs are evaluated.
   t0 = std::chrono::steady_clock::now();
   std::array<float, kChannelCount> raw_max{};
-  if (need_cs || need_edges) {
+  if (!attention && (need_cs || need_edges)) {
     bool used[kMaxLevels] = {};
     if (need_cs)
       for (int p = 0; p < n_pairs; ++p) used[pairs[p][0]] = used[pairs[p][1]] = true;
@@ -716,7 +764,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       out.channel[size_t(c)].width = out.channel[size_t(c)].height = 0;
       out.channel[size_t(c)].pixels.clear();
     }
-  if (computed(Channel::kMotion)) {
+  if (computed(Channel::kMotion) && !attention) {
     const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
                     o.fps;
     const float kk = falloff_k(o.motion_a, o.motion_m);
@@ -755,6 +803,10 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       scale = 1.f / (zmax - zmin);
     }
     const float kk = falloff_k(o.depth_a, o.depth_d);
+    {
+      const float far = zmax >= zmin ? std::abs((zmax - offset) * scale) : 0.f;
+      im.depth_background = zmax >= zmin ? exp_neg(std::min(far, 1e18f) * std::min(far, 1e18f) * kk) : 1.f;
+    }
     float* dst = out.channel[size_t(Channel::kDepth)].pixels.data();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 16384), [&](const tbb::blocked_range<size_t>& r) {
       depth_span(zs + r.begin(), r.size(), offset, scale, kk, dst + r.begin());
@@ -763,7 +815,9 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   if (computed(Channel::kHabituation)) {
     const size_t objects = in.screen_time.size();
     im.habituation_of_object.resize(objects + 1);
-    im.habituation_of_object[0] = 0.f;  // background
+    // Background: no saliency of its own in the classic mean; in the attention model a factor of
+    // 1 (nothing there to habituate to).
+    im.habituation_of_object[0] = attention ? 1.f : 0.f;
     for (size_t i = 0; i < objects; ++i) {
       const float t = in.screen_time[i];
       require(std::isfinite(t) && t >= 0.f,
@@ -783,6 +837,15 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     });
   }
   st.model_s = seconds_since(t0);
+
+  if (attention) {
+    t0 = std::chrono::steady_clock::now();
+    attention_composite(in, o, work, pairs, n_pairs, &st, &out);
+    st.composite_s = seconds_since(t0);
+    st.total_s = seconds_since(t_start);
+    if (stats_ptr) *stats_ptr = st;
+    return;
+  }
 
   // Normalisation and composite.
   t0 = std::chrono::steady_clock::now();
@@ -849,6 +912,291 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   st.composite_s = seconds_since(t0);
   st.total_s = seconds_since(t_start);
   if (stats_ptr) *stats_ptr = st;
+}
+
+void Engine::attention_composite(const Input& in, const Options& o, int work,
+                                 const int (*pairs)[2], int n_pairs, Stats* st, Maps* out_ptr) {
+  Impl& im = *impl_;
+  Maps& out = *out_ptr;
+  const int W = in.width, H = in.height;
+  const size_t N = size_t(W) * size_t(H);
+  auto computed = [&](Channel c) { return st->state[size_t(c)] == ChannelState::kComputed; };
+  const int wl = std::max(work, 0);
+  const int ww = std::max(1, W >> wl), wh = std::max(1, H >> wl);
+  const size_t wn = size_t(ww) * size_t(wh);
+  for (int c = 0; c < kChannelCount; ++c) {
+    st->factor[size_t(c)] = computed(Channel(c)) ? 1.f : 0.f;
+    st->raw_max[size_t(c)] = 0.f;
+  }
+  for (auto& a : im.att) a.resize(wn);
+
+  // A level sampled on the working grid: working pixel X reads level L bilinearly at
+  // u = (X + 0.5) 2^(work - L) - 0.5, clamped (a 2x2 mean for L = work - 1).
+  auto to_work = [&](const Planes& lv, int L, int p, float* dst) {
+    const float f = std::ldexp(1.f, wl - L);
+    for (int y = 0; y < wh; ++y) {
+      const float v = std::clamp((float(y) + 0.5f) * f - 0.5f, 0.f, float(lv.h - 1));
+      const int y0 = std::min(int(v), lv.h - 1), y1 = std::min(y0 + 1, lv.h - 1);
+      const float ty = v - float(y0);
+      const float* r0 = lv.row(p, y0);
+      const float* r1 = lv.row(p, y1);
+      for (int x = 0; x < ww; ++x) {
+        const float u = std::clamp((float(x) + 0.5f) * f - 0.5f, 0.f, float(lv.w - 1));
+        const int x0 = std::min(int(u), lv.w - 1), x1 = std::min(x0 + 1, lv.w - 1);
+        const float tx = u - float(x0);
+        const float a = r0[x0] + (r0[x1] - r0[x0]) * tx, b = r1[x0] + (r1[x1] - r1[x0]) * tx;
+        dst[size_t(y) * size_t(ww) + size_t(x)] = a + (b - a) * ty;
+      }
+    }
+  };
+  // Planes of the opponent pyramid: 0 R-G, 1 B-Y, 2 luminance.
+  const Channel plane_channel[3] = {Channel::kRG, Channel::kBY, Channel::kLuminance};
+  const bool need_cs =
+      computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
+  if (need_cs) {
+    // Each used level on the working grid once, then every (plane, pair) feature map
+    // |C - S| competes on its own, in parallel.
+    bool used[kMaxLevels] = {};
+    for (int q = 0; q < n_pairs; ++q) used[pairs[q][0]] = used[pairs[q][1]] = true;
+    im.pair_maps.resize(wn * size_t(3 * kMaxLevels + 3 * n_pairs));
+    float* level_work = im.pair_maps.data();  // 3 * kMaxLevels maps
+    float* feature = level_work + wn * size_t(3 * kMaxLevels);
+    std::vector<std::pair<int, int>> jobs;
+    for (int l = 0; l < kMaxLevels; ++l)
+      if (used[l])
+        for (int p = 0; p < 3; ++p)
+          if (computed(plane_channel[p])) jobs.push_back({l, p});
+    tbb::parallel_for(size_t(0), jobs.size(), [&](size_t j) {
+      const auto [l, p] = jobs[j];
+      to_work(im.level[l], l, p, level_work + wn * size_t(3 * l + p));
+    });
+    std::vector<float> raw(size_t(3 * n_pairs), 0.f);
+    tbb::parallel_for(0, 3 * n_pairs, [&](int j) {
+      const int p = j / n_pairs, q = j % n_pairs;
+      if (!computed(plane_channel[p])) return;
+      const float* c = level_work + wn * size_t(3 * pairs[q][0] + p);
+      const float* s = level_work + wn * size_t(3 * pairs[q][1] + p);
+      float* f = feature + wn * size_t(j);
+      for (size_t i = 0; i < wn; ++i) f[i] = std::abs(c[i] - s[i]);
+      raw[size_t(j)] = attention::compete(f, ww, wh, o.competition_iterations, o.noise_floor,
+                                          &im.att_scratch.local());
+    });
+    tbb::parallel_for(0, 3, [&](int p) {
+      if (!computed(plane_channel[p])) return;
+      float* sum = im.att[size_t(plane_channel[p])].data();
+      std::fill(sum, sum + wn, 0.f);
+      float top = 0.f;
+      for (int q = 0; q < n_pairs; ++q) {
+        const float* f = feature + wn * size_t(p * n_pairs + q);
+        for (size_t i = 0; i < wn; ++i) sum[i] += f[i];
+        top = std::max(top, raw[size_t(p * n_pairs + q)]);
+      }
+      st->raw_max[size_t(plane_channel[p])] = top;
+      attention::compete(sum, ww, wh, o.competition_iterations, 0.05f, &im.att_scratch.local());
+    });
+  }
+  const int el = std::min(2, wl);  // edges and the spectral residual read this level
+  if (computed(Channel::kEdges)) {
+    // |Sobel_x| + |Sobel_y| of the luminance, indices clamped, area-pooled to the grid.
+    const Planes& lv = im.level[el];
+    const int w1 = lv.w, h1 = lv.h;
+    const float* lum = lv.c[2].data();
+    std::vector<float>& e = im.work_map;
+    e.resize(size_t(w1) * size_t(h1));
+    for (int y = 0; y < h1; ++y) {
+      const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w1);
+      const float* b = lum + size_t(y) * size_t(w1);
+      const float* c = lum + size_t(std::min(y + 1, h1 - 1)) * size_t(w1);
+      for (int x = 0; x < w1; ++x) {
+        const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w1 - 1);
+        const float gx = (a[xr] - a[xl]) + 2.f * (b[xr] - b[xl]) + (c[xr] - c[xl]);
+        const float gy = (c[xl] + 2.f * c[x] + c[xr]) - (a[xl] + 2.f * a[x] + a[xr]);
+        e[size_t(y) * size_t(w1) + size_t(x)] = std::abs(gx) + std::abs(gy);
+      }
+    }
+    float* dst = im.att[size_t(Channel::kEdges)].data();
+    attention::resample_area(e.data(), w1, h1, dst, ww, wh, &im.att_scratch.local());
+    st->raw_max[size_t(Channel::kEdges)] =
+        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor,
+                           &im.att_scratch.local());
+  }
+  if (computed(Channel::kSpectral)) {
+    const Planes& lv = im.level[el];
+    attention::spectral_residual(lv.c[2].data(), lv.w, lv.h,
+                                 im.att[size_t(Channel::kSpectral)].data(), ww, wh,
+                                 &im.att_scratch.local());
+    st->raw_max[size_t(Channel::kSpectral)] = 1.f;
+  }
+  if (computed(Channel::kMotion)) {
+    // Relative motion: block means of the motion field on the grid, minus their Gaussian
+    // surround, so that what moves with its surroundings (a camera pan) is not salient.
+    im.motion_x.assign(wn, 0.f);
+    im.motion_y.assign(wn, 0.f);
+    const int b = 1 << wl;
+    uint64_t bad = 0;
+    for (int y = 0; y < wh * b; ++y) {
+      const int Y = std::min(y, H - 1);
+      for (int x = 0; x < ww * b; ++x) {
+        const vec2 m = in.motion[size_t(Y) * size_t(W) + size_t(std::min(x, W - 1))];
+        const bool ok = std::isfinite(m.x) && std::isfinite(m.y);
+        bad += ok ? 0 : 1;
+        const size_t k = size_t(y / b) * size_t(ww) + size_t(x / b);
+        im.motion_x[k] += ok ? m.x : 0.f;
+        im.motion_y[k] += ok ? m.y : 0.f;
+      }
+    }
+    st->nonfinite_motion = bad;
+    const float inv = 1.f / float(b * b);
+    for (size_t i = 0; i < wn; ++i) {
+      im.motion_x[i] *= inv;
+      im.motion_y[i] *= inv;
+    }
+    const int qw = std::max(1, ww / 4), qh = std::max(1, wh / 4);
+    attention::Scratch& sc = im.att_scratch.local();
+    for (std::vector<float>* v : {&im.motion_x, &im.motion_y}) {
+      std::vector<float>& q = v == &im.motion_x ? im.motion_qx : im.motion_qy;
+      q.resize(size_t(qw) * size_t(qh));
+      attention::resample_area(v->data(), ww, wh, q.data(), qw, qh, &sc);
+      attention::gaussian_blur(q.data(), qw, qh, o.motion_surround * float(qw), q.data(), &sc);
+    }
+    std::vector<float>& sx = im.work_map;
+    sx.resize(2 * wn);
+    attention::resample_bilinear(im.motion_qx.data(), qw, qh, sx.data(), ww, wh);
+    attention::resample_bilinear(im.motion_qy.data(), qw, qh, sx.data() + wn, ww, wh);
+    const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
+                    o.fps;
+    const float kk = falloff_k(o.motion_a, o.motion_m);
+    const float threshold = std::max(o.stationary, std::numeric_limits<float>::min());
+    float* dst = im.att[size_t(Channel::kMotion)].data();
+    for (size_t i = 0; i < wn; ++i) {
+      const float dx = im.motion_x[i] - sx[i], dy = im.motion_y[i] - sx[wn + i];
+      const float v = std::sqrt(dx * dx + dy * dy) * k;  // retinal speed, deg/s
+      // Rising with the relative speed: the paper's fall-off S_M is 1 at the slowest motion,
+      // which would make the faint halo a surround leaves around a moving object outshine the
+      // object. 1 - S_M is 0 when still and halves at A_M m sqrt(2 ln 2) = 9.4 deg/s.
+      dst[i] = v >= threshold ? 1.f - exp_neg(v * v * kk) : 0.f;
+    }
+    st->raw_max[size_t(Channel::kMotion)] =
+        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor, &sc);
+  }
+
+  // The weighted sum of the additive channels on the grid; without any (or with no signal in
+  // them: a black frame) the multiplicative channels alone shape the map.
+  std::vector<float>& S = im.work_map;
+  S.assign(wn, 0.f);
+  float total = 0.f;
+  for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges,
+                    Channel::kSpectral, Channel::kMotion}) {
+    if (!computed(c)) continue;
+    const float w = o.weights[size_t(c)];
+    const float* a = im.att[size_t(c)].data();
+    for (size_t i = 0; i < wn; ++i) S[i] += w * a[i];
+    total += w;
+  }
+  float top = 0.f;
+  for (float v : S) top = std::max(top, v);
+  if (!(top > 0.f)) std::fill(S.begin(), S.end(), 1.f);
+  // Final blur of blur_deg degrees (one working pixel is W / ww full-resolution pixels).
+  const float dpp = o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W);
+  const float sigma = o.blur_deg / (dpp * float(W) / float(ww));
+  if (sigma > 0.f) attention::gaussian_blur(S.data(), ww, wh, sigma, S.data(), &im.att_scratch.local());
+  // Centre prior, on working pixel centres in full-resolution coordinates.
+  auto centre_x = [&](float x) {
+    const float d = (x - 0.5f * float(W)) / (o.centre_sigma * float(W));
+    return -0.5f * d * d;
+  };
+  auto centre_y = [&](float y) {
+    const float d = (y - 0.5f * float(H)) / (o.centre_sigma * float(H));
+    return -0.5f * d * d;
+  };
+  const float wc = o.weights[size_t(Channel::kCentre)];
+  if (computed(Channel::kCentre)) {
+    const float fx = float(W) / float(ww), fy = float(H) / float(wh);
+    for (int y = 0; y < wh; ++y)
+      for (int x = 0; x < ww; ++x)
+        S[size_t(y) * size_t(ww) + size_t(x)] *=
+            std::exp(wc * (centre_x((float(x) + 0.5f) * fx) + centre_y((float(y) + 0.5f) * fy)));
+  }
+  top = 0.f;
+  for (float v : S) top = std::max(top, v);
+  const float inv_top = top > 0.f ? 1.f / top : 0.f;
+  const float gamma = o.calibration_gamma;
+  for (float& v : S) v = gamma == 1.f ? v * inv_top : std::pow(v * inv_top, gamma);
+
+  // Full resolution: the composite, times depth and habituation.
+  out.composite.width = W;
+  out.composite.height = H;
+  out.composite.pixels.resize(N);
+  float* comp = out.composite.pixels.data();
+  const float* depth = computed(Channel::kDepth) ? out.channel[size_t(Channel::kDepth)].pixels.data()
+                                                 : nullptr;
+  const float* hab = computed(Channel::kHabituation)
+                         ? out.channel[size_t(Channel::kHabituation)].pixels.data()
+                         : nullptr;
+  const float wd = o.weights[size_t(Channel::kDepth)], whab = o.weights[size_t(Channel::kHabituation)];
+  const float bg = im.depth_background;
+  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+    attention::resample_bilinear(S.data(), ww, wh, comp, W, H, r.begin(), r.end());
+    const size_t a = size_t(r.begin()) * size_t(W), b = size_t(r.end()) * size_t(W);
+    if (depth) {
+      if (wd == 1.f)
+        for (size_t i = a; i < b; ++i) comp[i] *= std::max(depth[i], bg);
+      else
+        for (size_t i = a; i < b; ++i) comp[i] *= std::pow(std::max(depth[i], bg), wd);
+    }
+    if (hab) {
+      if (whab == 1.f)
+        for (size_t i = a; i < b; ++i) comp[i] *= hab[i];
+      else
+        for (size_t i = a; i < b; ++i) comp[i] *= std::pow(hab[i], whab);
+    }
+  });
+  // Object pooling: each object's pixels drawn towards the object's mean.
+  if (o.object_pooling > 0.f && !in.object_id.empty()) {
+    uint32_t objects = 0;
+    for (uint32_t id : in.object_id) objects = std::max(objects, id);
+    im.object_sum.assign(size_t(objects) + 1, 0.0);
+    im.object_count.assign(size_t(objects) + 1, 0);
+    for (size_t i = 0; i < N; ++i) {
+      im.object_sum[in.object_id[i]] += comp[i];
+      ++im.object_count[in.object_id[i]];
+    }
+    std::vector<float> mean(size_t(objects) + 1, 0.f);
+    for (size_t k = 1; k <= objects; ++k)
+      if (im.object_count[k]) mean[k] = float(im.object_sum[k] / double(im.object_count[k]));
+    const float p = o.object_pooling;
+    for (size_t i = 0; i < N; ++i) {
+      const uint32_t id = in.object_id[i];
+      if (id) comp[i] = (1.f - p) * comp[i] + p * mean[id];
+    }
+  }
+  // The channels at full resolution, for export.
+  if (o.channel_maps) {
+    for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges,
+                      Channel::kSpectral, Channel::kMotion}) {
+      if (!computed(c)) continue;
+      float* dst = out.channel[size_t(c)].pixels.data();
+      const float* src = im.att[size_t(c)].data();
+      float m = 0.f;
+      for (size_t i = 0; i < wn; ++i) m = std::max(m, src[i]);
+      tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+        attention::resample_bilinear(src, ww, wh, dst, W, H, r.begin(), r.end());
+        // In [0, 1] for export: competition can leave a map's peak above 1.
+        if (m > 1.f)
+          for (size_t i = size_t(r.begin()) * size_t(W); i < size_t(r.end()) * size_t(W); ++i)
+            dst[i] /= m;
+      });
+    }
+    if (computed(Channel::kCentre)) {
+      float* dst = out.channel[size_t(Channel::kCentre)].pixels.data();
+      std::vector<float> cx(static_cast<size_t>(W));
+      for (int x = 0; x < W; ++x) cx[size_t(x)] = centre_x(float(x) + 0.5f);
+      tbb::parallel_for(0, H, [&](int y) {
+        const float cy = centre_y(float(y) + 0.5f);
+        for (int x = 0; x < W; ++x) dst[size_t(y) * size_t(W) + size_t(x)] = std::exp(cx[size_t(x)] + cy);
+      });
+    }
+  }
 }
 
 }  // namespace sel::saliency

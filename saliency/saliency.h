@@ -36,13 +36,34 @@
 
 namespace sel::saliency {
 
-enum class Channel : int { kRG, kBY, kLuminance, kEdges, kMotion, kDepth, kHabituation };
-inline constexpr int kChannelCount = 7;
+enum class Channel : int {
+  kRG, kBY, kLuminance, kEdges, kSpectral, kMotion, kDepth, kHabituation, kCentre
+};
+inline constexpr int kChannelCount = 9;
 inline constexpr std::array<std::string_view, kChannelCount> kChannelNames = {
-    "rg", "by", "luminance", "edges", "motion", "depth", "habituation"};
+    "rg", "by", "luminance", "edges", "spectral", "motion", "depth", "habituation", "centre"};
 // The channel named `name`, or -1.
 int channel_index(std::string_view name);
-inline bool is_image_space(Channel c) { return int(c) <= int(Channel::kEdges); }
+inline bool is_image_space(Channel c) { return int(c) <= int(Channel::kSpectral); }
+// The attention model's channels that scale the map (their weight is an exponent) rather than
+// add to it: depth, habituation and the centre prior.
+inline bool is_multiplicative(Channel c) {
+  return c == Channel::kDepth || c == Channel::kHabituation || c == Channel::kCentre;
+}
+
+// Which model makes the composite.
+//   kAttention (default): a predictor of where people look, fitted on human fixations
+//     (docs/attention.md). The image-space features (R-G, B-Y, luminance centre-surround
+//     differences, edges) and the spectral residual are computed at the working level (pyramid
+//     level 3, 1/8 of the size), each feature map and each channel's sum goes through Itti and
+//     Koch's (2001) iterative competition, motion competes as relative motion (against its
+//     surroundings, so a camera pan is not salient). Their weighted sum is blurred by
+//     blur_deg degrees, multiplied by the centre prior, divided by its maximum and raised to
+//     calibration_gamma, then upsampled and multiplied by depth and habituation. Weights of
+//     additive channels are relative; depth, habituation and centre weights are exponents.
+//   kClassic: the paper's model as DESIGN.md reconstructs it (full-resolution channels and a
+//     weighted mean; Options::classic() sets its defaults). No spectral or centre channel.
+enum class Model { kAttention, kClassic };
 
 // R-G and B-Y as DESIGN.md prints them (with inner absolute values, likely an artefact of its
 // copy of the paper), or Itti's double opponency, which the same formulas give without them:
@@ -69,8 +90,11 @@ enum class Normalization { kMax, kItti };
 enum class Combination { kMean, kModulate };
 
 struct Options {
-  // Composite weights; a channel with weight 0 is not computed. Defaults: all equal.
-  std::array<float, kChannelCount> weights = {1, 1, 1, 1, 1, 1, 1};
+  Model model = Model::kAttention;
+  // Composite weights; a channel with weight 0 is not computed. Attention defaults (fitted on
+  // OSIE 1001-1350, docs/attention.md): rg 1, by 1, luminance 1, edges 2, spectral 3; motion 2
+  // (not fitted: photographs do not move); depth, habituation, centre exponents 1.
+  std::array<float, kChannelCount> weights = {1, 1, 1, 2, 3, 2, 1, 1, 1};
   Opponency opponency = Opponency::kItti;
   Normalization normalization = Normalization::kMax;
   Combination combination = Combination::kMean;
@@ -97,7 +121,28 @@ struct Options {
   float depth_unit = 0.f;
   // Habituation: the printed constants reach 50 % after A_H h sqrt(2 ln 2) = 188 s, not the
   // ~6 s the paper's text says; h = 0.255 with A_H = 20 gives 6 s (README, "Habituation").
-  float habituation_h = 8.f, habituation_a = 20.f;
+  // The default h = 0.255 halves at 6 s, as the paper's text says; classic() keeps the printed
+  // h = 8 (README, "Habituation").
+  float habituation_h = 0.255f, habituation_a = 20.f;
+
+  // Attention model only.
+  int competition_iterations = 1;  // Itti-Koch iterations of each feature and channel map
+  // Final blur, degrees of visual angle (1.125 deg: 30 px of an 800-pixel image under the
+  // default 30-degree view).
+  float blur_deg = 1.125f;
+  // Centre prior exp(-((x - W/2) / (s W))^2 / 2 - ((y - H/2) / (s H))^2 / 2).
+  float centre_sigma = 0.25f;
+  float calibration_gamma = 0.6f;  // output = (map / max)^gamma before depth and habituation
+  // Relative motion: the motion field minus its Gaussian surround of this fraction of the width.
+  float motion_surround = 0.25f;
+  // > 0: the composite is mixed with each object's mean over its pixels, (1 - p) S + p mean.
+  float object_pooling = 0.f;
+  // Write every computed channel at full resolution into Maps (the composite alone needs none
+  // of them upsampled; the renderer turns this off).
+  bool channel_maps = true;
+
+  // The paper's model with its printed defaults (the model before issue 17).
+  static Options classic();
 };
 
 // The frame's buffers. Spans may be empty where a channel has no input: without motion the
@@ -122,6 +167,7 @@ enum class ChannelState : uint8_t {
   kStill,         // motion and habituation of a still frame
   kNoInput,       // its buffer is missing (e.g. an image with no depth)
   kImageTooSmall, // no (c, s) pair's levels exist, or no level 1 for edges
+  kNotInModel,    // spectral and centre in the classic model
 };
 std::string_view state_name(ChannelState s);
 
@@ -164,6 +210,10 @@ class Engine {
   void compute(const Input& input, const Options& options, Maps* out, Stats* stats = nullptr);
 
  private:
+  // The attention model's stages after the pyramid (saliency.cpp).
+  void attention_composite(const Input& input, const Options& options, int work,
+                           const int (*pairs)[2], int n_pairs, Stats* stats, Maps* out);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -308,8 +308,8 @@ INSTANTIATE_TEST_SUITE_P(
                 {"saliency", "SCENE", "--channels", "rg", "--weights", "edges=2"},
                 "--weights: edges has a weight but is not in --channels"},
         BadCase{"saliency_all_zero",
-                {"saliency", "SCENE", "--weights", "rg=0,by=0,luminance=0,edges=0,motion=0,"
-                 "depth=0,habituation=0"},
+                {"saliency", "SCENE", "--weights", "rg=0,by=0,luminance=0,edges=0,spectral=0,"
+                 "motion=0,depth=0,habituation=0,centre=0"},
                 "every channel has weight 0"},
         BadCase{"saliency_opponency",
                 {"saliency", "SCENE", "--opponency", "hering"},
@@ -571,7 +571,9 @@ TEST(Cli, SaliencyOfAStillSkipsMotionAndHabituation) {
       dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::vector<std::string> expected;
-  for (const char* name : {"by", "depth", "edges", "luminance", "rg", "saliency"})
+  // The attention model's channels: its spectral residual and centre prior too.
+  for (const char* name :
+       {"by", "centre", "depth", "edges", "luminance", "rg", "saliency", "spectral"})
     for (const char* ext : {".colour.png", ".exr", ".png"})
       expected.push_back(std::string("tiny.0000.") + name + ext);
   expected.push_back("tiny.0000.saliency.json");
@@ -599,7 +601,10 @@ TEST(Cli, SaliencyOfAStillSkipsMotionAndHabituation) {
 TEST(Cli, SaliencyHabituationIsTheSameInOrderOrAlone) {
   TempDir dir("saliency-habituation");
   const fs::path scene = write_scene(dir, "tiny.json", 6);
-  const std::vector<std::string> common = {"--width", "48", "--height", "48", "--channels",
+  // The classic model: its habituation channel is 0 on the background (the attention model's
+  // is 1 there, a factor), which the count below relies on.
+  const std::vector<std::string> common = {"--model", "classic", "--width", "48", "--height",
+                                           "48", "--channels",
                                            "habituation,depth", "--habituation-h", "0.1",
                                            "--habituation-a", "1", "--quiet"};
   std::vector<std::string> in_order = {"saliency", scene.string(), "--frames", "0-4", "--out",
@@ -646,11 +651,13 @@ TEST(Cli, SaliencyOfAPictureRunsTheImageChannels) {
                               dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(entries(out),
-            (std::vector<std::string>{"square.by.exr", "square.by.png", "square.edges.exr",
+            (std::vector<std::string>{"square.by.exr", "square.by.png", "square.centre.exr",
+                                      "square.centre.png", "square.edges.exr",
                                       "square.edges.png", "square.luminance.exr",
                                       "square.luminance.png", "square.rg.exr", "square.rg.png",
                                       "square.saliency.exr", "square.saliency.json",
-                                      "square.saliency.png"}));
+                                      "square.saliency.png", "square.spectral.exr",
+                                      "square.spectral.png"}));
   const std::string json = slurp(out / "square.saliency.json");
   EXPECT_NE(json.find("\"channel.depth\": \"no input\""), std::string::npos) << json;
   // 40 pixels: levels 0..5, so only the pair (2, 5).

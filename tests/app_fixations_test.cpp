@@ -144,7 +144,7 @@ TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
   // With --fixations the maps are not written unless asked for.
   EXPECT_EQ(entries(out), (std::vector<std::string>{"fixations.json", "fixations.md"}));
   EXPECT_NE(r.err.find("warning: c: no fixations"), std::string::npos) << r.err;
-  for (const char* row : {"\nsaliency ", "\nrg ", "\nedges ", "\ncentre ", "\nhumans "})
+  for (const char* row : {"\nsaliency ", "\nrg ", "\nedges ", "\ncentre-baseline ", "\nhumans "})
     EXPECT_NE(r.out.find(row), std::string::npos) << row << " in\n" << r.out;
   EXPECT_NE(r.out.find("2 images scored, 1 without fixations"), std::string::npos) << r.out;
 
@@ -163,7 +163,7 @@ TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
                               "null, \"nss\": "),
             2.0);
   const std::string md = slurp(out / "fixations.md");
-  EXPECT_NE(md.find("| centre (floor"), std::string::npos) << md;
+  EXPECT_NE(md.find("| centre-baseline (floor"), std::string::npos) << md;
   EXPECT_NE(md.find("Without fixations: c"), std::string::npos) << md;
 
   // The report is not replaced without --force.

@@ -85,14 +85,14 @@ for col, key, name in [(2, 'nss', 'NSS'), (3, 'cc', 'CC'), (4, 'kl', 'KL'), (5, 
 compare('f(humans)', cpp_metric('humans', 'f'), R[:, 7], 1e-6)
 
 ce = reference('fixation_eval.py', '--model', 'centre')['R']
-compare('centre AUC-Judd', cpp_metric('centre', 'auc_judd'), ce[:, 0], 2e-3, relative=False)
-compare('centre sAUC', cpp_metric('centre', 'sauc'), ce[:, 1], 0.02, relative=False, on_mean=True)
+compare('centre AUC-Judd', cpp_metric('centre-baseline', 'auc_judd'), ce[:, 0], 2e-3, relative=False)
+compare('centre sAUC', cpp_metric('centre-baseline', 'sauc'), ce[:, 1], 0.02, relative=False, on_mean=True)
 for col, key, name in [(2, 'nss', 'NSS'), (3, 'cc', 'CC'), (4, 'kl', 'KL'), (5, 'sim', 'SIM')]:
-    compare('centre ' + name, cpp_metric('centre', key), ce[:, col], 1e-6)
+    compare('centre ' + name, cpp_metric('centre-baseline', key), ce[:, col], 1e-6)
 hu = reference('fixation_eval.py', '--model', 'humans')['R']
 compare('humans NSS', cpp_metric('humans', 'nss'), hu[:, 2], 1e-6)
 
-for model, args in [('saliency', []), ('centre', ['--model', 'centre']), ('humans', ['--model', 'oracle'])]:
+for model, args in [('saliency', []), ('centre-baseline', ['--model', 'centre']), ('humans', ['--model', 'oracle'])]:
     res = reference('human_gain.py', *args)['res']
     compare('%s gain linear' % model, cpp_metric(model, 'gain_linear'), res['linear'], 1e-6)
     compare('%s gain sqrt' % model, cpp_metric(model, 'gain_sqrt'), res['sqrt'], 1e-6)

@@ -210,7 +210,7 @@ struct Result {
   Stats stats;
 };
 
-Result run(const Frame& f, const Options& o = Options{}) {
+Result run(const Frame& f, const Options& o = Options::classic()) {
   Engine e;
   Result r;
   e.compute(f.input(), o, &r.maps, &r.stats);
@@ -340,7 +340,8 @@ double dist(double x0, double y0, double x1, double y1) { return std::hypot(x0 -
 TEST(SaliencyEngine, ChannelNamesAndStates) {
   for (int c = 0; c < kChannelCount; ++c) EXPECT_EQ(channel_index(kChannelNames[c]), c);
   EXPECT_EQ(channel_index("rg"), 0);
-  EXPECT_EQ(channel_index("habituation"), 6);
+  EXPECT_EQ(channel_index("habituation"), 7);
+  EXPECT_EQ(channel_index("centre"), 8);
   EXPECT_EQ(channel_index("orientation"), -1);
   EXPECT_EQ(channel_index(""), -1);
   EXPECT_TRUE(is_image_space(Channel::kEdges));
@@ -399,7 +400,7 @@ TEST(SaliencyEngine, ColourPopOutRedAmongEqualLuminanceGreys) {
     }
   for (Opponency op : {Opponency::kItti, Opponency::kPrinted}) {
     const std::string what = op == Opponency::kItti ? "kItti" : "kPrinted";
-    Options o;
+    Options o = Options::classic();
     o.opponency = op;
     const Result r = run(f, o);
     expect_maps_sane(r, W, H, what);
@@ -470,7 +471,7 @@ TEST(SaliencyEngine, ConstantAndAchromaticImages) {
     EXPECT_LT(max_of(ch(r, Channel::kBY)), 1e-3f) << what;
     EXPECT_LT(r.stats.raw_max[int(Channel::kRG)], 1e-4f) << what;
     EXPECT_LT(r.stats.raw_max[int(Channel::kBY)], 1e-4f) << what;
-    EXPECT_GT(r.stats.raw_max[int(Channel::kLuminance)], Options{}.noise_floor) << what;
+    EXPECT_GT(r.stats.raw_max[int(Channel::kLuminance)], Options::classic().noise_floor) << what;
     EXPECT_GT(max_of(ch(r, Channel::kLuminance)), 0.5f) << what;
   }
 }
@@ -489,7 +490,7 @@ TEST(SaliencyEngine, CentreSurroundMatchesHandComputation) {
                         {256, 200, 1.f, Opponency::kItti},  {256, 256, 1.f, Opponency::kPrinted}};
   for (const Case& c : cases) {
     const Frame f = structured(c.w, c.h);
-    Options o;
+    Options o = Options::classic();
     o.exposure = c.exposure;
     o.opponency = c.op;
     const Result r = run(f, o);
@@ -512,7 +513,7 @@ TEST(SaliencyEngine, CentreSurroundMatchesHandComputation) {
   EXPECT_EQ(r.stats.pyramid_levels, 7);
   EXPECT_EQ(r.stats.pairs_used, 3);
   EXPECT_EQ(ref.pairs, 3);
-  const float nf = Options{}.noise_floor;
+  const float nf = Options::classic().noise_floor;
   for (auto [x, y] : {std::pair{14, 18}, std::pair{45, 37}, std::pair{31, 50}}) {
     for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance}) {
       const std::vector<double>& rv =
@@ -536,7 +537,7 @@ TEST(SaliencyEngine, NoiseFloorKeepsWeakChannelsWeak) {
   ASSERT_GT(ref_max, 1e-4);
   ASSERT_LT(ref_max, 0.02);  // the case under test: below the default noise floor
   for (float nf : {0.02f, 0.05f}) {
-    Options o;
+    Options o = Options::classic();
     o.noise_floor = nf;
     const Result r = run(f, o);
     expect_raw_matches(r, Channel::kRG, ref.rg, 64, nf, "faint red, noise_floor " + std::to_string(nf));
@@ -591,8 +592,8 @@ TEST(SaliencyEngine, EdgesAreSobelOfLevelOneLuminance) {
 // Model-space fall-offs: the three functions and the engine's maps follow the header's formulas.
 TEST(SaliencyEngine, ModelSpaceFormulas) {
   // The single-value functions, default and changed constants.
-  Options d;
-  Options c;
+  Options d = Options::classic();
+  Options c = Options::classic();
   c.motion_m = 0.8f;
   c.motion_a = 10.f;
   c.stationary = 0.5f;
@@ -623,7 +624,7 @@ TEST(SaliencyEngine, ModelSpaceFormulas) {
   f.motion[f.idx(10, 3)] = vec2(0.008f, 0.f);   // 0.144 deg/s with the defaults: still
   f.motion[f.idx(11, 3)] = vec2(0.0087f, 0.f);  // 0.1566 deg/s: moving
   f.motion[f.idx(12, 3)] = vec2(0.f, -0.0087f);
-  Options o2;
+  Options o2 = Options::classic();
   o2.degrees_per_pixel = 0.033f;
   o2.fps = 30.f;
   o2.motion_m = 0.8f;
@@ -632,12 +633,12 @@ TEST(SaliencyEngine, ModelSpaceFormulas) {
   o2.depth_d = 0.3f;
   o2.depth_a = 1.f;
   o2.habituation_h = 0.255f;
-  Options o3;
+  Options o3 = Options::classic();
   o3.view_angle = 60.f;
   o3.depth_unit = 4.f;
   o3.habituation_a = 5.f;
   int case_no = 0;
-  for (const Options& o : {Options{}, o2, o3}) {
+  for (const Options& o : {Options::classic(), o2, o3}) {
     ++case_no;
     const Result r = run(f, o);
     const std::string what = "options case " + std::to_string(case_no);
@@ -690,26 +691,26 @@ TEST(SaliencyEngine, ModelSpaceFormulas) {
   // The stationary threshold with the defaults (0.75 deg/px * 24 fps = 18 deg/s per px/frame).
   const Result r = run(f);
   EXPECT_EQ(ch(r, Channel::kMotion).at(10, 3), 0.f);
-  EXPECT_NEAR(ch(r, Channel::kMotion).at(11, 3), motion_ref(0.0087 * 0.75 * 24, Options{}), 1e-5);
+  EXPECT_NEAR(ch(r, Channel::kMotion).at(11, 3), motion_ref(0.0087 * 0.75 * 24, Options::classic()), 1e-5);
   EXPECT_GT(ch(r, Channel::kMotion).at(11, 3), 0.99f);
-  EXPECT_NEAR(ch(r, Channel::kMotion).at(12, 3), motion_ref(0.0087 * 0.75 * 24, Options{}), 1e-5);
+  EXPECT_NEAR(ch(r, Channel::kMotion).at(12, 3), motion_ref(0.0087 * 0.75 * 24, Options::classic()), 1e-5);
   EXPECT_EQ(ch(r, Channel::kMotion).at(f.w / 2, f.h / 2), 0.f);  // motion exactly 0
   // Nearest visible pixel has D = 0 -> 1; farthest D = 1.
   EXPECT_NEAR(ch(r, Channel::kDepth).at(f.w / 10, 0), 1.f, 1e-6);
-  EXPECT_NEAR(ch(r, Channel::kDepth).at(f.w - 1, f.h - 1), depth_ref(1.0, Options{}), 1e-5);
+  EXPECT_NEAR(ch(r, Channel::kDepth).at(f.w - 1, f.h - 1), depth_ref(1.0, Options::classic()), 1e-5);
 }
 
 // Habituation curve: 50 % at A_H h sqrt(2 ln 2): 188.4 s with the printed constants, ~6 s with
 // h = 0.255.
 TEST(SaliencyEngine, HabituationHalfLife) {
-  const Options d;
+  const Options d = Options::classic();
   const double t50 = 20.0 * 8.0 * std::sqrt(2.0 * std::log(2.0));  // 188.386
   EXPECT_NEAR(habituation_saliency(float(t50), d), 0.5f, 1e-5);
   EXPECT_NEAR(habituation_saliency(188.4f, d), 0.5f, 1e-4);
   EXPECT_GT(habituation_saliency(150.f, d), 0.5f);
   EXPECT_LT(habituation_saliency(230.f, d), 0.5f);
   EXPECT_GT(habituation_saliency(6.f, d), 0.99f);  // the printed constants barely habituate in 6 s
-  Options fast;
+  Options fast = Options::classic();
   fast.habituation_h = 0.255f;
   const double t50f = 20.0 * 0.255 * std::sqrt(2.0 * std::log(2.0));  // 6.005
   EXPECT_NEAR(t50f, 6.0, 0.01);
@@ -759,12 +760,12 @@ TEST(SaliencyEngine, ChannelStatesAndWeightedComposite) {
   EXPECT_TRUE(ch(still, Channel::kHabituation).empty());
   for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges, Channel::kDepth})
     EXPECT_EQ(state(still, c), ChannelState::kComputed) << kChannelNames[int(c)];
-  expect_weighted_mean(still, Options{}, "still, equal weights");
+  expect_weighted_mean(still, Options::classic(), "still, equal weights");
 
   // Moving frame with unequal weights and edges switched off.
   f.still = false;
-  Options o;
-  o.weights = {2.f, 1.f, 0.5f, 0.f, 1.5f, 1.f, 3.f};
+  Options o = Options::classic();
+  o.weights = {2.f, 1.f, 0.5f, 0.f, 0.f, 1.5f, 1.f, 3.f, 0.f};
   const Result moving = run(f, o);
   expect_maps_sane(moving, 64, 64, "weighted");
   EXPECT_EQ(state(moving, Channel::kEdges), ChannelState::kZeroWeight);
@@ -795,7 +796,7 @@ TEST(SaliencyEngine, ChannelStatesAndWeightedComposite) {
   EXPECT_EQ(state(pr, Channel::kDepth), ChannelState::kNoInput);
   EXPECT_EQ(state(pr, Channel::kHabituation), ChannelState::kNoInput);
   EXPECT_TRUE(ch(pr, Channel::kDepth).empty());
-  expect_weighted_mean(pr, Options{}, "rgb only");
+  expect_weighted_mean(pr, Options::classic(), "rgb only");
 }
 
 // Itti's N(.): a map with one peak keeps most of its weight, one with sixteen equal peaks
@@ -811,7 +812,7 @@ TEST(SaliencyEngine, IttiNormalizationKeepsOnePeakAndDampsMany) {
   square(one, 120, 120);
   for (int j = 0; j < 4; ++j)
     for (int i = 0; i < 4; ++i) square(many, 26 + 64 * i, 26 + 64 * j);
-  Options o;
+  Options o = Options::classic();
   o.normalization = Normalization::kItti;
   const Result r1 = run(one, o), r16 = run(many, o);
   const int lum = int(Channel::kLuminance);
@@ -845,9 +846,9 @@ TEST(SaliencyEngine, ModulateMultipliesImageAndModelMeans) {
   Frame f = structured(64, 64);
   add_model_buffers(f);
   f.still = false;
-  Options o;
+  Options o = Options::classic();
   o.combination = Combination::kModulate;
-  o.weights = {2.f, 1.f, 0.5f, 1.f, 1.5f, 1.f, 3.f};
+  o.weights = {2.f, 1.f, 0.5f, 1.f, 0.f, 1.5f, 1.f, 3.f, 0.f};
   const Result r = run(f, o);
   expect_maps_sane(r, 64, 64, "modulate");
   int bad = 0;
@@ -896,7 +897,7 @@ TEST(SaliencyEngine, SkippedChannelsGiveTheMapOfZeroWeights) {
   const Result skipped = run(f);
   ASSERT_EQ(state(skipped, Channel::kMotion), ChannelState::kStill);
   f.still = false;
-  Options zero;
+  Options zero = Options::classic();
   zero.weights[int(Channel::kMotion)] = 0.f;
   zero.weights[int(Channel::kHabituation)] = 0.f;
   const Result weighted = run(f, zero);
@@ -907,7 +908,7 @@ TEST(SaliencyEngine, SkippedChannelsGiveTheMapOfZeroWeights) {
 
   // Everything computed, then the edges' weight set to 0 by hand from the channel maps.
   const Result all = run(f);
-  Options no_edges;
+  Options no_edges = Options::classic();
   no_edges.weights[int(Channel::kEdges)] = 0.f;
   const Result without = run(f, no_edges);
   EXPECT_TRUE(ch(without, Channel::kEdges).empty());
@@ -915,7 +916,7 @@ TEST(SaliencyEngine, SkippedChannelsGiveTheMapOfZeroWeights) {
     double num = 0;
     int n = 0;
     for (int c = 0; c < kChannelCount; ++c)
-      if (c != int(Channel::kEdges)) {
+      if (c != int(Channel::kEdges) && all.stats.state[c] == ChannelState::kComputed) {
         num += all.maps.channel[c].pixels[i];
         ++n;
       }
@@ -978,7 +979,7 @@ TEST(SaliencyEngine, ReuseAcrossSizes) {
     add_model_buffers(f);
     Maps a;
     Stats sa;
-    shared.compute(f.input(), Options{}, &a, &sa);
+    shared.compute(f.input(), Options::classic(), &a, &sa);
     const Result b = run(f);
     ASSERT_EQ(a.composite.size(), b.maps.composite.size());
     for (size_t i = 0; i < a.composite.size(); ++i)
@@ -1015,15 +1016,15 @@ TEST(SaliencyEngine, NonFiniteInputsAreSanitisedAndCounted) {
   // Image space equals the hand computation on the sanitised picture (tonemap_ref maps NaN to
   // 0 and clamps +-inf).
   const RefCS ref = ref_centre_surround(f, 1.0, Opponency::kItti);
-  expect_raw_matches(r, Channel::kRG, ref.rg, 64, Options{}.noise_floor, "non-finite rgb");
-  expect_raw_matches(r, Channel::kBY, ref.by, 64, Options{}.noise_floor, "non-finite rgb");
-  expect_raw_matches(r, Channel::kLuminance, ref.lum, 64, Options{}.noise_floor, "non-finite rgb");
+  expect_raw_matches(r, Channel::kRG, ref.rg, 64, Options::classic().noise_floor, "non-finite rgb");
+  expect_raw_matches(r, Channel::kBY, ref.by, 64, Options::classic().noise_floor, "non-finite rgb");
+  expect_raw_matches(r, Channel::kLuminance, ref.lum, 64, Options::classic().noise_floor, "non-finite rgb");
 
   // Depth: NaN pixels are background (0), the range comes from the finite pixels.
   double zmin = INFINITY, zmax = -INFINITY;
   for (float z : f.depth)
     if (std::isfinite(z)) zmin = std::min(zmin, double(z)), zmax = std::max(zmax, double(z));
-  const Options o;
+  const Options o = Options::classic();
   for (int y = 0; y < 64; ++y)
     for (int x = 0; x < 64; ++x) {
       const float z = f.depth[f.idx(x, y)];
@@ -1052,10 +1053,10 @@ TEST(SaliencyEngine, NonFiniteInputsAreSanitisedAndCounted) {
 
 // validate() and compute() reject out-of-range options and wrongly sized buffers.
 TEST(SaliencyEngine, ValidationRejectsBadOptionsAndBuffers) {
-  EXPECT_NO_THROW(validate(Options{}));
+  EXPECT_NO_THROW(validate(Options::classic()));
   {
-    Options o;
-    o.weights = {0, 0, 0, 0, 0, 0, 1};
+    Options o = Options::classic();
+    o.weights = {0, 0, 0, 0, 0, 0, 0, 1, 0};
     EXPECT_NO_THROW(validate(o));
     o.degrees_per_pixel = 0.05f;
     o.depth_unit = 2.f;
@@ -1090,7 +1091,7 @@ TEST(SaliencyEngine, ValidationRejectsBadOptionsAndBuffers) {
       {"NaN habituation_h", [](Options& o) { o.habituation_h = kNaN; }},
   };
   for (const Bad& b : bad) {
-    Options o;
+    Options o = Options::classic();
     b.mutate(o);
     EXPECT_THROW(validate(o), std::invalid_argument) << b.name;
   }
@@ -1098,7 +1099,7 @@ TEST(SaliencyEngine, ValidationRejectsBadOptionsAndBuffers) {
   // compute() validates too.
   const Frame ok = structured(32, 32);
   {
-    Options o;
+    Options o = Options::classic();
     o.motion_a = -1.f;
     Engine e;
     Maps m;
@@ -1124,29 +1125,29 @@ TEST(SaliencyEngine, ValidationRejectsBadOptionsAndBuffers) {
   {
     Input in = base();
     in.rgb = rgb_short;
-    EXPECT_THROW(e.compute(in, Options{}, &m), std::invalid_argument) << "rgb";
+    EXPECT_THROW(e.compute(in, Options::classic(), &m), std::invalid_argument) << "rgb";
   }
   {
     Input in = base();
     in.depth = depth_long;
-    EXPECT_THROW(e.compute(in, Options{}, &m), std::invalid_argument) << "depth";
+    EXPECT_THROW(e.compute(in, Options::classic(), &m), std::invalid_argument) << "depth";
   }
   {
     Input in = base();
     in.motion = motion_short;
-    EXPECT_THROW(e.compute(in, Options{}, &m), std::invalid_argument) << "motion";
+    EXPECT_THROW(e.compute(in, Options::classic(), &m), std::invalid_argument) << "motion";
   }
   {
     Input in = base();
     in.object_id = ids_short;
     in.screen_time = times;
-    EXPECT_THROW(e.compute(in, Options{}, &m), std::invalid_argument) << "object_id";
+    EXPECT_THROW(e.compute(in, Options::classic(), &m), std::invalid_argument) << "object_id";
   }
   // And the engine still works after the rejections.
   {
     Input in = base();
     Stats s;
-    EXPECT_NO_THROW(e.compute(in, Options{}, &m, &s));
+    EXPECT_NO_THROW(e.compute(in, Options::classic(), &m, &s));
     EXPECT_EQ(m.composite.size(), n);
   }
 }

@@ -93,7 +93,7 @@ void run_case(const Case& c) {
   in.screen_time = c.model ? std::span<const float>(screen_time) : std::span<const float>();
   in.still = !c.model;
   for (bool itti : {false, true}) {
-    Options o;
+    Options o = Options::classic();
     o.fps = 24.f;
     if (itti) o.normalization = Normalization::kItti;
     Engine e;

@@ -123,7 +123,7 @@ void FixationScorer::score(size_t index,
   // One task per map, and one for each baseline: the two cores score two maps at a time.
   std::vector<std::string> names;
   for (const auto& [name, map] : maps) names.push_back(name);
-  names.push_back("centre");
+  names.push_back("centre-baseline");
   names.push_back("humans");
   std::vector<MapScores> results(names.size());
   tbb::parallel_for(size_t(0), names.size(), [&](size_t i) {
@@ -132,7 +132,7 @@ void FixationScorer::score(size_t index,
       if (m.width != w || m.height != h)
         throw std::logic_error("map " + names[i] + " is not the picture's size");
       results[i] = score_map(to_double(m), f, options_.score);
-    } else if (names[i] == "centre") {
+    } else if (names[i] == "centre-baseline") {
       results[i] = score_map(centre, f, options_.score);
     } else {
       results[i] = score_humans(list, f, options_.score);
@@ -150,7 +150,7 @@ void FixationScorer::score(size_t index,
 
 std::vector<std::pair<std::string, MeanScores>> FixationScorer::means() const {
   std::vector<std::string> order = map_order_;
-  order.push_back("centre");
+  order.push_back("centre-baseline");
   order.push_back("humans");
   std::vector<std::pair<std::string, MeanScores>> out;
   for (const std::string& name : order) {
@@ -171,7 +171,7 @@ std::string sigma_text(double sigma_px) {
 }
 
 std::string describe_role(const std::string& name) {
-  if (name == "centre") return "floor: centred Gaussian, sigma 0.25 W x 0.25 H";
+  if (name == "centre-baseline") return "floor: centred Gaussian, sigma 0.25 W x 0.25 H";
   if (name == "humans")
     return "ceiling: NSS of each observer from the others' density; f and gain of the density "
            "itself";

@@ -1,5 +1,7 @@
 #include "app/saliency_options.h"
 
+#include "app/commands.h"
+
 #include <array>
 #include <iterator>
 #include <string>
@@ -12,11 +14,26 @@ namespace {
 namespace sal = sel::saliency;
 
 constexpr OptionSpec kModelOptions[] = {
+    {"--model", "M", "attention (default: the predictor of where people look, fitted on human "
+                     "fixations) or classic (the paper's weighted mean of seven channels, with "
+                     "its printed constants)"},
     {"--channels", "LIST",
-     "channels to compute, comma-separated, of rg, by, luminance, edges, motion, depth, "
-     "habituation (default all); the others get weight 0 and are not computed"},
+     "channels to compute, comma-separated, of rg, by, luminance, edges, spectral, motion, "
+     "depth, habituation, centre (default all of the model's); the others get weight 0 and are "
+     "not computed"},
     {"--weights", "LIST", "composite weights as name=value pairs, e.g. edges=2,depth=0.5 "
-                          "(default 1 each)"},
+                          "(attention: rg 1, by 1, luminance 1, edges 2, spectral 3, motion 2; "
+                          "depth, habituation, centre are exponents, 1; classic: 1 each)"},
+    {"--competition", "N", "attention: Itti-Koch iterations of each feature and channel map, 0 "
+                           "to 20 (default 1)"},
+    {"--blur", "DEG", "attention: final blur in degrees of visual angle (default 1.125)"},
+    {"--centre-sigma", "S", "attention: the centre prior's sigma as a fraction of the width and "
+                            "height (default 0.25)"},
+    {"--calibration", "G", "attention: output = (map / max)^G (default 0.6)"},
+    {"--motion-surround", "F", "attention: relative motion against a Gaussian surround of F "
+                               "times the width (default 0.25)"},
+    {"--object-pooling", "P", "attention: mix each object's pixels with the object's mean, 0 to "
+                              "1 (default 0)"},
     {"--opponency", "M", "itti (default: |(Cr-Cg)-(Sg-Sr)|, ...) or printed (the design's "
                          "copy of the paper, with inner absolute values)"},
     {"--normalization", "M", "max (default: each image-space channel over its maximum) or "
@@ -38,7 +55,8 @@ constexpr OptionSpec kModelOptions[] = {
     {"--depth-a", "A", "depth fall-off A_D (default 1.5)"},
     {"--depth-unit", "U", "depth D = z / U in scene units (default: D = z over the frame's "
                           "visible depth range, 0 nearest to 1 farthest)"},
-    {"--habituation-h", "H", "habituation fall-off h (default 8; 0.255 halves at 6 s)"},
+    {"--habituation-h", "H", "habituation fall-off h (default 0.255: halves at 6 s, as the "
+                             "paper's text says; classic: 8, the printed value)"},
     {"--habituation-a", "A", "habituation fall-off A_H, seconds (default 20)"},
 };
 
@@ -79,6 +97,13 @@ int channel_or_throw(const char* option, const std::string& name) {
 
 sal::Options parse_saliency_model_options(const ParsedArgs& args) {
   sal::Options o;
+  if (auto m = args.get("--model")) {
+    if (*m == "classic")
+      o = sal::Options::classic();
+    else if (*m != "attention")
+      throw UsageError("--model: expected attention or classic, got \"" + *m + "\"");
+  }
+  const bool classic = o.model == sal::Model::kClassic;
   std::array<bool, sal::kChannelCount> weighted{};
   if (auto list = args.get("--weights")) {
     for (const std::string& item : split(*list, ',')) {
@@ -86,6 +111,9 @@ sal::Options parse_saliency_model_options(const ParsedArgs& args) {
       if (eq == std::string::npos)
         throw UsageError("--weights: expected name=value pairs, got \"" + item + "\"");
       const int c = channel_or_throw("--weights", item.substr(0, eq));
+      if (classic && (c == int(sal::Channel::kSpectral) || c == int(sal::Channel::kCentre)))
+        throw UsageError("--weights: " + item.substr(0, eq) +
+                         " is a channel of the attention model, not of --model classic");
       const double w = parse_number_from("--weights " + item, item.substr(eq + 1), 0.0, 1e6);
       o.weights[size_t(c)] = float(w);
       weighted[size_t(c)] = w > 0;
@@ -93,8 +121,15 @@ sal::Options parse_saliency_model_options(const ParsedArgs& args) {
   }
   if (auto list = args.get("--channels")) {
     std::array<bool, sal::kChannelCount> on{};
-    for (const std::string& name : split(*list, ','))
-      on[size_t(channel_or_throw("--channels", name))] = true;
+    for (const std::string& name : split(*list, ',')) {
+      const int c = channel_or_throw("--channels", name);
+      if (classic && (c == int(sal::Channel::kSpectral) || c == int(sal::Channel::kCentre)))
+        throw UsageError("--channels: " + name +
+                         " is a channel of the attention model, not of --model classic");
+      on[size_t(c)] = true;
+      // Listed but weight 0 by the model's default (classic's spectral, centre): weight 1.
+      if (o.weights[size_t(c)] <= 0.f && !weighted[size_t(c)]) o.weights[size_t(c)] = 1.f;
+    }
     for (int c = 0; c < sal::kChannelCount; ++c) {
       if (on[size_t(c)]) continue;
       const std::string name(sal::kChannelNames[size_t(c)]);
@@ -137,6 +172,20 @@ sal::Options parse_saliency_model_options(const ParsedArgs& args) {
   o.depth_unit = positive_option(args, "--depth-unit", 0.f);
   o.habituation_h = positive_option(args, "--habituation-h", o.habituation_h);
   o.habituation_a = positive_option(args, "--habituation-a", o.habituation_a);
+  if (auto v = args.get("--competition"))
+    o.competition_iterations = *int_option(args, "--competition", 0, 20);
+  o.blur_deg = non_negative_option(args, "--blur", o.blur_deg);
+  if (o.blur_deg > 90.f) throw UsageError("--blur: expected 0 to 90 degrees");
+  o.centre_sigma = positive_option(args, "--centre-sigma", o.centre_sigma, 100.0);
+  o.calibration_gamma = positive_option(args, "--calibration", o.calibration_gamma, 10.0);
+  o.motion_surround = positive_option(args, "--motion-surround", o.motion_surround, 100.0);
+  if (auto v = args.get("--object-pooling"))
+    o.object_pooling = float(parse_number_from("--object-pooling", *v, 0.0, 1.0));
+  if (classic)
+    for (const char* name : {"--competition", "--blur", "--centre-sigma", "--calibration",
+                             "--motion-surround", "--object-pooling"})
+      if (args.has(name))
+        throw UsageError(std::string(name) + " applies to --model attention, not classic");
   return o;
 }
 

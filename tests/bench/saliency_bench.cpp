@@ -41,10 +41,15 @@ const Frame& frame(const std::string& name) {
   return *f;
 }
 
-void run(benchmark::State& state, const std::string& name, bool model_space) {
+// What the renderer computes: the attention model's composite without the full-resolution
+// channel maps; `channel_maps` adds them (what `selective saliency` exports); `classic` is the
+// paper's model (issue 4's targets were set on it).
+void run(benchmark::State& state, const std::string& name, bool model_space,
+         bool channel_maps = false, bool classic = false) {
   const Frame& f = frame(name);
   const saliency::Input in = app::saliency_input(f.buffers, f.screen_time, false);
-  saliency::Options o;
+  saliency::Options o = classic ? saliency::Options::classic() : saliency::Options{};
+  o.channel_maps = channel_maps;
   if (!model_space)
     for (saliency::Channel c : {saliency::Channel::kMotion, saliency::Channel::kDepth,
                                 saliency::Channel::kHabituation})
@@ -74,11 +79,19 @@ void run(benchmark::State& state, const std::string& name, bool model_space) {
 
 void BM_SaliencyAll(benchmark::State& state, const char* name) { run(state, name, true); }
 void BM_SaliencyImageSpace(benchmark::State& state, const char* name) { run(state, name, false); }
+void BM_SaliencyAllWithChannelMaps(benchmark::State& state, const char* name) {
+  run(state, name, true, true);
+}
+void BM_SaliencyClassicAll(benchmark::State& state, const char* name) {
+  run(state, name, true, true, true);
+}
 
 BENCHMARK_CAPTURE(BM_SaliencyAll, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyAll, test_room, "test_room")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, cornell, "cornell")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyAllWithChannelMaps, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyClassicAll, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The corridor's composite map, once.
 const ImageF& corridor_map() {
