@@ -5,6 +5,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <bit>
@@ -236,6 +237,38 @@ void add_pair_printed(const float* __restrict c0, const float* __restrict c1,
 void lerp_row(const float* __restrict a, const float* __restrict b, float t, int n,
               float* __restrict out) {
   for (int x = 0; x < n; ++x) out[x] = a[x] + (b[x] - a[x]) * t;
+}
+
+// A working-level map (w x h, pyramid level `level`) to full resolution W x H with the
+// pyramid's pixel-centre convention: first in x at its own height (w-sized gathers, h rows), then
+// each output row a vectorised lerp of two of those rows. `after_rows`, if set, runs on each
+// band of finished rows [y0, y1).
+template <class AfterRows>
+void upsample_level(const float* src, int w, int h, int level, int W, int H, Taps* taps,
+                    std::vector<float>* xbuf, float* dst, const AfterRows& after_rows) {
+  taps->make(W, w, level);
+  xbuf->resize(size_t(W) * size_t(h));
+  float* up = xbuf->data();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 8), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y < r.end(); ++y) {
+      const float* s = src + size_t(y) * size_t(w);
+      float* d = up + size_t(y) * size_t(W);
+      for (int x = 0; x < W; ++x) {
+        const float a = s[taps->i0[size_t(x)]], b = s[taps->i1[size_t(x)]];
+        d[x] = a + (b - a) * taps->t[size_t(x)];
+      }
+    }
+  });
+  const float scale = 1.f / float(1 << level);
+  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+    for (int y = r.begin(); y < r.end(); ++y) {
+      const float v = std::clamp((float(y) + 0.5f) * scale - 0.5f, 0.f, float(h - 1));
+      const int j0 = std::min(int(v), h - 1), j1 = std::min(j0 + 1, h - 1);
+      lerp_row(up + size_t(j0) * size_t(W), up + size_t(j1) * size_t(W), v - float(j0), W,
+               dst + size_t(y) * size_t(W));
+    }
+    after_rows(r.begin(), r.end());
+  });
 }
 
 // v *= scale, returning max(m, max v). The values are finite and >= 0, so the order of the
@@ -473,6 +506,8 @@ struct Engine::Impl {
   std::vector<double> object_sum;
   std::vector<uint64_t> object_count;
   tbb::enumerable_thread_specific<attention::Scratch> att_scratch;
+  std::vector<float> up_x;  // a working-level map upsampled in x
+  std::vector<float> edge_map, motion_surround;
 };
 
 Engine::Engine() : impl_(std::make_unique<Impl>()) {}
@@ -953,6 +988,7 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   const Channel plane_channel[3] = {Channel::kRG, Channel::kBY, Channel::kLuminance};
   const bool need_cs =
       computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
+  auto features = [&] {
   if (need_cs) {
     // Each used level on the working grid once, then every (plane, pair) feature map
     // |C - S| competes on its own, in parallel.
@@ -995,13 +1031,15 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
       attention::compete(sum, ww, wh, o.competition_iterations, 0.05f, &im.att_scratch.local());
     });
   }
+  };
   const int el = std::min(2, wl);  // edges and the spectral residual read this level
+  auto edges = [&] {
   if (computed(Channel::kEdges)) {
     // |Sobel_x| + |Sobel_y| of the luminance, indices clamped, area-pooled to the grid.
     const Planes& lv = im.level[el];
     const int w1 = lv.w, h1 = lv.h;
     const float* lum = lv.c[2].data();
-    std::vector<float>& e = im.work_map;
+    std::vector<float>& e = im.edge_map;
     e.resize(size_t(w1) * size_t(h1));
     for (int y = 0; y < h1; ++y) {
       const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w1);
@@ -1020,6 +1058,8 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
         attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor,
                            &im.att_scratch.local());
   }
+  };
+  auto spectral = [&] {
   if (computed(Channel::kSpectral)) {
     const Planes& lv = im.level[el];
     attention::spectral_residual(lv.c[2].data(), lv.w, lv.h,
@@ -1027,6 +1067,8 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
                                  &im.att_scratch.local());
     st->raw_max[size_t(Channel::kSpectral)] = 1.f;
   }
+  };
+  auto motion = [&] {
   if (computed(Channel::kMotion)) {
     // Relative motion: block means of the motion field on the grid, minus their Gaussian
     // surround, so that what moves with its surroundings (a camera pan) is not salient.
@@ -1059,7 +1101,7 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
       attention::resample_area(v->data(), ww, wh, q.data(), qw, qh, &sc);
       attention::gaussian_blur(q.data(), qw, qh, o.motion_surround * float(qw), q.data(), &sc);
     }
-    std::vector<float>& sx = im.work_map;
+    std::vector<float>& sx = im.motion_surround;
     sx.resize(2 * wn);
     attention::resample_bilinear(im.motion_qx.data(), qw, qh, sx.data(), ww, wh);
     attention::resample_bilinear(im.motion_qy.data(), qw, qh, sx.data() + wn, ww, wh);
@@ -1079,6 +1121,10 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     st->raw_max[size_t(Channel::kMotion)] =
         attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor, &sc);
   }
+
+  };
+  // The four are independent: run them side by side (each stage is small and partly serial).
+  tbb::parallel_invoke(features, edges, spectral, motion);
 
   // The weighted sum of the additive channels on the grid; without any (or with no signal in
   // them: a black frame) the multiplicative channels alone shape the map.
@@ -1135,9 +1181,8 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
                          : nullptr;
   const float wd = o.weights[size_t(Channel::kDepth)], whab = o.weights[size_t(Channel::kHabituation)];
   const float bg = im.depth_background;
-  tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
-    attention::resample_bilinear(S.data(), ww, wh, comp, W, H, r.begin(), r.end());
-    const size_t a = size_t(r.begin()) * size_t(W), b = size_t(r.end()) * size_t(W);
+  upsample_level(S.data(), ww, wh, wl, W, H, &im.taps[0], &im.up_x, comp, [&](int y0, int y1) {
+    const size_t a = size_t(y0) * size_t(W), b = size_t(y1) * size_t(W);
     if (depth) {
       if (wd == 1.f)
         for (size_t i = a; i < b; ++i) comp[i] *= std::max(depth[i], bg);
@@ -1179,21 +1224,20 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
       const float* src = im.att[size_t(c)].data();
       float m = 0.f;
       for (size_t i = 0; i < wn; ++i) m = std::max(m, src[i]);
-      tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
-        attention::resample_bilinear(src, ww, wh, dst, W, H, r.begin(), r.end());
+      upsample_level(src, ww, wh, wl, W, H, &im.taps[0], &im.up_x, dst, [&](int y0, int y1) {
         // In [0, 1] for export: competition can leave a map's peak above 1.
-        if (m > 1.f)
-          for (size_t i = size_t(r.begin()) * size_t(W); i < size_t(r.end()) * size_t(W); ++i)
-            dst[i] /= m;
+        if (m > 1.f) scale_span(dst + size_t(y0) * size_t(W), size_t(y1 - y0) * size_t(W), 1.f / m);
       });
     }
     if (computed(Channel::kCentre)) {
       float* dst = out.channel[size_t(Channel::kCentre)].pixels.data();
+      // Separable: exp(a + b) = exp(a) exp(b), one exp per column and per row.
       std::vector<float> cx(static_cast<size_t>(W));
-      for (int x = 0; x < W; ++x) cx[size_t(x)] = centre_x(float(x) + 0.5f);
+      for (int x = 0; x < W; ++x) cx[size_t(x)] = std::exp(centre_x(float(x) + 0.5f));
       tbb::parallel_for(0, H, [&](int y) {
-        const float cy = centre_y(float(y) + 0.5f);
-        for (int x = 0; x < W; ++x) dst[size_t(y) * size_t(W) + size_t(x)] = std::exp(cx[size_t(x)] + cy);
+        const float cy = std::exp(centre_y(float(y) + 0.5f));
+        float* __restrict row = dst + size_t(y) * size_t(W);
+        for (int x = 0; x < W; ++x) row[x] = cx[size_t(x)] * cy;
       });
     }
   }
