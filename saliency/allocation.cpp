@@ -26,7 +26,9 @@ void validate(const AllocationOptions& o) {
 
 namespace {
 
-// Separable Gaussian, radius ceil(3 sigma), indices clamped to the image.
+// Separable Gaussian, radius ceil(3 sigma), indices clamped to the image. Each row is padded
+// (clamped) once and the taps run over whole rows, so both passes vectorise; the per-pixel
+// clamped gathers this replaced cost 540 ms at 900x900, sigma 2.
 ImageF blur(const ImageF& in, float sigma) {
   const int r = std::max(1, int(std::ceil(3.f * sigma)));
   std::vector<float> k(size_t(2 * r + 1));
@@ -35,18 +37,27 @@ ImageF blur(const ImageF& in, float sigma) {
   for (float& v : k) v /= sum;
   const int w = in.width, h = in.height;
   ImageF tmp(w, h), out(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float a = 0.f;
-      for (int i = -r; i <= r; ++i) a += k[size_t(i + r)] * in.at(std::clamp(x + i, 0, w - 1), y);
-      tmp.at(x, y) = a;
+  std::vector<float> pad(size_t(w + 2 * r));
+  for (int y = 0; y < h; ++y) {
+    const float* src = &in.pixels[size_t(y) * size_t(w)];
+    for (int i = -r; i < w + r; ++i) pad[size_t(i + r)] = src[std::clamp(i, 0, w - 1)];
+    float* __restrict dst = &tmp.pixels[size_t(y) * size_t(w)];
+    std::fill(dst, dst + w, 0.f);
+    for (int t = 0; t <= 2 * r; ++t) {
+      const float kt = k[size_t(t)];
+      const float* __restrict p = pad.data() + t;
+      for (int x = 0; x < w; ++x) dst[x] += kt * p[x];
     }
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      float a = 0.f;
-      for (int i = -r; i <= r; ++i) a += k[size_t(i + r)] * tmp.at(x, std::clamp(y + i, 0, h - 1));
-      out.at(x, y) = a;
+  }
+  for (int y = 0; y < h; ++y) {
+    float* __restrict dst = &out.pixels[size_t(y) * size_t(w)];
+    std::fill(dst, dst + w, 0.f);
+    for (int t = -r; t <= r; ++t) {
+      const float kt = k[size_t(t + r)];
+      const float* __restrict src = &tmp.pixels[size_t(std::clamp(y + t, 0, h - 1)) * size_t(w)];
+      for (int x = 0; x < w; ++x) dst[x] += kt * src[x];
     }
+  }
   return out;
 }
 
@@ -114,12 +125,27 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
     const double target = double(o.mean_spp) * double(n);
     std::vector<double> v(n);
     double lift = 0.0;  // t
+    // Held pixels as S = -1: their count is min whatever k and t (clamped below at 0).
+    std::vector<float> sv(n);
+    for (size_t i = 0; i < n; ++i) sv[i] = held(i) ? -1.f : s.pixels[i];
+    const double min_spp = o.min_spp;
     auto fill = [&](double k) {
       double total = 0;
-      for (size_t i = 0; i < n; ++i)
-        v[i] = o.min_spp + (held(i) ? 0.0 : std::min(k * s.pixels[i] + lift, 1.0) * range);
-      if (o.max_jump > 0) cap_jumps(&v, w, h, double(o.max_jump));
-      for (double x : v) total += x;
+      const float* __restrict sp = sv.data();
+      double* __restrict vp = v.data();
+      const double r = range;
+      // The held pixels' S of -1 gives k * -1 + t < 0 for any k above t, so 0 after the clamp.
+#pragma omp simd reduction(+ : total)
+      for (size_t i = 0; i < n; ++i) {
+        const double x = sp[i] < 0.f ? 0.0 : std::min(k * double(sp[i]) + lift, 1.0);
+        vp[i] = min_spp + x * r;
+        total += vp[i];
+      }
+      if (o.max_jump > 0) {
+        cap_jumps(&v, w, h, double(o.max_jump));
+        total = 0;
+        for (double x : v) total += x;
+      }
       return total;
     };
     auto integer_counts = [&](double goal) {
@@ -138,30 +164,70 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
         }
         lift = thi;
       } else {
-        for (int it = 0; it < 100 && hi - lo > 1e-14 * hi; ++it) {
-          const double mid = 0.5 * (lo + hi);
-          (fill(mid) < goal ? lo : hi) = mid;
+        // The total is monotone and piecewise linear in k: regula falsi with the Illinois
+        // halving converges in a few passes where bisection to 1e-14 took about 50. Stop once
+        // the total is within a thousandth of a sample of the goal (the counts are integers).
+        double flo = fill(lo) - goal, fhi = fill(hi) - goal;
+        int side = 0;
+        for (int it = 0; it < 100 && fhi > 1e-3 && hi - lo > 1e-14 * hi; ++it) {
+          double mid = hi - fhi * (hi - lo) / (fhi - flo);
+          if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+          const double fm = fill(mid) - goal;
+          if (fm < 0) {
+            lo = mid;
+            flo = fm;
+            if (side == -1) fhi *= 0.5;
+            side = -1;
+          } else {
+            hi = mid;
+            fhi = fm;
+            if (side == 1) flo *= 0.5;
+            side = 1;
+          }
         }
       }
       const double reached = fill(hi);  // >= goal unless the goal is out of reach
       st.scale = hi;
       st.lift = lift;
-      std::vector<size_t> order;
-      int64_t floor_total = 0;
+      // Fractional parts in a histogram first: only the bin where the extra samples run out
+      // needs sorting (nth_element over every pixel took most of the budget's time).
+      constexpr int kBins = 4096;
+      std::vector<int64_t> bin_count(kBins, 0);
+      std::vector<uint16_t> bin(n);
+      int64_t floor_total = 0, with_fraction = 0;
       for (size_t i = 0; i < n; ++i) {
         counts[i] = int(std::floor(v[i]));
         floor_total += counts[i];
-        if (v[i] > counts[i]) order.push_back(i);
+        const double f = v[i] - counts[i];
+        bin[i] = uint16_t(std::min(kBins - 1, int(f * kBins)));
+        if (f > 0) {
+          ++bin_count[bin[i]];
+          ++with_fraction;
+        }
       }
       const int64_t want = std::llround(std::min(goal, reached));
-      const int64_t extra = std::clamp<int64_t>(want - floor_total, 0, int64_t(order.size()));
+      int64_t extra = std::clamp<int64_t>(want - floor_total, 0, with_fraction);
       // Largest fractional parts first; ties by index, so equal values stay deterministic.
-      std::nth_element(order.begin(), order.begin() + extra, order.end(),
-                       [&](size_t a, size_t b) {
-                         const double fa = v[a] - counts[a], fb = v[b] - counts[b];
-                         return fa > fb || (fa == fb && a < b);
-                       });
-      for (int64_t e = 0; e < extra; ++e) ++counts[order[size_t(e)]];
+      int cut = kBins;  // bins above cut all get one more
+      while (cut > 0 && extra >= bin_count[size_t(cut - 1)]) extra -= bin_count[size_t(--cut)];
+      std::vector<size_t> edge;
+      for (size_t i = 0; i < n; ++i) {
+        const double f = v[i] - counts[i];
+        if (!(f > 0)) continue;
+        if (bin[i] >= cut) ++counts[i];
+        else if (cut > 0 && bin[i] == cut - 1) edge.push_back(i);
+      }
+      if (extra > 0) {
+        std::vector<double> frac(edge.size());
+        for (size_t j = 0; j < edge.size(); ++j) frac[j] = v[edge[j]] - counts[edge[j]];
+        std::vector<size_t> order(edge.size());
+        for (size_t j = 0; j < order.size(); ++j) order[j] = j;
+        std::nth_element(order.begin(), order.begin() + extra, order.end(),
+                         [&](size_t a, size_t b) {
+                           return frac[a] > frac[b] || (frac[a] == frac[b] && edge[a] < edge[b]);
+                         });
+        for (int64_t e = 0; e < extra; ++e) ++counts[edge[order[size_t(e)]]];
+      }
     };
     integer_counts(target);
     if (o.max_jump > 0) {
