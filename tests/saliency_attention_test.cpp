@@ -306,5 +306,41 @@ TEST(Attention, DepthAndHabituationMultiplyTheMap) {
   EXPECT_GT(checked, 200);
 }
 
+// Object pooling: at 1 every pixel of an object carries the object's mean; at 0.5 it is halfway.
+TEST(Attention, ObjectPoolingDrawsEachObjectTowardsItsMean) {
+  const int w = 96, h = 64;
+  Picture p(w, h, vec3(0.2f));
+  p.disc(30, 30, 9, vec3(0.9f, 0.1f, 0.1f));
+  std::vector<uint32_t> ids(size_t(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) ids[size_t(y) * w + size_t(x)] = x < w / 2 ? 1 : 0;
+  Input in = p.input();
+  in.object_id = ids;
+  Engine e;
+  Maps plain, half, full;
+  Options o;
+  e.compute(in, o, &plain);
+  o.object_pooling = 0.5f;
+  e.compute(in, o, &half);
+  o.object_pooling = 1.f;
+  e.compute(in, o, &full);
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < ids.size(); ++i)
+    if (ids[i] == 1) {
+      sum += plain.composite.pixels[i];
+      ++n;
+    }
+  const float mean = float(sum / n);
+  for (size_t i = 0; i < ids.size(); i += 13) {
+    if (ids[i] == 1) {
+      EXPECT_NEAR(full.composite.pixels[i], mean, 1e-5f);
+      EXPECT_NEAR(half.composite.pixels[i], 0.5f * (plain.composite.pixels[i] + mean), 1e-5f);
+    } else {
+      EXPECT_EQ(full.composite.pixels[i], plain.composite.pixels[i]);  // background untouched
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sel::saliency
