@@ -8,7 +8,8 @@
 // on stdout, progress on stderr.
 //
 //   ./build/bench/selective_bench [--width W] [--height H] [--reference-spp N] [--stretch]
-//                                 [--itti] [--modulate] [--max-spp N] [--mean-spp X] [SCENE...]
+//                                 [--classic] [--itti] [--modulate] [--max-spp N] [--mean-spp X]
+//                                 [SCENE...]
 //
 // The frame is the middle one. The pipeline starts two frames earlier (drawing the frames
 // before that for visibility, as a shard would) and renders those two untimed (a still: its
@@ -46,9 +47,11 @@ constexpr app::OptionSpec kOptions[] = {
      "also trace a reference at N spp (in passes of at most 255) and report both renders' "
      "error weighted by the reference's saliency (default: no reference)"},
     {"--stretch", "", "selective with the map divided by its maximum (render --stretch)"},
-    {"--itti", "", "both maps (selective's and the reference's weights) with Itti's N(.) "
+    {"--classic", "", "both maps (selective's and the reference's weights) from the paper's "
+                      "model (saliency --model classic) instead of the attention model"},
+    {"--itti", "", "implies --classic: both maps with Itti's N(.) "
                    "normalisation (saliency --normalization itti)"},
-    {"--modulate", "", "both maps as image-space mean times model-space mean (saliency "
+    {"--modulate", "", "implies --classic: both maps as image-space mean times model-space mean (saliency "
                        "--combination modulate)"},
     {"--max-spp", "N", "selective's most samples per pixel, 1 to 255 (render --max-spp; default 16)"},
     {"--mean-spp", "X", "selective's budget, mean samples per pixel (render --mean-spp; default: "
@@ -63,7 +66,7 @@ struct Settings {
   bool image_space = false;
   int max_spp = 16;
   double mean_spp = 0;
-  bool itti = false, modulate = false;
+  bool classic = false, itti = false, modulate = false;
   std::vector<std::string> scenes;
 };
 
@@ -72,7 +75,7 @@ int run(const Settings& s) {
       "selective (%s, 1-%d spp%s%s%s%s) vs uniform 16 spp, %dx%d, middle frame, 2 threads\n\n| scene | uniform 16 spp | selective | ratio | mean spp | snapshot "
       "| map | allocation | trace |%s\n|---|---|---|---|---|---|---|---|---|%s\n",
       s.mean_spp > 0 ? "budget" : "paper mapping", s.max_spp, s.stretch ? ", stretched" : "",
-      s.image_space ? ", image-space channels" : ", default saliency",
+      s.image_space ? ", image-space channels" : s.classic ? ", classic saliency" : ", attention saliency",
       s.itti ? ", Itti N(.)" : "", s.modulate ? ", modulated" : "", s.width, s.height,
       s.reference_spp ? " weighted RMSE uniform | weighted RMSE selective | equal-error "
                         "samples, flat | equal-error samples, oracle |"
@@ -97,11 +100,13 @@ int run(const Settings& s) {
     allocation.stretch = s.stretch;
     allocation.max_spp = s.max_spp;
     allocation.mean_spp = float(s.mean_spp);
-    saliency::Options model;
+    saliency::Options model = s.classic ? saliency::Options::classic() : saliency::Options{};
+    model.channel_maps = false;
     if (s.itti) model.normalization = saliency::Normalization::kItti;
     if (s.modulate) model.combination = saliency::Combination::kModulate;
     if (s.image_space)
-      for (int c = int(saliency::Channel::kMotion); c < saliency::kChannelCount; ++c)
+      for (saliency::Channel c : {saliency::Channel::kMotion, saliency::Channel::kDepth,
+                                  saliency::Channel::kHabituation})
         model.weights[size_t(c)] = 0.f;
     app::SelectivePipeline pipeline(scene, s.width, s.height, model, allocation);
     const int warm = std::max(frame - 2, 0);
@@ -136,7 +141,7 @@ int run(const Settings& s) {
       saliency::Engine engine;
       saliency::Maps maps;
       const std::vector<float> no_time(scene.objects.size(), 0.f);
-      saliency::Options o;
+      saliency::Options o = s.classic ? saliency::Options::classic() : saliency::Options{};
       o.fps = scene.fps;
       o.normalization = model.normalization;
       o.combination = model.combination;
@@ -184,6 +189,7 @@ int main(int argc, char** argv) {
     s.image_space = args.has("--image-space");
     s.itti = args.has("--itti");
     s.modulate = args.has("--modulate");
+    s.classic = args.has("--classic") || s.itti || s.modulate;
     s.max_spp = app::int_option(args, "--max-spp", 1, 255).value_or(s.max_spp);
     if (auto v = args.get("--mean-spp")) s.mean_spp = app::parse_number_open("--mean-spp", *v, 0.0, 256.0);
     if (s.mean_spp > s.max_spp)
