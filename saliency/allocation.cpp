@@ -101,6 +101,8 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
     s.pixels[i] = v > 0.f ? std::min(v, 1.f) : 0.f;  // NaN -> 0
   }
   if (o.smooth > 0.f && n > 0) s = blur(s, o.smooth);
+  if (o.curve == AllocationOptions::Curve::kSqrt)
+    for (float& v : s.pixels) v = std::sqrt(v);
   if (o.stretch && n > 0) {
     const float peak = *std::max_element(s.pixels.begin(), s.pixels.end());
     if (peak >= 0.05f)

@@ -22,6 +22,12 @@ struct AllocationOptions {
   // paper's maps are normalised to [0, 1]); a map whose maximum is under 0.05 is left as it is
   // (stretching it would turn noise into samples).
   bool stretch = false;
+  // The allocation curve: samples from S itself (the paper's linear mapping) or from sqrt(S).
+  // The square root is Lagrange's optimum n ~ sqrt(w) for an error weighted by w = S with
+  // flat per-sample variance; the linear curve puts more on the peaks (README, "Allocation
+  // curve").
+  enum class Curve { kLinear, kSqrt };
+  Curve curve = Curve::kLinear;
 };
 
 struct AllocationStats {

@@ -39,6 +39,29 @@ TEST(Allocation, PaperMappingByHand) {
   EXPECT_EQ(n.pixels, (std::vector<uint8_t>{1, 16, 9, 4, 1}));
 }
 
+// The square-root curve: the paper's mapping of sqrt(S), and a budget that puts fewer samples
+// on the peak and more on the middle than the linear curve at the same total.
+TEST(Allocation, SquareRootCurve) {
+  ImageF m(5, 1);
+  m.pixels = {0.f, 1.f, 0.25f, 0.04f, 0.5f};
+  AllocationOptions o;
+  o.curve = AllocationOptions::Curve::kSqrt;
+  // 1 + round(sqrt(S) * 15): 1, 16, 1 + round(7.5) = 9, 1 + 3, 1 + round(10.61) = 12.
+  EXPECT_EQ(allocate(m, o).pixels, (std::vector<uint8_t>{1, 16, 9, 4, 12}));
+  const ImageF big = test_map(64, 48);
+  AllocationOptions lin;
+  lin.mean_spp = 4.f;
+  AllocationOptions sq = lin;
+  sq.curve = AllocationOptions::Curve::kSqrt;
+  const ImageU8 a = allocate(big, lin), b = allocate(big, sq);
+  EXPECT_EQ(total(a), total(b));
+  const size_t peak = size_t(std::max_element(big.pixels.begin(), big.pixels.end()) - big.pixels.begin());
+  EXPECT_LE(b.pixels[peak], a.pixels[peak]);
+  const uint8_t most_a = *std::max_element(a.pixels.begin(), a.pixels.end());
+  const uint8_t most_b = *std::max_element(b.pixels.begin(), b.pixels.end());
+  EXPECT_LE(most_b, most_a);
+}
+
 TEST(Allocation, MinAndMaxRespectedAndMonotone) {
   const ImageF m = test_map(64, 48);
   for (const auto& [lo, hi] : {std::pair{1, 16}, std::pair{2, 8}, std::pair{4, 4}, std::pair{1, 255}}) {

@@ -70,6 +70,8 @@ constexpr OptionSpec kRenderOptions[] = {
                         "the lower; default 0, no cap)"},
     {"--stretch", "", "selective: divide the map by its maximum first, so the most salient "
                       "pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
+    {"--curve", "C", "selective: samples from the map (linear, default: the paper's mapping) "
+                     "or from its square root (sqrt)"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
@@ -146,7 +148,7 @@ int cmd_render(std::span<const std::string> argv) {
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
   const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp", "--smooth",
-                                  "--max-jump", "--map", "--stretch"};
+                                  "--max-jump", "--map", "--stretch", "--curve"};
   if (!selective)
     for (const char* name : selective_only)
       if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
@@ -173,6 +175,12 @@ int cmd_render(std::span<const std::string> argv) {
   }
   alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
   alloc.stretch = args.has("--stretch");
+  if (auto c = args.get("--curve")) {
+    if (*c == "sqrt")
+      alloc.curve = saliency::AllocationOptions::Curve::kSqrt;
+    else if (*c != "linear")
+      throw UsageError("--curve: expected linear or sqrt, got \"" + *c + "\"");
+  }
   saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
   // The counts need the composite alone; render writes no channel map, so none is upsampled.
   model.channel_maps = false;
