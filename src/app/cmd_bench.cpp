@@ -271,10 +271,9 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     r.e = image_errors(image, reference, weights);
     if (weights_sum > 0.0) r.salient = salient_rmse(image, reference, weights);
     if (!s.quiet)
-      std::fprintf(stderr,
-                   "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f  salient quarter %.5f\n",
-                   name.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted,
-                   r.salient);
+      std::fprintf(
+          stderr, "%s: %-13s %5.2f spp  %7.2f s  weighted RMSE %.5f  salient quarter %.5f\n",
+          name.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted, r.salient);
     rows.push_back(r);
   };
 
@@ -537,9 +536,9 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
       const Row* r = find_row(rows, scene, "selective@" + std::to_string(m));
       o << " " << cell(r ? weighted_vs_uniform(rows, *r) : std::nan(""), "%.3f") << " |";
     }
-    o << " " << cell(sel->mean_spp, "%.2f") << " | "
-      << cell(u16->total_s() > 0 ? sel->total_s() / u16->total_s() : std::nan(""), "%.3f")
-      << " | " << cell(sel->salient, "%.5f") << " | " << cell(u16->salient, "%.5f") << " |\n";
+    const double time_ratio = u16->total_s() > 0 ? sel->total_s() / u16->total_s() : std::nan("");
+    o << " " << cell(sel->mean_spp, "%.2f") << " | " << cell(time_ratio, "%.3f") << " | "
+      << cell(sel->salient, "%.5f") << " | " << cell(u16->salient, "%.5f") << " |\n";
   }
   return o.str();
 }
