@@ -55,6 +55,10 @@ constexpr OptionSpec kOptions[] = {
     {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
     {"--fresh-reference", "", "render the reference even if the cache has it (after a change "
                               "to the tracer: the key is the scene and the settings only)"},
+    {"--curve", "C", "the budget renders' allocation curve (selective@M): linear (default, the "
+                     "paper's mapping scaled to the budget) or sqrt (render --curve)"},
+    {"--budget-max-spp", "N", "the budget renders' most samples per pixel, 8 to 255 (default "
+                              "16)"},
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
@@ -76,6 +80,8 @@ struct Settings {
   std::optional<int> frame;
   int reference_spp = 512;
   bool fresh = false, quiet = false;
+  saliency::AllocationOptions::Curve curve = saliency::AllocationOptions::Curve::kLinear;
+  int budget_max_spp = 16;
 };
 
 // One strategy's render of one scene.
@@ -308,6 +314,8 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   for (double m : {2.0, 4.0, 8.0}) {
     saliency::AllocationOptions a;
     a.mean_spp = float(m);
+    a.curve = s.curve;
+    a.max_spp = s.budget_max_spp;
     const auto t0 = std::chrono::steady_clock::now();
     saliency::AllocationStats st;
     const ImageU8 counts = pipeline.reallocate(selective_map, a, &st);
@@ -461,8 +469,11 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
                 "# selective bench\n\n%dx%d, reference %d spp; times in seconds (snapshot + map "
                 "+ allocation + pilot + trace); errors against the reference, the weighted one "
                 "by the reference's own saliency, the salient quarter's over the quarter of the "
-                "pixels that saliency rates highest (display luma, unweighted there).\n\n",
-                s.width, s.height, s.reference_spp);
+                "pixels that saliency rates highest (display luma, unweighted there). The budget "
+                "renders selective@M: the %s curve, 1 to %d spp.\n\n",
+                s.width, s.height, s.reference_spp,
+                s.curve == saliency::AllocationOptions::Curve::kSqrt ? "square-root" : "linear",
+                s.budget_max_spp);
   o << buf;
   o << "| scene | strategy | mean spp | time | weighted RMSE | salient quarter's RMSE | RMSE | "
        "relMSE | PSNR | SSIM |\n"
@@ -655,6 +666,13 @@ int cmd_bench(std::span<const std::string> argv) {
   s.reference_spp = int_option(args, "--reference-spp", 16, 65536).value_or(s.reference_spp);
   s.fresh = args.has("--fresh-reference");
   s.quiet = args.has("--quiet");
+  if (auto c = args.get("--curve")) {
+    if (*c == "sqrt")
+      s.curve = saliency::AllocationOptions::Curve::kSqrt;
+    else if (*c != "linear")
+      throw UsageError("--curve: expected linear or sqrt, got \"" + *c + "\"");
+  }
+  s.budget_max_spp = int_option(args, "--budget-max-spp", 8, 255).value_or(s.budget_max_spp);
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
   check_output_folder(s.out);
