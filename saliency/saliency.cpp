@@ -271,6 +271,19 @@ void upsample_level(const float* src, int w, int h, int level, int W, int H, Tap
   });
 }
 
+// Row y of |Sobel_x| + |Sobel_y| of `lum` (w x h), indices clamped (both models' edges).
+void sobel_row(const float* lum, int w, int h, int y, float* __restrict e) {
+  const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w);
+  const float* b = lum + size_t(y) * size_t(w);
+  const float* c = lum + size_t(std::min(y + 1, h - 1)) * size_t(w);
+  for (int x = 0; x < w; ++x) {
+    const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1);
+    const float gx = (a[xr] - a[xl]) + 2.f * (b[xr] - b[xl]) + (c[xr] - c[xl]);
+    const float gy = (c[xl] + 2.f * c[x] + c[xr]) - (a[xl] + 2.f * a[x] + a[xr]);
+    e[x] = std::abs(gx) + std::abs(gy);
+  }
+}
+
 // v *= scale, returning max(m, max v). The values are finite and >= 0, so the order of the
 // max reduction does not matter (omp simd: vectorised without -ffast-math).
 float scale_and_max(float* __restrict v, int n, float scale, float m) {
@@ -683,18 +696,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       }
       im.edges_level.resize(w1, h1, 1);
       tbb::parallel_for(tbb::blocked_range<int>(0, h1, 16), [&](const tbb::blocked_range<int>& r) {
-        for (int y = r.begin(); y < r.end(); ++y) {
-          const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w1);
-          const float* b = lum + size_t(y) * size_t(w1);
-          const float* c = lum + size_t(std::min(y + 1, h1 - 1)) * size_t(w1);
-          float* e = im.edges_level.row(0, y);
-          for (int x = 0; x < w1; ++x) {
-            const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w1 - 1);
-            const float gx = (a[xr] - a[xl]) + 2.f * (b[xr] - b[xl]) + (c[xr] - c[xl]);
-            const float gy = (c[xl] + 2.f * c[x] + c[xr]) - (a[xl] + 2.f * a[x] + a[xr]);
-            e[x] = std::abs(gx) + std::abs(gy);
-          }
-        }
+        for (int y = r.begin(); y < r.end(); ++y) sobel_row(lum, w1, h1, y, im.edges_level.row(0, y));
       });
       im.taps[1].make(W, w1, 1);
       upsample_x(im.edges_level, &im.edges_up, im.taps[1], 1);
@@ -1041,17 +1043,7 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     const float* lum = lv.c[2].data();
     std::vector<float>& e = im.edge_map;
     e.resize(size_t(w1) * size_t(h1));
-    for (int y = 0; y < h1; ++y) {
-      const float* a = lum + size_t(std::max(y - 1, 0)) * size_t(w1);
-      const float* b = lum + size_t(y) * size_t(w1);
-      const float* c = lum + size_t(std::min(y + 1, h1 - 1)) * size_t(w1);
-      for (int x = 0; x < w1; ++x) {
-        const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w1 - 1);
-        const float gx = (a[xr] - a[xl]) + 2.f * (b[xr] - b[xl]) + (c[xr] - c[xl]);
-        const float gy = (c[xl] + 2.f * c[x] + c[xr]) - (a[xl] + 2.f * a[x] + a[xr]);
-        e[size_t(y) * size_t(w1) + size_t(x)] = std::abs(gx) + std::abs(gy);
-      }
-    }
+    for (int y = 0; y < h1; ++y) sobel_row(lum, w1, h1, y, e.data() + size_t(y) * size_t(w1));
     float* dst = im.att[size_t(Channel::kEdges)].data();
     attention::resample_area(e.data(), w1, h1, dst, ww, wh, &im.att_scratch.local());
     st->raw_max[size_t(Channel::kEdges)] =
