@@ -92,10 +92,11 @@ void run_case(const Case& c) {
   in.object_id = ids;
   in.screen_time = c.model ? std::span<const float>(screen_time) : std::span<const float>();
   in.still = !c.model;
-  for (bool itti : {false, true}) {
-    Options o = Options::classic();
+  // The classic model, with and without Itti's N(.), and the attention model (the default).
+  for (int variant : {0, 1, 2}) {
+    Options o = variant < 2 ? Options::classic() : Options{};
     o.fps = 24.f;
-    if (itti) o.normalization = Normalization::kItti;
+    if (variant == 1) o.normalization = Normalization::kItti;
     Engine e;
     Maps maps;
     Stats st;
