@@ -1,8 +1,11 @@
-// The saliency map: seven Itti-style channels and their weighted composite, after section 4 of
-// Longhurst, Debattista and Chalmers 2006, as DESIGN.md reconstructs it. Pure functions on
+// The saliency map. Two models share one engine: the attention model (the default; see Model
+// below and docs/attention.md), a predictor of human fixations fitted on OSIE, and the classic
+// model described next: seven Itti-style channels and their weighted composite, after section 4
+// of Longhurst, Debattista and Chalmers 2006, as DESIGN.md reconstructs it. Pure functions on
 // plain buffers (no OpenGL, no Embree), so any picture can be analysed, and the snapshot's
 // buffers feed the model-space channels. How each stage works and why: saliency/README.md.
 //
+// The classic model:
 // Image space, from the preview tone-mapped to display values (tonemap_display):
 //   a Gaussian pyramid, levels 0..8: level 0 is the tone-mapped image; level L+1 has size
 //   floor(w_L / 2) x floor(h_L / 2) and is level L filtered with the binomial [1 3 3 1] / 8 in x
