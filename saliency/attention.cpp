@@ -119,19 +119,32 @@ void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh
                        int y1_out) {
   const float sx = float(w) / float(ow), sy = float(h) / float(oh);
   if (y1_out < 0) y1_out = oh;
+  // The x taps once per call, not per pixel (the clamps and conversions kept the loop scalar).
+  thread_local std::vector<int> x0s, x1s;
+  thread_local std::vector<float> txs;
+  x0s.resize(size_t(ow));
+  x1s.resize(size_t(ow));
+  txs.resize(size_t(ow));
+  for (int x = 0; x < ow; ++x) {
+    const float u = std::clamp((float(x) + 0.5f) * sx - 0.5f, 0.f, float(w - 1));
+    const int x0 = std::min(int(u), w - 1);
+    x0s[size_t(x)] = x0;
+    x1s[size_t(x)] = std::min(x0 + 1, w - 1);
+    txs[size_t(x)] = u - float(x0);
+  }
+  const int* __restrict ix0 = x0s.data();
+  const int* __restrict ix1 = x1s.data();
+  const float* __restrict tx = txs.data();
   for (int y = y0_out; y < y1_out; ++y) {
     const float v = std::clamp((float(y) + 0.5f) * sy - 0.5f, 0.f, float(h - 1));
     const int y0 = std::min(int(v), h - 1), y1 = std::min(y0 + 1, h - 1);
     const float ty = v - float(y0);
-    const float* r0 = in + size_t(y0) * size_t(w);
-    const float* r1 = in + size_t(y1) * size_t(w);
-    float* dst = out + size_t(y) * size_t(ow);
+    const float* __restrict r0 = in + size_t(y0) * size_t(w);
+    const float* __restrict r1 = in + size_t(y1) * size_t(w);
+    float* __restrict dst = out + size_t(y) * size_t(ow);
     for (int x = 0; x < ow; ++x) {
-      const float u = std::clamp((float(x) + 0.5f) * sx - 0.5f, 0.f, float(w - 1));
-      const int x0 = std::min(int(u), w - 1), x1 = std::min(x0 + 1, w - 1);
-      const float tx = u - float(x0);
-      const float a = r0[x0] + (r0[x1] - r0[x0]) * tx;
-      const float b = r1[x0] + (r1[x1] - r1[x0]) * tx;
+      const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * tx[x];
+      const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * tx[x];
       dst[x] = a + (b - a) * ty;
     }
   }

@@ -971,18 +971,30 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   // u = (X + 0.5) 2^(work - L) - 0.5, clamped (a 2x2 mean for L = work - 1).
   auto to_work = [&](const Planes& lv, int L, int p, float* dst) {
     const float f = std::ldexp(1.f, wl - L);
+    // x taps once per map (per-pixel clamps and conversions kept the loop scalar).
+    std::vector<int> x0s(static_cast<size_t>(ww)), x1s(static_cast<size_t>(ww));
+    std::vector<float> txs(static_cast<size_t>(ww));
+    for (int x = 0; x < ww; ++x) {
+      const float u = std::clamp((float(x) + 0.5f) * f - 0.5f, 0.f, float(lv.w - 1));
+      const int x0 = std::min(int(u), lv.w - 1);
+      x0s[size_t(x)] = x0;
+      x1s[size_t(x)] = std::min(x0 + 1, lv.w - 1);
+      txs[size_t(x)] = u - float(x0);
+    }
+    const int* __restrict ix0 = x0s.data();
+    const int* __restrict ix1 = x1s.data();
+    const float* __restrict tx = txs.data();
     for (int y = 0; y < wh; ++y) {
       const float v = std::clamp((float(y) + 0.5f) * f - 0.5f, 0.f, float(lv.h - 1));
       const int y0 = std::min(int(v), lv.h - 1), y1 = std::min(y0 + 1, lv.h - 1);
       const float ty = v - float(y0);
-      const float* r0 = lv.row(p, y0);
-      const float* r1 = lv.row(p, y1);
+      const float* __restrict r0 = lv.row(p, y0);
+      const float* __restrict r1 = lv.row(p, y1);
+      float* __restrict d = dst + size_t(y) * size_t(ww);
       for (int x = 0; x < ww; ++x) {
-        const float u = std::clamp((float(x) + 0.5f) * f - 0.5f, 0.f, float(lv.w - 1));
-        const int x0 = std::min(int(u), lv.w - 1), x1 = std::min(x0 + 1, lv.w - 1);
-        const float tx = u - float(x0);
-        const float a = r0[x0] + (r0[x1] - r0[x0]) * tx, b = r1[x0] + (r1[x1] - r1[x0]) * tx;
-        dst[size_t(y) * size_t(ww) + size_t(x)] = a + (b - a) * ty;
+        const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * tx[x];
+        const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * tx[x];
+        d[x] = a + (b - a) * ty;
       }
     }
   };
