@@ -115,26 +115,29 @@ void resample_area(const float* in, int w, int h, float* out, int ow, int oh, Sc
   }
 }
 
-void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh, int y0_out,
-                       int y1_out) {
+void Taps::make_scaled(int n, int m, float scale) {
+  i0.resize(size_t(n));
+  i1.resize(size_t(n));
+  t.resize(size_t(n));
+  for (int x = 0; x < n; ++x) {
+    float u = (float(x) + 0.5f) * scale - 0.5f;
+    u = std::clamp(u, 0.f, float(m - 1));
+    const int a = std::min(int(u), m - 1);
+    i0[size_t(x)] = a;
+    i1[size_t(x)] = std::min(a + 1, m - 1);
+    t[size_t(x)] = u - float(a);
+  }
+}
+
+void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh, Taps* taps,
+                       int y0_out, int y1_out) {
   const float sx = float(w) / float(ow), sy = float(h) / float(oh);
   if (y1_out < 0) y1_out = oh;
   // The x taps once per call, not per pixel (the clamps and conversions kept the loop scalar).
-  thread_local std::vector<int> x0s, x1s;
-  thread_local std::vector<float> txs;
-  x0s.resize(size_t(ow));
-  x1s.resize(size_t(ow));
-  txs.resize(size_t(ow));
-  for (int x = 0; x < ow; ++x) {
-    const float u = std::clamp((float(x) + 0.5f) * sx - 0.5f, 0.f, float(w - 1));
-    const int x0 = std::min(int(u), w - 1);
-    x0s[size_t(x)] = x0;
-    x1s[size_t(x)] = std::min(x0 + 1, w - 1);
-    txs[size_t(x)] = u - float(x0);
-  }
-  const int* __restrict ix0 = x0s.data();
-  const int* __restrict ix1 = x1s.data();
-  const float* __restrict tx = txs.data();
+  taps->make_scaled(ow, w, sx);
+  const int* __restrict ix0 = taps->i0.data();
+  const int* __restrict ix1 = taps->i1.data();
+  const float* __restrict tx = taps->t.data();
   for (int y = y0_out; y < y1_out; ++y) {
     const float v = std::clamp((float(y) + 0.5f) * sy - 0.5f, 0.f, float(h - 1));
     const int y0 = std::min(int(v), h - 1), y1 = std::min(y0 + 1, h - 1);
@@ -150,6 +153,14 @@ void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh
   }
 }
 
+void surround(const float* map, int w, int h, float sigma_fraction, float* out, Scratch* s) {
+  const int qw = std::max(1, w / 4), qh = std::max(1, h / 4);
+  s->small.resize(size_t(qw) * size_t(qh));
+  resample_area(map, w, h, s->small.data(), qw, qh, s);
+  gaussian_blur(s->small.data(), qw, qh, sigma_fraction * float(qw), s->small.data(), s);
+  resample_bilinear(s->small.data(), qw, qh, out, w, h, &s->taps);
+}
+
 float compete(float* map, int w, int h, int iterations, float floor, Scratch* s) {
   const size_t n = size_t(w) * size_t(h);
   float top = 0.f;
@@ -158,15 +169,11 @@ float compete(float* map, int w, int h, int iterations, float floor, Scratch* s)
   for (size_t i = 0; i < n; ++i) map[i] *= scale;
   constexpr float kEx2 = 0.25f, kInh2 = 2.25f, kInhibition = 0.02f;
   const float sigma_ex = 0.02f * float(w);
-  const int qw = std::max(1, w / 4), qh = std::max(1, h / 4);
   s->c.resize(n);
-  s->small.resize(size_t(qw) * size_t(qh));
   s->small2.resize(n);
   for (int it = 0; it < iterations; ++it) {
     gaussian_blur(map, w, h, sigma_ex, s->c.data(), s);
-    resample_area(map, w, h, s->small.data(), qw, qh, s);
-    gaussian_blur(s->small.data(), qw, qh, 0.25f * float(qw), s->small.data(), s);
-    resample_bilinear(s->small.data(), qw, qh, s->small2.data(), w, h);
+    surround(map, w, h, 0.25f, s->small2.data(), s);
     const float* ex = s->c.data();
     const float* inh = s->small2.data();
     for (size_t i = 0; i < n; ++i)
@@ -245,7 +252,7 @@ void spectral_residual(const float* lum, int w, int h, float* out, int ow, int o
   }
   fft2(f, kN, true);
   for (size_t i = 0; i < thumb.size(); ++i) thumb[i] = std::norm(f[i]);
-  resample_bilinear(thumb.data(), kN, kN, out, ow, oh);
+  resample_bilinear(thumb.data(), kN, kN, out, ow, oh, &s->taps);
   const size_t n = size_t(ow) * size_t(oh);
   float top = 0.f;
   for (size_t i = 0; i < n; ++i) top = std::max(top, out[i]);

@@ -8,10 +8,21 @@
 
 namespace sel::saliency::attention {
 
+// Bilinear sampling positions of n output pixels in an input of m pixels: output x reads
+// u = (x + 0.5) * scale - 0.5, clamped to [0, m - 1], between i0 and i1 with weight t. make()
+// is the pyramid's convention (level L pixel i centred at (i + 0.5) 2^L).
+struct Taps {
+  std::vector<int> i0, i1;
+  std::vector<float> t;
+  void make_scaled(int n, int m, float scale);
+  void make(int n, int m, int level) { make_scaled(n, m, 1.f / float(1 << level)); }
+};
+
 // Reusable scratch of one thread.
 struct Scratch {
   std::vector<float> a, b, c, small, small2, pad;
   std::vector<std::complex<float>> spectrum;
+  Taps taps;  // resample_bilinear's
 };
 
 // out = Gaussian blur of `in` (w x h) with sigma px, mirror-reflected at the borders
@@ -28,6 +39,11 @@ void gaussian_blur(const float* in, int w, int h, float sigma, float* out, Scrat
 // per pixel to a few operations. Returns the maximum before the division.
 float compete(float* map, int w, int h, int iterations, float floor, Scratch* s);
 
+// A map's wide Gaussian surround, sigma = sigma_fraction of its width: computed on a 4x
+// box-downsampled copy and upsampled bilinearly into out (w x h). The competition's inhibition
+// and relative motion's surround.
+void surround(const float* map, int w, int h, float sigma_fraction, float* out, Scratch* s);
+
 // Spectral residual saliency (Hou and Zhang 2007) of a luminance map: area-resampled to 64x64,
 // log amplitude spectrum minus its 3x3 mean, back with the original phase, squared magnitude,
 // resampled bilinearly to ow x oh into out and divided by its maximum. A flat image gives 0.
@@ -40,7 +56,7 @@ void resample_area(const float* in, int w, int h, float* out, int ow, int oh, Sc
 // Bilinear resampling with pixel centres aligned: output pixel X samples the input at
 // (X + 0.5) * w / ow - 0.5, clamped (what cv2.resize INTER_LINEAR does).
 // Only output rows y0 .. y1 - 1 when y1 > 0 (for a parallel split).
-void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh, int y0 = 0,
-                       int y1 = -1);
+void resample_bilinear(const float* in, int w, int h, float* out, int ow, int oh, Taps* taps,
+                       int y0 = 0, int y1 = -1);
 
 }  // namespace sel::saliency::attention

@@ -179,26 +179,7 @@ void downsample(const Planes& src, Planes* dst, Planes* tmp, int planes) {
   }
 }
 
-// Bilinear sampling positions of `n` full-resolution pixels in a level of `m` pixels, 2^level
-// full-resolution pixels per level pixel.
-struct Taps {
-  std::vector<int> i0, i1;
-  std::vector<float> t;
-  void make(int n, int m, int level) {
-    i0.resize(size_t(n));
-    i1.resize(size_t(n));
-    t.resize(size_t(n));
-    const float scale = 1.f / float(1 << level);
-    for (int x = 0; x < n; ++x) {
-      float u = (float(x) + 0.5f) * scale - 0.5f;
-      u = std::clamp(u, 0.f, float(m - 1));
-      const int a = std::min(int(u), m - 1);
-      i0[size_t(x)] = a;
-      i1[size_t(x)] = std::min(a + 1, m - 1);
-      t[size_t(x)] = u - float(a);
-    }
-  }
-};
+using attention::Taps;
 
 // The row loops of the centre-surround stage, apart so that restrict tells the compiler the
 // rows do not overlap (without it they stay scalar: 6.6 ms of a 900x900 map).
@@ -514,7 +495,7 @@ struct Engine::Impl {
   // at the working level; relative motion; per-object sums for pooling.
   std::vector<float> att[kChannelCount];
   std::vector<float> pair_maps;
-  std::vector<float> work_map, motion_x, motion_y, motion_qx, motion_qy;
+  std::vector<float> work_map, motion_x, motion_y;
   float depth_background = 0.f;  // S_D of the farthest visible depth
   std::vector<double> object_sum;
   std::vector<uint64_t> object_count;
@@ -969,32 +950,19 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
 
   // A level sampled on the working grid: working pixel X reads level L bilinearly at
   // u = (X + 0.5) 2^(work - L) - 0.5, clamped (a 2x2 mean for L = work - 1).
-  auto to_work = [&](const Planes& lv, int L, int p, float* dst) {
-    const float f = std::ldexp(1.f, wl - L);
-    // x taps once per map (per-pixel clamps and conversions kept the loop scalar).
-    std::vector<int> x0s(static_cast<size_t>(ww)), x1s(static_cast<size_t>(ww));
-    std::vector<float> txs(static_cast<size_t>(ww));
-    for (int x = 0; x < ww; ++x) {
-      const float u = std::clamp((float(x) + 0.5f) * f - 0.5f, 0.f, float(lv.w - 1));
-      const int x0 = std::min(int(u), lv.w - 1);
-      x0s[size_t(x)] = x0;
-      x1s[size_t(x)] = std::min(x0 + 1, lv.w - 1);
-      txs[size_t(x)] = u - float(x0);
-    }
-    const int* __restrict ix0 = x0s.data();
-    const int* __restrict ix1 = x1s.data();
-    const float* __restrict tx = txs.data();
+  auto to_work = [&](const Planes& lv, const Taps& tx, const Taps& ty, int p, float* dst) {
+    const int* __restrict ix0 = tx.i0.data();
+    const int* __restrict ix1 = tx.i1.data();
+    const float* __restrict t = tx.t.data();
     for (int y = 0; y < wh; ++y) {
-      const float v = std::clamp((float(y) + 0.5f) * f - 0.5f, 0.f, float(lv.h - 1));
-      const int y0 = std::min(int(v), lv.h - 1), y1 = std::min(y0 + 1, lv.h - 1);
-      const float ty = v - float(y0);
-      const float* __restrict r0 = lv.row(p, y0);
-      const float* __restrict r1 = lv.row(p, y1);
+      const float* __restrict r0 = lv.row(p, ty.i0[size_t(y)]);
+      const float* __restrict r1 = lv.row(p, ty.i1[size_t(y)]);
+      const float v = ty.t[size_t(y)];
       float* __restrict d = dst + size_t(y) * size_t(ww);
       for (int x = 0; x < ww; ++x) {
-        const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * tx[x];
-        const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * tx[x];
-        d[x] = a + (b - a) * ty;
+        const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * t[x];
+        const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * t[x];
+        d[x] = a + (b - a) * v;
       }
     }
   };
@@ -1016,9 +984,18 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
       if (used[l])
         for (int p = 0; p < 3; ++p)
           if (computed(plane_channel[p])) jobs.push_back({l, p});
+    // Working pixel X reads level L at u = (X + 0.5) 2^(work - L) - 0.5 (a 2x2 mean for
+    // L = work - 1); the taps once per level, for its three planes.
+    Taps work_x[kMaxLevels], work_y[kMaxLevels];
+    for (int l = 0; l < kMaxLevels; ++l)
+      if (used[l]) {
+        const float f = std::ldexp(1.f, wl - l);
+        work_x[l].make_scaled(ww, im.level[l].w, f);
+        work_y[l].make_scaled(wh, im.level[l].h, f);
+      }
     tbb::parallel_for(size_t(0), jobs.size(), [&](size_t j) {
       const auto [l, p] = jobs[j];
-      to_work(im.level[l], l, p, level_work + wn * size_t(3 * l + p));
+      to_work(im.level[l], work_x[l], work_y[l], p, level_work + wn * size_t(3 * l + p));
     });
     std::vector<float> raw(size_t(3 * n_pairs), 0.f);
     tbb::parallel_for(0, 3 * n_pairs, [&](int j) {
@@ -1086,7 +1063,7 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
         const vec2 m = in.motion[size_t(Y) * size_t(W) + size_t(std::min(x, W - 1))];
         const bool ok = std::isfinite(m.x) && std::isfinite(m.y);
         bad += ok ? 0 : 1;
-        const size_t k = size_t(y / b) * size_t(ww) + size_t(x / b);
+        const size_t k = size_t(y >> wl) * size_t(ww) + size_t(x >> wl);
         im.motion_x[k] += ok ? m.x : 0.f;
         im.motion_y[k] += ok ? m.y : 0.f;
       }
@@ -1097,18 +1074,11 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
       im.motion_x[i] *= inv;
       im.motion_y[i] *= inv;
     }
-    const int qw = std::max(1, ww / 4), qh = std::max(1, wh / 4);
     attention::Scratch& sc = im.att_scratch.local();
-    for (std::vector<float>* v : {&im.motion_x, &im.motion_y}) {
-      std::vector<float>& q = v == &im.motion_x ? im.motion_qx : im.motion_qy;
-      q.resize(size_t(qw) * size_t(qh));
-      attention::resample_area(v->data(), ww, wh, q.data(), qw, qh, &sc);
-      attention::gaussian_blur(q.data(), qw, qh, o.motion_surround * float(qw), q.data(), &sc);
-    }
     std::vector<float>& sx = im.motion_surround;
     sx.resize(2 * wn);
-    attention::resample_bilinear(im.motion_qx.data(), qw, qh, sx.data(), ww, wh);
-    attention::resample_bilinear(im.motion_qy.data(), qw, qh, sx.data() + wn, ww, wh);
+    attention::surround(im.motion_x.data(), ww, wh, o.motion_surround, sx.data(), &sc);
+    attention::surround(im.motion_y.data(), ww, wh, o.motion_surround, sx.data() + wn, &sc);
     const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
                     o.fps;
     const float kk = falloff_k(o.motion_a, o.motion_m);
@@ -1134,14 +1104,12 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   // them: a black frame) the multiplicative channels alone shape the map.
   std::vector<float>& S = im.work_map;
   S.assign(wn, 0.f);
-  float total = 0.f;
   for (Channel c : {Channel::kRG, Channel::kBY, Channel::kLuminance, Channel::kEdges,
                     Channel::kSpectral, Channel::kMotion}) {
     if (!computed(c)) continue;
     const float w = o.weights[size_t(c)];
     const float* a = im.att[size_t(c)].data();
     for (size_t i = 0; i < wn; ++i) S[i] += w * a[i];
-    total += w;
   }
   float top = 0.f;
   for (float v : S) top = std::max(top, v);
@@ -1150,22 +1118,24 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   const float dpp = o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W);
   const float sigma = o.blur_deg / (dpp * float(W) / float(ww));
   if (sigma > 0.f) attention::gaussian_blur(S.data(), ww, wh, sigma, S.data(), &im.att_scratch.local());
-  // Centre prior, on working pixel centres in full-resolution coordinates.
-  auto centre_x = [&](float x) {
-    const float d = (x - 0.5f * float(W)) / (o.centre_sigma * float(W));
-    return -0.5f * d * d;
+  // The centre prior is separable: per column and per row of n pixels, each `step`
+  // full-resolution pixels wide, exp(-exponent ((c - extent / 2) / (sigma extent))^2 / 2) at
+  // the pixel centres c; the prior at (x, y) is the product.
+  auto centre_factors = [&](int n, int extent, float step, float exponent) {
+    std::vector<float> f(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const float d = ((float(i) + 0.5f) * step - 0.5f * float(extent)) /
+                      (o.centre_sigma * float(extent));
+      f[size_t(i)] = std::exp(-0.5f * exponent * d * d);
+    }
+    return f;
   };
-  auto centre_y = [&](float y) {
-    const float d = (y - 0.5f * float(H)) / (o.centre_sigma * float(H));
-    return -0.5f * d * d;
-  };
-  const float wc = o.weights[size_t(Channel::kCentre)];
   if (computed(Channel::kCentre)) {
-    const float fx = float(W) / float(ww), fy = float(H) / float(wh);
+    const float wc = o.weights[size_t(Channel::kCentre)];
+    const std::vector<float> cx = centre_factors(ww, W, float(W) / float(ww), wc);
+    const std::vector<float> cy = centre_factors(wh, H, float(H) / float(wh), wc);
     for (int y = 0; y < wh; ++y)
-      for (int x = 0; x < ww; ++x)
-        S[size_t(y) * size_t(ww) + size_t(x)] *=
-            std::exp(wc * (centre_x((float(x) + 0.5f) * fx) + centre_y((float(y) + 0.5f) * fy)));
+      for (int x = 0; x < ww; ++x) S[size_t(y) * size_t(ww) + size_t(x)] *= cx[size_t(x)] * cy[size_t(y)];
   }
   top = 0.f;
   for (float v : S) top = std::max(top, v);
@@ -1235,13 +1205,11 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     }
     if (computed(Channel::kCentre)) {
       float* dst = out.channel[size_t(Channel::kCentre)].pixels.data();
-      // Separable: exp(a + b) = exp(a) exp(b), one exp per column and per row.
-      std::vector<float> cx(static_cast<size_t>(W));
-      for (int x = 0; x < W; ++x) cx[size_t(x)] = std::exp(centre_x(float(x) + 0.5f));
+      const std::vector<float> cx = centre_factors(W, W, 1.f, 1.f);
+      const std::vector<float> cy = centre_factors(H, H, 1.f, 1.f);
       tbb::parallel_for(0, H, [&](int y) {
-        const float cy = std::exp(centre_y(float(y) + 0.5f));
         float* __restrict row = dst + size_t(y) * size_t(W);
-        for (int x = 0; x < W; ++x) row[x] = cx[size_t(x)] * cy;
+        for (int x = 0; x < W; ++x) row[x] = cx[size_t(x)] * cy[size_t(y)];
       });
     }
   }
