@@ -217,51 +217,51 @@ std::vector<std::string> picture_paths(const std::string& first,
   return files;
 }
 
-// --stems: names, and ranges A-B of numeric names.
-bool stem_selected(const std::string& stem, std::string_view list) {
-  auto is_number = [](std::string_view s) {
+// --stems: names, and ranges A-B of numeric names (at most 18 digits each), parsed once.
+struct StemFilter {
+  std::set<std::string> names;
+  std::vector<std::pair<long long, long long>> ranges;
+
+  static bool is_number(std::string_view s) {
     return !s.empty() && s.size() <= 18 &&
            std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
-  };
-  size_t start = 0;
-  while (start <= list.size()) {
-    size_t comma = list.find(',', start);
-    if (comma == std::string_view::npos) comma = list.size();
-    const std::string_view item = list.substr(start, comma - start);
-    const size_t dash = item.find('-');
-    if (dash != std::string_view::npos && is_number(item.substr(0, dash)) &&
-        is_number(item.substr(dash + 1))) {
-      const long long a = std::stoll(std::string(item.substr(0, dash)));
-      const long long b = std::stoll(std::string(item.substr(dash + 1)));
-      if (is_number(stem) && std::stoll(stem) >= a && std::stoll(stem) <= b) return true;
-    } else if (item == stem) {
-      return true;
-    }
-    start = comma + 1;
   }
-  return false;
-}
 
-void check_stems_option(std::string_view list) {
-  size_t start = 0;
-  while (start <= list.size()) {
-    size_t comma = list.find(',', start);
-    if (comma == std::string_view::npos) comma = list.size();
-    const std::string item(list.substr(start, comma - start));
-    if (item.empty())
-      throw UsageError("--stems: expected names or ranges A-B separated by commas, got \"" +
-                       std::string(list) + "\"");
-    const size_t dash = item.find('-');
-    if (dash != std::string::npos && dash > 0 && dash + 1 < item.size() &&
-        std::all_of(item.begin(), item.end(), [](char c) { return c == '-' || std::isdigit(c); })) {
-      if (item.size() > 37 || item.find('-', dash + 1) != std::string::npos)
-        throw UsageError("--stems: bad range \"" + item + "\"");
-      if (std::stoll(item.substr(0, dash)) > std::stoll(item.substr(dash + 1)))
-        throw UsageError("--stems: range \"" + item + "\" ends before it starts");
+  explicit StemFilter(std::string_view list) {
+    size_t start = 0;
+    while (start <= list.size()) {
+      size_t comma = list.find(',', start);
+      if (comma == std::string_view::npos) comma = list.size();
+      const std::string item(list.substr(start, comma - start));
+      if (item.empty())
+        throw UsageError("--stems: expected names or ranges A-B separated by commas, got \"" +
+                         std::string(list) + "\"");
+      const size_t dash = item.find('-');
+      const bool range_like =
+          dash != std::string::npos && dash > 0 && dash + 1 < item.size() &&
+          std::all_of(item.begin(), item.end(), [](char c) { return c == '-' || std::isdigit(c); });
+      if (range_like) {
+        const std::string a = item.substr(0, dash), b = item.substr(dash + 1);
+        if (!is_number(a) || !is_number(b)) throw UsageError("--stems: bad range \"" + item + "\"");
+        ranges.emplace_back(std::stoll(a), std::stoll(b));
+        if (ranges.back().first > ranges.back().second)
+          throw UsageError("--stems: range \"" + item + "\" ends before it starts");
+      } else {
+        names.insert(item);
+      }
+      start = comma + 1;
     }
-    start = comma + 1;
   }
-}
+
+  bool matches(const std::string& stem) const {
+    if (names.count(stem)) return true;
+    if (!is_number(stem)) return false;
+    const long long v = std::stoll(stem);
+    for (const auto& [a, b] : ranges)
+      if (v >= a && v <= b) return true;
+    return false;
+  }
+};
 
 int run_images(const ParsedArgs& args, const std::string& first, const std::string& out_dir,
                sal::Options o, bool colormap, bool quiet) {
@@ -289,13 +289,14 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
   if (auto s = args.get("--fixation-sigma"))
     sigma_px = parse_number_open("--fixation-sigma", *s, 0, 1000);
   const std::optional<std::string> stems_list = args.get("--stems");
-  if (stems_list) check_stems_option(*stems_list);
+  std::optional<StemFilter> stem_filter;
+  if (stems_list) stem_filter.emplace(*stems_list);
 
   std::vector<std::string> files = picture_paths(first, args.positionals);
   if (stems_list) {
     const size_t given = files.size();
     std::erase_if(files, [&](const std::string& f) {
-      return !stem_selected(std::filesystem::path(f).stem().string(), *stems_list);
+      return !stem_filter->matches(std::filesystem::path(f).stem().string());
     });
     if (files.empty())
       throw UsageError("--stems " + *stems_list + ": none of the " + std::to_string(given) +
