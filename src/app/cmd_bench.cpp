@@ -34,6 +34,7 @@
 #include "app/commands.h"
 #include "app/frame_saliency.h"
 #include "app/progress.h"
+#include "app/saliency_options.h"
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
@@ -666,12 +667,7 @@ int cmd_bench(std::span<const std::string> argv) {
   s.reference_spp = int_option(args, "--reference-spp", 16, 65536).value_or(s.reference_spp);
   s.fresh = args.has("--fresh-reference");
   s.quiet = args.has("--quiet");
-  if (auto c = args.get("--curve")) {
-    if (*c == "sqrt")
-      s.curve = saliency::AllocationOptions::Curve::kSqrt;
-    else if (*c != "linear")
-      throw UsageError("--curve: expected linear or sqrt, got \"" + *c + "\"");
-  }
+  s.curve = parse_curve_option(args);
   s.budget_max_spp = int_option(args, "--budget-max-spp", 8, 255).value_or(s.budget_max_spp);
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");

@@ -175,12 +175,7 @@ int cmd_render(std::span<const std::string> argv) {
   }
   alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
   alloc.stretch = args.has("--stretch");
-  if (auto c = args.get("--curve")) {
-    if (*c == "sqrt")
-      alloc.curve = saliency::AllocationOptions::Curve::kSqrt;
-    else if (*c != "linear")
-      throw UsageError("--curve: expected linear or sqrt, got \"" + *c + "\"");
-  }
+  alloc.curve = parse_curve_option(args);
   saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
   // The counts need the composite alone; render writes no channel map, so none is upsampled.
   model.channel_maps = false;

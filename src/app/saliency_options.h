@@ -6,6 +6,7 @@
 #include <span>
 
 #include "app/cli.h"
+#include "saliency/allocation.h"
 #include "saliency/saliency.h"
 
 namespace sel::app {
@@ -16,5 +17,8 @@ std::span<const OptionSpec> saliency_model_option_specs();
 // puts the scene's). UsageError names the option for bad values, unknown channels, a weight
 // on a channel --channels leaves out, or every weight 0.
 saliency::Options parse_saliency_model_options(const ParsedArgs& args);
+
+// --curve linear|sqrt (render's and bench's allocation curve); linear when not given.
+saliency::AllocationOptions::Curve parse_curve_option(const ParsedArgs& args);
 
 }  // namespace sel::app
