@@ -215,6 +215,7 @@ int cmd_pairs(std::span<const std::string> argv) {
     options.max_depth = scene.settings.max_depth;
     saliency::Options model;
     model.fps = scene.fps;
+    model.channel_maps = false;  // pairs write renders, not channel maps
     SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
     pipeline.start(first);
     double spp_sum = 0;

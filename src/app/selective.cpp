@@ -113,7 +113,9 @@ ImageF SelectivePipeline::judging_map(std::span<const vec3> colour) const {
   saliency::Engine engine;
   saliency::Maps maps;
   const std::vector<float> no_time(scene_.objects.size(), 0.f);
-  engine.compute(saliency_input(buffers_, no_time, still_, colour), model_, &maps);
+  saliency::Options model = model_;
+  model.channel_maps = false;  // only the composite judges
+  engine.compute(saliency_input(buffers_, no_time, still_, colour), model, &maps);
   return std::move(maps.composite);
 }
 
