@@ -46,9 +46,21 @@ void gaussian_blur(const float* in, int w, int h, float sigma, float* out, Scrat
   // Rows: each row padded by mirroring, then a tap loop over contiguous values (vectorises).
   s->pad.resize(size_t(std::max(w, h) + 2 * r));
   float* pad = s->pad.data();
+  // The mirrored border's source columns once per call (a modulo per padded value cost more
+  // than the taps on the working grid); the interior is a plain copy.
+  s->border.resize(size_t(2 * r));
+  int* border = s->border.data();
+  for (int i = 0; i < r; ++i) {
+    border[i] = mirror(i - r, w);
+    border[r + i] = mirror(w + i, w);
+  }
   for (int y = 0; y < h; ++y) {
     const float* src = in + size_t(y) * size_t(w);
-    for (int i = -r; i < w + r; ++i) pad[i + r] = src[mirror(i, w)];
+    for (int i = 0; i < r; ++i) {
+      pad[i] = src[border[i]];
+      pad[w + r + i] = src[border[r + i]];
+    }
+    std::copy(src, src + w, pad + r);
     float* dst = tmp + size_t(y) * size_t(w);
     for (int x = 0; x < w; ++x) dst[x] = 0.f;
     for (int t = 0; t <= 2 * r; ++t) {

@@ -21,6 +21,7 @@ struct Taps {
 // Reusable scratch of one thread.
 struct Scratch {
   std::vector<float> a, b, c, small, small2, pad;
+  std::vector<int> border;  // gaussian_blur's mirrored source columns
   std::vector<std::complex<float>> spectrum;
   Taps taps;  // resample_bilinear's
 };

@@ -78,37 +78,37 @@ constexpr int kMaxLevels = 9;
 constexpr int kPairs[6][2] = {{2, 5}, {2, 6}, {3, 6}, {3, 7}, {4, 7}, {4, 8}};
 
 // sRGB encode (IEC 61966-2-1) of exposure * x clamped to [0, 1], NaN -> 0, without a table:
-// v^(1/2.4) = 2^(log2(v) / 2.4), log2 from the exponent bits and an atanh series of the
-// mantissa, 2^f by a Taylor series. Absolute error under 2e-6 on [0, 1] (1.4e-6 measured); no
-// gathers, so the row loop vectorises (a 4097-entry table with two gathers per value cost twice
-// as much). Its own degree-7 series rather than exp_neg: f is already reduced to [0, ln 2) and
-// needs no range clamps, which saves 0.15 ms of a 900x900 map.
+// v^(1/2.4) = 2^(log2(v) / 2.4), log2 v = e + log2(m) from the exponent bits and the mantissa
+// m in [1, 2), then 2^y = 2^floor(y) 2^frac(y). log2(m) and 2^f are polynomials of degree 7 and
+// 5 interpolating at Chebyshev nodes (max error 3.7e-7 and 1.1e-7). The encoded value is
+// within 3e-7 of the formula on [0, 1] in a float32 sweep: the classic model's centre-surround
+// differences of nearby values are checked to 1e-6, and lower degrees (7e-7, 9e-6) failed. No
+// division and no gathers, so the row loop vectorises: a 4097-entry table with two gathers per
+// value cost twice as much; an atanh series of (m - 1) / (m + 1) needs a division.
 inline float tonemap_fast(float x, float exposure) {
   float v = exposure * x;
   v = v > 0.f ? v : 0.f;  // NaN -> 0
   v = v < 1.f ? v : 1.f;
   const int bits = std::bit_cast<int>(v);
   const float e = float((bits >> 23) - 127);
-  const float m = std::bit_cast<float>((bits & 0x7fffff) | 0x3f800000);  // [1, 2)
-  const float t = (m - 1.f) / (m + 1.f);                                   // [0, 1/3)
-  const float t2 = t * t;
-  float series = 1.f / 9.f;
-  series = series * t2 + 1.f / 7.f;
-  series = series * t2 + 1.f / 5.f;
-  series = series * t2 + 1.f / 3.f;
-  series = series * t2 + 1.f;
-  const float log2v = e + 2.88539008f * t * series;  // 2 / ln 2
-  const float y = log2v * (1.f / 2.4f);               // <= 0
+  const float m1 = std::bit_cast<float>((bits & 0x7fffff) | 0x3f800000) - 1.f;  // [0, 1)
+  float lg = 0.0144403525f;
+  lg = lg * m1 - 0.0756513747f;
+  lg = lg * m1 + 0.188752738f;
+  lg = lg * m1 - 0.321960285f;
+  lg = lg * m1 + 0.472086916f;
+  lg = lg * m1 - 0.720316064f;
+  lg = lg * m1 + 1.44264755f;
+  lg = lg * m1 + 3.6856141e-07f;
+  const float y = (e + lg) * (1.f / 2.4f);  // <= 0
   const float n = std::floor(y);
-  const float f = (y - n) * 0.693147181f;             // [0, ln 2)
-  float p = 1.f / 5040.f;
-  p = p * f + 1.f / 720.f;
-  p = p * f + 1.f / 120.f;
-  p = p * f + 1.f / 24.f;
-  p = p * f + 1.f / 6.f;
-  p = p * f + 0.5f;
-  p = p * f + 1.f;
-  p = p * f + 1.f;
+  const float f = y - n;                    // [0, 1)
+  float p = 0.00189375406f;
+  p = p * f + 0.00894959042f;
+  p = p * f + 0.0558603371f;
+  p = p * f + 0.240141818f;
+  p = p * f + 0.69315449f;
+  p = p * f + 0.999999898f;
   const int ni = int(n) < -126 ? -126 : int(n);
   const float pw = p * std::bit_cast<float>((127 + ni) << 23);
   const float encoded = v < 1.f ? 1.055f * pw - 0.055f : 1.f;  // white exactly 1
@@ -278,7 +278,9 @@ float scale_and_max(float* __restrict v, int n, float scale, float m) {
 }
 
 // One input row (packed RGB floats) tone-mapped into three planes; returns the pixels with a
-// non-finite channel (x - x is NaN for NaN and +-inf, 0 otherwise).
+// non-finite channel (x - x is NaN for NaN and +-inf, 0 otherwise). Split first, then one
+// plane at a time: with the three channels in one loop the polynomials' constants no longer
+// fit the vector registers and spill.
 int tonemap_row(const float* __restrict rgb, int n, float exposure, float* __restrict p0,
                 float* __restrict p1, float* __restrict p2) {
   int bad = 0;
@@ -286,9 +288,13 @@ int tonemap_row(const float* __restrict rgb, int n, float exposure, float* __res
   for (int x = 0; x < n; ++x) {
     const float r = rgb[3 * x], g = rgb[3 * x + 1], b = rgb[3 * x + 2];
     bad += !(r - r == 0.f && g - g == 0.f && b - b == 0.f) ? 1 : 0;
-    p0[x] = tonemap_fast(r, exposure);
-    p1[x] = tonemap_fast(g, exposure);
-    p2[x] = tonemap_fast(b, exposure);
+    p0[x] = r;
+    p1[x] = g;
+    p2[x] = b;
+  }
+  for (float* __restrict p : {p0, p1, p2}) {
+#pragma omp simd
+    for (int x = 0; x < n; ++x) p[x] = tonemap_fast(p[x], exposure);
   }
   return bad;
 }
@@ -476,7 +482,6 @@ float habituation_saliency(float t, const Options& o) {
 
 struct Engine::Impl {
   Planes level[kMaxLevels];  // level 0 is not kept: its rows are filtered as they are made
-  Planes tmp0;               // level 0 filtered in x
   Planes tmp;                // the downsampling's intermediate
   Planes up[kMaxLevels];     // level L upsampled in x: full width, level height
   Planes edges_level;        // Sobel of level 1's luminance (plane 0)
@@ -488,6 +493,7 @@ struct Engine::Impl {
   struct Scratch {
     std::vector<float> rows;     // per level and plane, one full-width row
     std::vector<float> display;  // one input row, tone-mapped, three planes
+    std::vector<float> band;     // a band's input rows filtered in x, three planes
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
   std::vector<float> habituation_of_object;
@@ -589,45 +595,59 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     }
   }
 
-  // Tone map and level 1: each input row made display-referred (and, for Itti's opponency,
-  // R-G, B-Y, L, which are linear in the display values and so commute with the filter), then
-  // filtered in x; level 1 from those rows filtered in y.
+  // Tone map and level 1 in one pass over bands of level-1 rows: each input row a band reads
+  // is made display-referred (and, for Itti's opponency, R-G, B-Y, L, which are linear in the
+  // display values and so commute with the filter) and filtered in x into the band's scratch,
+  // then the band's rows are filtered in y. Nothing full-size between the two filters (a
+  // level-0-height intermediate was 5 MB written and read again at 900x900); the two rows a
+  // band shares with each neighbour are tone-mapped twice (6 %).
   auto t0 = std::chrono::steady_clock::now();
   if (need_cs || need_edges || need_spectral) {
-    const int w1 = W / 2;
-    im.tmp0.resize(w1, H);
+    const int w1 = W / 2, h1 = H / 2;
+    Planes& l1 = im.level[1];
+    l1.resize(w1, h1);
+    constexpr int kBand = 16;  // level-1 rows per task
+    const int bands = (h1 + kBand - 1) / kBand;
     tbb::enumerable_thread_specific<uint64_t> bad_rgb(0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, H, 16), [&](const tbb::blocked_range<int>& r) {
+    tbb::parallel_for(0, bands, [&](int band) {
+      const int y0 = band * kBand, y1 = std::min(h1, y0 + kBand);
+      // Input rows read: 2 y0 - 1 .. 2 y1, clamped. Rows counted for non-finite values: the
+      // band's own, 2 y0 .. 2 y1 - 1 (the last band also row H - 1 of an odd height).
+      const int a = std::max(2 * y0 - 1, 0), b = std::min(2 * y1, H - 1);
+      const int own0 = 2 * y0, own1 = y1 == h1 ? H : 2 * y1;
       Impl::Scratch& s = im.scratch.local();
       s.display.resize(size_t(3) * size_t(W));
+      const size_t plane = size_t(b - a + 1) * size_t(w1);
+      s.band.resize(3 * plane);
       float* p0 = s.display.data();
       float* p1 = p0 + W;
       float* p2 = p1 + W;
       uint64_t bad = 0;
-      for (int y = r.begin(); y < r.end(); ++y) {
+      for (int y = a; y <= b; ++y) {
         const float* src = &in.rgb[size_t(y) * size_t(W)].x;  // vec3 is three packed floats
-        bad += uint64_t(tonemap_row(src, W, o.exposure, p0, p1, p2));
+        const int n_bad = tonemap_row(src, W, o.exposure, p0, p1, p2);
+        if (y >= own0 && y < own1) bad += uint64_t(n_bad);
         if (itti) opponent_row(p0, p1, p2, W);
-        for (int p = 0; p < 3; ++p) filter_row(s.display.data() + size_t(p) * W, W, im.tmp0.row(p, y), w1);
+        for (int p = 0; p < 3; ++p)
+          filter_row(s.display.data() + size_t(p) * W, W,
+                     s.band.data() + size_t(p) * plane + size_t(y - a) * size_t(w1), w1);
+      }
+      for (int p = 0; p < 3; ++p) {
+        const float* rows = s.band.data() + size_t(p) * plane;
+        auto row = [&](int y) { return rows + size_t(std::clamp(y, 0, H - 1) - a) * size_t(w1); };
+        for (int y = y0; y < y1; ++y) {
+          const float* __restrict ra = row(2 * y - 1);
+          const float* __restrict rb = row(2 * y);
+          const float* __restrict rc = row(2 * y + 1);
+          const float* __restrict rd = row(2 * y + 2);
+          float* __restrict dst = l1.row(p, y);
+          for (int x = 0; x < w1; ++x)
+            dst[x] = 0.125f * (ra[x] + rd[x]) + 0.375f * (rb[x] + rc[x]);
+        }
       }
       bad_rgb.local() += bad;
     });
     st.nonfinite_rgb = bad_rgb.combine(std::plus<uint64_t>());
-    Planes& l1 = im.level[1];
-    const int h1 = H / 2;
-    l1.resize(w1, h1);
-    tbb::parallel_for(tbb::blocked_range<int>(0, h1, 16), [&](const tbb::blocked_range<int>& r) {
-      for (int p = 0; p < 3; ++p)
-        for (int y = r.begin(); y < r.end(); ++y) {
-          const float* a = im.tmp0.row(p, std::max(2 * y - 1, 0));
-          const float* b = im.tmp0.row(p, 2 * y);
-          const float* c = im.tmp0.row(p, std::min(2 * y + 1, H - 1));
-          const float* d = im.tmp0.row(p, std::min(2 * y + 2, H - 1));
-          float* dst = l1.row(p, y);
-          for (int x = 0; x < w1; ++x)
-            dst[x] = 0.125f * (a[x] + d[x]) + 0.375f * (b[x] + c[x]);
-        }
-    });
     int top = need_cs ? pairs[n_pairs - 1][1] : 1;
     if (attention) top = std::max(top, work);
     for (int l = 2; l <= top; ++l) downsample(im.level[l - 1], &im.level[l], &im.tmp, 3);
@@ -1055,20 +1075,31 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     // surround, so that what moves with its surroundings (a camera pan) is not salient.
     im.motion_x.assign(wn, 0.f);
     im.motion_y.assign(wn, 0.f);
+    // Block rows in parallel (a serial pass over every pixel was a tenth of the map's time);
+    // within a block the sums run in the same order as ever. The grid covers
+    // (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom is left out.
     const int b = 1 << wl;
-    uint64_t bad = 0;
-    for (int y = 0; y < wh * b; ++y) {
-      const int Y = std::min(y, H - 1);
-      for (int x = 0; x < ww * b; ++x) {
-        const vec2 m = in.motion[size_t(Y) * size_t(W) + size_t(std::min(x, W - 1))];
-        const bool ok = std::isfinite(m.x) && std::isfinite(m.y);
-        bad += ok ? 0 : 1;
-        const size_t k = size_t(y >> wl) * size_t(ww) + size_t(x >> wl);
-        im.motion_x[k] += ok ? m.x : 0.f;
-        im.motion_y[k] += ok ? m.y : 0.f;
+    tbb::enumerable_thread_specific<uint64_t> bad_motion(0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, wh), [&](const tbb::blocked_range<int>& r) {
+      uint64_t bad = 0;
+      for (int by = r.begin(); by < r.end(); ++by) {
+        float* __restrict mx = im.motion_x.data() + size_t(by) * size_t(ww);
+        float* __restrict my = im.motion_y.data() + size_t(by) * size_t(ww);
+        for (int y = by * b; y < (by + 1) * b; ++y) {
+          const float* row = &in.motion[size_t(y) * size_t(W)].x;  // vec2 is two packed floats
+          for (int bx = 0; bx < ww; ++bx)
+            for (int j = 0; j < b; ++j) {
+              const float u = row[2 * (bx * b + j)], v = row[2 * (bx * b + j) + 1];
+              const bool ok = u - u == 0.f && v - v == 0.f;  // both finite
+              bad += ok ? 0 : 1;
+              mx[bx] += ok ? u : 0.f;
+              my[bx] += ok ? v : 0.f;
+            }
+        }
       }
-    }
-    st->nonfinite_motion = bad;
+      bad_motion.local() += bad;
+    });
+    st->nonfinite_motion = bad_motion.combine(std::plus<uint64_t>());
     const float inv = 1.f / float(b * b);
     for (size_t i = 0; i < wn; ++i) {
       im.motion_x[i] *= inv;

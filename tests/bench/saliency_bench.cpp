@@ -7,6 +7,8 @@
 //   ./build/bench/saliency_bench
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
 #include <map>
 #include <memory>
 #include <string>
@@ -59,6 +61,14 @@ void run(benchmark::State& state, const std::string& name, bool model_space,
   saliency::Stats st;
   engine.compute(in, o, &maps, &st);  // warm-up: buffers sized
   double pyramid = 0, cs = 0, model = 0, composite = 0;
+  // CPU time of every thread: what the map costs in work, steadier than wall time when other
+  // jobs share the two cores (wall = cpu / cores busy).
+  auto process_cpu = [] {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+  };
+  const double cpu0 = process_cpu();
   for (auto _ : state) {
     engine.compute(in, o, &maps, &st);
     benchmark::DoNotOptimize(maps.composite.pixels.data());
@@ -68,6 +78,7 @@ void run(benchmark::State& state, const std::string& name, bool model_space,
     composite += st.composite_s;
   }
   const double n = double(state.iterations());
+  state.counters["cpu_ms"] = 1e3 * (process_cpu() - cpu0) / n;
   state.counters["pyramid_ms"] = 1e3 * pyramid / n;
   state.counters["centre_surround_ms"] = 1e3 * cs / n;
   state.counters["model_ms"] = 1e3 * model / n;
