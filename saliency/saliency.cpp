@@ -821,18 +821,36 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   }
   if (computed(Channel::kDepth)) {
     const float inf = std::numeric_limits<float>::infinity();
-    float zmin = inf, zmax = -inf;
-    int bad = 0;
     const float* zs = in.depth.data();
+    struct Range {
+      float zmin = std::numeric_limits<float>::infinity();
+      float zmax = -std::numeric_limits<float>::infinity();
+      uint64_t bad = 0;
+    };
+    tbb::enumerable_thread_specific<Range> ranges;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 65536), [&](const tbb::blocked_range<size_t>& r) {
+      float zmin = inf, zmax = -inf;
+      int bad = 0;
 #pragma omp simd reduction(min : zmin) reduction(max : zmax) reduction(+ : bad)
-    for (size_t i = 0; i < N; ++i) {
-      const float z = zs[i];
-      const bool finite = z - z == 0.f;
-      zmin = std::min(zmin, finite ? z : inf);
-      zmax = std::max(zmax, finite ? z : -inf);
-      bad += finite || z == inf ? 0 : 1;  // NaN or -inf; +inf is the background
+      for (size_t i = r.begin(); i < r.end(); ++i) {
+        const float z = zs[i];
+        const bool finite = z - z == 0.f;
+        zmin = std::min(zmin, finite ? z : inf);
+        zmax = std::max(zmax, finite ? z : -inf);
+        bad += finite || z == inf ? 0 : 1;  // NaN or -inf; +inf is the background
+      }
+      Range& g = ranges.local();
+      g.zmin = std::min(g.zmin, zmin);
+      g.zmax = std::max(g.zmax, zmax);
+      g.bad += uint64_t(bad);
+    });
+    float zmin = inf, zmax = -inf;
+    st.nonfinite_depth = 0;
+    for (const Range& g : ranges) {
+      zmin = std::min(zmin, g.zmin);
+      zmax = std::max(zmax, g.zmax);
+      st.nonfinite_depth += g.bad;
     }
-    st.nonfinite_depth = uint64_t(bad);
     float offset = 0.f, scale = 0.f;
     if (o.depth_unit > 0.f) {
       scale = 1.f / o.depth_unit;
@@ -863,10 +881,15 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
       im.habituation_of_object[i + 1] = habituation_saliency(t, o);
     }
     float* dst = out.channel[size_t(Channel::kHabituation)].pixels.data();
-    uint32_t worst = 0;
     const uint32_t* ids = in.object_id.data();
-#pragma omp simd reduction(max : worst)
-    for (size_t i = 0; i < N; ++i) worst = std::max(worst, ids[i]);
+    tbb::enumerable_thread_specific<uint32_t> largest(0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, N, 65536), [&](const tbb::blocked_range<size_t>& r) {
+      uint32_t m = 0;
+#pragma omp simd reduction(max : m)
+      for (size_t i = r.begin(); i < r.end(); ++i) m = std::max(m, ids[i]);
+      largest.local() = std::max(largest.local(), m);
+    });
+    const uint32_t worst = largest.combine([](uint32_t a, uint32_t b) { return std::max(a, b); });
     require(worst <= objects, "saliency: object id " + std::to_string(worst) +
                                   " has no screen time (" + std::to_string(objects) + " objects)");
     const float* table = im.habituation_of_object.data();
@@ -1075,26 +1098,45 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     // surround, so that what moves with its surroundings (a camera pan) is not salient.
     im.motion_x.assign(wn, 0.f);
     im.motion_y.assign(wn, 0.f);
-    // Block rows in parallel (a serial pass over every pixel was a tenth of the map's time);
-    // within a block the sums run in the same order as ever. The grid covers
-    // (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom is left out.
+    // Block rows in parallel: per block row, the sanitised vectors summed down its b rows
+    // (contiguous, so it vectorises), then across each block's b columns. (One add per pixel
+    // into its block's sum was a chain of dependent adds: a tenth of the map's time.) The grid
+    // covers (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom
+    // is left out.
     const int b = 1 << wl;
+    const int span = ww * b;  // pixels of a row that the grid covers
     tbb::enumerable_thread_specific<uint64_t> bad_motion(0);
+    tbb::enumerable_thread_specific<std::vector<float>> column_sums;
     tbb::parallel_for(tbb::blocked_range<int>(0, wh), [&](const tbb::blocked_range<int>& r) {
+      std::vector<float>& acc = column_sums.local();
+      acc.resize(2 * size_t(span));
       uint64_t bad = 0;
       for (int by = r.begin(); by < r.end(); ++by) {
-        float* __restrict mx = im.motion_x.data() + size_t(by) * size_t(ww);
-        float* __restrict my = im.motion_y.data() + size_t(by) * size_t(ww);
+        float* __restrict sum_x = acc.data();
+        float* __restrict sum_y = sum_x + span;
+        std::fill(sum_x, sum_x + 2 * span, 0.f);
         for (int y = by * b; y < (by + 1) * b; ++y) {
-          const float* row = &in.motion[size_t(y) * size_t(W)].x;  // vec2 is two packed floats
-          for (int bx = 0; bx < ww; ++bx)
-            for (int j = 0; j < b; ++j) {
-              const float u = row[2 * (bx * b + j)], v = row[2 * (bx * b + j) + 1];
-              const bool ok = u - u == 0.f && v - v == 0.f;  // both finite
-              bad += ok ? 0 : 1;
-              mx[bx] += ok ? u : 0.f;
-              my[bx] += ok ? v : 0.f;
-            }
+          const float* __restrict row = &in.motion[size_t(y) * size_t(W)].x;  // packed vec2
+#pragma omp simd reduction(+ : bad)
+          for (int x = 0; x < span; ++x) {
+            const float u = row[2 * x], v = row[2 * x + 1];
+            const bool ok = u - u == 0.f && v - v == 0.f;  // both finite
+            bad += ok ? 0 : 1;
+            const float su = ok ? u : 0.f, sv = ok ? v : 0.f;  // a select, not a masked store
+            sum_x[x] = sum_x[x] + su;
+            sum_y[x] = sum_y[x] + sv;
+          }
+        }
+        float* mx = im.motion_x.data() + size_t(by) * size_t(ww);
+        float* my = im.motion_y.data() + size_t(by) * size_t(ww);
+        for (int bx = 0; bx < ww; ++bx) {
+          float sx = 0.f, sy = 0.f;
+          for (int j = 0; j < b; ++j) {
+            sx += sum_x[bx * b + j];
+            sy += sum_y[bx * b + j];
+          }
+          mx[bx] = sx;
+          my[bx] = sy;
         }
       }
       bad_motion.local() += bad;
