@@ -30,6 +30,15 @@ find_package(glm REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(OpenImageIO REQUIRED)
+# glTF 2.0 parsing (src/core/gltf_load.cpp). Debian's libtinygltf-dev ships tiny_gltf.h and a
+# shared libtinygltf with the implementation (and stb_image) compiled in, so the header is
+# included without TINYGLTF_IMPLEMENTATION and the library linked.
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h)
+find_library(TINYGLTF_LIBRARY tinygltf)
+if(NOT TINYGLTF_INCLUDE_DIR OR NOT TINYGLTF_LIBRARY)
+  message(FATAL_ERROR "tiny_gltf.h or libtinygltf not found: install Debian's libtinygltf-dev "
+                      "(bash .ci/install-deps.sh does)")
+endif()
 
 # One library per part, each linked only to what it may use, so the build keeps the design's
 # dependency direction: core <- tracer, snapshot, saliency <- app.
@@ -37,7 +46,8 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
 add_library(sel_core STATIC ${CORE_SOURCES})
 target_include_directories(sel_core PUBLIC src)
-target_link_libraries(sel_core PUBLIC glm::glm)
+target_link_libraries(sel_core PUBLIC glm::glm PRIVATE ${TINYGLTF_LIBRARY})
+target_include_directories(sel_core PRIVATE ${TINYGLTF_INCLUDE_DIR})
 
 add_library(sel_core_io STATIC src/core/image_io.cpp)
 target_link_libraries(sel_core_io PUBLIC sel_core PRIVATE OpenImageIO::OpenImageIO)

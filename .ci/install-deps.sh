@@ -9,6 +9,9 @@ packages=(
   # OpenImageIO's CMake config refers to files from these two; without them find_package fails.
   openimageio-tools libopencv-core-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # glTF 2.0 import (tinygltf), and the Khronos sample and malformed files its tests read in
+  # place from /usr/share/assimp/models/glTF2.
+  libtinygltf-dev assimp-testmodels
   # The fuzz targets (tests/fuzz): clang with libFuzzer and the sanitizer runtimes.
   clang libclang-rt-14-dev
   # The experiment page's test: Debian's chromium, driven from Node by playwright-core. npm is

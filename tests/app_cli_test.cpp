@@ -297,7 +297,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"snapshot_ambient_negative",
                 {"snapshot", "SCENE", "--ambient", "-0.5"},
                 "--ambient: expected a number from 0 to less than 100, got \"-0.5\""},
-        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene or an .obj file) or --image FILE"},
+        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene, an .obj file or a .gltf/.glb file) or --image FILE"},
         BadCase{"saliency_channel",
                 {"saliency", "SCENE", "--channels", "rg,colour"},
                 "--channels: unknown channel \"colour\""},

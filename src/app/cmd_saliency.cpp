@@ -267,7 +267,7 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
                sal::Options o, bool colormap, bool quiet) {
   const auto t_start = std::chrono::steady_clock::now();
   for (const char* scene_only : {"--frame", "--frames", "--width", "--height", "--eye",
-                                 "--look-at", "--up", "--fov"})
+                                 "--look-at", "--up", "--fov", "--camera"})
     if (args.has(scene_only))
       throw UsageError(std::string(scene_only) + " applies to scenes, not to --image");
   const std::optional<std::string> fixations_path = args.get("--fixations");
@@ -451,7 +451,7 @@ int cmd_saliency(std::span<const std::string> argv) {
       throw UsageError(std::string(image_only) + " applies to --image, not to scenes");
 
   if (args.positionals.empty())
-    throw UsageError("missing SCENE (a .json scene or an .obj file) or --image FILE");
+    throw UsageError("missing SCENE (a .json scene, an .obj file or a .gltf/.glb file) or --image FILE");
   const std::string& scene_path = scene_argument(args);
   const FrameChoice frame_choice = parse_frame_choice(args);
   const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);

@@ -22,6 +22,7 @@ constexpr OptionSpec kCameraOptions[] = {
     {"--look-at", "X,Y,Z", "point the camera looks at"},
     {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
     {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
+    {"--camera", "NAME", "a glTF scene's camera, by its name or its node's (default: the first)"},
 };
 
 }  // namespace
@@ -53,6 +54,10 @@ CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
   if (auto v = args.get("--fov")) c.fov_deg = float(parse_number_open("--fov", *v, 0.0, 180.0));
   if (c.eye && c.look_at && *c.eye == *c.look_at)
     throw UsageError("--eye and --look-at must differ");
+  if (auto v = args.get("--camera")) {
+    if (v->empty()) throw UsageError("--camera: expected a camera name, got \"\"");
+    c.name = *v;
+  }
   return c;
 }
 
@@ -91,7 +96,7 @@ FrameRange select_frames(const FrameChoice& choice, const ParsedArgs& args, cons
 }
 
 const std::string& scene_argument(const ParsedArgs& args) {
-  if (args.positionals.empty()) throw UsageError("missing SCENE (a .json scene or an .obj file)");
+  if (args.positionals.empty()) throw UsageError("missing SCENE (a .json scene, an .obj file or a .gltf/.glb file)");
   if (args.positionals.size() > 1)
     throw UsageError("expected one SCENE, got \"" + args.positionals[0] + "\" and \"" +
                      args.positionals[1] + "\"");

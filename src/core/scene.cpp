@@ -47,6 +47,23 @@ mat4 Transform::matrix() const {
   return glm::scale(m, scale);
 }
 
+Transform Transform::from_matrix(const mat4& m, float* shear) {
+  Transform t;
+  t.translate = vec3(m[3]);
+  mat3 r(m);
+  t.scale = vec3(glm::length(r[0]), glm::length(r[1]), glm::length(r[2]));
+  if (glm::determinant(r) < 0.f) t.scale.x = -t.scale.x;
+  for (int i = 0; i < 3; ++i) r[i] = t.scale[i] != 0.f ? r[i] / t.scale[i] : vec3(0.f);
+  if (shear)
+    *shear = std::max({std::abs(glm::dot(r[0], r[1])), std::abs(glm::dot(r[0], r[2])),
+                       std::abs(glm::dot(r[1], r[2]))});
+  t.rotate = glm::quat_cast(r);
+  const float len = glm::length(t.rotate);
+  // A zero scale (an animation hiding an object) leaves no rotation to recover.
+  t.rotate = len > 0.f && std::isfinite(len) ? t.rotate / len : quat(1.f, 0.f, 0.f, 0.f);
+  return t;
+}
+
 namespace {
 
 // Index of the last key whose frame is <= t, and the blend weight towards the next key.

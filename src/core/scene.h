@@ -65,6 +65,10 @@ struct Transform {
   vec3 scale{1.f};
 
   mat4 matrix() const;
+  // The translation, rotation and scale of an affine matrix (a mirror becomes a negative x
+  // scale). Shear has no place in a Transform and is dropped; `shear`, when given, receives the
+  // largest |cosine| between the matrix's normalised axes (0 without shear).
+  static Transform from_matrix(const mat4& m, float* shear = nullptr);
 };
 
 struct TransformKey {

@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "core/gltf_load.h"
 #include "core/json.h"
 #include "core/obj_reader.h"
 #include "core/shapes.h"
@@ -268,6 +269,24 @@ Camera frame_bounds(const Bounds& b, float aspect, const CameraOverrides& o) {
   const float distance = (radius + glm::length(c.look_at - b.centre())) / std::sin(half);
   c.eye = o.eye.value_or(c.look_at + distance * glm::normalize(vec3(0.f, 0.25f, 1.f)));
   return c;
+}
+
+// The track of `inner` (object -> parent) placed by `outer` (parent -> world), sampled at the
+// keys of either. Both tracks come from a JSON include and a glTF file; shear from composing
+// non-uniform scales under rotations is dropped, as for glTF's own animated nodes.
+TransformTrack compose_tracks(const TransformTrack& outer, const TransformTrack& inner) {
+  if (!inner.animated() && inner.keys.front().transform.matrix() == mat4(1.f)) return outer;
+  std::vector<float> frames;
+  for (const auto* t : {&outer, &inner})
+    for (const TransformKey& k : t->keys) frames.push_back(k.frame);
+  std::sort(frames.begin(), frames.end());
+  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+  TransformTrack out;
+  for (float f : frames) {
+    const mat4 w = outer.at(f).matrix() * inner.at(f).matrix();
+    out.keys.push_back({f, Transform::from_matrix(w)});
+  }
+  return out;
 }
 
 // ---- JSON scenes -------------------------------------------------------------------------------
@@ -637,12 +656,17 @@ class JsonLoader {
            {"shape", "name", "material", "transform", "animation", "repeat", "radius", "height",
             "base", "segments", "caps"}},
           {"obj", {"shape", "name", "material", "transform", "animation", "repeat", "file"}},
+          {"gltf", {"shape", "name", "material", "transform", "animation", "file"}},
       };
       const auto keys = kKeys.find(shape);
       if (keys == kKeys.end())
         shape_v.fail("unknown shape " + in_quotes(shape) +
-                     "; allowed: quad, mesh, box, sphere, cylinder, obj");
+                     "; allowed: quad, mesh, box, sphere, cylinder, obj, gltf");
       o.check_keys(keys->second, shape + " object");
+      if (shape == "gltf") {
+        read_gltf_include(o, i);
+        continue;
+      }
 
       Object obj;
       const Value* name_v = o.find("name");
@@ -689,6 +713,40 @@ class JsonLoader {
       v.fail("scene has no triangles" +
              (dropped_total ? " (all " + std::to_string(dropped_total) + " were degenerate)"
                             : std::string()));
+  }
+
+  // {"shape": "gltf", "file": ...}: every mesh node of the file becomes an object named
+  // "<name>/<node>", placed by the include's transform (and animation) on top of the file's
+  // own node transforms. The file's cameras are not used: the scene has its own.
+  void read_gltf_include(const Value& o, size_t i) {
+    const Value* name_v = o.find("name");
+    const std::string name = name_v ? name_v->as_string() : "object" + std::to_string(i);
+    const Value* material_v = o.find("material");
+    const uint32_t mat = material_v ? material(*material_v) : kNoMaterial;
+    const TransformTrack track = read_track(o);
+    const Value& file_v = require(o, "file", "gltf object");
+    fs::path file(file_v.as_string());
+    if (file.is_relative()) file = dir_ / file;
+    file = file.lexically_normal();
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) file_v.fail("glTF file not found: " + file.string());
+    GltfModel model;
+    try {
+      model = read_gltf(file.string(), {triangles_left(), scene_.fps}, warnings_);
+    } catch (const SceneError& e) {
+      file_v.fail(e.what());
+    }
+    const uint32_t first_material = uint32_t(scene_.materials.size());
+    if (mat == kNoMaterial)
+      scene_.materials.insert(scene_.materials.end(), model.materials.begin(),
+                              model.materials.end());
+    for (Object& obj : model.objects) {
+      obj.name = name + "/" + obj.name;
+      for (uint32_t& m : obj.mesh.material) m = mat == kNoMaterial ? m + first_material : mat;
+      obj.track = compose_tracks(track, obj.track);
+      scene_triangles_ += obj.mesh.triangles.size();
+      scene_.objects.push_back(std::move(obj));
+    }
   }
 
   // Rejects absurd generated shapes before allocating them.
@@ -781,6 +839,81 @@ bool has_obj_extension(const std::string& path) {
   return ext == ".obj";
 }
 
+// A .gltf or .glb file as a scene: its first camera (or --camera NAME), else framed as a bare
+// OBJ is; its animation sampled at 24 fps; a white sky when nothing in it emits.
+Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
+                     std::vector<std::string>* warnings) {
+  check_overrides(path, options.camera);
+  GltfModel model = read_gltf(path, {options.max_triangles, 24.f}, warnings);
+  Scene scene;
+  scene.name = fs::path(path).stem().string();
+  scene.source_path = path;
+  scene.materials = std::move(model.materials);
+  scene.objects = std::move(model.objects);
+  scene.frame_count = model.frame_count;
+  scene.fps = 24.f;
+
+  const GltfCamera* chosen = nullptr;
+  if (options.camera.name) {
+    std::string names;
+    for (const GltfCamera& c : model.cameras) {
+      if (c.name == *options.camera.name || c.node_name == *options.camera.name) {
+        chosen = &c;
+        break;
+      }
+      names += (names.empty() ? "" : ", ") + in_quotes(c.name);
+    }
+    if (!chosen)
+      throw SceneError(path + ": --camera: no camera named " + in_quotes(*options.camera.name) +
+                       (names.empty() ? std::string(" (the file has no cameras)")
+                                      : "; the file's cameras: " + names));
+  } else if (!model.cameras.empty()) {
+    chosen = &model.cameras.front();
+  }
+  if (chosen && chosen->orthographic)
+    throw SceneError(path + ": camera " + in_quotes(chosen->name) +
+                     " is orthographic, which is not supported (only perspective cameras; choose "
+                     "another with --camera NAME)");
+
+  int& w = scene.settings.width;
+  int& h = scene.settings.height;
+  if (options.width > 0) w = options.width;
+  if (options.height > 0) h = options.height;
+  if (chosen && chosen->aspect > 0.f && (options.width <= 0 || options.height <= 0)) {
+    // The file's aspect ratio decides the side not given (default: 512 on the shorter side).
+    const auto side = [](double x) { return int(std::clamp(std::lround(x), 1L, long(kMaxImageSide))); };
+    if (options.width > 0)
+      h = side(w / chosen->aspect);
+    else if (options.height > 0)
+      w = side(h * chosen->aspect);
+    else if (chosen->aspect >= 1.f)
+      w = side(h * chosen->aspect);
+    else
+      h = side(w / chosen->aspect);
+  }
+  if (chosen) {
+    scene.camera = chosen->track;
+    for (CameraKey& k : scene.camera.keys) {
+      apply_overrides(k.camera, options.camera);
+      if (const std::string problem = camera_problem(k.camera); !problem.empty())
+        throw SceneError(path + ": camera " + in_quotes(chosen->name) +
+                         (options.camera.any() ? " with the overrides: " : ": ") + problem);
+    }
+  } else {
+    const Camera c = frame_bounds(scene.bounds(0), float(w) / float(h), options.camera);
+    if (const std::string problem = camera_problem(c); !problem.empty())
+      throw SceneError(path + ": with the camera overrides, " + problem);
+    scene.camera.keys.push_back({0.f, c});
+  }
+  if (scene.emissive_triangle_count() == 0) {
+    scene.background = vec3(1.f);
+    if (warnings)
+      warnings->push_back(path + ": nothing emits light (punctual lights are not supported yet): "
+                                 "lit by a white background of radiance 1");
+  }
+  return scene;
+}
+
 }  // namespace
 
 Scene parse_scene_json(std::string_view text, const std::string& path,
@@ -790,6 +923,10 @@ Scene parse_scene_json(std::string_view text, const std::string& path,
 
 Scene load_scene(const std::string& path, const SceneLoadOptions& options,
                  std::vector<std::string>* warnings) {
+  if (has_gltf_extension(path)) return load_bare_gltf(path, options, warnings);
+  if (options.camera.name)
+    throw SceneError(path + ": --camera NAME chooses among a glTF file's cameras; this scene has "
+                            "one camera");
   if (has_obj_extension(path)) return load_bare_obj(path, options, warnings);
   return parse_scene_json(read_file(path), path, options, warnings);
 }

@@ -1,4 +1,5 @@
-// Loading scenes: the project's JSON scene format and bare OBJ files (see docs/scene-format.md).
+// Loading scenes: the project's JSON scene format, bare OBJ files and glTF 2.0 files (see
+// docs/scene-format.md).
 // Every problem found in a file is reported as a SceneError whose message starts with
 // "file:line:col: " (or "file: " when no position applies), ready to print as is.
 #pragma once
@@ -25,6 +26,9 @@ struct CameraOverrides {
   std::optional<vec3> look_at;
   std::optional<vec3> up;
   std::optional<float> fov_deg;
+  // --camera NAME: which of a glTF file's cameras to use (its name or its node's name); not an
+  // override of the fields, so any() leaves it out. Other scenes have one camera and refuse it.
+  std::optional<std::string> name;
   bool any() const { return eye || look_at || up || fov_deg; }
 };
 

@@ -1,0 +1,42 @@
+// Reading glTF 2.0 files (.gltf with its .bin files, .glb, or either with data URIs) into the
+// project's scene model. tinygltf (Debian's libtinygltf-dev) parses the file; the mapping below
+// (nodes, meshes, materials, cameras, animation) is the project's own and is described in
+// docs/scene-format.md ("glTF 2.0"). Every problem is a SceneError "file: message"; nothing the
+// file says is trusted before it is range-checked.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/scene.h"
+
+namespace sel {
+
+struct GltfCamera {
+  std::string name;          // the camera's name, else its node's name, else "camera<i>"
+  std::string node_name;
+  bool orthographic = false;  // listed so that choosing one can be refused by name
+  CameraTrack track;          // world-space pinhole camera per frame (perspective only)
+  float aspect = 0.f;         // aspectRatio, 0 when the file gives none
+};
+
+struct GltfModel {
+  std::vector<Material> materials;  // Object meshes index into these
+  std::vector<Object> objects;      // one per node that instances a mesh
+  std::vector<GltfCamera> cameras;  // one per camera a node instances, in the cameras' order
+  int frame_count = 1;              // round(animation duration * fps) + 1
+};
+
+struct GltfReadOptions {
+  size_t max_triangles = size_t(1) << 27;
+  float fps = 24.f;  // animation is sampled at every frame of this rate
+};
+
+// Reads a .gltf or .glb file (chosen by the extension). Warnings (textures and punctual lights
+// ignored, skins at rest, dropped triangles, ...) are appended as "file: ..." lines.
+GltfModel read_gltf(const std::string& path, const GltfReadOptions& options,
+                    std::vector<std::string>* warnings);
+
+bool has_gltf_extension(const std::string& path);
+
+}  // namespace sel
