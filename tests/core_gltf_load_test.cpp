@@ -1,0 +1,635 @@
+// glTF 2.0 import (src/core/gltf_load.cpp, through load_scene). Small glTF files are written by
+// the tests themselves (JSON text plus a .bin built here), so every expected value is computed
+// by hand from what the file says; the Khronos samples and malformed files of Debian's
+// assimp-testmodels package are read in place when it is installed.
+#include "core/gltf_load.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+#include "core/scene_load.h"
+
+namespace sel {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kSamples = "/usr/share/assimp/models/glTF2";
+
+#define NEED_SAMPLES()                                                                        \
+  if (!fs::is_directory(kSamples))                                                             \
+  GTEST_SKIP() << kSamples << " is missing: install Debian's assimp-testmodels package "       \
+                              "(bash .ci/install-deps.sh does)"
+
+// A glTF document under construction: one triangle (accessors 0 and 1, mesh 0) to start with,
+// more data appended by each test.
+struct Doc {
+  std::vector<unsigned char> bin;
+  std::vector<std::string> views, accessors;
+  std::string nodes = R"([{"mesh": 0}])";
+  std::string roots = "[0]";  // the scene's nodes
+  std::string meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}])";
+  std::string rest;  // further top-level members, each starting with a comma
+
+  Doc() {
+    add_floats({0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", 3);
+    add_raw(std::vector<uint16_t>{0, 1, 2}, 5123, "SCALAR", 3);
+  }
+
+  template <class T>
+  int add_raw(const std::vector<T>& v, int component_type, const char* type, size_t count,
+              const std::string& accessor_extra = "") {
+    while (bin.size() % 4) bin.push_back(0);
+    const size_t offset = bin.size();
+    const size_t bytes = v.size() * sizeof(T);
+    bin.resize(offset + bytes);
+    std::memcpy(bin.data() + offset, v.data(), bytes);
+    views.push_back(R"({"buffer": 0, "byteOffset": )" + std::to_string(offset) +
+                    R"(, "byteLength": )" + std::to_string(bytes) + "}");
+    accessors.push_back(R"({"bufferView": )" + std::to_string(views.size() - 1) +
+                        R"(, "componentType": )" + std::to_string(component_type) +
+                        R"(, "count": )" + std::to_string(count) + R"(, "type": ")" + type +
+                        "\"" + accessor_extra + "}");
+    return int(accessors.size() - 1);
+  }
+
+  int add_floats(const std::vector<float>& v, const char* type, int components) {
+    return add_raw(v, 5126, type, v.size() / size_t(components));
+  }
+
+  std::string json(const std::string& buffer_uri) const {
+    const auto list = [](const std::vector<std::string>& items) {
+      std::string s = "[";
+      for (size_t i = 0; i < items.size(); ++i) s += (i ? ", " : "") + items[i];
+      return s + "]";
+    };
+    std::string buffer = R"({"byteLength": )" + std::to_string(bin.size());
+    if (!buffer_uri.empty()) buffer += R"(, "uri": ")" + buffer_uri + "\"";
+    buffer += "}";
+    return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": )" + roots +
+           R"(}], "nodes": )" + nodes + R"(, "meshes": )" + meshes + R"(, "buffers": [)" + buffer +
+           R"(], "bufferViews": )" + list(views) + R"(, "accessors": )" + list(accessors) + rest +
+           "}";
+  }
+
+  // name.gltf beside name.bin.
+  fs::path write(const fs::path& dir, const std::string& name) const {
+    std::ofstream(dir / (name + ".bin"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(bin.data()), std::streamsize(bin.size()));
+    std::ofstream(dir / (name + ".gltf")) << json(name + ".bin");
+    return dir / (name + ".gltf");
+  }
+
+  // The same document as one GLB file: header, JSON chunk, BIN chunk (both padded to 4).
+  fs::path write_glb(const fs::path& dir, const std::string& name) const {
+    std::string j = json("");
+    while (j.size() % 4) j += ' ';
+    std::vector<unsigned char> b = bin;
+    while (b.size() % 4) b.push_back(0);
+    const auto u32 = [](std::string& out, uint32_t x) { out.append(reinterpret_cast<char*>(&x), 4); };
+    std::string out = "glTF";
+    u32(out, 2);
+    u32(out, uint32_t(12 + 8 + j.size() + 8 + b.size()));
+    u32(out, uint32_t(j.size()));
+    u32(out, 0x4E4F534A);
+    out += j;
+    u32(out, uint32_t(b.size()));
+    u32(out, 0x004E4942);
+    out.append(reinterpret_cast<const char*>(b.data()), b.size());
+    std::ofstream(dir / (name + ".glb"), std::ios::binary) << out;
+    return dir / (name + ".glb");
+  }
+};
+
+class GltfTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("selective-gltf-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "-" + std::to_string(getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  Scene load(const Doc& d, const SceneLoadOptions& o = {}, std::vector<std::string>* w = nullptr) {
+    return load_scene(d.write(dir_, "t").string(), o, w);
+  }
+
+  // The message of the SceneError loading `d` gives (and a failure if it loads).
+  std::string refusal(const Doc& d, const SceneLoadOptions& o = {}) {
+    const std::string path = d.write(dir_, "t").string();
+    try {
+      load_scene(path, o);
+    } catch (const SceneError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(path, 0), 0u) << e.what();
+      return e.what();
+    }
+    ADD_FAILURE() << "loaded: " << d.json("t.bin");
+    return {};
+  }
+
+  fs::path dir_;
+};
+
+void expect_near(const vec3& a, const vec3& b, float tol = 1e-5f) {
+  EXPECT_LT(glm::length(a - b), tol) << "(" << a.x << ", " << a.y << ", " << a.z << ") vs (" << b.x
+                                     << ", " << b.y << ", " << b.z << ")";
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// ---- geometry and hierarchy ---------------------------------------------------------------------
+
+TEST_F(GltfTest, ChildOfAParentIsPlacedByBothTransforms) {
+  Doc d;
+  // Parent: scale 2, then translate (1, 0, 0). Child: rotate 90 degrees about z, then
+  // translate (0, 1, 0). The triangle (0,0,0), (1,0,0), (0,1,0) goes by hand to
+  // child: (0,1,0), (0,2,0), (-1,1,0); parent: (1,2,0), (1,4,0), (-1,2,0).
+  d.nodes = R"([{"children": [1], "scale": [2, 2, 2], "translation": [1, 0, 0]},
+                {"mesh": 0, "translation": [0, 1, 0], "rotation": [0, 0, 0.70710678, 0.70710678]}])";
+  const Scene s = load(d);
+  ASSERT_EQ(s.objects.size(), 1u);
+  const Mesh& m = s.objects[0].mesh;
+  ASSERT_EQ(m.triangle_count(), 1u);
+  EXPECT_FALSE(s.objects[0].animated());
+  expect_near(m.positions[m.triangles[0].x], {1, 2, 0});
+  expect_near(m.positions[m.triangles[0].y], {1, 4, 0});
+  expect_near(m.positions[m.triangles[0].z], {-1, 2, 0});
+}
+
+TEST_F(GltfTest, MatrixNodesAreColumnMajor) {
+  Doc d;
+  // Column-major: the last four numbers are the translation (3, 4, 5); x scaled by 2.
+  d.nodes = R"([{"mesh": 0, "matrix": [2,0,0,0, 0,1,0,0, 0,0,1,0, 3,4,5,1]}])";
+  const Scene s = load(d);
+  const Mesh& m = s.objects[0].mesh;
+  expect_near(m.positions[m.triangles[0].y], {5, 4, 5});
+  expect_near(m.positions[m.triangles[0].z], {3, 5, 5});
+}
+
+TEST_F(GltfTest, StripsAndFansBecomeTriangles) {
+  Doc d;
+  d.add_floats({0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0}, "VEC3", 3);  // accessor 2: 4 vertices
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 2}, "mode": 5},
+                                 {"attributes": {"POSITION": 2}, "mode": 6},
+                                 {"attributes": {"POSITION": 2}, "mode": 1}]}])";
+  std::vector<std::string> warnings;
+  const Scene s = load(d, {}, &warnings);
+  const Mesh& m = s.objects[0].mesh;
+  ASSERT_EQ(m.triangle_count(), 4u);  // 2 from the strip, 2 from the fan, none from the lines
+  // The strip's second triangle (1, 2, 3) keeps the first's winding: (2, 1, 3).
+  EXPECT_EQ(m.triangles[1], glm::uvec3(2, 1, 3));
+  EXPECT_EQ(m.triangles[3], glm::uvec3(4 + 0, 4 + 2, 4 + 3));
+  bool lines_warned = false;
+  for (const auto& w : warnings) lines_warned |= contains(w, "LINES");
+  EXPECT_TRUE(lines_warned);
+}
+
+TEST_F(GltfTest, GlbAndGltfGiveTheSameScene) {
+  Doc d;
+  d.nodes = R"([{"mesh": 0, "translation": [0, 0, -3]}])";
+  const Scene a = load(d);
+  const Scene b = load_scene(d.write_glb(dir_, "t").string());
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  EXPECT_EQ(a.objects[0].mesh.positions, b.objects[0].mesh.positions);
+  EXPECT_EQ(a.objects[0].mesh.triangles, b.objects[0].mesh.triangles);
+}
+
+// ---- materials ----------------------------------------------------------------------------------
+
+TEST_F(GltfTest, MaterialsMapOntoPlasticMetalGlassAndLights) {
+  Doc d;
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "material": 0},
+                                 {"attributes": {"POSITION": 0}, "material": 1},
+                                 {"attributes": {"POSITION": 0}, "material": 2},
+                                 {"attributes": {"POSITION": 0}, "material": 3},
+                                 {"attributes": {"POSITION": 0}}]}])";
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission", "KHR_materials_ior",
+                                   "KHR_materials_emissive_strength"],
+    "materials": [
+      {"name": "paint", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.2, 0.1, 1],
+                                                 "metallicFactor": 0, "roughnessFactor": 0.5}},
+      {"name": "gold", "pbrMetallicRoughness": {"baseColorFactor": [1, 0.8, 0.3, 1],
+                                                "metallicFactor": 1, "roughnessFactor": 0.2}},
+      {"name": "water", "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1},
+                                       "KHR_materials_ior": {"ior": 1.33}},
+       "pbrMetallicRoughness": {"baseColorFactor": [0.9, 1, 1, 1], "metallicFactor": 0}},
+      {"name": "lamp", "emissiveFactor": [1, 0.5, 0], "doubleSided": true,
+       "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4}}}
+    ])";
+  const Scene s = load(d);
+  ASSERT_EQ(s.materials.size(), 5u);
+  const Material& paint = s.materials[0];
+  EXPECT_EQ(paint.type, MaterialType::Plastic);
+  expect_near(paint.colour, {0.8f, 0.2f, 0.1f});
+  EXPECT_FLOAT_EQ(paint.roughness, 0.25f);  // perceptual 0.5 squared
+  EXPECT_FLOAT_EQ(paint.specularity, 0.04f);
+  const Material& gold = s.materials[1];
+  EXPECT_EQ(gold.type, MaterialType::Metal);
+  EXPECT_FLOAT_EQ(gold.roughness, 0.04f);
+  EXPECT_FLOAT_EQ(gold.specularity, 1.f);
+  const Material& water = s.materials[2];
+  EXPECT_EQ(water.type, MaterialType::Glass);
+  EXPECT_FLOAT_EQ(water.ior, 1.33f);
+  const Material& lamp = s.materials[3];
+  expect_near(lamp.emission, {4, 2, 0});
+  EXPECT_TRUE(lamp.two_sided);
+  EXPECT_EQ(s.materials[4].name, "default grey");
+  EXPECT_EQ(s.background, vec3(0.f));  // something emits: no sky
+  EXPECT_EQ(s.objects[0].mesh.material, (std::vector<uint32_t>{0, 1, 2, 3, 4}));
+}
+
+TEST_F(GltfTest, WithoutEmittersASkyLightsTheModelAndSaysSo) {
+  Doc d;
+  std::vector<std::string> warnings;
+  const Scene s = load(d, {}, &warnings);
+  EXPECT_EQ(s.background, vec3(1.f));
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_TRUE(contains(warnings.back(), "nothing emits light"));
+}
+
+TEST_F(GltfTest, TexturesAndPunctualLightsAreReportedAsIgnored) {
+  Doc d;
+  d.rest = R"(, "extensionsUsed": ["KHR_lights_punctual"],
+    "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point"}]}},
+    "textures": [{"source": 0}], "images": [{"uri": "missing.png"}],
+    "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}])";
+  std::vector<std::string> warnings;
+  load(d, {}, &warnings);
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_TRUE(contains(all, "textures are not supported yet and are ignored")) << all;
+  EXPECT_TRUE(contains(all, "KHR_lights_punctual lights are not supported yet")) << all;
+}
+
+// ---- animation ----------------------------------------------------------------------------------
+
+// A node translated along x by a sampler with keys at 0 s and 1 s.
+Doc translated(const std::string& interpolation, const std::vector<float>& values) {
+  Doc d;
+  const int in = d.add_floats({0, 1}, "SCALAR", 1);
+  const int out = d.add_floats(values, "VEC3", 3);
+  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
+           std::to_string(out) + R"(, "interpolation": ")" + interpolation + "\"}]}]";
+  return d;
+}
+
+TEST_F(GltfTest, LinearAnimationIsSampledAtEveryFrame) {
+  const Scene s = load(translated("LINEAR", {0, 0, 0, 2, 0, 0}));
+  EXPECT_EQ(s.frame_count, 25);  // 1 s at 24 fps, both ends
+  ASSERT_TRUE(s.objects[0].animated());
+  EXPECT_EQ(s.objects[0].track.keys.size(), 25u);
+  EXPECT_NEAR(s.objects[0].track.at(12).translate.x, 1.f, 1e-6f);
+  EXPECT_NEAR(s.objects[0].track.at(6).translate.x, 0.5f, 1e-6f);
+  EXPECT_NEAR(s.objects[0].track.at(24).translate.x, 2.f, 1e-6f);
+}
+
+TEST_F(GltfTest, StepAnimationHoldsUntilTheNextKey) {
+  const Scene s = load(translated("STEP", {0, 0, 0, 2, 0, 0}));
+  EXPECT_EQ(s.objects[0].track.at(12).translate.x, 0.f);
+  EXPECT_EQ(s.objects[0].track.at(23).translate.x, 0.f);
+  EXPECT_EQ(s.objects[0].track.at(24).translate.x, 2.f);
+}
+
+TEST_F(GltfTest, CubicSplineAnimationFollowsTheHermiteCurve) {
+  // (in-tangent, value, out-tangent) per key: value 0 leaving with slope 3, value 2 arriving
+  // with slope 0. At s = 0.5, td = 1: 0.5 * 0 + 0.125 * 3 + 0.5 * 2 - 0.125 * 0 = 1.375; at
+  // s = 0.25: (1/64 - 2/16 + 1/4) * 3 + (-2/64 + 3/16) * 2 = 0.421875 + 0.3125 = 0.734375.
+  const Scene s = load(translated("CUBICSPLINE", {0, 0, 0, 0, 0, 0, 3, 0, 0,  //
+                                                  0, 0, 0, 2, 0, 0, 0, 0, 0}));
+  EXPECT_NEAR(s.objects[0].track.at(12).translate.x, 1.375f, 1e-5f);
+  EXPECT_NEAR(s.objects[0].track.at(6).translate.x, 0.734375f, 1e-5f);
+  EXPECT_NEAR(s.objects[0].track.at(24).translate.x, 2.f, 1e-6f);
+}
+
+TEST_F(GltfTest, RotationIsSlerpedAndChildrenFollowTheirAnimatedParent) {
+  Doc d;
+  const int in = d.add_floats({0, 1}, "SCALAR", 1);
+  // Identity to 90 degrees about y, (x, y, z, w).
+  const int out = d.add_floats({0, 0, 0, 1, 0, 0.70710678f, 0, 0.70710678f}, "VEC4", 4);
+  d.nodes = R"([{"children": [1]}, {"mesh": 0, "translation": [1, 0, 0]}])";
+  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
+           std::to_string(out) + "}]}]";
+  const Scene s = load(d);
+  ASSERT_TRUE(s.objects[0].animated());
+  // At 0.5 s the parent has turned 45 degrees: the child's origin (1, 0, 0) is at
+  // (cos 45, 0, -sin 45).
+  const mat4 w = s.objects[0].track.at(12).matrix();
+  expect_near(vec3(w * vec4(0, 0, 0, 1)), {0.70710678f, 0, -0.70710678f});
+}
+
+// ---- cameras ------------------------------------------------------------------------------------
+
+Doc with_cameras() {
+  Doc d;
+  d.nodes = R"([{"mesh": 0}, {"name": "wide node", "camera": 0, "translation": [0, 0, 5]},
+                {"camera": 1, "translation": [0, 5, 0]},
+                {"camera": 2, "translation": [5, 0, 0], "rotation": [0, 0.70710678, 0, 0.70710678]}])";
+  d.roots = "[0, 1, 2, 3]";
+  d.rest = R"(, "cameras": [{"name": "wide", "type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1, "aspectRatio": 2}},
+                {"name": "top", "type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
+                {"name": "side", "type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}])";
+  return d;
+}
+
+TEST_F(GltfTest, FirstCameraIsTheDefaultWithItsAspectRatio) {
+  with_cameras().write(dir_, "t");
+  const Scene s = load_scene((dir_ / "t.gltf").string());
+  const Camera c = s.camera.at(0);
+  expect_near(c.eye, {0, 0, 5});
+  expect_near(glm::normalize(c.look_at - c.eye), {0, 0, -1});
+  EXPECT_NEAR(c.fov_deg, 57.29578f, 1e-3f);
+  EXPECT_EQ(s.settings.width, 1024);
+  EXPECT_EQ(s.settings.height, 512);
+
+  SceneLoadOptions o;
+  o.camera.name = "side";  // turned 90 degrees about y: looks along -x
+  const Scene side = load_scene((dir_ / "t.gltf").string(), o);
+  expect_near(side.camera.at(0).eye, {5, 0, 0});
+  expect_near(glm::normalize(side.camera.at(0).look_at - side.camera.at(0).eye), {-1, 0, 0});
+  o.camera.name = "wide node";  // by its node's name
+  EXPECT_NEAR(load_scene((dir_ / "t.gltf").string(), o).camera.at(0).eye.z, 5.f, 1e-6f);
+
+  o.camera.name = "top";
+  try {
+    load_scene((dir_ / "t.gltf").string(), o);
+    ADD_FAILURE() << "orthographic camera accepted";
+  } catch (const SceneError& e) {
+    EXPECT_TRUE(contains(e.what(), "\"top\" is orthographic, which is not supported")) << e.what();
+  }
+  o.camera.name = "nope";
+  try {
+    load_scene((dir_ / "t.gltf").string(), o);
+    ADD_FAILURE() << "unknown camera accepted";
+  } catch (const SceneError& e) {
+    EXPECT_TRUE(contains(e.what(), "\"wide\", \"top\", \"side\"")) << e.what();
+  }
+}
+
+TEST_F(GltfTest, CameraOptionIsRefusedForSceneFilesWithOneCamera) {
+  std::ofstream(dir_ / "s.json") << R"({"camera": {"eye": [0, 0, 3], "look_at": [0, 0, 0]},
+    "materials": {"m": {"type": "plastic"}},
+    "objects": [{"shape": "box", "size": [1, 1, 1], "material": "m"}]})";
+  SceneLoadOptions o;
+  o.camera.name = "x";
+  EXPECT_THROW(load_scene((dir_ / "s.json").string(), o), SceneError);
+}
+
+TEST_F(GltfTest, JsonSceneIncludesAGltfFileWithATransform) {
+  Doc d;
+  d.nodes = R"([{"name": "tri", "mesh": 0, "translation": [1, 0, 0]}])";
+  d.write(dir_, "t");
+  std::ofstream(dir_ / "s.json") << R"({"camera": {"eye": [0, 0, 9], "look_at": [0, 0, 0]},
+    "materials": {"lamp": {"type": "light", "emission": [1, 1, 1]}},
+    "objects": [{"name": "model", "shape": "gltf", "file": "t.gltf",
+                 "transform": {"translate": [0, 0, 5], "scale": 2}}]})";
+  const Scene s = load_scene((dir_ / "s.json").string());
+  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.objects[0].name, "model/tri");
+  // The node's translation is baked into the vertices, the include's transform on top.
+  const mat4 w = s.objects[0].track.at(0).matrix();
+  const Mesh& m = s.objects[0].mesh;
+  expect_near(vec3(w * vec4(m.positions[m.triangles[0].y], 1)), {4, 0, 5});
+}
+
+// ---- refusals -----------------------------------------------------------------------------------
+
+TEST_F(GltfTest, IndexOutOfRangeIsRefused) {
+  Doc d;
+  d.add_raw(std::vector<uint16_t>{0, 1, 3}, 5123, "SCALAR", 3);
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 2}]}])";
+  EXPECT_TRUE(contains(refusal(d), "index 3 at position 2 is out of range (3 vertices)"));
+}
+
+TEST_F(GltfTest, AccessorPastItsBufferViewIsRefused) {
+  Doc d;
+  d.accessors[0] = R"({"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3"})";
+  EXPECT_TRUE(contains(refusal(d), "reach past the end of buffer view 0"));
+  d.accessors[0] = R"({"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 3, "type": "VEC3"})";
+  EXPECT_TRUE(contains(refusal(d), "reach past the end"));
+}
+
+TEST_F(GltfTest, GiganticCountsAreRefusedBeforeAllocating) {
+  Doc d;
+  d.accessors[0] = R"({"bufferView": 0, "componentType": 5126, "count": 4000000000000, "type": "VEC3"})";
+  EXPECT_TRUE(contains(refusal(d), "is more than the limit"));
+  Doc e;
+  SceneLoadOptions o;
+  o.max_triangles = 0;
+  EXPECT_TRUE(contains(refusal(e, o), "limit"));
+}
+
+TEST_F(GltfTest, BufferViewPastItsBufferIsRefused) {
+  Doc d;
+  d.views[0] = R"({"buffer": 0, "byteOffset": 0, "byteLength": 4000})";
+  EXPECT_TRUE(contains(refusal(d), "reaches past the end of its buffer"));
+}
+
+TEST_F(GltfTest, MissingBinIsRefused) {
+  Doc d;
+  const fs::path p = d.write(dir_, "t");
+  fs::remove(dir_ / "t.bin");
+  try {
+    load_scene(p.string());
+    ADD_FAILURE() << "loaded without its .bin";
+  } catch (const SceneError& e) {
+    EXPECT_TRUE(contains(e.what(), "t.bin")) << e.what();
+  }
+}
+
+TEST_F(GltfTest, CyclesAndSharedChildrenAreRefused) {
+  Doc d;
+  d.nodes = R"([{"mesh": 0, "children": [1]}, {"children": [0]}])";
+  EXPECT_TRUE(contains(refusal(d), "reached twice"));
+  d.nodes = R"([{"children": [1, 1]}, {"mesh": 0}])";
+  EXPECT_TRUE(contains(refusal(d), "reached twice"));
+  d.nodes = R"([{"children": [7]}])";
+  EXPECT_TRUE(contains(refusal(d), "refers to node 7, which does not exist"));
+}
+
+TEST_F(GltfTest, DeepHierarchiesDoNotExhaustTheStack) {
+  Doc d;
+  std::string nodes = "[";
+  constexpr int kDepth = 20000;
+  for (int i = 0; i < kDepth; ++i)
+    nodes += (i ? ", " : "") + (i + 1 < kDepth ? R"({"children": [)" + std::to_string(i + 1) + "]}"
+                                               : std::string(R"({"mesh": 0})"));
+  d.nodes = nodes + "]";
+  EXPECT_EQ(load(d).triangle_count(), 1u);
+}
+
+TEST_F(GltfTest, WrongAccessorTypesAreRefused) {
+  Doc d;
+  d.accessors[0] = R"({"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC4"})";
+  EXPECT_TRUE(contains(refusal(d), "expected VEC3, got VEC4"));
+  d = Doc();
+  d.accessors[0] = R"({"bufferView": 0, "componentType": 5123, "count": 3, "type": "VEC3"})";
+  EXPECT_TRUE(contains(refusal(d), "expected FLOAT components"));
+  d = Doc();
+  d.accessors[1] = R"({"bufferView": 1, "componentType": 5126, "count": 1, "type": "SCALAR"})";
+  EXPECT_TRUE(contains(refusal(d), "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"));
+}
+
+TEST_F(GltfTest, PropertiesOfTheWrongJsonTypeAreRefusedWithTheirPosition) {
+  Doc d;
+  d.nodes = R"([{"mesh": 0, "name": 42}])";
+  const std::string e = refusal(d);
+  EXPECT_TRUE(contains(e, "t.gltf:1:")) << e;
+  EXPECT_TRUE(contains(e, "expected a string, got a number")) << e;
+  d.nodes = R"([{"mesh": -1}])";
+  EXPECT_TRUE(contains(refusal(d), "\"mesh\" must not be negative"));
+}
+
+TEST_F(GltfTest, NonFiniteValuesAreRefused) {
+  Doc d;
+  d.add_floats({0, 0, 0, INFINITY, 0, 0, 0, 1, 0}, "VEC3", 3);
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 2}}]}])";
+  EXPECT_TRUE(contains(refusal(d), "element 1 is not a finite number"));
+  d = Doc();
+  d.nodes = R"([{"mesh": 0, "translation": [1e39, 0, 0]}])";  // finite double, not a float
+  EXPECT_TRUE(contains(refusal(d), "translation must be finite"));
+  d = translated("LINEAR", {0, 0, 0, NAN, 0, 0});
+  EXPECT_TRUE(contains(refusal(d), "not a finite number"));
+}
+
+TEST_F(GltfTest, BadAnimationsAreRefused) {
+  Doc d = translated("LINEAR", {0, 0, 0});  // one value for two keys
+  EXPECT_TRUE(contains(refusal(d), "1 output values for 2 keys"));
+  d = translated("CUBICSPLINE", {0, 0, 0, 2, 0, 0});
+  EXPECT_TRUE(contains(refusal(d), "CUBICSPLINE needs 3 per key"));
+  d = translated("SMOOTH", {0, 0, 0, 2, 0, 0});
+  EXPECT_TRUE(contains(refusal(d), "unknown interpolation \"SMOOTH\""));
+  d = Doc();
+  const int in = d.add_floats({1, 0}, "SCALAR", 1);
+  const int out = d.add_floats({0, 0, 0, 1, 0, 0}, "VEC3", 3);
+  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  EXPECT_TRUE(contains(refusal(d), "must increase strictly"));
+  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 9, "path": "scale"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  EXPECT_TRUE(contains(refusal(d), "target node 9 does not exist"));
+}
+
+TEST_F(GltfTest, UnsupportedRequiredExtensionsAndNothingToRenderAreRefused) {
+  Doc d;
+  d.rest = R"(, "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"])";
+  EXPECT_TRUE(contains(refusal(d), "requires the extension KHR_draco_mesh_compression"));
+  d = Doc();
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]}])";
+  EXPECT_TRUE(contains(refusal(d), "no triangles to render"));
+}
+
+TEST_F(GltfTest, NotAGlbIsRefused) {
+  std::ofstream(dir_ / "x.glb") << "glTF but not really a binary file";
+  EXPECT_THROW(load_scene((dir_ / "x.glb").string()), SceneError);
+  std::ofstream(dir_ / "y.glb") << "";
+  EXPECT_THROW(load_scene((dir_ / "y.glb").string()), SceneError);
+}
+
+// ---- the Khronos samples and malformed files of assimp-testmodels --------------------------------
+
+TEST(GltfSamples, BoxTexturedIsTheSameBoxInEveryForm) {
+  NEED_SAMPLES();
+  std::vector<Scene> scenes;
+  for (const char* f : {"BoxTextured-glTF/BoxTextured.gltf", "BoxTextured-glTF-Binary/BoxTextured.glb",
+                        "BoxTextured-glTF-Embedded/BoxTextured.gltf"})
+    scenes.push_back(load_scene((kSamples / f).string()));
+  for (const Scene& s : scenes) {
+    EXPECT_EQ(s.triangle_count(), 12u);
+    ASSERT_EQ(s.objects.size(), 1u);
+    EXPECT_EQ(s.objects[0].mesh.positions, scenes[0].objects[0].mesh.positions);
+    EXPECT_EQ(s.objects[0].mesh.normals, scenes[0].objects[0].mesh.normals);
+    EXPECT_EQ(s.objects[0].mesh.triangles, scenes[0].objects[0].mesh.triangles);
+  }
+}
+
+TEST(GltfSamples, SamplesLoadWithTheirTriangleCounts) {
+  NEED_SAMPLES();
+  // Counts from the files' index accessors (count / 3 over the scene's mesh nodes).
+  EXPECT_EQ(load_scene((kSamples / "cameras/Cameras.gltf").string()).triangle_count(), 2u);
+  EXPECT_EQ(load_scene((kSamples / "simple_skin/simple_skin.gltf").string()).triangle_count(), 8u);
+  EXPECT_EQ(load_scene((kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf")
+                           .string())
+                .triangle_count(),
+            12u);
+  // 2CylinderEngine: 121496 triangles in its index accessors (counted with a Python script
+  // from the GLB's JSON chunk), of which the loader drops the degenerate ones with a warning.
+  std::vector<std::string> warnings;
+  const Scene engine =
+      load_scene((kSamples / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb").string(), {}, &warnings);
+  size_t dropped = 0;
+  for (const std::string& w : warnings)
+    if (const size_t at = w.find(": dropped "); at != std::string::npos)
+      dropped += std::stoul(w.substr(at + 10));
+  EXPECT_EQ(engine.triangle_count() + dropped, 121496u);
+  EXPECT_EQ(engine.triangle_count(), 110336u);
+}
+
+TEST(GltfSamples, CamerasSampleUsesItsPerspectiveCameraAndRefusesTheOrthographicOne) {
+  NEED_SAMPLES();
+  const std::string path = (kSamples / "cameras/Cameras.gltf").string();
+  const Scene s = load_scene(path);
+  expect_near(s.camera.at(0).eye, {0.5f, 0.5f, 3.f});
+  EXPECT_NEAR(s.camera.at(0).fov_deg, 0.7f * 180.f / kPi, 1e-4f);
+  SceneLoadOptions o;
+  o.camera.name = "camera1";
+  EXPECT_THROW(load_scene(path, o), SceneError);
+}
+
+TEST(GltfSamples, SkinsAndMorphTargetsLoadAtRestWithAWarning) {
+  NEED_SAMPLES();
+  std::vector<std::string> warnings;
+  load_scene((kSamples / "simple_skin/simple_skin.gltf").string(), {}, &warnings);
+  load_scene((kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string(), {},
+             &warnings);
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_TRUE(contains(all, "skins are not supported")) << all;
+  EXPECT_TRUE(contains(all, "morph targets are not supported")) << all;
+}
+
+class GltfMalformed : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(GltfMalformed, IsRefusedNamingTheFile) {
+  NEED_SAMPLES();
+  const std::string path = (kSamples / GetParam()).string();
+  ASSERT_TRUE(fs::exists(path)) << path;
+  try {
+    load_scene(path);
+    ADD_FAILURE() << "loaded " << path;
+  } catch (const SceneError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ":", 0), 0u) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AssimpTestModels, GltfMalformed,
+    ::testing::Values("IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
+                      "MissingBin/BoxTextured.gltf", "RecursiveNodes/RecursiveNodes.gltf",
+                      "SchemaFailures/sceneWrongType.gltf", "wrongTypes/badArray.gltf",
+                      "wrongTypes/badExtension.gltf", "wrongTypes/badNumber.gltf",
+                      "wrongTypes/badObject.gltf", "wrongTypes/badString.gltf", "wrongTypes/badUint.gltf",
+                      "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+                      "IncorrectVertexArrays/Cube.gltf", "TestNoRootNode/NoScene.gltf",
+                      "TestNoRootNode/SceneWithoutNodes.gltf", "draco/2CylinderEngine.gltf"),
+    [](const auto& info) {
+      std::string n = info.param;
+      n = n.substr(n.find('/') + 1);
+      n = n.substr(0, n.find('.'));
+      for (char& c : n)
+        if (!isalnum(static_cast<unsigned char>(c))) c = '_';
+      return n + "_" + std::to_string(info.index);
+    });
+
+}  // namespace
+}  // namespace sel
