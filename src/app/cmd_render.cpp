@@ -197,8 +197,9 @@ int cmd_render(std::span<const std::string> argv) {
   if (args.has("--out") && out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
 
   const auto t_load = Clock::now();
-  const Scene scene =
-      load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0));
+  // --fps (selective mode) is also the rate a glTF file's animation is sampled at.
+  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
+                                           height_opt.value_or(0), model.fps);
   const double load_s = seconds_since(t_load);
 
   // What depends on the scene.

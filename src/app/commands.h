@@ -58,9 +58,9 @@ const std::string& scene_argument(const ParsedArgs& args);
 
 // load_scene(), printing its warnings as "warning: ..." lines. SceneError propagates.
 // Loads a scene, printing its warnings; width and height (when > 0) are the image size a bare
-// OBJ is framed for.
+// OBJ is framed for; gltf_fps (when > 0, from --fps) the rate a glTF animation is sampled at.
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
-                           int height = 0);
+                           int height = 0, float gltf_fps = 0.f);
 
 // An integer option in [lo, hi], if given (UsageError naming the option otherwise).
 std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,

@@ -104,8 +104,9 @@ const std::string& scene_argument(const ParsedArgs& args) {
 }
 
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width,
-                           int height) {
+                           int height, float gltf_fps) {
   SceneLoadOptions options;
+  options.gltf_fps = gltf_fps;
   options.camera = camera;
   options.width = width;
   options.height = height;

@@ -47,7 +47,9 @@ constexpr OptionSpec kModelOptions[] = {
     {"--view-angle", "DEG", "horizontal angle the image subtends at the viewer's eye, for "
                             "retinal speed (default 30)"},
     {"--degrees-per-pixel", "K", "retinal degrees per pixel (default: view angle / width)"},
-    {"--fps", "F", "frame rate for speeds and on-screen times (default: the scene's)"},
+    {"--fps", "F",
+     "frame rate for speeds and on-screen times, and for sampling a glTF file's animation "
+     "(default: the scene's; 24 for glTF)"},
     {"--stationary", "V", "slower retinal speeds, in deg/s, count as still (default 0.15)"},
     {"--motion-m", "M", "motion fall-off m (default 0.4)"},
     {"--motion-a", "A", "motion fall-off A_M, deg/s (default 20)"},

@@ -840,18 +840,21 @@ bool has_obj_extension(const std::string& path) {
 }
 
 // A .gltf or .glb file as a scene: its first camera (or --camera NAME), else framed as a bare
-// OBJ is; its animation sampled at 24 fps; a white sky when nothing in it emits.
+// OBJ is; its animation sampled at options.gltf_fps (24); a white sky when nothing in it emits.
 Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
                      std::vector<std::string>* warnings) {
   check_overrides(path, options.camera);
-  GltfModel model = read_gltf(path, {options.max_triangles, 24.f}, warnings);
+  if (!(options.gltf_fps >= 0.f && options.gltf_fps <= 1e6f))
+    throw SceneError(path + ": frame rate " + num(options.gltf_fps) + " out of range");
+  const float fps = options.gltf_fps > 0.f ? options.gltf_fps : 24.f;
+  GltfModel model = read_gltf(path, {options.max_triangles, fps}, warnings);
   Scene scene;
   scene.name = fs::path(path).stem().string();
   scene.source_path = path;
   scene.materials = std::move(model.materials);
   scene.objects = std::move(model.objects);
   scene.frame_count = model.frame_count;
-  scene.fps = 24.f;
+  scene.fps = fps;
 
   const GltfCamera* chosen = nullptr;
   if (options.camera.name) {

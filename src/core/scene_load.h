@@ -41,6 +41,9 @@ struct SceneLoadOptions {
   // index below 2^32). Checked before a shape is generated or an OBJ is expanded, so a small
   // file cannot claim gigabytes; the fuzz targets lower it.
   size_t max_triangles = size_t(1) << 27;
+  // Frames per second a bare glTF file's animation is sampled at, which becomes the scene's fps
+  // (0: 24). A glTF file included by a JSON scene uses that scene's animation.fps.
+  float gltf_fps = 0.f;
 };
 
 // Warnings (dropped degenerate triangles, a scene without emitters, ...) are appended to
