@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/image_io.h"
+#include "gltf_samples.h"
 
 extern char** environ;
 
@@ -454,7 +455,74 @@ TEST(Cli, MalformedScenesReportTheirPath) {
   }
 }
 
+TEST(Cli, MalformedGltfSamplesExitTwoNamingTheFile) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-malformed");
+  const auto& files = sel::test::kMalformedGltf;
+  constexpr size_t kParallel = 4;
+  const size_t n = std::size(files);
+  for (size_t begin = 0; begin < n; begin += kParallel) {
+    const size_t end = std::min(n, begin + kParallel);
+    std::vector<Spawned> running;
+    for (size_t i = begin; i < end; ++i)
+      running.push_back(
+          spawn_selective({"info", (sel::test::kGltfSamples / files[i]).string()}, dir.path()));
+    for (size_t i = begin; i < end; ++i) {
+      const std::string f = (sel::test::kGltfSamples / files[i]).string();
+      const RunResult r = finish(running[i - begin]);
+      EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
+      EXPECT_EQ(r.first_err_line().rfind(f + ":", 0), 0u) << r.err;
+      EXPECT_EQ(r.err_lines(), 1u) << r.err;
+    }
+  }
+}
+
+TEST(Cli, GltfCameraOption) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-camera");
+  const std::string cameras = (sel::test::kGltfSamples / "cameras/Cameras.gltf").string();
+  RunResult r = run_selective({"info", cameras, "--camera", "camera0"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = run_selective({"info", cameras, "--camera", "camera1"}, dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("\"camera1\" is orthographic, which is not supported"), std::string::npos)
+      << r.err;
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  r = run_selective({"info", scene.string(), "--camera", "camera0"}, dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("chooses among a glTF file's cameras"), std::string::npos) << r.err;
+}
+
 // ---- rendering ----------------------------------------------------------------------------------
+
+// The same box as .gltf with a .bin, as .glb and with data URIs: the same pixels.
+TEST(Cli, GltfBoxTexturedRendersTheSameImageInEveryForm) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-box");
+  std::vector<sel::ImageRGB> images;
+  int form = 0;
+  for (const char* f : sel::test::kBoxTexturedForms) {
+    const std::string out = (dir / ("box" + std::to_string(form++) + ".exr")).string();
+    // Seen from a corner, so that three faces and the sky behind show.
+    const RunResult r = run_selective(
+        {"render", (sel::test::kGltfSamples / f).string(), "--spp", "2", "--width", "32",
+         "--height", "32", "--eye", "1.5,1.2,2", "--look-at", "0,0,0", "--out", out, "--quiet"},
+        dir.path());
+    ASSERT_EQ(r.exit_code, 0) << f << "\n" << r.err;
+    images.push_back(sel::read_rgb(out));
+  }
+  double lo = 1e9, hi = 0;
+  for (const sel::vec3& c : images[0].pixels) {
+    lo = std::min(lo, double(sel::luminance(c)));
+    hi = std::max(hi, double(sel::luminance(c)));
+  }
+  EXPECT_LT(lo, 0.9 * hi) << "the box must stand out from the sky";
+  for (size_t i = 1; i < images.size(); ++i) {
+    ASSERT_EQ(images[i].size(), images[0].size());
+    for (size_t p = 0; p < images[0].size(); ++p)
+      ASSERT_EQ(images[i].pixels[p], images[0].pixels[p]) << "form " << i << " pixel " << p;
+  }
+}
 
 TEST(Cli, InfoDescribesTheScene) {
   TempDir dir("info");

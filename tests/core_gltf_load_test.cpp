@@ -13,18 +13,15 @@
 #include <numeric>
 
 #include "core/scene_load.h"
+#include "gltf_samples.h"
 
 namespace sel {
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kSamples = "/usr/share/assimp/models/glTF2";
-
-#define NEED_SAMPLES()                                                                        \
-  if (!fs::is_directory(kSamples))                                                             \
-  GTEST_SKIP() << kSamples << " is missing: install Debian's assimp-testmodels package "       \
-                              "(bash .ci/install-deps.sh does)"
+const fs::path& kSamples = test::kGltfSamples;
+#define NEED_SAMPLES() SELECTIVE_NEED_GLTF_SAMPLES()
 
 // A glTF document under construction: one triangle (accessors 0 and 1, mesh 0) to start with,
 // more data appended by each test.
@@ -293,6 +290,15 @@ TEST_F(GltfTest, LinearAnimationIsSampledAtEveryFrame) {
   EXPECT_NEAR(s.objects[0].track.at(24).translate.x, 2.f, 1e-6f);
 }
 
+TEST_F(GltfTest, FrameRateOptionSetsTheSampling) {
+  SceneLoadOptions o;
+  o.gltf_fps = 10.f;
+  const Scene s = load(translated("LINEAR", {0, 0, 0, 2, 0, 0}), o);
+  EXPECT_EQ(s.frame_count, 11);
+  EXPECT_EQ(s.fps, 10.f);
+  EXPECT_NEAR(s.objects[0].track.at(5).translate.x, 1.f, 1e-6f);
+}
+
 TEST_F(GltfTest, StepAnimationHoldsUntilTheNextKey) {
   const Scene s = load(translated("STEP", {0, 0, 0, 2, 0, 0}));
   EXPECT_EQ(s.objects[0].track.at(12).translate.x, 0.f);
@@ -541,8 +547,7 @@ TEST_F(GltfTest, NotAGlbIsRefused) {
 TEST(GltfSamples, BoxTexturedIsTheSameBoxInEveryForm) {
   NEED_SAMPLES();
   std::vector<Scene> scenes;
-  for (const char* f : {"BoxTextured-glTF/BoxTextured.gltf", "BoxTextured-glTF-Binary/BoxTextured.glb",
-                        "BoxTextured-glTF-Embedded/BoxTextured.gltf"})
+  for (const char* f : test::kBoxTexturedForms)
     scenes.push_back(load_scene((kSamples / f).string()));
   for (const Scene& s : scenes) {
     EXPECT_EQ(s.triangle_count(), 12u);
@@ -614,14 +619,7 @@ TEST_P(GltfMalformed, IsRefusedNamingTheFile) {
 
 INSTANTIATE_TEST_SUITE_P(
     AssimpTestModels, GltfMalformed,
-    ::testing::Values("IndexOutOfRange/IndexOutOfRange.gltf", "IndexOutOfRange/AllIndicesOutOfRange.gltf",
-                      "MissingBin/BoxTextured.gltf", "RecursiveNodes/RecursiveNodes.gltf",
-                      "SchemaFailures/sceneWrongType.gltf", "wrongTypes/badArray.gltf",
-                      "wrongTypes/badExtension.gltf", "wrongTypes/badNumber.gltf",
-                      "wrongTypes/badObject.gltf", "wrongTypes/badString.gltf", "wrongTypes/badUint.gltf",
-                      "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
-                      "IncorrectVertexArrays/Cube.gltf", "TestNoRootNode/NoScene.gltf",
-                      "TestNoRootNode/SceneWithoutNodes.gltf", "draco/2CylinderEngine.gltf"),
+    ::testing::ValuesIn(test::kMalformedGltf),
     [](const auto& info) {
       std::string n = info.param;
       n = n.substr(n.find('/') + 1);
