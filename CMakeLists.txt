@@ -102,7 +102,7 @@ if(SELECTIVE_TESTS AND SELECTIVE_FUZZ)
     CMAKE_ARGS -DCMAKE_CXX_COMPILER=${SELECTIVE_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
     BUILD_ALWAYS ON
     INSTALL_COMMAND "")
-  foreach(target fuzz_scene fuzz_obj)
+  foreach(target fuzz_scene fuzz_obj fuzz_gltf)
     string(REPLACE "fuzz_" "" short ${target})
     add_test(NAME fuzz.${short}.RunsCleanFor30Seconds
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/run.sh ${CMAKE_BINARY_DIR}/fuzz

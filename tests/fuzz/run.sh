@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs one fuzz target for a bounded time, starting from its committed corpus.
 #   tests/fuzz/run.sh FUZZ_BUILD_DIR TARGET SECONDS
-# FUZZ_BUILD_DIR is build/fuzz for the main build; TARGET is fuzz_scene or fuzz_obj. New inputs
-# go to FUZZ_BUILD_DIR/work-TARGET (the committed corpus is only read); a crash, leak, hang
+# FUZZ_BUILD_DIR is build/fuzz for the main build; TARGET is fuzz_scene, fuzz_obj or fuzz_gltf.
+# New inputs go to FUZZ_BUILD_DIR/work-TARGET (the committed corpus is only read); a crash, leak, hang
 # (10 s) or an allocation over 2 GB stops the run with a non-zero exit and leaves the input in
 # FUZZ_BUILD_DIR/artifacts-TARGET/. The README's "Reliability" section has the rest.
 set -euo pipefail
@@ -13,7 +13,8 @@ seconds="$3"
 case "$target" in
   fuzz_scene) corpus="$here/corpus/scene" ;;
   fuzz_obj) corpus="$here/corpus/obj" ;;
-  *) echo "run.sh: unknown target '$target' (fuzz_scene or fuzz_obj)" >&2; exit 2 ;;
+  fuzz_gltf) corpus="$here/corpus/gltf" ;;
+  *) echo "run.sh: unknown target '$target' (fuzz_scene, fuzz_obj or fuzz_gltf)" >&2; exit 2 ;;
 esac
 exe="$build/$target"
 [ -x "$exe" ] || { echo "run.sh: $exe is not built" >&2; exit 2; }
