@@ -453,6 +453,16 @@ TEST_F(GltfTest, MissingBinIsRefused) {
   }
 }
 
+TEST_F(GltfTest, BuffersThatAreNotRegularFilesAreRefused) {
+  // Without the loader's own file callbacks, /dev/zero would be read until memory ran out.
+  for (const std::string uri : {"/dev/zero", dir_.string()}) {
+    Doc d;
+    std::string j = d.json(uri);
+    std::ofstream(dir_ / "z.gltf") << j;
+    EXPECT_THROW(load_scene((dir_ / "z.gltf").string()), SceneError) << uri;
+  }
+}
+
 TEST_F(GltfTest, CyclesAndSharedChildrenAreRefused) {
   Doc d;
   d.nodes = R"([{"mesh": 0, "children": [1]}, {"children": [0]}])";

@@ -44,6 +44,44 @@ bool ignore_image(tinygltf::Image*, const int, std::string*, std::string*, int, 
   return true;
 }
 
+// Files a glTF refers to (buffers, images) are read through these rather than tinygltf's own,
+// so that a uri naming /dev/zero, a FIFO or a folder cannot hang the loader or fill memory:
+// only regular files, at most kMaxExternalBytes.
+constexpr uintmax_t kMaxExternalBytes = uintmax_t(1) << 32;
+
+bool regular_file_exists(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
+std::string same_path(const std::string& path, void*) { return path; }
+
+bool read_regular_file(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                       void*) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    if (err) *err += "not a regular file: " + path + "\n";
+    return false;
+  }
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxExternalBytes) {
+    if (err) *err += "file too large (over 4 GiB) or unreadable: " + path + "\n";
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  out->resize(size_t(size));
+  if (size && !in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size))) {
+    if (err) *err += "cannot read " + path + "\n";
+    return false;
+  }
+  return true;
+}
+
+bool refuse_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "writing is not supported\n";
+  return false;
+}
+
 std::string one_line(std::string s) {
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
   for (char& c : s)
@@ -304,6 +342,7 @@ class Reader {
   void parse() {
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(ignore_image, nullptr);
+    loader.SetFsCallbacks({regular_file_exists, same_path, read_regular_file, refuse_write, nullptr});
     std::string err, warn;
     std::string ext = fs::path(path_).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
