@@ -455,7 +455,7 @@ TEST_F(GltfTest, MissingBinIsRefused) {
 
 TEST_F(GltfTest, BuffersThatAreNotRegularFilesAreRefused) {
   // Without the loader's own file callbacks, /dev/zero would be read until memory ran out.
-  for (const std::string uri : {"/dev/zero", dir_.string()}) {
+  for (const std::string& uri : std::vector<std::string>{"/dev/zero", dir_.string()}) {
     Doc d;
     std::string j = d.json(uri);
     std::ofstream(dir_ / "z.gltf") << j;
