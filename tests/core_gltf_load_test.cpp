@@ -367,19 +367,9 @@ TEST_F(GltfTest, FirstCameraIsTheDefaultWithItsAspectRatio) {
   EXPECT_NEAR(load_scene((dir_ / "t.gltf").string(), o).camera.at(0).eye.z, 5.f, 1e-6f);
 
   o.camera.name = "top";
-  try {
-    load_scene((dir_ / "t.gltf").string(), o);
-    ADD_FAILURE() << "orthographic camera accepted";
-  } catch (const SceneError& e) {
-    EXPECT_TRUE(contains(e.what(), "\"top\" is orthographic, which is not supported")) << e.what();
-  }
+  EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"top\" is orthographic, which is not supported"));
   o.camera.name = "nope";
-  try {
-    load_scene((dir_ / "t.gltf").string(), o);
-    ADD_FAILURE() << "unknown camera accepted";
-  } catch (const SceneError& e) {
-    EXPECT_TRUE(contains(e.what(), "\"wide\", \"top\", \"side\"")) << e.what();
-  }
+  EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"wide\", \"top\", \"side\""));
 }
 
 TEST_F(GltfTest, CameraOptionIsRefusedForSceneFilesWithOneCamera) {

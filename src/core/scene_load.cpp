@@ -594,11 +594,7 @@ class JsonLoader {
     }
     // obj
     const Value& file_v = require(obj, "file", "obj object");
-    fs::path file(file_v.as_string());
-    if (file.is_relative()) file = dir_ / file;
-    file = file.lexically_normal();
-    std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) file_v.fail("mesh file not found: " + file.string());
+    const fs::path file = referenced_file(file_v, "mesh");
     auto [it, fresh] = obj_cache_.try_emplace(file.string());
     CachedObj& cached = it->second;
     if (fresh) {
@@ -715,6 +711,17 @@ class JsonLoader {
                             : std::string()));
   }
 
+  // A "file" value: relative to the scene file's folder, and a regular file.
+  fs::path referenced_file(const Value& file_v, const char* what) const {
+    fs::path file(file_v.as_string());
+    if (file.is_relative()) file = dir_ / file;
+    file = file.lexically_normal();
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec))
+      file_v.fail(std::string(what) + " file not found: " + file.string());
+    return file;
+  }
+
   // {"shape": "gltf", "file": ...}: every mesh node of the file becomes an object named
   // "<name>/<node>", placed by the include's transform (and animation) on top of the file's
   // own node transforms. The file's cameras are not used: the scene has its own.
@@ -725,11 +732,7 @@ class JsonLoader {
     const uint32_t mat = material_v ? material(*material_v) : kNoMaterial;
     const TransformTrack track = read_track(o);
     const Value& file_v = require(o, "file", "gltf object");
-    fs::path file(file_v.as_string());
-    if (file.is_relative()) file = dir_ / file;
-    file = file.lexically_normal();
-    std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) file_v.fail("glTF file not found: " + file.string());
+    const fs::path file = referenced_file(file_v, "glTF");
     GltfModel model;
     try {
       model = read_gltf(file.string(), {triangles_left(), scene_.fps}, warnings_);
