@@ -334,6 +334,19 @@ TEST_F(GltfTest, RotationIsSlerpedAndChildrenFollowTheirAnimatedParent) {
   expect_near(vec3(w * vec4(0, 0, 0, 1)), {0.70710678f, 0, -0.70710678f});
 }
 
+TEST_F(GltfTest, LongAnimationsOfManyNodesAreRefusedBeforeSampling) {
+  // Keys at 0 and 40000 s: 960001 frames at 24 fps, for 10 animated nodes, is more than 2^23.
+  Doc e;
+  const int in = e.add_floats({0, 40000}, "SCALAR", 1);
+  const int out = e.add_floats({0, 0, 0, 2, 0, 0}, "VEC3", 3);
+  e.nodes = R"([{"children": [1, 2, 3, 4, 5, 6, 7, 8, 9]}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0},
+                {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}])";
+  e.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
+           std::to_string(out) + "}]}]";
+  EXPECT_TRUE(contains(refusal(e), "960001 frames x 10 animated nodes is more than 8388608"));
+}
+
 // ---- cameras ------------------------------------------------------------------------------------
 
 Doc with_cameras() {
@@ -370,6 +383,25 @@ TEST_F(GltfTest, FirstCameraIsTheDefaultWithItsAspectRatio) {
   EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"top\" is orthographic, which is not supported"));
   o.camera.name = "nope";
   EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"wide\", \"top\", \"side\""));
+}
+
+TEST_F(GltfTest, AnimatedCameraGetsAKeyPerFrame) {
+  Doc d;
+  const int in = d.add_floats({0, 1}, "SCALAR", 1);
+  const int out = d.add_floats({0, 0, 5, 0, 0, 9}, "VEC3", 3);
+  d.nodes = R"([{"mesh": 0}, {"camera": 0}])";
+  d.roots = "[0, 1]";
+  d.rest = R"(, "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+    "animations": [{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
+                    "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
+           std::to_string(out) + "}]}]";
+  const Scene s = load(d);
+  ASSERT_EQ(s.camera.keys.size(), 25u);
+  EXPECT_TRUE(s.animated());
+  EXPECT_FALSE(s.objects[0].animated());
+  expect_near(s.camera.at(0).eye, {0, 0, 5});
+  expect_near(s.camera.at(12).eye, {0, 0, 7});
+  expect_near(s.camera.at(24).eye, {0, 0, 9});
 }
 
 TEST_F(GltfTest, CameraOptionIsRefusedForSceneFilesWithOneCamera) {

@@ -36,6 +36,9 @@ namespace fs = std::filesystem;
 constexpr int64_t kMaxFrames = 1000000;
 constexpr size_t kMaxElements = size_t(1) << 32;  // every index must fit in 32 bits
 constexpr uint32_t kNoMaterial = UINT32_MAX;
+// Frames x animated nodes: each sample is a key of 40 bytes kept for the whole render, so this
+// bounds the tracks at about 320 MB (a minute at 24 fps for 5,000 animated nodes).
+constexpr size_t kMaxAnimationSamples = size_t(1) << 23;
 
 // Images are not used yet (no textures in the scene model): accept the bytes without decoding
 // them, so neither stb_image nor a broken picture stands in the way of the geometry.
@@ -307,7 +310,9 @@ class Reader {
     read_materials();
     collect_nodes();
     read_animation();
+    update_world(0.f, false);
     for (int n : order_) visit_node(n);
+    sample_animation();
     if (model_out_.objects.empty())
       fail(dropped_ ? "no triangles left (all " + std::to_string(dropped_) + " were degenerate)"
                     : "no triangles to render (no node of the scene instances a triangle mesh)");
@@ -326,6 +331,9 @@ class Reader {
   std::vector<bool> animated_;  // the node or an ancestor is animated
   std::vector<Sampler> samplers_;
   std::map<int, Mesh> mesh_cache_;
+  std::vector<mat4> world_;  // per node, at the frame update_world() last computed
+  std::vector<std::pair<size_t, int>> animated_objects_;  // (index in objects, node)
+  std::vector<std::pair<size_t, int>> animated_cameras_;  // (index in cameras, node)
   size_t triangles_ = 0;
   size_t dropped_ = 0;
   std::set<std::string> warned_;
@@ -702,10 +710,37 @@ class Reader {
     return t.matrix();
   }
 
-  mat4 world_matrix(int index, float frame) const {
-    mat4 w(1.f);
-    for (int n = index; n >= 0; n = parent_[size_t(n)]) w = local_matrix(n, frame) * w;
-    return w;
+  // World matrices at a frame, parents before children: each node costs one product, however
+  // deep the hierarchy. With animated_only, static nodes keep what frame 0 gave them.
+  void update_world(float frame, bool animated_only) {
+    world_.resize(m_.nodes.size(), mat4(1.f));
+    for (int n : order_) {
+      if (animated_only && !animated_[size_t(n)]) continue;
+      const int p = parent_[size_t(n)];
+      world_[size_t(n)] = (p < 0 ? mat4(1.f) : world_[size_t(p)]) * local_matrix(n, frame);
+    }
+  }
+
+  // One key per frame for every animated object and camera, after the frame-0 pass made them.
+  void sample_animation() {
+    if (animated_objects_.empty() && animated_cameras_.empty()) return;
+    size_t nodes = 0;
+    for (int n : order_) nodes += animated_[size_t(n)];
+    const size_t frames = size_t(model_out_.frame_count);
+    if (nodes > kMaxAnimationSamples / frames)
+      fail("animation of " + std::to_string(frames) + " frames x " + std::to_string(nodes) +
+           " animated nodes is more than " + std::to_string(kMaxAnimationSamples) +
+           " samples (shorten it or lower the frame rate)");
+    for (size_t f = 0; f < frames; ++f) {
+      if (f) update_world(float(f), true);
+      for (const auto& [object, node] : animated_objects_)
+        model_out_.objects[object].track.keys.push_back(
+            {float(f), decompose(world_[size_t(node)], "node " + std::to_string(node))});
+      for (const auto& [camera, node] : animated_cameras_) {
+        GltfCamera& c = model_out_.cameras[camera];
+        c.track.keys.push_back({float(f), camera_at(world_[size_t(node)], c)});
+      }
+    }
   }
 
   // ---- animation ------------------------------------------------------------------------------
@@ -815,13 +850,13 @@ class Reader {
       const tinygltf::Primitive& p = gm.primitives[pi];
       const std::string what =
           "mesh " + std::to_string(index) + " " + in_quotes(gm.name) + " primitive " + std::to_string(pi);
-      if (p.mode >= 0 && p.mode <= 3) {
+      if (p.mode < 0 || p.mode > 6) fail(what + ": unknown primitive mode " + std::to_string(p.mode));
+      if (p.mode <= 3) {
         warn_once("mode" + std::to_string(p.mode),
                   what + ": primitive mode " + mode_name(p.mode) +
                       " has no surface to render and is skipped (and others like it)");
         continue;
       }
-      if (p.mode > 6) fail(what + ": unknown primitive mode " + std::to_string(p.mode));
       if (!p.targets.empty())
         warn_once("morph", "morph targets are not supported: meshes are rendered without them");
       const auto pos_it = p.attributes.find("POSITION");
@@ -935,13 +970,11 @@ class Reader {
                : !m_.meshes[size_t(node.mesh)].name.empty() ? m_.meshes[size_t(node.mesh)].name
                                                             : "node" + std::to_string(index);
     obj.mesh = it->second;
-    if (animated_[size_t(index)]) {
-      for (int f = 0; f < model_out_.frame_count; ++f)
-        obj.track.keys.push_back({float(f), decompose(world_matrix(index, float(f)), what)});
-    } else {
+    const bool animated = animated_[size_t(index)];
+    if (!animated) {
       // Baked: vertices to world space, normals by the inverse transpose. A mirroring matrix
       // needs no change of winding: glTF's front face is counter-clockwise in world space.
-      const mat4 w = world_matrix(index, 0.f);
+      const mat4& w = world_[size_t(index)];
       const mat3 nm = glm::transpose(glm::inverse(mat3(w)));
       for (vec3& p : obj.mesh.positions) p = vec3(w * vec4(p, 1.f));
       bool normals_ok = true;
@@ -961,6 +994,7 @@ class Reader {
                            std::to_string(dropped) + " degenerate triangle" + (dropped == 1 ? "" : "s"));
     if (obj.mesh.triangles.empty()) return;
     triangles_ += obj.mesh.triangles.size();
+    if (animated) animated_objects_.push_back({model_out_.objects.size(), index});
     model_out_.objects.push_back(std::move(obj));
   }
 
@@ -985,20 +1019,26 @@ class Reader {
     const double aspect = gc.perspective.aspectRatio;
     if (!(aspect >= 0.0 && aspect < 1e4)) fail(what + ": aspectRatio must be positive");
     c.aspect = float(aspect);
-    const int frames = animated_[size_t(index)] ? model_out_.frame_count : 1;
-    for (int f = 0; f < frames; ++f) {
-      const mat4 w = world_matrix(index, float(f));
-      Camera cam;
-      cam.fov_deg = float(yfov_deg);
-      cam.eye = vec3(w[3]);
-      const vec3 forward = -glm::normalize(vec3(w[2]));
-      cam.up = glm::normalize(vec3(w[1]));
-      cam.look_at = cam.eye + forward;
-      if (!is_finite(cam.eye) || !is_finite(forward) || !is_finite(cam.up) || cam.look_at == cam.eye)
-        fail(what + ": its node's transform does not give a camera position and direction");
-      c.track.keys.push_back({float(f), cam});
-    }
+    c.fov_deg = float(yfov_deg);
+    if (animated_[size_t(index)])
+      animated_cameras_.push_back({model_out_.cameras.size(), index});
+    else
+      c.track.keys.push_back({0.f, camera_at(world_[size_t(index)], c)});
     model_out_.cameras.push_back(std::move(c));
+  }
+
+  // The node's origin is the eye, its -z axis the view direction and +y the up direction.
+  Camera camera_at(const mat4& w, const GltfCamera& c) const {
+    Camera cam;
+    cam.fov_deg = c.fov_deg;
+    cam.eye = vec3(w[3]);
+    const vec3 forward = -glm::normalize(vec3(w[2]));
+    cam.up = glm::normalize(vec3(w[1]));
+    cam.look_at = cam.eye + forward;
+    if (!is_finite(cam.eye) || !is_finite(forward) || !is_finite(cam.up) || cam.look_at == cam.eye)
+      fail("camera " + in_quotes(c.name) +
+           ": its node's transform does not give a camera position and direction");
+    return cam;
   }
 };
 

@@ -18,6 +18,7 @@ struct GltfCamera {
   bool orthographic = false;  // listed so that choosing one can be refused by name
   CameraTrack track;          // world-space pinhole camera per frame (perspective only)
   float aspect = 0.f;         // aspectRatio, 0 when the file gives none
+  float fov_deg = 0.f;        // vertical, from yfov
 };
 
 struct GltfModel {
