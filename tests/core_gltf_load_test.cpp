@@ -317,6 +317,20 @@ TEST_F(GltfTest, CubicSplineAnimationFollowsTheHermiteCurve) {
   EXPECT_NEAR(s.objects[0].track.at(24).translate.x, 2.f, 1e-6f);
 }
 
+TEST_F(GltfTest, ZeroScaleInAnAnimationStaysInvertible) {
+  Doc d;
+  const int in = d.add_floats({0, 1}, "SCALAR", 1);
+  const int out = d.add_floats({0, 0, 0, 1, 1, 1}, "VEC3", 3);
+  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
+           std::to_string(out) + "}]}]";
+  const Scene s = load(d);
+  const vec3 scale = s.objects[0].track.at(0).scale;
+  EXPECT_EQ(scale, vec3(1e-6f));
+  EXPECT_NE(glm::determinant(s.objects[0].track.at(0).matrix()), 0.f);
+  expect_near(s.objects[0].track.at(24).scale, vec3(1.f));
+}
+
 TEST_F(GltfTest, RotationIsSlerpedAndChildrenFollowTheirAnimatedParent) {
   Doc d;
   const int in = d.add_floats({0, 1}, "SCALAR", 1);

@@ -39,6 +39,7 @@ constexpr uint32_t kNoMaterial = UINT32_MAX;
 // Frames x animated nodes: each sample is a key of 40 bytes kept for the whole render, so this
 // bounds the tracks at about 320 MB (a minute at 24 fps for 5,000 animated nodes).
 constexpr size_t kMaxAnimationSamples = size_t(1) << 23;
+constexpr float kMinAnimatedScale = 1e-6f;
 
 // Images are not used yet (no textures in the scene model): accept the bytes without decoding
 // them, so neither stb_image nor a broken picture stands in the way of the geometry.
@@ -951,6 +952,11 @@ class Reader {
       warn_once("shear" + what, what + ": its animated transform has shear, which is dropped");
     if (!is_finite(t.translate) || !is_finite(t.scale))
       fail(what + ": its animated transform is not finite");
+    // Animations hide objects by scaling them to 0, but the tracer's instances need an
+    // invertible matrix (Embree transforms rays into object space): 1e-6 is as good as hidden.
+    for (int i = 0; i < 3; ++i)
+      if (std::abs(t.scale[i]) < kMinAnimatedScale)
+        t.scale[i] = std::copysign(kMinAnimatedScale, t.scale[i]);
     return t;
   }
 
