@@ -495,6 +495,43 @@ TEST(Cli, GltfCameraOption) {
 
 // ---- rendering ----------------------------------------------------------------------------------
 
+// An emissive triangle that an animation grows from scale 0 (hidden) to 1: every frame
+// renders. Frame 0's zero scale once stopped Embree on an invalid ray.
+TEST(Cli, GltfAnimationFromZeroScaleRenders) {
+  TempDir dir("gltf-anim");
+  // One buffer as a data URI: 3 positions (0,0,0) (1,0,0) (0,1,0), key times 0 and 1, scales
+  // (0,0,0) and (1,1,1), all float32.
+  std::ofstream(dir / "grow.gltf") << R"({"asset": {"version": "2.0"}, "scene": 0,
+    "scenes": [{"nodes": [0, 1]}],
+    "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0.3, 0.3, 3]}],
+    "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+    "materials": [{"emissiveFactor": [1, 1, 1], "doubleSided": true}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+    "buffers": [{"byteLength": 68, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AACAPwAAgD8="}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                    {"buffer": 0, "byteOffset": 36, "byteLength": 8},
+                    {"buffer": 0, "byteOffset": 44, "byteLength": 24}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                   "min": [0, 0, 0], "max": [1, 1, 0]},
+                  {"bufferView": 1, "componentType": 5126, "count": 2, "type": "SCALAR"},
+                  {"bufferView": 2, "componentType": 5126, "count": 2, "type": "VEC3"}],
+    "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                    "samplers": [{"input": 1, "output": 2}]}]})";
+  const RunResult r = run_selective({"render", "grow.gltf", "--width", "8", "--height", "8",
+                                     "--frames", "0-24", "--out", "seq/", "--quiet"},
+                                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const sel::ImageRGB first = sel::read_rgb((dir / "seq/grow.0000.exr").string());
+  const sel::ImageRGB last = sel::read_rgb((dir / "seq/grow.0024.exr").string());
+  double sum_first = 0, sum_last = 0;
+  for (size_t i = 0; i < first.size(); ++i) {
+    sum_first += double(sel::luminance(first.pixels[i]));
+    sum_last += double(sel::luminance(last.pixels[i]));
+  }
+  EXPECT_EQ(sum_first, 0.0) << "hidden at frame 0";
+  EXPECT_GT(sum_last, 1.0) << "the grown triangle glows at frame 24";
+}
+
 // The same box as .gltf with a .bin, as .glb and with data URIs: the same pixels.
 TEST(Cli, GltfBoxTexturedRendersTheSameImageInEveryForm) {
   SELECTIVE_NEED_GLTF_SAMPLES();
