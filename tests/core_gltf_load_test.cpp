@@ -2,8 +2,6 @@
 // the tests themselves (JSON text plus a .bin built here), so every expected value is computed
 // by hand from what the file says; the Khronos samples and malformed files of Debian's
 // assimp-testmodels package are read in place when it is installed.
-#include "core/gltf_load.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -12,6 +10,7 @@
 #include <fstream>
 #include <numeric>
 
+#include "core/gltf_load.h"
 #include "core/scene_load.h"
 #include "gltf_samples.h"
 
@@ -50,8 +49,8 @@ struct Doc {
                     R"(, "byteLength": )" + std::to_string(bytes) + "}");
     accessors.push_back(R"({"bufferView": )" + std::to_string(views.size() - 1) +
                         R"(, "componentType": )" + std::to_string(component_type) +
-                        R"(, "count": )" + std::to_string(count) + R"(, "type": ")" + type +
-                        "\"" + accessor_extra + "}");
+                        R"(, "count": )" + std::to_string(count) + R"(, "type": ")" + type + "\"" +
+                        accessor_extra + "}");
     return int(accessors.size() - 1);
   }
 
@@ -88,7 +87,9 @@ struct Doc {
     while (j.size() % 4) j += ' ';
     std::vector<unsigned char> b = bin;
     while (b.size() % 4) b.push_back(0);
-    const auto u32 = [](std::string& out, uint32_t x) { out.append(reinterpret_cast<char*>(&x), 4); };
+    const auto u32 = [](std::string& out, uint32_t x) {
+      out.append(reinterpret_cast<char*>(&x), 4);
+    };
     std::string out = "glTF";
     u32(out, 2);
     u32(out, uint32_t(12 + 8 + j.size() + 8 + b.size()));
@@ -107,8 +108,9 @@ class GltfTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("selective-gltf-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "-" + std::to_string(getpid()));
+           ("selective-gltf-" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+            std::to_string(getpid()));
     fs::create_directories(dir_);
   }
   void TearDown() override {
@@ -141,7 +143,9 @@ void expect_near(const vec3& a, const vec3& b, float tol = 1e-5f) {
                                      << ", " << b.y << ", " << b.z << ")";
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 // ---- geometry and hierarchy ---------------------------------------------------------------------
 
@@ -274,9 +278,11 @@ Doc translated(const std::string& interpolation, const std::vector<float>& value
   Doc d;
   const int in = d.add_floats({0, 1}, "SCALAR", 1);
   const int out = d.add_floats(values, "VEC3", 3);
-  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
-           std::to_string(out) + R"(, "interpolation": ")" + interpolation + "\"}]}]";
+  d.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + R"(, "interpolation": ")" +
+      interpolation + "\"}]}]";
   return d;
 }
 
@@ -321,9 +327,10 @@ TEST_F(GltfTest, ZeroScaleInAnAnimationStaysInvertible) {
   Doc d;
   const int in = d.add_floats({0, 1}, "SCALAR", 1);
   const int out = d.add_floats({0, 0, 0, 1, 1, 1}, "VEC3", 3);
-  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
-           std::to_string(out) + "}]}]";
+  d.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   const Scene s = load(d);
   const vec3 scale = s.objects[0].track.at(0).scale;
   EXPECT_EQ(scale, vec3(1e-6f));
@@ -337,9 +344,10 @@ TEST_F(GltfTest, RotationIsSlerpedAndChildrenFollowTheirAnimatedParent) {
   // Identity to 90 degrees about y, (x, y, z, w).
   const int out = d.add_floats({0, 0, 0, 1, 0, 0.70710678f, 0, 0.70710678f}, "VEC4", 4);
   d.nodes = R"([{"children": [1]}, {"mesh": 0, "translation": [1, 0, 0]}])";
-  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
-           std::to_string(out) + "}]}]";
+  d.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   const Scene s = load(d);
   ASSERT_TRUE(s.objects[0].animated());
   // At 0.5 s the parent has turned 45 degrees: the child's origin (1, 0, 0) is at
@@ -355,9 +363,10 @@ TEST_F(GltfTest, LongAnimationsOfManyNodesAreRefusedBeforeSampling) {
   const int out = e.add_floats({0, 0, 0, 2, 0, 0}, "VEC3", 3);
   e.nodes = R"([{"children": [1, 2, 3, 4, 5, 6, 7, 8, 9]}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0},
                 {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}])";
-  e.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
-           std::to_string(out) + "}]}]";
+  e.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   EXPECT_TRUE(contains(refusal(e), "960001 frames x 10 animated nodes is more than 8388608"));
 }
 
@@ -369,7 +378,8 @@ Doc with_cameras() {
                 {"camera": 1, "translation": [0, 5, 0]},
                 {"camera": 2, "translation": [5, 0, 0], "rotation": [0, 0.70710678, 0, 0.70710678]}])";
   d.roots = "[0, 1, 2, 3]";
-  d.rest = R"(, "cameras": [{"name": "wide", "type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1, "aspectRatio": 2}},
+  d.rest =
+      R"(, "cameras": [{"name": "wide", "type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1, "aspectRatio": 2}},
                 {"name": "top", "type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
                 {"name": "side", "type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}])";
   return d;
@@ -394,7 +404,8 @@ TEST_F(GltfTest, FirstCameraIsTheDefaultWithItsAspectRatio) {
   EXPECT_NEAR(load_scene((dir_ / "t.gltf").string(), o).camera.at(0).eye.z, 5.f, 1e-6f);
 
   o.camera.name = "top";
-  EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"top\" is orthographic, which is not supported"));
+  EXPECT_TRUE(
+      contains(refusal(with_cameras(), o), "\"top\" is orthographic, which is not supported"));
   o.camera.name = "nope";
   EXPECT_TRUE(contains(refusal(with_cameras(), o), "\"wide\", \"top\", \"side\""));
 }
@@ -407,8 +418,8 @@ TEST_F(GltfTest, AnimatedCameraGetsAKeyPerFrame) {
   d.roots = "[0, 1]";
   d.rest = R"(, "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
     "animations": [{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
-                    "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" +
-           std::to_string(out) + "}]}]";
+                    "samplers": [{"input": )" +
+           std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   const Scene s = load(d);
   ASSERT_EQ(s.camera.keys.size(), 25u);
   EXPECT_TRUE(s.animated());
@@ -457,13 +468,15 @@ TEST_F(GltfTest, AccessorPastItsBufferViewIsRefused) {
   Doc d;
   d.accessors[0] = R"({"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3"})";
   EXPECT_TRUE(contains(refusal(d), "reach past the end of buffer view 0"));
-  d.accessors[0] = R"({"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 3, "type": "VEC3"})";
+  d.accessors[0] =
+      R"({"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 3, "type": "VEC3"})";
   EXPECT_TRUE(contains(refusal(d), "reach past the end"));
 }
 
 TEST_F(GltfTest, GiganticCountsAreRefusedBeforeAllocating) {
   Doc d;
-  d.accessors[0] = R"({"bufferView": 0, "componentType": 5126, "count": 4000000000000, "type": "VEC3"})";
+  d.accessors[0] =
+      R"({"bufferView": 0, "componentType": 5126, "count": 4000000000000, "type": "VEC3"})";
   EXPECT_TRUE(contains(refusal(d), "is more than the limit"));
   Doc e;
   SceneLoadOptions o;
@@ -529,7 +542,8 @@ TEST_F(GltfTest, WrongAccessorTypesAreRefused) {
   EXPECT_TRUE(contains(refusal(d), "expected FLOAT components"));
   d = Doc();
   d.accessors[1] = R"({"bufferView": 1, "componentType": 5126, "count": 1, "type": "SCALAR"})";
-  EXPECT_TRUE(contains(refusal(d), "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"));
+  EXPECT_TRUE(
+      contains(refusal(d), "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT"));
 }
 
 TEST_F(GltfTest, PropertiesOfTheWrongJsonTypeAreRefusedWithTheirPosition) {
@@ -564,17 +578,22 @@ TEST_F(GltfTest, BadAnimationsAreRefused) {
   d = Doc();
   const int in = d.add_floats({1, 0}, "SCALAR", 1);
   const int out = d.add_floats({0, 0, 0, 1, 0, 0}, "VEC3", 3);
-  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   EXPECT_TRUE(contains(refusal(d), "must increase strictly"));
-  d.rest = R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 9, "path": "scale"}}],
-                 "samplers": [{"input": )" + std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest =
+      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 9, "path": "scale"}}],
+                 "samplers": [{"input": )" +
+      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
   EXPECT_TRUE(contains(refusal(d), "target node 9 does not exist"));
 }
 
 TEST_F(GltfTest, UnsupportedRequiredExtensionsAndNothingToRenderAreRefused) {
   Doc d;
-  d.rest = R"(, "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"])";
+  d.rest =
+      R"(, "extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"])";
   EXPECT_TRUE(contains(refusal(d), "requires the extension KHR_draco_mesh_compression"));
   d = Doc();
   d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]}])";
@@ -588,7 +607,8 @@ TEST_F(GltfTest, NotAGlbIsRefused) {
   EXPECT_THROW(load_scene((dir_ / "y.glb").string()), SceneError);
 }
 
-// ---- the Khronos samples and malformed files of assimp-testmodels --------------------------------
+// ---- the Khronos samples and malformed files of assimp-testmodels
+// --------------------------------
 
 TEST(GltfSamples, BoxTexturedIsTheSameBoxInEveryForm) {
   NEED_SAMPLES();
@@ -609,15 +629,16 @@ TEST(GltfSamples, SamplesLoadWithTheirTriangleCounts) {
   // Counts from the files' index accessors (count / 3 over the scene's mesh nodes).
   EXPECT_EQ(load_scene((kSamples / "cameras/Cameras.gltf").string()).triangle_count(), 2u);
   EXPECT_EQ(load_scene((kSamples / "simple_skin/simple_skin.gltf").string()).triangle_count(), 8u);
-  EXPECT_EQ(load_scene((kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf")
-                           .string())
-                .triangle_count(),
-            12u);
+  EXPECT_EQ(
+      load_scene(
+          (kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string())
+          .triangle_count(),
+      12u);
   // 2CylinderEngine: 121496 triangles in its index accessors (counted with a Python script
   // from the GLB's JSON chunk), of which the loader drops the degenerate ones with a warning.
   std::vector<std::string> warnings;
-  const Scene engine =
-      load_scene((kSamples / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb").string(), {}, &warnings);
+  const Scene engine = load_scene(
+      (kSamples / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb").string(), {}, &warnings);
   size_t dropped = 0;
   for (const std::string& w : warnings)
     if (const size_t at = w.find(": dropped "); at != std::string::npos)
@@ -641,8 +662,9 @@ TEST(GltfSamples, SkinsAndMorphTargetsLoadAtRestWithAWarning) {
   NEED_SAMPLES();
   std::vector<std::string> warnings;
   load_scene((kSamples / "simple_skin/simple_skin.gltf").string(), {}, &warnings);
-  load_scene((kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string(), {},
-             &warnings);
+  load_scene(
+      (kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string(), {},
+      &warnings);
   std::string all;
   for (const auto& w : warnings) all += w + "\n";
   EXPECT_TRUE(contains(all, "skins are not supported")) << all;
@@ -663,17 +685,15 @@ TEST_P(GltfMalformed, IsRefusedNamingTheFile) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AssimpTestModels, GltfMalformed,
-    ::testing::ValuesIn(test::kMalformedGltf),
-    [](const auto& info) {
-      std::string n = info.param;
-      n = n.substr(n.find('/') + 1);
-      n = n.substr(0, n.find('.'));
-      for (char& c : n)
-        if (!isalnum(static_cast<unsigned char>(c))) c = '_';
-      return n + "_" + std::to_string(info.index);
-    });
+INSTANTIATE_TEST_SUITE_P(AssimpTestModels, GltfMalformed, ::testing::ValuesIn(test::kMalformedGltf),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           n = n.substr(n.find('/') + 1);
+                           n = n.substr(0, n.find('.'));
+                           for (char& c : n)
+                             if (!isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n + "_" + std::to_string(info.index);
+                         });
 
 }  // namespace
 }  // namespace sel

@@ -9,10 +9,10 @@ namespace sel::test {
 inline const std::filesystem::path kGltfSamples = "/usr/share/assimp/models/glTF2";
 
 // Tests that need the samples start with this: skipped, naming the package, when it is absent.
-#define SELECTIVE_NEED_GLTF_SAMPLES()                                                  \
-  if (!std::filesystem::is_directory(sel::test::kGltfSamples))                         \
-  GTEST_SKIP() << sel::test::kGltfSamples                                               \
-               << " is missing: install Debian's assimp-testmodels package (bash "      \
+#define SELECTIVE_NEED_GLTF_SAMPLES()                                              \
+  if (!std::filesystem::is_directory(sel::test::kGltfSamples))                     \
+  GTEST_SKIP() << sel::test::kGltfSamples                                          \
+               << " is missing: install Debian's assimp-testmodels package (bash " \
                   ".ci/install-deps.sh does)"
 
 // Each must be refused with a message that starts with its path (exit code 2 in the CLI).

@@ -20,8 +20,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <set>
+#include <sstream>
 
 #include "core/json.h"
 #include "core/scene_load.h"
@@ -97,19 +97,24 @@ std::string in_quotes(const std::string& s) { return "\"" + s + "\""; }
 
 const char* mode_name(int mode) {
   switch (mode) {
-    case TINYGLTF_MODE_POINTS: return "POINTS";
-    case TINYGLTF_MODE_LINE: return "LINES";
-    case TINYGLTF_MODE_LINE_LOOP: return "LINE_LOOP";
-    case TINYGLTF_MODE_LINE_STRIP: return "LINE_STRIP";
-    default: return "unknown";
+    case TINYGLTF_MODE_POINTS:
+      return "POINTS";
+    case TINYGLTF_MODE_LINE:
+      return "LINES";
+    case TINYGLTF_MODE_LINE_LOOP:
+      return "LINE_LOOP";
+    case TINYGLTF_MODE_LINE_STRIP:
+      return "LINE_STRIP";
+    default:
+      return "unknown";
   }
 }
 
 // Extensions whose meaning is either mapped or safe to leave out with a warning.
 const std::set<std::string> kKnownExtensions = {
     "KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior",
-    "KHR_texture_transform", "KHR_lights_punctual", "KHR_materials_specular",
-    "KHR_materials_clearcoat", "KHR_materials_sheen", "KHR_materials_volume",
+    "KHR_texture_transform",           "KHR_lights_punctual",        "KHR_materials_specular",
+    "KHR_materials_clearcoat",         "KHR_materials_sheen",        "KHR_materials_volume",
 };
 
 // ---- schema ----------------------------------------------------------------------------------
@@ -126,13 +131,18 @@ const std::map<std::string_view, Kind>& schema_kinds() {
     for (auto n : {"name", "uri", "mimeType", "type", "interpolation", "path", "alphaMode",
                    "generator", "version", "minVersion", "copyright"})
       k[n] = Kind::String;
-    for (auto n : {"index", "bufferView", "buffer", "byteOffset", "byteLength", "byteStride",
-                   "count", "componentType", "mesh", "camera", "skin", "material",
-                   "mode", "sampler", "node", "input", "output", "texCoord", "scene", "source",
-                   "inverseBindMatrices", "skeleton", "magFilter", "minFilter", "wrapS", "wrapT"})
+    for (auto n : {"index",      "bufferView",    "buffer",
+                   "byteOffset", "byteLength",    "byteStride",
+                   "count",      "componentType", "mesh",
+                   "camera",     "skin",          "material",
+                   "mode",       "sampler",       "node",
+                   "input",      "output",        "texCoord",
+                   "scene",      "source",        "inverseBindMatrices",
+                   "skeleton",   "magFilter",     "minFilter",
+                   "wrapS",      "wrapT"})
       k[n] = Kind::Index;
-    for (auto n : {"strength", "metallicFactor", "roughnessFactor", "alphaCutoff", "yfov",
-                   "znear", "zfar", "aspectRatio", "xmag", "ymag"})
+    for (auto n : {"strength", "metallicFactor", "roughnessFactor", "alphaCutoff", "yfov", "znear",
+                   "zfar", "aspectRatio", "xmag", "ymag"})
       k[n] = Kind::Number;
     k["scale"] = Kind::NumberOrArray;  // a texture's scale, or a node's
     // A primitive's indices or a sparse accessor's; a buffer view's target or a channel's.
@@ -141,11 +151,34 @@ const std::map<std::string_view, Kind>& schema_kinds() {
                    "emissiveTexture", "baseColorTexture", "metallicRoughnessTexture", "asset",
                    "perspective", "orthographic", "attributes", "sparse", "values"})
       k[n] = Kind::Object;
-    for (auto n : {"children", "nodes", "scenes", "meshes", "primitives", "accessors",
-                   "bufferViews", "buffers", "materials", "textures", "images", "samplers",
-                   "animations", "channels", "cameras", "skins", "joints", "extensionsUsed",
-                   "extensionsRequired", "matrix", "rotation", "translation", "weights", "min",
-                   "max", "targets", "baseColorFactor", "emissiveFactor"})
+    for (auto n : {"children",
+                   "nodes",
+                   "scenes",
+                   "meshes",
+                   "primitives",
+                   "accessors",
+                   "bufferViews",
+                   "buffers",
+                   "materials",
+                   "textures",
+                   "images",
+                   "samplers",
+                   "animations",
+                   "channels",
+                   "cameras",
+                   "skins",
+                   "joints",
+                   "extensionsUsed",
+                   "extensionsRequired",
+                   "matrix",
+                   "rotation",
+                   "translation",
+                   "weights",
+                   "min",
+                   "max",
+                   "targets",
+                   "baseColorFactor",
+                   "emissiveFactor"})
       k[n] = Kind::Array;
     for (auto n : {"doubleSided", "normalized"}) k[n] = Kind::Bool;
     return k;
@@ -162,11 +195,15 @@ void check_schema(const json::Value& v, std::string_view key) {
     if (it != kinds.end()) {
       const std::string k(key);
       switch (it->second) {
-        case Kind::String: v.as_string(); break;
+        case Kind::String:
+          v.as_string();
+          break;
         case Kind::Index:
           if (v.as_integer() < 0) v.fail(in_quotes(k) + " must not be negative");
           break;
-        case Kind::Number: v.as_number(); break;
+        case Kind::Number:
+          v.as_number();
+          break;
         case Kind::NumberOrArray:
           if (!v.is(Type::Array)) v.as_number();
           break;
@@ -174,9 +211,15 @@ void check_schema(const json::Value& v, std::string_view key) {
           if (!v.is(Type::Object) && v.as_integer() < 0)
             v.fail(in_quotes(k) + " must not be negative");
           break;
-        case Kind::Object: v.as_object(); break;
-        case Kind::Array: v.as_array(); break;
-        case Kind::Bool: v.as_bool(); break;
+        case Kind::Object:
+          v.as_object();
+          break;
+        case Kind::Array:
+          v.as_array();
+          break;
+        case Kind::Bool:
+          v.as_bool();
+          break;
       }
     }
     if (key == "extensions") {
@@ -208,11 +251,11 @@ std::string json_text(const std::string& path, bool binary) {
   };
   if (data.size() < 20 || data.compare(0, 4, "glTF") != 0)
     throw SceneError(path + ": not a GLB file (no \"glTF\" header)");
-  if (u32(4) != 2) throw SceneError(path + ": GLB version " + std::to_string(u32(4)) + ", expected 2");
+  if (u32(4) != 2)
+    throw SceneError(path + ": GLB version " + std::to_string(u32(4)) + ", expected 2");
   // Header: magic, version, length; then the first chunk's length, type ("JSON") and data.
   const uint32_t length = u32(12);
-  if (u32(16) != 0x4E4F534A)
-    throw SceneError(path + ": the GLB file's first chunk is not JSON");
+  if (u32(16) != 0x4E4F534A) throw SceneError(path + ": the GLB file's first chunk is not JSON");
   if (length > data.size() - 20)
     throw SceneError(path + ": the GLB JSON chunk of " + std::to_string(length) +
                      " bytes reaches past the end of the file");
@@ -226,15 +269,29 @@ void check_schema_of_file(const std::string& path, bool binary) {
     root.as_object();
     // Only the specification's own top-level properties: old exporters add others (techniques,
     // programs) that belong to extensions the file then requires, refused by name later.
-    static const std::set<std::string, std::less<>> kTopLevel = {
-        "asset", "scene", "scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers",
-        "materials", "textures", "images", "samplers", "animations", "cameras", "skins",
-        "extensionsUsed", "extensionsRequired", "extensions"};
+    static const std::set<std::string, std::less<>> kTopLevel = {"asset",
+                                                                 "scene",
+                                                                 "scenes",
+                                                                 "nodes",
+                                                                 "meshes",
+                                                                 "accessors",
+                                                                 "bufferViews",
+                                                                 "buffers",
+                                                                 "materials",
+                                                                 "textures",
+                                                                 "images",
+                                                                 "samplers",
+                                                                 "animations",
+                                                                 "cameras",
+                                                                 "skins",
+                                                                 "extensionsUsed",
+                                                                 "extensionsRequired",
+                                                                 "extensions"};
     for (const json::Member& m : root.members)
       if (kTopLevel.count(m.key)) check_schema(m.value, m.key);
   } catch (const json::Error& e) {
-    throw SceneError(path + ":" + (binary ? "JSON chunk:" : "") + std::to_string(e.pos.line) +
-                     ":" + std::to_string(e.pos.col) + ": " + e.message);
+    throw SceneError(path + ":" + (binary ? "JSON chunk:" : "") + std::to_string(e.pos.line) + ":" +
+                     std::to_string(e.pos.col) + ": " + e.message);
   }
 }
 
@@ -351,7 +408,8 @@ class Reader {
   void parse() {
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(ignore_image, nullptr);
-    loader.SetFsCallbacks({regular_file_exists, same_path, read_regular_file, refuse_write, nullptr});
+    loader.SetFsCallbacks(
+        {regular_file_exists, same_path, read_regular_file, refuse_write, nullptr});
     std::string err, warn;
     std::string ext = fs::path(path_).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
@@ -372,7 +430,8 @@ class Reader {
     if (!ok) fail(err.empty() ? "cannot parse the file" : one_line(err));
     if (!warn.empty()) {
       // A missing image only loses a texture, which is ignored for now anyway.
-      if (warnings_) warnings_->push_back(path_ + ": warning from the glTF parser: " + one_line(warn));
+      if (warnings_)
+        warnings_->push_back(path_ + ": warning from the glTF parser: " + one_line(warn));
     }
   }
 
@@ -383,11 +442,13 @@ class Reader {
     bool punctual = !m_.lights.empty();
     for (const std::string& e : m_.extensionsUsed) punctual |= e == "KHR_lights_punctual";
     if (punctual)
-      warn_once("lights", "KHR_lights_punctual lights are not supported yet and are ignored "
-                          "(only emissive materials give light)");
+      warn_once("lights",
+                "KHR_lights_punctual lights are not supported yet and are ignored "
+                "(only emissive materials give light)");
     if (!m_.textures.empty() || !m_.images.empty())
-      warn_once("textures", "textures are not supported yet and are ignored (materials use "
-                            "their base colour and emissive factors)");
+      warn_once("textures",
+                "textures are not supported yet and are ignored (materials use "
+                "their base colour and emissive factors)");
     if (m_.animations.size() > 1)
       warn_once("animations", std::to_string(m_.animations.size()) +
                                   " animations: playing the first one (" +
@@ -426,7 +487,8 @@ class Reader {
            std::to_string(std::min(max_count, kMaxElements)));
     const size_t elem = size_t(comp) * size_t(n);
     const size_t stride = bv.byteStride ? bv.byteStride : elem;
-    if (stride < elem) fail(where + ": byte stride " + std::to_string(stride) + " is less than the element size");
+    if (stride < elem)
+      fail(where + ": byte stride " + std::to_string(stride) + " is less than the element size");
     if (bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset)
       fail(where + ": buffer view " + std::to_string(a.bufferView) + " (bytes " +
            std::to_string(bv.byteOffset) + " + " + std::to_string(bv.byteLength) +
@@ -452,12 +514,18 @@ class Reader {
 
   static const char* type_name(int components) {
     switch (components) {
-      case 1: return "SCALAR";
-      case 2: return "VEC2";
-      case 3: return "VEC3";
-      case 4: return "VEC4";
-      case 16: return "MAT4";
-      default: return "a matrix";
+      case 1:
+        return "SCALAR";
+      case 2:
+        return "VEC2";
+      case 3:
+        return "VEC3";
+      case 4:
+        return "VEC4";
+      case 16:
+        return "MAT4";
+      default:
+        return "a matrix";
     }
   }
 
@@ -480,9 +548,15 @@ class Reader {
       for (int c = 0; c < components; ++c) {
         float x = 0.f;
         switch (v.component_type) {
-          case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&x, e + 4 * c, 4); break;
-          case TINYGLTF_COMPONENT_TYPE_BYTE: x = std::max(float(int8_t(e[c])) / 127.f, -1.f); break;
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: x = float(e[c]) / 255.f; break;
+          case TINYGLTF_COMPONENT_TYPE_FLOAT:
+            std::memcpy(&x, e + 4 * c, 4);
+            break;
+          case TINYGLTF_COMPONENT_TYPE_BYTE:
+            x = std::max(float(int8_t(e[c])) / 127.f, -1.f);
+            break;
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            x = float(e[c]) / 255.f;
+            break;
           case TINYGLTF_COMPONENT_TYPE_SHORT: {
             int16_t s;
             std::memcpy(&s, e + 2 * c, 2);
@@ -495,7 +569,8 @@ class Reader {
             x = float(s) / 65535.f;
             break;
           }
-          default: fail(where + ": unsupported component type");
+          default:
+            fail(where + ": unsupported component type");
         }
         if (!std::isfinite(x))
           fail(where + ": element " + std::to_string(i) + " is not a finite number");
@@ -515,15 +590,20 @@ class Reader {
       const unsigned char* e = v.data + i * v.stride;
       uint32_t x;
       switch (v.component_type) {
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: x = e[0]; break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+          x = e[0];
+          break;
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
           uint16_t s;
           std::memcpy(&s, e, 2);
           x = s;
           break;
         }
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: std::memcpy(&x, e, 4); break;
-        default: fail(where + ": indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+          std::memcpy(&x, e, 4);
+          break;
+        default:
+          fail(where + ": indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
       }
       if (x >= vertex_count)
         fail(where + ": index " + std::to_string(x) + " at position " + std::to_string(i) +
@@ -546,7 +626,8 @@ class Reader {
 
   vec3 factor3(const std::vector<double>& f, size_t size, const std::string& what) const {
     if (f.size() != size)
-      fail(what + " must have " + std::to_string(size) + " numbers, got " + std::to_string(f.size()));
+      fail(what + " must have " + std::to_string(size) + " numbers, got " +
+           std::to_string(f.size()));
     for (double x : f)
       if (!std::isfinite(x)) fail(what + " must be finite");
     return vec3(float(f[0]), float(f[1]), float(f[2]));
@@ -570,10 +651,9 @@ class Reader {
       const float metallic = unit(pbr.metallicFactor, "metallicFactor");
       const float rough = unit(pbr.roughnessFactor, "roughnessFactor");
       bool has_transmission = false;
-      const float transmission =
-          unit(ext_number(g.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0,
-                          &has_transmission),
-               "transmissionFactor");
+      const float transmission = unit(ext_number(g.extensions, "KHR_materials_transmission",
+                                                 "transmissionFactor", 0.0, &has_transmission),
+                                      "transmissionFactor");
       const double ior = ext_number(g.extensions, "KHR_materials_ior", "ior", 1.5);
       const double strength =
           ext_number(g.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
@@ -608,8 +688,9 @@ class Reader {
       model_out_.materials.push_back(out);
     }
     if (textured)
-      warn_once("textures", "textures are not supported yet and are ignored (materials use "
-                            "their base colour and emissive factors)");
+      warn_once("textures",
+                "textures are not supported yet and are ignored (materials use "
+                "their base colour and emissive factors)");
   }
 
   uint32_t grey() {
@@ -666,13 +747,16 @@ class Reader {
     Transform t;
     const auto finite = [&](const std::vector<double>& v, size_t size, const char* name) {
       if (v.empty()) return false;
-      if (v.size() != size) fail(what + ": " + name + " must have " + std::to_string(size) + " numbers");
+      if (v.size() != size)
+        fail(what + ": " + name + " must have " + std::to_string(size) + " numbers");
       for (double x : v)
-        if (!std::isfinite(x) || std::abs(x) > FLT_MAX) fail(what + ": " + name + " must be finite");
+        if (!std::isfinite(x) || std::abs(x) > FLT_MAX)
+          fail(what + ": " + name + " must be finite");
       return true;
     };
     if (finite(node.translation, 3, "translation"))
-      t.translate = vec3(float(node.translation[0]), float(node.translation[1]), float(node.translation[2]));
+      t.translate =
+          vec3(float(node.translation[0]), float(node.translation[1]), float(node.translation[2]));
     if (finite(node.rotation, 4, "rotation")) {
       const quat q(float(node.rotation[3]), float(node.rotation[0]), float(node.rotation[1]),
                    float(node.rotation[2]));
@@ -764,8 +848,9 @@ class Reader {
         fail(cw + ": target node " + std::to_string(ch.target_node) + " does not exist");
       const int comps = ch.target_path == "rotation" ? 4 : 3;
       if (ch.target_path == "weights") {
-        warn_once("morph", "morph targets are not supported: rendered without them (weights "
-                           "animation ignored)");
+        warn_once("morph",
+                  "morph targets are not supported: rendered without them (weights "
+                  "animation ignored)");
         continue;
       }
       if (ch.target_path != "translation" && ch.target_path != "rotation" &&
@@ -780,7 +865,8 @@ class Reader {
         read_sampler(an.samplers[size_t(ch.sampler)], comps,
                      what + " sampler " + std::to_string(ch.sampler), s);
       } else if (s.components != comps) {
-        fail(cw + ": sampler " + std::to_string(ch.sampler) + " is shared by channels of different types");
+        fail(cw + ": sampler " + std::to_string(ch.sampler) +
+             " is shared by channels of different types");
       }
       duration = std::max(duration, s.times.back());
       NodeAnimation& na = anim_[size_t(ch.target_node)];
@@ -797,7 +883,8 @@ class Reader {
       const NodeAnimation& a = anim_[size_t(n)];
       const bool self = a.translation || a.rotation || a.scale;
       const int p = parent_[size_t(n)];
-      animated_[size_t(n)] = model_out_.frame_count > 1 && (self || (p >= 0 && animated_[size_t(p)]));
+      animated_[size_t(n)] =
+          model_out_.frame_count > 1 && (self || (p >= 0 && animated_[size_t(p)]));
     }
   }
 
@@ -816,7 +903,8 @@ class Reader {
     s.times = floats(as.input, 1, what + " input", size_t(kMaxFrames) * 16);
     if (s.times.empty()) fail(what + ": no keys");
     for (size_t i = 0; i < s.times.size(); ++i) {
-      if (s.times[i] < 0.f) fail(what + ": key time " + std::to_string(s.times[i]) + " is negative");
+      if (s.times[i] < 0.f)
+        fail(what + ": key time " + std::to_string(s.times[i]) + " is negative");
       if (i && !(s.times[i] > s.times[i - 1]))
         fail(what + ": key times must increase strictly (key " + std::to_string(i) + ")");
     }
@@ -849,9 +937,10 @@ class Reader {
     const size_t left = triangles_left();
     for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
       const tinygltf::Primitive& p = gm.primitives[pi];
-      const std::string what =
-          "mesh " + std::to_string(index) + " " + in_quotes(gm.name) + " primitive " + std::to_string(pi);
-      if (p.mode < 0 || p.mode > 6) fail(what + ": unknown primitive mode " + std::to_string(p.mode));
+      const std::string what = "mesh " + std::to_string(index) + " " + in_quotes(gm.name) +
+                               " primitive " + std::to_string(pi);
+      if (p.mode < 0 || p.mode > 6)
+        fail(what + ": unknown primitive mode " + std::to_string(p.mode));
       if (p.mode <= 3) {
         warn_once("mode" + std::to_string(p.mode),
                   what + ": primitive mode " + mode_name(p.mode) +
@@ -872,8 +961,8 @@ class Reader {
       if (const auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
         const std::vector<float> nrm = floats(it->second, 3, what + " NORMAL", max_vertices);
         if (nrm.size() != pos.size())
-          fail(what + ": " + std::to_string(nrm.size() / 3) + " normals for " +
-               std::to_string(nv) + " positions");
+          fail(what + ": " + std::to_string(nrm.size() / 3) + " normals for " + std::to_string(nv) +
+               " positions");
         part.normals.resize(nv);
         bool usable = true;
         for (size_t i = 0; i < nv; ++i) {
@@ -896,8 +985,10 @@ class Reader {
       }
       const size_t ni = idx.size();
       if (p.mode == TINYGLTF_MODE_TRIANGLES) {
-        if (ni % 3) fail(what + ": " + std::to_string(ni) + " vertices is not a whole number of triangles");
-        for (size_t i = 0; i + 2 < ni; i += 3) part.triangles.push_back({idx[i], idx[i + 1], idx[i + 2]});
+        if (ni % 3)
+          fail(what + ": " + std::to_string(ni) + " vertices is not a whole number of triangles");
+        for (size_t i = 0; i + 2 < ni; i += 3)
+          part.triangles.push_back({idx[i], idx[i + 1], idx[i + 2]});
       } else if (p.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
         // Every other triangle swaps its first two corners to keep the winding.
         for (size_t i = 0; i + 2 < ni; ++i)
@@ -908,7 +999,8 @@ class Reader {
       }
       triangles += part.triangles.size();
       if (triangles > left)
-        fail("more than the limit of " + std::to_string(options_.max_triangles) + " triangles (at " + what + ")");
+        fail("more than the limit of " + std::to_string(options_.max_triangles) +
+             " triangles (at " + what + ")");
       if (p.material >= 0 && size_t(p.material) >= m_.materials.size())
         fail(what + ": material " + std::to_string(p.material) + " does not exist");
       part.material = p.material >= 0 ? uint32_t(p.material) : kNoMaterial;
@@ -937,9 +1029,11 @@ class Reader {
       const uint32_t base = uint32_t(mesh.positions.size());
       mesh.positions.insert(mesh.positions.end(), part.positions.begin(), part.positions.end());
       mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
-      for (const glm::uvec3& t : part.triangles) mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
+      for (const glm::uvec3& t : part.triangles)
+        mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
     }
-    if (mesh.positions.size() >= kMaxElements) fail("mesh " + std::to_string(index) + " has too many vertices");
+    if (mesh.positions.size() >= kMaxElements)
+      fail("mesh " + std::to_string(index) + " has too many vertices");
     return mesh;
   }
 
@@ -970,9 +1064,10 @@ class Reader {
     auto it = mesh_cache_.find(node.mesh);
     if (it == mesh_cache_.end()) it = mesh_cache_.emplace(node.mesh, build_mesh(node.mesh)).first;
     if (it->second.triangles.size() > triangles_left())
-      fail("more than the limit of " + std::to_string(options_.max_triangles) + " triangles (at " + what + ")");
+      fail("more than the limit of " + std::to_string(options_.max_triangles) + " triangles (at " +
+           what + ")");
     Object obj;
-    obj.name = !node.name.empty() ? node.name
+    obj.name = !node.name.empty()                           ? node.name
                : !m_.meshes[size_t(node.mesh)].name.empty() ? m_.meshes[size_t(node.mesh)].name
                                                             : "node" + std::to_string(index);
     obj.mesh = it->second;
@@ -997,7 +1092,8 @@ class Reader {
     dropped_ += dropped;
     if (dropped && warnings_)
       warnings_->push_back(path_ + ": object " + in_quotes(obj.name) + ": dropped " +
-                           std::to_string(dropped) + " degenerate triangle" + (dropped == 1 ? "" : "s"));
+                           std::to_string(dropped) + " degenerate triangle" +
+                           (dropped == 1 ? "" : "s"));
     if (obj.mesh.triangles.empty()) return;
     triangles_ += obj.mesh.triangles.size();
     if (animated) animated_objects_.push_back({model_out_.objects.size(), index});
@@ -1007,10 +1103,13 @@ class Reader {
   void add_camera(int index) {
     const tinygltf::Node& node = m_.nodes[size_t(index)];
     if (size_t(node.camera) >= m_.cameras.size())
-      fail("node " + std::to_string(index) + ": camera " + std::to_string(node.camera) + " does not exist");
+      fail("node " + std::to_string(index) + ": camera " + std::to_string(node.camera) +
+           " does not exist");
     const tinygltf::Camera& gc = m_.cameras[size_t(node.camera)];
     GltfCamera c;
-    c.name = !gc.name.empty() ? gc.name : !node.name.empty() ? node.name : "camera" + std::to_string(node.camera);
+    c.name = !gc.name.empty()     ? gc.name
+             : !node.name.empty() ? node.name
+                                  : "camera" + std::to_string(node.camera);
     c.node_name = node.name;
     const std::string what = "camera " + in_quotes(c.name);
     if (gc.type == "orthographic") {

@@ -13,7 +13,7 @@
 namespace sel {
 
 struct GltfCamera {
-  std::string name;          // the camera's name, else its node's name, else "camera<i>"
+  std::string name;  // the camera's name, else its node's name, else "camera<i>"
   std::string node_name;
   bool orthographic = false;  // listed so that choosing one can be refused by name
   CameraTrack track;          // world-space pinhole camera per frame (perspective only)
