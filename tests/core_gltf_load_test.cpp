@@ -269,6 +269,19 @@ TEST_F(GltfTest, TexturesAndPunctualLightsAreReportedAsIgnored) {
   for (const auto& w : warnings) all += w + "\n";
   EXPECT_TRUE(contains(all, "textures are not supported yet and are ignored")) << all;
   EXPECT_TRUE(contains(all, "KHR_lights_punctual lights are not supported yet")) << all;
+  EXPECT_FALSE(contains(all, "extensions not supported and ignored")) << all;  // said once
+}
+
+TEST_F(GltfTest, OtherExtensionsUsedAreNamedInOneWarning) {
+  Doc d;
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_clearcoat", "KHR_materials_ior", "EXT_foo"])";
+  std::vector<std::string> warnings;
+  load(d, {}, &warnings);
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_TRUE(
+      contains(all, "extensions not supported and ignored: KHR_materials_clearcoat, EXT_foo\n"))
+      << all;
 }
 
 // ---- animation ----------------------------------------------------------------------------------

@@ -295,6 +295,11 @@ void check_schema_of_file(const std::string& path, bool binary) {
   }
 }
 
+// Extensions whose properties the mapping reads; the others in kKnownExtensions only cost
+// fidelity and are named in a warning.
+const std::set<std::string> kMappedExtensions = {"KHR_materials_emissive_strength",
+                                                 "KHR_materials_transmission", "KHR_materials_ior"};
+
 struct Sampler {
   enum class Interp { Step, Linear, Cubic } interp = Interp::Linear;
   std::vector<float> times;
@@ -440,7 +445,16 @@ class Reader {
       if (!kKnownExtensions.count(e))
         fail("the file requires the extension " + e + ", which is not supported");
     bool punctual = !m_.lights.empty();
-    for (const std::string& e : m_.extensionsUsed) punctual |= e == "KHR_lights_punctual";
+    std::string ignored;
+    for (const std::string& e : m_.extensionsUsed) {
+      punctual |= e == "KHR_lights_punctual";
+      // Punctual lights and texture transforms have their own warnings below.
+      if (!kMappedExtensions.count(e) && e != "KHR_lights_punctual" && e != "KHR_texture_transform")
+        ignored += (ignored.empty() ? "" : ", ") + e;
+    }
+    // Said once, so that a material that looks wrong can be traced to what was left out.
+    if (!ignored.empty())
+      warn_once("extensions", "extensions not supported and ignored: " + ignored);
     if (punctual)
       warn_once("lights",
                 "KHR_lights_punctual lights are not supported yet and are ignored "
