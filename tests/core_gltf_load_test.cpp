@@ -468,6 +468,23 @@ TEST_F(GltfTest, JsonSceneIncludesAGltfFileWithATransform) {
   expect_near(vec3(w * vec4(m.positions[m.triangles[0].y], 1)), {4, 0, 5});
 }
 
+TEST_F(GltfTest, JsonIncludeComposesItsTransformWithTheFilesAnimation) {
+  translated("LINEAR", {0, 0, 0, 2, 0, 0}).write(dir_, "t");
+  // At 12 fps the file's 1 s animation is sampled at frames 0..12; the include turns it by 90
+  // degrees about y and lifts it by 5: x = 1 at frame 6 becomes (0, 5, -1).
+  std::ofstream(dir_ / "s.json") << R"({"animation": {"frames": 13, "fps": 12},
+    "camera": {"eye": [0, 0, 9], "look_at": [0, 0, 0]},
+    "materials": {"lamp": {"type": "light", "emission": [1, 1, 1]}},
+    "objects": [{"name": "m", "shape": "gltf", "file": "t.gltf", "material": "lamp",
+                 "transform": {"translate": [0, 5, 0], "rotate": [0, 1, 0, 90]}}]})";
+  const Scene s = load_scene((dir_ / "s.json").string());
+  ASSERT_EQ(s.objects.size(), 1u);
+  ASSERT_TRUE(s.objects[0].animated());
+  expect_near(vec3(s.objects[0].track.at(6).matrix() * vec4(0, 0, 0, 1)), {0, 5, -1});
+  expect_near(vec3(s.objects[0].track.at(12).matrix() * vec4(0, 0, 0, 1)), {0, 5, -2});
+  EXPECT_EQ(s.objects[0].mesh.material, std::vector<uint32_t>{0});  // the override
+}
+
 // ---- refusals -----------------------------------------------------------------------------------
 
 TEST_F(GltfTest, IndexOutOfRangeIsRefused) {
