@@ -286,16 +286,21 @@ TEST_F(GltfTest, OtherExtensionsUsedAreNamedInOneWarning) {
 
 // ---- animation ----------------------------------------------------------------------------------
 
+// A top-level "animations" member: one channel on `node`'s `path`, from one sampler.
+std::string animation(int node, const char* path, int in, int out,
+                      const std::string& interpolation = "LINEAR") {
+  return R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": )" +
+         std::to_string(node) + R"(, "path": ")" + path + R"("}}], "samplers": [{"input": )" +
+         std::to_string(in) + R"(, "output": )" + std::to_string(out) + R"(, "interpolation": ")" +
+         interpolation + "\"}]}]";
+}
+
 // A node translated along x by a sampler with keys at 0 s and 1 s.
 Doc translated(const std::string& interpolation, const std::vector<float>& values) {
   Doc d;
   const int in = d.add_floats({0, 1}, "SCALAR", 1);
   const int out = d.add_floats(values, "VEC3", 3);
-  d.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + R"(, "interpolation": ")" +
-      interpolation + "\"}]}]";
+  d.rest = animation(0, "translation", in, out, interpolation);
   return d;
 }
 
@@ -340,10 +345,7 @@ TEST_F(GltfTest, ZeroScaleInAnAnimationStaysInvertible) {
   Doc d;
   const int in = d.add_floats({0, 1}, "SCALAR", 1);
   const int out = d.add_floats({0, 0, 0, 1, 1, 1}, "VEC3", 3);
-  d.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest = animation(0, "scale", in, out);
   const Scene s = load(d);
   const vec3 scale = s.objects[0].track.at(0).scale;
   EXPECT_EQ(scale, vec3(1e-6f));
@@ -357,10 +359,7 @@ TEST_F(GltfTest, RotationIsSlerpedAndChildrenFollowTheirAnimatedParent) {
   // Identity to 90 degrees about y, (x, y, z, w).
   const int out = d.add_floats({0, 0, 0, 1, 0, 0.70710678f, 0, 0.70710678f}, "VEC4", 4);
   d.nodes = R"([{"children": [1]}, {"mesh": 0, "translation": [1, 0, 0]}])";
-  d.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest = animation(0, "rotation", in, out);
   const Scene s = load(d);
   ASSERT_TRUE(s.objects[0].animated());
   // At 0.5 s the parent has turned 45 degrees: the child's origin (1, 0, 0) is at
@@ -376,10 +375,7 @@ TEST_F(GltfTest, LongAnimationsOfManyNodesAreRefusedBeforeSampling) {
   const int out = e.add_floats({0, 0, 0, 2, 0, 0}, "VEC3", 3);
   e.nodes = R"([{"children": [1, 2, 3, 4, 5, 6, 7, 8, 9]}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0},
                 {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}, {"mesh": 0}])";
-  e.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  e.rest = animation(0, "translation", in, out);
   EXPECT_TRUE(contains(refusal(e), "960001 frames x 10 animated nodes is more than 8388608"));
 }
 
@@ -429,10 +425,8 @@ TEST_F(GltfTest, AnimatedCameraGetsAKeyPerFrame) {
   const int out = d.add_floats({0, 0, 5, 0, 0, 9}, "VEC3", 3);
   d.nodes = R"([{"mesh": 0}, {"camera": 0}])";
   d.roots = "[0, 1]";
-  d.rest = R"(, "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
-    "animations": [{"channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}],
-                    "samplers": [{"input": )" +
-           std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest = R"(, "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}])" +
+           animation(1, "translation", in, out);
   const Scene s = load(d);
   ASSERT_EQ(s.camera.keys.size(), 25u);
   EXPECT_TRUE(s.animated());
@@ -608,15 +602,9 @@ TEST_F(GltfTest, BadAnimationsAreRefused) {
   d = Doc();
   const int in = d.add_floats({1, 0}, "SCALAR", 1);
   const int out = d.add_floats({0, 0, 0, 1, 0, 0}, "VEC3", 3);
-  d.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest = animation(0, "scale", in, out);
   EXPECT_TRUE(contains(refusal(d), "must increase strictly"));
-  d.rest =
-      R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": 9, "path": "scale"}}],
-                 "samplers": [{"input": )" +
-      std::to_string(in) + R"(, "output": )" + std::to_string(out) + "}]}]";
+  d.rest = animation(9, "scale", in, out);
   EXPECT_TRUE(contains(refusal(d), "target node 9 does not exist"));
 }
 

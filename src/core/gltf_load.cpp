@@ -151,35 +151,14 @@ const std::map<std::string_view, Kind>& schema_kinds() {
                    "emissiveTexture", "baseColorTexture", "metallicRoughnessTexture", "asset",
                    "perspective", "orthographic", "attributes", "sparse", "values"})
       k[n] = Kind::Object;
-    for (auto n : {"children",
-                   "nodes",
-                   "scenes",
-                   "meshes",
-                   "primitives",
-                   "accessors",
-                   "bufferViews",
-                   "buffers",
-                   "materials",
-                   "textures",
-                   "images",
-                   "samplers",
-                   "animations",
-                   "channels",
-                   "cameras",
-                   "skins",
-                   "joints",
-                   "extensionsUsed",
-                   "extensionsRequired",
-                   "matrix",
-                   "rotation",
-                   "translation",
-                   "weights",
-                   "min",
-                   "max",
-                   "targets",
-                   "baseColorFactor",
-                   "emissiveFactor"})
+    // clang-format off
+    for (auto n : {"children", "nodes", "scenes", "meshes", "primitives", "accessors",
+                   "bufferViews", "buffers", "materials", "textures", "images", "samplers",
+                   "animations", "channels", "cameras", "skins", "joints", "extensionsUsed",
+                   "extensionsRequired", "matrix", "rotation", "translation", "weights", "min",
+                   "max", "targets", "baseColorFactor", "emissiveFactor"})
       k[n] = Kind::Array;
+    // clang-format on
     for (auto n : {"doubleSided", "normalized"}) k[n] = Kind::Bool;
     return k;
   }();
@@ -269,24 +248,12 @@ void check_schema_of_file(const std::string& path, bool binary) {
     root.as_object();
     // Only the specification's own top-level properties: old exporters add others (techniques,
     // programs) that belong to extensions the file then requires, refused by name later.
-    static const std::set<std::string, std::less<>> kTopLevel = {"asset",
-                                                                 "scene",
-                                                                 "scenes",
-                                                                 "nodes",
-                                                                 "meshes",
-                                                                 "accessors",
-                                                                 "bufferViews",
-                                                                 "buffers",
-                                                                 "materials",
-                                                                 "textures",
-                                                                 "images",
-                                                                 "samplers",
-                                                                 "animations",
-                                                                 "cameras",
-                                                                 "skins",
-                                                                 "extensionsUsed",
-                                                                 "extensionsRequired",
-                                                                 "extensions"};
+    // clang-format off
+    static const std::set<std::string, std::less<>> kTopLevel = {
+        "asset", "scene", "scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers",
+        "materials", "textures", "images", "samplers", "animations", "cameras", "skins",
+        "extensionsUsed", "extensionsRequired", "extensions"};
+    // clang-format on
     for (const json::Member& m : root.members)
       if (kTopLevel.count(m.key)) check_schema(m.value, m.key);
   } catch (const json::Error& e) {
