@@ -207,13 +207,13 @@ INSTANTIATE_TEST_SUITE_P(
                 "--frames: expected FIRST-LAST with FIRST <= LAST, got \"5-2\""},
         BadCase{"spp_zero",
                 {"render", "SCENE", "--spp", "0"},
-                "selective render: --spp: expected an integer from 1 to 255, got \"0\""},
+                "selective render: --spp: expected an integer from 1 to 65536, got \"0\""},
         BadCase{"spp_text",
                 {"render", "SCENE", "--spp", "abc"},
-                "selective render: --spp: expected an integer from 1 to 255, got \"abc\""},
+                "selective render: --spp: expected an integer from 1 to 65536, got \"abc\""},
         BadCase{"spp_too_many",
-                {"render", "SCENE", "--spp", "256"},
-                "--spp: expected an integer from 1 to 255"},
+                {"render", "SCENE", "--spp", "65537"},
+                "--spp: expected an integer from 1 to 65536"},
         BadCase{"spp_no_value", {"render", "SCENE", "--spp"}, "--spp: missing value"},
         BadCase{"width_zero",
                 {"render", "SCENE", "--width", "0"},
@@ -1234,4 +1234,22 @@ TEST(Cli, WriteFailureAfterValidationExitsOne) {
       << r.err;
   // The EXR written before the failure stays; no temporaries.
   EXPECT_EQ(entries(dir / "o"), (std::vector<std::string>{"x.exr", "x.png"}));
+}
+
+// Final-quality frames: uniform renders above the 8-bit per-pixel counts, in passes.
+TEST(Cli, RenderUniformAbove255Spp) {
+  TempDir dir("spp1024");
+  const fs::path scene = write_scene(dir, "still.json", 1);
+  const RunResult r = run_selective(
+      {"render", scene.string(), "--spp", "1024", "--width", "8", "--height", "6", "--out",
+       (dir / "out" / "f.exr").string(), "--quiet"},
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string stats = slurp(dir / "out" / "f.stats.json");
+  EXPECT_EQ(json_value(stats, "spp"), 1024);
+  EXPECT_EQ(json_value(stats, "samples"), 8 * 6 * 1024);
+  EXPECT_EQ(json_value(stats, "camera_rays"), 8 * 6 * 1024);
+  // The sample map is full scale everywhere.
+  const sel::ImageF spp = sel::read_grey((dir / "out" / "f.spp.png").string());
+  for (float v : spp.pixels) EXPECT_EQ(v, 1.f);
 }

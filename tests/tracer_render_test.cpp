@@ -157,6 +157,67 @@ Scene glossy_room() {
   return s;
 }
 
+// Above 255 spp render_uniform traces passes (the counts are 8 bits). 1024 spp of the furnace:
+// the closed form within 4 standard errors, a quarter of the per-pixel variance of 256 spp
+// (pixels are independent estimates of one value, so their spread is the estimator's), and the
+// same image again and with another number of threads.
+TEST(UniformPasses, Spp1024IsTheFurnaceValueWithAQuarterOfTheVariance) {
+  const float albedo = 0.5f, le = 0.5f;
+  Scene scene = test::furnace_scene(albedo, le);
+  Tracer tracer(scene);
+  TraceOptions opt;
+  opt.max_depth = 40;
+  opt.seed = 5;
+  const int w = 32, h = 32;
+  TraceStats stats;
+  const ImageRGB img = tracer.render_uniform(w, h, 1024, opt, &stats);
+  EXPECT_EQ(stats.samples, uint64_t(w) * h * 1024);
+  EXPECT_EQ(stats.camera_rays, uint64_t(w) * h * 1024);
+  const double expected = le * (1 - std::pow(albedo, opt.max_depth + 1)) / (1 - albedo);
+  const MeanAndError m = image_mean(img);
+  ASSERT_LT(4 * m.stderr_, 0.005 * expected) << "too few samples for a 0.5 % test";
+  EXPECT_NEAR(m.mean, expected, 4 * m.stderr_);
+
+  const ImageRGB img256 = tracer.render_uniform(w, h, 256, opt);
+  const MeanAndError m256 = image_mean(img256);
+  // Variance of the pixel values = stderr^2 * (P); the ratio's own spread with P = 1024 pixels
+  // is about 6 % (two sample variances, sqrt(2 / P) each), so 0.25 +- 0.05 is over 3 sigma.
+  const double ratio = (m.stderr_ * m.stderr_) / (m256.stderr_ * m256.stderr_);
+  EXPECT_NEAR(ratio, 0.25, 0.05) << "variance at 1024 spp over variance at 256 spp";
+
+  const ImageRGB again = tracer.render_uniform(w, h, 1024, opt);
+  TraceOptions one = opt;
+  one.threads = 1;
+  const ImageRGB single = tracer.render_uniform(w, h, 1024, one);
+  EXPECT_EQ(std::memcmp(img.pixels.data(), again.pixels.data(), img.size() * sizeof(vec3)), 0);
+  EXPECT_EQ(std::memcmp(img.pixels.data(), single.pixels.data(), img.size() * sizeof(vec3)), 0);
+}
+
+// The passes are the documented composition: 300 spp = two passes of 150 (pass 0 the plain
+// render of 150, pass 1 its own stream), weighted by their counts.
+TEST(UniformPasses, ArePassesOfTheSameSeedsWeightedByTheirCounts) {
+  Scene scene = glossy_room();
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(0));
+  TraceOptions opt;
+  opt.seed = 9;
+  const int w = 12, h = 10;
+  const ImageRGB all = tracer.render_uniform(w, h, 300, opt);
+  const ImageRGB p0 = tracer.render_uniform(w, h, 150, opt);
+  TraceOptions second = opt;
+  second.pass = 1;
+  const ImageRGB p1 = tracer.render_uniform(w, h, 150, second);
+  size_t differ = 0, same_as_first = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const vec3 v = vec3((150.0 * glm::dvec3(p0.pixels[i]) + 150.0 * glm::dvec3(p1.pixels[i])) /
+                        300.0);
+    differ += v != all.pixels[i];
+    same_as_first += p0.pixels[i] == p1.pixels[i];
+  }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_LT(same_as_first, all.size() / 10) << "pass 1 must draw other numbers than pass 0";
+}
+
 TEST(Estimators, NeeMisAgreesWithBsdfSamplingOnly) {
   Scene scene = glossy_room();
   Tracer tracer(scene);

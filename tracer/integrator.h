@@ -701,7 +701,8 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
     for (int x = x0; x < x1; ++x) {
       const int n = spp.at(x, y);
       if (n <= 0) continue;
-      const uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
+      uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
+      if (options.pass > 0) seed = hash_combine(seed, options.pass);  // its own stream
       const uint32_t slot = uint32_t((y - y0) * tw + (x - x0));
       for (int s = 0; s < n; ++s) {
         L.index[filled] = uint32_t(s);

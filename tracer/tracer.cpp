@@ -17,6 +17,7 @@
 #include <chrono>
 #include <mutex>
 #include <stdexcept>
+#include <vector>
 
 #include "tracer/embree_device.h"
 #include "tracer/integrator.h"
@@ -157,8 +158,47 @@ void Tracer::set_frame(const FrameView& view) {
 
 ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptions& options,
                                 TraceStats* stats, const ProgressFn& progress) {
-  ImageU8 counts(width, height, uint8_t(std::clamp(spp, 0, 255)));
-  return render(counts, options, stats, progress);
+  constexpr int kMaxPassSpp = 255;  // the per-pixel counts are 8 bits
+  spp = std::clamp(spp, 0, kMaxUniformSpp);
+  if (spp <= kMaxPassSpp) {
+    const ImageU8 counts(width, height, uint8_t(spp));
+    return render(counts, options, stats, progress);
+  }
+  const int passes = (spp + kMaxPassSpp - 1) / kMaxPassSpp;
+  const uint64_t pixels = uint64_t(std::max(width, 0)) * uint64_t(std::max(height, 0));
+  const uint64_t total_samples = pixels * uint64_t(spp);
+  std::vector<glm::dvec3> sum(pixels, glm::dvec3(0.0));
+  ImageU8 counts(width, height, 0);
+  TraceStats all;
+  uint64_t done_before = 0;
+  for (int p = 0; p < passes; ++p) {
+    const int n = spp / passes + (p < spp % passes ? 1 : 0);
+    std::fill(counts.pixels.begin(), counts.pixels.end(), uint8_t(n));
+    TraceOptions o = options;
+    o.pass = uint32_t(p);
+    ProgressFn pass_progress;
+    if (progress)
+      pass_progress = [&](uint64_t done, uint64_t) { progress(done_before + done, total_samples); };
+    TraceStats s;
+    const ImageRGB pass = render(counts, o, &s, pass_progress);
+    for (size_t i = 0; i < pixels; ++i) sum[i] += double(n) * glm::dvec3(pass.pixels[i]);
+    done_before += pixels * uint64_t(n);
+    all.trace_s += s.trace_s;
+    all.samples += s.samples;
+    all.camera_rays += s.camera_rays;
+    all.extension_rays += s.extension_rays;
+    all.shadow_rays += s.shadow_rays;
+    all.nonfinite_samples += s.nonfinite_samples;
+    all.nonfinite_pixels += s.nonfinite_pixels;  // a pixel may count once per pass
+    if (all.first_nonfinite_x < 0) {
+      all.first_nonfinite_x = s.first_nonfinite_x;
+      all.first_nonfinite_y = s.first_nonfinite_y;
+    }
+  }
+  ImageRGB image(width, height);
+  for (size_t i = 0; i < pixels; ++i) image.pixels[i] = vec3(sum[i] / double(spp));
+  if (stats) *stats = all;
+  return image;
 }
 
 ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats,

@@ -27,6 +27,9 @@ struct TraceOptions {
   int threads = 0;    // 0 = all cores
   LightSampling light_sampling = LightSampling::kNeeMis;
   bool russian_roulette = true;
+  // Which pass of a render of more than 255 spp this is (render_uniform sets it): pass 0 draws
+  // the numbers it always did, pass p > 0 an independent stream of its own for every pixel.
+  uint32_t pass = 0;
 };
 
 struct TraceStats {
@@ -67,7 +70,13 @@ class Tracer {
   ImageRGB render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats = nullptr,
                   const ProgressFn& progress = {});
 
-  // Convenience: every pixel gets `spp` samples.
+  // Every pixel gets `spp` samples (0 to kMaxUniformSpp). Up to 255 this is one render() of
+  // those counts. Above, the samples are traced in P = ceil(spp / 255) passes of nearly equal
+  // size n_p (at most 255 each, so the per-pixel counts stay 8 bits), pass p with
+  // TraceOptions::pass = p, and each pixel is sum_p n_p mean_p / spp: the mean of all spp samples,
+  // accumulated in double. Memory per pixel: the image, one pass image and the 8-bit counts.
+  // Deterministic for (seed, frame, spp) whatever `threads`.
+  static constexpr int kMaxUniformSpp = 65536;
   ImageRGB render_uniform(int width, int height, int spp, const TraceOptions& options,
                           TraceStats* stats = nullptr, const ProgressFn& progress = {});
 

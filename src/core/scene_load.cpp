@@ -24,8 +24,9 @@ using json::Value;
 
 constexpr int kMaxImageSide = 16384;
 constexpr int64_t kMaxImagePixels = int64_t(1) << 26;
-// Per-pixel sample counts are 8-bit in the tracer (its stratified patterns are 256 long).
-constexpr int kMaxSpp = 255;
+// render.spp is the default of uniform renders, which take up to 65536 (traced in passes of at
+// most 255: the tracer's per-pixel counts are 8-bit).
+constexpr int kMaxSpp = 65536;
 constexpr int kMaxDepth = 1024;
 constexpr int64_t kMaxFrames = 1000000;
 constexpr int kMaxSegments = 1 << 16;
