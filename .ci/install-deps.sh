@@ -17,6 +17,9 @@ packages=(
   chromium nodejs
   # The fixation metrics' cross-check against ../shared/tools/fixation-metrics (Python).
   python3-numpy python3-scipy python3-opencv
+  # selective farm's tests on a one-node Slurm cluster on loopback (tests/slurm/cluster.sh):
+  # slurmctld, slurmd and the client commands, and munge for their authentication.
+  slurm-wlm munge
 )
 
 missing=()

@@ -38,6 +38,31 @@ foreach(file ${app_tests})
   add_dependencies(${name} selective)
 endforeach()
 
+# selective farm on a one-node Slurm cluster on loopback (tests/slurm/cluster.sh). The fixture
+# starts munged, slurmctld and slurmd before the tests and stops them by pid after, whatever the
+# tests did; where Slurm cannot run (not root, packages missing) the start writes the reason and
+# every test reports SKIPPED with it. RESOURCE_LOCK: the tests share the node's two CPUs.
+set(SELECTIVE_SLURM_DIR ${CMAKE_CURRENT_BINARY_DIR}/slurm-cluster)
+add_executable(farm_cluster_test slurm/farm_cluster_test.cpp)
+target_link_libraries(farm_cluster_test PRIVATE sel_app GTest::gtest GTest::gtest_main)
+target_include_directories(farm_cluster_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(farm_cluster_test PRIVATE
+  SELECTIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SELECTIVE_SLURM_DIR="${SELECTIVE_SLURM_DIR}"
+  SELECTIVE_EXE="$<TARGET_FILE:selective>")
+add_dependencies(farm_cluster_test selective)
+add_test(NAME farm_cluster.StartSlurm
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/cluster.sh start ${SELECTIVE_SLURM_DIR})
+add_test(NAME farm_cluster.StopSlurm
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/cluster.sh stop ${SELECTIVE_SLURM_DIR})
+set_tests_properties(farm_cluster.StartSlurm PROPERTIES FIXTURES_SETUP slurm_cluster
+                     RESOURCE_LOCK slurm_cluster TIMEOUT 60)
+set_tests_properties(farm_cluster.StopSlurm PROPERTIES FIXTURES_CLEANUP slurm_cluster
+                     RESOURCE_LOCK slurm_cluster TIMEOUT 60)
+gtest_discover_tests(farm_cluster_test TEST_PREFIX "farm_cluster_test." DISCOVERY_TIMEOUT 60
+                     PROPERTIES FIXTURES_REQUIRED slurm_cluster RESOURCE_LOCK slurm_cluster
+                                TIMEOUT 300)
+
 # The experiment page in Debian's chromium (tests/page; .ci/install-deps.sh installs chromium,
 # Node and playwright-core).
 add_test(NAME experiment_page_test.Browser.RunsTheProtocolAndAnalyzeReadsTheAnswers

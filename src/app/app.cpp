@@ -27,6 +27,7 @@ constexpr CommandInfo kCommands[] = {
     {"bench", "run time against error over sampling strategies", cmd_bench},
     {"pairs", "reference/selective image pairs for a 2AFC experiment", cmd_pairs},
     {"analyze", "proportion correct and binomial test of 2AFC answers", cmd_analyze},
+    {"farm", "render an animation's frames on a Slurm cluster (one job array)", cmd_farm},
 };
 
 std::string usage() {

@@ -45,8 +45,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Counts are 8 bits per pixel in the tracer (ImageU8), so uniform renders share that limit.
-constexpr int kMaxSpp = 255;
+// Uniform renders above 255 spp are traced in passes (the tracer's per-pixel counts are 8 bits);
+// selective counts stay within 255.
+constexpr int kMaxSpp = Tracer::kMaxUniformSpp;
 constexpr int kMaxSide = 16384;
 constexpr int kMaxThreads = 1024;
 constexpr int kMaxDepth = 1024;
@@ -58,7 +59,9 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--mode", "M",
      "selective (default: samples where the saliency map says) or uniform (--spp N everywhere; "
      "giving --spp alone means uniform)"},
-    {"--spp", "N", "uniform: samples per pixel, 1 to 255 (default: the scene's render.spp)"},
+    {"--spp", "N",
+     "uniform: samples per pixel, 1 to 65536; above 255 traced in passes of at most 255, "
+     "averaged (default: the scene's render.spp)"},
     {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1)"},
     {"--max-spp", "N", "selective: most samples per pixel, up to 255 (default 16)"},
     {"--mean-spp", "X",
@@ -127,9 +130,9 @@ struct Settings {
   bool quiet = false;
 };
 
-}  // namespace
-
-int cmd_render(std::span<const std::string> argv) {
+// The render command; with `plan` set it stops after every check (options, scene, frames,
+// outputs) and describes the frames instead of rendering them.
+int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   const auto t_start = Clock::now();
   const ParsedArgs args = parse_args(argv, render_options());
   if (args.help) {
@@ -241,14 +244,17 @@ int cmd_render(std::span<const std::string> argv) {
     return m;
   };
   if (selective && !map_arg.empty() && !map_per_frame) fixed_map = read_map(map_arg);
-
-  // Resume: frames whose four files are there (the stats file is written last) are skipped.
-  auto complete = [&](int f) {
-    const FramePaths p = pattern.paths(f);
-    std::error_code e;
-    return fs::exists(p.stats_json, e) && fs::exists(p.exr, e) && fs::exists(p.png, e) &&
-           fs::exists(p.spp_png, e);
-  };
+  if (plan) {
+    plan->scene_name = scene.name;
+    plan->frames = s.frames;
+    plan->frame_range = s.frame_range;
+    plan->pattern = pattern;
+    plan->selective = selective;
+    plan->width = s.width;
+    plan->height = s.height;
+    plan->spp = s.spp;
+    return kExitOk;
+  }
 
   // The work.
   const auto t_build = Clock::now();
@@ -288,7 +294,7 @@ int cmd_render(std::span<const std::string> argv) {
   int rendered = 0, skipped = 0;
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
     const FramePaths paths = pattern.paths(f);
-    if (resume && complete(f)) {
+    if (resume && frame_complete(pattern, f)) {
       ++skipped;
       if (pipeline) pipeline->skip(f);  // its visibility still counts for habituation
       progress.frame_finished();
@@ -432,6 +438,16 @@ int cmd_render(std::span<const std::string> argv) {
     }
   }
   return kExitOk;
+}
+
+}  // namespace
+
+std::span<const OptionSpec> render_option_specs() { return render_options(); }
+
+int cmd_render(std::span<const std::string> args) { return render_command(args, nullptr); }
+
+void check_render(std::span<const std::string> args, RenderPlan* plan) {
+  render_command(args, plan);
 }
 
 }  // namespace sel::app

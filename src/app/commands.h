@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/cli.h"
+#include "app/output_paths.h"
 #include "core/scene_load.h"
 
 namespace sel::app {
@@ -29,6 +30,23 @@ int cmd_compare(std::span<const std::string> args);
 int cmd_bench(std::span<const std::string> args);
 int cmd_analyze(std::span<const std::string> args);
 int cmd_pairs(std::span<const std::string> args);
+int cmd_farm(std::span<const std::string> args);
+
+// The render command's option table (its own, the saliency model's and the camera's).
+std::span<const OptionSpec> render_option_specs();
+
+// What `selective render ARGS` would render, found by every check it makes before the first
+// sample (the same UsageError and SceneError on a bad option, scene, frame or output folder),
+// without rendering: the farm checks a job this way before submitting it.
+struct RenderPlan {
+  std::string scene_name;
+  FrameRange frames;
+  bool frame_range = false;  // output names carry frame numbers
+  OutputPattern pattern;
+  bool selective = true;
+  int width = 0, height = 0, spp = 0;  // spp: uniform's count, selective's --max-spp
+};
+void check_render(std::span<const std::string> args, RenderPlan* plan);
 
 // --eye, --look-at, --up, --fov: shared by every command that loads a scene.
 std::span<const OptionSpec> camera_option_specs();
@@ -77,6 +95,10 @@ inline constexpr OptionSpec kForceOption = {
 // Sets whether this command's writers may replace existing files (--force, --resume), and when
 // they may not, stops it before any work with a UsageError naming the first of `outputs` that
 // exists. `hint` is appended to the message (e.g. "; --resume skips complete frames").
+// A frame is complete when its four files are there (render writes the stats file last, each file
+// by temporary and rename, so none is ever half-written): what --resume skips.
+bool frame_complete(const OutputPattern& pattern, int frame);
+
 void claim_outputs(const std::vector<std::string>& outputs, bool overwrite,
                    const std::string& hint = "");
 

@@ -137,6 +137,13 @@ void check_output_folder(const std::string& folder) {
   ::unlink(probe.c_str());
 }
 
+bool frame_complete(const OutputPattern& pattern, int frame) {
+  const FramePaths p = pattern.paths(frame);
+  std::error_code ec;
+  return fs::exists(p.stats_json, ec) && fs::exists(p.exr, ec) && fs::exists(p.png, ec) &&
+         fs::exists(p.spp_png, ec);
+}
+
 void claim_outputs(const std::vector<std::string>& outputs, bool overwrite,
                    const std::string& hint) {
   set_overwrite_allowed(overwrite);
