@@ -337,7 +337,10 @@ int cmd_farm(std::span<const std::string> argv) {
   for (const OptionSpec& o : render_option_specs()) {
     if (!forwarded(o.name) || !args.has(o.name)) continue;
     render.emplace_back(o.name);
-    if (!o.value_name.empty()) render.push_back(*args.get(o.name));
+    if (o.value_name.empty()) continue;
+    const std::string v = *args.get(o.name);
+    // A file (the --map pattern) is named absolutely too, like the scene and the outputs.
+    render.push_back(o.name == "--map" && !v.empty() ? fs::absolute(v).string() : v);
   }
   render.emplace_back("--resume");
   auto command_text = [](const std::vector<std::string>& words) {
@@ -411,7 +414,7 @@ int cmd_farm(std::span<const std::string> argv) {
 
   // A job of the same name still queued or running would render the same frames twice.
   if (find_on_path("squeue")) {
-    const ProcessResult q = run_process({"squeue", "-h", "--name=" + job_name, "-o", "%A"});
+    const ProcessResult q = run_process({"squeue", "-h", "--me", "--name=" + job_name, "-o", "%A"});
     if (q.exit_code == 0 && !trimmed(q.out).empty()) {
       const std::string id = trimmed(q.out.substr(0, q.out.find('\n')));
       throw UsageError("job " + id + " (\"" + job_name + "\") is still queued or running; wait "

@@ -68,6 +68,8 @@ case "$cmd" in
     ;;
   stop)
     stop_all
+    # Tests run by hand after this find no cluster, and say so, rather than failing on sbatch.
+    [ -f "$dir/status" ] && echo "skip: the cluster was stopped (tests/slurm/cluster.sh stop $dir)" > "$dir/status"
     exit 0
     ;;
   start) ;;
