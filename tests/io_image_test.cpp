@@ -3,7 +3,10 @@
 // question is what ended up on disk (bit depth, channel names), not what our reader makes of it.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <bit>
 #include <cmath>
@@ -338,4 +341,31 @@ TEST(ImageIo, EnsureParentDirCreatesAndReports) {
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find(under_file), std::string::npos) << e.what();
   }
+}
+
+// scancel sends SIGTERM: a writer's temporary marked in flight is removed before the process
+// ends by the signal (the child's exit status says SIGTERM, as without the handler).
+TEST(ImageIo, TerminationSignalRemovesTemporariesInFlight) {
+  const fs::path dir = fs::temp_directory_path() / ("selective-sigterm-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string in_flight = (dir / ".f.tmp-1-0.exr").string();
+  const std::string done = (dir / ".g.tmp-1-1.exr").string();
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    sel::remove_temporaries_on_termination();
+    std::ofstream(done) << "finished and unmarked";
+    { const sel::InFlightTemporary finished(done); }
+    std::ofstream(in_flight) << "half an image";
+    const sel::InFlightTemporary marked(in_flight);
+    ::raise(SIGTERM);
+    _exit(3);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << "status " << status;
+  EXPECT_FALSE(fs::exists(in_flight));
+  EXPECT_TRUE(fs::exists(done)) << "only temporaries in flight are removed";
+  fs::remove_all(dir);
 }

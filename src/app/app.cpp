@@ -77,6 +77,8 @@ int run(int argc, const char* const* argv) {
     return kExitUsage;
   }
   const std::vector<std::string> args(argv + 2, argv + argc);
+  // scancel, kill or Ctrl-C while a file is being written leaves no temporary behind.
+  remove_temporaries_on_termination();
   try {
     return command->run(args);
   } catch (const UsageError& e) {

@@ -193,6 +193,7 @@ std::string frame_stats_json(const FrameStats& s) {
 void write_text_file_atomic(const std::string& path, std::string_view text) {
   const fs::path target(path);
   const fs::path temp(temporary_path_for(path));  // the image writers' naming
+  const InFlightTemporary in_flight(temp.string());
   const auto fail = [&](const std::string& reason) {
     std::error_code ec;
     fs::remove(temp, ec);

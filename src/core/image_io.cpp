@@ -3,6 +3,7 @@
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -79,6 +80,7 @@ void write_atomic(const std::string& path, int width, int height, int channels, 
     throw IoError("cannot write " + quoted(path) + ": the image is empty");
   const fs::path target(path);
   const fs::path temp = temp_path_for(target);
+  const InFlightTemporary in_flight(temp.string());
 
   auto out = OIIO::ImageOutput::create(temp.string());
   if (!out) throw IoError("cannot write " + quoted(path) + ": " + oiio_error(nullptr));
@@ -248,6 +250,52 @@ void ensure_parent_dir(const std::string& path) {
   if (!fs::is_directory(parent, ec))
     throw IoError("cannot create directory " + quoted(parent.string()) + " for " + quoted(path) +
                   ": a file of that name exists");
+}
+
+namespace {
+
+// The temporaries being written, for the signal handler: fixed slots of plain characters (a
+// handler may not allocate or lock). state: 0 free, 1 being filled, 2 in use.
+struct TemporarySlot {
+  std::atomic<int> state{0};
+  char path[4096];
+};
+constexpr int kTemporarySlots = 32;
+TemporarySlot g_temporaries[kTemporarySlots];
+
+void remove_temporaries_and_end(int sig) {
+  for (TemporarySlot& s : g_temporaries)
+    if (s.state.load() == 2) ::unlink(s.path);  // async-signal-safe
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+}  // namespace
+
+InFlightTemporary::InFlightTemporary(const std::string& temporary) {
+  if (temporary.size() >= sizeof(TemporarySlot::path)) return;
+  for (int i = 0; i < kTemporarySlots; ++i) {
+    int free_state = 0;
+    if (!g_temporaries[i].state.compare_exchange_strong(free_state, 1)) continue;
+    std::memcpy(g_temporaries[i].path, temporary.c_str(), temporary.size() + 1);
+    g_temporaries[i].state.store(2);
+    slot_ = i;
+    return;
+  }
+}
+
+InFlightTemporary::~InFlightTemporary() {
+  if (slot_ >= 0) g_temporaries[slot_].state.store(0);
+}
+
+void remove_temporaries_on_termination() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    struct sigaction sa = {};
+    sa.sa_handler = remove_temporaries_and_end;
+    sigemptyset(&sa.sa_mask);
+    for (int sig : {SIGTERM, SIGINT, SIGHUP}) ::sigaction(sig, &sa, nullptr);
+  });
 }
 
 void set_overwrite_allowed(bool allowed) { g_overwrite_allowed = allowed; }

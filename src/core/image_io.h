@@ -43,6 +43,25 @@ std::string temporary_path_for(const std::string& target);
 // Removes the temporaries of `target` that killed writers left behind (that naming, any pid).
 void remove_stale_temporaries(const std::string& target);
 
+// A termination signal (SIGTERM from scancel or kill, SIGINT, SIGHUP) while a writer has its
+// temporary open would leave the temporary behind. This installs handlers (once, for the whole
+// process) that remove every temporary being written at that moment and then end the process as
+// the signal would have. The final names are never partial either way (rename); this keeps the
+// folder free of hidden leftovers too. SIGKILL cannot be caught: --resume removes what it leaves.
+void remove_temporaries_on_termination();
+// Marks `temporary` as being written for the handlers above, until destroyed. Up to 32 at once
+// (more are not marked: only a signal at that moment would then leave one behind).
+class InFlightTemporary {
+ public:
+  explicit InFlightTemporary(const std::string& temporary);
+  ~InFlightTemporary();
+  InFlightTemporary(const InFlightTemporary&) = delete;
+  InFlightTemporary& operator=(const InFlightTemporary&) = delete;
+
+ private:
+  int slot_ = -1;
+};
+
 // Whether the writers may replace an existing file. Off by default: then a write whose target
 // exists fails with an IoError naming it, and the final rename refuses to replace a file that
 // appeared meanwhile (renameat2 with RENAME_NOREPLACE), so nothing the user has is lost. The
