@@ -243,6 +243,13 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
       if (++squeue_errors == 1)
         std::fprintf(stderr, "%swarning: squeue: %s (trying again)\n", tty ? "\r\033[K" : "",
                      one_line(q.err).c_str());
+      // Ten minutes without an answer: stop following, and report from the files alone.
+      if (double(squeue_errors) * poll_s > 600) {
+        std::fprintf(stderr, "%swarning: squeue has not answered for 10 minutes; the job may "
+                             "still run (squeue -j %s)\n", tty ? "\r\033[K" : "",
+                     job.job_id.c_str());
+        break;
+      }
     }
     const std::vector<int> missing = missing_frames(plan.pattern, plan.frames);
     for (size_t t = 0; t < job.ranges.size() && queue_known; ++t) {
