@@ -124,6 +124,11 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The reference's seed, and its way of sampling: 2 since the tracer's own passes (render_uniform
+// above 255 spp) replaced passes of seeds 1000, 1001, ... here, so older cache entries miss.
+constexpr uint32_t kReferenceSeed = 1000;
+constexpr uint32_t kReferenceVersion = 2;
+
 // FNV-1a, 64 bits, over the bytes of what decides the reference.
 struct Hash {
   uint64_t h = 1469598103934665603ull;
@@ -171,6 +176,7 @@ uint64_t reference_key(const Scene& scene, int frame, int width, int height, int
   k.value(scene.background);
   for (int v : {width, height, spp, o.max_depth, int(o.light_sampling), int(o.russian_roulette)})
     k.value(v);
+  k.value(kReferenceVersion);
   return k.h;
 }
 
@@ -180,27 +186,25 @@ std::string hex(uint64_t v) {
   return buf;
 }
 
-// Passes of at most 255 spp (the tracer's per-pixel counts are 8 bits) with seeds from 1000,
-// independent of every strategy's seed, averaged.
+// The tracer's uniform render (passes of at most 255 spp above 255, Tracer::render_uniform) with
+// seed 1000, independent of every strategy's seed, with a progress line per fifth.
 ImageRGB render_reference(Tracer& tracer, int width, int height, int spp, TraceOptions o,
                           const std::string& scene, bool quiet) {
-  ImageRGB reference(width, height);
-  const int passes = (spp + 254) / 255;
+  o.seed = kReferenceSeed;
   const auto t0 = std::chrono::steady_clock::now();
-  for (int p = 0; p < passes; ++p) {
-    const int n = spp / passes + (p < spp % passes ? 1 : 0);
-    o.seed = 1000 + uint32_t(p);
-    const ImageRGB pass = tracer.render_uniform(width, height, n, o);
-    for (size_t i = 0; i < reference.size(); ++i)
-      reference.pixels[i] += float(n) / float(spp) * pass.pixels[i];
-    if (!quiet) {
+  int fifths_done = 0;
+  ProgressFn progress;
+  if (!quiet)
+    progress = [&](uint64_t done, uint64_t total) {
+      const int fifths = total ? int(5 * done / total) : 5;
+      if (fifths <= fifths_done || done == 0) return;
+      fifths_done = fifths;
       const double t = seconds_since(t0);
-      std::fprintf(stderr, "%s: reference pass %d/%d done, %s elapsed, ETA %s\n", scene.c_str(),
-                   p + 1, passes, format_duration(t).c_str(),
-                   format_duration(t / double(p + 1) * double(passes - p - 1)).c_str());
-    }
-  }
-  return reference;
+      const double left = t / double(done) * double(total - done);
+      std::fprintf(stderr, "%s: reference %d %% done, %s elapsed, ETA %s\n", scene.c_str(),
+                   20 * fifths, format_duration(t).c_str(), format_duration(left).c_str());
+    };
+  return tracer.render_uniform(width, height, spp, o, nullptr, progress);
 }
 
 // The value at the `q` quantile of `v` (a copy is sorted).
