@@ -41,7 +41,8 @@ endforeach()
 # selective farm on a one-node Slurm cluster on loopback (tests/slurm/cluster.sh). The fixture
 # starts munged, slurmctld and slurmd before the tests and stops them by pid after, whatever the
 # tests did; where Slurm cannot run (not root, packages missing) the start writes the reason and
-# every test reports SKIPPED with it. RESOURCE_LOCK: the tests share the node's two CPUs.
+# every test reports SKIPPED with it; a daemon that fails as root with the packages fails the
+# start, and so the tests. RESOURCE_LOCK: the tests share the node's two CPUs.
 set(SELECTIVE_SLURM_DIR ${CMAKE_CURRENT_BINARY_DIR}/slurm-cluster)
 add_executable(farm_cluster_test slurm/farm_cluster_test.cpp)
 target_link_libraries(farm_cluster_test PRIVATE sel_app GTest::gtest GTest::gtest_main)

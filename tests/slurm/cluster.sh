@@ -5,14 +5,17 @@
 # through SLURM_CONF=DIR/slurm.conf.
 #
 #   cluster.sh start DIR   start the daemons and wait until the node takes jobs; writes
-#                          DIR/status: "ok", or "skip: <reason>" when Slurm cannot run here
-#                          (not root, packages missing, a daemon that does not come up).
-#                          Exits 0 either way, so that the tests can report the reason as a skip.
+#                          DIR/status: "ok"; "skip: <reason>" when Slurm cannot run here (not
+#                          root, packages missing: exit 0, and the tests report the reason as a
+#                          skip); "fail: <reason>" when it should but a daemon does not come up
+#                          (exit 1: a real failure, as on CI, which runs as root with the
+#                          packages).
 #   cluster.sh stop DIR    stop the daemons by the pids in their pid files (never by name).
 #   cluster.sh env DIR     print the export line for SLURM_CONF.
 #
-# Ports: SELECTIVE_SLURM_PORT (default 6917, slurmctld) and that + 1 (slurmd), away from Slurm's
-# defaults so a real cluster's daemons on the same machine are not in the way.
+# Ports: SELECTIVE_SLURM_PORT (slurmctld) and that + 1 (slurmd). The default is derived from
+# DIR's path (10000 to 29998, below the ephemeral range), so clusters of two build folders on one
+# machine, and a real cluster on Slurm's own 6817/6818, are not in each other's way.
 set -uo pipefail
 
 cmd="${1:-}"
@@ -23,7 +26,7 @@ if [ -z "$cmd" ] || [ -z "$dir" ]; then
 fi
 mkdir -p "$dir"
 dir="$(cd "$dir" && pwd)"
-port="${SELECTIVE_SLURM_PORT:-6917}"
+port="${SELECTIVE_SLURM_PORT:-$(( 10000 + ($(printf '%s' "$dir" | cksum | cut -d' ' -f1) % 10000) * 2 ))}"
 node="selective1"
 partition="farmtest"
 
@@ -31,6 +34,16 @@ skip() {
   echo "skip: $*" > "$dir/status"
   echo "cluster.sh: not started: $*" >&2
   exit 0
+}
+
+fail() {
+  stop_all >/dev/null 2>&1  # whichever daemons did start
+  echo "fail: $*" > "$dir/status"
+  echo "cluster.sh: failed: $*" >&2
+  for log in "$dir"/log/*; do
+    [ -s "$log" ] && { echo "--- $log (last lines)" >&2; tail -n 5 "$log" >&2; }
+  done
+  exit 1
 }
 
 # Stops one daemon by the pid in its pid file: TERM, then KILL after 10 s.
@@ -95,12 +108,12 @@ chmod 0700 "$dir/munge"
 # munge: a key of our own and a socket in DIR. --force: the build folder's parents may be
 # writable by others, which munged otherwise refuses.
 mungekey --create --keyfile="$dir/munge/munge.key" --force >/dev/null 2>&1 ||
-  skip "mungekey could not create a key in $dir/munge"
+  fail "mungekey could not create a key in $dir/munge"
 chmod 0400 "$dir/munge/munge.key"
 munged --force --key-file="$dir/munge/munge.key" --socket="$dir/munge/munge.socket" \
   --pid-file="$dir/munged.pid" --log-file="$dir/log/munged.log" \
   --seed-file="$dir/munge/munge.seed" >/dev/null 2>&1 ||
-  skip "munged did not start (see $dir/log/munged.log)"
+  fail "munged did not start (see $dir/log/munged.log)"
 
 host="$(hostname -s)"
 cpus="$(nproc)"
@@ -147,9 +160,9 @@ CONF
 export SLURM_CONF="$dir/slurm.conf"
 
 slurmctld -i >"$dir/log/slurmctld.out" 2>&1 ||
-  skip "slurmctld did not start (see $dir/log/slurmctld.log and slurmctld.out)"
+  fail "slurmctld did not start (see $dir/log/slurmctld.log and slurmctld.out)"
 slurmd -N "$node" >"$dir/log/slurmd.out" 2>&1 ||
-  skip "slurmd did not start (see $dir/log/slurmd.log and slurmd.out)"
+  fail "slurmd did not start (see $dir/log/slurmd.log and slurmd.out)"
 
 # Up when the node is idle (it registers within a second or two).
 for _ in $(seq 1 150); do
@@ -162,5 +175,4 @@ for _ in $(seq 1 150); do
   esac
   sleep 0.2
 done
-stop_all
-skip "the node did not become idle within 30 s (state \"$state\"; see $dir/log/)"
+fail "the node did not become idle within 30 s (state \"$state\"; see $dir/log/)"

@@ -1,7 +1,7 @@
 // selective farm on a real one-node Slurm cluster on loopback (tests/slurm/cluster.sh, started
 // and stopped around these tests by ctest fixtures; see tests/CMakeLists.txt). Where Slurm
 // cannot run (not root, packages missing) the cluster script writes the reason and every test
-// here reports SKIPPED with it.
+// here reports SKIPPED with it; where it should run but a daemon fails, the tests fail.
 //
 // - An 8-frame selective animation in chunks of 2, waited on, equals a single-process render
 //   pixel for pixel in every file (EXR floats, PNG, sample map): the shards' habituation replay
@@ -43,6 +43,8 @@ class FarmCluster : public ::testing::Test {
  protected:
   void SetUp() override {
     const std::string status = slurp(kClusterDir / "status");
+    // Slurm should run here but did not (ctest does not get this far: the start fixture failed).
+    if (status.rfind("fail", 0) == 0) FAIL() << "the Slurm cluster did not start: " << status;
     if (status.rfind("ok", 0) != 0)
       GTEST_SKIP() << "no Slurm cluster: "
                    << (status.empty() ? "tests/slurm/cluster.sh start did not run (status file "
