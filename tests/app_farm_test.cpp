@@ -96,8 +96,8 @@ TEST(FarmScript, QuotesAndLinesAreAsDocumented) {
   job.ranges = {{0, 1}, {2, 2}};
   job.array_limit = 3;
   job.sbatch_options = {"--partition=p", "--qos=x"};
-  job.render_command = {"/bin/selective", "render", "/s.json", "--out", "/o/a.####.exr",
-                        "--resume"};
+  job.render_command = {"/bin/selective", "render",        "/s.json",
+                        "--out",          "/o/a.####.exr", "--resume"};
   const std::string s = batch_script(job);
   EXPECT_EQ(s.rfind("#!/bin/bash\n", 0), 0u);
   for (const char* line :
@@ -136,30 +136,37 @@ TEST(FarmSummary, AddsTheFramesStats) {
                           "\"mean_frame_s\": 3", "\"mean_spp\": 6", "\"samples_saved\": 0.625",
                           "\"mode\": \"selective\""})
     EXPECT_NE(j.find(key), std::string::npos) << key << " in " << j;
-  EXPECT_EQ(summary_line(s), "2 of 3 frames, 6.00 s of frame time (3.000 s per frame), mean 6.00 "
-                            "spp, 62.5 % fewer samples than 16 spp");
+  EXPECT_EQ(summary_line(s),
+            "2 of 3 frames, 6.00 s of frame time (3.000 s per frame), mean 6.00 "
+            "spp, 62.5 % fewer samples than 16 spp");
   EXPECT_THROW(add_frame_stats(&s, "[1]"), std::exception);
 }
 
 TEST_F(FarmDir, DryRunPrintsTheScriptAndSubmitsNothing) {
   fake_sbatch("must not be called", 1);
   const ProcessResult r =
-      farm({kScene, "--frames", "0-7", "--chunk", "2", "--out", out(), "--width", "16",
-            "--height", "12", "--max-spp", "2", "--partition", "render", "--time", "10:00",
-            "--cpus-per-task", "2", "--mem", "1G", "--account", "vis", "--array-limit", "3",
-            "--sbatch-arg", "--qos=short", "--sbatch-arg=--nice=5", "--dry-run"});
+      farm({kScene,     "--frames",        "0-7",         "--chunk",
+            "2",        "--out",           out(),         "--width",
+            "16",       "--height",        "12",          "--max-spp",
+            "2",        "--partition",     "render",      "--time",
+            "10:00",    "--cpus-per-task", "2",           "--mem",
+            "1G",       "--account",       "vis",         "--array-limit",
+            "3",        "--sbatch-arg",    "--qos=short", "--sbatch-arg=--nice=5",
+            "--dry-run"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "sbatch-called"));
   const std::string jobdir = (dir_ / "out" / "selective-test_room").string();
   for (const std::string& line :
-       {std::string("#SBATCH --job-name=selective-test_room\n"), std::string("#SBATCH --array=0-3%3\n"),
+       {std::string("#SBATCH --job-name=selective-test_room\n"),
+        std::string("#SBATCH --array=0-3%3\n"),
         "#SBATCH --output=" + jobdir + "/selective-test_room-%A_%a.log\n",
         std::string("#SBATCH --partition=render\n"), std::string("#SBATCH --time=10:00\n"),
         std::string("#SBATCH --mem=1G\n"), std::string("#SBATCH --account=vis\n"),
         std::string("#SBATCH --cpus-per-task=2\n"), std::string("#SBATCH --qos=short\n"),
         std::string("#SBATCH --nice=5\n"), std::string("ranges=(0-1 2-3 4-5 6-7)\n"),
-        std::string(" render ") + kScene + " --out '" + out() + "' --max-spp 2 --width 16 "
-        "--height 12 --resume --frames \"$frames\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n"})
+        std::string(" render ") + kScene + " --out '" + out() +
+            "' --max-spp 2 --width 16 "
+            "--height 12 --resume --frames \"$frames\" --threads \"${SLURM_CPUS_PER_TASK:-1}\"\n"})
     EXPECT_NE(r.out.find(line), std::string::npos) << line << "\nin\n" << r.out;
   EXPECT_NE(r.err.find("dry run, nothing submitted"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(jobdir)) << "a dry run writes no script";
@@ -197,7 +204,8 @@ TEST_F(FarmDir, RefusesBadChunksFramesScenesAndFoldersBeforeSubmitting) {
   const std::vector<Case> cases = {
       {{kScene, "--chunk", "0", "--out", out()}, "--chunk: expected an integer from 1 to 100000"},
       {{kScene, "--chunk", "two", "--out", out()}, "--chunk: expected an integer"},
-      {{kScene, "--frames", "5-2", "--out", out()}, "--frames: expected FIRST-LAST with FIRST <= LAST"},
+      {{kScene, "--frames", "5-2", "--out", out()},
+       "--frames: expected FIRST-LAST with FIRST <= LAST"},
       {{kScene, "--frames", "0-999", "--out", out()}, "--frames: expected frames from 0 to 47"},
       {{(dir_ / "bad.json").string(), "--out", out()}, "bad.json:"},
       {{(dir_ / "missing.json").string(), "--out", out()}, "missing.json"},
@@ -221,8 +229,9 @@ TEST_F(FarmDir, ShowsWhySbatchRefused) {
   const ProcessResult r =
       farm({kScene, "--frames", "0-1", "--out", out(), "--spp", "1", "--partition", "nope"});
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_EQ(first_line(r.err), "selective farm: sbatch refused the job (exit code 1): sbatch: "
-                               "error: invalid partition specified: nope");
+  EXPECT_EQ(first_line(r.err),
+            "selective farm: sbatch refused the job (exit code 1): sbatch: "
+            "error: invalid partition specified: nope");
   EXPECT_TRUE(fs::exists(dir_ / "sbatch-called"));
   // The script it was given stays for the user to read.
   EXPECT_TRUE(fs::exists(dir_ / "out" / "selective-test_room" / "selective-test_room.sbatch"));

@@ -6,10 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <csignal>
-
 #include <bit>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -346,7 +345,8 @@ TEST(ImageIo, EnsureParentDirCreatesAndReports) {
 // scancel sends SIGTERM: a writer's temporary marked in flight is removed before the process
 // ends by the signal (the child's exit status says SIGTERM, as without the handler).
 TEST(ImageIo, TerminationSignalRemovesTemporariesInFlight) {
-  const fs::path dir = fs::temp_directory_path() / ("selective-sigterm-" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("selective-sigterm-" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string in_flight = (dir / ".f.tmp-1-0.exr").string();

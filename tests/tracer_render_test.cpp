@@ -209,8 +209,8 @@ TEST(UniformPasses, ArePassesOfTheSameSeedsWeightedByTheirCounts) {
   const ImageRGB p1 = tracer.render_uniform(w, h, 150, second);
   size_t differ = 0, same_as_first = 0;
   for (size_t i = 0; i < all.size(); ++i) {
-    const vec3 v = vec3((150.0 * glm::dvec3(p0.pixels[i]) + 150.0 * glm::dvec3(p1.pixels[i])) /
-                        300.0);
+    const vec3 v =
+        vec3((150.0 * glm::dvec3(p0.pixels[i]) + 150.0 * glm::dvec3(p1.pixels[i])) / 300.0);
     differ += v != all.pixels[i];
     same_as_first += p0.pixels[i] == p1.pixels[i];
   }

@@ -19,7 +19,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -55,25 +54,29 @@ constexpr OptionSpec kFarmOptions[] = {
     {"--out", "PATH",
      "output EXR pattern as for render (a run of # is the frame number); required. The job's "
      "script and logs go to <its folder>/<job name>/"},
-    {"--job-name", "NAME", "Slurm job name, also the folder of the script and logs (default "
-                           "selective-<scene>)"},
+    {"--job-name", "NAME",
+     "Slurm job name, also the folder of the script and logs (default "
+     "selective-<scene>)"},
     {"--partition", "P", "sbatch --partition: the partition (queue) to run in"},
     {"--time", "T", "sbatch --time: each task's time limit, e.g. 30, 2:00:00, 1-00:00:00"},
-    {"--cpus-per-task", "N", "sbatch --cpus-per-task, 1 to 4096; each task renders with one "
-                             "thread per CPU (default: Slurm's, usually 1)"},
+    {"--cpus-per-task", "N",
+     "sbatch --cpus-per-task, 1 to 4096; each task renders with one "
+     "thread per CPU (default: Slurm's, usually 1)"},
     {"--mem", "M", "sbatch --mem: memory per node, e.g. 4G"},
     {"--account", "A", "sbatch --account: the account charged"},
     {"--array-limit", "N", "at most N tasks at once (the array's % throttle), 1 to 1000000"},
-    {"--sbatch-arg", "ARG", "one more sbatch option, e.g. --sbatch-arg=--qos=long; may be given "
-                            "several times"},
+    {"--sbatch-arg", "ARG",
+     "one more sbatch option, e.g. --sbatch-arg=--qos=long; may be given "
+     "several times"},
     {"--dry-run", "", "print the batch script and submit nothing"},
-    {"--wait", "", "follow the job until it ends: progress, then the animation's summary; exit "
-                   "0 only when every frame is complete"},
+    {"--wait", "",
+     "follow the job until it ends: progress, then the animation's summary; exit "
+     "0 only when every frame is complete"},
     {"--poll", "S", "--wait: seconds between looks at the queue and the files (default 5)"},
 };
 
 // Render options that the farm sets itself, or that a task must not get.
-constexpr std::string_view kNotForwarded[] = {"--frame", "--frames", "--out",   "--resume",
+constexpr std::string_view kNotForwarded[] = {"--frame", "--frames",  "--out",  "--resume",
                                               "--force", "--threads", "--quiet"};
 
 bool forwarded(std::string_view name) {
@@ -229,8 +232,7 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
   int squeue_errors = 0;
   while (true) {
     // The queue first, then the files: a task that has left the queue wrote its frames before.
-    const ProcessResult q =
-        run_process({"squeue", "-h", "-r", "-j", job.job_id, "-o", "%i"});
+    const ProcessResult q = run_process({"squeue", "-h", "-r", "-j", job.job_id, "-o", "%i"});
     std::set<int> active;
     bool queue_known = true;
     if (q.exit_code == 0) {
@@ -245,9 +247,10 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
                      one_line(q.err).c_str());
       // Ten minutes without an answer: stop following, and report from the files alone.
       if (double(squeue_errors) * poll_s > 600) {
-        std::fprintf(stderr, "%swarning: squeue has not answered for 10 minutes; the job may "
-                             "still run (squeue -j %s)\n", tty ? "\r\033[K" : "",
-                     job.job_id.c_str());
+        std::fprintf(stderr,
+                     "%swarning: squeue has not answered for 10 minutes; the job may "
+                     "still run (squeue -j %s)\n",
+                     tty ? "\r\033[K" : "", job.job_id.c_str());
         break;
       }
     }
@@ -266,9 +269,9 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
     else if (done == total)
       eta = "done";
     const std::string counts = "farm: job " + job.job_id + ": " + std::to_string(done) + "/" +
-                               std::to_string(total) + " frames, " +
-                               std::to_string(active.size()) + " tasks queued or running, " +
-                               std::to_string(failed.size()) + " failed";
+                               std::to_string(total) + " frames, " + std::to_string(active.size()) +
+                               " tasks queued or running, " + std::to_string(failed.size()) +
+                               " failed";
     const std::string line = counts + ", " + format_duration(elapsed) + " elapsed, " + eta;
     // On a terminal the line is redrawn; in a log, written again only when a count changes.
     if (tty)
@@ -324,8 +327,9 @@ int cmd_farm(std::span<const std::string> argv) {
   const bool dry_run = args.has("--dry-run"), wait = args.has("--wait");
   if (dry_run && wait) throw UsageError("--dry-run and --wait cannot be used together");
   if (!args.has("--out"))
-    throw UsageError("--out: required (the output pattern every task writes to, on a file "
-                     "system all nodes share, e.g. --out /shared/shots/anim.####.exr)");
+    throw UsageError(
+        "--out: required (the output pattern every task writes to, on a file "
+        "system all nodes share, e.g. --out /shared/shots/anim.####.exr)");
   const std::string out_arg = *args.get("--out");
   if (out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
   std::optional<FrameRange> frames_arg;
@@ -360,13 +364,16 @@ int cmd_farm(std::span<const std::string> argv) {
     std::vector<std::string> local = render;
     local[0] = "selective";
     if (frames_arg) local.insert(local.begin() + 3, {"--frames", frame_range_text(*frames_arg)});
-    throw UsageError("sbatch not found on PATH: farm submits to a Slurm cluster (Debian: "
-                     "slurm-wlm; run it where Slurm's client commands are); to render on this "
-                     "machine instead, run: " + command_text(local));
+    throw UsageError(
+        "sbatch not found on PATH: farm submits to a Slurm cluster (Debian: "
+        "slurm-wlm; run it where Slurm's client commands are); to render on this "
+        "machine instead, run: " +
+        command_text(local));
   }
   if (wait && !find_on_path("squeue"))
-    throw UsageError("--wait: squeue not found on PATH (it comes with sbatch in Slurm's client "
-                     "commands)");
+    throw UsageError(
+        "--wait: squeue not found on PATH (it comes with sbatch in Slurm's client "
+        "commands)");
 
   // Everything render checks: options, scene, frames, output folder.
   RenderPlan plan;
@@ -376,13 +383,15 @@ int cmd_farm(std::span<const std::string> argv) {
     if (frames_arg) check.insert(check.end(), {"--frames", frame_range_text(*frames_arg)});
     check_render(check, &plan);
   }
-  const std::string job_name = args.has("--job-name") ? *text_option(args, "--job-name")
-                                                      : job_name_for(plan.scene_name);
+  const std::string job_name =
+      args.has("--job-name") ? *text_option(args, "--job-name") : job_name_for(plan.scene_name);
   if (job_name.find('/') != std::string::npos || job_name == "." || job_name == "..")
-    throw UsageError("--job-name: names a folder beside the outputs, so it cannot contain '/', "
-                     "got \"" + job_name + "\"");
-  const std::string out_dir = plan.pattern.directory().empty() ? fs::current_path().string()
-                                                               : plan.pattern.directory();
+    throw UsageError(
+        "--job-name: names a folder beside the outputs, so it cannot contain '/', "
+        "got \"" +
+        job_name + "\"");
+  const std::string out_dir =
+      plan.pattern.directory().empty() ? fs::current_path().string() : plan.pattern.directory();
   const std::string job_dir = out_dir + "/" + job_name;
   const std::string script_path = job_dir + "/" + job_name + ".sbatch";
 
@@ -406,9 +415,8 @@ int cmd_farm(std::span<const std::string> argv) {
   job.header = "# Written by selective farm: frames " + frames_text + " of " + render[2] + ",\n" +
                "# " + std::to_string(missing.size()) + " missing when written, " +
                std::to_string(job.ranges.size()) + " array tasks of up to " +
-               std::to_string(chunk) + " frames.\n" +
-               "# Resubmit with: sbatch " + shell_quote(script_path) +
-               " (complete frames are skipped)\n";
+               std::to_string(chunk) + " frames.\n" + "# Resubmit with: sbatch " +
+               shell_quote(script_path) + " (complete frames are skipped)\n";
   const std::string script = batch_script(job);
   if (dry_run) {
     std::fputs(script.c_str(), stdout);
@@ -424,16 +432,17 @@ int cmd_farm(std::span<const std::string> argv) {
     const ProcessResult q = run_process({"squeue", "-h", "--me", "--name=" + job_name, "-o", "%A"});
     if (q.exit_code == 0 && !trimmed(q.out).empty()) {
       const std::string id = trimmed(q.out.substr(0, q.out.find('\n')));
-      throw UsageError("job " + id + " (\"" + job_name + "\") is still queued or running; wait "
-                       "for it (squeue -j " + id + ") or cancel it (scancel " + id +
+      throw UsageError("job " + id + " (\"" + job_name +
+                       "\") is still queued or running; wait "
+                       "for it (squeue -j " +
+                       id + ") or cancel it (scancel " + id +
                        ") before submitting these frames again");
     }
   }
 
   std::error_code ec;
   fs::create_directories(job_dir, ec);
-  if (ec)
-    throw UsageError("cannot create the job folder \"" + job_dir + "\": " + ec.message());
+  if (ec) throw UsageError("cannot create the job folder \"" + job_dir + "\": " + ec.message());
   set_overwrite_allowed(true);  // a re-run replaces its script
   write_text_file_atomic(script_path, script);
   ::chmod(script_path.c_str(), 0755);
@@ -447,10 +456,11 @@ int cmd_farm(std::span<const std::string> argv) {
   sub.job_id = trimmed(r.out.substr(0, r.out.find_first_of(";\n")));
   sub.ranges = job.ranges;
   sub.log_pattern = job.log_pattern;
-  std::printf("farm: submitted job %s: %zu tasks for %zu frames (%s of %s, chunks of %d); "
-              "script and logs in %s\n",
-              sub.job_id.c_str(), job.ranges.size(), missing.size(),
-              frame_list_text(missing).c_str(), frames_text.c_str(), chunk, job_dir.c_str());
+  std::printf(
+      "farm: submitted job %s: %zu tasks for %zu frames (%s of %s, chunks of %d); "
+      "script and logs in %s\n",
+      sub.job_id.c_str(), job.ranges.size(), missing.size(), frame_list_text(missing).c_str(),
+      frames_text.c_str(), chunk, job_dir.c_str());
   std::fflush(stdout);
   if (!wait) return kExitOk;
 

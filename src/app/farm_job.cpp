@@ -40,7 +40,8 @@ std::string frame_list_text(const std::vector<int>& frames) {
 
 std::string shell_quote(std::string_view s) {
   const bool safe = !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
-    return std::isalnum(c) || std::string_view("/._-+=:,@%").find(char(c)) != std::string_view::npos;
+    return std::isalnum(c) ||
+           std::string_view("/._-+=:,@%").find(char(c)) != std::string_view::npos;
   });
   if (safe) return std::string(s);
   std::string q = "'";
@@ -120,9 +121,9 @@ std::set<int> parse_squeue_tasks(std::string_view text) {
       idx = comma == std::string_view::npos ? std::string_view() : idx.substr(comma + 1);
       const size_t dash = part.find('-');
       int a = 0, b = 0;
-      if (dash == std::string_view::npos ? number(part, &a) && (b = a, true)
-                                         : number(part.substr(0, dash), &a) &&
-                                               number(part.substr(dash + 1), &b))
+      if (dash == std::string_view::npos
+              ? number(part, &a) && (b = a, true)
+              : number(part.substr(0, dash), &a) && number(part.substr(dash + 1), &b))
         for (int k = a; k <= b && k - a < 1000000; ++k) tasks.insert(k);
     }
   }
@@ -170,8 +171,8 @@ std::string summary_line(const AnimationSummary& s) {
   std::snprintf(buf, sizeof buf,
                 "%d of %d frames, %.2f s of frame time (%.3f s per frame), mean %.2f spp, "
                 "%.1f %% %s samples than 16 spp",
-                s.frames_complete, s.frames_total, s.frame_time_s, s.mean_frame_s(),
-                s.mean_spp(), 100.0 * std::abs(saved), saved >= 0 ? "fewer" : "more");
+                s.frames_complete, s.frames_total, s.frame_time_s, s.mean_frame_s(), s.mean_spp(),
+                100.0 * std::abs(saved), saved >= 0 ? "fewer" : "more");
   return buf;
 }
 

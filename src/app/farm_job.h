@@ -32,15 +32,15 @@ std::string job_name_for(std::string_view scene_name);
 
 struct BatchJob {
   std::string job_name;
-  std::string log_pattern;  // --output, with %A (job id) and %a (task index)
-  std::vector<FrameRange> ranges;  // one per array task
-  int array_limit = 0;             // 0: no % throttle
+  std::string log_pattern;                  // --output, with %A (job id) and %a (task index)
+  std::vector<FrameRange> ranges;           // one per array task
+  int array_limit = 0;                      // 0: no % throttle
   std::vector<std::string> sbatch_options;  // "--partition=gpu", ... one #SBATCH line each
   // The render command of a task without its frames: the script appends `frames_option` and
   // the task's range, and --threads with the task's CPUs.
   std::vector<std::string> render_command;
   std::string frames_option = "--frames";  // "--frame" when the outputs carry no frame number
-  std::string header;  // comment lines (with "# ") describing the job
+  std::string header;                      // comment lines (with "# ") describing the job
 };
 
 // The batch script: #SBATCH lines (the array, the log, the options), then the task's frames
@@ -59,9 +59,9 @@ struct AnimationSummary {
   double frame_time_s = 0;  // sum over frames of set_frame + snapshot + saliency + allocation +
                             // trace + write (a frame's own work; load and build are per task)
   uint64_t samples = 0;
-  uint64_t pixels = 0;      // summed over the frames
-  std::string mode;         // "uniform", "selective" or "mixed"
-  double wall_s = -1;       // of the farm --wait run, when known
+  uint64_t pixels = 0;  // summed over the frames
+  std::string mode;     // "uniform", "selective" or "mixed"
+  double wall_s = -1;   // of the farm --wait run, when known
 
   double mean_frame_s() const { return frames_complete ? frame_time_s / frames_complete : 0; }
   double mean_spp() const { return pixels ? double(samples) / double(pixels) : 0; }

@@ -62,8 +62,9 @@ ProcessResult run_process(const std::vector<std::string>& argv) {
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status)
-                                    : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : 127;
+    r.exit_code = WIFEXITED(status)     ? WEXITSTATUS(status)
+                  : WIFSIGNALED(status) ? 128 + WTERMSIG(status)
+                                        : 127;
   }
   ::close(out_pipe[0]);
   ::close(err_pipe[0]);
@@ -77,7 +78,10 @@ std::optional<std::string> find_on_path(std::string_view name) {
     const size_t colon = rest.find(':');
     std::string dir(rest.substr(0, colon));
     if (dir.empty()) dir = ".";
-    const std::string candidate = dir + "/" + std::string(name);
+    // Appended, not chained with +: GCC 12 warns (-Wrestrict, a false positive) on the chain.
+    std::string candidate = dir;
+    candidate += '/';
+    candidate += name;
     if (::access(candidate.c_str(), X_OK) == 0) return candidate;
     if (colon == std::string_view::npos) return std::nullopt;
     rest = rest.substr(colon + 1);

@@ -48,7 +48,8 @@ class FarmCluster : public ::testing::Test {
     if (status.rfind("ok", 0) != 0)
       GTEST_SKIP() << "no Slurm cluster: "
                    << (status.empty() ? "tests/slurm/cluster.sh start did not run (status file "
-                                        "missing in " + kClusterDir.string() + ")"
+                                        "missing in " +
+                                            kClusterDir.string() + ")"
                                       : status);
     ::setenv("SLURM_CONF", (kClusterDir / "slurm.conf").c_str(), 1);
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -98,15 +99,22 @@ void expect_no_partial_files(const fs::path& folder) {
 
 TEST_F(FarmCluster, ChunksOfTwoEqualASingleProcessRender) {
   const std::vector<std::string> opts = {"--width", "64", "--height", "48", "--max-spp", "8"};
-  std::vector<std::string> ref = {"render", kScene, "--frames", "0-7", "--quiet", "--out",
+  std::vector<std::string> ref = {"render",
+                                  kScene,
+                                  "--frames",
+                                  "0-7",
+                                  "--quiet",
+                                  "--out",
                                   (dir_ / "ref" / "anim.####.exr").string()};
   ref.insert(ref.end(), opts.begin(), opts.end());
   const ProcessResult r = selective(ref);
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
-  std::vector<std::string> farm = {"farm", kScene, "--frames", "0-7", "--chunk", "2", "--out",
-                                   (dir_ / "farm" / "anim.####.exr").string(), "--wait",
-                                   "--poll", "0.5", "--job-name", "farm-chunks"};
+  std::vector<std::string> farm = {
+      "farm",       kScene,   "--frames", "0-7",
+      "--chunk",    "2",      "--out",    (dir_ / "farm" / "anim.####.exr").string(),
+      "--wait",     "--poll", "0.5",      "--job-name",
+      "farm-chunks"};
   farm.insert(farm.end(), opts.begin(), opts.end());
   const auto t0 = std::chrono::steady_clock::now();
   const ProcessResult f = selective(farm);
@@ -138,18 +146,25 @@ TEST_F(FarmCluster, ChunksOfTwoEqualASingleProcessRender) {
 
 TEST_F(FarmCluster, CancelledTaskIsFinishedByRunningTheSameCommandAgain) {
   // Frames of ~0.5 s each on one CPU, so that the cancel lands while task 1 renders.
-  const std::vector<std::string> opts = {"--width",    "96", "--height",   "72",
-                                         "--max-spp",  "64", "--mean-spp", "40"};
-  std::vector<std::string> ref = {"render", kScene, "--frames", "0-7", "--quiet", "--out",
+  const std::vector<std::string> opts = {"--width",   "96", "--height",   "72",
+                                         "--max-spp", "64", "--mean-spp", "40"};
+  std::vector<std::string> ref = {"render",
+                                  kScene,
+                                  "--frames",
+                                  "0-7",
+                                  "--quiet",
+                                  "--out",
                                   (dir_ / "ref" / "anim.####.exr").string()};
   ref.insert(ref.end(), opts.begin(), opts.end());
   const ProcessResult r = selective(ref);
   ASSERT_EQ(r.exit_code, 0) << r.err;
 
   const fs::path out = dir_ / "farm";
-  std::vector<std::string> farm = {"farm", kScene, "--frames", "0-7", "--chunk", "4", "--out",
-                                   (out / "anim.####.exr").string(), "--wait", "--poll", "0.5",
-                                   "--job-name", "farm-cancel"};
+  std::vector<std::string> farm = {
+      "farm",       kScene,   "--frames", "0-7",
+      "--chunk",    "4",      "--out",    (out / "anim.####.exr").string(),
+      "--wait",     "--poll", "0.5",      "--job-name",
+      "farm-cancel"};
   farm.insert(farm.end(), opts.begin(), opts.end());
   ProcessResult first;
   std::thread waiting([&] { first = selective(farm); });
@@ -189,7 +204,8 @@ TEST_F(FarmCluster, CancelledTaskIsFinishedByRunningTheSameCommandAgain) {
 
   // The frames that were complete are not rendered again.
   std::vector<std::string> kept;
-  for (int f = 0; f < missing.front(); ++f) kept.push_back(slurp(frame_file(out, f, ".stats.json")));
+  for (int f = 0; f < missing.front(); ++f)
+    kept.push_back(slurp(frame_file(out, f, ".stats.json")));
   const ProcessResult second = selective(farm);
   ASSERT_EQ(second.exit_code, 0) << second.out << second.err;
   const std::string only = std::to_string(missing.size()) + " frames (" +
