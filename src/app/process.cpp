@@ -76,10 +76,10 @@ std::optional<std::string> find_on_path(std::string_view name) {
   std::string_view rest = path ? path : "";
   while (true) {
     const size_t colon = rest.find(':');
-    std::string dir(rest.substr(0, colon));
-    if (dir.empty()) dir = ".";
-    // Appended, not chained with +: GCC 12 warns (-Wrestrict, a false positive) on the chain.
-    std::string candidate = dir;
+    std::string_view dir = rest.substr(0, colon);
+    if (dir.empty()) dir = ".";  // an empty entry is the current folder
+    // Appended as views: GCC 12 warns (-Wrestrict, a false positive) on string assignment here.
+    std::string candidate(dir);
     candidate += '/';
     candidate += name;
     if (::access(candidate.c_str(), X_OK) == 0) return candidate;
