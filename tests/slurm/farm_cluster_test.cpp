@@ -12,10 +12,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -142,6 +144,35 @@ TEST_F(FarmCluster, ChunksOfTwoEqualASingleProcessRender) {
   const ProcessResult again = selective(farm);
   EXPECT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.out.find("are complete; nothing to submit"), std::string::npos) << again.out;
+
+  // Without --wait: the job id is printed and the command returns. While that job is queued or
+  // running, the same command is refused (it would render the same frames twice).
+  for (int f : {6, 7})
+    for (const char* ext : {".exr", ".png", ".spp.png", ".stats.json"})
+      fs::remove(frame_file(dir_ / "farm", f, ext));
+  std::vector<std::string> no_wait = farm;
+  const auto wait_option = std::find(no_wait.begin(), no_wait.end(), "--wait");
+  no_wait.erase(wait_option, wait_option + 3);  // --wait --poll 0.5
+  const ProcessResult submitted = selective(no_wait);
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  std::smatch id;
+  const std::string out_text = submitted.out;
+  ASSERT_TRUE(std::regex_search(out_text, id,
+                                std::regex("submitted job ([0-9]+): 1 tasks for 2 "
+                                           "frames \\(6-7 of 0-7")))
+      << submitted.out;
+  const ProcessResult twice = selective(no_wait);
+  EXPECT_EQ(twice.exit_code, 2) << twice.err;
+  EXPECT_NE(twice.err.find("selective farm: job " + id[1].str() +
+                           " (\"farm-chunks\") is still queued or running"),
+            std::string::npos)
+      << twice.err;
+  for (int i = 0; i < 600; ++i) {  // until the job has left the queue (at most 60 s)
+    const ProcessResult q = run_process({"squeue", "-h", "-j", id[1].str(), "-o", "%i"});
+    if (q.exit_code == 0 && q.out.empty()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  expect_same_frames(dir_ / "ref", dir_ / "farm");
 }
 
 TEST_F(FarmCluster, CancelledTaskIsFinishedByRunningTheSameCommandAgain) {
