@@ -213,6 +213,7 @@ TEST_F(FarmDir, RefusesBadChunksFramesScenesAndFoldersBeforeSubmitting) {
       {{kScene}, "--out: required"},
       {{kScene, "--out", out(), "--array-limit", "0"}, "--array-limit: expected an integer"},
       {{kScene, "--out", out(), "--sbatch-arg", "qos"}, "--sbatch-arg: expected one sbatch option"},
+      {{kScene, "--out", out(), "--job-name", "a/b%c"}, "--job-name: expected letters, digits"},
       {{kScene, "--out", out(), "--spp", "70000"}, "--spp: expected an integer from 1 to 65536"},
   };
   for (const Case& c : cases) {

@@ -385,10 +385,13 @@ int cmd_farm(std::span<const std::string> argv) {
   }
   const std::string job_name =
       args.has("--job-name") ? *text_option(args, "--job-name") : job_name_for(plan.scene_name);
-  if (job_name.find('/') != std::string::npos || job_name == "." || job_name == "..")
+  // It names a folder and is part of sbatch's --output pattern (where % is a field): the
+  // characters job_name_for keeps, and not "." or "..".
+  if (job_name != job_name_for(job_name).substr(std::string_view("selective-").size()) ||
+      job_name == "." || job_name == "..")
     throw UsageError(
-        "--job-name: names a folder beside the outputs, so it cannot contain '/', "
-        "got \"" +
+        "--job-name: expected letters, digits, '.', '_' and '-' (it names the "
+        "folder of the script and logs), got \"" +
         job_name + "\"");
   const std::string out_dir =
       plan.pattern.directory().empty() ? fs::current_path().string() : plan.pattern.directory();
