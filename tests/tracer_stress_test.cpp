@@ -230,7 +230,9 @@ TEST(ExtremeEmitters, TinyAndHugeInSizeAndRadiance) {
       if (size > 1.f) m = transformed(m, 1.f, vec3(0.f, 1e3f, 0.f));
       s.objects.push_back(make_object("extreme light", std::move(m)));
       const ImageCheck c = expect_finite(s, radiance > 1e30f ? 64 : 4);
-      if (radiance <= 1e6f) EXPECT_EQ(c.nonfinite_samples, 0u);
+      if (radiance <= 1e6f) {
+        EXPECT_EQ(c.nonfinite_samples, 0u);
+      }
       EXPECT_GT(c.mean, 0.0);
     }
 }
