@@ -109,8 +109,8 @@ inline float tonemap_fast(float x, float exposure) {
   p = p * f + 0.240141818f;
   p = p * f + 0.69315449f;
   p = p * f + 0.999999898f;
-  const int ni = int(n) < -126 ? -126 : int(n);
-  const float pw = p * std::bit_cast<float>((127 + ni) << 23);
+  // n >= -53 (v = 0 has e = -127), so 127 + n is a normal float's exponent: no clamp.
+  const float pw = p * std::bit_cast<float>((127 + int(n)) << 23);
   const float encoded = v < 1.f ? 1.055f * pw - 0.055f : 1.f;  // white exactly 1
   return v <= 0.0031308f ? 12.92f * v : encoded;
 }
@@ -600,13 +600,13 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   // display values and so commute with the filter) and filtered in x into the band's scratch,
   // then the band's rows are filtered in y. Nothing full-size between the two filters (a
   // level-0-height intermediate was 5 MB written and read again at 900x900); the two rows a
-  // band shares with each neighbour are tone-mapped twice (6 %).
+  // band shares with each neighbour are tone-mapped twice (3 %).
   auto t0 = std::chrono::steady_clock::now();
   if (need_cs || need_edges || need_spectral) {
     const int w1 = W / 2, h1 = H / 2;
     Planes& l1 = im.level[1];
     l1.resize(w1, h1);
-    constexpr int kBand = 16;  // level-1 rows per task
+    constexpr int kBand = 32;  // level-1 rows per task
     const int bands = (h1 + kBand - 1) / kBand;
     tbb::enumerable_thread_specific<uint64_t> bad_rgb(0);
     tbb::parallel_for(0, bands, [&](int band) {
