@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/image_io.h"
+#include "gltf_samples.h"
 
 extern char** environ;
 
@@ -297,7 +298,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"snapshot_ambient_negative",
                 {"snapshot", "SCENE", "--ambient", "-0.5"},
                 "--ambient: expected a number from 0 to less than 100, got \"-0.5\""},
-        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene or an .obj file) or --image FILE"},
+        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene, an .obj file or a .gltf/.glb file) or --image FILE"},
         BadCase{"saliency_channel",
                 {"saliency", "SCENE", "--channels", "rg,colour"},
                 "--channels: unknown channel \"colour\""},
@@ -454,7 +455,111 @@ TEST(Cli, MalformedScenesReportTheirPath) {
   }
 }
 
+TEST(Cli, MalformedGltfSamplesExitTwoNamingTheFile) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-malformed");
+  const auto& files = sel::test::kMalformedGltf;
+  constexpr size_t kParallel = 4;
+  const size_t n = std::size(files);
+  for (size_t begin = 0; begin < n; begin += kParallel) {
+    const size_t end = std::min(n, begin + kParallel);
+    std::vector<Spawned> running;
+    for (size_t i = begin; i < end; ++i)
+      running.push_back(
+          spawn_selective({"info", (sel::test::kGltfSamples / files[i]).string()}, dir.path()));
+    for (size_t i = begin; i < end; ++i) {
+      const std::string f = (sel::test::kGltfSamples / files[i]).string();
+      const RunResult r = finish(running[i - begin]);
+      EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
+      EXPECT_EQ(r.first_err_line().rfind(f + ":", 0), 0u) << r.err;
+      EXPECT_EQ(r.err_lines(), 1u) << r.err;
+    }
+  }
+}
+
+TEST(Cli, GltfCameraOption) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-camera");
+  const std::string cameras = (sel::test::kGltfSamples / "cameras/Cameras.gltf").string();
+  RunResult r = run_selective({"info", cameras, "--camera", "camera0"}, dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = run_selective({"info", cameras, "--camera", "camera1"}, dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("\"camera1\" is orthographic, which is not supported"), std::string::npos)
+      << r.err;
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  r = run_selective({"info", scene.string(), "--camera", "camera0"}, dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("chooses among a glTF file's cameras"), std::string::npos) << r.err;
+}
+
 // ---- rendering ----------------------------------------------------------------------------------
+
+// An emissive triangle that an animation grows from scale 0 (hidden) to 1: every frame
+// renders. Frame 0's zero scale once stopped Embree on an invalid ray.
+TEST(Cli, GltfAnimationFromZeroScaleRenders) {
+  TempDir dir("gltf-anim");
+  // One buffer as a data URI: 3 positions (0,0,0) (1,0,0) (0,1,0), key times 0 and 1, scales
+  // (0,0,0) and (1,1,1), all float32.
+  std::ofstream(dir / "grow.gltf") << R"({"asset": {"version": "2.0"}, "scene": 0,
+    "scenes": [{"nodes": [0, 1]}],
+    "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0.3, 0.3, 3]}],
+    "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],
+    "materials": [{"emissiveFactor": [1, 1, 1], "doubleSided": true}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+    "buffers": [{"byteLength": 68, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAAAgD8AAAAAAAAAAAAAAAAAAIA/AACAPwAAgD8="}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                    {"buffer": 0, "byteOffset": 36, "byteLength": 8},
+                    {"buffer": 0, "byteOffset": 44, "byteLength": 24}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                   "min": [0, 0, 0], "max": [1, 1, 0]},
+                  {"bufferView": 1, "componentType": 5126, "count": 2, "type": "SCALAR"},
+                  {"bufferView": 2, "componentType": 5126, "count": 2, "type": "VEC3"}],
+    "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "scale"}}],
+                    "samplers": [{"input": 1, "output": 2}]}]})";
+  const RunResult r = run_selective({"render", "grow.gltf", "--width", "8", "--height", "8",
+                                     "--frames", "0-24", "--out", "seq/", "--quiet"},
+                                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const sel::ImageRGB first = sel::read_rgb((dir / "seq/grow.0000.exr").string());
+  const sel::ImageRGB last = sel::read_rgb((dir / "seq/grow.0024.exr").string());
+  double sum_first = 0, sum_last = 0;
+  for (size_t i = 0; i < first.size(); ++i) {
+    sum_first += double(sel::luminance(first.pixels[i]));
+    sum_last += double(sel::luminance(last.pixels[i]));
+  }
+  EXPECT_EQ(sum_first, 0.0) << "hidden at frame 0";
+  EXPECT_GT(sum_last, 1.0) << "the grown triangle glows at frame 24";
+}
+
+// The same box as .gltf with a .bin, as .glb and with data URIs: the same pixels.
+TEST(Cli, GltfBoxTexturedRendersTheSameImageInEveryForm) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-box");
+  std::vector<sel::ImageRGB> images;
+  int form = 0;
+  for (const char* f : sel::test::kBoxTexturedForms) {
+    const std::string out = (dir / ("box" + std::to_string(form++) + ".exr")).string();
+    // Seen from a corner, so that three faces and the sky behind show.
+    const RunResult r = run_selective(
+        {"render", (sel::test::kGltfSamples / f).string(), "--spp", "2", "--width", "32",
+         "--height", "32", "--eye", "1.5,1.2,2", "--look-at", "0,0,0", "--out", out, "--quiet"},
+        dir.path());
+    ASSERT_EQ(r.exit_code, 0) << f << "\n" << r.err;
+    images.push_back(sel::read_rgb(out));
+  }
+  double lo = 1e9, hi = 0;
+  for (const sel::vec3& c : images[0].pixels) {
+    lo = std::min(lo, double(sel::luminance(c)));
+    hi = std::max(hi, double(sel::luminance(c)));
+  }
+  EXPECT_LT(lo, 0.9 * hi) << "the box must stand out from the sky";
+  for (size_t i = 1; i < images.size(); ++i) {
+    ASSERT_EQ(images[i].size(), images[0].size());
+    for (size_t p = 0; p < images[0].size(); ++p)
+      ASSERT_EQ(images[i].pixels[p], images[0].pixels[p]) << "form " << i << " pixel " << p;
+  }
+}
 
 TEST(Cli, InfoDescribesTheScene) {
   TempDir dir("info");
