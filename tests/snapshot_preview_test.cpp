@@ -139,8 +139,11 @@ TEST(SnapshotPreview, MeshNormalsReachTheShading) {
   EXPECT_GT(checked, size_t(kW * kH / 3));
   EXPECT_LT(worst, 0.01);
   // The lamp (no normals) looks the same in both.
-  for (size_t i = 0; i < fa.colour.size(); ++i)
-    if (fa.object_id[i] == 2) EXPECT_EQ(fa.colour[i], fb.colour[i]) << i;
+  for (size_t i = 0; i < fa.colour.size(); ++i) {
+    if (fa.object_id[i] == 2) {
+      EXPECT_EQ(fa.colour[i], fb.colour[i]) << i;
+    }
+  }
 }
 
 // The same floor with the ambient term: everything brighter by albedo times the ambient
