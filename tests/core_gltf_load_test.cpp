@@ -17,6 +17,20 @@
 namespace sel {
 namespace {
 
+// The file's own triangles and objects: the studio look adds its two panels after them when
+// nothing in the file emits.
+size_t file_triangles(const Scene& s) {
+  size_t n = 0;
+  for (const Object& o : s.objects) n += o.studio ? 0 : o.mesh.triangle_count();
+  return n;
+}
+size_t file_objects(const Scene& s) {
+  size_t n = 0;
+  for (const Object& o : s.objects) n += o.studio ? 0 : 1;
+  return n;
+}
+
+
 namespace fs = std::filesystem;
 
 const fs::path& kSamples = test::kGltfSamples;
@@ -157,7 +171,7 @@ TEST_F(GltfTest, ChildOfAParentIsPlacedByBothTransforms) {
   d.nodes = R"([{"children": [1], "scale": [2, 2, 2], "translation": [1, 0, 0]},
                 {"mesh": 0, "translation": [0, 1, 0], "rotation": [0, 0, 0.70710678, 0.70710678]}])";
   const Scene s = load(d);
-  ASSERT_EQ(s.objects.size(), 1u);
+  ASSERT_EQ(file_objects(s), 1u);
   const Mesh& m = s.objects[0].mesh;
   ASSERT_EQ(m.triangle_count(), 1u);
   EXPECT_FALSE(s.objects[0].animated());
@@ -248,11 +262,12 @@ TEST_F(GltfTest, MaterialsMapOntoPlasticMetalGlassAndLights) {
   EXPECT_EQ(s.objects[0].mesh.material, (std::vector<uint32_t>{0, 1, 2, 3, 4}));
 }
 
-TEST_F(GltfTest, WithoutEmittersASkyLightsTheModelAndSaysSo) {
+TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   Doc d;
   std::vector<std::string> warnings;
   const Scene s = load(d, {}, &warnings);
-  EXPECT_EQ(s.background, vec3(1.f));
+  EXPECT_EQ(s.background, vec3(0.2f));
+  EXPECT_EQ(s.objects.size(), file_objects(s) + 2);
   ASSERT_FALSE(warnings.empty());
   EXPECT_TRUE(contains(warnings.back(), "nothing emits light"));
 }
@@ -554,7 +569,7 @@ TEST_F(GltfTest, DeepHierarchiesDoNotExhaustTheStack) {
     nodes += (i ? ", " : "") + (i + 1 < kDepth ? R"({"children": [)" + std::to_string(i + 1) + "]}"
                                                : std::string(R"({"mesh": 0})"));
   d.nodes = nodes + "]";
-  EXPECT_EQ(load(d).triangle_count(), 1u);
+  EXPECT_EQ(file_triangles(load(d)), 1u);
 }
 
 TEST_F(GltfTest, WrongAccessorTypesAreRefused) {
@@ -634,8 +649,8 @@ TEST(GltfSamples, BoxTexturedIsTheSameBoxInEveryForm) {
   for (const char* f : test::kBoxTexturedForms)
     scenes.push_back(load_scene((kSamples / f).string()));
   for (const Scene& s : scenes) {
-    EXPECT_EQ(s.triangle_count(), 12u);
-    ASSERT_EQ(s.objects.size(), 1u);
+    EXPECT_EQ(file_triangles(s), 12u);
+    ASSERT_EQ(file_objects(s), 1u);
     EXPECT_EQ(s.objects[0].mesh.positions, scenes[0].objects[0].mesh.positions);
     EXPECT_EQ(s.objects[0].mesh.normals, scenes[0].objects[0].mesh.normals);
     EXPECT_EQ(s.objects[0].mesh.triangles, scenes[0].objects[0].mesh.triangles);
@@ -645,13 +660,12 @@ TEST(GltfSamples, BoxTexturedIsTheSameBoxInEveryForm) {
 TEST(GltfSamples, SamplesLoadWithTheirTriangleCounts) {
   NEED_SAMPLES();
   // Counts from the files' index accessors (count / 3 over the scene's mesh nodes).
-  EXPECT_EQ(load_scene((kSamples / "cameras/Cameras.gltf").string()).triangle_count(), 2u);
-  EXPECT_EQ(load_scene((kSamples / "simple_skin/simple_skin.gltf").string()).triangle_count(), 8u);
-  EXPECT_EQ(
-      load_scene(
-          (kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf").string())
-          .triangle_count(),
-      12u);
+  EXPECT_EQ(file_triangles(load_scene((kSamples / "cameras/Cameras.gltf").string())), 2u);
+  EXPECT_EQ(file_triangles(load_scene((kSamples / "simple_skin/simple_skin.gltf").string())), 8u);
+  EXPECT_EQ(file_triangles(load_scene(
+                (kSamples / "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf")
+                    .string())),
+            12u);
   // 2CylinderEngine: 121496 triangles in its index accessors (counted with a Python script
   // from the GLB's JSON chunk), of which the loader drops the degenerate ones with a warning.
   std::vector<std::string> warnings;
@@ -661,8 +675,8 @@ TEST(GltfSamples, SamplesLoadWithTheirTriangleCounts) {
   for (const std::string& w : warnings)
     if (const size_t at = w.find(": dropped "); at != std::string::npos)
       dropped += std::stoul(w.substr(at + 10));
-  EXPECT_EQ(engine.triangle_count() + dropped, 121496u);
-  EXPECT_EQ(engine.triangle_count(), 110336u);
+  EXPECT_EQ(file_triangles(engine) + dropped, 121496u);
+  EXPECT_EQ(file_triangles(engine), 110336u);
 }
 
 TEST(GltfSamples, CamerasSampleUsesItsPerspectiveCameraAndRefusesTheOrthographicOne) {

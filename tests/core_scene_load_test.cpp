@@ -1,10 +1,12 @@
 #include "core/scene_load.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <set>
 
 #include "core/shapes.h"
@@ -254,8 +256,9 @@ TEST(SceneLoad, BareObjWithoutEmittersOrMaterials) {
   std::vector<std::string> warnings;
   const std::string path = kData + "/obj/degenerate.obj";
   const Scene s = load_scene(path, {}, &warnings);
-  EXPECT_EQ(s.background, vec3(1.f));  // lit by a white sky
-  ASSERT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.background, vec3(0.2f));  // the studio look's sky
+  ASSERT_EQ(s.objects.size(), 3u);      // the model and the studio look's two panels
+  EXPECT_FALSE(s.objects[0].studio);
   const Mesh& m = s.objects[0].mesh;
   EXPECT_EQ(m.triangle_count(), 2u);
   ASSERT_EQ(warnings.size(), 2u);
@@ -269,6 +272,70 @@ TEST(SceneLoad, BareObjWithoutEmittersOrMaterials) {
   ASSERT_TRUE(m.has_normals());
   for (const glm::uvec3& t : m.triangles)
     for (int k = 0; k < 3; ++k) expect_near(m.normals[t[k]], vec3(0, 0, 1));
+}
+
+// The studio look, from the panels' own geometry: each faces the model, stays out of the
+// first frame's view, and gives the model's centre the irradiance it is documented to (2.5 from
+// the key, 0.8 from the fill), integrated here over the panel by a midpoint rule.
+TEST(SceneLoad, StudioLookLightsAModelWithoutEmitters) {
+  // A grey box 2 x 1 x 1, off the origin (the bundled cube.obj has an emissive face).
+  const std::string box = (std::filesystem::temp_directory_path() /
+                           ("studio_box_" + std::to_string(::getpid()) + ".obj"))
+                              .string();
+  {
+    std::ofstream f(box);
+    f << "v 3 1 1\nv 5 1 1\nv 5 2 1\nv 3 2 1\nv 3 1 2\nv 5 1 2\nv 5 2 2\nv 3 2 2\n"
+         "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+         "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  }
+  for (const std::string& file : {box, kData + "/obj/degenerate.obj"}) {
+    SCOPED_TRACE(file);
+    const Scene s = load_scene(file);
+    std::vector<const Object*> panels;
+    for (const Object& o : s.objects)
+      if (o.studio) panels.push_back(&o);
+    ASSERT_EQ(panels.size(), 2u);
+    EXPECT_EQ(s.objects.back().name, "studio fill");
+    EXPECT_EQ(s.emissive_triangle_count(), 4u);
+    Bounds model;
+    for (const Object& o : s.objects)
+      if (!o.studio)
+        for (const vec3& p : o.mesh.positions) model.extend(p);
+    const vec3 c = model.centre();
+    const CameraBasis cam(s.camera.at(0.f), s.settings.width, s.settings.height);
+    const float expected[2] = {2.5f, 0.8f};
+    for (size_t k = 0; k < 2; ++k) {
+      const Mesh& m = panels[k]->mesh;
+      const Material& mat = s.materials[m.material[0]];
+      EXPECT_EQ(mat.type, MaterialType::Light);
+      // Out of view: every corner behind the camera or outside the image.
+      for (const vec3& q : m.positions) {
+        const vec2 r = cam.project(q);
+        EXPECT_TRUE(cam.view_depth(q) <= 0.f || r.x < 0.f || r.y < 0.f ||
+                    r.x > float(cam.width) || r.y > float(cam.height))
+            << panels[k]->name << " corner in view at " << r.x << ", " << r.y;
+      }
+      // Irradiance at c from the front of the quad (0, 1, 2, 3), midpoint rule on 200^2 cells.
+      const vec3 p0 = m.positions[0], eu = m.positions[1] - p0, ev = m.positions[3] - p0;
+      const vec3 n = glm::normalize(glm::cross(m.positions[1] - p0, m.positions[2] - p0));
+      const vec3 to_c = c - (p0 + 0.5f * eu + 0.5f * ev);
+      EXPECT_GT(glm::dot(n, to_c), 0.f) << "emits away from the model";
+      const int cells = 200;
+      const double cell_area = double(glm::length(glm::cross(eu, ev))) / (cells * cells);
+      double e = 0;
+      for (int i = 0; i < cells; ++i)
+        for (int j = 0; j < cells; ++j) {
+          const vec3 q = p0 + (float(i) + 0.5f) / cells * eu + (float(j) + 0.5f) / cells * ev;
+          const glm::dvec3 d = glm::dvec3(c) - glm::dvec3(q);
+          const double r2 = glm::dot(d, d);
+          const double cos_l = glm::dot(glm::dvec3(n), d) / std::sqrt(r2);
+          const double cos_r = cos_l;  // c faces the panel's centre: the receiver's normal is -d
+          e += double(mat.emission.x) * cos_l * cos_r / r2 * cell_area;
+        }
+      EXPECT_NEAR(e, expected[k], 0.005 * expected[k]) << panels[k]->name;
+    }
+  }
+  std::filesystem::remove(box);
 }
 
 TEST(SceneLoad, CameraOverridesReplaceEveryKey) {

@@ -135,6 +135,7 @@ struct Object {
   std::string name;
   Mesh mesh;              // object space
   TransformTrack track;   // object -> world
+  bool studio = false;    // a panel of the studio look (scene_load.cpp), not from the file
 
   bool animated() const { return track.animated(); }
 };

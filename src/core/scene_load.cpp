@@ -788,6 +788,60 @@ std::string read_file(const std::string& path) {
   return s.str();
 }
 
+// The studio look: how a model that brings no light of its own is lit (a bare OBJ, a glTF file
+// in which nothing emits), as a DCC tool's viewport lights it. From the centre c of the model's
+// bounds at frame 0 (radius R, half the diagonal) and the first frame's camera: a key panel 45
+// degrees above and 45 to the left of the direction to the camera, a fill panel 15 above and 60
+// to the right, each at distance D = max(3 R, the camera's distance), facing c, a square of
+// side D / 2; and a soft sky. Irradiance at c, facing the panel: key 2.5, fill 0.8 (a third);
+// sky radiance 0.2. (A square of half-side a at distance D on its axis gives E = 4 L s atan(s),
+// s = a / sqrt(a^2 + D^2): 0.2308 L for a = D / 4.) A grey of albedo 0.5 then shows about 0.73 where
+// the key lights it, 0.52 under the fill alone and 0.35 in shadow (display values). 60 degrees
+// from the camera's axis, both stay out of view for fields of view up to about 80 degrees.
+void add_studio_look(Scene& scene) {
+  const Bounds b = scene.bounds(0);
+  const vec3 c = b.centre();
+  const float radius = std::max(0.5f * glm::length(b.hi - b.lo), 1e-6f);
+  const Camera cam = scene.camera.at(0.f);
+  const vec3 to_camera = cam.eye - c;
+  const float camera_distance = glm::length(to_camera);
+  const vec3 back = camera_distance > 0.f ? to_camera / camera_distance : vec3(0.f, 0.f, 1.f);
+  vec3 right = glm::cross(-back, cam.up);  // image right = forward x up
+  if (!(glm::length(right) > 1e-6f)) right = glm::cross(-back, std::abs(back.y) < 0.9f ? vec3(0.f, 1.f, 0.f) : vec3(1.f, 0.f, 0.f));
+  right = glm::normalize(right);
+  const vec3 up = glm::cross(right, -back);
+  const float D = std::max(3.f * radius, camera_distance);
+  struct Panel {
+    const char* name;
+    float elevation_deg, azimuth_deg, irradiance;  // azimuth: positive to the image's right
+  };
+  for (const Panel& p : {Panel{"studio key", 45.f, -45.f, 2.5f}, Panel{"studio fill", 15.f, 60.f, 0.8f}}) {
+    const float el = glm::radians(p.elevation_deg), az = glm::radians(p.azimuth_deg);
+    const vec3 dir = glm::normalize(std::cos(el) * (std::cos(az) * back + std::sin(az) * right) +
+                                    std::sin(el) * up);
+    const vec3 centre = c + D * dir;
+    // The panel's own axes, perpendicular to dir; corners counter-clockwise seen from c.
+    const vec3 u = glm::normalize(glm::cross(up, dir));
+    const vec3 v = glm::cross(dir, u);
+    const float a = 0.25f * D;
+    Material m;
+    m.name = p.name;
+    m.type = MaterialType::Light;
+    const float s = 0.25f / std::sqrt(1.0625f);
+    m.emission = vec3(p.irradiance / (4.f * s * std::atan(s)));
+    scene.materials.push_back(m);
+    Object o;
+    o.name = p.name;
+    o.mesh = make_quad({centre - a * u - a * v, centre - a * u + a * v, centre + a * u + a * v,
+                        centre + a * u - a * v},
+                       uint32_t(scene.materials.size() - 1));
+    o.track.keys.push_back({});
+    o.studio = true;
+    scene.objects.push_back(std::move(o));
+  }
+  scene.background = vec3(0.2f);
+}
+
 Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
                     std::vector<std::string>* warnings) {
   std::error_code ec;
@@ -832,8 +886,8 @@ Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
   if (const std::string problem = camera_problem(c); !problem.empty())
     throw SceneError(path + ": with the camera overrides, " + problem);
   scene.camera.keys.push_back({0.f, c});
-  // Without emitters a bare model would render black; a white sky shows its shape.
-  if (scene.emissive_triangle_count() == 0) scene.background = vec3(1.f);
+  // Without emitters a bare model would render black: the studio look shows its shape.
+  if (scene.emissive_triangle_count() == 0) add_studio_look(scene);
   return scene;
 }
 
@@ -913,10 +967,10 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
     scene.camera.keys.push_back({0.f, c});
   }
   if (scene.emissive_triangle_count() == 0) {
-    scene.background = vec3(1.f);
+    add_studio_look(scene);
     if (warnings)
       warnings->push_back(path + ": nothing emits light (punctual lights are not supported yet): "
-                                 "lit by a white background of radiance 1");
+                                 "lit by the studio look (a key and a fill panel, a soft sky)");
   }
   return scene;
 }
