@@ -63,6 +63,14 @@ class FarmCluster : public ::testing::Test {
     args.insert(args.begin(), SELECTIVE_EXE);
     return run_process(args);
   }
+  // Frames 0-7 rendered by one process into dir_/ref, the farm's reference.
+  void render_reference(const std::vector<std::string>& opts) {
+    std::vector<std::string> ref = {"render", kScene, "--frames", "0-7", "--quiet", "--out",
+                                    (dir_ / "ref" / "anim.####.exr").string()};
+    ref.insert(ref.end(), opts.begin(), opts.end());
+    const ProcessResult r = selective(ref);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
   fs::path dir_;
 };
 
@@ -101,16 +109,8 @@ void expect_no_partial_files(const fs::path& folder) {
 
 TEST_F(FarmCluster, ChunksOfTwoEqualASingleProcessRender) {
   const std::vector<std::string> opts = {"--width", "64", "--height", "48", "--max-spp", "8"};
-  std::vector<std::string> ref = {"render",
-                                  kScene,
-                                  "--frames",
-                                  "0-7",
-                                  "--quiet",
-                                  "--out",
-                                  (dir_ / "ref" / "anim.####.exr").string()};
-  ref.insert(ref.end(), opts.begin(), opts.end());
-  const ProcessResult r = selective(ref);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  render_reference(opts);
+  if (HasFatalFailure()) return;
 
   std::vector<std::string> farm = {
       "farm",       kScene,   "--frames", "0-7",
@@ -179,16 +179,8 @@ TEST_F(FarmCluster, CancelledTaskIsFinishedByRunningTheSameCommandAgain) {
   // Frames of ~0.5 s each on one CPU, so that the cancel lands while task 1 renders.
   const std::vector<std::string> opts = {"--width",   "96", "--height",   "72",
                                          "--max-spp", "64", "--mean-spp", "40"};
-  std::vector<std::string> ref = {"render",
-                                  kScene,
-                                  "--frames",
-                                  "0-7",
-                                  "--quiet",
-                                  "--out",
-                                  (dir_ / "ref" / "anim.####.exr").string()};
-  ref.insert(ref.end(), opts.begin(), opts.end());
-  const ProcessResult r = selective(ref);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  render_reference(opts);
+  if (HasFatalFailure()) return;
 
   const fs::path out = dir_ / "farm";
   std::vector<std::string> farm = {
