@@ -703,6 +703,20 @@ TEST(GltfSamples, SkinsAndMorphTargetsLoadAtRestWithAWarning) {
   EXPECT_TRUE(contains(all, "morph targets are not supported")) << all;
 }
 
+// A Draco-compressed file is refused for what it is, before the parser trips over its
+// compressed accessors (tinygltf alone said "accessor[0] invalid bufferView").
+TEST(GltfSamples, DracoCompressionIsRefusedByName) {
+  NEED_SAMPLES();
+  const std::string path = (kSamples / "draco/2CylinderEngine.gltf").string();
+  try {
+    load_scene(path);
+    ADD_FAILURE() << "loaded " << path;
+  } catch (const SceneError& e) {
+    EXPECT_TRUE(contains(e.what(), "requires the extension KHR_draco_mesh_compression")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "without mesh compression")) << e.what();
+  }
+}
+
 class GltfMalformed : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(GltfMalformed, IsRefusedNamingTheFile) {

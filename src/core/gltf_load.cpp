@@ -256,6 +256,23 @@ void check_schema_of_file(const std::string& path, bool binary) {
     // clang-format on
     for (const json::Member& m : root.members)
       if (kTopLevel.count(m.key)) check_schema(m.value, m.key);
+    // Required extensions before tinygltf reads the file: it parses a Draco-compressed mesh as
+    // plain accessors and fails on those ("accessor[0] invalid bufferView"), which names
+    // neither the cause nor the cure.
+    for (const json::Member& m : root.members) {
+      if (m.key != "extensionsRequired" || !m.value.is(json::Type::Array)) continue;
+      for (const json::Value& e : m.value.array) {
+        if (!e.is(json::Type::String) || kKnownExtensions.count(e.string)) continue;
+        const bool compression = e.string == "KHR_draco_mesh_compression" ||
+                                 e.string == "EXT_meshopt_compression" ||
+                                 e.string == "KHR_mesh_quantization";
+        throw SceneError(path + ": the file requires the extension " + e.string +
+                         ", which is not supported" +
+                         (compression ? " (export without mesh compression: the Compression "
+                                        "option of Blender's glTF exporter)"
+                                      : ""));
+      }
+    }
   } catch (const json::Error& e) {
     throw SceneError(path + ":" + (binary ? "JSON chunk:" : "") + std::to_string(e.pos.line) + ":" +
                      std::to_string(e.pos.col) + ": " + e.message);
