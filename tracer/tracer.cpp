@@ -183,17 +183,7 @@ ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptio
     const ImageRGB pass = render(counts, o, &s, pass_progress);
     for (size_t i = 0; i < pixels; ++i) sum[i] += double(n) * glm::dvec3(pass.pixels[i]);
     done_before += pixels * uint64_t(n);
-    all.trace_s += s.trace_s;
-    all.samples += s.samples;
-    all.camera_rays += s.camera_rays;
-    all.extension_rays += s.extension_rays;
-    all.shadow_rays += s.shadow_rays;
-    all.nonfinite_samples += s.nonfinite_samples;
-    all.nonfinite_pixels += s.nonfinite_pixels;  // a pixel may count once per pass
-    if (all.first_nonfinite_x < 0) {
-      all.first_nonfinite_x = s.first_nonfinite_x;
-      all.first_nonfinite_y = s.first_nonfinite_y;
-    }
+    all += s;  // a pixel may count once per pass in nonfinite_pixels
   }
   ImageRGB image(width, height);
   for (size_t i = 0; i < pixels; ++i) image.pixels[i] = vec3(sum[i] / double(spp));

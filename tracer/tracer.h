@@ -47,6 +47,23 @@ struct TraceStats {
   int first_nonfinite_y = -1;
   uint64_t rays() const { return camera_rays + extension_rays + shadow_rays; }
   double rays_per_s() const { return trace_s > 0 ? double(rays()) / trace_s : 0.0; }
+  // The sum of two renders' stats (passes, frames): times and counts add, and the first
+  // non-finite pixel is this one's if it has one, else o's. A pixel with non-finite samples in
+  // both counts twice in nonfinite_pixels.
+  TraceStats& operator+=(const TraceStats& o) {
+    trace_s += o.trace_s;
+    samples += o.samples;
+    camera_rays += o.camera_rays;
+    extension_rays += o.extension_rays;
+    shadow_rays += o.shadow_rays;
+    nonfinite_samples += o.nonfinite_samples;
+    nonfinite_pixels += o.nonfinite_pixels;
+    if (first_nonfinite_x < 0) {
+      first_nonfinite_x = o.first_nonfinite_x;
+      first_nonfinite_y = o.first_nonfinite_y;
+    }
+    return *this;
+  }
 };
 
 // Called from one thread at a time with the number of samples finished so far.

@@ -399,11 +399,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
                    static_cast<unsigned long long>(stats.nonfinite_pixels),
                    stats.first_nonfinite_x, stats.first_nonfinite_y);
     }
-    total.trace_s += stats.trace_s;
-    total.samples += stats.samples;
-    total.camera_rays += stats.camera_rays;
-    total.extension_rays += stats.extension_rays;
-    total.shadow_rays += stats.shadow_rays;
+    total += stats;
     set_frame_total_s += set_frame_s;
     write_total_s += write_s;
     ++rendered;
