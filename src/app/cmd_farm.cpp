@@ -167,13 +167,6 @@ std::string one_line(const std::string& text) {
   return out.empty() ? "(no message)" : out;
 }
 
-std::string read_file_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::vector<int> missing_frames(const OutputPattern& pattern, const FrameRange& frames) {
   std::vector<int> missing;
   for (int f = frames.first; f <= frames.last; ++f)
@@ -194,7 +187,7 @@ AnimationSummary write_summary(const RenderPlan& plan, const std::string& job_na
     }
     const std::string path = plan.pattern.paths(f).stats_json;
     try {
-      add_frame_stats(&s, read_file_text(path));
+      add_frame_stats(&s, read_text_file(path));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "warning: %s: not a stats file (%s); left out of the summary\n",
                    path.c_str(), e.what());

@@ -8,6 +8,9 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <system_error>
 
 #include "core/image_io.h"
@@ -218,6 +221,14 @@ void write_text_file_atomic(const std::string& path, std::string_view text) {
   }
   if (::close(fd) != 0) fail(std::strerror(errno));
   commit_temporary(temp.string(), path);
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 }  // namespace sel::app

@@ -80,4 +80,7 @@ std::string frame_stats_json(const FrameStats& s);
 // Throws IoError (core/image_io.h) naming the path; leaves no temporary behind.
 void write_text_file_atomic(const std::string& path, std::string_view text);
 
+// The whole file; throws std::runtime_error "PATH: cannot be read" when it cannot be opened.
+std::string read_text_file(const std::string& path);
+
 }  // namespace sel::app

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "app/stats_json.h"
 #include "core/json.h"
 
 namespace sel::app {
@@ -64,14 +65,6 @@ std::string trim(std::string s) {
   return first == std::string::npos ? std::string() : s.substr(first, last - first + 1);
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 }  // namespace
 
 double binomial_cdf_half(int k, int n) {
@@ -96,7 +89,7 @@ double binomial_two_sided_p(int k, int n) {
 }
 
 std::vector<ManifestPair> read_manifest(const std::string& path) {
-  const std::string text = read_file(path);
+  const std::string text = read_text_file(path);
   std::vector<ManifestPair> pairs;
   try {
     const json::Value root = json::parse(text);
@@ -127,7 +120,7 @@ std::vector<ManifestPair> read_manifest(const std::string& path) {
 }
 
 std::vector<Answer> read_answers(const std::string& path) {
-  std::istringstream in(read_file(path));
+  std::istringstream in(read_text_file(path));
   std::string line;
   int line_no = 0;
   int col_participant = -1, col_pair = -1, col_picked = -1;

@@ -217,11 +217,7 @@ void check_schema(const json::Value& v, std::string_view key) {
 
 // The JSON text of a .gltf file, or the JSON chunk of a .glb (whose layout is checked here).
 std::string json_text(const std::string& path, bool binary) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (!in) throw SceneError(path + ": cannot read file");
-  std::string data = s.str();
+  std::string data = read_scene_file(path);
   if (!binary) return data;
   const auto u32 = [&](size_t at) {
     uint32_t x;

@@ -777,17 +777,6 @@ class JsonLoader {
   }
 };
 
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw SceneError(path + ": file not found or not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (!in) throw SceneError(path + ": cannot read file");
-  return s.str();
-}
-
 // The studio look: how a model that brings no light of its own is lit (a bare OBJ, a glTF file
 // in which nothing emits), as a DCC tool's viewport lights it. From the centre c of the model's
 // bounds at frame 0 (radius R, half the diagonal) and the first frame's camera: a key panel 45
@@ -977,6 +966,17 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
 
 }  // namespace
 
+std::string read_scene_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw SceneError(path + ": file not found or not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (!in) throw SceneError(path + ": cannot read file");
+  return s.str();
+}
+
 Scene parse_scene_json(std::string_view text, const std::string& path,
                        const SceneLoadOptions& options, std::vector<std::string>* warnings) {
   return JsonLoader(path, options, warnings).load(text);
@@ -989,7 +989,7 @@ Scene load_scene(const std::string& path, const SceneLoadOptions& options,
     throw SceneError(path + ": --camera NAME chooses among a glTF file's cameras; this scene has "
                             "one camera");
   if (has_obj_extension(path)) return load_bare_obj(path, options, warnings);
-  return parse_scene_json(read_file(path), path, options, warnings);
+  return parse_scene_json(read_scene_file(path), path, options, warnings);
 }
 
 }  // namespace sel

@@ -46,6 +46,10 @@ struct SceneLoadOptions {
   float gltf_fps = 0.f;
 };
 
+// The whole of a scene file (JSON, or a glTF's JSON): SceneError "PATH: file not found or not a
+// regular file" or "PATH: cannot read file".
+std::string read_scene_file(const std::string& path);
+
 // Warnings (dropped degenerate triangles, a scene without emitters, ...) are appended to
 // `warnings` when given, each a full "file: ..." line.
 Scene load_scene(const std::string& path, const SceneLoadOptions& options = {},
