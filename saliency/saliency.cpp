@@ -1096,14 +1096,15 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   if (computed(Channel::kMotion)) {
     // Relative motion: block means of the motion field on the grid, minus their Gaussian
     // surround, so that what moves with its surroundings (a camera pan) is not salient.
-    im.motion_x.assign(wn, 0.f);
-    im.motion_y.assign(wn, 0.f);
+    im.motion_x.resize(wn);  // every block is written below
+    im.motion_y.resize(wn);
     // Block rows in parallel: per block row, the sanitised vectors summed down its b rows
     // (contiguous, so it vectorises), then across each block's b columns. (One add per pixel
     // into its block's sum was a chain of dependent adds: a tenth of the map's time.) The grid
     // covers (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom
     // is left out.
     const int b = 1 << wl;
+    const float inv = 1.f / float(b * b);  // block sums to block means
     const int span = ww * b;  // pixels of a row that the grid covers
     tbb::enumerable_thread_specific<uint64_t> bad_motion(0);
     tbb::enumerable_thread_specific<std::vector<float>> column_sums;
@@ -1135,18 +1136,13 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
             sx += sum_x[bx * b + j];
             sy += sum_y[bx * b + j];
           }
-          mx[bx] = sx;
-          my[bx] = sy;
+          mx[bx] = sx * inv;
+          my[bx] = sy * inv;
         }
       }
       bad_motion.local() += bad;
     });
     st->nonfinite_motion = bad_motion.combine(std::plus<uint64_t>());
-    const float inv = 1.f / float(b * b);
-    for (size_t i = 0; i < wn; ++i) {
-      im.motion_x[i] *= inv;
-      im.motion_y[i] *= inv;
-    }
     attention::Scratch& sc = im.att_scratch.local();
     std::vector<float>& sx = im.motion_surround;
     sx.resize(2 * wn);
