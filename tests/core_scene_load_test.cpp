@@ -311,8 +311,8 @@ TEST(SceneLoad, StudioLookLightsAModelWithoutEmitters) {
       // Out of view: every corner behind the camera or outside the image.
       for (const vec3& q : m.positions) {
         const vec2 r = cam.project(q);
-        EXPECT_TRUE(cam.view_depth(q) <= 0.f || r.x < 0.f || r.y < 0.f ||
-                    r.x > float(cam.width) || r.y > float(cam.height))
+        EXPECT_TRUE(cam.view_depth(q) <= 0.f || r.x < 0.f || r.y < 0.f || r.x > float(cam.width) ||
+                    r.y > float(cam.height))
             << panels[k]->name << " corner in view at " << r.x << ", " << r.y;
       }
       // Irradiance at c from the front of the quad (0, 1, 2, 3), midpoint rule on 200^2 cells.

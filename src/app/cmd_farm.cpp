@@ -263,8 +263,8 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
       eta = "done";
     const std::string counts = "farm: job " + job.job_id + ": " + std::to_string(done) + "/" +
                                std::to_string(total) + " frames, " + std::to_string(active.size()) +
-                               (active.size() == 1 ? " task" : " tasks") + " queued or running, " + std::to_string(failed.size()) +
-                               " failed";
+                               (active.size() == 1 ? " task" : " tasks") + " queued or running, " +
+                               std::to_string(failed.size()) + " failed";
     const std::string line = counts + ", " + format_duration(elapsed) + " elapsed, " + eta;
     // On a terminal the line is redrawn; in a log, written again only when a count changes.
     if (tty)

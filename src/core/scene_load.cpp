@@ -796,7 +796,8 @@ void add_studio_look(Scene& scene) {
   const float camera_distance = glm::length(to_camera);
   const vec3 back = camera_distance > 0.f ? to_camera / camera_distance : vec3(0.f, 0.f, 1.f);
   vec3 right = glm::cross(-back, cam.up);  // image right = forward x up
-  if (!(glm::length(right) > 1e-6f)) right = glm::cross(-back, std::abs(back.y) < 0.9f ? vec3(0.f, 1.f, 0.f) : vec3(1.f, 0.f, 0.f));
+  if (!(glm::length(right) > 1e-6f))
+    right = glm::cross(-back, std::abs(back.y) < 0.9f ? vec3(0.f, 1.f, 0.f) : vec3(1.f, 0.f, 0.f));
   right = glm::normalize(right);
   const vec3 up = glm::cross(right, -back);
   const float D = std::max(3.f * radius, camera_distance);
@@ -804,7 +805,8 @@ void add_studio_look(Scene& scene) {
     const char* name;
     float elevation_deg, azimuth_deg, irradiance;  // azimuth: positive to the image's right
   };
-  for (const Panel& p : {Panel{"studio key", 45.f, -45.f, 2.5f}, Panel{"studio fill", 15.f, 60.f, 0.8f}}) {
+  for (const Panel& p :
+       {Panel{"studio key", 45.f, -45.f, 2.5f}, Panel{"studio fill", 15.f, 60.f, 0.8f}}) {
     const float el = glm::radians(p.elevation_deg), az = glm::radians(p.azimuth_deg);
     const vec3 dir = glm::normalize(std::cos(el) * (std::cos(az) * back + std::sin(az) * right) +
                                     std::sin(el) * up);
