@@ -138,7 +138,22 @@ size_t Scene::emissive_triangle_count() const {
 
 bool Scene::animated() const {
   if (camera.animated()) return true;
+  if (std::any_of(lights.begin(), lights.end(),
+                  [](const PunctualLight& l) { return l.animated(); }))
+    return true;
   return std::any_of(objects.begin(), objects.end(), [](const Object& o) { return o.animated(); });
+}
+
+const char* punctual_type_name(PunctualType t) {
+  switch (t) {
+    case PunctualType::kPoint:
+      return "point";
+    case PunctualType::kSpot:
+      return "spot";
+    case PunctualType::kDirectional:
+      return "directional";
+  }
+  return "?";
 }
 
 Bounds Scene::bounds(int frame) const {
@@ -163,6 +178,24 @@ FrameView Scene::frame_view(int frame) const {
   for (const Object& o : objects) {
     v.object_to_world.push_back(o.track.at(t).matrix());
     v.prev_object_to_world.push_back(o.track.at(tp).matrix());
+  }
+  v.lights.reserve(lights.size());
+  for (const PunctualLight& l : lights) {
+    const Transform tr = l.track.at(t);
+    PunctualLightView lv;
+    lv.type = l.type;
+    lv.position = tr.translate;
+    const vec3 d = glm::normalize(tr.rotate) * vec3(0.f, 0.f, -1.f);
+    lv.direction = is_finite(d) && glm::dot(d, d) > 0.f ? glm::normalize(d) : vec3(0.f, 0.f, -1.f);
+    lv.intensity = l.intensity;
+    if (l.type == PunctualType::kSpot) {
+      lv.cos_inner = std::cos(l.inner_cone);
+      lv.cos_outer = std::cos(l.outer_cone);
+    } else {
+      lv.cos_inner = -1.f;  // no cone: every direction at full intensity
+      lv.cos_outer = -2.f;
+    }
+    v.lights.push_back(lv);
   }
   return v;
 }

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/texture.h"
 
 namespace sel {
 
@@ -33,6 +34,10 @@ struct Material {
   float ior = 1.5f;         // glass: index of refraction
   vec3 emission{0.f};       // emitted radiance (W sr^-1 m^-2 per channel); any material may emit
   bool two_sided = false;   // emitters: emit from both faces
+  // Index into Scene::textures, or -1. The texture's linear colour multiplies `colour` (the
+  // reflectances of reflectances() scale with it) or `emission`, at the mesh's uv.
+  int32_t colour_texture = -1;
+  int32_t emission_texture = -1;
 
   bool emissive() const { return emission.r > 0.f || emission.g > 0.f || emission.b > 0.f; }
 };
@@ -51,11 +56,13 @@ Reflectances reflectances(const Material& m);
 struct Mesh {
   std::vector<vec3> positions;
   std::vector<vec3> normals;           // empty, or one per position
+  std::vector<vec2> uvs;               // empty, or one per position (glTF convention, texture.h)
   std::vector<glm::uvec3> triangles;   // counter-clockwise from the front
   std::vector<uint32_t> material;      // one index into Scene::materials per triangle
 
   size_t triangle_count() const { return triangles.size(); }
   bool has_normals() const { return !normals.empty(); }
+  bool has_uvs() const { return !uvs.empty(); }
 };
 
 // Scale, then rotate, then translate.
@@ -140,6 +147,45 @@ struct Object {
   bool animated() const { return track.animated(); }
 };
 
+// A light with no area (KHR_lights_punctual): it sits at its transform's origin and shines
+// along the transform's -z axis (spot and directional). Units are the scene's radiometric ones,
+// which for glTF are its photometric numbers taken as they are (README, "Your own scenes").
+enum class PunctualType : uint8_t { kPoint, kSpot, kDirectional };
+
+const char* punctual_type_name(PunctualType t);
+
+struct PunctualLight {
+  std::string name;
+  PunctualType type = PunctualType::kPoint;
+  // Point and spot: radiant intensity on the axis, W/sr per channel (radiance times m^2).
+  // Directional: irradiance on a surface facing the light, W/m^2 per channel.
+  vec3 intensity{1.f};
+  float inner_cone = 0.f;        // spot: radians from the axis where the falloff starts
+  float outer_cone = kPi / 4.f;  // spot: radians from the axis where it reaches zero
+  TransformTrack track;          // light -> world (scale is ignored)
+
+  bool animated() const { return track.animated(); }
+};
+
+// glTF's recommended spot falloff: t^2 with t = (cos - cos_outer) / (cos_inner - cos_outer)
+// clamped to [0, 1]; 1 on the axis side of the inner cone, 0 outside the outer.
+inline float spot_falloff(float cos_angle, float cos_inner, float cos_outer) {
+  const float span = cos_inner - cos_outer;
+  const float t = span > 1e-6f ? (cos_angle - cos_outer) / span : (cos_angle >= cos_outer ? 1.f : 0.f);
+  const float c = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
+  return c * c;
+}
+
+// A punctual light placed for one frame, in world space.
+struct PunctualLightView {
+  PunctualType type = PunctualType::kPoint;
+  vec3 position{0.f};
+  vec3 direction{0.f, 0.f, -1.f};  // unit, the way the light travels (spot axis, sun rays)
+  vec3 intensity{0.f};
+  float cos_inner = 1.f;
+  float cos_outer = 0.f;
+};
+
 struct RenderSettings {
   int width = 512;
   int height = 512;
@@ -155,6 +201,7 @@ struct FrameView {
   Camera prev_camera;                  // frame N-1 (equal to camera at frame 0)
   std::vector<mat4> object_to_world;   // per object, frame N
   std::vector<mat4> prev_object_to_world;
+  std::vector<PunctualLightView> lights;  // per Scene::lights, frame N
 };
 
 struct Scene {
@@ -162,6 +209,8 @@ struct Scene {
   std::string source_path;  // file it was loaded from
   std::vector<Material> materials;
   std::vector<Object> objects;
+  std::vector<Texture> textures;       // Material::colour_texture and emission_texture index these
+  std::vector<PunctualLight> lights;   // lights without area, besides the emissive triangles
   CameraTrack camera;
   int frame_count = 1;
   float fps = 24.f;
@@ -170,6 +219,7 @@ struct Scene {
 
   size_t triangle_count() const;
   size_t emissive_triangle_count() const;
+  bool has_lights() const { return emissive_triangle_count() > 0 || !lights.empty(); }
   bool animated() const;  // camera or any object moves
   Bounds bounds(int frame) const;  // world-space bounds at a frame
   FrameView frame_view(int frame) const;

@@ -1,0 +1,59 @@
+// Image textures for materials (glTF base-colour and emissive maps), shared by the tracer and the
+// snapshot preview so both see the same colours.
+//
+// Texels are kept as 8-bit sRGB RGBA, as the files store them (4 bytes a texel: a 4096^2 map is
+// 64 MiB, not 192 as linear floats), and decoded through a 256-entry table when sampled.
+// Bilinear filtering happens after decoding, in linear light, as GL does for sRGB textures.
+//
+// Coordinates follow glTF: uv (0, 0) is the top-left corner of the image, u to the right, v
+// down. Texel (x, y) covers [x, x+1) x [y, y+1) in texel units and its centre is (x + 0.5,
+// y + 0.5), so uv maps to texel space as (u W - 0.5, v H - 0.5) before the four nearest texels
+// are blended.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+
+namespace sel {
+
+enum class TextureWrap : uint8_t { kRepeat, kClamp, kMirror };  // glTF's 10497, 33071, 33648
+
+struct Texture {
+  std::string name;  // the image's file or name, for messages
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgba;  // sRGB-encoded RGB, linear alpha; row 0 at the top (v = 0)
+  TextureWrap wrap_u = TextureWrap::kRepeat;
+  TextureWrap wrap_v = TextureWrap::kRepeat;
+  bool nearest = false;  // magnification NEAREST: the texel under uv, no blending
+
+  bool empty() const { return width <= 0 || height <= 0; }
+  // Linear RGB at uv (bilinear unless `nearest`); black for an empty texture. Non-finite uv
+  // gives texel (0, 0)'s colour, never a read out of bounds.
+  vec3 sample(vec2 uv) const;
+  // Linear RGB of texel (x, y), which must be in range.
+  vec3 texel(int x, int y) const;
+  // Mean linear colour of the whole image (the preview's and the light table's stand-in for a
+  // texture where one number is needed).
+  vec3 mean() const;
+};
+
+// The texel index `i` (any integer) wrapped into [0, n) by mode.
+int wrap_texel(int i, int n, TextureWrap mode);
+
+// sRGB 8-bit code -> linear, exact to float rounding (IEC 61966-2-1).
+const float* srgb8_to_linear_table();
+
+// An image decoded from the bytes of a file (PNG, JPEG, ...): RGBA8 with sRGB colour. Kept
+// behind a function so that core, which must not link OpenImageIO, can ask for one
+// (core/image_io.h has the OpenImageIO decoder). Returns false and sets *error on failure.
+struct DecodedImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgba;
+};
+
+}  // namespace sel
