@@ -30,7 +30,6 @@ size_t file_objects(const Scene& s) {
   return n;
 }
 
-
 namespace fs = std::filesystem;
 
 const fs::path& kSamples = test::kGltfSamples;
@@ -269,22 +268,120 @@ TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   EXPECT_EQ(s.background, vec3(0.2f));
   EXPECT_EQ(s.objects.size(), file_objects(s) + 2);
   ASSERT_FALSE(warnings.empty());
-  EXPECT_TRUE(contains(warnings.back(), "nothing emits light"));
+  EXPECT_TRUE(contains(warnings.back(), "no lights and nothing emits"));
 }
 
-TEST_F(GltfTest, TexturesAndPunctualLightsAreReportedAsIgnored) {
+TEST_F(GltfTest, WithoutAnImageDecoderTexturesAreLeftOutAndSaidSo) {
   Doc d;
-  d.rest = R"(, "extensionsUsed": ["KHR_lights_punctual"],
-    "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point"}]}},
-    "textures": [{"source": 0}], "images": [{"uri": "missing.png"}],
+  d.rest = R"(, "textures": [{"source": 0}], "images": [{"uri": "missing.png"}],
     "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}])";
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
   std::vector<std::string> warnings;
-  load(d, {}, &warnings);
+  const Scene s = load(d, {}, &warnings);
   std::string all;
   for (const auto& w : warnings) all += w + "\n";
-  EXPECT_TRUE(contains(all, "textures are not supported yet and are ignored")) << all;
-  EXPECT_TRUE(contains(all, "KHR_lights_punctual lights are not supported yet")) << all;
-  EXPECT_FALSE(contains(all, "extensions not supported and ignored")) << all;  // said once
+  EXPECT_TRUE(contains(all, "without an image decoder")) << all;
+  EXPECT_TRUE(s.textures.empty());
+  EXPECT_EQ(s.materials[0].colour_texture, -1);
+}
+
+TEST_F(GltfTest, TextureIndicesOutOfRangeAreRefused) {
+  Doc d;
+  d.rest = R"(, "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 3}}}])";
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
+  SceneLoadOptions o;
+  o.decode_image = [](const unsigned char*, size_t, DecodedImage*, std::string*) { return true; };
+  const std::string e = refusal(d, o);
+  EXPECT_TRUE(contains(e, "material 0 \"\": baseColorTexture: texture 3 does not exist")) << e;
+}
+
+// ---- punctual lights ----------------------------------------------------------------------------
+
+// Three lights, each on a node of its own beside the mesh node: a point light at (1, 2, 3), a
+// spot at (0, -1, 0) turned 90 degrees about x (its -z axis becomes +y), and a directional light
+// with the default orientation (shining along -z).
+Doc lights_doc(const std::string& lights) {
+  Doc d;
+  d.nodes = R"([{"mesh": 0},
+    {"translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+    {"rotation": [0.70710678, 0, 0, 0.70710678], "translation": [0, -1, 0],
+     "extensions": {"KHR_lights_punctual": {"light": 1}}},
+    {"extensions": {"KHR_lights_punctual": {"light": 2}}}])";
+  d.roots = "[0, 1, 2, 3]";
+  d.rest = R"(, "extensionsUsed": ["KHR_lights_punctual"],
+    "extensions": {"KHR_lights_punctual": {"lights": )" +
+           lights + "}}";
+  return d;
+}
+
+const char* kThreeLights = R"([{"type": "point", "name": "bulb", "color": [1, 0.5, 0.25],
+   "intensity": 20},
+  {"type": "spot", "intensity": 100, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}},
+  {"type": "directional", "intensity": 3, "range": 5}])";
+
+TEST_F(GltfTest, PunctualLightsKeepTheirKindIntensityAndPlacement) {
+  std::vector<std::string> warnings;
+  const Scene s = load(lights_doc(kThreeLights), {}, &warnings);
+  ASSERT_EQ(s.lights.size(), 3u);
+  EXPECT_EQ(s.lights[0].name, "bulb");
+  EXPECT_EQ(s.lights[0].type, PunctualType::kPoint);
+  expect_near(s.lights[0].intensity, vec3(20.f, 10.f, 5.f));  // colour times candela
+  EXPECT_EQ(s.lights[1].type, PunctualType::kSpot);
+  EXPECT_FLOAT_EQ(s.lights[1].inner_cone, 0.2f);
+  EXPECT_FLOAT_EQ(s.lights[1].outer_cone, 0.5f);
+  EXPECT_EQ(s.lights[2].type, PunctualType::kDirectional);
+  const FrameView v = s.frame_view(0);
+  expect_near(v.lights[0].position, vec3(1.f, 2.f, 3.f));
+  expect_near(v.lights[1].position, vec3(0.f, -1.f, 0.f));
+  expect_near(v.lights[1].direction, vec3(0.f, 1.f, 0.f));  // -z rotated 90 degrees about x
+  EXPECT_NEAR(v.lights[1].cos_inner, std::cos(0.2f), 1e-6f);
+  EXPECT_NEAR(v.lights[1].cos_outer, std::cos(0.5f), 1e-6f);
+  expect_near(v.lights[2].direction, vec3(0.f, 0.f, -1.f));
+  // A scene with lights gets no studio look.
+  EXPECT_EQ(s.objects.size(), 1u);
+  EXPECT_EQ(s.background, vec3(0.f));
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_FALSE(contains(all, "studio look")) << all;
+  EXPECT_FALSE(contains(all, "range is ignored")) << all;  // directional lights have no range
+}
+
+TEST_F(GltfTest, BadPunctualLightsAreRefused) {
+  EXPECT_TRUE(contains(refusal(lights_doc(R"([{"type": "area"}, {"type": "point"},
+      {"type": "point"}])")),
+                       "light 0 \"\": unknown light type \"area\""));
+  EXPECT_TRUE(contains(refusal(lights_doc(R"([{"type": "point"}, {"type": "spot", "spot":
+      {"innerConeAngle": 0.6, "outerConeAngle": 0.5}}, {"type": "point"}])")),
+                       "light 1 \"\": spot cone angles must satisfy"));
+  EXPECT_TRUE(contains(refusal(lights_doc(R"([{"type": "point", "intensity": -1}, {"type":
+      "point"}, {"type": "point"}])")),
+                       "intensity must be finite and >= 0"));
+  EXPECT_TRUE(contains(refusal(lights_doc(R"([{"type": "point"}])")),
+                       "node 2 \"\": light 1 does not exist (the file has 1)"));
+}
+
+// A top-level "animations" member: one channel on `node`'s `path`, from one sampler.
+std::string animation(int node, const char* path, int in, int out,
+                      const std::string& interpolation = "LINEAR") {
+  return R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": )" +
+         std::to_string(node) + R"(, "path": ")" + path + R"("}}], "samplers": [{"input": )" +
+         std::to_string(in) + R"(, "output": )" + std::to_string(out) + R"(, "interpolation": ")" +
+         interpolation + "\"}]}]";
+}
+
+TEST_F(GltfTest, AnimatedLightsGetAKeyPerFrame) {
+  Doc d = lights_doc(R"([{"type": "point"}, {"type": "point"}, {"type": "point"}])");
+  const int in = d.add_floats({0.f, 1.f}, "SCALAR", 1);
+  const int out = d.add_floats({0, 0, 0, 0, 4, 0}, "VEC3", 3);
+  d.rest += animation(1, "translation", in, out);
+  const Scene s = load(d);
+  ASSERT_EQ(s.lights.size(), 3u);
+  EXPECT_TRUE(s.lights[0].animated());
+  EXPECT_FALSE(s.lights[1].animated());
+  EXPECT_TRUE(s.animated());
+  expect_near(s.frame_view(0).lights[0].position, vec3(0.f));
+  expect_near(s.frame_view(12).lights[0].position, vec3(0.f, 2.f, 0.f));  // half a second
+  expect_near(s.frame_view(24).lights[0].position, vec3(0.f, 4.f, 0.f));
 }
 
 TEST_F(GltfTest, OtherExtensionsUsedAreNamedInOneWarning) {
@@ -300,15 +397,6 @@ TEST_F(GltfTest, OtherExtensionsUsedAreNamedInOneWarning) {
 }
 
 // ---- animation ----------------------------------------------------------------------------------
-
-// A top-level "animations" member: one channel on `node`'s `path`, from one sampler.
-std::string animation(int node, const char* path, int in, int out,
-                      const std::string& interpolation = "LINEAR") {
-  return R"(, "animations": [{"channels": [{"sampler": 0, "target": {"node": )" +
-         std::to_string(node) + R"(, "path": ")" + path + R"("}}], "samplers": [{"input": )" +
-         std::to_string(in) + R"(, "output": )" + std::to_string(out) + R"(, "interpolation": ")" +
-         interpolation + "\"}]}]";
-}
 
 // A node translated along x by a sampler with keys at 0 s and 1 s.
 Doc translated(const std::string& interpolation, const std::vector<float>& values) {
@@ -712,7 +800,8 @@ TEST(GltfSamples, DracoCompressionIsRefusedByName) {
     load_scene(path);
     ADD_FAILURE() << "loaded " << path;
   } catch (const SceneError& e) {
-    EXPECT_TRUE(contains(e.what(), "requires the extension KHR_draco_mesh_compression")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "requires the extension KHR_draco_mesh_compression"))
+        << e.what();
     EXPECT_TRUE(contains(e.what(), "without mesh compression")) << e.what();
   }
 }

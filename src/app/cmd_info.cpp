@@ -16,8 +16,8 @@ namespace {
 
 const std::string kHelp =
     "usage: selective info SCENE [options]\n\n"
-    "Describes SCENE (a .json scene or a bare .obj): triangles, objects, lights, materials,\n"
-    "frames, resolution and bounds at frame 0.\n\noptions:\n";
+    "Describes SCENE (a .json scene, an .obj, or a .gltf/.glb file): triangles, objects,\n"
+    "lights, materials, textures, cameras, frames, resolution and bounds at frame 0.\n\noptions:\n";
 
 // Emitted power of a Lambertian emitter of radiance L over area A is pi * A * L per side; the
 // luminance of the emission stands in for L so that one number summarises a coloured light.
@@ -78,13 +78,50 @@ int cmd_info(std::span<const std::string> argv) {
       "lights      %zu emissive triangles, emitted power %.6g "
       "(sum of area * pi * luminance(emission), x2 if two-sided)\n",
       scene.emissive_triangle_count(), emitted_power(scene));
+  if (!scene.lights.empty()) {
+    std::printf(
+        "            %zu punctual (intensity: W/sr for point and spot, W/m^2 for "
+        "directional)\n",
+        scene.lights.size());
+    size_t lw = 4;
+    for (const PunctualLight& l : scene.lights) lw = std::max(lw, l.name.size());
+    const FrameView view = scene.frame_view(0);
+    for (size_t i = 0; i < scene.lights.size(); ++i) {
+      const PunctualLight& l = scene.lights[i];
+      const PunctualLightView& v = view.lights[i];
+      std::printf("  %-*s  %-11s intensity %s", int(lw), l.name.c_str(), punctual_type_name(l.type),
+                  fmt_vec(l.intensity).c_str());
+      if (l.type != PunctualType::kDirectional) std::printf("  at %s", fmt_vec(v.position).c_str());
+      if (l.type != PunctualType::kPoint) std::printf("  towards %s", fmt_vec(v.direction).c_str());
+      if (l.type == PunctualType::kSpot)
+        std::printf("  cone %g-%g deg", double(l.inner_cone * 180.f / kPi),
+                    double(l.outer_cone * 180.f / kPi));
+      std::printf("%s\n", l.animated() ? "  animated" : "");
+    }
+  }
 
   std::printf("materials   %zu\n", scene.materials.size());
   for (const Material& m : scene.materials) {
     std::printf("  %-*s  %s", w, m.name.c_str(), material_type_name(m.type));
     if (m.emissive())
       std::printf("  emission %s%s", fmt_vec(m.emission).c_str(), m.two_sided ? " two-sided" : "");
+    if (m.colour_texture >= 0)
+      std::printf("  colour texture %s", scene.textures[size_t(m.colour_texture)].name.c_str());
+    if (m.emission_texture >= 0)
+      std::printf("  emission texture %s", scene.textures[size_t(m.emission_texture)].name.c_str());
     std::printf("\n");
+  }
+  if (!scene.textures.empty()) {
+    std::printf("textures    %zu\n", scene.textures.size());
+    for (const Texture& t : scene.textures)
+      std::printf("  %s  %dx%d%s\n", t.name.c_str(), t.width, t.height,
+                  t.nearest ? ", nearest" : "");
+  }
+  if (!scene.camera_choices.empty()) {
+    std::printf("cameras     %zu (in use: %s; --camera NAME picks another)\n",
+                scene.camera_choices.size(),
+                scene.camera_name.empty() ? "framed to the bounds" : scene.camera_name.c_str());
+    for (const std::string& c : scene.camera_choices) std::printf("  %s\n", c.c_str());
   }
 
   if (scene.frame_count == 1)

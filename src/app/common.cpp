@@ -110,6 +110,7 @@ Scene load_scene_reporting(const std::string& path, const CameraOverrides& camer
   options.camera = camera;
   options.width = width;
   options.height = height;
+  options.decode_image = decode_image;
   std::vector<std::string> warnings;
   Scene scene = load_scene(path, options, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

@@ -41,10 +41,14 @@ constexpr uint32_t kNoMaterial = UINT32_MAX;
 constexpr size_t kMaxAnimationSamples = size_t(1) << 23;
 constexpr float kMinAnimatedScale = 1e-6f;
 
-// Images are not used yet (no textures in the scene model): accept the bytes without decoding
-// them, so neither stb_image nor a broken picture stands in the way of the geometry.
-bool ignore_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-                  const unsigned char*, int, void*) {
+// Images are kept as the file's bytes while parsing and decoded afterwards, only those that a
+// base-colour or emissive texture uses (a broken normal map costs nothing), through the decoder
+// the caller gives (OpenImageIO's, which core does not link). width -1 marks the bytes undecoded.
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  image->image.assign(bytes, bytes + std::max(size, 0));
+  image->width = image->height = -1;
+  image->component = 0;
   return true;
 }
 
@@ -277,7 +281,8 @@ void check_schema_of_file(const std::string& path, bool binary) {
 
 // Extensions whose properties the mapping reads; the others in kKnownExtensions only cost
 // fidelity and are named in a warning.
-const std::set<std::string> kMappedExtensions = {"KHR_materials_emissive_strength",
+const std::set<std::string> kMappedExtensions = {"KHR_lights_punctual",
+                                                 "KHR_materials_emissive_strength",
                                                  "KHR_materials_transmission", "KHR_materials_ior"};
 
 struct Sampler {
@@ -374,6 +379,9 @@ class Reader {
   std::vector<bool> animated_;  // the node or an ancestor is animated
   std::vector<Sampler> samplers_;
   std::map<int, Mesh> mesh_cache_;
+  std::map<int, int32_t> texture_cache_;  // glTF texture -> index in model_out_.textures
+  std::vector<int> material_uv_set_;      // per glTF material: its TEXCOORD_n, -1 if untextured
+  std::vector<std::pair<size_t, int>> animated_lights_;  // (index in lights, node)
   std::vector<mat4> world_;  // per node, at the frame update_world() last computed
   std::vector<std::pair<size_t, int>> animated_objects_;  // (index in objects, node)
   std::vector<std::pair<size_t, int>> animated_cameras_;  // (index in cameras, node)
@@ -392,7 +400,7 @@ class Reader {
 
   void parse() {
     tinygltf::TinyGLTF loader;
-    loader.SetImageLoader(ignore_image, nullptr);
+    loader.SetImageLoader(keep_image_bytes, nullptr);
     loader.SetFsCallbacks(
         {regular_file_exists, same_path, read_regular_file, refuse_write, nullptr});
     std::string err, warn;
@@ -414,7 +422,8 @@ class Reader {
     }
     if (!ok) fail(err.empty() ? "cannot parse the file" : one_line(err));
     if (!warn.empty()) {
-      // A missing image only loses a texture, which is ignored for now anyway.
+      // A missing image the materials use is an error of its own (texture()); others only lose
+      // what is not rendered anyway.
       if (warnings_)
         warnings_->push_back(path_ + ": warning from the glTF parser: " + one_line(warn));
     }
@@ -428,21 +437,12 @@ class Reader {
     std::string ignored;
     for (const std::string& e : m_.extensionsUsed) {
       punctual |= e == "KHR_lights_punctual";
-      // Punctual lights and texture transforms have their own warnings below.
-      if (!kMappedExtensions.count(e) && e != "KHR_lights_punctual" && e != "KHR_texture_transform")
-        ignored += (ignored.empty() ? "" : ", ") + e;
+      if (!kMappedExtensions.count(e)) ignored += (ignored.empty() ? "" : ", ") + e;
     }
+    (void)punctual;
     // Said once, so that a material that looks wrong can be traced to what was left out.
     if (!ignored.empty())
       warn_once("extensions", "extensions not supported and ignored: " + ignored);
-    if (punctual)
-      warn_once("lights",
-                "KHR_lights_punctual lights are not supported yet and are ignored "
-                "(only emissive materials give light)");
-    if (!m_.textures.empty() || !m_.images.empty())
-      warn_once("textures",
-                "textures are not supported yet and are ignored (materials use "
-                "their base colour and emissive factors)");
     if (m_.animations.size() > 1)
       warn_once("animations", std::to_string(m_.animations.size()) +
                                   " animations: playing the first one (" +
@@ -627,15 +627,82 @@ class Reader {
     return vec3(float(f[0]), float(f[1]), float(f[2]));
   }
 
+  // ---- textures -------------------------------------------------------------------------------
+
+  // The scene texture of glTF texture `index` (decoded once however many materials use it), or
+  // -1 when there is no decoder.
+  int32_t texture(int index, const std::string& what) {
+    if (index < 0 || size_t(index) >= m_.textures.size())
+      fail(what + ": texture " + std::to_string(index) + " does not exist");
+    if (const auto it = texture_cache_.find(index); it != texture_cache_.end()) return it->second;
+    const tinygltf::Texture& t = m_.textures[size_t(index)];
+    const std::string tw = "texture " + std::to_string(index) + " " + in_quotes(t.name);
+    if (t.source < 0 || size_t(t.source) >= m_.images.size())
+      fail(tw + ": image " + std::to_string(t.source) +
+           (t.source < 0 ? " is not given (or only through an extension that is not supported)"
+                         : " does not exist"));
+    const tinygltf::Image& im = m_.images[size_t(t.source)];
+    const std::string iw =
+        "image " + std::to_string(t.source) + " " +
+        in_quotes(!im.uri.empty() && im.uri.rfind("data:", 0) != 0 ? im.uri : im.name);
+    if (!options_.decode_image) {
+      warn_once("decoder",
+                "textures are left out: this program was built without an image "
+                "decoder (materials keep their factors)");
+      texture_cache_[index] = -1;
+      return -1;
+    }
+    if (im.image.empty())
+      fail(iw + ": no image data" +
+           (im.uri.empty() || im.uri.rfind("data:", 0) == 0
+                ? std::string(" (an empty or broken data URI or buffer view)")
+                : " (file " + in_quotes(im.uri) + " missing or unreadable)"));
+    DecodedImage d;
+    std::string err;
+    if (!options_.decode_image(im.image.data(), im.image.size(), &d, &err)) fail(iw + ": " + err);
+    Texture tex;
+    tex.name = iw;
+    tex.width = d.width;
+    tex.height = d.height;
+    tex.rgba = std::move(d.rgba);
+    if (t.sampler >= 0) {
+      if (size_t(t.sampler) >= m_.samplers.size())
+        fail(tw + ": sampler " + std::to_string(t.sampler) + " does not exist");
+      const tinygltf::Sampler& s = m_.samplers[size_t(t.sampler)];
+      const auto wrap = [&](int mode, const char* axis) {
+        switch (mode) {
+          case TINYGLTF_TEXTURE_WRAP_REPEAT:
+            return TextureWrap::kRepeat;
+          case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
+            return TextureWrap::kClamp;
+          case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT:
+            return TextureWrap::kMirror;
+          default:
+            fail(tw + ": sampler " + std::to_string(t.sampler) + ": unknown " + axis + " " +
+                 std::to_string(mode));
+        }
+      };
+      tex.wrap_u = wrap(s.wrapS, "wrapS");
+      tex.wrap_v = wrap(s.wrapT, "wrapT");
+      tex.nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+    }
+    const int32_t out = int32_t(model_out_.textures.size());
+    model_out_.textures.push_back(std::move(tex));
+    texture_cache_[index] = out;
+    return out;
+  }
+
   void read_materials() {
-    bool textured = false;
+    material_uv_set_.assign(m_.materials.size(), -1);
     for (size_t i = 0; i < m_.materials.size(); ++i) {
       const tinygltf::Material& g = m_.materials[i];
       const std::string what = "material " + std::to_string(i) + " " + in_quotes(g.name);
       const auto& pbr = g.pbrMetallicRoughness;
-      textured |= pbr.baseColorTexture.index >= 0 || pbr.metallicRoughnessTexture.index >= 0 ||
-                  g.emissiveTexture.index >= 0 || g.normalTexture.index >= 0 ||
-                  g.occlusionTexture.index >= 0;
+      if (pbr.metallicRoughnessTexture.index >= 0 || g.normalTexture.index >= 0 ||
+          g.occlusionTexture.index >= 0)
+        warn_once("unused textures",
+                  "normal, occlusion and metallic-roughness textures are not used (their "
+                  "materials' factors are)");
       const vec3 base =
           glm::clamp(factor3(pbr.baseColorFactor, 4, what + ": baseColorFactor"), 0.f, 1.f);
       const auto unit = [&](double x, const char* name) {
@@ -679,12 +746,26 @@ class Reader {
       out.emission = emissive * float(strength);
       if (!is_finite(out.emission)) fail(what + ": emission is too large");
       out.two_sided = g.doubleSided;
+      // One uv set per material: the base colour's, else the emissive texture's.
+      int uv_set = -1;
+      if (pbr.baseColorTexture.index >= 0) {
+        out.colour_texture = texture(pbr.baseColorTexture.index, what + ": baseColorTexture");
+        uv_set = pbr.baseColorTexture.texCoord;
+      }
+      if (g.emissiveTexture.index >= 0 && out.emissive()) {
+        out.emission_texture = texture(g.emissiveTexture.index, what + ": emissiveTexture");
+        if (uv_set >= 0 && g.emissiveTexture.texCoord != uv_set)
+          warn_once("uv sets" + what, what + ": its emissive texture's TEXCOORD_" +
+                                          std::to_string(g.emissiveTexture.texCoord) +
+                                          " differs from the base colour's; using TEXCOORD_" +
+                                          std::to_string(uv_set) + " for both");
+        if (uv_set < 0) uv_set = g.emissiveTexture.texCoord;
+      }
+      if (out.colour_texture < 0 && out.emission_texture < 0) uv_set = -1;
+      if (uv_set < 0 || uv_set > 64) uv_set = uv_set < 0 ? -1 : 0;
+      material_uv_set_[i] = uv_set;
       model_out_.materials.push_back(out);
     }
-    if (textured)
-      warn_once("textures",
-                "textures are not supported yet and are ignored (materials use "
-                "their base colour and emissive factors)");
   }
 
   uint32_t grey() {
@@ -802,7 +883,7 @@ class Reader {
 
   // One key per frame for every animated object and camera, after the frame-0 pass made them.
   void sample_animation() {
-    if (animated_objects_.empty() && animated_cameras_.empty()) return;
+    if (animated_objects_.empty() && animated_cameras_.empty() && animated_lights_.empty()) return;
     size_t nodes = 0;
     for (int n : order_) nodes += animated_[size_t(n)];
     const size_t frames = size_t(model_out_.frame_count);
@@ -815,6 +896,8 @@ class Reader {
       for (const auto& [object, node] : animated_objects_)
         model_out_.objects[object].track.keys.push_back(
             {float(f), decompose(world_[size_t(node)], "node " + std::to_string(node))});
+      for (const auto& [light, node] : animated_lights_)
+        model_out_.lights[light].track.keys.push_back({float(f), light_at(world_[size_t(node)])});
       for (const auto& [camera, node] : animated_cameras_) {
         GltfCamera& c = model_out_.cameras[camera];
         c.track.keys.push_back({float(f), camera_at(world_[size_t(node)], c)});
@@ -923,6 +1006,7 @@ class Reader {
     const tinygltf::Mesh& gm = m_.meshes[size_t(index)];
     struct Part {
       std::vector<vec3> positions, normals;
+      std::vector<vec2> uvs;
       std::vector<glm::uvec3> triangles;
       uint32_t material;
     };
@@ -970,6 +1054,24 @@ class Reader {
           part.normals.clear();
         }
       }
+      if (p.material >= 0 && size_t(p.material) < material_uv_set_.size() &&
+          material_uv_set_[size_t(p.material)] >= 0) {
+        const std::string set = "TEXCOORD_" + std::to_string(material_uv_set_[size_t(p.material)]);
+        if (const auto it = p.attributes.find(set); it != p.attributes.end()) {
+          const std::vector<float> uv = floats(it->second, 2, what + " " + set, max_vertices, true);
+          if (uv.size() != 2 * nv)
+            fail(what + ": " + std::to_string(uv.size() / 2) + " texture coordinates for " +
+                 std::to_string(nv) + " positions");
+          part.uvs.resize(nv);
+          std::memcpy(part.uvs.data(), uv.data(), uv.size() * sizeof(float));
+          for (const vec2& t : part.uvs)
+            if (!std::isfinite(t.x) || !std::isfinite(t.y))
+              fail(what + " " + set + ": texture coordinates must be finite");
+        } else {
+          warn_once("no uvs" + what, what + ": its material is textured but it has no " + set +
+                                         ": the texture's mean colour is used");
+        }
+      }
       std::vector<uint32_t> idx;
       if (p.indices >= 0) {
         idx = indices(p.indices, what + " indices", max_vertices, nv);
@@ -1000,12 +1102,15 @@ class Reader {
       part.material = p.material >= 0 ? uint32_t(p.material) : kNoMaterial;
       parts.push_back(std::move(part));
     }
-    bool any_normals = false;
-    for (const Part& part : parts) any_normals |= !part.normals.empty();
+    bool any_normals = false, any_uvs = false;
+    for (const Part& part : parts)
+      any_normals |= !part.normals.empty(), any_uvs |= !part.uvs.empty();
     Mesh mesh;
     mesh.triangles.reserve(triangles);
     for (Part& part : parts) {
       const uint32_t mat = part.material == kNoMaterial ? grey() : part.material;
+      // uvs too are all or nothing; a part without them is untextured (or uses the mean).
+      if (any_uvs && part.uvs.empty()) part.uvs.assign(part.positions.size(), vec2(0.f));
       if (any_normals && part.normals.empty()) {
         // Mesh normals are all or nothing: a flat part gets its own corners with face normals.
         for (const glm::uvec3& t : part.triangles) {
@@ -1015,6 +1120,8 @@ class Reader {
           const vec3 n = len > 0.f && std::isfinite(len) ? g / len : vec3(0.f, 1.f, 0.f);
           const uint32_t base = uint32_t(mesh.positions.size());
           for (const vec3& q : {a, b, c}) mesh.positions.push_back(q), mesh.normals.push_back(n);
+          if (any_uvs)
+            for (uint32_t v : {t.x, t.y, t.z}) mesh.uvs.push_back(part.uvs[v]);
           mesh.triangles.push_back({base, base + 1, base + 2});
           mesh.material.push_back(mat);
         }
@@ -1023,6 +1130,7 @@ class Reader {
       const uint32_t base = uint32_t(mesh.positions.size());
       mesh.positions.insert(mesh.positions.end(), part.positions.begin(), part.positions.end());
       mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
+      mesh.uvs.insert(mesh.uvs.end(), part.uvs.begin(), part.uvs.end());
       for (const glm::uvec3& t : part.triangles)
         mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
     }
@@ -1054,6 +1162,7 @@ class Reader {
     if (node.skin >= 0)
       warn_once("skin", "skins are not supported: skinned meshes are rendered in their rest pose");
     if (node.camera >= 0) add_camera(index);
+    add_light(index);
     if (node.mesh < 0) return;
     auto it = mesh_cache_.find(node.mesh);
     if (it == mesh_cache_.end()) it = mesh_cache_.emplace(node.mesh, build_mesh(node.mesh)).first;
@@ -1092,6 +1201,77 @@ class Reader {
     triangles_ += obj.mesh.triangles.size();
     if (animated) animated_objects_.push_back({model_out_.objects.size(), index});
     model_out_.objects.push_back(std::move(obj));
+  }
+
+  // KHR_lights_punctual: the light's colour times its intensity, taken as the scene's units as
+  // they are (candela as W/sr, lux as W/m^2: README, "Your own scenes"), placed at its node's
+  // origin and shining along the node's -z axis.
+  void add_light(int index) {
+    const tinygltf::Node& node = m_.nodes[size_t(index)];
+    const auto ext = node.extensions.find("KHR_lights_punctual");
+    if (ext == node.extensions.end()) return;
+    const std::string what = "node " + std::to_string(index) + " " + in_quotes(node.name);
+    if (!ext->second.IsObject() || !ext->second.Has("light") || !ext->second.Get("light").IsInt())
+      fail(what + ": KHR_lights_punctual must name a light by its index");
+    const int li = ext->second.Get("light").GetNumberAsInt();
+    if (li < 0 || size_t(li) >= m_.lights.size())
+      fail(what + ": light " + std::to_string(li) + " does not exist (the file has " +
+           std::to_string(m_.lights.size()) + ")");
+    const tinygltf::Light& gl = m_.lights[size_t(li)];
+    const std::string lw = "light " + std::to_string(li) + " " + in_quotes(gl.name);
+    PunctualLight l;
+    l.name = !gl.name.empty()     ? gl.name
+             : !node.name.empty() ? node.name
+                                  : "light" + std::to_string(li);
+    if (gl.type == "point")
+      l.type = PunctualType::kPoint;
+    else if (gl.type == "spot")
+      l.type = PunctualType::kSpot;
+    else if (gl.type == "directional")
+      l.type = PunctualType::kDirectional;
+    else
+      fail(lw + ": unknown light type " + in_quotes(gl.type) +
+           " (point, spot and directional are defined)");
+    const vec3 colour = gl.color.empty() ? vec3(1.f) : factor3(gl.color, 3, lw + ": color");
+    if (!(gl.intensity >= 0.0) || !std::isfinite(gl.intensity) || gl.intensity > 1e30)
+      fail(lw + ": intensity must be finite and >= 0, got " + std::to_string(gl.intensity));
+    if (colour.r < 0.f || colour.g < 0.f || colour.b < 0.f)
+      fail(lw + ": color must not be negative");
+    l.intensity = colour * float(gl.intensity);
+    if (!is_finite(l.intensity)) fail(lw + ": intensity is too large");
+    if (l.type == PunctualType::kSpot) {
+      const double inner = gl.spot.innerConeAngle, outer = gl.spot.outerConeAngle;
+      if (!(inner >= 0.0 && inner < outer && outer <= double(kPi) / 2 + 1e-6))
+        fail(lw +
+             ": spot cone angles must satisfy 0 <= innerConeAngle < outerConeAngle <= pi/2, "
+             "got " +
+             std::to_string(inner) + " and " + std::to_string(outer));
+      l.inner_cone = float(inner);
+      l.outer_cone = float(std::min(outer, double(kPi) / 2));
+    }
+    if (gl.range > 0.0 && l.type != PunctualType::kDirectional)
+      warn_once("range", lw + ": range is ignored: lights fall off with the inverse square of "
+                              "distance, as the specification recommends for physically based "
+                              "renderers (and others like it)");
+    if (animated_[size_t(index)])
+      animated_lights_.push_back({model_out_.lights.size(), index});
+    else
+      l.track.keys.push_back({0.f, light_at(world_[size_t(index)])});
+    model_out_.lights.push_back(std::move(l));
+  }
+
+  // The node's origin and rotation; a light has no size, so scale means nothing to it.
+  Transform light_at(const mat4& w) const {
+    Transform t;
+    t.translate = vec3(w[3]);
+    const vec3 z = glm::normalize(vec3(w[2])), y = glm::normalize(vec3(w[1]));
+    const vec3 x = glm::cross(y, z);
+    if (!is_finite(t.translate) || !is_finite(x) || !(glm::length(x) > 0.5f))
+      fail("a light's node transform does not give it a position and direction");
+    // Rebuilt orthonormal, so that shear or mirroring cannot tilt the axis the light follows.
+    const vec3 yy = glm::cross(z, glm::normalize(x));
+    t.rotate = glm::quat_cast(mat3(glm::normalize(x), yy, z));
+    return t;
   }
 
   void add_camera(int index) {

@@ -22,19 +22,24 @@ struct GltfCamera {
 };
 
 struct GltfModel {
-  std::vector<Material> materials;  // Object meshes index into these
-  std::vector<Object> objects;      // one per node that instances a mesh
-  std::vector<GltfCamera> cameras;  // one per camera a node instances, in the cameras' order
-  int frame_count = 1;              // round(animation duration * fps) + 1
+  std::vector<Material> materials;    // Object meshes index into these
+  std::vector<Object> objects;        // one per node that instances a mesh
+  std::vector<GltfCamera> cameras;    // one per camera a node instances, in the cameras' order
+  std::vector<Texture> textures;      // Material texture indices point here
+  std::vector<PunctualLight> lights;  // one per node that instances a KHR_lights_punctual light
+  int frame_count = 1;                // round(animation duration * fps) + 1
 };
 
 struct GltfReadOptions {
   size_t max_triangles = size_t(1) << 27;
   float fps = 24.f;  // animation is sampled at every frame of this rate
+  // Decodes the base-colour and emissive textures' images (core/image_io.h's decode_image).
+  // Without one, textures are left out with a warning and materials keep their factors.
+  ImageDecoder decode_image;
 };
 
-// Reads a .gltf or .glb file (chosen by the extension). Warnings (textures and punctual lights
-// ignored, skins at rest, dropped triangles, ...) are appended as "file: ..." lines.
+// Reads a .gltf or .glb file (chosen by the extension). Warnings (unused texture kinds, skins at
+// rest, dropped triangles, ...) are appended as "file: ..." lines.
 GltfModel read_gltf(const std::string& path, const GltfReadOptions& options,
                     std::vector<std::string>* warnings);
 

@@ -1,17 +1,17 @@
 #include "core/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstdio>
-
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -51,6 +51,13 @@ std::string oiio_error(const OIIO::ImageOutput* out) {
   // OIIO messages sometimes end in a newline; the caller prints ours on one line.
   while (!msg.empty() && (msg.back() == '\n' || msg.back() == '\r')) msg.pop_back();
   return msg;
+}
+
+// OIIO's message on one line: newlines become spaces, trailing ones go.
+std::string one_line(std::string msg) {
+  while (!msg.empty() && (msg.back() == '\n' || msg.back() == '\r')) msg.pop_back();
+  std::replace(msg.begin(), msg.end(), '\n', ' ');
+  return msg.empty() ? "unknown OpenImageIO error" : msg;
 }
 
 // The counter keeps two threads of one process that write the same name apart.
@@ -222,6 +229,50 @@ ImageRGB read_rgb(const std::string& path) {
     img.pixels[i] = c;
   }
   return img;
+}
+
+bool decode_image(const unsigned char* data, size_t size, DecodedImage* out, std::string* error) {
+  // By signature, not by a name or MIME type the file may get wrong.
+  const char* name = nullptr;
+  if (size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0) name = "texture.png";
+  if (size >= 3 && data[0] == 0xFF && data[1] == 0xD8 && data[2] == 0xFF) name = "texture.jpg";
+  if (!name) {
+    *error = "not a PNG or JPEG image";
+    return false;
+  }
+  OIIO::Filesystem::IOMemReader reader(data, size);
+  auto in = OIIO::ImageInput::open(name, nullptr, &reader);
+  if (!in) {
+    *error = "cannot decode: " + one_line(OIIO::geterror());
+    return false;
+  }
+  const OIIO::ImageSpec spec = in->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.width > kMaxTextureSide ||
+      spec.height > kMaxTextureSide || size_t(spec.width) * size_t(spec.height) > kMaxTexels) {
+    *error = "image of " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+             " texels is too large (at most " + std::to_string(kMaxTextureSide) + " a side)";
+    return false;
+  }
+  const int nc = std::clamp(spec.nchannels, 1, 4);
+  std::vector<uint8_t> raw(size_t(spec.width) * size_t(spec.height) * size_t(nc));
+  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::UINT8, raw.data())) {
+    *error = "cannot decode: " + one_line(in->geterror());
+    return false;
+  }
+  out->width = spec.width;
+  out->height = spec.height;
+  const size_t n = size_t(spec.width) * size_t(spec.height);
+  out->rgba.resize(n * 4);
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* p = &raw[i * size_t(nc)];
+    uint8_t* q = &out->rgba[i * 4];
+    const bool grey = nc <= 2;
+    q[0] = p[0];
+    q[1] = grey ? p[0] : p[1];
+    q[2] = grey ? p[0] : p[2];
+    q[3] = nc == 2 ? p[1] : nc == 4 ? p[3] : 255;
+  }
+  return true;
 }
 
 ImageSize read_image_size(const std::string& path) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/image.h"
+#include "core/texture.h"
 
 namespace sel {
 
@@ -24,7 +25,8 @@ float srgb_decode(float encoded);
 void write_exr(const std::string& path, const ImageRGB& image);  // linear float32 RGB
 void write_exr(const std::string& path, const ImageF& image);    // float32 single channel "Y"
 void write_png(const std::string& path, const ImageRGB& image);  // clamped, sRGB-encoded, 8 bit
-// Grey PNG of value * scale, clamped to [0,1], written without a transfer function (data, not light).
+// Grey PNG of value * scale, clamped to [0,1], written without a transfer function (data, not
+// light).
 void write_png(const std::string& path, const ImageF& image, float scale = 1.f);
 
 // EXR/HDR read as linear; 8-bit formats (PNG, JPEG) are decoded from sRGB to linear.
@@ -35,6 +37,15 @@ struct ImageSize {
   int width = 0, height = 0;
 };
 ImageSize read_image_size(const std::string& path);
+
+// A PNG or JPEG file's bytes (as a glTF's image holds them) decoded to 8-bit RGBA, its codes
+// kept as they are (glTF's colour textures are sRGB whatever the file says). Grey becomes RGB,
+// a missing alpha 255; 16-bit files are rounded to 8 bits. At most kMaxTextureSide texels a side
+// and kMaxTexels in all, checked from the header before anything is decoded. Returns false
+// with *error saying why (format, size, a corrupt file).
+constexpr int kMaxTextureSide = 32768;
+constexpr size_t kMaxTexels = size_t(1) << 28;
+bool decode_image(const unsigned char* data, size_t size, DecodedImage* out, std::string* error);
 
 // The temporary a writer uses for `target` before renaming it into place:
 // ".<stem>.tmp-<pid>-<n><ext>" in the same directory (rename() is then atomic; hidden, so a

@@ -32,11 +32,16 @@ Reflectances reflectances(const Material& m) {
 
 const char* material_type_name(MaterialType t) {
   switch (t) {
-    case MaterialType::Plastic: return "plastic";
-    case MaterialType::Metal: return "metal";
-    case MaterialType::Glass: return "glass";
-    case MaterialType::Mirror: return "mirror";
-    case MaterialType::Light: return "light";
+    case MaterialType::Plastic:
+      return "plastic";
+    case MaterialType::Metal:
+      return "metal";
+    case MaterialType::Glass:
+      return "glass";
+    case MaterialType::Mirror:
+      return "mirror";
+    case MaterialType::Light:
+      return "light";
   }
   return "unknown";
 }

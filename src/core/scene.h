@@ -1,5 +1,6 @@
 // The scene model shared by every module: materials, meshes, objects with keyframed transforms,
-// a keyframed pinhole camera, and the per-frame view (FrameView) that snapshot/ and tracer/ consume.
+// a keyframed pinhole camera, and the per-frame view (FrameView) that snapshot/ and tracer/
+// consume.
 //
 // Conventions
 // - Right-handed world. Camera follows OpenGL's look-at: image right = forward x up, so looking
@@ -28,7 +29,7 @@ const char* material_type_name(MaterialType t);
 struct Material {
   std::string name;
   MaterialType type = MaterialType::Plastic;
-  vec3 colour{0.5f};        // plastic/metal: reflectance; glass: transmission tint; mirror: reflectance
+  vec3 colour{0.5f};  // plastic/metal: reflectance; glass: transmission tint; mirror: reflectance
   float specularity = 0.f;  // plastic/metal: fraction of reflection that is specular, [0, 1]
   float roughness = 0.f;    // plastic/metal: microfacet roughness alpha, [0, 1]; 0 = ideal specular
   float ior = 1.5f;         // glass: index of refraction
@@ -55,10 +56,10 @@ Reflectances reflectances(const Material& m);
 // An indexed triangle mesh in object space. Optional per-vertex shading normals.
 struct Mesh {
   std::vector<vec3> positions;
-  std::vector<vec3> normals;           // empty, or one per position
-  std::vector<vec2> uvs;               // empty, or one per position (glTF convention, texture.h)
-  std::vector<glm::uvec3> triangles;   // counter-clockwise from the front
-  std::vector<uint32_t> material;      // one index into Scene::materials per triangle
+  std::vector<vec3> normals;          // empty, or one per position
+  std::vector<vec2> uvs;              // empty, or one per position (glTF convention, texture.h)
+  std::vector<glm::uvec3> triangles;  // counter-clockwise from the front
+  std::vector<uint32_t> material;     // one index into Scene::materials per triangle
 
   size_t triangle_count() const { return triangles.size(); }
   bool has_normals() const { return !normals.empty(); }
@@ -140,9 +141,9 @@ struct CameraBasis {
 
 struct Object {
   std::string name;
-  Mesh mesh;              // object space
-  TransformTrack track;   // object -> world
-  bool studio = false;    // a panel of the studio look (scene_load.cpp), not from the file
+  Mesh mesh;             // object space
+  TransformTrack track;  // object -> world
+  bool studio = false;   // a panel of the studio look (scene_load.cpp), not from the file
 
   bool animated() const { return track.animated(); }
 };
@@ -171,7 +172,8 @@ struct PunctualLight {
 // clamped to [0, 1]; 1 on the axis side of the inner cone, 0 outside the outer.
 inline float spot_falloff(float cos_angle, float cos_inner, float cos_outer) {
   const float span = cos_inner - cos_outer;
-  const float t = span > 1e-6f ? (cos_angle - cos_outer) / span : (cos_angle >= cos_outer ? 1.f : 0.f);
+  const float t =
+      span > 1e-6f ? (cos_angle - cos_outer) / span : (cos_angle >= cos_outer ? 1.f : 0.f);
   const float c = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
   return c * c;
 }
@@ -198,8 +200,8 @@ struct FrameView {
   int frame = 0;
   float time_s = 0.f;
   Camera camera;
-  Camera prev_camera;                  // frame N-1 (equal to camera at frame 0)
-  std::vector<mat4> object_to_world;   // per object, frame N
+  Camera prev_camera;                 // frame N-1 (equal to camera at frame 0)
+  std::vector<mat4> object_to_world;  // per object, frame N
   std::vector<mat4> prev_object_to_world;
   std::vector<PunctualLightView> lights;  // per Scene::lights, frame N
 };
@@ -209,9 +211,13 @@ struct Scene {
   std::string source_path;  // file it was loaded from
   std::vector<Material> materials;
   std::vector<Object> objects;
-  std::vector<Texture> textures;       // Material::colour_texture and emission_texture index these
-  std::vector<PunctualLight> lights;   // lights without area, besides the emissive triangles
+  std::vector<Texture> textures;      // Material::colour_texture and emission_texture index these
+  std::vector<PunctualLight> lights;  // lights without area, besides the emissive triangles
   CameraTrack camera;
+  // The cameras the file offers (glTF; --camera NAME picks one), and the one in use (empty when
+  // the scene has only its own).
+  std::vector<std::string> camera_choices;
+  std::string camera_name;
   int frame_count = 1;
   float fps = 24.f;
   vec3 background{0.f};  // radiance of rays that leave the scene
@@ -220,7 +226,7 @@ struct Scene {
   size_t triangle_count() const;
   size_t emissive_triangle_count() const;
   bool has_lights() const { return emissive_triangle_count() > 0 || !lights.empty(); }
-  bool animated() const;  // camera or any object moves
+  bool animated() const;           // camera or any object moves
   Bounds bounds(int frame) const;  // world-space bounds at a frame
   FrameView frame_view(int frame) const;
 };

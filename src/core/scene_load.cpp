@@ -3,7 +3,6 @@
 // no degenerate triangles, a well-posed camera.
 #include "core/scene_load.h"
 
-
 #include <algorithm>
 #include <cfloat>
 #include <filesystem>
@@ -316,7 +315,7 @@ class JsonLoader {
       throw SceneError(path_ + ":" + std::to_string(e.pos.line) + ":" + std::to_string(e.pos.col) +
                        ": " + e.message);
     }
-    if (scene_.emissive_triangle_count() == 0 && scene_.background == vec3(0.f))
+    if (!scene_.has_lights() && scene_.background == vec3(0.f))
       warn(path_ + ": no emitters and a black background: the image will be black");
     return std::move(scene_);
   }
@@ -736,14 +735,26 @@ class JsonLoader {
     const fs::path file = referenced_file(file_v, "glTF");
     GltfModel model;
     try {
-      model = read_gltf(file.string(), {triangles_left(), scene_.fps}, warnings_);
+      model = read_gltf(file.string(), {triangles_left(), scene_.fps, options_.decode_image},
+                        warnings_);
     } catch (const SceneError& e) {
       file_v.fail(e.what());
     }
     const uint32_t first_material = uint32_t(scene_.materials.size());
-    if (mat == kNoMaterial)
-      scene_.materials.insert(scene_.materials.end(), model.materials.begin(),
-                              model.materials.end());
+    const int32_t first_texture = int32_t(scene_.textures.size());
+    if (mat == kNoMaterial) {
+      for (Material& m : model.materials) {
+        if (m.colour_texture >= 0) m.colour_texture += first_texture;
+        if (m.emission_texture >= 0) m.emission_texture += first_texture;
+        scene_.materials.push_back(std::move(m));
+      }
+      for (Texture& t : model.textures) scene_.textures.push_back(std::move(t));
+    }
+    for (PunctualLight& l : model.lights) {
+      l.name = name + "/" + l.name;
+      l.track = compose_tracks(track, l.track);
+      scene_.lights.push_back(std::move(l));
+    }
     for (Object& obj : model.objects) {
       obj.name = name + "/" + obj.name;
       for (uint32_t& m : obj.mesh.material) m = mat == kNoMaterial ? m + first_material : mat;
@@ -773,7 +784,8 @@ class JsonLoader {
   }
 
   size_t triangles_left() const {
-    return options_.max_triangles > scene_triangles_ ? options_.max_triangles - scene_triangles_ : 0;
+    return options_.max_triangles > scene_triangles_ ? options_.max_triangles - scene_triangles_
+                                                     : 0;
   }
 };
 
@@ -784,9 +796,9 @@ class JsonLoader {
 // to the right, each at distance D = max(3 R, the camera's distance), facing c, a square of
 // side D / 2; and a soft sky. Irradiance at c, facing the panel: key 2.5, fill 0.8 (a third);
 // sky radiance 0.2. (A square of half-side a at distance D on its axis gives E = 4 L s atan(s),
-// s = a / sqrt(a^2 + D^2): 0.2308 L for a = D / 4.) A grey of albedo 0.5 then shows about 0.73 where
-// the key lights it, 0.52 under the fill alone and 0.35 in shadow (display values). 60 degrees
-// from the camera's axis, both stay out of view for fields of view up to about 80 degrees.
+// s = a / sqrt(a^2 + D^2): 0.2308 L for a = D / 4.) A grey of albedo 0.5 then shows about 0.73
+// where the key lights it, 0.52 under the fill alone and 0.35 in shadow (display values). 60
+// degrees from the camera's axis, both stay out of view for fields of view up to about 80 degrees.
 void add_studio_look(Scene& scene) {
   const Bounds b = scene.bounds(0);
   const vec3 c = b.centre();
@@ -896,12 +908,14 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
   if (!(options.gltf_fps >= 0.f && options.gltf_fps <= 1e6f))
     throw SceneError(path + ": frame rate " + num(options.gltf_fps) + " out of range");
   const float fps = options.gltf_fps > 0.f ? options.gltf_fps : 24.f;
-  GltfModel model = read_gltf(path, {options.max_triangles, fps}, warnings);
+  GltfModel model = read_gltf(path, {options.max_triangles, fps, options.decode_image}, warnings);
   Scene scene;
   scene.name = fs::path(path).stem().string();
   scene.source_path = path;
   scene.materials = std::move(model.materials);
   scene.objects = std::move(model.objects);
+  scene.textures = std::move(model.textures);
+  scene.lights = std::move(model.lights);
   scene.frame_count = model.frame_count;
   scene.fps = fps;
 
@@ -922,6 +936,9 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
   } else if (!model.cameras.empty()) {
     chosen = &model.cameras.front();
   }
+  for (const GltfCamera& c : model.cameras)
+    scene.camera_choices.push_back(c.name + (c.orthographic ? " (orthographic)" : ""));
+  if (chosen) scene.camera_name = chosen->name;
   if (chosen && chosen->orthographic)
     throw SceneError(path + ": camera " + in_quotes(chosen->name) +
                      " is orthographic, which is not supported (only perspective cameras; choose "
@@ -933,7 +950,9 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
   if (options.height > 0) h = options.height;
   if (chosen && chosen->aspect > 0.f && (options.width <= 0 || options.height <= 0)) {
     // The file's aspect ratio decides the side not given (default: 512 on the shorter side).
-    const auto side = [](double x) { return int(std::clamp(std::lround(x), 1L, long(kMaxImageSide))); };
+    const auto side = [](double x) {
+      return int(std::clamp(std::lround(x), 1L, long(kMaxImageSide)));
+    };
     if (options.width > 0)
       h = side(w / chosen->aspect);
     else if (options.height > 0)
@@ -957,11 +976,12 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
       throw SceneError(path + ": with the camera overrides, " + problem);
     scene.camera.keys.push_back({0.f, c});
   }
-  if (scene.emissive_triangle_count() == 0) {
+  if (!scene.has_lights()) {
     add_studio_look(scene);
     if (warnings)
-      warnings->push_back(path + ": nothing emits light (punctual lights are not supported yet): "
-                                 "lit by the studio look (a key and a fill panel, a soft sky)");
+      warnings->push_back(path +
+                          ": no lights and nothing emits: lit by the studio look (a key "
+                          "and a fill panel, a soft sky)");
   }
   return scene;
 }
@@ -988,8 +1008,9 @@ Scene load_scene(const std::string& path, const SceneLoadOptions& options,
                  std::vector<std::string>* warnings) {
   if (has_gltf_extension(path)) return load_bare_gltf(path, options, warnings);
   if (options.camera.name)
-    throw SceneError(path + ": --camera NAME chooses among a glTF file's cameras; this scene has "
-                            "one camera");
+    throw SceneError(path +
+                     ": --camera NAME chooses among a glTF file's cameras; this scene has "
+                     "one camera");
   if (has_obj_extension(path)) return load_bare_obj(path, options, warnings);
   return parse_scene_json(read_scene_file(path), path, options, warnings);
 }

@@ -44,6 +44,9 @@ struct SceneLoadOptions {
   // Frames per second a bare glTF file's animation is sampled at, which becomes the scene's fps
   // (0: 24). A glTF file included by a JSON scene uses that scene's animation.fps.
   float gltf_fps = 0.f;
+  // Decodes glTF textures' images (core/image_io.h's decode_image; the commands pass it). Without
+  // one a glTF file's textures are left out with a warning.
+  ImageDecoder decode_image;
 };
 
 // The whole of a scene file (JSON, or a glTF's JSON): SceneError "PATH: file not found or not a

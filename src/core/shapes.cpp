@@ -168,6 +168,7 @@ Mesh repeat(const Mesh& mesh, const glm::uvec3& count, const vec3& step) {
         const uint32_t first = uint32_t(m.positions.size());
         for (const vec3& p : mesh.positions) m.positions.push_back(p + offset);
         m.normals.insert(m.normals.end(), mesh.normals.begin(), mesh.normals.end());
+        m.uvs.insert(m.uvs.end(), mesh.uvs.begin(), mesh.uvs.end());
         for (const glm::uvec3& t : mesh.triangles) m.triangles.push_back(t + first);
         m.material.insert(m.material.end(), mesh.material.begin(), mesh.material.end());
       }

@@ -11,7 +11,9 @@
 // are blended.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -55,5 +57,7 @@ struct DecodedImage {
   int height = 0;
   std::vector<uint8_t> rgba;
 };
+using ImageDecoder = std::function<bool(const unsigned char* data, size_t size, DecodedImage* out,
+                                        std::string* error)>;
 
 }  // namespace sel

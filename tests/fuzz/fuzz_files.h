@@ -48,6 +48,18 @@ inline void write_parts(const std::filesystem::path& dir, std::string_view input
 inline void load_must_succeed_or_name(const std::filesystem::path& file) {
   sel::SceneLoadOptions options;
   options.max_triangles = size_t(1) << 20;
+  // A stand-in for OpenImageIO (not linked here, and not ours to fuzz): any non-empty bytes are
+  // one grey texel, so the texture and sampler checks after decoding are explored too.
+  options.decode_image = [](const unsigned char* data, size_t size, sel::DecodedImage* out,
+                            std::string* error) {
+    if (size == 0 || data[0] == 0) {
+      *error = "not an image";
+      return false;
+    }
+    out->width = out->height = 1;
+    out->rgba = {data[0], data[0], data[0], 255};
+    return true;
+  };
   std::vector<std::string> warnings;
   try {
     sel::Scene scene = sel::load_scene(file.string(), options, &warnings);
