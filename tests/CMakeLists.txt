@@ -87,6 +87,16 @@ endif()
 set_tests_properties(fixations_crosscheck.Python.AgreesWithTheReferenceScripts
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# The bundled glTF scene is generated: the file in the repository must be what its script writes
+# (pure Python, no packages), so an edit to one without the other is caught.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME bundled_scenes.Courtyard.IsWhatItsScriptWrites
+           COMMAND sh -c "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/scenes/tools/make_gltf_scene.py \
+                          ${CMAKE_CURRENT_BINARY_DIR}/courtyard.glb > /dev/null && \
+                          cmp ${CMAKE_CURRENT_BINARY_DIR}/courtyard.glb \
+                              ${PROJECT_SOURCE_DIR}/scenes/courtyard.glb")
+endif()
+
 if(SELECTIVE_BENCHMARKS)
   add_subdirectory(bench)
 endif()

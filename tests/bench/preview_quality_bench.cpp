@@ -32,6 +32,7 @@
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
+#include "bundled_scenes.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
@@ -41,7 +42,7 @@ namespace {
 
 using app::UsageError;
 
-constexpr const char* kBundledScenes[] = {"cornell", "test_room", "corridor", "tables", "kitchen"};
+using bench::kBundledScenes;
 // The tracer's per-pixel counts are 8 bits, so more samples take several passes.
 constexpr int kMaxPassSpp = 255;
 constexpr int kMaxSpp = 64 * kMaxPassSpp;
@@ -96,22 +97,19 @@ Settings parse_settings(int argc, char** argv) {
   return s;
 }
 
-std::string scene_path(const std::string& name) {
-  return SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json";
-}
 
 // Everything a scene needs checked before minutes of tracing start: it loads, and has the frame.
 std::vector<Scene> load_scenes(const Settings& s) {
   std::vector<Scene> scenes;
   for (const std::string& name : s.scenes) {
-    if (!std::filesystem::is_regular_file(scene_path(name))) {
+    if (bench::bundled_scene_path(name).empty()) {
       std::string known;
       for (const char* b : kBundledScenes) known += std::string(known.empty() ? "" : ", ") + b;
       throw UsageError("no scene \"" + name +
                        "\" in " SELECTIVE_SOURCE_DIR "/scenes (bundled: " + known + ")");
     }
     std::vector<std::string> warnings;
-    scenes.push_back(load_scene(scene_path(name), {}, &warnings));
+    scenes.push_back(bench::load_bundled_scene(name, {}, &warnings));
     for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     if (s.frame >= scenes.back().frame_count)
       throw UsageError("--frame: " + std::to_string(s.frame) + " is past " + name +

@@ -15,6 +15,7 @@
 
 #include "app/frame_saliency.h"
 #include "core/scene_load.h"
+#include "bundled_scenes.h"
 #include "saliency/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
@@ -34,7 +35,7 @@ const Frame& frame(const std::string& name) {
   auto& f = cache[name];
   if (!f) {
     f = std::make_unique<Frame>();
-    const Scene s = load_scene(SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json");
+    const Scene s = bench::load_bundled_scene(name);
     Snapshot snap(s);
     const int middle = s.frame_count / 2;
     f->buffers = snap.render(s.frame_view(middle), 900, 900);
@@ -99,6 +100,7 @@ void BM_SaliencyClassicAll(benchmark::State& state, const char* name) {
 
 BENCHMARK_CAPTURE(BM_SaliencyAll, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyAll, test_room, "test_room")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SaliencyAll, courtyard, "courtyard")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyImageSpace, cornell, "cornell")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_SaliencyAllWithChannelMaps, corridor, "corridor")->Unit(benchmark::kMillisecond)->UseRealTime();

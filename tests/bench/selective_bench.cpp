@@ -32,13 +32,14 @@
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
 #include "tracer/tracer.h"
+#include "bundled_scenes.h"
 
 namespace sel {
 namespace {
 
 using app::UsageError;
 
-constexpr const char* kBundledScenes[] = {"cornell", "test_room", "corridor", "tables", "kitchen"};
+using bench::kBundledScenes;
 
 constexpr app::OptionSpec kOptions[] = {
     {"--width", "W", "image width, 16 to 4096 (default 900)"},
@@ -83,9 +84,8 @@ int run(const Settings& s) {
       s.reference_spp ? "---|---|---|---|" : "");
   std::fflush(stdout);
   for (const std::string& name : s.scenes) {
-    const std::string path = SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json";
-    if (!std::filesystem::is_regular_file(path)) throw UsageError("no scene \"" + name + "\"");
-    const Scene scene = load_scene(path);
+    if (bench::bundled_scene_path(name).empty()) throw UsageError("no scene \"" + name + "\"");
+    const Scene scene = bench::load_bundled_scene(name);
     const int frame = scene.frame_count / 2;
     std::fprintf(stderr, "%s: frame %d ...\n", name.c_str(), frame);
     Tracer tracer(scene);

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "core/scene_load.h"
+#include "bundled_scenes.h"
 #include "snapshot/snapshot.h"
 
 namespace sel {
@@ -21,7 +22,7 @@ namespace {
 const Scene& scene(const std::string& name) {
   static std::map<std::string, std::unique_ptr<Scene>> cache;
   auto& s = cache[name];
-  if (!s) s = std::make_unique<Scene>(load_scene(SELECTIVE_SOURCE_DIR "/scenes/" + name + ".json"));
+  if (!s) s = std::make_unique<Scene>(bench::load_bundled_scene(name));
   return *s;
 }
 
@@ -102,15 +103,18 @@ BENCHMARK_CAPTURE(BM_Preview, test_room, "test_room")->Unit(benchmark::kMillisec
 BENCHMARK_CAPTURE(BM_Preview, corridor, "corridor")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, tables, "tables")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Preview, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Preview, courtyard, "courtyard")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PreviewAnimation, test_room, "test_room")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PreviewAnimation, corridor, "corridor")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PreviewAnimation, tables, "tables")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PreviewAnimation, courtyard, "courtyard")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, cornell, "cornell")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, test_room, "test_room")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, corridor, "corridor")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, tables, "tables")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffers, kitchen, "kitchen")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SnapshotBuffers, courtyard, "courtyard")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SnapshotBuffersQueries, tables, "tables")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_CountVisible, cornell, "cornell")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_CountVisible, test_room, "test_room")->Unit(benchmark::kMillisecond);
