@@ -28,22 +28,47 @@ vec3 material_albedo(const Material& m) {
   return m.type == MaterialType::Glass ? r.kt : r.kd + r.ks;
 }
 
+// Whether the box's bounding sphere meets the cone of half-angle acos(cos_outer) around `axis`
+// from `apex` (conservative: a box beside the cone's edge may pass).
+bool sphere_of_box_in_cone(const Bounds& box, const vec3& apex, const vec3& axis,
+                           float cos_outer) {
+  const vec3 v = box.centre() - apex;
+  const float dist = glm::length(v), radius = 0.5f * glm::length(box.extent());
+  if (!(dist > radius)) return true;  // the apex is inside (or the box is huge)
+  const float off_axis = std::acos(std::clamp(glm::dot(v, axis) / dist, -1.f, 1.f));
+  return off_axis - std::asin(radius / dist) < std::acos(std::clamp(cos_outer, -1.f, 1.f));
+}
+
+// The area a box shows to parallel light travelling along unit `d`: its shadow's area.
+float cross_section(const Bounds& b, const vec3& d) {
+  if (b.empty()) return 0.f;
+  const vec3 e = b.extent();
+  return e.y * e.z * std::abs(d.x) + e.x * e.z * std::abs(d.y) + e.x * e.y * std::abs(d.z);
+}
+
 }  // namespace
 
 float PreviewLight::peak_intensity() const {
+  if (punctual()) return luminance(radiance);
   return luminance(radiance) * (planar ? area : 0.25f * area);
 }
 
 bool PreviewLight::reaches(const Bounds& box) const {
   if (box.empty()) return false;
+  if (kind == PreviewLightKind::kDirectional) return true;
   if (distance_squared(box, position) >= range * range) return false;
+  if (kind == PreviewLightKind::kPoint)
+    return !spot() || sphere_of_box_in_cone(box, position, normal, cos_outer);
   if (planar && !two_sided && !box_above_plane(box, normal, glm::dot(normal, position)))
     return false;
   return true;
 }
 
 float PreviewLight::peak_irradiance(const Bounds& box) const {
-  return peak_intensity() / (distance_squared(box, position) + area * kInvPi);
+  if (kind == PreviewLightKind::kDirectional) return luminance(radiance);
+  // A point light inside the box is unbounded there: the largest float, not inf / NaN.
+  const float d2 = distance_squared(box, position) + area * kInvPi;
+  return d2 > 0.f ? peak_intensity() / d2 : FLT_MAX;
 }
 
 LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : scene_(&scene) {
@@ -67,6 +92,24 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
       groups_[it->second].triangles.push_back(t);
     }
   }
+  if (!scene.lights.empty()) {
+    const FrameView v0 = scene.frame_view(0);
+    const Bounds b0 = scene.bounds(0);
+    for (const PunctualLightView& l : v0.lights) {
+      const glm::dvec3 i(l.intensity);
+      switch (l.type) {
+        case PunctualType::kPoint:
+          power += 4.0 * double(kPi) * i;
+          break;
+        case PunctualType::kSpot:
+          power += 2.0 * double(kPi) * (1.0 - std::clamp(double(l.cos_outer), -1.0, 1.0)) * i;
+          break;
+        case PunctualType::kDirectional:
+          power += double(cross_section(b0, l.direction)) * i;
+          break;
+      }
+    }
+  }
   if (total_area > 0) {
     const glm::dvec3 rho = glm::min(reflected / total_area, glm::dvec3(kMaxReflectance));
     const glm::dvec3 e = power * rho / ((glm::dvec3(1.0) - rho) * total_area);
@@ -88,6 +131,7 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     const Material& mat = scene_->materials[g.material];
     const mat4& m = view.object_to_world[g.object];
     PreviewLight l;
+    l.kind = PreviewLightKind::kEmitter;
     l.group = gi;
     l.object = g.object;
     l.radiance = mat.emission;
@@ -110,6 +154,26 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     l.normal = aligned > 0.f ? area_normal / aligned : vec3(0.f, 0.f, 1.f);
     l.range = cutoff_irradiance_ > 0.f ? std::sqrt(l.peak_intensity() / cutoff_irradiance_)
                                        : INFINITY;
+    out.push_back(l);
+  }
+  // A view made by hand may carry no lights: then the punctual ones are left out.
+  const size_t n = std::min(view.lights.size(), scene_->lights.size());
+  for (size_t k = 0; k < n; ++k) {
+    const PunctualLightView& v = view.lights[k];
+    if (!is_finite(v.position) || !is_finite(v.intensity)) continue;
+    PreviewLight l;
+    l.kind = v.type == PunctualType::kDirectional ? PreviewLightKind::kDirectional
+                                                   : PreviewLightKind::kPoint;
+    l.group = uint32_t(groups_.size() + k);
+    l.position = v.position;
+    l.normal = v.direction;
+    l.radiance = glm::max(v.intensity, vec3(0.f));
+    l.planar = false;
+    l.cos_inner = v.cos_inner;
+    l.cos_outer = v.cos_outer;
+    l.range = l.kind == PreviewLightKind::kDirectional || !(cutoff_irradiance_ > 0.f)
+                  ? INFINITY
+                  : std::sqrt(l.peak_intensity() / cutoff_irradiance_);
     out.push_back(l);
   }
   return out;

@@ -15,9 +15,18 @@
 // 0.95, times an option's scale). Open scenes lose light through their openings, so the term
 // overestimates there (the README gives the measured luminance ratios).
 //
+// Punctual lights (Scene::lights) are preview lights of their own kinds: a point or spot light
+// gives I spot_falloff(cos) cos / d^2 (no area term: it has none), a directional light E cos
+// with no distance falloff. Their power feeds the ambient term like emitters' power: point
+// 4 pi I, spot 2 pi (1 - cos_outer) I (the power of its cone without the falloff, an
+// overestimate by at most the falloff's share), directional E times the scene's cross-section
+// seen from the light (the shadow area of its bounding box at frame 0), the light the scene
+// intercepts.
+//
 // Range. A light's direct irradiance below `cutoff` times the ambient irradiance E cannot be
 // seen; the light is given the distance where that happens as its range, and its contribution
 // fades to zero there ((1 - (d / range)^4)^2), so lights and shadow casters beyond it are culled.
+// A directional light has no distance: its range is infinite and it reaches every box.
 #pragma once
 
 #include <cstdint>
@@ -27,20 +36,38 @@
 
 namespace sel {
 
+enum class PreviewLightKind : uint8_t {
+  kEmitter,      // an emissive triangle group (panel or sphere)
+  kPoint,        // a punctual point or spot light (a point is a spot without a cone)
+  kDirectional,  // a punctual directional light
+};
+
 struct PreviewLight {
-  uint32_t group = 0;   // index of its emissive group in the LightModel, stable across frames
-  uint32_t object = 0;
+  static constexpr uint32_t kNoObject = 0xffffffffu;
+
+  PreviewLightKind kind = PreviewLightKind::kEmitter;
+  // Index in the LightModel, stable across frames: emissive groups first, then Scene::lights.
+  uint32_t group = 0;
+  uint32_t object = kNoObject;  // the emitter's object (its own shadow is left out)
   vec3 position{0.f};   // world space
-  vec3 normal{0.f, 0.f, 1.f};  // unit; meaningful when planar
-  float area = 0.f;
-  vec3 radiance{0.f};   // emitted radiance L
+  // Unit. Emitters: the panel's normal (meaningful when planar). Punctual: the direction the
+  // light travels (spot axis, sun rays).
+  vec3 normal{0.f, 0.f, 1.f};
+  float area = 0.f;     // emitters only
+  // Emitters: emitted radiance L. Point and spot: intensity I (W/sr). Directional: irradiance E.
+  vec3 radiance{0.f};
   bool two_sided = false;
-  bool planar = true;
+  bool planar = true;   // emitters only
+  float cos_inner = -1.f, cos_outer = -2.f;  // spot cone (spot_falloff); a point light's is open
   float range = 0.f;    // +inf when the scene has no ambient term to compare against
+
+  bool punctual() const { return kind != PreviewLightKind::kEmitter; }
+  bool spot() const { return kind == PreviewLightKind::kPoint && cos_outer > -1.f; }
 
   // Largest radiant intensity over directions, luminance (W/sr).
   float peak_intensity() const;
-  // Whether some point of the box is lit: inside the range and (one-sided panels) in front.
+  // Whether some point of the box is lit: inside the range and (one-sided panels) in front, or
+  // (spots) inside the outer cone.
   bool reaches(const Bounds& world_box) const;
   // Unoccluded irradiance (luminance) the light can give the nearest point of the box.
   float peak_irradiance(const Bounds& world_box) const;
@@ -52,7 +79,8 @@ class LightModel {
   LightModel(const Scene& scene, float ambient_scale, float cutoff);
 
   vec3 ambient() const { return ambient_; }  // radiance per unit albedo (E / pi)
-  size_t size() const { return groups_.size(); }  // light groups (lights at most)
+  // Light groups and punctual lights (lights at most), the range of PreviewLight::group.
+  size_t size() const { return groups_.size() + scene_->lights.size(); }
   // World-space lights of a frame.
   std::vector<PreviewLight> at(const FrameView& view) const;
 

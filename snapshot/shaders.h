@@ -33,13 +33,15 @@ vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, c
 
 // The G-buffer pass's geometry, kept to what llvmpipe must interpolate per triangle (its cost
 // in the 750k-triangle kitchen): depth, and only where they are needed the previous clip
-// position (MOTION: something moves this frame) and the mesh normal (NORMALS: the mesh has
-// them); the fragment rebuilds its point from the depth. On a still Cornell frame the two
+// position (MOTION: something moves this frame), the mesh normal (NORMALS: the mesh has
+// them) and the uv (TEXTURED: the mesh has uvs and a textured material); the fragment rebuilds
+// its point from the depth. On a still Cornell frame the two
 // unused varyings and their targets cost the pass 3 of its 6 ms. The reflective pass tests
 // depth EQUAL against this pass, so both compute gl_Position alike: invariant.
 inline const char* kGbufferVertex = R"(
 layout(location = 0) in vec3 position;  // relative to the object's local origin
 layout(location = 1) in vec3 normal;
+layout(location = 2) in vec2 uv;
 uniform mat3 normal_matrix;
 uniform mat4 model_view;       // view * model, both made in double on the CPU
 uniform mat4 model_view_proj;
@@ -51,10 +53,16 @@ out vec4 prev_clip;
 #ifdef NORMALS
 out vec3 world_normal;
 #endif
+#ifdef TEXTURED
+out vec2 tex_uv;
+#endif
 invariant gl_Position;
 void main() {
   gl_Position = model_view_proj * vec4(position, 1.0);
   view_depth = -(model_view * vec4(position, 1.0)).z;
+#ifdef TEXTURED
+  tex_uv = uv;
+#endif
 #ifdef MOTION
   prev_clip = prev_clip_from_object * vec4(position, 1.0);
 #endif
@@ -113,6 +121,10 @@ void surface_normals(vec3 p, vec3 interpolated, out vec3 ns, out bool front) {
 //   2 (R32UI, NORMALS only): the interpolated mesh normal, octahedral in two snorm16 halves
 //     (kNoNormal where it has no direction). The deferred pass reads it only for faces of
 //     meshes with normals, so the other meshes leave it unwritten.
+//   3 (RGBA32UI, TEXTURED only): the textures' linear colours at the pixel, the colour map's
+//     (multiplying the material's colour) and the emission map's, as six halves (x: r g,
+//     y: b and emission r, z: emission g b). Sampled here, where the uv's derivatives pick the
+//     mip level; read by the deferred pass only for faces whose material has a texture.
 // The deferred pass makes the normals for the quarter of the pixels it shades: a geometric
 // normal from dFdx/dFdy here cost 3 ms of a 900x900 Cornell frame.
 inline const char* kGbufferCodes = R"(
@@ -146,6 +158,12 @@ layout(location = 1) out vec2 out_motion;
 in vec3 world_normal;
 layout(location = 2) out uint out_normal;
 #endif
+#ifdef TEXTURED
+in vec2 tex_uv;
+uniform sampler2D colour_map;    // a white texel where the material has none
+uniform sampler2D emission_map;
+layout(location = 3) out uvec4 out_texture;
+#endif
 void main() {
   uint face = face_base + uint(gl_PrimitiveID);
   out_surface = uvec2(face * 2u + (gl_FrontFacing ? 1u : 0u), floatBitsToUint(view_depth));
@@ -156,6 +174,10 @@ void main() {
 #endif
 #ifdef NORMALS
   out_normal = encode_normal(world_normal);
+#endif
+#ifdef TEXTURED
+  vec3 c = texture(colour_map, tex_uv).rgb, e = texture(emission_map, tex_uv).rgb;
+  out_texture = uvec4(packHalf2x16(c.rg), packHalf2x16(vec2(c.b, e.r)), packHalf2x16(e.gb), 0u);
 #endif
 }
 )";
@@ -198,11 +220,16 @@ struct MaterialGpu {
   vec4 kt_ior;
   vec4 emission_sides;  // w: 1 if two-sided
 };
+// Emitters: position (the shadow apex) and range, normal and area, radiance and 1 if two-sided,
+// params x: 0 sphere, 1 panel. Point and spot: position and range, axis and cos_outer,
+// intensity and cos_inner, params x: 2. Directional: direction and its shadow's normal offset
+// (world units) in normal_area, irradiance in radiance_sides, params x: 3. params y: the shadow
+// layer (cube index, or sun map layer for directional), z: the cube map's near plane.
 struct LightGpu {
   vec4 position_range;
   vec4 normal_area;
-  vec4 radiance_sides;  // w: 1 if two-sided
-  vec4 params;          // x: 1 if planar, y: shadow layer (cube index), z: shadow near plane
+  vec4 radiance_sides;
+  vec4 params;
 };
 // Four RGBA32F texels per material, a texture buffer (see snapshot.cpp's material_buffer).
 uniform samplerBuffer material_texels;
@@ -222,6 +249,10 @@ uniform vec3 ambient;
 uniform float min_alpha;
 uniform samplerCubeArrayShadow shadow_maps;
 uniform float shadow_texel;  // a texel's size at unit distance along the face axis: 2 / res
+// Directional lights' orthographic maps, one layer each, and the matrices from world space to
+// their (s, t, reversed depth) in [0, 1] (snapshot.cpp's sun_map).
+uniform sampler2DArrayShadow sun_maps;
+uniform mat4 sun_from_world[64];  // SnapshotOptions::kMaxLights
 
 // One bilinear comparison tap (2x2 texels, filtered by the sampler): four taps a texel apart
 // cost 8 ms more of a 900x900 Cornell frame.
@@ -232,6 +263,21 @@ float shadow(LightGpu l, vec3 p, vec3 n) {
   m = max(abs(d.x), max(abs(d.y), abs(d.z)));
   // Reversed Z: stored depth near / z; the receiver counts as lit up to 0.2 % behind it.
   return texture(shadow_maps, vec4(d, l.params.y), l.params.z / (m * 0.998));
+}
+
+// Outside the map is its border, far (0): lit.
+float sun_shadow(LightGpu l, vec3 p, vec3 n) {
+  int k = int(l.params.y);
+  vec4 s = sun_from_world[k] * vec4(p + n * l.normal_area.w, 1.0);
+  return texture(sun_maps, vec4(s.xy, float(k), s.z + 0.002));
+}
+
+// scene.h's spot_falloff (glTF's): t^2, t the cosine's place between the cones.
+float spot_falloff(float c, float cos_inner, float cos_outer) {
+  float span = cos_inner - cos_outer;
+  float t = span > 1e-6 ? (c - cos_outer) / span : (c >= cos_outer ? 1.0 : 0.0);
+  t = clamp(t, 0.0, 1.0);
+  return t * t;
 }
 
 // tracer/bsdf.h's smooth_lobes: f * cos_i of the diffuse and GGX lobes.
@@ -248,37 +294,59 @@ vec3 lobes(vec3 kd, vec3 ks, float alpha, vec3 n, vec3 wo, vec3 wi) {
   return kd * (wiz / PI) + ks * (D / (1.0 + lo + li) * 0.25 / woz);
 }
 
+// Every pixel takes the same light at once, so the branches on its kind do not diverge.
 vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
   vec3 sum = vec3(0.0);
   for (int i = 0; i < light_count; ++i) {
     LightGpu l = light_at(i);
-    vec3 d = l.position_range.xyz - p;
-    float d2 = dot(d, d);
-    float r2 = l.position_range.w * l.position_range.w;
-    if (d2 >= r2) continue;
-    vec3 wi = d * inversesqrt(d2);
-    if (dot(n, wi) <= 0.0) continue;
-    float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
-    if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
-    if (cos_l <= 0.0) continue;
-    float x = d2 / r2;
-    float fade = (1.0 - x * x) * (1.0 - x * x);
-    vec3 e = l.radiance_sides.rgb * (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
-    float v = shadow(l, p, n);
+    vec3 wi, e;
+    float v;
+    if (l.params.x > 2.5) {  // directional: E cos, no distance
+      wi = -l.normal_area.xyz;
+      if (dot(n, wi) <= 0.0) continue;
+      e = l.radiance_sides.rgb;
+      v = sun_shadow(l, p, n);
+    } else {
+      vec3 d = l.position_range.xyz - p;
+      float d2 = dot(d, d);
+      float r2 = l.position_range.w * l.position_range.w;
+      if (d2 >= r2) continue;
+      wi = d * inversesqrt(d2);
+      if (dot(n, wi) <= 0.0) continue;
+      float x = d2 / r2;
+      float fade = (1.0 - x * x) * (1.0 - x * x);
+      if (l.params.x > 1.5) {  // point or spot: I falloff cos / d^2
+        float g = spot_falloff(dot(l.normal_area.xyz, -wi), l.radiance_sides.w, l.normal_area.w);
+        if (g <= 0.0) continue;
+        e = l.radiance_sides.rgb * (g * fade / d2);
+      } else {
+        float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
+        if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
+        if (cos_l <= 0.0) continue;
+        e = l.radiance_sides.rgb *
+            (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
+      }
+      v = shadow(l, p, n);
+    }
     if (v <= 0.0) continue;
     sum += lobes(kd, ks, alpha, n, wo, wi) * e * v;
   }
   return sum;
 }
 
-// Emission, and for plastic and metal the direct light and the ambient term.
-vec3 shade_opaque(vec3 p, vec3 n, bool front, uint material, vec3 wo) {
+// Emission, and for plastic and metal the direct light and the ambient term. `tex` and
+// `tex_emission` are the textures' colours (white where there are none): the colour map scales
+// plastic's kd and metal's ks (plastic's specular stays white), as reflectances() says.
+vec3 shade_opaque(vec3 p, vec3 n, bool front, uint material, vec3 wo, vec3 tex,
+                  vec3 tex_emission) {
   MaterialGpu m = material_at(material);
   vec3 c = vec3(0.0);
-  if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb;
+  if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb * tex_emission;
   if (m.kd_type.w < 1.5) {
-    c += direct(p, n, wo, m.kd_type.rgb, m.ks_alpha.rgb, max(m.ks_alpha.w, min_alpha));
-    c += (m.kd_type.rgb + m.ks_alpha.rgb) * ambient;
+    vec3 kd = m.kd_type.rgb * tex;
+    vec3 ks = m.kd_type.w > 0.5 ? m.ks_alpha.rgb * tex : m.ks_alpha.rgb;
+    c += direct(p, n, wo, kd, ks, max(m.ks_alpha.w, min_alpha));
+    c += (kd + ks) * ambient;
   }
   return c;
 }
@@ -329,7 +397,8 @@ void main() {
   bool front;
   surface_normals(world_pos, world_normal, ns, front);
   vec3 wo = normalize(eye - world_pos);
-  out_colour = vec4(finite_radiance(shade_opaque(world_pos, ns, front, material, wo) +
+  out_colour = vec4(finite_radiance(shade_opaque(world_pos, ns, front, material, wo, vec3(1.0),
+                                                 vec3(1.0)) +
                                     shade_reflective(ns, front, material, wo, false, vec3(0.0))),
                     1.0);
 }
@@ -368,10 +437,12 @@ void main() {
 // normals as kSurfaceNormals makes them, the geometric one from the face's world-space normal.
 inline const char* kDeferredShade = R"(
 // Per face in the G-buffer's numbering (a texture buffer): the world-space geometric normal
-// (unit length) and material * 2 + 1 if its mesh has normals.
+// (unit length) and material * 4, + 2 if the G-buffer holds its textures' colours, + 1 if its
+// mesh has normals.
 uniform samplerBuffer faces;
 uniform usampler2D surface;  // face code, depth bits
 uniform usampler2D normals;  // encoded mesh normal (meshes with normals only)
+uniform usampler2D texture_colours;  // kGbufferCodes' target 3 (textured faces only)
 uniform vec3 background;
 vec4 shade_pixel(ivec2 px) {
   uvec2 b = texelFetch(surface, px, 0).xy;
@@ -391,7 +462,16 @@ vec4 shade_pixel(ivec2 px) {
       n = sn;
     }
   }
-  return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 1, wo)), 1.0);
+  vec3 tex = vec3(1.0), tex_emission = vec3(1.0);
+  if ((face_code & 2u) != 0u) {
+    uvec3 t = texelFetch(texture_colours, px, 0).xyz;
+    vec2 by = unpackHalf2x16(t.y);
+    tex = vec3(unpackHalf2x16(t.x), by.x);
+    tex_emission = vec3(by.y, unpackHalf2x16(t.z));
+  }
+  return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 2, wo, tex,
+                                           tex_emission)),
+              1.0);
 }
 )";
 

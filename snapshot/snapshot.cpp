@@ -87,16 +87,19 @@ struct DrawRange {
 };
 
 struct GpuMesh {
-  GLuint vao = 0, vbo = 0, nbo = 0, ibo = 0;
+  GLuint vao = 0, vbo = 0, nbo = 0, ubo = 0, ibo = 0;
   GLsizei index_count = 0;
   size_t triangles = 0;
   std::vector<DrawRange> ranges;  // triangles sorted by material, one draw per material
   bool has_normals = false;
+  bool textured = false;  // has uvs (uploaded) and a material with a texture
 };
 
 // `faces`, if given, gets each triangle's object-space geometric normal and material, in the
-// order of the index buffer (the deferred pass finds them by face index).
-GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* faces = nullptr) {
+// order of the index buffer (the deferred pass finds them by face index). `uvs`: upload the
+// mesh's uvs (only meshes drawn with a texture need them).
+GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* faces = nullptr,
+                    bool uvs = false) {
   std::vector<uint32_t> order(m.triangles.size());
   for (uint32_t t = 0; t < order.size(); ++t) order[t] = t;
   std::stable_sort(order.begin(), order.end(),
@@ -138,6 +141,15 @@ GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* f
                  GL_STATIC_DRAW);
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
+  }
+  if (uvs && m.has_uvs()) {
+    glGenBuffers(1, &g.ubo);
+    glBindBuffer(GL_ARRAY_BUFFER, g.ubo);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.uvs.size() * sizeof(vec2)), m.uvs.data(),
+                 GL_STATIC_DRAW);
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(vec2), nullptr);
+    g.textured = true;
   }
   glGenBuffers(1, &g.ibo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
@@ -216,6 +228,22 @@ bool face_sees_front(int f, const vec3& normal) {
   return false;
 }
 
+// Whether a spot's cone (half-angle acos(cos_outer) around unit `axis`) can have directions in
+// face f's pyramid: not when it lies wholly outside one of the pyramid's four side planes.
+bool cone_meets_face(int f, const vec3& axis, float cos_outer) {
+  if (cos_outer <= 0.f) return true;  // a cone of 90 degrees or more meets every face
+  const float sin_outer = std::sqrt(std::max(0.f, 1.f - cos_outer * cos_outer));
+  const vec3 a = kFaces[size_t(f)].axis;
+  for (int k = 0; k < 3; ++k) {
+    if (a[k] != 0.f) continue;
+    vec3 e(0.f);
+    e[k] = 1.f;
+    for (float sign : {1.f, -1.f})
+      if (glm::dot(glm::normalize(a + sign * e), axis) < -sin_outer) return false;
+  }
+  return true;
+}
+
 // Triangles all of one mirror material, in one plane: drawn as a mirrored pass, not from the
 // environment map.
 bool planar_mirror(const Mesh& mesh, const std::vector<Material>& materials) {
@@ -253,11 +281,47 @@ MaterialGpu gpu_material(const Material& m) {
   return g;
 }
 
+// A texture's GL object: sRGB8_ALPHA8, so that GL decodes before it filters (in linear light,
+// as Texture::sample does), glTF's wrap modes, bilinear magnification (or nearest) and
+// trilinear minification over a full mip chain (README, "Textures").
+GLuint upload_texture(const Texture& t) {
+  static const uint8_t kBlack[4] = {0, 0, 0, 255};
+  const bool empty = t.empty();  // samples black, as Texture::sample does
+  const int w = empty ? 1 : t.width, h = empty ? 1 : t.height;
+  GLint max_size = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+  if (w > max_size || h > max_size)
+    throw GlError("texture " + t.name + " is " + std::to_string(w) + "x" + std::to_string(h) +
+                  ", more than this OpenGL's " + std::to_string(max_size) + " texels a side");
+  int levels = 1;
+  while ((std::max(w, h) >> levels) > 0) ++levels;
+  GLuint id = 0;
+  glGenTextures(1, &id);
+  glBindTexture(GL_TEXTURE_2D, id);
+  glTexStorage2D(GL_TEXTURE_2D, levels, GL_SRGB8_ALPHA8, w, h);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  // Row 0 is the image's top, v = 0, and GL's t = 0 is the first row given: uv needs no flip.
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE,
+                  empty ? kBlack : t.rgba.data());
+  glGenerateMipmap(GL_TEXTURE_2D);
+  const auto wrap = [](TextureWrap m) {
+    return GLint(m == TextureWrap::kClamp    ? GL_CLAMP_TO_EDGE
+                 : m == TextureWrap::kMirror ? GL_MIRRORED_REPEAT
+                                             : GL_REPEAT);
+  };
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap(t.wrap_u));
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap(t.wrap_v));
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, t.nearest ? GL_NEAREST : GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  return id;
+}
+
 struct Program {
   GLuint id = 0;
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
   GLint model = -1, model_view = -1, model_view_proj = -1, prev_clip_from_object = -1,
-        normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1;
+        normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1,
+        colour_map = -1, emission_map = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -269,6 +333,8 @@ struct Program {
     has_normals = loc("has_normals");
     material = loc("material");
     face_base = loc("face_base");
+    colour_map = loc("colour_map");
+    emission_map = loc("emission_map");
   }
 };
 
@@ -279,8 +345,20 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  // The G-buffer's programs: gbuffer[moving * 2 + has_normals] (kGbufferVertex's variants).
-  std::array<Program, 4> gbuffer;
+  // The G-buffer's programs: gbuffer[moving * 4 + has_normals * 2 + textured]
+  // (kGbufferVertex's variants).
+  std::array<Program, 8> gbuffer;
+  // Scene::textures as GL textures, and a white texel for a textured mesh's materials without
+  // one map or both.
+  std::vector<GLuint> textures;
+  GLuint white_texture = 0;
+  // Per scene material: its textures (GL ids, white where it has none), whether it has any,
+  // and the material-buffer entry the forward and reflective passes use, which have no uvs:
+  // for a textured material a copy with the textures' mean colours (the faces of meshes
+  // without uvs point at it too).
+  std::vector<std::array<GLuint, 2>> material_maps;
+  std::vector<bool> material_textured;
+  std::vector<uint32_t> forward_material;
   Program ids, background, depth_only, forward, deferred, reflective_pass, fixup;
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
@@ -293,6 +371,8 @@ struct Snapshot::Impl {
   std::vector<float> object_scale;  // per frame: the largest axis scale of object_to_world
   // The mesh to draw object i with, seen from `from` at `texel` texels per unit distance.
   const GpuMesh& lod(size_t i, const vec3& from, float texel) const;
+  // The coarsest whose cell spans at most `span` world units.
+  const GpuMesh& lod_for_span(size_t i, float span) const;
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
@@ -313,7 +393,7 @@ struct Snapshot::Impl {
   void update_faces(const FrameView& view);
   GLuint empty_vao = 0;
   // Main framebuffer (kGbufferCodes): surface (face code, depth), motion, mesh normals, depth.
-  GLuint fbo = 0, tex_surface = 0, tex_motion = 0, tex_normals = 0, rb_z = 0;
+  GLuint fbo = 0, tex_surface = 0, tex_motion = 0, tex_normals = 0, tex_texture = 0, rb_z = 0;
   GLuint shade_fbo = 0, tex_colour = 0;
   GLuint half_fbo = 0, tex_half = 0;  // the half-size shading (shading_step 2)
   // The fix-up pass's points and its target (kFixupWidth wide, fixup_rows high).
@@ -334,6 +414,15 @@ struct Snapshot::Impl {
   // next to a face's edge read its neighbour (seamless cube maps).
   enum class Face : uint8_t { kUnknown, kCleared, kMade };
   std::vector<std::array<Face, 6>> faces;
+  // Directional lights' orthographic shadow maps (a 2D array, one layer per directional light
+  // used this frame) and their world -> (s, t, reversed depth) matrices (shaders.h's sun_shadow).
+  GLuint tex_sun = 0;
+  int sun_capacity = 0;
+  std::vector<mat4> sun_matrices;
+  int sun_resolution() const { return std::min(4096, 4 * options.shadow_resolution); }
+  // Draws the map of directional light `l` into sun layer `layer` and returns its normal offset.
+  float sun_map(const PreviewLight& l, int layer, const std::vector<bool>& visible,
+                SnapshotStats* st);
   // Environment cube map and the planar mirror's image.
   GLuint env_fbo = 0, tex_env = 0, rb_env_z = 0;
   GLuint mirror_fbo = 0, tex_mirror = 0, rb_mirror_z = 0;
@@ -370,8 +459,9 @@ struct Snapshot::Impl {
   // Shared by render() and count_visible(): the main framebuffer bound, sized, its depth
   // cleared.
   void begin_main_pass(int width, int height);
-  // The G-buffer targets a draw writes: the surface always, motion and normals when asked.
-  void set_gbuffer_targets(bool motion, bool normals);
+  // The G-buffer targets a draw writes: the surface always, motion, normals and the texture
+  // colours when asked.
+  void set_gbuffer_targets(bool motion, bool normals, bool textured);
   void ensure_shadow_maps(int count);
   // Draws object i with this frame's placement (place_objects) and the pass's camera.
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i);
@@ -414,13 +504,14 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   im.near_z = 1e-6f * (bounds.empty() ? 1.f : std::max(glm::length(bounds.extent()), 1e-30f));
 
   using namespace shaders;
-  for (int k = 0; k < 4; ++k) {
-    const char* defines = k == 0 ? "" : k == 1 ? "#define NORMALS\n"
-                                    : k == 2 ? "#define MOTION\n"
-                                             : "#define MOTION\n#define NORMALS\n";
+  for (int k = 0; k < 8; ++k) {
+    const std::string defines = std::string(k & 4 ? "#define MOTION\n" : "") +
+                                (k & 2 ? "#define NORMALS\n" : "") +
+                                (k & 1 ? "#define TEXTURED\n" : "");
     im.gbuffer[size_t(k)].id = link_program(
-        compile(GL_VERTEX_SHADER, {kHeader, defines, kGbufferVertex}),
-        compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes, kGbufferFragment}));
+        compile(GL_VERTEX_SHADER, {kHeader, defines.c_str(), kGbufferVertex}),
+        compile(GL_FRAGMENT_SHADER,
+                {kHeader, defines.c_str(), kPixelRay, kGbufferCodes, kGbufferFragment}));
   }
   // The visibility pass: the G-buffer's vertex shader, so it rasterises the same pixels.
   im.ids.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kGbufferVertex}),
@@ -453,6 +544,42 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   if (scene.triangle_count() >= (size_t(1) << 31))
     throw GlError("the snapshot numbers faces in 31 bits: at most 2147483647 triangles, the "
                   "scene has " + std::to_string(scene.triangle_count()));
+  // Textures, and per material its maps and the entry the passes without uvs use.
+  for (const Texture& t : scene.textures) im.textures.push_back(upload_texture(t));
+  {
+    static const uint8_t kWhite[4] = {255, 255, 255, 255};
+    glGenTextures(1, &im.white_texture);
+    glBindTexture(GL_TEXTURE_2D, im.white_texture);
+    glTexStorage2D(GL_TEXTURE_2D, 1, GL_SRGB8_ALPHA8, 1, 1);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, kWhite);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  }
+  const auto texture_of = [&](int32_t index) -> const Texture* {
+    return index >= 0 && size_t(index) < scene.textures.size() ? &scene.textures[size_t(index)]
+                                                              : nullptr;
+  };
+  std::vector<MaterialGpu> mats;
+  for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
+  for (uint32_t k = 0; k < scene.materials.size(); ++k) {
+    const Material& m = scene.materials[k];
+    const Texture* colour = texture_of(m.colour_texture);
+    const Texture* emission = texture_of(m.emission_texture);
+    im.material_maps.push_back(
+        {colour ? im.textures[size_t(m.colour_texture)] : im.white_texture,
+         emission ? im.textures[size_t(m.emission_texture)] : im.white_texture});
+    im.material_textured.push_back(colour || emission);
+    im.forward_material.push_back(k);
+    if (!colour && !emission) continue;
+    // The tracer's stand-in where there is no uv, Texture::mean.
+    Material mean = m;
+    if (colour) mean.colour *= colour->mean();
+    if (emission) mean.emission *= emission->mean();
+    im.forward_material.back() = uint32_t(mats.size());
+    mats.push_back(gpu_material(mean));
+  }
+  if (mats.empty()) mats.push_back({});
+
   std::vector<glm::vec4>& faces = im.object_faces;
   faces.reserve(scene.triangle_count());
   im.meshes.resize(scene.objects.size());
@@ -471,9 +598,17 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
 
     im.first_face.push_back(uint32_t(faces.size()));
     im.origin.push_back(im.object_boxes[i].empty() ? vec3(0.f) : im.object_boxes[i].centre());
-    im.meshes[i] = upload_mesh(m, im.origin[i], &faces);
-    const float normals_flag = m.has_normals() ? 1.f : 0.f;
-    for (size_t f = im.first_face[i]; f < faces.size(); ++f) faces[f].w = 2.f * faces[f].w + normals_flag;
+    bool textured = false;
+    for (uint32_t mat : m.material) textured = textured || im.material_textured[mat];
+    im.meshes[i] = upload_mesh(m, im.origin[i], &faces, textured && m.has_uvs());
+    // The face's code: its material (the textures' mean copy without uvs) * 4, + 2 when the
+    // G-buffer holds its textures' colours, + 1 when its mesh has normals.
+    for (size_t f = im.first_face[i]; f < faces.size(); ++f) {
+      const uint32_t mat = uint32_t(faces[f].w);
+      const bool sampled = im.meshes[i].textured && im.material_textured[mat];
+      const uint32_t entry = sampled ? mat : im.forward_material[mat];
+      faces[f].w = float(entry * 4u + (sampled ? 2u : 0u) + (m.has_normals() ? 1u : 0u));
+    }
     size_t triangles = m.triangles.size();
     const vec3 e = im.object_boxes[i].extent();
     const float longest = std::max({e.x, e.y, e.z});
@@ -486,9 +621,6 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   }
   glBindVertexArray(0);
 
-  std::vector<MaterialGpu> mats;
-  for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
-  if (mats.empty()) mats.push_back({});
   glGenBuffers(1, &im.material_buffer);
   glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
   glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
@@ -525,6 +657,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
   bool moving = false;
   for (const Object& o : scene.objects) moving = moving || o.animated();
+  for (const PunctualLight& l : scene.lights) moving = moving || l.animated();
   im.reuse_shadows = options.reuse_shadow_maps && !moving &&
                      im.light_model.size() <= size_t(SnapshotOptions::kMaxLights);
   im.faces.assign(im.reuse_shadows ? im.light_model.size() : 0, {});
@@ -539,6 +672,7 @@ Snapshot::~Snapshot() {
   const auto free_mesh = [](GpuMesh& g) {
     glDeleteBuffers(1, &g.vbo);
     if (g.nbo) glDeleteBuffers(1, &g.nbo);
+    if (g.ubo) glDeleteBuffers(1, &g.ubo);
     glDeleteBuffers(1, &g.ibo);
     glDeleteVertexArrays(1, &g.vao);
   };
@@ -548,9 +682,10 @@ Snapshot::~Snapshot() {
   if (!im.queries.empty()) glDeleteQueries(GLsizei(im.queries.size()), im.queries.data());
   const GLuint fbos[] = {im.fbo,        im.shade_fbo, im.half_fbo,  im.shadow_fbo,
                          im.env_fbo,    im.mirror_fbo, im.fixup_fbo};
-  const GLuint textures[] = {im.tex_surface, im.tex_motion, im.tex_normals, im.tex_colour,
-                             im.tex_half,    im.tex_shadow, im.tex_env,     im.tex_mirror,
-                             im.tex_fixup};
+  const GLuint textures[] = {im.tex_surface, im.tex_motion, im.tex_normals, im.tex_texture,
+                             im.tex_colour,  im.tex_half,   im.tex_shadow,  im.tex_env,
+                             im.tex_mirror,  im.tex_fixup,  im.tex_sun,     im.white_texture};
+  if (!im.textures.empty()) glDeleteTextures(GLsizei(im.textures.size()), im.textures.data());
   if (im.fixup_vbo) glDeleteBuffers(1, &im.fixup_vbo);
   if (im.fixup_vao) glDeleteVertexArrays(1, &im.fixup_vao);
   const GLuint renderbuffers[] = {im.rb_z, im.rb_env_z, im.rb_mirror_z};
@@ -607,8 +742,8 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
     const GLuint fbos[] = {fbo, shade_fbo, half_fbo, mirror_fbo};
-    const GLuint textures[] = {tex_surface, tex_motion, tex_normals, tex_colour, tex_half,
-                               tex_mirror};
+    const GLuint textures[] = {tex_surface, tex_motion, tex_normals, tex_texture, tex_colour,
+                               tex_half,    tex_mirror};
     const GLuint rbs[] = {rb_z, rb_mirror_z};
     for (GLuint f : fbos)
       if (f) glDeleteFramebuffers(1, &f);
@@ -621,6 +756,7 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   tex_surface = make_texture_2d(GL_RG32UI, w, h, GL_NEAREST);
   tex_motion = make_texture_2d(GL_RG32F, w, h, GL_NEAREST);
   tex_normals = make_texture_2d(GL_R32UI, w, h, GL_NEAREST);
+  tex_texture = make_texture_2d(GL_RGBA32UI, w, h, GL_NEAREST);
   // Depth alone: a packed depth-stencil buffer made llvmpipe's depth test and clear dearer
   // (Cornell's G-buffer pass 11 -> 9 ms at 900x900), and nothing uses a stencil.
   glGenRenderbuffers(1, &rb_z);
@@ -631,8 +767,9 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_surface, 0);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, tex_motion, 0);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, tex_normals, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT3, GL_TEXTURE_2D, tex_texture, 0);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_z);
-  check_framebuffer("G-buffer (RG32UI, RG32F, R32UI, DEPTH32F)");
+  check_framebuffer("G-buffer (RG32UI, RG32F, R32UI, RGBA32UI, DEPTH32F)");
   tex_colour = make_texture_2d(GL_RGBA32F, w, h, GL_NEAREST);
   glGenFramebuffers(1, &shade_fbo);
   glBindFramebuffer(GL_FRAMEBUFFER, shade_fbo);
@@ -671,6 +808,15 @@ void Snapshot::Impl::ensure_shadow_maps(int count) {
 const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) const {
   // A texel at distance d spans d / texel; the object's cells span cell * scale.
   const float span = kLodTexels * std::sqrt(distance_squared(world_boxes[i], from)) / texel;
+  const std::vector<Lod>& levels = lods[i];
+  const bool exact = meshes[i].triangles <= kExactBelow || levels.empty();
+  const GpuMesh* best = exact ? &meshes[i] : &levels[0].mesh;
+  for (size_t k = exact ? 0 : 1; k < levels.size(); ++k)
+    if (levels[k].cell * object_scale[i] <= span) best = &levels[k].mesh;
+  return *best;
+}
+
+const GpuMesh& Snapshot::Impl::lod_for_span(size_t i, float span) const {
   const std::vector<Lod>& levels = lods[i];
   const bool exact = meshes[i].triangles <= kExactBelow || levels.empty();
   const GpuMesh* best = exact ? &meshes[i] : &levels[0].mesh;
@@ -757,18 +903,19 @@ uint32_t Snapshot::Impl::sort_nearest_first(const mat4& view_proj, const vec3& e
   return uint32_t(n - draw_order.size());
 }
 
-void Snapshot::Impl::set_gbuffer_targets(bool motion, bool normals) {
+void Snapshot::Impl::set_gbuffer_targets(bool motion, bool normals, bool textured) {
   const GLenum draw_buffers[] = {GL_COLOR_ATTACHMENT0,
                                  motion ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE),
-                                 normals ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE)};
-  glDrawBuffers(3, draw_buffers);
+                                 normals ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE),
+                                 textured ? GLenum(GL_COLOR_ATTACHMENT3) : GLenum(GL_NONE)};
+  glDrawBuffers(textured ? 4 : 3, draw_buffers);
 }
 
 void Snapshot::Impl::begin_main_pass(int width, int height) {
   ensure_framebuffer(width, height);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glViewport(0, 0, width, height);
-  set_gbuffer_targets(false, false);
+  set_gbuffer_targets(false, false, false);
   // Reversed Z: far is 0. The colour targets are not cleared: the background pass writes the
   // pixels nothing covered.
   const GLfloat far_z = 0.f;
@@ -814,6 +961,12 @@ void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool enviro
   glUniform1i(p.loc("light_texels"), 7);
   glActiveTexture(GL_TEXTURE7);
   glBindTexture(GL_TEXTURE_BUFFER, tex_lights);
+  glUniform1i(p.loc("sun_maps"), 10);
+  glActiveTexture(GL_TEXTURE10);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, tex_sun);
+  if (!sun_matrices.empty())
+    glUniformMatrix4fv(p.loc("sun_from_world"), GLsizei(sun_matrices.size()), GL_FALSE,
+                       glm::value_ptr(sun_matrices[0]));
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_CUBE_MAP_ARRAY, tex_shadow);
   glActiveTexture(GL_TEXTURE1);
@@ -834,9 +987,20 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
   glUniform1ui(p.object_id, GLuint(i + 1));
   glUniform1i(p.has_normals, mesh.has_normals ? 1 : 0);
   glBindVertexArray(mesh.vao);
+  const bool maps = p.colour_map >= 0 && mesh.textured;
+  if (maps) {
+    glUniform1i(p.colour_map, 8);
+    glUniform1i(p.emission_map, 9);
+  }
   for (const DrawRange& r : mesh.ranges) {
-    glUniform1ui(p.material, r.material);
+    glUniform1ui(p.material, forward_material[r.material]);
     if (p.face_base >= 0) glUniform1ui(p.face_base, GLuint(first_face[i] + size_t(r.first / 3)));
+    if (maps) {
+      glActiveTexture(GL_TEXTURE8);
+      glBindTexture(GL_TEXTURE_2D, material_maps[r.material][0]);
+      glActiveTexture(GL_TEXTURE9);
+      glBindTexture(GL_TEXTURE_2D, material_maps[r.material][1]);
+    }
     glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));
   }
@@ -859,23 +1023,37 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
   const size_t n_objects = scene->objects.size();
   const float texels_per_unit = 0.5f * float(res);  // a face spans 2 units at unit distance
   std::vector<LightGpu> gpu(used.size());
+  std::vector<size_t> suns;  // of `used`: the directional lights, drawn after the cubes
   for (size_t k = 0; k < used.size(); ++k) {
     const PreviewLight& l = lights[used[k]];
+    if (l.kind == PreviewLightKind::kDirectional) {
+      suns.push_back(k);
+      continue;
+    }
+    const bool point = l.kind == PreviewLightKind::kPoint;
     // The apex just in front of the panel, so its own housing does not shadow it.
     const float lift = 1e-3f * std::sqrt(l.area);
     const vec3 apex = l.position + (l.planar && !l.two_sided ? lift * l.normal : vec3(0.f));
     const float shadow_near = std::max(1e-4f * std::sqrt(l.area), near_z);
     const dmat4 proj = projection(1.f, 1.f, shadow_near);
-    gpu[k].position_range = glm::vec4(apex, l.range);
-    gpu[k].normal_area = glm::vec4(l.normal, l.area);
-    gpu[k].radiance_sides = glm::vec4(l.radiance, l.two_sided ? 1.f : 0.f);
     const size_t layer = reuse_shadows ? l.group : k;
-    gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(layer), shadow_near, 0.f);
+    gpu[k].position_range = glm::vec4(apex, l.range);
+    if (point) {
+      gpu[k].normal_area = glm::vec4(l.normal, l.cos_outer);
+      gpu[k].radiance_sides = glm::vec4(l.radiance, l.cos_inner);
+      gpu[k].params = glm::vec4(2.f, float(layer), shadow_near, 0.f);
+    } else {
+      gpu[k].normal_area = glm::vec4(l.normal, l.area);
+      gpu[k].radiance_sides = glm::vec4(l.radiance, l.two_sided ? 1.f : 0.f);
+      gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(layer), shadow_near, 0.f);
+    }
     ++st->shadow_maps;
     for (int f = 0; f < 6; ++f) {
-      // Faces behind a one-sided panel, or that no visible object can be lit through, are
-      // not read this frame (except next to their edges): cleared, not drawn.
-      bool receives = !l.planar || l.two_sided || face_sees_front(f, l.normal);
+      // Faces behind a one-sided panel or outside a spot's cone, or that no visible object can
+      // be lit through, are not read this frame (except next to their edges): cleared, not
+      // drawn.
+      bool receives = point ? !l.spot() || cone_meets_face(f, l.normal, l.cos_outer)
+                            : !l.planar || l.two_sided || face_sees_front(f, l.normal);
       bool any = false;
       for (size_t i = 0; i < n_objects && receives && !any; ++i)
         any = visible[i] && box_in_face(world_boxes[i], apex, f) && l.reaches(world_boxes[i]);
@@ -906,6 +1084,16 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       }
     }
   }
+  sun_matrices.resize(suns.size());
+  for (size_t s = 0; s < suns.size(); ++s) {
+    const PreviewLight& l = lights[used[suns[s]]];
+    const float offset = sun_map(l, int(s), visible, st);
+    LightGpu& g = gpu[suns[s]];
+    g.position_range = glm::vec4(0.f, 0.f, 0.f, INFINITY);
+    g.normal_area = glm::vec4(l.normal, offset);
+    g.radiance_sides = glm::vec4(l.radiance, 0.f);
+    g.params = glm::vec4(3.f, float(s), 0.f, 0.f);
+  }
   glBindBuffer(GL_TEXTURE_BUFFER, light_buffer);
   if (!gpu.empty())
     glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(gpu.size() * sizeof(LightGpu)),
@@ -913,6 +1101,103 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
   check_gl("drawing the shadow maps");
 }
 
+// A directional light's shadow: an orthographic map along its rays, fitted across them to the
+// visible objects' boxes (the receivers) and along them from the nearest caster that shadows
+// them to the farthest receiver, so its texels are spent on what the frame shows. One map of
+// sun_resolution()^2 texels (4 cube faces' worth at the default 256: a room-sized view gets
+// cube-map-like texels, a vast one coarser). Remade every frame: it follows the camera.
+float Snapshot::Impl::sun_map(const PreviewLight& l, int layer, const std::vector<bool>& visible,
+                              SnapshotStats* st) {
+  const int res = sun_resolution();
+  if (layer >= sun_capacity) {
+    if (tex_sun) glDeleteTextures(1, &tex_sun);
+    sun_capacity = std::max(layer + 1, 2 * sun_capacity);
+    glGenTextures(1, &tex_sun);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, tex_sun);
+    glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, GL_DEPTH_COMPONENT32F, res, res, sun_capacity);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
+    const GLfloat far_border[] = {0.f, 0.f, 0.f, 0.f};  // reversed depth: outside is lit
+    glTexParameterfv(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_BORDER_COLOR, far_border);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_COMPARE_FUNC, GL_GEQUAL);
+  }
+  // Light space: u, w across the rays, z along them (away from the light).
+  const dvec3 d(l.normal);
+  const dvec3 helper = std::abs(d.y) < 0.99 ? dvec3(0, 1, 0) : dvec3(1, 0, 0);
+  const dvec3 right = glm::normalize(glm::cross(d, helper)), up = glm::cross(right, d);
+  const auto box_in_light = [&](const Bounds& b, dvec3* lo, dvec3* hi) {
+    *lo = dvec3(INFINITY);
+    *hi = dvec3(-INFINITY);
+    for (int c = 0; c < 8; ++c) {
+      const dvec3 p((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y,
+                    (c & 4) ? b.hi.z : b.lo.z);
+      const dvec3 q(glm::dot(p, right), glm::dot(p, up), glm::dot(p, d));
+      *lo = glm::min(*lo, q);
+      *hi = glm::max(*hi, q);
+    }
+  };
+  const size_t n = world_boxes.size();
+  dvec3 lo(INFINITY), hi(-INFINITY);
+  for (size_t i = 0; i < n; ++i) {
+    if (!visible[i] || world_boxes[i].empty()) continue;
+    dvec3 a, b;
+    box_in_light(world_boxes[i], &a, &b);
+    lo = glm::min(lo, a);
+    hi = glm::max(hi, b);
+  }
+  // Casters: whatever lies across the receivers' rectangle, on the light's side of the
+  // farthest receiver.
+  std::vector<uint32_t> casters;
+  double z_near = lo.z;
+  for (size_t i = 0; i < n; ++i) {
+    if (world_boxes[i].empty()) continue;
+    dvec3 a, b;
+    box_in_light(world_boxes[i], &a, &b);
+    if (a.x > hi.x || b.x < lo.x || a.y > hi.y || b.y < lo.y || a.z > hi.z) continue;
+    casters.push_back(uint32_t(i));
+    z_near = std::min(z_near, a.z);
+  }
+  const double across = std::max({hi.x - lo.x, hi.y - lo.y, 1e-30});
+  // Half a texel's margin, and a depth span that is never zero (a lone floor).
+  lo.x -= across / res, hi.x += across / res, lo.y -= across / res, hi.y += across / res;
+  double span = std::max(hi.z - z_near, 1e-4 * across);
+  z_near -= 0.01 * span, span *= 1.02;
+  const double z_far = z_near + span;
+  // World -> (s, t, depth): depth 1 at z_near, 0 at z_far (reversed, as the cube maps are).
+  dmat4 m(0.0);
+  const double su = 1.0 / (hi.x - lo.x), sw = 1.0 / (hi.y - lo.y), sz = 1.0 / span;
+  for (int k = 0; k < 3; ++k) {
+    m[k][0] = right[k] * su;
+    m[k][1] = up[k] * sw;
+    m[k][2] = -d[k] * sz;
+  }
+  m[3] = glm::dvec4(-lo.x * su, -lo.y * sw, z_far * sz, 1.0);
+  sun_matrices[size_t(layer)] = mat4(m);
+  dmat4 to_clip(1.0);  // (s, t) in [0, 1] -> [-1, 1]; depth as it is (GL_ZERO_TO_ONE)
+  to_clip[0][0] = to_clip[1][1] = 2.0;
+  to_clip[3][0] = to_clip[3][1] = -1.0;
+  const dmat4 vp = to_clip * m;
+
+  glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, tex_sun, 0, layer);
+  glViewport(0, 0, res, res);
+  const GLfloat far_depth = 0.f;
+  glClearBufferfv(GL_DEPTH, 0, &far_depth);
+  const GLint u_mvp = depth_only.loc("model_view_proj");
+  const float texel = float(std::max(hi.x - lo.x, hi.y - lo.y) / res);
+  for (uint32_t i : casters) {
+    const mat4 mvp(vp * placed_now[i]);
+    glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
+    const GpuMesh& mesh = lod_for_span(i, kLodTexels * texel);
+    glBindVertexArray(mesh.vao);
+    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
+    st->shadow_triangles += mesh.triangles;
+  }
+  ++st->sun_maps;
+  return 1.5f * texel;  // the normal offset against acne, as the cube maps' 1.5 texels
+}
 
 void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool>& exclude,
                                       const FrameView& view, SnapshotStats* st) {
@@ -1157,6 +1442,9 @@ void Snapshot::Impl::use_deferred(const Program& p, const CameraBasis& basis, bo
   glActiveTexture(GL_TEXTURE5);
   glBindTexture(GL_TEXTURE_BUFFER, tex_faces);
   glUniform1i(p.loc("faces"), 5);
+  glActiveTexture(GL_TEXTURE11);
+  glBindTexture(GL_TEXTURE_2D, tex_texture);
+  glUniform1i(p.loc("texture_colours"), 11);
   glUniform1i(p.loc("surface"), 2);
   glUniform1i(p.loc("normals"), 3);
   glUniform3fv(p.loc("background"), 1, glm::value_ptr(scene->background));
@@ -1283,7 +1571,8 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   // the calling thread, and gained the tables room 2-4 ms.)
   const Program* bound = nullptr;
   const auto gbuffer_for = [&](size_t i) -> const Program& {
-    const Program& g = im.gbuffer[size_t(moving) * 2 + size_t(im.meshes[i].has_normals)];
+    const Program& g = im.gbuffer[size_t(moving) * 4 + size_t(im.meshes[i].has_normals) * 2 +
+                                  size_t(im.meshes[i].textured)];
     if (&g != bound) {
       glUseProgram(g.id);
       bound = &g;
@@ -1298,9 +1587,12 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   out.visible_pixels.assign(n_objects, 0);
   im.place_objects(view);
   st.objects_culled = im.sort_nearest_first(vp, view.camera.eye);
-  bool normals = false;
-  for (uint32_t i : im.draw_order) normals = normals || im.meshes[i].has_normals;
-  im.set_gbuffer_targets(moving, normals);
+  bool normals = false, textured = false;
+  for (uint32_t i : im.draw_order) {
+    normals = normals || im.meshes[i].has_normals;
+    textured = textured || im.meshes[i].textured;
+  }
+  im.set_gbuffer_targets(moving, normals, textured);
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface. Objects outside the

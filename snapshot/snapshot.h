@@ -71,9 +71,10 @@ struct SnapshotStats {
   uint32_t lights = 0;
   uint32_t lights_reaching_screen = 0;
   uint32_t lights_used = 0;
-  uint32_t shadow_maps = 0;       // cube shadow maps made (one per light used)
+  uint32_t shadow_maps = 0;       // cube shadow maps made (one per point-like light used)
   uint32_t shadow_faces = 0;      // faces drawn; faces facing away or seeing nothing are skipped
   uint32_t shadow_faces_reused = 0;  // faces needed and kept from an earlier frame
+  uint32_t sun_maps = 0;          // directional lights' orthographic maps made (one per light)
   uint64_t shadow_triangles = 0;
   uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
   uint64_t environment_triangles = 0;
