@@ -57,8 +57,13 @@ bool PreviewLight::reaches(const Bounds& box) const {
   if (box.empty()) return false;
   if (kind == PreviewLightKind::kDirectional) return true;
   if (distance_squared(box, position) >= range * range) return false;
-  if (kind == PreviewLightKind::kPoint)
-    return !spot() || sphere_of_box_in_cone(box, position, normal, cos_outer);
+  if (kind == PreviewLightKind::kPoint) {
+    if (!spot()) return true;
+    // A cone of at most 90 degrees lies in front of the plane through its apex.
+    if (cos_outer >= 0.f && !box_above_plane(box, normal, glm::dot(normal, position)))
+      return false;
+    return sphere_of_box_in_cone(box, position, normal, cos_outer);
+  }
   if (planar && !two_sided && !box_above_plane(box, normal, glm::dot(normal, position)))
     return false;
   return true;

@@ -479,6 +479,381 @@ TEST(SnapshotPreview, ShadeOffLeavesTheColourEmpty) {
   EXPECT_FALSE(b.object_id.empty());
 }
 
+// ---- Textures -----------------------------------------------------------------------------
+
+// A w x h texture of deterministic, well-spread sRGB colours (an LCG), or a one-texel checker.
+Texture test_texture(int w, int h, bool checker = false) {
+  Texture t;
+  t.name = checker ? "checker" : "colours";
+  t.width = w;
+  t.height = h;
+  uint32_t state = 12345u;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) {
+        state = state * 1664525u + 1013904223u;
+        const uint8_t v = checker ? uint8_t((x + y) % 2 ? 255 : 0) : uint8_t(40 + (state >> 24) % 216);
+        t.rgba.push_back(c == 3 ? 255 : v);
+      }
+  return t;
+}
+
+// The floor's uv at a world point: `repeats` copies of the texture across its 8 units.
+vec2 floor_uv(vec3 q, float repeats) { return vec2(q.x + 4.f, q.z + 4.f) * (repeats / 8.f); }
+
+// plane_under_light with its floor textured (uvs from floor_uv) by `t`.
+test::PlaneUnderLight textured_floor(Texture t, float repeats, bool uvs = true) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  p.scene.textures.push_back(std::move(t));
+  p.scene.materials[0].colour_texture = 0;
+  Mesh& floor = p.scene.objects[0].mesh;
+  if (uvs)
+    for (const vec3& v : floor.positions) floor.uvs.push_back(floor_uv(v, repeats));
+  return p;
+}
+
+// The pixel's floor point from its camera ray (not from the depth buffer): the uv the texture
+// is compared at is independent of the G-buffer.
+vec3 floor_hit(const CameraBasis& basis, size_t i) {
+  const vec3 d = basis.direction(float(i % size_t(basis.width)) + 0.5f,
+                                 float(i / size_t(basis.width)) + 0.5f);
+  return basis.eye + d * (-basis.eye.y / d.y);
+}
+
+// A diffuse floor textured with 8x8 random colours (a texel 1/8 unit, 12 pixels near the
+// centre) under the small light: each pixel is Texture::sample at its ray's uv times albedo /
+// pi times the exact irradiance, within the 1.5 % of the light's point model, on every floor
+// pixel where a texel covers more than two pixels (magnified: the level GL samples is the image
+// itself). Bilinear in linear light on both sides, so no texel edges need excluding.
+TEST(SnapshotPreview, TexturedFloorIsTheTextureTimesTheIrradiance) {
+  const float repeats = 8.f;
+  const test::PlaneUnderLight p = textured_floor(test_texture(8, 8), repeats);
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  const CameraBasis basis(view.camera, kW, kH);
+  const Texture& tex = p.scene.textures[0];
+  size_t checked = 0;
+  double worst = 0;
+  for (size_t i = 0; i + kW + 1 < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec3 q = floor_hit(basis, i);
+    const vec2 uv = floor_uv(q, repeats);
+    const vec2 footprint = glm::abs(floor_uv(floor_hit(basis, i + kW + 1), repeats) - uv);
+    if (std::max(footprint.x, footprint.y) * 8.f > 0.5f) continue;
+    ++checked;
+    const vec3 expected =
+        float(p.albedo / M_PI * exact_irradiance(p, q.x, q.z)) * tex.sample(uv);
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(double(b.colour[i][c]) / expected[c] - 1.0));
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 3));
+  EXPECT_LT(worst, 0.02);
+}
+
+// Without uvs the floor takes the texture's mean colour, as the tracer does.
+TEST(SnapshotPreview, TexturedMaterialWithoutUvsUsesTheMeanColour) {
+  const test::PlaneUnderLight p = textured_floor(test_texture(8, 8), 8.f, false);
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  const vec3 mean = p.scene.textures[0].mean();
+  size_t checked = 0;
+  double worst = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++checked;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const vec3 expected = float(p.albedo / M_PI * exact_irradiance(p, q.x, q.z)) * mean;
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(double(b.colour[i][c]) / expected[c] - 1.0));
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 2));
+  EXPECT_LT(worst, 0.015);
+}
+
+// A far, minified checker of one-texel squares (64 repeats of 256^2 across the floor: 40 to
+// 400 texels a pixel): with the mip chain each pixel is near the checker's mean (0.5 in linear
+// light), where bilinear lookups of level 0 alone alias to anything from 0 to 1 (measured: RMS
+// error 1.3 % with mipmaps, 31 % without).
+TEST(SnapshotPreview, MinifiedTexturesAreFilteredByTheirMipChain) {
+  const test::PlaneUnderLight p = textured_floor(test_texture(256, 256, true), 64.f);
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  const CameraBasis basis(view.camera, kW, kH);
+  size_t checked = 0;
+  double sum_sq = 0;
+  for (size_t i = 0; i + kW + 1 < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec3 q = floor_hit(basis, i);
+    const vec2 uv = floor_uv(q, 64.f);
+    const vec2 footprint = glm::abs(floor_uv(floor_hit(basis, i + kW + 1), 64.f) - uv);
+    if (std::max(footprint.x, footprint.y) * 256.f < 8.f) continue;  // minified 8x or more
+    ++checked;
+    const double expected = 0.5 * p.albedo / M_PI * exact_irradiance(p, q.x, q.z);
+    const double e = double(b.colour[i].g) / expected - 1.0;
+    sum_sq += e * e;
+  }
+  ASSERT_GT(checked, size_t(kW * kH / 4));
+  EXPECT_LT(std::sqrt(sum_sq / double(checked)), 0.1);
+}
+
+// An emitter with an emission map shows emission times the map, Texture::sample at the ray's
+// uv, within 1.5 %: llvmpipe's filtering is not float-exact (worst 0.76 % measured here, where
+// the half floats the G-buffer keeps the colours in add 0.05 %).
+TEST(SnapshotPreview, EmissionTextureScalesTheEmission) {
+  test::PlaneUnderLight p = textured_floor(test_texture(8, 8), 8.f);
+  Material& floor = p.scene.materials[0];
+  floor.type = MaterialType::Light;
+  floor.emission = vec3(2.f);
+  floor.colour_texture = -1;
+  floor.emission_texture = 0;
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  const CameraBasis basis(view.camera, kW, kH);
+  size_t checked = 0;
+  double worst = 0;
+  for (size_t i = 0; i + kW + 1 < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec2 uv = floor_uv(floor_hit(basis, i), 8.f);
+    const vec2 footprint = glm::abs(floor_uv(floor_hit(basis, i + kW + 1), 8.f) - uv);
+    if (std::max(footprint.x, footprint.y) * 8.f > 0.5f) continue;
+    ++checked;
+    const vec3 expected = 2.f * p.scene.textures[0].sample(uv);
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(double(b.colour[i][c]) / expected[c] - 1.0));
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 3));
+  EXPECT_LT(worst, 0.015);
+}
+
+// ---- Punctual lights ----------------------------------------------------------------------
+
+// A punctual light at `position` shining along unit `travel` (spot axis, sun rays).
+PunctualLight punctual(PunctualType type, vec3 position, vec3 travel, float intensity,
+                       float inner_deg = 0.f, float outer_deg = 45.f) {
+  PunctualLight l;
+  l.name = punctual_type_name(type);
+  l.type = type;
+  l.intensity = vec3(intensity);
+  l.inner_cone = glm::radians(inner_deg);
+  l.outer_cone = glm::radians(outer_deg);
+  Transform t;
+  t.translate = position;
+  t.rotate = glm::quat(vec3(0.f, 0.f, -1.f), glm::normalize(travel));
+  l.track.keys.push_back({0.f, t});
+  return l;
+}
+
+// plane_under_light's floor (with the blocker when asked) without its emitter, lit by `light`.
+test::PlaneUnderLight floor_lit_by(const PunctualLight& light, bool blocker = false) {
+  test::PlaneUnderLight p = blocker ? floor_with_blocker() : test::plane_under_light(1.f);
+  p.scene.objects.erase(p.scene.objects.begin() + 1);  // the emitter
+  p.scene.lights.push_back(light);
+  return p;
+}
+
+// The floor's radiance under a point light of intensity I at height h, I cos / d^2 (cos = h /
+// d) times albedo / pi, on every floor pixel within float and shadow-lookup rounding.
+TEST(SnapshotPreview, PointLightGivesTheInverseSquareIrradiance) {
+  const float intensity = 2.f;
+  const test::PlaneUnderLight p =
+      floor_lit_by(punctual(PunctualType::kPoint, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, intensity));
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(view, kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.lights, 1u);
+  EXPECT_EQ(st.lights_used, 1u);
+  EXPECT_EQ(st.shadow_maps, 1u);
+  size_t checked = 0;
+  double worst = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++checked;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const double d2 = q.x * q.x + 1.0 + q.z * q.z;
+    const double expected = p.albedo / M_PI * intensity / d2 / std::sqrt(d2);
+    worst = std::max(worst, std::abs(double(b.colour[i].g) / expected - 1.0));
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 2));
+  EXPECT_LT(worst, 0.005);
+}
+
+// A spot straight down, cones 20 and 30 degrees: I spot_falloff(cos) cos / d^2, so full
+// inside 20 degrees, black outside 30 and glTF's t^2 ramp between, where its angles say. Its
+// cone meets one cube face only, the one looking down: the others are not drawn.
+TEST(SnapshotPreview, SpotLightsItsConeWithGltfsFalloff) {
+  const float intensity = 2.f;
+  const test::PlaneUnderLight p = floor_lit_by(
+      punctual(PunctualType::kSpot, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, intensity, 20.f, 30.f));
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(view, kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.shadow_faces, 1u);
+  const float cos_inner = std::cos(glm::radians(20.f)), cos_outer = std::cos(glm::radians(30.f));
+  const double peak = p.albedo / M_PI * intensity;
+  size_t inside = 0, ramp = 0, outside = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const double d2 = q.x * q.x + 1.0 + q.z * q.z, cos = 1.0 / std::sqrt(d2);
+    const double expected =
+        peak * spot_falloff(float(cos), cos_inner, cos_outer) * cos / d2;
+    const double angle = glm::degrees(std::acos(cos));
+    if (angle < 20.f) ++inside;
+    else if (angle > 30.f) ++outside;
+    else ++ramp;
+    EXPECT_NEAR(b.colour[i].g, expected, 0.005 * peak) << "at " << angle << " degrees";
+    if (angle > 30.5) {
+      EXPECT_EQ(b.colour[i].g, 0.f);
+    }
+  }
+  EXPECT_GT(inside, 100u);
+  EXPECT_GT(ramp, 100u);
+  EXPECT_GT(outside, 100u);
+}
+
+// A directional light of irradiance E (on a surface facing it) gives the floor E cos, the same
+// everywhere: no distance falloff, no range.
+TEST(SnapshotPreview, DirectionalLightGivesECos) {
+  const float e = 3.f;
+  const vec3 travel = glm::normalize(vec3(0.3f, -1.f, 0.2f));
+  const test::PlaneUnderLight p =
+      floor_lit_by(punctual(PunctualType::kDirectional, {0.f, 5.f, 0.f}, travel, e));
+  Snapshot snap(p.scene, no_ambient());
+  SnapshotStats st;
+  const SnapshotBuffers b =
+      snap.render(p.scene.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  EXPECT_EQ(st.sun_maps, 1u);
+  EXPECT_EQ(st.shadow_maps, 0u);
+  const double expected = p.albedo / M_PI * e * -travel.y;
+  size_t checked = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++checked;
+    EXPECT_NEAR(b.colour[i].g, expected, 1e-3 * expected) << i;
+  }
+  EXPECT_GT(checked, size_t(kW * kH / 2));
+}
+
+// floor_with_blocker's square (|x|, |z| <= 0.05 at height 0.5) under a punctual light: the
+// floor is black inside the shadow (a filter width in from its edge) and has the closed form
+// well outside it. `shadow` gives a floor point's distance from the shadow's centre.
+template <class Centre>
+void expect_blocker_shadow(const PunctualLight& light, double half_shadow, Centre centre,
+                           double (*irradiance)(vec3)) {
+  const test::PlaneUnderLight p = floor_lit_by(light, true);
+  Snapshot snap(p.scene, no_ambient());
+  const FrameView view = p.scene.frame_view(0);
+  const SnapshotBuffers b = snap.render(view, kW, kH);
+  size_t in_shadow = 0, lit = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    const vec3 q = pixel_position(b, view.camera, i);
+    const vec2 c = centre(q);
+    const double r = std::max(std::abs(c.x), std::abs(c.y));
+    const double expected = p.albedo / M_PI * irradiance(q);
+    if (r < half_shadow - 0.03) {
+      ++in_shadow;
+      EXPECT_LT(b.colour[i].g, 1e-3 * expected) << "at " << q.x << ", " << q.z;
+    } else if (r > half_shadow + 0.1 && r < 0.8) {
+      ++lit;
+      EXPECT_NEAR(b.colour[i].g, expected, 0.005 * expected) << "at " << q.x << ", " << q.z;
+    }
+  }
+  EXPECT_GT(in_shadow, 4u);
+  EXPECT_GT(lit, 100u);
+}
+
+// From a point light at height 1 the blocker's shadow is the square |x|, |z| <= 0.1.
+TEST(SnapshotPreview, BlockerShadowsAPointLight) {
+  expect_blocker_shadow(
+      punctual(PunctualType::kPoint, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, 2.f), 0.1,
+      [](vec3 q) { return vec2(q.x, q.z); },
+      [](vec3 q) {
+        const double d2 = q.x * q.x + 1.0 + q.z * q.z;
+        return 2.0 / d2 / std::sqrt(d2);
+      });
+}
+
+// Slanting sun rays (x drift 0.5 per unit of fall) move the blocker's shadow 0.25 along x and
+// keep its size (|x - 0.25|, |z| <= 0.05).
+TEST(SnapshotPreview, BlockerShadowsADirectionalLight) {
+  const vec3 travel = glm::normalize(vec3(0.5f, -1.f, 0.f));
+  expect_blocker_shadow(
+      punctual(PunctualType::kDirectional, {0.f, 3.f, 0.f}, travel, 3.f), 0.05,
+      [](vec3 q) { return vec2(q.x - 0.25f, q.z); },
+      [](vec3) { return 3.0 / std::sqrt(1.25); });
+}
+
+// A scene lit only by a point light is not black: direct light, and an ambient term from the
+// light's power 4 pi I (preview_lights.h), whose closed-room formula the ambient follows. A
+// spot's power is 2 pi (1 - cos_outer) I, a directional light's E times the floor's
+// cross-section (8 x 8 times the cosine).
+TEST(SnapshotPreview, PunctualLightsAloneLightTheSceneAndItsAmbient) {
+  const float intensity = 2.f;
+  const test::PlaneUnderLight p =
+      floor_lit_by(punctual(PunctualType::kPoint, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, intensity));
+  Snapshot snap(p.scene);
+  const SnapshotBuffers b = snap.render(p.scene.frame_view(0), kW, kH);
+  size_t floor_pixels = 0;
+  for (size_t i = 0; i < b.colour.size(); ++i) {
+    if (b.object_id[i] != 1) continue;
+    ++floor_pixels;
+    EXPECT_GT(b.colour[i].g, 0.f) << i;
+  }
+  EXPECT_GT(floor_pixels, size_t(kW * kH / 2));
+  const double area = 64.0, rho = p.albedo;
+  const auto ambient = [&](double power) { return power * rho / ((1 - rho) * area) / M_PI; };
+  EXPECT_NEAR(LightModel(p.scene, 1.f, 0.01f).ambient().g, ambient(4 * M_PI * intensity),
+              1e-4 * ambient(4 * M_PI * intensity));
+  const test::PlaneUnderLight spot = floor_lit_by(
+      punctual(PunctualType::kSpot, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, intensity, 20.f, 30.f));
+  const double spot_power = 2 * M_PI * (1 - std::cos(glm::radians(30.0))) * intensity;
+  EXPECT_NEAR(LightModel(spot.scene, 1.f, 0.01f).ambient().g, ambient(spot_power),
+              1e-4 * ambient(spot_power));
+  const vec3 travel = glm::normalize(vec3(0.5f, -1.f, 0.f));
+  const test::PlaneUnderLight sun =
+      floor_lit_by(punctual(PunctualType::kDirectional, {0.f, 3.f, 0.f}, travel, 3.f));
+  const double sun_power = 3.0 * area * -travel.y;
+  EXPECT_NEAR(LightModel(sun.scene, 1.f, 0.01f).ambient().g, ambient(sun_power),
+              1e-4 * ambient(sun_power));
+}
+
+// Punctual lights ranked by their peak irradiance on the box: a point light 0.5 above it
+// (I / 0.25 = 4) before the sun (E = 2) before a point light 4.5 above (I / 20.25); a spot
+// whose cone points away from the box, and a point light beyond its range, reach nothing.
+TEST(SnapshotPreview, SelectLightsRanksPunctualLights) {
+  std::vector<PreviewLight> lights(5);
+  for (PreviewLight& l : lights) {
+    l.kind = PreviewLightKind::kPoint;
+    l.planar = false;
+    l.radiance = vec3(1.f);
+    l.normal = vec3(0, -1, 0);
+    l.range = 100.f;
+  }
+  lights[0].position = vec3(0, 5.5, 0);
+  lights[1].kind = PreviewLightKind::kDirectional;
+  lights[1].radiance = vec3(2.f);
+  lights[1].range = INFINITY;
+  lights[2].position = vec3(0, 1.5, 0);
+  lights[3].position = vec3(0, 1.5, 0);  // a 30-degree spot pointing up
+  lights[3].normal = vec3(0, 1, 0);
+  lights[3].cos_inner = std::cos(glm::radians(20.f));
+  lights[3].cos_outer = std::cos(glm::radians(30.f));
+  lights[4].position = vec3(0, 3, 0);
+  lights[4].range = 1.f;
+  Bounds box;
+  box.extend(vec3(-1, 0, -1));
+  box.extend(vec3(1, 1, 1));
+  EXPECT_EQ(select_lights(lights, {box}, 8), (std::vector<uint32_t>{2u, 1u, 0u}));
+  EXPECT_EQ(select_lights(lights, {box}, 1), std::vector<uint32_t>{2u});
+}
+
 TEST(SnapshotPreview, RejectsImpossibleOptions) {
   const test::PlaneUnderLight p = test::plane_under_light(1.f);
   SnapshotOptions o;
