@@ -249,10 +249,19 @@ uniform vec3 ambient;
 uniform float min_alpha;
 uniform samplerCubeArrayShadow shadow_maps;
 uniform float shadow_texel;  // a texel's size at unit distance along the face axis: 2 / res
+// The lights come sorted by kind: [0, emitter_end) emitters, [emitter_end, point_end) point
+// and spot lights (POINT_LIGHTS), [point_end, light_count) directional ones (SUN_LIGHTS).
+// Each kind has its loop, and a kind absent from the frame is compiled out: llvmpipe runs both
+// sides of a branch, so one loop with a branch per kind cost Cornell's shading 30 % and the
+// corridor's 50 % more, with emitters alone.
+uniform int emitter_end;
+uniform int point_end;
+#ifdef SUN_LIGHTS
 // Directional lights' orthographic maps, one layer each, and the matrices from world space to
 // their (s, t, reversed depth) in [0, 1] (snapshot.cpp's sun_map).
 uniform sampler2DArrayShadow sun_maps;
 uniform mat4 sun_from_world[64];  // SnapshotOptions::kMaxLights
+#endif
 
 // One bilinear comparison tap (2x2 texels, filtered by the sampler): four taps a texel apart
 // cost 8 ms more of a 900x900 Cornell frame.
@@ -265,12 +274,14 @@ float shadow(LightGpu l, vec3 p, vec3 n) {
   return texture(shadow_maps, vec4(d, l.params.y), l.params.z / (m * 0.998));
 }
 
+#ifdef SUN_LIGHTS
 // Outside the map is its border, far (0): lit.
 float sun_shadow(LightGpu l, vec3 p, vec3 n) {
   int k = int(l.params.y);
   vec4 s = sun_from_world[k] * vec4(p + n * l.normal_area.w, 1.0);
   return texture(sun_maps, vec4(s.xy, float(k), s.z + 0.002));
 }
+#endif
 
 // scene.h's spot_falloff (glTF's): t^2, t the cosine's place between the cones.
 float spot_falloff(float c, float cos_inner, float cos_outer) {
@@ -294,43 +305,54 @@ vec3 lobes(vec3 kd, vec3 ks, float alpha, vec3 n, vec3 wo, vec3 wi) {
   return kd * (wiz / PI) + ks * (D / (1.0 + lo + li) * 0.25 / woz);
 }
 
-// Every pixel takes the same light at once, so the branches on its kind do not diverge.
 vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
   vec3 sum = vec3(0.0);
-  for (int i = 0; i < light_count; ++i) {
+  for (int i = 0; i < emitter_end; ++i) {  // L A cos_l cos / (d^2 + A / pi)
     LightGpu l = light_at(i);
-    vec3 wi, e;
-    float v;
-    if (l.params.x > 2.5) {  // directional: E cos, no distance
-      wi = -l.normal_area.xyz;
-      if (dot(n, wi) <= 0.0) continue;
-      e = l.radiance_sides.rgb;
-      v = sun_shadow(l, p, n);
-    } else {
-      vec3 d = l.position_range.xyz - p;
-      float d2 = dot(d, d);
-      float r2 = l.position_range.w * l.position_range.w;
-      if (d2 >= r2) continue;
-      wi = d * inversesqrt(d2);
-      if (dot(n, wi) <= 0.0) continue;
-      float x = d2 / r2;
-      float fade = (1.0 - x * x) * (1.0 - x * x);
-      if (l.params.x > 1.5) {  // point or spot: I falloff cos / d^2
-        float g = spot_falloff(dot(l.normal_area.xyz, -wi), l.radiance_sides.w, l.normal_area.w);
-        if (g <= 0.0) continue;
-        e = l.radiance_sides.rgb * (g * fade / d2);
-      } else {
-        float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
-        if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
-        if (cos_l <= 0.0) continue;
-        e = l.radiance_sides.rgb *
-            (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
-      }
-      v = shadow(l, p, n);
-    }
+    vec3 d = l.position_range.xyz - p;
+    float d2 = dot(d, d);
+    float r2 = l.position_range.w * l.position_range.w;
+    if (d2 >= r2) continue;
+    vec3 wi = d * inversesqrt(d2);
+    if (dot(n, wi) <= 0.0) continue;
+    float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
+    if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
+    if (cos_l <= 0.0) continue;
+    float x = d2 / r2;
+    float fade = (1.0 - x * x) * (1.0 - x * x);
+    vec3 e = l.radiance_sides.rgb * (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
+    float v = shadow(l, p, n);
     if (v <= 0.0) continue;
     sum += lobes(kd, ks, alpha, n, wo, wi) * e * v;
   }
+#ifdef POINT_LIGHTS
+  for (int i = emitter_end; i < point_end; ++i) {  // I falloff cos / d^2
+    LightGpu l = light_at(i);
+    vec3 d = l.position_range.xyz - p;
+    float d2 = dot(d, d);
+    float r2 = l.position_range.w * l.position_range.w;
+    if (d2 >= r2) continue;
+    vec3 wi = d * inversesqrt(d2);
+    if (dot(n, wi) <= 0.0) continue;
+    float g = spot_falloff(dot(l.normal_area.xyz, -wi), l.radiance_sides.w, l.normal_area.w);
+    if (g <= 0.0) continue;
+    float x = d2 / r2;
+    float fade = (1.0 - x * x) * (1.0 - x * x);
+    float v = shadow(l, p, n);
+    if (v <= 0.0) continue;
+    sum += lobes(kd, ks, alpha, n, wo, wi) * l.radiance_sides.rgb * (g * fade / d2 * v);
+  }
+#endif
+#ifdef SUN_LIGHTS
+  for (int i = point_end; i < light_count; ++i) {  // E cos, no distance
+    LightGpu l = light_at(i);
+    vec3 wi = -l.normal_area.xyz;
+    if (dot(n, wi) <= 0.0) continue;
+    float v = sun_shadow(l, p, n);
+    if (v <= 0.0) continue;
+    sum += lobes(kd, ks, alpha, n, wo, wi) * l.radiance_sides.rgb * v;
+  }
+#endif
   return sum;
 }
 
@@ -442,7 +464,9 @@ inline const char* kDeferredShade = R"(
 uniform samplerBuffer faces;
 uniform usampler2D surface;  // face code, depth bits
 uniform usampler2D normals;  // encoded mesh normal (meshes with normals only)
+#ifdef TEXTURED
 uniform usampler2D texture_colours;  // kGbufferCodes' target 3 (textured faces only)
+#endif
 uniform vec3 background;
 vec4 shade_pixel(ivec2 px) {
   uvec2 b = texelFetch(surface, px, 0).xy;
@@ -463,12 +487,14 @@ vec4 shade_pixel(ivec2 px) {
     }
   }
   vec3 tex = vec3(1.0), tex_emission = vec3(1.0);
+#ifdef TEXTURED  // a frame without textures compiles the fetch out (llvmpipe runs both sides)
   if ((face_code & 2u) != 0u) {
     uvec3 t = texelFetch(texture_colours, px, 0).xyz;
     vec2 by = unpackHalf2x16(t.y);
     tex = vec3(unpackHalf2x16(t.x), by.x);
     tex_emission = vec3(by.y, unpackHalf2x16(t.z));
   }
+#endif
   return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 2, wo, tex,
                                            tex_emission)),
               1.0);

@@ -359,7 +359,17 @@ struct Snapshot::Impl {
   std::vector<std::array<GLuint, 2>> material_maps;
   std::vector<bool> material_textured;
   std::vector<uint32_t> forward_material;
-  Program ids, background, depth_only, forward, deferred, reflective_pass, fixup;
+  Program ids, background, depth_only;
+  // The shading programs of one variant: TEXTURED (1), POINT_LIGHTS (2) and SUN_LIGHTS (4)
+  // compile in what a frame with textures, point or spot lights, directional lights needs
+  // (shaders.h's kLighting says why); each is made the first time a frame needs it.
+  struct Shading {
+    Program forward, deferred, reflective_pass, fixup;
+  };
+  std::array<Shading, 8> shading_variants;
+  Shading* sp = nullptr;  // this frame's
+  Shading& shading(int variant);
+  int emitter_end = 0, point_end = 0;  // the lights' kinds in the light buffer (kLighting)
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
   // object space (object i's level 0 is meshes[i], exact).
@@ -520,24 +530,9 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
                    compile(GL_FRAGMENT_SHADER, {kHeader, kGbufferCodes, kBackgroundFragment}));
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
-  im.forward.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
-      compile(GL_FRAGMENT_SHADER,
-              {kHeader, kSurfaceNormals, kLighting, kReflection, kForwardFragment}));
-  im.deferred.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
-      compile(GL_FRAGMENT_SHADER,
-              {kHeader, kPixelRay, kGbufferCodes, kLighting, kDeferredShade, kDeferredFragment}));
-  im.fixup.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
-      compile(GL_FRAGMENT_SHADER,
-              {kHeader, kPixelRay, kGbufferCodes, kLighting, kDeferredShade, kFixupFragment}));
-  im.reflective_pass.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
-      compile(GL_FRAGMENT_SHADER,
-              {kHeader, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
+  im.sp = &im.shading(0);  // at once, so that a shader that does not compile throws here
   for (Program& p : im.gbuffer) p.find_draw_uniforms();
-  for (Program* p : {&im.ids, &im.forward, &im.reflective_pass}) p->find_draw_uniforms();
+  im.ids.find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
   // Face codes, face * 2 + 1, are below kBackgroundCode (2^32 - 1).
@@ -704,12 +699,43 @@ Snapshot::~Snapshot() {
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program& p : im.gbuffer) glDeleteProgram(p.id);
   for (const Program* p :
-       {&im.ids, &im.background, &im.depth_only, &im.forward, &im.deferred, &im.reflective_pass,
-        &im.fixup})
+       {&im.ids, &im.background, &im.depth_only})
     glDeleteProgram(p->id);
+  for (const Impl::Shading& v : im.shading_variants)
+    for (const Program* p : {&v.forward, &v.deferred, &v.reflective_pass, &v.fixup})
+      if (p->id) glDeleteProgram(p->id);
 }
 
 std::string Snapshot::renderer() const { return impl_->context.renderer(); }
+
+Snapshot::Impl::Shading& Snapshot::Impl::shading(int variant) {
+  Shading& v = shading_variants[size_t(variant)];
+  if (v.deferred.id) return v;
+  using namespace shaders;
+  const std::string d = std::string(variant & 1 ? "#define TEXTURED\n" : "") +
+                        (variant & 2 ? "#define POINT_LIGHTS\n" : "") +
+                        (variant & 4 ? "#define SUN_LIGHTS\n" : "");
+  const char* defines = d.c_str();
+  v.forward.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, defines, kSurfaceNormals, kLighting, kReflection, kForwardFragment}));
+  v.deferred.id =
+      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
+                   compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes,
+                                                kLighting, kDeferredShade, kDeferredFragment}));
+  v.fixup.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
+      compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes, kLighting,
+                                   kDeferredShade, kFixupFragment}));
+  v.reflective_pass.id = link_program(
+      compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
+      compile(GL_FRAGMENT_SHADER,
+              {kHeader, defines, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
+  v.forward.find_draw_uniforms();
+  v.reflective_pass.find_draw_uniforms();
+  return v;
+}
 
 namespace {
 
@@ -948,6 +974,8 @@ void Snapshot::Impl::set_surface_camera(const Program& p, const dmat4& v, const 
 void Snapshot::Impl::set_lighting(const Program& p, int light_count, bool environment) {
   const vec3 a = light_model.ambient();
   glUniform1i(p.loc("light_count"), light_count);
+  glUniform1i(p.loc("emitter_end"), std::min(emitter_end, light_count));
+  glUniform1i(p.loc("point_end"), std::min(point_end, light_count));
   glUniform3fv(p.loc("ambient"), 1, glm::value_ptr(a));
   glUniform1f(p.loc("min_alpha"), options.min_alpha);
   glUniform1f(p.loc("shadow_texel"), 2.f / float(options.shadow_resolution));
@@ -1219,6 +1247,7 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
   glBindFramebuffer(GL_FRAMEBUFFER, env_fbo);
   glViewport(0, 0, res, res);
   glDepthFunc(GL_GREATER);
+  const Program& forward = sp->forward;
   glUseProgram(forward.id);
   set_lighting(forward, st->lights_used, false);
   const dmat4 proj = projection(1.f, 1.f, near_z);
@@ -1287,6 +1316,7 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   glDepthFunc(GL_GREATER);
   glFrontFace(GL_CW);  // a reflection turns the winding over
   glEnable(GL_CLIP_DISTANCE0);
+  const Program& forward = sp->forward;
   glUseProgram(forward.id);
   set_lighting(forward, st->lights_used, false);
   set_surface_camera(forward, v, vp, eye, w, h);
@@ -1486,6 +1516,7 @@ void Snapshot::Impl::fixup_pass(const CameraBasis& basis, bool mirror, const Sna
   glBindFramebuffer(GL_FRAMEBUFFER, fixup_fbo);
   glDrawBuffer(GL_COLOR_ATTACHMENT0);
   glViewport(0, 0, kFixupWidth, fixup_rows);
+  const Program& fixup = sp->fixup;
   use_deferred(fixup, basis, mirror, st.lights_used, st.environment_maps > 0);
   glUniform1i(fixup.loc("target_width"), kFixupWidth);
   glUniform2f(fixup.loc("target_size"), float(kFixupWidth), float(fixup_rows));
@@ -1714,6 +1745,17 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   st.lights_reaching_screen = uint32_t(used.size());
   if (used.size() > size_t(im.options.max_lights)) used.resize(size_t(im.options.max_lights));
   st.lights_used = uint32_t(used.size());
+  // By kind, each kind in rank order (kLighting's loops), and the shading variant for them.
+  const auto kind_is = [&](PreviewLightKind k) {
+    return [&lights, k](uint32_t i) { return lights[i].kind == k; };
+  };
+  const auto points =
+      std::stable_partition(used.begin(), used.end(), kind_is(PreviewLightKind::kEmitter));
+  const auto suns = std::stable_partition(points, used.end(), kind_is(PreviewLightKind::kPoint));
+  im.emitter_end = int(points - used.begin());
+  im.point_end = int(suns - used.begin());
+  im.sp = &im.shading((textured ? 1 : 0) | (im.point_end > im.emitter_end ? 2 : 0) |
+                      (suns != used.end() ? 4 : 0));
   if (!used.empty()) im.shadow_pass(lights, used, visible, view, &st);
   glFinish();  // so that each pass's time is its own (GL runs behind the calls)
   st.shadow_s = seconds_since(t_shadow);
@@ -1750,7 +1792,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   const bool reflections = weight > 0 || mirror >= 0;
   out.colour.resize(n);
   if (im.options.shading_step == 1) {
-    const Program& d = im.deferred;
+    const Program& d = im.sp->deferred;
     im.use_deferred(d, basis, mirror >= 0, st.lights_used, st.environment_maps > 0);
     glBindFramebuffer(GL_FRAMEBUFFER, im.shade_fbo);
     glViewport(0, 0, width, height);
@@ -1759,7 +1801,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     glDrawArrays(GL_TRIANGLES, 0, 3);
     st.pixels_shaded = n;
   } else {
-    const Program& d = im.deferred;
+    const Program& d = im.sp->deferred;
     im.use_deferred(d, basis, mirror >= 0, st.lights_used, st.environment_maps > 0);
     const int hw = (width + 1) / 2, hh = (height + 1) / 2;
     glBindFramebuffer(GL_FRAMEBUFFER, im.half_fbo);
@@ -1790,7 +1832,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
       glClearBufferfv(GL_COLOR, 0, zero);
     }
     glEnable(GL_DEPTH_TEST);
-    const Program& r = im.reflective_pass;
+    const Program& r = im.sp->reflective_pass;
     glUseProgram(r.id);
     im.set_lighting(r, int(st.lights_used), st.environment_maps > 0);
     im.set_surface_camera(r, v, vp, view.camera.eye, width, height);
