@@ -2,10 +2,11 @@
 // buffers that line up pixel for pixel with the tracer's image (same camera model, same pixel
 // centres, row 0 at the top).
 //
-// One frame: a G-buffer pass (object id, linear view depth, screen motion, normal, material) and
-// per-object visibility from an id-buffer histogram or occlusion queries; then, for the lights
-// that reach a visible object (at most `max_lights`, the most significant), culled cube shadow
-// maps over coarse meshes; a cube environment map only when glass or a curved mirror is
+// One frame: a G-buffer pass (object id, linear view depth, screen motion, normal, material,
+// texture colours) and per-object visibility from an id-buffer histogram or occlusion queries;
+// then, for the lights that reach a visible object (at most `max_lights`, the most
+// significant: emitters and the scene's point, spot and directional lights), culled cube shadow
+// maps over coarse meshes (an orthographic map per directional light); a cube environment map only when glass or a curved mirror is
 // visible; a mirrored pass for a visible planar mirror; and one deferred shading pass. The
 // lighting model is in preview_lights.h, the shading in shaders.h, the reasons in README.md.
 #pragma once
