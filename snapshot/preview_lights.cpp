@@ -30,8 +30,7 @@ vec3 material_albedo(const Material& m) {
 
 // Whether the box's bounding sphere meets the cone of half-angle acos(cos_outer) around `axis`
 // from `apex` (conservative: a box beside the cone's edge may pass).
-bool sphere_of_box_in_cone(const Bounds& box, const vec3& apex, const vec3& axis,
-                           float cos_outer) {
+bool sphere_of_box_in_cone(const Bounds& box, const vec3& apex, const vec3& axis, float cos_outer) {
   const vec3 v = box.centre() - apex;
   const float dist = glm::length(v), radius = 0.5f * glm::length(box.extent());
   if (!(dist > radius)) return true;  // the apex is inside (or the box is huge)
@@ -60,8 +59,7 @@ bool PreviewLight::reaches(const Bounds& box) const {
   if (kind == PreviewLightKind::kPoint) {
     if (!spot()) return true;
     // A cone of at most 90 degrees lies in front of the plane through its apex.
-    if (cos_outer >= 0.f && !box_above_plane(box, normal, glm::dot(normal, position)))
-      return false;
+    if (cos_outer >= 0.f && !box_above_plane(box, normal, glm::dot(normal, position))) return false;
     return sphere_of_box_in_cone(box, position, normal, cos_outer);
   }
   if (planar && !two_sided && !box_above_plane(box, normal, glm::dot(normal, position)))
@@ -168,7 +166,7 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     if (!is_finite(v.position) || !is_finite(v.intensity)) continue;
     PreviewLight l;
     l.kind = v.type == PunctualType::kDirectional ? PreviewLightKind::kDirectional
-                                                   : PreviewLightKind::kPoint;
+                                                  : PreviewLightKind::kPoint;
     l.group = uint32_t(groups_.size() + k);
     l.position = v.position;
     l.normal = v.direction;

@@ -53,11 +53,11 @@ struct PreviewLight {
   // Unit. Emitters: the panel's normal (meaningful when planar). Punctual: the direction the
   // light travels (spot axis, sun rays).
   vec3 normal{0.f, 0.f, 1.f};
-  float area = 0.f;     // emitters only
+  float area = 0.f;  // emitters only
   // Emitters: emitted radiance L. Point and spot: intensity I (W/sr). Directional: irradiance E.
   vec3 radiance{0.f};
   bool two_sided = false;
-  bool planar = true;   // emitters only
+  bool planar = true;                        // emitters only
   float cos_inner = -1.f, cos_outer = -2.f;  // spot cone (spot_falloff); a point light's is open
   float range = 0.f;    // +inf when the scene has no ambient term to compare against
 

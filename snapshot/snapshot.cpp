@@ -159,7 +159,6 @@ GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* f
   return g;
 }
 
-
 // Right-handed look-at and a reversed-Z perspective (depth 1 at near, 0 at far, float depth
 // buffer): precision relative to distance everywhere, so coplanar-looking layers a thousandth
 // of the scene apart (the Cornell light under its ceiling) still sort.
@@ -552,7 +551,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   }
   const auto texture_of = [&](int32_t index) -> const Texture* {
     return index >= 0 && size_t(index) < scene.textures.size() ? &scene.textures[size_t(index)]
-                                                              : nullptr;
+                                                               : nullptr;
   };
   std::vector<MaterialGpu> mats;
   for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
@@ -698,9 +697,7 @@ Snapshot::~Snapshot() {
   glDeleteTextures(1, &im.tex_materials);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program& p : im.gbuffer) glDeleteProgram(p.id);
-  for (const Program* p :
-       {&im.ids, &im.background, &im.depth_only})
-    glDeleteProgram(p->id);
+  for (const Program* p : {&im.ids, &im.background, &im.depth_only}) glDeleteProgram(p->id);
   for (const Impl::Shading& v : im.shading_variants)
     for (const Program* p : {&v.forward, &v.deferred, &v.reflective_pass, &v.fixup})
       if (p->id) glDeleteProgram(p->id);
@@ -724,10 +721,10 @@ Snapshot::Impl::Shading& Snapshot::Impl::shading(int variant) {
       link_program(compile(GL_VERTEX_SHADER, {kHeader, kFullscreenVertex}),
                    compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes,
                                                 kLighting, kDeferredShade, kDeferredFragment}));
-  v.fixup.id = link_program(
-      compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
-      compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes, kLighting,
-                                   kDeferredShade, kFixupFragment}));
+  v.fixup.id =
+      link_program(compile(GL_VERTEX_SHADER, {kHeader, kFixupVertex}),
+                   compile(GL_FRAGMENT_SHADER, {kHeader, defines, kPixelRay, kGbufferCodes,
+                                                kLighting, kDeferredShade, kFixupFragment}));
   v.reflective_pass.id = link_program(
       compile(GL_VERTEX_SHADER, {kHeader, kSurfaceVertex}),
       compile(GL_FRAGMENT_SHADER,
@@ -768,8 +765,8 @@ void Snapshot::Impl::ensure_framebuffer(int w, int h) {
   if (fbo && w == fb_width && h == fb_height) return;
   if (fbo) {
     const GLuint fbos[] = {fbo, shade_fbo, half_fbo, mirror_fbo};
-    const GLuint textures[] = {tex_surface, tex_motion, tex_normals, tex_texture, tex_colour,
-                               tex_half,    tex_mirror};
+    const GLuint textures[] = {tex_surface, tex_motion, tex_normals, tex_texture,
+                               tex_colour,  tex_half,   tex_mirror};
     const GLuint rbs[] = {rb_z, rb_mirror_z};
     for (GLuint f : fbos)
       if (f) glDeleteFramebuffers(1, &f);

@@ -6,9 +6,10 @@
 // texture colours) and per-object visibility from an id-buffer histogram or occlusion queries;
 // then, for the lights that reach a visible object (at most `max_lights`, the most
 // significant: emitters and the scene's point, spot and directional lights), culled cube shadow
-// maps over coarse meshes (an orthographic map per directional light); a cube environment map only when glass or a curved mirror is
-// visible; a mirrored pass for a visible planar mirror; and one deferred shading pass. The
-// lighting model is in preview_lights.h, the shading in shaders.h, the reasons in README.md.
+// maps over coarse meshes (an orthographic map per directional light); a cube environment map only
+// when glass or a curved mirror is visible; a mirrored pass for a visible planar mirror; and one
+// deferred shading pass. The lighting model is in preview_lights.h, the shading in shaders.h, the
+// reasons in README.md.
 #pragma once
 
 #include <cstdint>
@@ -75,7 +76,7 @@ struct SnapshotStats {
   uint32_t shadow_maps = 0;       // cube shadow maps made (one per point-like light used)
   uint32_t shadow_faces = 0;      // faces drawn; faces facing away or seeing nothing are skipped
   uint32_t shadow_faces_reused = 0;  // faces needed and kept from an earlier frame
-  uint32_t sun_maps = 0;          // directional lights' orthographic maps made (one per light)
+  uint32_t sun_maps = 0;             // directional lights' orthographic maps made (one per light)
   uint64_t shadow_triangles = 0;
   uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
   uint64_t environment_triangles = 0;

@@ -492,7 +492,8 @@ Texture test_texture(int w, int h, bool checker = false) {
     for (int x = 0; x < w; ++x)
       for (int c = 0; c < 4; ++c) {
         state = state * 1664525u + 1013904223u;
-        const uint8_t v = checker ? uint8_t((x + y) % 2 ? 255 : 0) : uint8_t(40 + (state >> 24) % 216);
+        const uint8_t v =
+            checker ? uint8_t((x + y) % 2 ? 255 : 0) : uint8_t(40 + (state >> 24) % 216);
         t.rgba.push_back(c == 3 ? 255 : v);
       }
   return t;
@@ -515,8 +516,8 @@ test::PlaneUnderLight textured_floor(Texture t, float repeats, bool uvs = true) 
 // The pixel's floor point from its camera ray (not from the depth buffer): the uv the texture
 // is compared at is independent of the G-buffer.
 vec3 floor_hit(const CameraBasis& basis, size_t i) {
-  const vec3 d = basis.direction(float(i % size_t(basis.width)) + 0.5f,
-                                 float(i / size_t(basis.width)) + 0.5f);
+  const vec3 d =
+      basis.direction(float(i % size_t(basis.width)) + 0.5f, float(i / size_t(basis.width)) + 0.5f);
   return basis.eye + d * (-basis.eye.y / d.y);
 }
 
@@ -542,8 +543,7 @@ TEST(SnapshotPreview, TexturedFloorIsTheTextureTimesTheIrradiance) {
     const vec2 footprint = glm::abs(floor_uv(floor_hit(basis, i + kW + 1), repeats) - uv);
     if (std::max(footprint.x, footprint.y) * 8.f > 0.5f) continue;
     ++checked;
-    const vec3 expected =
-        float(p.albedo / M_PI * exact_irradiance(p, q.x, q.z)) * tex.sample(uv);
+    const vec3 expected = float(p.albedo / M_PI * exact_irradiance(p, q.x, q.z)) * tex.sample(uv);
     for (int c = 0; c < 3; ++c)
       worst = std::max(worst, std::abs(double(b.colour[i][c]) / expected[c] - 1.0));
   }
@@ -701,12 +701,14 @@ TEST(SnapshotPreview, SpotLightsItsConeWithGltfsFalloff) {
     if (b.object_id[i] != 1) continue;
     const vec3 q = pixel_position(b, view.camera, i);
     const double d2 = q.x * q.x + 1.0 + q.z * q.z, cos = 1.0 / std::sqrt(d2);
-    const double expected =
-        peak * spot_falloff(float(cos), cos_inner, cos_outer) * cos / d2;
+    const double expected = peak * spot_falloff(float(cos), cos_inner, cos_outer) * cos / d2;
     const double angle = glm::degrees(std::acos(cos));
-    if (angle < 20.f) ++inside;
-    else if (angle > 30.f) ++outside;
-    else ++ramp;
+    if (angle < 20.f)
+      ++inside;
+    else if (angle > 30.f)
+      ++outside;
+    else
+      ++ramp;
     EXPECT_NEAR(b.colour[i].g, expected, 0.005 * peak) << "at " << angle << " degrees";
     if (angle > 30.5) {
       EXPECT_EQ(b.colour[i].g, 0.f);
@@ -786,8 +788,7 @@ TEST(SnapshotPreview, BlockerShadowsADirectionalLight) {
   const vec3 travel = glm::normalize(vec3(0.5f, -1.f, 0.f));
   expect_blocker_shadow(
       punctual(PunctualType::kDirectional, {0.f, 3.f, 0.f}, travel, 3.f), 0.05,
-      [](vec3 q) { return vec2(q.x - 0.25f, q.z); },
-      [](vec3) { return 3.0 / std::sqrt(1.25); });
+      [](vec3 q) { return vec2(q.x - 0.25f, q.z); }, [](vec3) { return 3.0 / std::sqrt(1.25); });
 }
 
 // A scene lit only by a point light is not black: direct light, and an ambient term from the
