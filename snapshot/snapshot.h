@@ -2,12 +2,14 @@
 // buffers that line up pixel for pixel with the tracer's image (same camera model, same pixel
 // centres, row 0 at the top).
 //
-// One frame: a G-buffer pass (object id, linear view depth, screen motion, normal, material) and
-// per-object visibility from an id-buffer histogram or occlusion queries; then, for the lights
-// that reach a visible object (at most `max_lights`, the most significant), culled cube shadow
-// maps over coarse meshes; a cube environment map only when glass or a curved mirror is
-// visible; a mirrored pass for a visible planar mirror; and one deferred shading pass. The
-// lighting model is in preview_lights.h, the shading in shaders.h, the reasons in README.md.
+// One frame: a G-buffer pass (object id, linear view depth, screen motion, normal, material,
+// texture colours) and per-object visibility from an id-buffer histogram or occlusion queries;
+// then, for the lights that reach a visible object (at most `max_lights`, the most
+// significant: emitters and the scene's point, spot and directional lights), culled cube shadow
+// maps over coarse meshes (an orthographic map per directional light); a cube environment map only
+// when glass or a curved mirror is visible; a mirrored pass for a visible planar mirror; and one
+// deferred shading pass. The lighting model is in preview_lights.h, the shading in shaders.h, the
+// reasons in README.md.
 #pragma once
 
 #include <cstdint>
@@ -71,9 +73,10 @@ struct SnapshotStats {
   uint32_t lights = 0;
   uint32_t lights_reaching_screen = 0;
   uint32_t lights_used = 0;
-  uint32_t shadow_maps = 0;       // cube shadow maps made (one per light used)
+  uint32_t shadow_maps = 0;       // cube shadow maps made (one per point-like light used)
   uint32_t shadow_faces = 0;      // faces drawn; faces facing away or seeing nothing are skipped
   uint32_t shadow_faces_reused = 0;  // faces needed and kept from an earlier frame
+  uint32_t sun_maps = 0;             // directional lights' orthographic maps made (one per light)
   uint64_t shadow_triangles = 0;
   uint32_t environment_maps = 0;  // cube environment maps made (0 or 1)
   uint64_t environment_triangles = 0;
