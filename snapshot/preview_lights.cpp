@@ -1,8 +1,7 @@
 #include "snapshot/preview_lights.h"
 
-#include <cfloat>
-
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <map>
 
@@ -19,6 +18,17 @@ vec3 triangle_cross(const Mesh& m, const mat4& to_world, uint32_t t) {
   const vec3 b = vec3(to_world * vec4(m.positions[tri.y], 1.f));
   const vec3 c = vec3(to_world * vec4(m.positions[tri.z], 1.f));
   return glm::cross(b - a, c - a);
+}
+
+// A material with its textures' mean colours folded in: what it reflects and emits on average
+// over its surface. glTF's textured materials usually have a white factor, so without the mean
+// a textured courtyard counted as reflecting 96 % and its ambient term came out 20 times too
+// bright (rho / (1 - rho) at the 0.95 cap).
+Material mean_material(const Scene& scene, const Material& m) {
+  Material out = m;
+  if (m.colour_texture >= 0) out.colour *= scene.textures[size_t(m.colour_texture)].mean();
+  if (m.emission_texture >= 0) out.emission *= scene.textures[size_t(m.emission_texture)].mean();
+  return out;
 }
 
 // Albedo under uniform light (the ambient term's a): kd + ks, plus kt for glass, which passes
@@ -79,11 +89,14 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
   // Double: a 1e38 emitter over 1e12 of area is a power far beyond float.
   glm::dvec3 power(0.0), reflected(0.0);
   double total_area = 0;
+  std::vector<Material> means;
+  means.reserve(scene.materials.size());
+  for (const Material& m : scene.materials) means.push_back(mean_material(scene, m));
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
     const Mesh& mesh = scene.objects[o].mesh;
     const mat4 m0 = scene.objects[o].track.at(0.f).matrix();
     for (uint32_t t = 0; t < mesh.triangles.size(); ++t) {
-      const Material& mat = scene.materials[mesh.material[t]];
+      const Material& mat = means[mesh.material[t]];
       const float area = 0.5f * glm::length(triangle_cross(mesh, m0, t));
       if (!std::isfinite(area)) continue;
       total_area += area;
@@ -137,15 +150,18 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     l.kind = PreviewLightKind::kEmitter;
     l.group = gi;
     l.object = g.object;
-    l.radiance = mat.emission;
+    // A textured emitter lights the scene with its mean radiance (the emitter itself is drawn
+    // with its texture).
+    l.radiance = mean_material(*scene_, mat).emission;
     l.two_sided = mat.two_sided;
     vec3 centroid(0.f), area_normal(0.f);
     for (uint32_t t : g.triangles) {
       const vec3 c = triangle_cross(mesh, m, t);
       const float a = 0.5f * glm::length(c);
       const glm::uvec3 tri = mesh.triangles[t];
-      const vec3 centre = vec3(m * vec4((mesh.positions[tri.x] + mesh.positions[tri.y] +
-                                         mesh.positions[tri.z]) / 3.f, 1.f));
+      const vec3 centre = vec3(
+          m *
+          vec4((mesh.positions[tri.x] + mesh.positions[tri.y] + mesh.positions[tri.z]) / 3.f, 1.f));
       centroid += a * centre;
       area_normal += 0.5f * c;
       l.area += a;
@@ -155,8 +171,8 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     const float aligned = glm::length(area_normal);
     l.planar = aligned >= kPlanarAlignment * l.area;
     l.normal = aligned > 0.f ? area_normal / aligned : vec3(0.f, 0.f, 1.f);
-    l.range = cutoff_irradiance_ > 0.f ? std::sqrt(l.peak_intensity() / cutoff_irradiance_)
-                                       : INFINITY;
+    l.range =
+        cutoff_irradiance_ > 0.f ? std::sqrt(l.peak_intensity() / cutoff_irradiance_) : INFINITY;
     out.push_back(l);
   }
   // A view made by hand may carry no lights: then the punctual ones are left out.

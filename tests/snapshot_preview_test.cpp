@@ -165,6 +165,41 @@ TEST(SnapshotPreview, AmbientTermFollowsTheClosedRoomFormula) {
   }
 }
 
+// The same balance with the floor's colour and the light's emission from textures: the ambient
+// term counts their mean colours (a white factor alone would count the floor as reflecting
+// everything).
+TEST(SnapshotPreview, AmbientTermCountsTexturesByTheirMeanColour) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Texture floor_tex;  // two texels, linear means 0.2 and 0.6 -> 0.4 (codes from the sRGB table)
+  floor_tex.width = 2;
+  floor_tex.height = 1;
+  const float* lut = srgb8_to_linear_table();
+  const auto code = [&](float linear) {
+    int best = 0;
+    for (int c = 0; c < 256; ++c)
+      if (std::abs(lut[c] - linear) < std::abs(lut[best] - linear)) best = c;
+    return uint8_t(best);
+  };
+  const uint8_t lo = code(0.2f), hi = code(0.6f);
+  floor_tex.rgba = {lo, lo, lo, 255, hi, hi, hi, 255};
+  Texture light_tex = floor_tex;
+  p.scene.textures = {floor_tex, light_tex};
+  const float floor_mean = 0.5f * (lut[lo] + lut[hi]);
+  // A white diffuse floor times the texture, and the light's emission times the same texture.
+  Material& floor = p.scene.materials[0];
+  floor.colour = vec3(1.f);
+  floor.colour_texture = 0;
+  Material& lamp = p.scene.materials[1];
+  lamp.emission_texture = 1;
+  const double light_area = 4.0 * p.light_half * p.light_half;
+  const double floor_area = 64.0, total = floor_area + light_area;
+  const double power = light_area * M_PI * p.radiance * floor_mean;
+  ASSERT_EQ(floor.specularity, 0.f);
+  const double rho = double(floor_mean) * floor_area / total;
+  const double ambient = power * rho / ((1 - rho) * total) / M_PI;
+  EXPECT_NEAR(LightModel(p.scene, 1.f, 0.01f).ambient().g, ambient, 1e-4 * ambient);
+}
+
 // plane_under_light with a small opaque square halfway up, centred under the light.
 test::PlaneUnderLight floor_with_blocker() {
   test::PlaneUnderLight p = test::plane_under_light(1.f);
