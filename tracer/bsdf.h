@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/math.h"
 #include "core/scene.h"
@@ -54,11 +55,30 @@ struct ShadingMaterial {
   bool lambertian = false;   // plastic or metal without specular lobe: only the diffuse lobe
   vec3 emission{0.f};
   bool two_sided = false;
+  // Image maps (null: none), which multiply kd, ks and kt (colour) or emission at the hit's uv,
+  // and their mean colours, which stand in for them on meshes without uvs: a constant uv would
+  // paint a whole object the colour of one texel, the mean keeps its overall albedo.
+  const Texture* colour_texture = nullptr;
+  const Texture* emission_texture = nullptr;
+  vec3 colour_mean{1.f};
+  vec3 emission_mean{1.f};
 };
 
-inline ShadingMaterial make_shading_material(const Material& m) {
+// The texture of index `i` in `textures`, or null for -1, an index out of range or an empty
+// image (which would otherwise turn the material black).
+inline const Texture* material_texture(const std::vector<Texture>& textures, int32_t i) {
+  if (i < 0 || size_t(i) >= textures.size() || textures[size_t(i)].empty()) return nullptr;
+  return &textures[size_t(i)];
+}
+
+inline ShadingMaterial make_shading_material(const Material& m,
+                                             const std::vector<Texture>& textures = {}) {
   ShadingMaterial s;
   s.type = m.type;
+  s.colour_texture = material_texture(textures, m.colour_texture);
+  s.emission_texture = material_texture(textures, m.emission_texture);
+  if (s.colour_texture) s.colour_mean = s.colour_texture->mean();
+  if (s.emission_texture) s.emission_mean = s.emission_texture->mean();
   s.emission = m.emission;
   s.two_sided = m.two_sided;
   const Reflectances r = reflectances(m);
@@ -96,6 +116,35 @@ inline ShadingMaterial make_shading_material(const Material& m) {
       break;
   }
   return s;
+}
+
+// `m` with its reflectances multiplied by a colour texture's value `tex` (linear RGB, in
+// [0, 1]). The lobe probability follows the textured reflectances, so a dark texel of a plastic
+// spends its samples on the specular lobe that still reflects; kd and ks keep the material's
+// zero pattern (the texture multiplies colour), so the structural flags (lambertian, ggx,
+// lobe_choice, has_smooth) stay valid. A black texel keeps the material's p_spec: nothing
+// reflects there, and 0/0 would be NaN.
+inline ShadingMaterial textured_material(const ShadingMaterial& m, const vec3& tex) {
+  ShadingMaterial t = m;
+  switch (m.type) {
+    case MaterialType::Plastic:
+    case MaterialType::Metal: {
+      t.kd = m.kd * tex;
+      if (m.type == MaterialType::Metal) t.ks = m.ks * tex;  // plastic's ks is white
+      const float ld = luminance(t.kd), ls = luminance(t.ks);
+      if (m.lobe_choice && ld + ls > 0.f) t.p_spec = ls / (ld + ls);
+      break;
+    }
+    case MaterialType::Mirror:
+      t.ks = m.ks * tex;
+      break;
+    case MaterialType::Glass:
+      t.kt = m.kt * tex;
+      break;
+    case MaterialType::Light:
+      break;
+  }
+  return t;
 }
 
 // --- GGX helpers (alpha > 0, local frame) ------------------------------------------------------

@@ -1,6 +1,12 @@
 // The per-sample path tracer: unidirectional paths with next-event estimation to emissive
-// triangles, BSDF sampling, both combined by the power heuristic (Veach 1997), and Russian
-// roulette. No allocation, logging or virtual calls in here: this is the hot path.
+// triangles and punctual lights, BSDF sampling, both combined by the power heuristic (Veach
+// 1997), and Russian roulette. No allocation, logging or virtual calls in here: this is the hot
+// path.
+//
+// Punctual lights are delta lights: only next-event estimation reaches them (MIS weight 1), so
+// with LightSampling::kBsdfOnly they are invisible, and a path whose vertices are all ideally
+// specular (mirror, glass, smooth metal) cannot carry their light: no caustics from a point
+// light in a unidirectional tracer.
 //
 // Depth counts scattering events: with max_depth D a path carries light that scattered at most D
 // times, so a white furnace of albedo a gives Le (1 - a^(D+1)) / (1 - a).
@@ -25,11 +31,12 @@ struct ObjectGeometry {
   const vec3* normals = nullptr;    // shading normals, same space, or null
   const glm::uvec3* triangles = nullptr;
   const uint32_t* material = nullptr;
+  const vec2* uvs = nullptr;  // one per position, or null (textures then use their mean)
   bool instanced = false;
   mat4 to_world{1.f};
   mat3 normal_to_world{1.f};
-  mat3 abs_linear{1.f};        // |to_world|'s 3x3 part, for error bounds (set_frame)
-  vec3 abs_translate{0.f};     // |to_world|'s translation
+  mat3 abs_linear{1.f};               // |to_world|'s 3x3 part, for error bounds (set_frame)
+  vec3 abs_translate{0.f};            // |to_world|'s translation
   std::vector<vec3> world_positions;  // storage for static objects
   std::vector<vec3> world_normals;
   std::vector<vec3> face_normals;  // unit geometric normal per triangle (static objects)
@@ -58,15 +65,15 @@ struct PathCounters {
   uint64_t extension_rays = 0;
   uint64_t shadow_rays = 0;
   uint64_t nonfinite_samples = 0;
-  uint64_t nonfinite_pixels = 0;                // pixels that lost at least one sample
-  uint64_t first_nonfinite = UINT64_MAX;        // lowest y * width + x among them
+  uint64_t nonfinite_pixels = 0;          // pixels that lost at least one sample
+  uint64_t first_nonfinite = UINT64_MAX;  // lowest y * width + x among them
 };
 
 struct SurfaceHit {
-  vec3 p;   // world position (from barycentrics: more accurate than o + t d)
-  vec3 err; // per-component bound on p's rounding error (see point_error)
-  vec3 ng;  // unit geometric normal, front side (counter-clockwise winding)
-  vec3 ns;  // unit shading normal, same hemisphere as ng
+  vec3 p;    // world position (from barycentrics: more accurate than o + t d)
+  vec3 err;  // per-component bound on p's rounding error (see point_error)
+  vec3 ng;   // unit geometric normal, front side (counter-clockwise winding)
+  vec3 ns;   // unit shading normal, same hemisphere as ng
   uint32_t object;
   uint32_t prim;
   uint32_t material;
@@ -133,6 +140,14 @@ inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c) {
   return h;
 }
 
+// A texture at a hit's barycentrics (Embree's u, v), or `mean` where the mesh has no uvs.
+inline vec3 texture_at(const Texture& tex, const vec3& mean, const ObjectGeometry& og,
+                       uint32_t prim, float u, float v) {
+  if (!og.uvs) return mean;
+  const glm::uvec3 t = og.triangles[prim];
+  return tex.sample((1.f - u - v) * og.uvs[t.x] + u * og.uvs[t.y] + v * og.uvs[t.z]);
+}
+
 inline void init_ray(RTCRay& r, const vec3& o, const vec3& d, float tfar) {
   r.org_x = o.x;
   r.org_y = o.y;
@@ -175,8 +190,8 @@ struct alignas(64) Lanes {
   float prev_pdf[kLanes];
   int specular[kLanes];  // camera ray or delta bounce: emitters count fully
   int active[kLanes];
-  uint32_t index[kLanes];      // sample index within the pixel
-  uint32_t index_rev[kLanes];  // reverse_bits(index & 255), for the sampler
+  uint32_t index[kLanes];       // sample index within the pixel
+  uint32_t index_rev[kLanes];   // reverse_bits(index & 255), for the sampler
   uint32_t pixel_seed[kLanes];  // the lane's pixel's PixelDims seed
   uint32_t pixel[kLanes];       // the lane's pixel, as trace_tile numbers them
   // The next ray of each path, and what it hit.
@@ -198,6 +213,10 @@ struct alignas(64) Lanes {
   int nee[kLanes];      // next-event estimation at this vertex
   int lobe[kLanes];     // the material picks a lobe with a random number
   int lambert[kLanes];  // plastic or metal without specular lobe: sampled in the vector loop
+  // Lanes on a colour-textured surface sample their BSDF from a copy of the material with the
+  // texture applied (the others read im.materials).
+  int textured[kLanes];
+  ShadingMaterial lane_material[kLanes];
   // Shading frame (t, b, n) and wo in it.
   float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
   float wo[3][kLanes];
@@ -311,6 +330,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.nee[k] = false;
     L.lobe[k] = false;
     L.lambert[k] = false;
+    L.textured[k] = false;
     L.material[k] = 0;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -326,22 +346,34 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     const bool front = cos_front > 0.f;
     if ((front || m.two_sided) &&
         (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
+      vec3 le = m.emission;
+      if (m.emission_texture)
+        le *= texture_at(*m.emission_texture, m.emission_mean, im.objects[hit.object], hit.prim,
+                         h.u[k], h.v[k]);
       float w = 1.f;
       if (nee && !L.specular[k]) {
         const int32_t li = im.lights.light_of(hit.object, hit.prim);
         if (li >= 0) {
-          const LightTriangle& l = im.lights.light(uint32_t(li));
+          const TableLight& l = im.lights.light(uint32_t(li));
           const float t = r.tfar[k];
           const float light_pdf =
               im.lights.select_pdf(uint32_t(li)) * t * t / (std::abs(cos_front) * l.area);
           w = power_heuristic(L.prev_pdf[k], light_pdf);
         }
       }
-      for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * m.emission[c] * w;
+      for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * le[c] * w;
     }
     if (depth >= options.max_depth || !m.scatters) {
       L.active[k] = false;
       continue;
+    }
+    const ShadingMaterial* ms = &m;
+    if (m.colour_texture) {
+      L.lane_material[k] =
+          textured_material(m, texture_at(*m.colour_texture, m.colour_mean, im.objects[hit.object],
+                                          hit.prim, h.u[k], h.v[k]));
+      L.textured[k] = true;
+      ms = &L.lane_material[k];
     }
     // Shade on the side the ray arrived from; every surface reflects from both faces.
     const float side = front ? 1.f : -1.f;
@@ -350,13 +382,13 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
       L.err[c][k] = hit.err[c];
       L.ng[c][k] = side * hit.ng[c];
       L.ns[c][k] = side * hit.ns[c];
-      L.kd[c][k] = m.kd[c];
-      L.ks[c][k] = m.ks[c];
+      L.kd[c][k] = ms->kd[c];
+      L.ks[c][k] = ms->ks[c];
     }
     L.front[k] = front;
     L.material[k] = hit.material;
     L.alpha[k] = m.alpha;
-    L.p_spec[k] = m.p_spec;
+    L.p_spec[k] = ms->p_spec;
     L.ggx[k] = m.ggx;
     L.nee[k] = nee && m.has_smooth;
     L.lobe[k] = m.lobe_choice;
@@ -454,8 +486,16 @@ inline void offset_lane(float px, float py, float pz, float nx, float ny, float 
   o[2] = pz + nz * d;
 }
 
-// All lanes: a point on a light picked by power, the BSDF there (smooth lobes), the MIS-weighted
-// contribution and the shadow ray to the point.
+// All lanes: a light picked by power and a point on it, the BSDF there (smooth lobes), the
+// MIS-weighted contribution and the shadow ray to the point.
+//
+// Triangles: uniform on the triangle, weighted by the power heuristic against BSDF sampling.
+// Punctual lights (delta_w = 1): the point itself (or, for the sun, the direction -normal), so
+// the contribution is beta f I falloff / (select_pdf d^2), or beta f E / select_pdf for the sun,
+// with f = BSDF * cos at the receiver as for triangles; weight 1, as no BSDF-sampled ray can hit
+// them. Both kinds run through the same loop with selects; kPunctual (the table has punctual
+// lights) compiles their arithmetic in, so scenes of emissive triangles only pay nothing for it.
+template <bool kPunctual>
 inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
   // Gather what each lane needs of its light into local arrays first: the compiler cannot tell
   // the light table from the lane state, and would not vectorise a loop that reads one and
@@ -466,8 +506,9 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
   im.lights.select_lanes(u0, li, kLanes);
   alignas(64) float lp[3][kLanes], le1[3][kLanes], le2[3][kLanes], ln[3][kLanes], lem[3][kLanes];
   alignas(64) float larea[kLanes], lts[kLanes], lpdf[kLanes];
+  alignas(64) float ldelta[kLanes], lsun[kLanes], lcos_in[kLanes], lcos_out[kLanes];
   for (int k = 0; k < kLanes; ++k) {
-    const LightTriangle& l = im.lights.light(li[k]);
+    const TableLight& l = im.lights.light(li[k]);
     lp[0][k] = l.p0.x, lp[1][k] = l.p0.y, lp[2][k] = l.p0.z;
     le1[0][k] = l.e1.x, le1[1][k] = l.e1.y, le1[2][k] = l.e1.z;
     le2[0][k] = l.e2.x, le2[1][k] = l.e2.y, le2[2][k] = l.e2.z;
@@ -476,6 +517,23 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     larea[k] = l.area;
     lts[k] = l.two_sided_w;
     lpdf[k] = im.lights.select_pdf(li[k]);
+    if constexpr (kPunctual) {
+      ldelta[k] = l.delta_w;
+      lsun[k] = l.directional_w;
+      lcos_in[k] = l.cos_inner;
+      lcos_out[k] = l.cos_outer;
+    }
+  }
+  if (im.lights.has_textured()) {
+    // The emission texture at the point the main loop picks (the same barycentrics).
+    for (int k = 0; k < kLanes; ++k) {
+      const TableLight& l = im.lights.light(li[k]);
+      if (!l.texture) continue;
+      const float su = std::sqrt(u0[k]);
+      const float bu = su * (1.f - L.u_light[1][k]), bv = su * L.u_light[1][k];
+      const vec3 t = l.texture->sample(l.uv0 + bu * l.duv1 + bv * l.duv2);
+      for (int c = 0; c < 3; ++c) lem[c][k] *= t[c];
+    }
   }
   RTCRay16& sr = L.shadow;
   const float offset_abs = im.offset_abs;
@@ -487,9 +545,17 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     const float qy = lp[1][k] + bu * le1[1][k] + bv * le2[1][k];
     const float qz = lp[2][k] + bu * le1[2][k] + bv * le2[2][k];
     float dx = qx - L.p[0][k], dy = qy - L.p[1][k], dz = qz - L.p[2][k];
+    int sun = 0, delta = 0;
+    if constexpr (kPunctual) {
+      sun = int(lsun[k] > 0.f);
+      delta = int(ldelta[k] > 0.f);
+      dx = sun ? -ln[0][k] : dx, dy = sun ? -ln[1][k] : dy, dz = sun ? -ln[2][k] : dz;
+    }
     const float dist2 = dx * dx + dy * dy + dz * dz;
     const float inv_dist = 1.f / std::sqrt(dist2);
     dx *= inv_dist, dy *= inv_dist, dz *= inv_dist;
+    // Triangle: the cosine at the light. Punctual: the cosine between the light's axis and the
+    // way to the receiver, which the spot's falloff is a function of.
     const float cos_signed = -(ln[0][k] * dx + ln[1][k] * dy + ln[2][k] * dz);
     const float cos_l = cos_signed + lts[k] * (std::abs(cos_signed) - cos_signed);
     const float cos_g = dx * L.ng[0][k] + dy * L.ng[1][k] + dz * L.ng[2][k];
@@ -501,28 +567,47 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     const SmoothLobesResult f = smooth_lobes(kd, ks, L.alpha[k], L.p_spec[k], L.ggx[k] != 0,
                                              L.wo[0][k], L.wo[1][k], L.wo[2][k], wix, wiy, wiz);
     const int any_f = int(f.f[0] > 0.f) | int(f.f[1] > 0.f) | int(f.f[2] > 0.f);
-    L.pending[k] = L.nee[k] & int(cos_l > 0.f) & int(cos_g > 0.f) & any_f;
     const float light_pdf = lpdf[k] * dist2 / (cos_l * larea[k]);
-    const float scale = power_heuristic(light_pdf, f.pdf) / light_pdf;
+    float scale = power_heuristic(light_pdf, f.pdf) / light_pdf;
+    int lit = int(cos_l > 0.f);
+    if constexpr (kPunctual) {
+      const float falloff = spot_falloff(cos_signed, lcos_in[k], lcos_out[k]);
+      const float d2 = sun ? 1.f : dist2;  // the sun's irradiance does not fall off
+      scale = delta ? falloff / (lpdf[k] * d2) : scale;
+      lit = delta ? int(falloff > 0.f) : lit;  // outside a spot's cone: no shadow ray
+    }
+    L.pending[k] = L.nee[k] & lit & int(cos_g > 0.f) & any_f;
     L.contribution[0][k] = L.beta[0][k] * f.f[0] * lem[0][k] * scale;
     L.contribution[1][k] = L.beta[1][k] * f.f[1] * lem[1][k] * scale;
     L.contribution[2][k] = L.beta[2][k] * f.f[2] * lem[2][k] * scale;
     // Aim from the offset origin at the light point offset towards us: reusing the direction
     // from the unshifted points can end the ray just past the light and hit it.
     float o[3], lq[3];
-    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], L.ng[0][k], L.ng[1][k], L.ng[2][k],
-                L.err[0][k], L.err[1][k], L.err[2][k], offset_abs, o);
+    offset_lane(L.p[0][k], L.p[1][k], L.p[2][k], L.ng[0][k], L.ng[1][k], L.ng[2][k], L.err[0][k],
+                L.err[1][k], L.err[2][k], offset_abs, o);
     const float ls = cos_signed > 0.f ? 1.f : -1.f;
-    // The light point's own bound, p0 + bu e1 + bv e2 (e1, e2 rounded once more).
-    const float lx = kPointError * (std::abs(lp[0][k]) + std::abs(le1[0][k]) + std::abs(le2[0][k]));
-    const float ly = kPointError * (std::abs(lp[1][k]) + std::abs(le1[1][k]) + std::abs(le2[1][k]));
-    const float lz = kPointError * (std::abs(lp[2][k]) + std::abs(le1[2][k]) + std::abs(le2[2][k]));
-    offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], lx, ly, lz, offset_abs,
-                lq);
-    const float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];
-    const float len = std::sqrt(sx * sx + sy * sy + sz * sz);
+    // The light point's own bound, p0 + bu e1 + bv e2 (e1, e2 rounded once more); a point
+    // light has no surface to leave, and its ray ends at the point itself.
+    float lx = kPointError * (std::abs(lp[0][k]) + std::abs(le1[0][k]) + std::abs(le2[0][k]));
+    float ly = kPointError * (std::abs(lp[1][k]) + std::abs(le1[1][k]) + std::abs(le2[1][k]));
+    float lz = kPointError * (std::abs(lp[2][k]) + std::abs(le1[2][k]) + std::abs(le2[2][k]));
+    float light_offset_abs = offset_abs;
+    if constexpr (kPunctual) {
+      lx = delta ? 0.f : lx, ly = delta ? 0.f : ly, lz = delta ? 0.f : lz;
+      light_offset_abs = delta ? 0.f : offset_abs;
+    }
+    offset_lane(qx, qy, qz, ls * ln[0][k], ls * ln[1][k], ls * ln[2][k], lx, ly, lz,
+                light_offset_abs, lq);
+    float sx = lq[0] - o[0], sy = lq[1] - o[1], sz = lq[2] - o[2];
+    float len = std::sqrt(sx * sx + sy * sy + sz * sz);
     const float inv_len = 1.f / len;
-    set_lane_ray(sr, k, o[0], o[1], o[2], sx * inv_len, sy * inv_len, sz * inv_len, len);
+    sx *= inv_len, sy *= inv_len, sz *= inv_len;
+    if constexpr (kPunctual) {
+      // The sun: towards it from the offset origin, without end.
+      sx = sun ? dx : sx, sy = sun ? dy : sy, sz = sun ? dz : sz;
+      len = sun ? INFINITY : len;
+    }
+    set_lane_ray(sr, k, o[0], o[1], o[2], sx, sy, sz, len);
   }
 }
 
@@ -543,7 +628,7 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
   }
   for (int k = 0; k < kLanes; ++k) {
     if (!L.scatter[k] || L.lambert[k]) continue;
-    const ShadingMaterial& m = im.materials[L.material[k]];
+    const ShadingMaterial& m = L.textured[k] ? L.lane_material[k] : im.materials[L.material[k]];
     const float u_lobe = L.lobe[k] ? L.u_lobe[k] : 0.5f;
     BsdfSample s;
     if (!bsdf_sample(m, {L.wo[0][k], L.wo[1][k], L.wo[2][k]}, L.front[k],
@@ -673,7 +758,10 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
       stage_samples(L, depth, any_nee, any_lobe, rr);
       if (any_nee) {
-        stage_lights(im, L);
+        if (im.lights.has_punctual())
+          stage_lights<true>(im, L);
+        else
+          stage_lights<false>(im, L);
         uint32_t shadows = 0;
         for (int k = 0; k < kLanes; ++k) shadows += L.pending[k];
         counters->shadow_rays += shadows;

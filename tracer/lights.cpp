@@ -1,10 +1,26 @@
 #include "tracer/lights.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "tracer/integrator.h"
 
 namespace sel {
+
+namespace {
+
+bool same_views(const std::vector<PunctualLightView>& a, const std::vector<PunctualLightView>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const PunctualLightView &x = a[i], &y = b[i];
+    if (x.type != y.type || x.position != y.position || x.direction != y.direction ||
+        x.intensity != y.intensity || x.cos_inner != y.cos_inner || x.cos_outer != y.cos_outer)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 void LightTable::build_object_maps(const Scene& scene) {
   object_lights_.assign(scene.objects.size(), {});
@@ -20,15 +36,37 @@ void LightTable::build_object_maps(const Scene& scene) {
       animated_ = animated_ || scene.objects[o].animated();
     }
   }
+  emission_texture_.assign(scene.materials.size(), nullptr);
+  emission_mean_.assign(scene.materials.size(), vec3(1.f));
+  for (size_t m = 0; m < scene.materials.size(); ++m) {
+    const Texture* t = material_texture(scene.textures, scene.materials[m].emission_texture);
+    emission_texture_[m] = t;
+    if (t) emission_mean_[m] = t->mean();
+  }
+  // The sun's power is its irradiance on the disk the scene shows it (pi r^2, pbrt's
+  // DistantLight::Phi); only the selection uses it, so frame 0's bounds are good enough.
+  scene_radius_ = 1.f;
+  const bool sun = std::any_of(scene.lights.begin(), scene.lights.end(),
+                               [](const auto& l) { return l.type == PunctualType::kDirectional; });
+  if (sun) {
+    const Bounds b = scene.bounds(0);
+    const float r = b.empty() ? 0.f : 0.5f * glm::length(b.extent());
+    scene_radius_ = std::isfinite(r) && r > 0.f ? r : 1.f;
+  }
+  punctual_.clear();
   built_ = false;
 }
 
-void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& objects) {
-  if (built_ && !animated_) return;
-  lights_.resize(sources_.size());
-  std::vector<double> power(sources_.size());
+void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& objects,
+                        const std::vector<PunctualLightView>& punctual) {
+  if (built_ && !animated_ && same_views(punctual, punctual_)) return;
+  punctual_ = punctual;
+  const size_t triangles = sources_.size();
+  lights_.assign(triangles + punctual.size(), TableLight{});
+  std::vector<double> power(lights_.size());
   double total = 0;
-  for (size_t i = 0; i < sources_.size(); ++i) {
+  textured_ = false;
+  for (size_t i = 0; i < triangles; ++i) {
     const auto [o, t] = sources_[i];
     const ObjectGeometry& og = objects[o];
     const glm::uvec3 tri = og.triangles[t];
@@ -38,8 +76,9 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
       b = vec3(og.to_world * vec4(b, 1.f));
       c = vec3(og.to_world * vec4(c, 1.f));
     }
-    const Material& m = scene.materials[og.material[t]];
-    LightTriangle& l = lights_[i];
+    const uint32_t mi = og.material[t];
+    const Material& m = scene.materials[mi];
+    TableLight& l = lights_[i];
     l.p0 = a;
     l.e1 = b - a;
     l.e2 = c - a;
@@ -49,15 +88,56 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     l.normal = len > 0.f ? cr / len : vec3(0.f, 0.f, 1.f);
     l.emission = m.emission;
     l.two_sided_w = m.two_sided ? 1.f : 0.f;
-    power[i] = double(l.area) * luminance(m.emission) * (m.two_sided ? 2.0 : 1.0);
+    vec3 mean_emission = m.emission;
+    if (const Texture* tex = emission_texture_[mi]) {
+      mean_emission *= emission_mean_[mi];
+      if (og.uvs) {
+        l.texture = tex;
+        l.uv0 = og.uvs[tri.x];
+        l.duv1 = og.uvs[tri.y] - l.uv0;
+        l.duv2 = og.uvs[tri.z] - l.uv0;
+        textured_ = true;
+      } else {
+        l.emission = mean_emission;  // no uvs: the mean, as for a ray that hits it
+      }
+    }
+    // Any positive power is unbiased (selection and MIS use the same pdf); the texture's mean
+    // is the triangle's power when its uvs cover the image evenly.
+    power[i] = double(l.area) * luminance(mean_emission) * (m.two_sided ? 2.0 : 1.0);
     total += power[i];
+  }
+  for (size_t j = 0; j < punctual.size(); ++j) {
+    const PunctualLightView& v = punctual[j];
+    TableLight& l = lights_[triangles + j];
+    l.p0 = v.position;
+    l.normal = v.direction;
+    l.emission = v.intensity;
+    l.delta_w = 1.f;
+    const double lum = std::max(0.0, double(luminance(v.intensity)));
+    double p = 0;
+    switch (v.type) {
+      case PunctualType::kPoint:
+        p = 4.0 * kPi * lum;
+        break;
+      case PunctualType::kSpot:
+        l.cos_inner = v.cos_inner;
+        l.cos_outer = v.cos_outer;
+        // The solid angle of the outer cone: an upper bound of the falloff's integral.
+        p = 2.0 * kPi * (1.0 - std::clamp(double(v.cos_outer), -1.0, 1.0)) * lum;
+        break;
+      case PunctualType::kDirectional:
+        l.directional_w = 1.f;
+        p = lum * kPi * double(scene_radius_) * double(scene_radius_);
+        break;
+    }
+    power[triangles + j] = std::isfinite(p) ? p : 0.0;
+    total += power[triangles + j];
   }
   cdf_.resize(lights_.size());
   select_pdf_.resize(lights_.size());
   double run = 0;
   for (size_t i = 0; i < lights_.size(); ++i) {
-    // Fall back to uniform selection when all emission is non-luminous (e.g. pure blue lights
-    // would still have luminance > 0, but guard against zero areas).
+    // Uniform selection when no light has luminous power (zero areas, pure black intensities).
     const double p = total > 0 ? power[i] / total : 1.0 / double(lights_.size());
     select_pdf_[i] = float(p);
     run += p;

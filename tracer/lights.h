@@ -1,4 +1,5 @@
-// Emissive triangles in world space and the distribution next-event estimation picks them from.
+// The lights next-event estimation picks from: emissive triangles in world space and the scene's
+// punctual lights (point, spot, directional), in one distribution by power.
 #pragma once
 
 #include <algorithm>
@@ -11,24 +12,42 @@ namespace sel {
 
 struct ObjectGeometry;
 
-struct LightTriangle {
-  vec3 p0, e1, e2;  // world space: p0 + u e1 + v e2
-  vec3 normal;      // unit, front side
-  float area = 0;
+// One light of the table. Triangles and punctual lights share the record, and the integrator's
+// lane loop tells them apart by the 0/1 weights (selects, not branches, so it vectorises).
+struct TableLight {
+  vec3 p0{0.f}, e1{0.f}, e2{0.f};  // triangle: p0 + u e1 + v e2; point, spot: p0 = position
+  vec3 normal{0.f, 0.f, 1.f};      // triangle: unit front normal; punctual: the unit direction
+                                   // its light travels (spot axis, sun rays)
+  float area = 1.f;                // triangles only (1 for punctual lights: no division by 0)
+  // Triangle: radiance; point and spot: intensity (W/sr); directional: irradiance (W/m^2).
   vec3 emission{0.f};
-  float two_sided_w = 0.f;  // 1 if it emits from both faces, else 0 (multiplies, not branches)
+  float two_sided_w = 0.f;    // 1 if a triangle emits from both faces, else 0
+  float delta_w = 0.f;        // 1 for punctual lights: a point or direction, no area
+  float directional_w = 0.f;  // 1 for a directional light: at infinity, towards -normal
+  // The spot cone (spot_falloff); -1 and -2 give falloff 1, as for every other light.
+  float cos_inner = -1.f, cos_outer = -2.f;
+  // Triangles with an emission texture: the uvs at p0 and their steps along e1, e2, and the
+  // texture that multiplies `emission` at the sampled point (null: constant emission).
+  vec2 uv0{0.f}, duv1{0.f}, duv2{0.f};
+  const Texture* texture = nullptr;
 };
 
 class LightTable {
  public:
   // Index of each emissive triangle per object (-1 for others); done once per scene.
   void build_object_maps(const Scene& scene);
-  // World-space triangles and the selection distribution for the current frame.
-  void update(const Scene& scene, const std::vector<ObjectGeometry>& objects);
+  // World-space triangles, the frame's punctual lights (FrameView::lights) and the selection
+  // distribution; redone only when an emitter moves or a punctual light changes.
+  void update(const Scene& scene, const std::vector<ObjectGeometry>& objects,
+              const std::vector<PunctualLightView>& punctual = {});
 
   bool empty() const { return lights_.empty(); }
   size_t size() const { return lights_.size(); }
-  const LightTriangle& light(uint32_t i) const { return lights_[i]; }
+  // Triangles come first (light_of's indices), the punctual lights after them.
+  size_t triangle_count() const { return sources_.size(); }
+  bool has_punctual() const { return lights_.size() > sources_.size(); }
+  bool has_textured() const { return textured_; }  // some triangle's emission is textured
+  const TableLight& light(uint32_t i) const { return lights_[i]; }
   float select_pdf(uint32_t i) const { return select_pdf_[i]; }
   // Light index of (object, primitive), or -1.
   int32_t light_of(uint32_t object, uint32_t prim) const {
@@ -72,16 +91,22 @@ class LightTable {
   }
 
  private:
-  std::vector<LightTriangle> lights_;
+  std::vector<TableLight> lights_;
   static constexpr uint32_t kLinearSelect = 8;
   std::vector<float> cdf_;        // inclusive; 1 from the last light with power on
   std::vector<float> inv_width_;  // 1 / (cdf_[i] - cdf_[i - 1]), 0 for empty intervals
   std::vector<float> cdf_lo_;     // start of light i's interval: 0, cdf_[0], cdf_[1], ...
   std::vector<float> select_pdf_;
   std::vector<std::vector<int32_t>> object_lights_;
-  std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per light
+  std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per triangle
+  // Per material: its emission texture (or null) and that texture's mean, computed once.
+  std::vector<const Texture*> emission_texture_;
+  std::vector<vec3> emission_mean_;
+  std::vector<PunctualLightView> punctual_;  // the views the table was built with
+  float scene_radius_ = 1.f;                 // frame 0's bounding sphere, for the sun's power
   bool built_ = false;
   bool animated_ = false;
+  bool textured_ = false;
 };
 
 }  // namespace sel

@@ -53,7 +53,8 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   RTCDevice device = embree_device();
 
   im.materials.reserve(scene.materials.size());
-  for (const Material& m : scene.materials) im.materials.push_back(make_shading_material(m));
+  for (const Material& m : scene.materials)
+    im.materials.push_back(make_shading_material(m, scene.textures));
   im.background = scene.background;
 
   Bounds b = scene.bounds(0);
@@ -69,6 +70,9 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     ObjectGeometry& og = im.objects[i];
     og.triangles = o.mesh.triangles.data();
     og.material = o.mesh.material.data();
+    // uvs are per vertex and need no transform; a count that does not match is no uvs.
+    og.uvs = o.mesh.uvs.size() == o.mesh.positions.size() && o.mesh.has_uvs() ? o.mesh.uvs.data()
+                                                                              : nullptr;
     og.instanced = o.animated();
     if (o.mesh.triangles.empty()) continue;
     if (!og.instanced) {
@@ -136,6 +140,8 @@ void Tracer::set_frame(const FrameView& view) {
   const Scene& scene = *im.scene;
   if (view.object_to_world.size() != scene.objects.size())
     throw std::invalid_argument("FrameView does not match the scene's objects");
+  if (view.lights.size() != scene.lights.size())
+    throw std::invalid_argument("FrameView does not match the scene's punctual lights");
   im.camera = view.camera;
   im.frame = uint32_t(view.frame);
   for (size_t i = 0; i < scene.objects.size(); ++i) {
@@ -153,7 +159,7 @@ void Tracer::set_frame(const FrameView& view) {
   }
   rtcCommitScene(im.top);
   check_embree("building the scene's BVH");
-  im.lights.update(scene, im.objects);
+  im.lights.update(scene, im.objects, view.lights);
 }
 
 ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptions& options,

@@ -1,6 +1,6 @@
-// The Embree path tracer: unidirectional path tracing with next-event estimation to area lights,
-// multiple importance sampling, Russian roulette and per-pixel sample counts (see the README,
-// "How the tracer works").
+// The Embree path tracer: unidirectional path tracing with next-event estimation to area lights
+// and punctual lights, multiple importance sampling, Russian roulette, colour and emission
+// textures, and per-pixel sample counts (see the README, "How the tracer works").
 //
 // A Tracer is built once per scene (meshes go to Embree once); set_frame() moves animated objects
 // by updating instance transforms and re-committing the top level only.
@@ -18,7 +18,8 @@ namespace sel {
 
 enum class LightSampling : uint8_t {
   kNeeMis,    // next-event estimation + BSDF sampling, combined with the power heuristic
-  kBsdfOnly,  // emitters found only by BSDF-sampled rays (reference for tests)
+  kBsdfOnly,  // emitters found only by BSDF-sampled rays (reference for tests); punctual
+              // lights, which no ray can hit, then light nothing
 };
 
 struct TraceOptions {
@@ -79,7 +80,9 @@ class Tracer {
 
   double build_s() const;  // time spent building BVHs and light tables in the constructor
 
-  // Places animated objects and the camera for a frame; cheap (top-level re-commit).
+  // Places animated objects, punctual lights and the camera for a frame; cheap (top-level
+  // re-commit, and the light table when an emitter moved or a punctual light changed). The
+  // view's objects and lights must be the scene's (Scene::frame_view).
   void set_frame(const FrameView& view);
 
   // Renders the current frame; `spp` gives each pixel's sample count (0..255; 0 leaves the
