@@ -57,6 +57,7 @@ struct Tracer::Impl {
   uint32_t frame = 0;
   float offset_abs = 1e-12f;            // smallest ray offset, from the scene's extent (tiny)
   bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
+  bool colour_textures = false;         // some material has a colour texture
   double build_s = 0;
 };
 
@@ -215,7 +216,6 @@ struct alignas(64) Lanes {
   int lambert[kLanes];  // plastic or metal without specular lobe: sampled in the vector loop
   // Lanes on a colour-textured surface sample their BSDF from a copy of the material with the
   // texture applied (the others read im.materials).
-  int textured[kLanes];
   ShadingMaterial lane_material[kLanes];
   // Shading frame (t, b, n) and wo in it.
   float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
@@ -320,6 +320,27 @@ inline void resolve_shadows(const Tracer::Impl& im, Lanes& L, RTCIntersectContex
   }
 }
 
+// The colour textures of the lanes that scatter on textured materials: their reflectances and
+// lobe probability, and their copy of the material for bsdf_sample (stage_bounce).
+[[gnu::noinline]] inline void apply_colour_textures(const Tracer::Impl& im, Lanes& L) {
+  const RTCHit16& h = L.ray.hit;
+  for (int k = 0; k < kLanes; ++k) {
+    if (!L.scatter[k]) continue;
+    const ShadingMaterial& m = im.materials[L.material[k]];
+    if (!m.colour_texture) continue;
+    const uint32_t top_id =
+        h.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? h.instID[0][k] : h.geomID[k];
+    const ObjectGeometry& og = im.objects[size_t(im.geom_object[top_id])];
+    const vec3 tex = texture_at(*m.colour_texture, m.colour_mean, og, h.primID[k], h.u[k], h.v[k]);
+    const ShadingMaterial& t = L.lane_material[k] = textured_material(m, tex);
+    for (int c = 0; c < 3; ++c) {
+      L.kd[c][k] = t.kd[c];
+      L.ks[c][k] = t.ks[c];
+    }
+    L.p_spec[k] = t.p_spec;
+  }
+}
+
 // Lane by lane: the hit point, emission (with its MIS weight) and the material's parameters.
 inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool nee, int depth,
                        Lanes& L, int lanes) {
@@ -330,7 +351,6 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.nee[k] = false;
     L.lobe[k] = false;
     L.lambert[k] = false;
-    L.textured[k] = false;
     L.material[k] = 0;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -367,14 +387,6 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
       L.active[k] = false;
       continue;
     }
-    const ShadingMaterial* ms = &m;
-    if (m.colour_texture) {
-      L.lane_material[k] =
-          textured_material(m, texture_at(*m.colour_texture, m.colour_mean, im.objects[hit.object],
-                                          hit.prim, h.u[k], h.v[k]));
-      L.textured[k] = true;
-      ms = &L.lane_material[k];
-    }
     // Shade on the side the ray arrived from; every surface reflects from both faces.
     const float side = front ? 1.f : -1.f;
     for (int c = 0; c < 3; ++c) {
@@ -382,19 +394,22 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
       L.err[c][k] = hit.err[c];
       L.ng[c][k] = side * hit.ng[c];
       L.ns[c][k] = side * hit.ns[c];
-      L.kd[c][k] = ms->kd[c];
-      L.ks[c][k] = ms->ks[c];
+      L.kd[c][k] = m.kd[c];
+      L.ks[c][k] = m.ks[c];
     }
     L.front[k] = front;
     L.material[k] = hit.material;
     L.alpha[k] = m.alpha;
-    L.p_spec[k] = ms->p_spec;
+    L.p_spec[k] = m.p_spec;
     L.ggx[k] = m.ggx;
     L.nee[k] = nee && m.has_smooth;
     L.lobe[k] = m.lobe_choice;
     L.lambert[k] = m.lambertian;
     L.scatter[k] = true;
   }
+  // Colour textures in a pass of their own, so that scenes without them run the loop above
+  // unchanged.
+  if (im.colour_textures) apply_colour_textures(im, L);
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
   for (int k = 0; k < kLanes; ++k) {
     if (L.scatter[k]) continue;
@@ -628,7 +643,8 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
   }
   for (int k = 0; k < kLanes; ++k) {
     if (!L.scatter[k] || L.lambert[k]) continue;
-    const ShadingMaterial& m = L.textured[k] ? L.lane_material[k] : im.materials[L.material[k]];
+    const ShadingMaterial& base = im.materials[L.material[k]];
+    const ShadingMaterial& m = base.colour_texture ? L.lane_material[k] : base;
     const float u_lobe = L.lobe[k] ? L.u_lobe[k] : 0.5f;
     BsdfSample s;
     if (!bsdf_sample(m, {L.wo[0][k], L.wo[1][k], L.wo[2][k]}, L.front[k],

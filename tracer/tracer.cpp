@@ -55,6 +55,8 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   im.materials.reserve(scene.materials.size());
   for (const Material& m : scene.materials)
     im.materials.push_back(make_shading_material(m, scene.textures));
+  for (const ShadingMaterial& m : im.materials)
+    im.colour_textures = im.colour_textures || m.colour_texture != nullptr;
   im.background = scene.background;
 
   Bounds b = scene.bounds(0);
