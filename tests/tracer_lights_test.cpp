@@ -2,6 +2,7 @@
 // light comes back uniform on [0, 1) for choosing the point on it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "tracer/integrator.h"
@@ -73,6 +74,47 @@ TEST_P(LightSelection, FrequenciesFollowPowerAndTheRemainderIsUniform) {
     // The remainders of an evenly spaced run are evenly spaced on [0, 1): mean 1/2.
     EXPECT_NEAR(rest_sum[k] / count[k], 0.5, 1.0 / count[k] + 1e-4) << k;
   }
+}
+
+// Punctual lights join the triangles, selected by power: a point light 4 pi lum(I), a spot
+// 2 pi (1 - cos_outer) lum(I), a directional light lum(E) pi r^2 with r the radius of the
+// scene's bounding sphere (half the diagonal of its box).
+TEST(LightSelection, PunctualLightsArePickedByTheirPower) {
+  LightScene ls;
+  make_lights(1, &ls);  // two triangles of area 0.5 and radiance 1: power 0.5 each
+  Scene& s = ls.scene;
+  const auto add = [&](PunctualType type, vec3 intensity, float outer) {
+    PunctualLight l;
+    l.type = type;
+    l.intensity = intensity;
+    l.outer_cone = outer;
+    l.track.keys.push_back({0.f, Transform{}});
+    s.lights.push_back(l);
+  };
+  add(PunctualType::kPoint, vec3(0.1f), 0.f);
+  add(PunctualType::kSpot, vec3(0.2f), 1.f);
+  add(PunctualType::kDirectional, vec3(0.05f), 0.f);
+  ls.table.build_object_maps(s);
+  ls.table.update(s, ls.objects, s.frame_view(0).lights);
+  const LightTable& t = ls.table;
+  ASSERT_EQ(t.size(), 5u);
+  ASSERT_EQ(t.triangle_count(), 2u);
+  ASSERT_TRUE(t.has_punctual());
+  // The unit quad at y = 0: its box is 1 x 0 x 1, so r^2 = 2 / 4.
+  const double pi = M_PI;
+  const double power[5] = {0.5, 0.5, 4 * pi * 0.1, 2 * pi * (1 - std::cos(1.0)) * 0.2,
+                           0.05 * pi * 0.5};
+  double total = 0;
+  for (double p : power) total += p;
+  for (uint32_t i = 0; i < 5; ++i) EXPECT_NEAR(t.select_pdf(i), power[i] / total, 1e-6) << i;
+  // A light that moves rebuilds the table with its new place; one that stays does not need to.
+  Transform moved;
+  moved.translate = vec3(3.f, 4.f, 5.f);
+  s.lights[0].track.keys.push_back({1.f, moved});
+  ls.table.update(s, ls.objects, s.frame_view(1).lights);
+  EXPECT_EQ(t.light(2).p0, vec3(3.f, 4.f, 5.f));
+  EXPECT_EQ(t.light(2).delta_w, 1.f);
+  EXPECT_EQ(t.light(4).directional_w, 1.f);
 }
 
 // 3 quads (6 lights) take the branch-free count, 12 quads (24 lights) the binary search.

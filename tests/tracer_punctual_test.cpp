@@ -406,6 +406,48 @@ TEST(PunctualLights, AnimatedPointLightMovesItsHighlight) {
   }
 }
 
+// A point light beside an emissive square: the light table now holds both, and the square's
+// MIS weights (which use its selection probability) must still add up to its own closed form.
+// The floor's radiance is the square's (point-to-rectangle form factor) plus the point light's
+// kd I cos / (pi d^2), checked as an image mean from two renders against the mean of the closed
+// form over every pixel's footprint, at 4 standard errors under 1 %.
+TEST(PunctualLights, PointLightBesideAnAreaLightAddsItsClosedForm) {
+  test::PlaneUnderLight p = test::plane_under_light(1.f);
+  const vec3 I(0.3f);
+  const vec3 lp(0.4f, 0.7f, 0.3f);
+  p.scene.lights.push_back(punctual(PunctualType::kPoint, I, lp, vec3(0.f, -1.f, 0.f)));
+  Tracer tracer(p.scene);
+  const int w = 48, h = 48;
+  TraceOptions opt;
+  opt.seed = 11;
+  const ImageRGB a = tracer.render_uniform(w, h, 64, opt);
+  opt.seed = 12;
+  const ImageRGB b = tracer.render_uniform(w, h, 64, opt);
+  const CameraBasis cam(p.scene.camera.at(0), w, h);
+  double expected = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      expected += pixel_expected(cam, x, y, [&](double px, double pz) {
+                    const glm::dvec3 d = glm::dvec3(lp) - glm::dvec3(px, 0.0, pz);
+                    const double d2 = glm::dot(d, d), cos = d.y / std::sqrt(d2);
+                    const double point = p.albedo / M_PI * I.x * cos / d2;
+                    return glm::dvec3(test::floor_radiance(p, px, pz) + point);
+                  }).x;
+  expected /= w * h;
+  double sum = 0, d2 = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sum += 0.5 * (a.pixels[i].x + b.pixels[i].x);
+    const double d = a.pixels[i].x - b.pixels[i].x;
+    d2 += d * d;
+  }
+  const double n = double(a.size());
+  const double mean = sum / n, se = std::sqrt(d2 / n) / (2 * std::sqrt(n));
+  ASSERT_LT(4 * se, 0.01 * expected) << "too few samples for a 1 % test";
+  EXPECT_NEAR(mean, expected, 0.01 * expected);
+  std::printf("area + point light: mean %.5f, closed form %.5f (%.2f se)\n", mean, expected,
+              (mean - expected) / se);
+}
+
 // The camera looks down at a square of emission `le` times a 4x4 checker (nearest).
 Floor emissive_floor(vec3 le) {
   Floor f;
