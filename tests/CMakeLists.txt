@@ -6,7 +6,8 @@ include(GoogleTest)
 #   core_*_test.cpp -> sel_core, io_*_test.cpp -> sel_core_io,
 #   tracer_*_test.cpp -> sel_tracer, snapshot_*_test.cpp -> sel_snapshot,
 #   saliency_*_test.cpp -> sel_saliency,
-#   cross_*_test.cpp -> sel_snapshot and sel_tracer (one module checked against the other),
+#   cross_*_test.cpp -> sel_snapshot, sel_tracer and sel_core_io (one module checked against the
+#   other, on scenes that may have textures),
 #   app_*_test.cpp -> sel_app (and may run the selective binary).
 function(selective_tests prefix lib)
   file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${prefix}_*_test.cpp)
@@ -28,7 +29,7 @@ selective_tests(io sel_core_io)
 selective_tests(tracer sel_tracer)
 selective_tests(snapshot sel_snapshot)
 selective_tests(saliency sel_saliency)
-selective_tests(cross "sel_snapshot;sel_tracer")
+selective_tests(cross "sel_snapshot;sel_tracer;sel_core_io")
 selective_tests(app sel_app)
 
 # app tests run the binary.
