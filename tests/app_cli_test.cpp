@@ -532,33 +532,96 @@ TEST(Cli, GltfAnimationFromZeroScaleRenders) {
   EXPECT_GT(sum_last, 1.0) << "the grown triangle glows at frame 24";
 }
 
-// The same box as .gltf with a .bin, as .glb and with data URIs: the same pixels.
+// The same box as .gltf with a .bin, as .glb and with data URIs: the same pixels. Debian's copy
+// of the separate form samples its texture with MIRRORED_REPEAT and CLAMP_TO_EDGE where the
+// Khronos original (and the other two forms) repeat, and its uvs run to 6: it is rendered as it
+// is (and must differ: the wrap modes are honoured), and as a copy whose sampler says REPEAT,
+// which must give the others' pixels exactly.
 TEST(Cli, GltfBoxTexturedRendersTheSameImageInEveryForm) {
   SELECTIVE_NEED_GLTF_SAMPLES();
   TempDir dir("gltf-box");
+  const fs::path separate = sel::test::kGltfSamples / sel::test::kBoxTexturedForms[0];
+  for (const char* f : {"BoxTextured.gltf", "BoxTextured0.bin", "CesiumLogoFlat.png"})
+    fs::copy_file(separate.parent_path() / f, dir / f);
+  std::string json;
+  {
+    std::ifstream in(dir / "BoxTextured.gltf");
+    json.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  for (const char* mode : {"\"wrapS\": 33648", "\"wrapT\": 33071"}) {
+    const size_t at = json.find(mode);
+    ASSERT_NE(at, std::string::npos) << mode;
+    json.replace(at + 9, 5, "10497");  // after `"wrapS": `
+  }
+  std::ofstream(dir / "BoxTextured.gltf", std::ios::trunc) << json;
+
+  std::vector<std::string> files;
+  for (const char* f : sel::test::kBoxTexturedForms)
+    files.push_back((sel::test::kGltfSamples / f).string());
+  files.push_back((dir / "BoxTextured.gltf").string());
   std::vector<sel::ImageRGB> images;
   int form = 0;
-  for (const char* f : sel::test::kBoxTexturedForms) {
+  for (const std::string& f : files) {
     const std::string out = (dir / ("box" + std::to_string(form++) + ".exr")).string();
     // Seen from a corner, so that three faces and the sky behind show.
-    const RunResult r = run_selective(
-        {"render", (sel::test::kGltfSamples / f).string(), "--spp", "2", "--width", "32",
-         "--height", "32", "--eye", "1.5,1.2,2", "--look-at", "0,0,0", "--out", out, "--quiet"},
-        dir.path());
+    const RunResult r = run_selective({"render", f, "--spp", "2", "--width", "32", "--height", "32",
+                                       "--eye", "1.5,1.2,2", "--look-at", "0,0,0", "--out", out,
+                                       "--quiet"},
+                                      dir.path());
     ASSERT_EQ(r.exit_code, 0) << f << "\n" << r.err;
     images.push_back(sel::read_rgb(out));
   }
   double lo = 1e9, hi = 0;
-  for (const sel::vec3& c : images[0].pixels) {
+  for (const sel::vec3& c : images[1].pixels) {
     lo = std::min(lo, double(sel::luminance(c)));
     hi = std::max(hi, double(sel::luminance(c)));
   }
   EXPECT_LT(lo, 0.9 * hi) << "the box must stand out from the sky";
-  for (size_t i = 1; i < images.size(); ++i) {
-    ASSERT_EQ(images[i].size(), images[0].size());
-    for (size_t p = 0; p < images[0].size(); ++p)
-      ASSERT_EQ(images[i].pixels[p], images[0].pixels[p]) << "form " << i << " pixel " << p;
+  const auto same = [&](size_t a, size_t b) {
+    for (size_t p = 0; p < images[a].size(); ++p)
+      if (images[a].pixels[p] != images[b].pixels[p]) return false;
+    return images[a].size() == images[b].size();
+  };
+  EXPECT_TRUE(same(1, 2)) << ".glb and data URIs";
+  EXPECT_TRUE(same(1, 3)) << ".gltf + .bin + .png with the original's sampler";
+  EXPECT_FALSE(same(0, 1)) << "mirrored and clamped wrapping must show";
+}
+
+// The bundled glTF scene through the commands: info lists what the file brings, its animated
+// camera moves between the first and last frames, and --camera picks the still one.
+TEST(Cli, BundledGltfSceneRendersWithItsLightsTexturesAndCameras) {
+  TempDir dir("courtyard");
+  const std::string scene = std::string(SELECTIVE_SOURCE_DIR) + "/scenes/courtyard.glb";
+  RunResult r = run_selective({"info", scene}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* part :
+       {"3 punctual", "sun   directional", "bulb  point", "spot  spot", "textures    5",
+        "cameras     2 (in use: dolly;", "frames      49 at 24 fps", "1 animated"})
+    EXPECT_NE(r.out.find(part), std::string::npos) << part << "\n" << r.out;
+  EXPECT_EQ(r.err.find("studio look"), std::string::npos) << r.err;
+  for (const char* frame : {"0-0", "48-48"}) {
+    r = run_selective({"render", scene, "--width", "24", "--height", "24", "--spp", "2",
+                       "--frames", frame, "--out", "seq/", "--quiet"},
+                      dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
   }
+  const sel::ImageRGB first = sel::read_rgb((dir / "seq/courtyard.0000.exr").string());
+  const sel::ImageRGB last = sel::read_rgb((dir / "seq/courtyard.0048.exr").string());
+  double sum = 0, diff = 0;
+  for (size_t i = 0; i < first.size(); ++i) {
+    sum += double(sel::luminance(first.pixels[i]));
+    diff += std::abs(double(sel::luminance(first.pixels[i] - last.pixels[i])));
+  }
+  EXPECT_GT(sum / double(first.size()), 0.02) << "lit by its own lights";
+  EXPECT_GT(diff, 0.1 * sum) << "the dolly moves the view";
+  r = run_selective({"render", scene, "--camera", "overview", "--spp", "1", "--frames", "0-0",
+                     "--out", "over/", "--quiet"},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The overview camera's aspect ratio (1.5) sets the image shape: 768 x 512.
+  const sel::ImageRGB over = sel::read_rgb((dir / "over/courtyard.0000.exr").string());
+  EXPECT_EQ(over.width, 768);
+  EXPECT_EQ(over.height, 512);
 }
 
 TEST(Cli, InfoDescribesTheScene) {
