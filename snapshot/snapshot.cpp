@@ -180,8 +180,10 @@ dmat4 projection(float tan_half_fov, float aspect, float near_z) {
   return p;
 }
 
+// The camera's own near plane (glTF's znear) clips what is nearer, as the tracer's camera rays
+// start there; otherwise near_z.
 dmat4 projection(const Camera& c, float aspect, float near_z) {
-  return projection(std::tan(glm::radians(c.fov_deg) * 0.5f), aspect, near_z);
+  return projection(std::tan(glm::radians(c.fov_deg) * 0.5f), aspect, std::max(near_z, c.znear));
 }
 
 // An object's transform with its meshes' local origin folded in (the vertex buffers hold

@@ -504,6 +504,7 @@ TEST_F(GltfTest, FirstCameraIsTheDefaultWithItsAspectRatio) {
   expect_near(c.eye, {0, 0, 5});
   expect_near(glm::normalize(c.look_at - c.eye), {0, 0, -1});
   EXPECT_NEAR(c.fov_deg, 57.29578f, 1e-3f);
+  EXPECT_FLOAT_EQ(c.znear, 0.1f);  // the near plane is kept (zfar is not used)
   EXPECT_EQ(s.settings.width, 1024);
   EXPECT_EQ(s.settings.height, 512);
 

@@ -10,6 +10,7 @@
 #include "core/scene_load.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
+#include "tracer_test_scenes.h"
 
 namespace sel {
 namespace {
@@ -91,6 +92,40 @@ INSTANTIATE_TEST_SUITE_P(Scenes, SnapshotAgainstTracer,
                          [](const ::testing::TestParamInfo<Case>& i) {
                            return std::string(i.param.scene);
                          });
+
+// A camera's near plane (glTF's znear) hides what is nearer, in both modules alike: a small
+// quad at view depth 0.5 in front of a wall at 2 covers the middle of the image, until znear 1.
+TEST(SnapshotAgainstTracerNearPlane, ZnearHidesWhatIsNearer) {
+  Scene scene;
+  const uint32_t grey = test::add_material(scene, test::plastic(vec3(0.5f)));
+  Mesh wall, blocker;
+  test::add_quad(wall, {-4, -4, 2}, {4, -4, 2}, {4, 4, 2}, {-4, 4, 2}, grey);
+  test::add_quad(blocker, {-0.1f, -0.1f, 0.5f}, {0.1f, -0.1f, 0.5f}, {0.1f, 0.1f, 0.5f},
+                 {-0.1f, 0.1f, 0.5f}, grey);
+  scene.objects.push_back(test::make_object("wall", std::move(wall)));
+  scene.objects.push_back(test::make_object("blocker", std::move(blocker)));
+  for (const float znear : {0.f, 1.f}) {
+    scene.camera.keys = {{0.f, Camera{vec3(0.f), vec3(0.f, 0.f, 1.f), vec3(0.f, 1.f, 0.f), 60.f,
+                                      znear}}};
+    const FrameView view = scene.frame_view(0);
+    constexpr int kW = 32, kH = 32;
+    Tracer tracer(scene);
+    tracer.set_frame(view);
+    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
+    SnapshotOptions so;
+    so.shade = false;
+    Snapshot snap(scene, so);
+    const SnapshotBuffers b = snap.render(view, kW, kH);
+    const size_t centre = size_t(kH / 2) * kW + kW / 2;
+    const int expected = znear > 0.f ? 0 : 1;  // the wall, or the blocker in front of it
+    EXPECT_EQ(hits[centre].object, expected) << "tracer, znear " << znear;
+    EXPECT_EQ(b.object_id[centre], uint32_t(expected + 1)) << "snapshot, znear " << znear;
+    int agree = 0;
+    for (size_t i = 0; i < hits.size(); ++i)
+      agree += b.object_id[i] == uint32_t(hits[i].object + 1);
+    EXPECT_GE(agree, kW * kH - 4) << "znear " << znear;
+  }
+}
 
 // The courtyard lit by its sun alone, direct light only (the tracer's paths end after one
 // scattering event; the preview's ambient term is off): both then draw the same closed form,

@@ -277,6 +277,7 @@ inline void trace_lanes(const Tracer::Impl& im, Lanes& L, int lanes, RTCIntersec
     RTCRayHit rh;
     init_ray(rh.ray, {r.org_x[k], r.org_y[k], r.org_z[k]}, {r.dir_x[k], r.dir_y[k], r.dir_z[k]},
              INFINITY);
+    rh.ray.tnear = r.tnear[k];  // a camera ray's near plane
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(im.top, &ctx, &rh);
@@ -751,6 +752,8 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       L.active[k] = k < lanes;
       const vec3 d = glm::normalize(camera.direction(lane_x[k] + jx[k], lane_y[k] + jy[k]));
       set_lane_ray(r, k, camera.eye.x, camera.eye.y, camera.eye.z, d.x, d.y, d.z, INFINITY);
+      // The near plane is at view depth znear: along this ray, znear / cos(angle to the axis).
+      r.tnear[k] = camera.znear / glm::dot(d, camera.forward);
     }
     counters->camera_rays += uint64_t(lanes);
     for (int depth = 0;; ++depth) {

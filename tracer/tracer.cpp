@@ -280,6 +280,7 @@ std::vector<Tracer::PrimaryHit> Tracer::primary_hits(int width, int height) cons
       h.dir = glm::normalize(camera.direction(float(x) + 0.5f, float(y) + 0.5f));
       RTCRayHit rh;
       init_ray(rh.ray, camera.eye, h.dir, INFINITY);
+      rh.ray.tnear = camera.znear / glm::dot(h.dir, camera.forward);
       rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(im.top, &ctx, &rh);

@@ -172,6 +172,7 @@ uint64_t reference_key(const Scene& scene, int frame, int width, int height, int
   k.value(view.camera.look_at);
   k.value(view.camera.up);
   k.value(view.camera.fov_deg);
+  k.value(view.camera.znear);
   k.array(view.object_to_world);
   k.value(scene.background);
   for (int v : {width, height, spp, o.max_depth, int(o.light_sampling), int(o.russian_roulette)})

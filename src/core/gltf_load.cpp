@@ -1299,6 +1299,9 @@ class Reader {
     if (!(aspect >= 0.0 && aspect < 1e4)) fail(what + ": aspectRatio must be positive");
     c.aspect = float(aspect);
     c.fov_deg = float(yfov_deg);
+    const double znear = gc.perspective.znear;
+    if (!(znear >= 0.0 && znear < 1e30)) fail(what + ": znear must be positive");
+    c.znear = float(znear);
     if (animated_[size_t(index)])
       animated_cameras_.push_back({model_out_.cameras.size(), index});
     else
@@ -1310,6 +1313,7 @@ class Reader {
   Camera camera_at(const mat4& w, const GltfCamera& c) const {
     Camera cam;
     cam.fov_deg = c.fov_deg;
+    cam.znear = c.znear;
     cam.eye = vec3(w[3]);
     const vec3 forward = -glm::normalize(vec3(w[2]));
     cam.up = glm::normalize(vec3(w[1]));

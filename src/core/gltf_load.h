@@ -19,6 +19,7 @@ struct GltfCamera {
   CameraTrack track;          // world-space pinhole camera per frame (perspective only)
   float aspect = 0.f;         // aspectRatio, 0 when the file gives none
   float fov_deg = 0.f;        // vertical, from yfov
+  float znear = 0.f;          // the near plane's distance (zfar is not used)
 };
 
 struct GltfModel {

@@ -109,6 +109,7 @@ Camera CameraTrack::at(float frame) const {
   c.look_at = glm::mix(a.look_at, b.look_at, w);
   c.up = glm::mix(a.up, b.up, w);
   c.fov_deg = glm::mix(a.fov_deg, b.fov_deg, w);
+  c.znear = glm::mix(a.znear, b.znear, w);
   return c;
 }
 
@@ -118,6 +119,7 @@ CameraBasis::CameraBasis(const Camera& c, int w, int h) : eye(c.eye), width(w), 
   up = glm::cross(right, forward);
   tan_half_fov = std::tan(glm::radians(c.fov_deg) * 0.5f);
   aspect = float(w) / float(h);
+  znear = c.znear;
 }
 
 vec2 CameraBasis::project(const vec3& p) const {

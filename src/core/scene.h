@@ -98,6 +98,8 @@ struct Camera {
   vec3 look_at{0.f, 0.f, 1.f};
   vec3 up{0.f, 1.f, 0.f};
   float fov_deg = 45.f;  // vertical field of view
+  // Nothing nearer than this, along the view axis, is seen (glTF's znear); 0: no near plane.
+  float znear = 0.f;
 };
 
 struct CameraKey {
@@ -121,6 +123,7 @@ struct CameraBasis {
   vec3 up;       // unit, image up = right x forward
   float tan_half_fov = 1.f;
   float aspect = 1.f;  // width / height
+  float znear = 0.f;   // Camera::znear
   int width = 1;
   int height = 1;
 
