@@ -305,6 +305,9 @@ vec3 lobes(vec3 kd, vec3 ks, float alpha, vec3 n, vec3 wo, vec3 wi) {
   return kd * (wiz / PI) + ks * (D / (1.0 + lo + li) * 0.25 / woz);
 }
 
+// (1 - (d / range)^4)^2 of x = (d / range)^2 (preview_lights.h, "Range").
+float range_fade(float x) { return (1.0 - x * x) * (1.0 - x * x); }
+
 vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
   vec3 sum = vec3(0.0);
   for (int i = 0; i < emitter_end; ++i) {  // L A cos_l cos / (d^2 + A / pi)
@@ -318,8 +321,7 @@ vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
     float cos_l = l.params.x > 0.5 ? dot(l.normal_area.xyz, -wi) : 0.25;
     if (l.radiance_sides.w > 0.5) cos_l = abs(cos_l);
     if (cos_l <= 0.0) continue;
-    float x = d2 / r2;
-    float fade = (1.0 - x * x) * (1.0 - x * x);
+    float fade = range_fade(d2 / r2);
     vec3 e = l.radiance_sides.rgb * (l.normal_area.w * cos_l * fade / (d2 + l.normal_area.w / PI));
     float v = shadow(l, p, n);
     if (v <= 0.0) continue;
@@ -336,8 +338,7 @@ vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
     if (dot(n, wi) <= 0.0) continue;
     float g = spot_falloff(dot(l.normal_area.xyz, -wi), l.radiance_sides.w, l.normal_area.w);
     if (g <= 0.0) continue;
-    float x = d2 / r2;
-    float fade = (1.0 - x * x) * (1.0 - x * x);
+    float fade = range_fade(d2 / r2);
     float v = shadow(l, p, n);
     if (v <= 0.0) continue;
     sum += lobes(kd, ks, alpha, n, wo, wi) * l.radiance_sides.rgb * (g * fade / d2 * v);

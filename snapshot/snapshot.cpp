@@ -126,29 +126,23 @@ GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* f
   g.has_normals = m.has_normals();
   glGenVertexArrays(1, &g.vao);
   glBindVertexArray(g.vao);
-  glGenBuffers(1, &g.vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
+  // One buffer per vertex attribute, bound to the vertex array at `index`.
+  const auto attribute = [](GLuint* buffer, GLuint index, const void* data, size_t count,
+                            GLint components) {
+    glGenBuffers(1, buffer);
+    glBindBuffer(GL_ARRAY_BUFFER, *buffer);
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(count * size_t(components) * sizeof(float)), data,
+                 GL_STATIC_DRAW);
+    glEnableVertexAttribArray(index);
+    glVertexAttribPointer(index, components, GL_FLOAT, GL_FALSE,
+                          GLsizei(size_t(components) * sizeof(float)), nullptr);
+  };
   std::vector<vec3> local(m.positions.size());
   for (size_t v = 0; v < local.size(); ++v) local[v] = m.positions[v] - origin;
-  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(local.size() * sizeof(vec3)), local.data(),
-               GL_STATIC_DRAW);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
-  if (g.has_normals) {
-    glGenBuffers(1, &g.nbo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.nbo);
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.normals.size() * sizeof(vec3)), m.normals.data(),
-                 GL_STATIC_DRAW);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(vec3), nullptr);
-  }
+  attribute(&g.vbo, 0, local.data(), local.size(), 3);
+  if (g.has_normals) attribute(&g.nbo, 1, m.normals.data(), m.normals.size(), 3);
   if (uvs && m.has_uvs()) {
-    glGenBuffers(1, &g.ubo);
-    glBindBuffer(GL_ARRAY_BUFFER, g.ubo);
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(m.uvs.size() * sizeof(vec2)), m.uvs.data(),
-                 GL_STATIC_DRAW);
-    glEnableVertexAttribArray(2);
-    glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(vec2), nullptr);
+    attribute(&g.ubo, 2, m.uvs.data(), m.uvs.size(), 2);
     g.textured = true;
   }
   glGenBuffers(1, &g.ibo);
