@@ -583,6 +583,44 @@ TEST_F(GltfTest, JsonIncludeComposesItsTransformWithTheFilesAnimation) {
   EXPECT_EQ(s.objects[0].mesh.material, std::vector<uint32_t>{0});  // the override
 }
 
+// Two includes of one file with a textured material and a point light: each brings its own
+// copy of the texture (indices offset past the first's) and its light, placed by the include's
+// transform and named after it.
+TEST_F(GltfTest, JsonIncludesBringTheirTexturesAndLights) {
+  Doc d = lights_doc(R"([{"type": "point", "name": "bulb"}, {"type": "point"}, {"type": "point"}])");
+  d.add_floats({0, 0, 1, 0, 0, 1}, "VEC2", 2);  // accessor 2: uvs
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 2},
+      "indices": 1, "material": 0}]}])";
+  d.rest += R"(, "textures": [{"source": 0}], "images": [{"uri": "any.png"}],
+    "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}])";
+  d.write(dir_, "t");
+  std::ofstream(dir_ / "any.png") << "x";
+  std::ofstream(dir_ / "s.json") << R"({"camera": {"eye": [0, 0, 9], "look_at": [0, 0, 0]},
+    "materials": {},
+    "objects": [{"name": "a", "shape": "gltf", "file": "t.gltf"},
+                {"name": "b", "shape": "gltf", "file": "t.gltf",
+                 "transform": {"translate": [10, 0, 0]}}]})";
+  SceneLoadOptions o;
+  o.decode_image = [](const unsigned char*, size_t, DecodedImage* out, std::string*) {
+    out->width = out->height = 1;
+    out->rgba = {255, 128, 0, 255};
+    return true;
+  };
+  const Scene s = load_scene((dir_ / "s.json").string(), o);
+  ASSERT_EQ(s.textures.size(), 2u);
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.materials[s.objects[0].mesh.material[0]].colour_texture, 0);
+  EXPECT_EQ(s.materials[s.objects[1].mesh.material[0]].colour_texture, 1);
+  EXPECT_TRUE(s.objects[1].mesh.has_uvs());
+  ASSERT_EQ(s.lights.size(), 6u);
+  EXPECT_EQ(s.lights[0].name, "a/bulb");
+  EXPECT_EQ(s.lights[3].name, "b/bulb");
+  const FrameView v = s.frame_view(0);
+  expect_near(v.lights[0].position, {1, 2, 3});
+  expect_near(v.lights[3].position, {11, 2, 3});
+  expect_near(v.lights[4].direction, {0, 1, 0});  // the spot node's rotation survives
+}
+
 // ---- refusals -----------------------------------------------------------------------------------
 
 TEST_F(GltfTest, IndexOutOfRangeIsRefused) {
