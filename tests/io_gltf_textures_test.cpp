@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,79 @@ TEST(GltfTextures, BoxTexturedHasTheSameTextureInEveryForm) {
     ASSERT_TRUE(m.has_uvs()) << form;
     EXPECT_EQ(m.uvs.size(), m.positions.size());
     EXPECT_EQ(s.materials[m.material[0]].colour_texture, 0);
+  }
+}
+
+// The centre of an object's vertices (the sample's markers are small quads).
+vec3 centre_of(const Scene& s, const std::string& name) {
+  for (const Object& o : s.objects)
+    if (o.name == name) {
+      vec3 sum(0.f);
+      for (const vec3& p : o.mesh.positions) sum += p;
+      return sum / float(o.mesh.positions.size());
+    }
+  ADD_FAILURE() << "no object " << name;
+  return vec3(0.f);
+}
+
+// The point of object `name` whose (transformed) uv is `uv`, found in uv space per triangle.
+std::optional<vec3> point_at_uv(const Scene& s, const std::string& name, vec2 uv) {
+  for (const Object& o : s.objects) {
+    if (o.name != name) continue;
+    const Mesh& m = o.mesh;
+    for (const glm::uvec3& t : m.triangles) {
+      const vec2 a = m.uvs[t.x], b = m.uvs[t.y], c = m.uvs[t.z];
+      const float det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+      const float u = ((uv.x - a.x) * (c.y - a.y) - (c.x - a.x) * (uv.y - a.y)) / det;
+      const float v = ((b.x - a.x) * (uv.y - a.y) - (uv.x - a.x) * (b.y - a.y)) / det;
+      if (u < -1e-4f || v < -1e-4f || u + v > 1.0001f) continue;
+      return (1.f - u - v) * m.positions[t.x] + u * m.positions[t.y] + v * m.positions[t.z];
+    }
+  }
+  return std::nullopt;
+}
+
+// KHR_texture_transform against the intent of Khronos' TextureTransformTest: on each of its
+// rotated and scaled quads, the arrow's tip (the dark texel of Arrow.png farthest along the
+// arrow, found from the image) must land on the quad next to the marker the file places as
+// "Correct", not by the "Error" (rotated the wrong way) or "Not Supported" (not applied) ones.
+TEST(GltfTextures, TextureTransformPutsTheArrowsAtTheCorrectMarkers) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  const fs::path dir = test::kGltfSamples / "textureTransform";
+  std::vector<std::string> warnings;
+  const Scene s = load_scene((dir / "TextureTransformTest.gltf").string(), with_decoder(), &warnings);
+  for (const std::string& w : warnings)
+    EXPECT_EQ(w.find("KHR_texture_transform"), std::string::npos) << w;  // not ignored any more
+  const ImageRGB arrow = read_rgb((dir / "Arrow.png").string());
+  // The arrow in the image points to the lower right: its tip is the dark texel with the
+  // largest x + y.
+  vec2 tip(0.f);
+  float best = -1.f;
+  for (int y = 0; y < arrow.height; ++y)
+    for (int x = 0; x < arrow.width; ++x)
+      if (luminance(arrow.at(x, y)) < 0.05f && float(x + y) > best) {
+        best = float(x + y);
+        tip = vec2((float(x) + 0.5f) / float(arrow.width), (float(y) + 0.5f) / float(arrow.height));
+      }
+  ASSERT_GT(best, 0.f);
+  for (const char* quad : {"Rotation", "Scale", "All"}) {
+    const std::optional<vec3> p = point_at_uv(s, quad, tip);
+    ASSERT_TRUE(p) << quad << ": the tip is not on the quad";
+    const float correct = glm::length(*p - centre_of(s, std::string(quad) + " - Correct"));
+    std::printf("%s: tip %.3f from Correct", quad, double(correct));
+    // The marker sits a little beyond the tip, where the arrow points (measured 0.08 to 0.13 of
+    // the unit quads); the spec listing's transposed rotation puts "All"'s tip 0.5 away.
+    EXPECT_LT(correct, 0.2f) << quad;
+    for (const char* other : {" - Error", " - Not Supported"}) {
+      bool has = false;
+      for (const Object& o : s.objects) has |= o.name == std::string(quad) + other;
+      if (has) {
+        const float d = glm::length(*p - centre_of(s, std::string(quad) + other));
+        std::printf(", %.3f from%s", double(d), other);
+        EXPECT_LT(correct, d) << quad << other;
+      }
+    }
+    std::printf("\n");
   }
 }
 

@@ -281,7 +281,7 @@ void check_schema_of_file(const std::string& path, bool binary) {
 
 // Extensions whose properties the mapping reads; the others in kKnownExtensions only cost
 // fidelity and are named in a warning.
-const std::set<std::string> kMappedExtensions = {"KHR_lights_punctual",
+const std::set<std::string> kMappedExtensions = {"KHR_lights_punctual", "KHR_texture_transform",
                                                  "KHR_materials_emissive_strength",
                                                  "KHR_materials_transmission", "KHR_materials_ior"};
 
@@ -380,7 +380,13 @@ class Reader {
   std::vector<Sampler> samplers_;
   std::map<int, Mesh> mesh_cache_;
   std::map<int, int32_t> texture_cache_;  // glTF texture -> index in model_out_.textures
-  std::vector<int> material_uv_set_;      // per glTF material: its TEXCOORD_n, -1 if untextured
+  // Which TEXCOORD_n a textured material reads (-1: untextured), and the KHR_texture_transform
+  // that maps it (uv' = offset + rotation (scale uv)), applied to the mesh's uvs at load.
+  struct UvMapping {
+    int set = -1;
+    glm::mat3 transform{1.f};
+  };
+  std::vector<UvMapping> material_uv_;
   std::vector<std::pair<size_t, int>> animated_lights_;  // (index in lights, node)
   std::vector<mat4> world_;  // per node, at the frame update_world() last computed
   std::vector<std::pair<size_t, int>> animated_objects_;  // (index in objects, node)
@@ -692,8 +698,45 @@ class Reader {
     return out;
   }
 
+  UvMapping uv_mapping(const tinygltf::TextureInfo& info, const std::string& what) const {
+    UvMapping m;
+    m.set = std::clamp(info.texCoord, 0, 64);
+    const auto it = info.extensions.find("KHR_texture_transform");
+    if (it == info.extensions.end() || !it->second.IsObject()) return m;
+    const tinygltf::Value& t = it->second;
+    const std::string tw = what + ": KHR_texture_transform";
+    const auto number = [&](const tinygltf::Value& v, const char* name) {
+      if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()) ||
+          std::abs(v.GetNumberAsDouble()) > 1e30)
+        fail(tw + ": " + name + " must be a finite number");
+      return float(v.GetNumberAsDouble());
+    };
+    const auto pair = [&](const char* name, float fallback) {
+      if (!t.Has(name)) return vec2(fallback);
+      const tinygltf::Value& v = t.Get(name);
+      if (!v.IsArray() || v.ArrayLen() != 2) fail(tw + ": " + name + " must have 2 numbers");
+      return vec2(number(v.Get(0), name), number(v.Get(1), name));
+    };
+    const vec2 offset = pair("offset", 0.f), scale = pair("scale", 1.f);
+    const float rotation = t.Has("rotation") ? number(t.Get("rotation"), "rotation") : 0.f;
+    if (t.Has("texCoord")) {
+      const tinygltf::Value& c = t.Get("texCoord");
+      if (!c.IsInt() || c.GetNumberAsInt() < 0) fail(tw + ": texCoord must be an index");
+      m.set = std::min(c.GetNumberAsInt(), 64);
+    }
+    // The extension's matrix T R S. R turns counter-clockwise in glTF's uv space, whose v axis
+    // points down: u' = cos u + sin v, v' = -sin u + cos v. (The specification's GLSL listing
+    // has the transpose, counter-clockwise in a y-up space: KhronosGroup/glTF issue 1563. The
+    // Khronos TextureTransformTest sample, and the viewers, agree with this one: with the
+    // listing's matrix its rotation quad points at the "rotated the wrong way" marker.)
+    const float c = std::cos(rotation), s = std::sin(rotation);
+    m.transform = glm::mat3(c * scale.x, -s * scale.x, 0.f, s * scale.y, c * scale.y, 0.f, offset.x,
+                            offset.y, 1.f);
+    return m;
+  }
+
   void read_materials() {
-    material_uv_set_.assign(m_.materials.size(), -1);
+    material_uv_.assign(m_.materials.size(), UvMapping{});
     for (size_t i = 0; i < m_.materials.size(); ++i) {
       const tinygltf::Material& g = m_.materials[i];
       const std::string what = "material " + std::to_string(i) + " " + in_quotes(g.name);
@@ -746,24 +789,25 @@ class Reader {
       out.emission = emissive * float(strength);
       if (!is_finite(out.emission)) fail(what + ": emission is too large");
       out.two_sided = g.doubleSided;
-      // One uv set per material: the base colour's, else the emissive texture's.
-      int uv_set = -1;
+      // One uv mapping per material (a mesh has one set of uvs): the base colour texture's, else
+      // the emissive texture's, with its KHR_texture_transform.
+      UvMapping uv;
       if (pbr.baseColorTexture.index >= 0) {
         out.colour_texture = texture(pbr.baseColorTexture.index, what + ": baseColorTexture");
-        uv_set = pbr.baseColorTexture.texCoord;
+        uv = uv_mapping(pbr.baseColorTexture, what + ": baseColorTexture");
       }
       if (g.emissiveTexture.index >= 0 && out.emissive()) {
         out.emission_texture = texture(g.emissiveTexture.index, what + ": emissiveTexture");
-        if (uv_set >= 0 && g.emissiveTexture.texCoord != uv_set)
+        const UvMapping e = uv_mapping(g.emissiveTexture, what + ": emissiveTexture");
+        if (uv.set >= 0 && (e.set != uv.set || e.transform != uv.transform))
           warn_once("uv sets" + what, what + ": its emissive texture's TEXCOORD_" +
-                                          std::to_string(g.emissiveTexture.texCoord) +
-                                          " differs from the base colour's; using TEXCOORD_" +
-                                          std::to_string(uv_set) + " for both");
-        if (uv_set < 0) uv_set = g.emissiveTexture.texCoord;
+                                          std::to_string(e.set) +
+                                          " or texture transform differs from the base "
+                                          "colour's; using the base colour's for both");
+        if (uv.set < 0) uv = e;
       }
-      if (out.colour_texture < 0 && out.emission_texture < 0) uv_set = -1;
-      if (uv_set < 0 || uv_set > 64) uv_set = uv_set < 0 ? -1 : 0;
-      material_uv_set_[i] = uv_set;
+      if (out.colour_texture < 0 && out.emission_texture < 0) uv = UvMapping{};
+      material_uv_[i] = uv;
       model_out_.materials.push_back(out);
     }
   }
@@ -1054,9 +1098,10 @@ class Reader {
           part.normals.clear();
         }
       }
-      if (p.material >= 0 && size_t(p.material) < material_uv_set_.size() &&
-          material_uv_set_[size_t(p.material)] >= 0) {
-        const std::string set = "TEXCOORD_" + std::to_string(material_uv_set_[size_t(p.material)]);
+      if (p.material >= 0 && size_t(p.material) < material_uv_.size() &&
+          material_uv_[size_t(p.material)].set >= 0) {
+        const UvMapping& mapping = material_uv_[size_t(p.material)];
+        const std::string set = "TEXCOORD_" + std::to_string(mapping.set);
         if (const auto it = p.attributes.find(set); it != p.attributes.end()) {
           const std::vector<float> uv = floats(it->second, 2, what + " " + set, max_vertices, true);
           if (uv.size() != 2 * nv)
@@ -1064,9 +1109,12 @@ class Reader {
                  std::to_string(nv) + " positions");
           part.uvs.resize(nv);
           std::memcpy(part.uvs.data(), uv.data(), uv.size() * sizeof(float));
-          for (const vec2& t : part.uvs)
+          for (vec2& t : part.uvs) {
+            if (mapping.transform != glm::mat3(1.f)) t = vec2(mapping.transform * vec3(t, 1.f));
             if (!std::isfinite(t.x) || !std::isfinite(t.y))
-              fail(what + " " + set + ": texture coordinates must be finite");
+              fail(what + " " + set + ": texture coordinates must be finite (after the "
+                                      "material's texture transform, if any)");
+          }
         } else {
           warn_once("no uvs" + what, what + ": its material is textured but it has no " + set +
                                          ": the texture's mean colour is used");
