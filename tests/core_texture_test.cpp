@@ -153,5 +153,28 @@ TEST(TextureSample, MeanIsTheMeanOfLinearTexels) {
   EXPECT_EQ(t.mean().g, 0.f);
 }
 
+// Alpha is stored linear (glTF: the alpha channel is not sRGB-coded), so its bilinear midpoint
+// is the mean of the codes / 255, not of their sRGB decodings; nearest takes the texel's; an
+// empty texture cuts nothing (1).
+TEST(TextureAlpha, LinearBilinearAndNearestAlpha) {
+  Texture t = red_texture(2, 1, {0, 0}, TextureWrap::kClamp);
+  t.rgba[3] = 0;
+  t.rgba[7] = 204;
+  const float a0 = 0.f, a1 = 204.f / 255.f;
+  EXPECT_NEAR(t.sample_alpha({0.25f, 0.5f}), a0, 1e-6);  // texel centres
+  EXPECT_NEAR(t.sample_alpha({0.75f, 0.5f}), a1, 1e-6);
+  EXPECT_NEAR(t.sample_alpha({0.5f, 0.5f}), 0.5f * (a0 + a1), 1e-6);  // linear midpoint
+  EXPECT_NEAR(t.sample_alpha({0.375f, 0.5f}), 0.75f * a0 + 0.25f * a1, 1e-6);
+  EXPECT_NEAR(t.mean_alpha(), 0.5f * (a0 + a1), 1e-6);
+  t.nearest = true;
+  EXPECT_FLOAT_EQ(t.sample_alpha({0.49f, 0.5f}), a0);
+  EXPECT_FLOAT_EQ(t.sample_alpha({0.51f, 0.5f}), a1);
+  t.wrap_u = TextureWrap::kRepeat;
+  EXPECT_FLOAT_EQ(t.sample_alpha({1.25f, 0.5f}), a0);  // wraps like the colour
+  EXPECT_FLOAT_EQ(t.sample_alpha({-0.25f, 0.5f}), a1);
+  EXPECT_EQ(Texture{}.sample_alpha({0.5f, 0.5f}), 1.f);
+  EXPECT_EQ(Texture{}.mean_alpha(), 1.f);
+}
+
 }  // namespace
 }  // namespace sel

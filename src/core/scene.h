@@ -39,8 +39,14 @@ struct Material {
   // reflectances of reflectances() scale with it) or `emission`, at the mesh's uv.
   int32_t colour_texture = -1;
   int32_t emission_texture = -1;
+  // glTF's alphaMode MASK: a surface point whose alpha (`alpha` x the colour texture's alpha)
+  // is below the cutoff is not there, for every ray and every pass. < 0: opaque, alpha unused.
+  // A path tracer has no use for blending, so BLEND arrives here as MASK at 0.5 (gltf_load).
+  float alpha_cutoff = -1.f;
+  float alpha = 1.f;  // the base colour factor's alpha, [0, 1]
 
   bool emissive() const { return emission.r > 0.f || emission.g > 0.f || emission.b > 0.f; }
+  bool masked() const { return alpha_cutoff >= 0.f; }
 };
 
 // The reflectances a material's parameters mean, the one definition the tracer's BSDF and the

@@ -48,28 +48,44 @@ vec3 Texture::texel(int x, int y) const {
   return {lut[p[0]], lut[p[1]], lut[p[2]]};
 }
 
-vec3 Texture::sample(vec2 uv) const {
-  if (empty()) return vec3(0.f);
+namespace {
+
+// Texture::sample's filter for any per-texel value: the same texel-space mapping, folding of
+// huge or non-finite uv, wrap and nearest/bilinear choice, so colour and alpha cannot disagree.
+template <typename T, typename Fetch>
+T filtered(const Texture& t, vec2 uv, Fetch fetch) {
   // Texel space; huge or non-finite coordinates are folded to a safe range first (the repeat
   // period is exact in double for any |uv| a float can hold below 2^24 texels).
-  double fx = double(uv.x) * width - 0.5, fy = double(uv.y) * height - 0.5;
-  if (!std::isfinite(fx) || !std::isfinite(fy)) return texel(0, 0);
+  double fx = double(uv.x) * t.width - 0.5, fy = double(uv.y) * t.height - 0.5;
+  if (!std::isfinite(fx) || !std::isfinite(fy)) return fetch(0, 0);
   const double limit = double(1 << 28);
   fx = std::clamp(fx, -limit, limit);
   fy = std::clamp(fy, -limit, limit);
-  if (nearest) {
-    const int x = wrap_texel(int(std::floor(fx + 0.5)), width, wrap_u);
-    const int y = wrap_texel(int(std::floor(fy + 0.5)), height, wrap_v);
-    return texel(x, y);
+  if (t.nearest) {
+    const int x = wrap_texel(int(std::floor(fx + 0.5)), t.width, t.wrap_u);
+    const int y = wrap_texel(int(std::floor(fy + 0.5)), t.height, t.wrap_v);
+    return fetch(x, y);
   }
   const double x0f = std::floor(fx), y0f = std::floor(fy);
   const float tx = float(fx - x0f), ty = float(fy - y0f);
   const int x0 = int(x0f), y0 = int(y0f);
-  const int xa = wrap_texel(x0, width, wrap_u), xb = wrap_texel(x0 + 1, width, wrap_u);
-  const int ya = wrap_texel(y0, height, wrap_v), yb = wrap_texel(y0 + 1, height, wrap_v);
-  const vec3 top = (1.f - tx) * texel(xa, ya) + tx * texel(xb, ya);
-  const vec3 bottom = (1.f - tx) * texel(xa, yb) + tx * texel(xb, yb);
+  const int xa = wrap_texel(x0, t.width, t.wrap_u), xb = wrap_texel(x0 + 1, t.width, t.wrap_u);
+  const int ya = wrap_texel(y0, t.height, t.wrap_v), yb = wrap_texel(y0 + 1, t.height, t.wrap_v);
+  const T top = (1.f - tx) * fetch(xa, ya) + tx * fetch(xb, ya);
+  const T bottom = (1.f - tx) * fetch(xa, yb) + tx * fetch(xb, yb);
   return (1.f - ty) * top + ty * bottom;
+}
+
+}  // namespace
+
+vec3 Texture::sample(vec2 uv) const {
+  if (empty()) return vec3(0.f);
+  return filtered<vec3>(*this, uv, [this](int x, int y) { return texel(x, y); });
+}
+
+float Texture::sample_alpha(vec2 uv) const {
+  if (empty()) return 1.f;
+  return filtered<float>(*this, uv, [this](int x, int y) { return texel_alpha(x, y); });
 }
 
 vec3 Texture::mean() const {
@@ -78,6 +94,14 @@ vec3 Texture::mean() const {
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) sum += glm::dvec3(texel(x, y));
   return vec3(sum / double(size_t(width) * size_t(height)));
+}
+
+float Texture::mean_alpha() const {
+  if (empty()) return 1.f;
+  double sum = 0.0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) sum += texel_alpha(x, y);
+  return float(sum / double(size_t(width) * size_t(height)));
 }
 
 }  // namespace sel

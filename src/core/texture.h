@@ -38,9 +38,16 @@ struct Texture {
   vec3 sample(vec2 uv) const;
   // Linear RGB of texel (x, y), which must be in range.
   vec3 texel(int x, int y) const;
+  // Alpha (linear, not sRGB-coded) at uv, filtered exactly as sample() filters the colour, so
+  // that a mask's edge falls where the colour's does; 1 for an empty texture (nothing to cut).
+  float sample_alpha(vec2 uv) const;
+  float texel_alpha(int x, int y) const {
+    return rgba[(size_t(y) * size_t(width) + size_t(x)) * 4 + 3] * (1.f / 255.f);
+  }
   // Mean linear colour of the whole image (the preview's and the light table's stand-in for a
   // texture where one number is needed).
   vec3 mean() const;
+  float mean_alpha() const;  // likewise for alpha (1 for an empty texture)
 };
 
 // The texel index `i` (any integer) wrapped into [0, n) by mode.
