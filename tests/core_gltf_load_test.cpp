@@ -295,6 +295,67 @@ TEST_F(GltfTest, TextureIndicesOutOfRangeAreRefused) {
   EXPECT_TRUE(contains(e, "material 0 \"\": baseColorTexture: texture 3 does not exist")) << e;
 }
 
+// alphaMode: MASK keeps its cutoff (0.5 when absent) and the base colour factor's alpha;
+// BLEND becomes MASK at 0.5 and says so once, however many materials blend; OPAQUE ignores
+// alpha (the factor's alpha is not kept, so nothing downstream can cut).
+TEST_F(GltfTest, AlphaModesMapToACutoff) {
+  Doc d;
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "material": 0},
+                                 {"attributes": {"POSITION": 0}, "material": 1},
+                                 {"attributes": {"POSITION": 0}, "material": 2},
+                                 {"attributes": {"POSITION": 0}, "material": 3},
+                                 {"attributes": {"POSITION": 0}, "material": 4}]}])";
+  d.rest = R"(, "materials": [
+      {"name": "leaf", "alphaMode": "MASK", "alphaCutoff": 0.3,
+       "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.75]}},
+      {"name": "fence", "alphaMode": "MASK"},
+      {"name": "decal", "alphaMode": "BLEND",
+       "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.25]}},
+      {"name": "veil", "alphaMode": "BLEND"},
+      {"name": "wall", "alphaMode": "OPAQUE", "alphaCutoff": 0.9,
+       "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.1]}}
+    ])";
+  std::vector<std::string> warnings;
+  const Scene s = load(d, {}, &warnings);
+  ASSERT_GE(s.materials.size(), 5u);
+  EXPECT_FLOAT_EQ(s.materials[0].alpha_cutoff, 0.3f);
+  EXPECT_FLOAT_EQ(s.materials[0].alpha, 0.75f);
+  EXPECT_FLOAT_EQ(s.materials[1].alpha_cutoff, 0.5f);  // the specification's default
+  EXPECT_FLOAT_EQ(s.materials[1].alpha, 1.f);
+  EXPECT_FLOAT_EQ(s.materials[2].alpha_cutoff, 0.5f);  // BLEND: as MASK at 0.5
+  EXPECT_FLOAT_EQ(s.materials[2].alpha, 0.25f);
+  EXPECT_FLOAT_EQ(s.materials[3].alpha_cutoff, 0.5f);
+  EXPECT_FALSE(s.materials[4].masked());
+  EXPECT_FLOAT_EQ(s.materials[4].alpha, 1.f);
+  int blend_warnings = 0;
+  for (const auto& w : warnings) blend_warnings += contains(w, "BLEND");
+  EXPECT_EQ(blend_warnings, 1);
+  for (const auto& w : warnings)
+    if (contains(w, "BLEND")) {
+      EXPECT_TRUE(contains(w, "material 2 \"decal\"")) << w;
+      EXPECT_TRUE(contains(w, "MASK with alphaCutoff 0.5")) << w;
+      EXPECT_TRUE(contains(w, "no blending")) << w;
+    }
+}
+
+TEST_F(GltfTest, BadAlphaModesAndCutoffsAreRefused) {
+  const auto with = [](const std::string& material) {
+    Doc d;
+    d.meshes =
+        R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
+    d.rest = R"(, "materials": [)" + material + "]";
+    return d;
+  };
+  std::string e = refusal(with(R"({"alphaMode": "MASK", "alphaCutoff": 1.5})"));
+  EXPECT_TRUE(contains(e, "material 0 \"\": alphaCutoff must be a number from 0 to 1")) << e;
+  e = refusal(with(R"({"alphaMode": "MASK", "alphaCutoff": -0.1})"));
+  EXPECT_TRUE(contains(e, "alphaCutoff must be a number from 0 to 1")) << e;
+  e = refusal(with(R"({"alphaMode": "CUTOUT"})"));
+  EXPECT_TRUE(contains(e, "alphaMode must be OPAQUE, MASK or BLEND, got \"CUTOUT\"")) << e;
+  e = refusal(with(R"({"alphaMode": "MASK", "alphaCutoff": "half"})"));
+  EXPECT_TRUE(contains(e, "expected a number, got a string")) << e;  // the schema check
+}
+
 // ---- punctual lights ----------------------------------------------------------------------------
 
 // Three lights, each on a node of its own beside the mesh node: a point light at (1, 2, 3), a

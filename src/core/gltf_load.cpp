@@ -705,6 +705,25 @@ class Reader {
                   "materials' factors are)");
       const vec3 base =
           glm::clamp(factor3(pbr.baseColorFactor, 4, what + ": baseColorFactor"), 0.f, 1.f);
+      const float alpha = std::clamp(float(pbr.baseColorFactor[3]), 0.f, 1.f);
+      // Alpha modes. A path tracer has nothing to blend with (a ray sees one surface, and
+      // stochastic transparency would add noise to every such pixel), so BLEND is cut like
+      // MASK at 0.5: hair cards and foliage keep their silhouettes, glass-like fades are lost.
+      float cutoff = -1.f;
+      if (g.alphaMode == "MASK") {
+        if (!std::isfinite(g.alphaCutoff) || g.alphaCutoff < 0.0 || g.alphaCutoff > 1.0)
+          fail(what + ": alphaCutoff must be a number from 0 to 1, got " +
+               std::to_string(g.alphaCutoff));
+        cutoff = float(g.alphaCutoff);
+      } else if (g.alphaMode == "BLEND") {
+        warn_once("blend", what +
+                               ": alphaMode BLEND is rendered as MASK with alphaCutoff 0.5 "
+                               "(no blending in a path tracer: alpha below 0.5 is a hole, the "
+                               "rest opaque); so are any other BLEND materials");
+        cutoff = 0.5f;
+      } else if (g.alphaMode != "OPAQUE") {
+        fail(what + ": alphaMode must be OPAQUE, MASK or BLEND, got " + in_quotes(g.alphaMode));
+      }
       const auto unit = [&](double x, const char* name) {
         if (!std::isfinite(x)) fail(what + ": " + name + " must be finite");
         return std::clamp(float(x), 0.f, 1.f);
@@ -746,6 +765,8 @@ class Reader {
       out.emission = emissive * float(strength);
       if (!is_finite(out.emission)) fail(what + ": emission is too large");
       out.two_sided = g.doubleSided;
+      out.alpha_cutoff = cutoff;
+      out.alpha = cutoff >= 0.f ? alpha : 1.f;  // OPAQUE: the alpha means nothing
       // One uv set per material: the base colour's, else the emissive texture's.
       int uv_set = -1;
       if (pbr.baseColorTexture.index >= 0) {
