@@ -1,6 +1,7 @@
 // Scenes built in code for the tracer's analytic tests (no loader involved).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -170,6 +171,130 @@ inline Scene stress_room(float scale, vec3 offset) {
                                        vec3(0.f, 0.6f, 0.5f) * scale + offset,
                                        vec3(0.f, 1.f, 0.f), 50.f}});
   return s;
+}
+
+// ---- alpha masks (glTF alphaMode MASK) ----------------------------------------------------------
+
+// An n x n checker of alpha: texel (x, y) opaque (255) where x + y is even, else clear (0); the
+// colour is white, nearest filtering, so the mask's edges are the texel edges.
+inline Texture alpha_checker(int n) {
+  Texture t;
+  t.name = "alpha checker";
+  t.width = t.height = n;
+  t.nearest = true;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x)
+      t.rgba.insert(t.rgba.end(), {255, 255, 255, uint8_t((x + y) % 2 == 0 ? 255 : 0)});
+  return t;
+}
+
+// The checker written out again, independently of Texture: whether uv (glTF's, in [0, 1]) is on
+// an opaque texel, and its distance (in uv) to the nearest texel edge or the square's border.
+struct CheckerMask {
+  int n = 4;
+  bool opaque(double u, double v) const {
+    const int x = std::min(int(std::floor(u * n)), n - 1),
+              y = std::min(int(std::floor(v * n)), n - 1);
+    return (x + y) % 2 == 0;
+  }
+  double edge_distance(double u, double v) const {
+    const auto d = [&](double t) {
+      const double f = t * n - std::floor(t * n);
+      return std::min(f, 1.0 - f) / n;
+    };
+    return std::min(d(u), d(v));
+  }
+};
+
+inline Material masked_white(int32_t texture, float cutoff = 0.5f) {
+  Material m = plastic(vec3(0.8f));
+  m.name = "masked";
+  m.colour_texture = texture;
+  m.alpha_cutoff = cutoff;
+  return m;
+}
+
+// Looking along +z from the origin (fov 60): a grey wall at z = 2 behind a quad at z = 1 that
+// covers |x|, |y| <= 0.5 with uv = (x + 0.5, 0.5 - y) and the material `quad_material` (object 1;
+// the wall is object 0). Animated: the quad gets two equal keys, so the tracer instances it.
+inline Scene wall_behind_quad(const Material& quad_material, const Texture& texture,
+                              bool animated = false) {
+  Scene s;
+  s.name = "masked quad";
+  s.textures.push_back(texture);
+  const uint32_t grey = add_material(s, plastic(vec3(0.5f)));
+  const uint32_t q = add_material(s, quad_material);
+  Mesh wall, quad;
+  add_quad(wall, {4, -4, 2}, {-4, -4, 2}, {-4, 4, 2}, {4, 4, 2}, grey);  // faces -z, the camera
+  add_quad(quad, {0.5f, -0.5f, 1}, {-0.5f, -0.5f, 1}, {-0.5f, 0.5f, 1}, {0.5f, 0.5f, 1}, q);
+  quad.uvs = {{1, 1}, {0, 1}, {0, 0}, {1, 0}};
+  s.objects.push_back(make_object("wall", std::move(wall)));
+  s.objects.push_back(make_object("quad", std::move(quad)));
+  if (animated) {
+    s.objects[1].track.keys.push_back({1.f, Transform{}});
+    s.frame_count = 2;
+  }
+  s.camera.keys = {{0.f, Camera{vec3(0.f), vec3(0.f, 0.f, 1.f), vec3(0.f, 1.f, 0.f), 60.f}}};
+  return s;
+}
+
+// What the ray from the origin along `dir` (z > 0) hits first in wall_behind_quad with the
+// checker mask: 1 the quad, 0 the wall, -1 too close to an edge to say (within `margin` in uv).
+inline int wall_behind_quad_expected(const CheckerMask& mask, const vec3& dir, double margin) {
+  const double x = double(dir.x) / dir.z, y = double(dir.y) / dir.z;
+  if (std::abs(std::abs(x) - 0.5) < margin || std::abs(std::abs(y) - 0.5) < margin) return -1;
+  if (std::abs(x) > 0.5 || std::abs(y) > 0.5) return 0;
+  const double u = x + 0.5, v = 0.5 - y;
+  if (mask.edge_distance(u, v) < margin) return -1;
+  return mask.opaque(u, v) ? 1 : 0;
+}
+
+// A point light at (0, 4, 0) over a masked square at y = 2 (|x|, |z| <= 0.5, uv = (x + 0.5,
+// z + 0.5)) over a grey floor at y = 0; the camera looks straight down from y = 1.5, under the
+// square, at |x|, |z| <= 1.2 of the floor. The floor point (X, Z) sees the light through the
+// square's point (X / 2, Z / 2).
+inline Scene light_through_mask(const Texture& texture, bool animated = false) {
+  Scene s;
+  s.name = "light through a mask";
+  s.textures.push_back(texture);
+  const uint32_t grey = add_material(s, plastic(vec3(0.5f)));
+  const uint32_t q = add_material(s, masked_white(0));
+  Mesh floor, square;
+  add_quad(floor, {-3, 0, -3}, {-3, 0, 3}, {3, 0, 3}, {3, 0, -3}, grey);  // +y
+  add_quad(square, {-0.5f, 2, -0.5f}, {0.5f, 2, -0.5f}, {0.5f, 2, 0.5f}, {-0.5f, 2, 0.5f}, q);
+  square.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  s.objects.push_back(make_object("floor", std::move(floor)));
+  s.objects.push_back(make_object("square", std::move(square)));
+  if (animated) {
+    s.objects[1].track.keys.push_back({1.f, Transform{}});
+    s.frame_count = 2;
+  }
+  PunctualLight l;
+  l.name = "bulb";
+  l.type = PunctualType::kPoint;
+  l.intensity = vec3(8.f);
+  Transform t;
+  t.translate = vec3(0.f, 4.f, 0.f);
+  l.track.keys.push_back({0.f, t});
+  s.lights.push_back(l);
+  const float fov = 2.f * std::atan(1.2f / 1.5f) * 180.f / kPi;
+  s.camera.keys = {{0.f, Camera{vec3(0.f, 1.5f, 0.f), vec3(0.f), vec3(0.f, 0.f, 1.f), fov}}};
+  return s;
+}
+
+// Whether floor point (X, Z) of light_through_mask is lit: 1 lit, 0 in the square's shadow,
+// -1 within `margin` (floor units) of a shadow edge.
+inline int light_through_mask_lit(const CheckerMask& mask, double x, double z, double margin) {
+  int seen = -2;
+  for (int c = 0; c < 4; ++c) {
+    const double qx = (x + ((c & 1) ? margin : -margin)) / 2,
+                 qz = (z + ((c & 2) ? margin : -margin)) / 2;
+    const bool inside = std::abs(qx) < 0.5 && std::abs(qz) < 0.5;
+    const int lit = !inside || !mask.opaque(qx + 0.5, qz + 0.5) ? 1 : 0;
+    if (seen != -2 && seen != lit) return -1;
+    seen = lit;
+  }
+  return seen;
 }
 
 }  // namespace sel::test

@@ -25,6 +25,22 @@
 
 namespace sel {
 
+// What a material's alpha mask does to a ray, decided once per material (tracer.cpp).
+struct AlphaMaterial {
+  enum Kind : uint8_t { kOpaque, kHidden, kTextured } kind = kOpaque;
+  // kTextured: the colour texture, its factor and cutoff; on a mesh without uvs the texture's
+  // mean alpha decides for the whole material (as its mean colour stands in for the colour).
+  const Texture* texture = nullptr;
+  float alpha = 1.f;
+  float cutoff = -1.f;
+  bool opaque_without_uvs = true;
+};
+
+struct ObjectGeometry;
+// Whether the surface is there at Embree's barycentrics (u, v) of triangle `prim`: the one test
+// of Material::alpha_cutoff, called from the intersection filters.
+inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v);
+
 // Per-object data the shading code reads after a hit.
 struct ObjectGeometry {
   const vec3* positions = nullptr;  // world space (static) or object space (instanced)
@@ -43,7 +59,19 @@ struct ObjectGeometry {
   RTCScene child = nullptr;
   RTCGeometry instance = nullptr;
   uint32_t instance_id = RTC_INVALID_GEOMETRY_ID;
+  // Per scene material, when some triangle of this object is masked (its Embree geometry then
+  // has the alpha filters, with this object as user data); null for the others.
+  const AlphaMaterial* alpha = nullptr;
 };
+
+inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v) {
+  const AlphaMaterial& a = og.alpha[og.material[prim]];
+  if (a.kind != AlphaMaterial::kTextured) return a.kind == AlphaMaterial::kOpaque;
+  if (!og.uvs) return a.opaque_without_uvs;
+  const glm::uvec3 t = og.triangles[prim];
+  const vec2 uv = (1.f - u - v) * og.uvs[t.x] + u * og.uvs[t.y] + v * og.uvs[t.z];
+  return a.alpha * a.texture->sample_alpha(uv) >= a.cutoff;
+}
 
 struct Tracer::Impl {
   const Scene* scene = nullptr;
@@ -58,6 +86,7 @@ struct Tracer::Impl {
   float offset_abs = 1e-12f;            // smallest ray offset, from the scene's extent (tiny)
   bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
   bool colour_textures = false;         // some material has a colour texture
+  std::vector<AlphaMaterial> alpha;     // per scene material (ObjectGeometry::alpha)
   double build_s = 0;
 };
 

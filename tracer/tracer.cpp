@@ -30,8 +30,27 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Embree's intersection and occlusion filter for the geometry of a masked object: a candidate
+// hit where the alpha is below the cutoff is refused, and traversal goes on behind it, so camera,
+// bounce and shadow rays (single or packets of any width) all see through the same holes.
+// The geometry's user data is its object: instanced or not, the hit's own geometry is the one
+// whose filter runs, so no id mapping is needed.
+void alpha_filter(const RTCFilterFunctionNArguments* args) {
+  const auto& og = *static_cast<const ObjectGeometry*>(args->geometryUserPtr);
+  const unsigned n = args->N;
+  for (unsigned i = 0; i < n; ++i) {
+    if (args->valid[i] != -1) continue;
+    const uint32_t prim = RTCHitN_primID(args->hit, n, i);
+    if (!alpha_passes(og, prim, RTCHitN_u(args->hit, n, i), RTCHitN_v(args->hit, n, i)))
+      args->valid[i] = 0;
+  }
+}
+
+// `masked`: the object to filter hits by (alpha_filter), or null for no filter at all, which
+// keeps Embree's fast path for every object without masked materials.
 RTCGeometry make_triangle_geometry(RTCDevice device, const std::vector<vec3>& positions,
-                                   const std::vector<glm::uvec3>& triangles) {
+                                   const std::vector<glm::uvec3>& triangles,
+                                   const ObjectGeometry* masked) {
   RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
       g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
@@ -40,6 +59,11 @@ RTCGeometry make_triangle_geometry(RTCDevice device, const std::vector<vec3>& po
   check_embree("allocating a triangle mesh");
   std::memcpy(v, positions.data(), positions.size() * sizeof(vec3));
   std::memcpy(idx, triangles.data(), triangles.size() * sizeof(glm::uvec3));
+  if (masked) {
+    rtcSetGeometryUserData(g, const_cast<ObjectGeometry*>(masked));
+    rtcSetGeometryIntersectFilterFunction(g, alpha_filter);
+    rtcSetGeometryOccludedFilterFunction(g, alpha_filter);
+  }
   rtcCommitGeometry(g);
   return g;
 }
@@ -58,6 +82,27 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   for (const ShadingMaterial& m : im.materials)
     im.colour_textures = im.colour_textures || m.colour_texture != nullptr;
   im.background = scene.background;
+  im.alpha.resize(scene.materials.size());
+  bool any_masked = false;
+  for (size_t k = 0; k < scene.materials.size(); ++k) {
+    const Material& m = scene.materials[k];
+    AlphaMaterial& a = im.alpha[k];
+    if (!m.masked()) continue;
+    const Texture* tex = m.colour_texture >= 0 && size_t(m.colour_texture) < scene.textures.size()
+                             ? &scene.textures[size_t(m.colour_texture)]
+                             : nullptr;
+    if (tex && tex->empty()) tex = nullptr;
+    if (!tex) {
+      a.kind = m.alpha >= m.alpha_cutoff ? AlphaMaterial::kOpaque : AlphaMaterial::kHidden;
+    } else {
+      a.kind = AlphaMaterial::kTextured;
+      a.texture = tex;
+      a.alpha = m.alpha;
+      a.cutoff = m.alpha_cutoff;
+      a.opaque_without_uvs = m.alpha * tex->mean_alpha() >= m.alpha_cutoff;
+    }
+    any_masked = any_masked || a.kind != AlphaMaterial::kOpaque;
+  }
 
   Bounds b = scene.bounds(0);
   const float extent = b.empty() ? 1.f : std::max(glm::length(b.extent()), 1e-30f);
@@ -77,6 +122,15 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
                                                                               : nullptr;
     og.instanced = o.animated();
     if (o.mesh.triangles.empty()) continue;
+    // A filter only where some triangle can be cut here (a mask is opaque without uvs when its
+    // texture's mean alpha passes).
+    for (size_t f = 0; any_masked && f < o.mesh.material.size() && !og.alpha; ++f) {
+      const AlphaMaterial& a = im.alpha[o.mesh.material[f]];
+      const bool cuts = a.kind == AlphaMaterial::kHidden ||
+                        (a.kind == AlphaMaterial::kTextured && (og.uvs || !a.opaque_without_uvs));
+      if (cuts) og.alpha = im.alpha.data();
+    }
+    const ObjectGeometry* masked = og.alpha ? &og : nullptr;
     if (!og.instanced) {
       // Bake the (constant) transform so that static geometry traces without instancing.
       const mat4 m = o.track.at(0.f).matrix();
@@ -99,7 +153,7 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
       }
       og.positions = og.world_positions.data();
       og.normals = og.world_normals.empty() ? nullptr : og.world_normals.data();
-      RTCGeometry g = make_triangle_geometry(device, og.world_positions, o.mesh.triangles);
+      RTCGeometry g = make_triangle_geometry(device, og.world_positions, o.mesh.triangles, masked);
       const uint32_t id = rtcAttachGeometry(im.top, g);
       rtcReleaseGeometry(g);
       if (im.geom_object.size() <= id) im.geom_object.resize(id + 1, -1);
@@ -108,7 +162,7 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
       og.positions = o.mesh.positions.data();
       og.normals = o.mesh.has_normals() ? o.mesh.normals.data() : nullptr;
       og.child = rtcNewScene(device);
-      RTCGeometry g = make_triangle_geometry(device, o.mesh.positions, o.mesh.triangles);
+      RTCGeometry g = make_triangle_geometry(device, o.mesh.positions, o.mesh.triangles, masked);
       rtcAttachGeometry(og.child, g);
       rtcReleaseGeometry(g);
       rtcCommitScene(og.child);

@@ -1,0 +1,145 @@
+// Alpha masks (glTF alphaMode MASK) in the path tracer, against the geometry worked out by hand:
+// a checkerboard of alpha 0 and 1 on a quad must let camera rays through to the wall behind
+// exactly on its clear texels, and shadow rays through to the floor exactly under them, for
+// static and instanced (animated) objects alike. The expected hit or shadow of each pixel comes
+// from a ray-plane intersection and the checker's definition (tracer_test_scenes.h), not from
+// Texture or the tracer. Pixels within a small margin of a texel edge are left out: there the
+// answer depends on rounding, not on the mask.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "tracer/tracer.h"
+#include "tracer_test_scenes.h"
+
+namespace sel {
+namespace {
+
+constexpr int kN = 4;  // checker texels a side
+
+// Per pixel, the tracer's primary hit against wall_behind_quad_expected; returns the number of
+// pixels compared (those not at an edge).
+int expect_primary_hits_follow_mask(const Scene& scene, int frame, bool masked) {
+  constexpr int kW = 96, kH = 96;
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(frame));
+  const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
+  const test::CheckerMask mask{kN};
+  int compared = 0, wrong = 0, quad = 0, wall = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const Tracer::PrimaryHit& h = hits[size_t(y) * kW + size_t(x)];
+      int expected = test::wall_behind_quad_expected(mask, h.dir, 1e-4);
+      if (!masked && expected == 0 && std::abs(h.dir.x / h.dir.z) < 0.5f &&
+          std::abs(h.dir.y / h.dir.z) < 0.5f)
+        expected = 1;  // opaque: the clear texels block too
+      if (expected < 0) continue;
+      ++compared;
+      quad += expected == 1;
+      wall += expected == 0;
+      if (h.object != expected) {
+        if (++wrong <= 5)
+          ADD_FAILURE() << "pixel (" << x << ", " << y << "): hit " << h.object << ", expected "
+                        << expected;
+      }
+    }
+  EXPECT_EQ(wrong, 0) << "of " << compared;
+  EXPECT_GT(quad, 500);  // both outcomes well represented
+  EXPECT_GT(wall, 500);
+  return compared;
+}
+
+TEST(AlphaMask, PrimaryHitsSeeTheWallThroughClearTexels) {
+  const Scene scene = test::wall_behind_quad(test::masked_white(0), test::alpha_checker(kN));
+  const int n = expect_primary_hits_follow_mask(scene, 0, true);
+  EXPECT_GT(n, 96 * 96 * 9 / 10);  // the margin leaves out few pixels
+}
+
+TEST(AlphaMask, InstancedObjectsAreMaskedToo) {
+  const Scene scene =
+      test::wall_behind_quad(test::masked_white(0), test::alpha_checker(kN), /*animated=*/true);
+  ASSERT_TRUE(scene.objects[1].animated());
+  expect_primary_hits_follow_mask(scene, 0, true);
+  expect_primary_hits_follow_mask(scene, 1, true);
+}
+
+TEST(AlphaMask, OpaqueIgnoresAlpha) {
+  Material m = test::masked_white(0);
+  m.alpha_cutoff = -1.f;  // what OPAQUE loads as
+  expect_primary_hits_follow_mask(test::wall_behind_quad(m, test::alpha_checker(kN)), 0, false);
+}
+
+// The factor's alpha multiplies the texture's: at 0.4 against a cutoff of 0.5 even the opaque
+// texels are cut, and without a texture a factor below the cutoff hides the whole material.
+TEST(AlphaMask, FactorScalesTheTexturesAlpha) {
+  for (const bool textured : {true, false}) {
+    Material m = test::masked_white(textured ? 0 : -1);
+    m.alpha = 0.4f;
+    const Scene scene = test::wall_behind_quad(m, test::alpha_checker(kN));
+    Tracer tracer(scene);
+    tracer.set_frame(scene.frame_view(0));
+    for (const Tracer::PrimaryHit& h : tracer.primary_hits(32, 32))
+      EXPECT_EQ(h.object, 0) << (textured ? "textured" : "untextured");
+  }
+}
+
+// Without uvs the texture's mean alpha (here 1/2) decides for the whole mesh, as its mean
+// colour stands in for the colour: cutoff 0.5 keeps it, 0.6 cuts it.
+TEST(AlphaMask, WithoutUvsTheMeanAlphaDecides) {
+  for (const float cutoff : {0.5f, 0.6f}) {
+    Scene scene = test::wall_behind_quad(test::masked_white(0, cutoff), test::alpha_checker(kN));
+    scene.objects[1].mesh.uvs.clear();
+    Tracer tracer(scene);
+    tracer.set_frame(scene.frame_view(0));
+    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(32, 32);
+    EXPECT_EQ(hits[16 * 32 + 16].object, cutoff <= 0.5f ? 1 : 0) << cutoff;
+  }
+}
+
+// Direct light only (max_depth 1, black background, nothing else emits): a floor pixel is
+// exactly 0 where the square shadows it and bright where the light passes a clear texel or
+// misses the square. The floor's lit radiance is kd I cos / (pi d^2) >= 0.5 8 0.5 / (pi 17)
+// = 0.037 at the view's corners (d^2 <= 16 + 2 1.2^2), so "lit" is tested as > 0.01.
+void expect_shadow_follows_mask(const Scene& scene, int frame) {
+  constexpr int kSize = 48;
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(frame));
+  TraceOptions opt;
+  opt.max_depth = 1;
+  const ImageRGB img = tracer.render_uniform(kSize, kSize, 16, opt);
+  const CameraBasis basis(scene.camera.at(float(frame)), kSize, kSize);
+  const test::CheckerMask mask{kN};
+  // A pixel's footprint on the floor is 2.4 / 48 = 0.05 wide; its jittered samples stay within it.
+  const double margin = 0.04;
+  int lit = 0, dark = 0, wrong = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const vec3 d = basis.direction(float(x) + 0.5f, float(y) + 0.5f);
+      const double t = 1.5 / -d.y;
+      const int expected = test::light_through_mask_lit(mask, t * d.x, t * d.z, margin);
+      if (expected < 0) continue;
+      const float v = img.at(x, y).g;
+      const bool ok = expected ? v > 0.01f : v == 0.f;
+      (expected ? lit : dark) += 1;
+      if (!ok && ++wrong <= 5)
+        ADD_FAILURE() << "pixel (" << x << ", " << y << "): " << v << ", expected "
+                      << (expected ? "lit" : "dark");
+    }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(lit, 300);
+  EXPECT_GT(dark, 100);
+  std::printf("frame %d: %d lit and %d shadowed pixels as the mask says\n", frame, lit, dark);
+}
+
+TEST(AlphaMask, ShadowsHaveHolesUnderClearTexels) {
+  expect_shadow_follows_mask(test::light_through_mask(test::alpha_checker(kN)), 0);
+}
+
+TEST(AlphaMask, InstancedShadowsHaveHolesToo) {
+  const Scene scene = test::light_through_mask(test::alpha_checker(kN), /*animated=*/true);
+  expect_shadow_follows_mask(scene, 1);
+}
+
+}  // namespace
+}  // namespace sel
