@@ -31,6 +31,23 @@ vec3 pixel_ray(vec2 frag) {
 vec3 pixel_point(vec3 dir, float depth) { return eye + dir * (depth / dot(dir, cam_forward)); }
 )";
 
+// glTF alpha masks (Material::alpha_cutoff): every pass that decides what is there (G-buffer,
+// visibility, shadow maps, environment and mirror) discards the fragments the tracer's filter
+// refuses. MASKED programs are compiled and used only for meshes with a masked material, since
+// a shader that can discard loses llvmpipe's early depth test. Level 0 of the colour texture,
+// with its magnification filter, as Texture::sample_alpha filters it: a mip level's averaged
+// alpha would grow or shrink the holes with distance, where the tracer's do not.
+inline const char* kAlphaMask = R"(
+#ifdef MASKED
+uniform sampler2D alpha_map;  // the colour texture (white where there is none)
+uniform float alpha_factor;   // the base colour factor's alpha
+uniform float alpha_cutoff;   // < 0: this draw's material is opaque
+void alpha_test(vec2 uv) {
+  if (alpha_factor * textureLod(alpha_map, uv, 0.0).a < alpha_cutoff) discard;
+}
+#endif
+)";
+
 // The G-buffer pass's geometry, kept to what llvmpipe must interpolate per triangle (its cost
 // in the 750k-triangle kitchen): depth, and only where they are needed the previous clip
 // position (MOTION: something moves this frame), the mesh normal (NORMALS: the mesh has
@@ -83,8 +100,15 @@ uniform mat4 model_view_proj;
 uniform vec4 clip_plane;  // world-space plane; points with dot(clip_plane, p) < 0 are clipped
 out vec3 world_pos;
 out vec3 world_normal;
+#ifdef MASKED
+layout(location = 2) in vec2 uv;
+out vec2 tex_uv;
+#endif
 invariant gl_Position;
 void main() {
+#ifdef MASKED
+  tex_uv = uv;
+#endif
   vec4 world = model * vec4(position, 1.0);
   gl_Position = model_view_proj * vec4(position, 1.0);
   gl_ClipDistance[0] = dot(clip_plane, world);
@@ -179,6 +203,9 @@ void main() {
   vec3 c = texture(colour_map, tex_uv).rgb, e = texture(emission_map, tex_uv).rgb;
   out_texture = uvec4(packHalf2x16(c.rg), packHalf2x16(vec2(c.b, e.r)), packHalf2x16(e.gb), 0u);
 #endif
+#ifdef MASKED  // last: the texture reads above need their neighbours' uvs for derivatives
+  alpha_test(tex_uv);
+#endif
 }
 )";
 
@@ -200,13 +227,36 @@ void main() {
 inline const char* kIdFragment = R"(
 uniform uint object_id;
 layout(location = 0) out uvec2 out_surface;
-void main() { out_surface = uvec2(object_id, 0u); }
+#ifdef MASKED
+in vec2 tex_uv;
+#endif
+void main() {
+  out_surface = uvec2(object_id, 0u);
+#ifdef MASKED
+  alpha_test(tex_uv);
+#endif
+}
 )";
 
 inline const char* kDepthVertex = R"(
 layout(location = 0) in vec3 position;
 uniform mat4 model_view_proj;
-void main() { gl_Position = model_view_proj * vec4(position, 1.0); }
+#ifdef MASKED
+layout(location = 2) in vec2 uv;
+out vec2 tex_uv;
+#endif
+void main() {
+  gl_Position = model_view_proj * vec4(position, 1.0);
+#ifdef MASKED
+  tex_uv = uv;
+#endif
+}
+)";
+
+// Shadow maps of masked meshes (the others have no fragment shader at all).
+inline const char* kDepthMaskedFragment = R"(
+in vec2 tex_uv;
+void main() { alpha_test(tex_uv); }
 )";
 
 // Materials, and the direct light with shadows, the ambient term and emission.
@@ -413,6 +463,9 @@ vec3 shade_reflective(vec3 n, bool front, uint material, vec3 wo, bool has_mirro
 inline const char* kForwardFragment = R"(
 in vec3 world_pos;
 in vec3 world_normal;
+#ifdef MASKED
+in vec2 tex_uv;
+#endif
 uniform uint material;
 layout(location = 0) out vec4 out_colour;
 void main() {
@@ -424,6 +477,9 @@ void main() {
                                                  vec3(1.0)) +
                                     shade_reflective(ns, front, material, wo, false, vec3(0.0))),
                     1.0);
+#ifdef MASKED  // last: surface_normals' derivatives need every fragment of the quad
+  alpha_test(tex_uv);
+#endif
 }
 )";
 

@@ -80,10 +80,16 @@ GLuint link_program(GLuint vs, GLuint fs) {
   return p;
 }
 
+// What a material's alpha mask (Material::alpha_cutoff) does to one mesh's draw of it: nothing,
+// a per-fragment test (the mesh has uvs and the material a colour texture), or hide it all (a
+// factor below the cutoff, or without uvs a texture whose mean alpha is, as the tracer decides).
+enum class RangeAlpha : uint8_t { kOpaque, kMasked, kHidden };
+
 struct DrawRange {
   GLsizei first = 0;  // in indices
   GLsizei count = 0;
   uint32_t material = 0;
+  RangeAlpha alpha = RangeAlpha::kOpaque;
 };
 
 struct GpuMesh {
@@ -93,6 +99,9 @@ struct GpuMesh {
   std::vector<DrawRange> ranges;  // triangles sorted by material, one draw per material
   bool has_normals = false;
   bool textured = false;  // has uvs (uploaded) and a material with a texture
+  // Some range is not kOpaque: every pass draws the full mesh (a coarse LOD has no uvs to test,
+  // and would cast a solid shadow) with its MASKED programs, range by range.
+  bool masked = false;
 };
 
 // `faces`, if given, gets each triangle's object-space geometric normal and material, in the
@@ -316,7 +325,7 @@ struct Program {
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
   GLint model = -1, model_view = -1, model_view_proj = -1, prev_clip_from_object = -1,
         normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1,
-        colour_map = -1, emission_map = -1;
+        colour_map = -1, emission_map = -1, alpha_map = -1, alpha_factor = -1, alpha_cutoff = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -330,6 +339,9 @@ struct Program {
     face_base = loc("face_base");
     colour_map = loc("colour_map");
     emission_map = loc("emission_map");
+    alpha_map = loc("alpha_map");
+    alpha_factor = loc("alpha_factor");
+    alpha_cutoff = loc("alpha_cutoff");
   }
 };
 
@@ -340,9 +352,11 @@ struct Snapshot::Impl {
   SnapshotOptions options;
   GlContext context;
   LightModel light_model;
-  // The G-buffer's programs: gbuffer[moving * 4 + has_normals * 2 + textured]
-  // (kGbufferVertex's variants).
-  std::array<Program, 8> gbuffer;
+  // The G-buffer's programs: gbuffer[masked * 8 + moving * 4 + has_normals * 2 + textured]
+  // (kGbufferVertex's variants). The masked ones (always textured, for the uvs) are compiled
+  // only for a scene with a masked mesh.
+  std::array<Program, 16> gbuffer;
+  bool any_masked = false;  // some mesh has a masked or hidden range
   // Scene::textures as GL textures, and a white texel for a textured mesh's materials without
   // one map or both.
   std::vector<GLuint> textures;
@@ -355,15 +369,18 @@ struct Snapshot::Impl {
   std::vector<bool> material_textured;
   std::vector<uint32_t> forward_material;
   Program ids, background, depth_only;
+  Program ids_masked, depth_masked;  // any_masked only
   // The shading programs of one variant: TEXTURED (1), POINT_LIGHTS (2) and SUN_LIGHTS (4)
   // compile in what a frame with textures, point or spot lights, directional lights needs
   // (shaders.h's kLighting says why); each is made the first time a frame needs it.
   struct Shading {
     Program forward, deferred, reflective_pass, fixup;
+    Program forward_masked;  // any_masked only
   };
   std::array<Shading, 8> shading_variants;
   Shading* sp = nullptr;  // this frame's
   Shading& shading(int variant);
+  Program make_forward_masked(int variant);
   int emitter_end = 0, point_end = 0;  // the lights' kinds in the light buffer (kLighting)
   std::vector<GpuMesh> meshes;
   // Coarser meshes for the shadow and environment maps; cell: the clustering cell's size in
@@ -470,6 +487,9 @@ struct Snapshot::Impl {
   void ensure_shadow_maps(int count);
   // Draws object i with this frame's placement (place_objects) and the pass's camera.
   void draw_surface(const Program& p, const GpuMesh& mesh, size_t i);
+  // A shadow map's draw of object i under `vp`: its LOD `coarse` with depth_only (bound), or for
+  // a masked mesh the full mesh with depth_masked. Returns the triangles drawn.
+  size_t draw_depth(size_t i, const dmat4& vp, const GpuMesh& coarse, GLint u_mvp);
   void set_surface_camera(const Program& p, const dmat4& v, const dmat4& vp, const vec3& eye,
                           int w, int h);
   // The previous frame's view_proj, for the G-buffer's motion (draw_surface).
@@ -526,7 +546,8 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
                    compile(GL_FRAGMENT_SHADER, {kHeader, kGbufferCodes, kBackgroundFragment}));
   im.depth_only.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, kDepthVertex}), 0);
   im.sp = &im.shading(0);  // at once, so that a shader that does not compile throws here
-  for (Program& p : im.gbuffer) p.find_draw_uniforms();
+  for (Program& p : im.gbuffer)
+    if (p.id) p.find_draw_uniforms();
   im.ids.find_draw_uniforms();
   glGenVertexArrays(1, &im.empty_vao);
 
@@ -591,6 +612,18 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     bool textured = false;
     for (uint32_t mat : m.material) textured = textured || im.material_textured[mat];
     im.meshes[i] = upload_mesh(m, im.origin[i], &faces, textured && m.has_uvs());
+    for (DrawRange& r : im.meshes[i].ranges) {
+      const Material& mat = scene.materials[r.material];
+      if (!mat.masked()) continue;
+      const Texture* colour = texture_of(mat.colour_texture);
+      if (colour && colour->empty()) colour = nullptr;
+      if (colour && im.meshes[i].textured)
+        r.alpha = RangeAlpha::kMasked;
+      else if (mat.alpha * (colour ? colour->mean_alpha() : 1.f) < mat.alpha_cutoff)
+        r.alpha = RangeAlpha::kHidden;
+      im.meshes[i].masked = im.meshes[i].masked || r.alpha != RangeAlpha::kOpaque;
+    }
+    im.any_masked = im.any_masked || im.meshes[i].masked;
     // The face's code: its material (the textures' mean copy without uvs) * 4, + 2 when the
     // G-buffer holds its textures' colours, + 1 when its mesh has normals.
     for (size_t f = im.first_face[i]; f < faces.size(); ++f) {
@@ -610,6 +643,28 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     }
   }
   glBindVertexArray(0);
+  if (im.any_masked) {
+    for (int k = 9; k < 16; k += 2) {
+      const std::string defines = std::string("#define MASKED\n") +
+                                  (k & 4 ? "#define MOTION\n" : "") +
+                                  (k & 2 ? "#define NORMALS\n" : "") + "#define TEXTURED\n";
+      im.gbuffer[size_t(k)].id =
+          link_program(compile(GL_VERTEX_SHADER, {kHeader, defines.c_str(), kGbufferVertex}),
+                       compile(GL_FRAGMENT_SHADER, {kHeader, defines.c_str(), kPixelRay,
+                                                    kGbufferCodes, kAlphaMask, kGbufferFragment}));
+      im.gbuffer[size_t(k)].find_draw_uniforms();
+    }
+    const char* masked = "#define MASKED\n#define TEXTURED\n";
+    im.ids_masked.id =
+        link_program(compile(GL_VERTEX_SHADER, {kHeader, masked, kGbufferVertex}),
+                     compile(GL_FRAGMENT_SHADER, {kHeader, masked, kAlphaMask, kIdFragment}));
+    im.ids_masked.find_draw_uniforms();
+    im.depth_masked.id = link_program(
+        compile(GL_VERTEX_SHADER, {kHeader, masked, kDepthVertex}),
+        compile(GL_FRAGMENT_SHADER, {kHeader, masked, kAlphaMask, kDepthMaskedFragment}));
+    im.depth_masked.find_draw_uniforms();
+    im.sp->forward_masked = im.make_forward_masked(0);
+  }
 
   glGenBuffers(1, &im.material_buffer);
   glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
@@ -693,9 +748,12 @@ Snapshot::~Snapshot() {
   glDeleteTextures(1, &im.tex_materials);
   glDeleteVertexArrays(1, &im.empty_vao);
   for (const Program& p : im.gbuffer) glDeleteProgram(p.id);
-  for (const Program* p : {&im.ids, &im.background, &im.depth_only}) glDeleteProgram(p->id);
+  for (const Program* p :
+       {&im.ids, &im.background, &im.depth_only, &im.ids_masked, &im.depth_masked})
+    glDeleteProgram(p->id);
   for (const Impl::Shading& v : im.shading_variants)
-    for (const Program* p : {&v.forward, &v.deferred, &v.reflective_pass, &v.fixup})
+    for (const Program* p :
+         {&v.forward, &v.deferred, &v.reflective_pass, &v.fixup, &v.forward_masked})
       if (p->id) glDeleteProgram(p->id);
 }
 
@@ -727,7 +785,21 @@ Snapshot::Impl::Shading& Snapshot::Impl::shading(int variant) {
               {kHeader, defines, kSurfaceNormals, kLighting, kReflection, kReflectiveFragment}));
   v.forward.find_draw_uniforms();
   v.reflective_pass.find_draw_uniforms();
+  if (any_masked) v.forward_masked = make_forward_masked(variant);
   return v;
+}
+
+Program Snapshot::Impl::make_forward_masked(int variant) {
+  using namespace shaders;
+  const std::string d =
+      std::string("#define MASKED\n") + (variant & 1 ? "#define TEXTURED\n" : "") +
+      (variant & 2 ? "#define POINT_LIGHTS\n" : "") + (variant & 4 ? "#define SUN_LIGHTS\n" : "");
+  Program p;
+  p.id = link_program(compile(GL_VERTEX_SHADER, {kHeader, d.c_str(), kSurfaceVertex}),
+                      compile(GL_FRAGMENT_SHADER, {kHeader, d.c_str(), kSurfaceNormals, kLighting,
+                                                   kReflection, kAlphaMask, kForwardFragment}));
+  p.find_draw_uniforms();
+  return p;
 }
 
 namespace {
@@ -1013,7 +1085,18 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
     glUniform1i(p.colour_map, 8);
     glUniform1i(p.emission_map, 9);
   }
+  const bool alpha_test = p.alpha_cutoff >= 0;
+  if (alpha_test) glUniform1i(p.alpha_map, 11);
   for (const DrawRange& r : mesh.ranges) {
+    if (r.alpha == RangeAlpha::kHidden) continue;
+    if (alpha_test) {
+      const Material& m = scene->materials[r.material];
+      const bool cut = r.alpha == RangeAlpha::kMasked;
+      glUniform1f(p.alpha_cutoff, cut ? m.alpha_cutoff : -1.f);
+      glUniform1f(p.alpha_factor, m.alpha);
+      glActiveTexture(GL_TEXTURE11);
+      glBindTexture(GL_TEXTURE_2D, cut ? material_maps[r.material][0] : white_texture);
+    }
     glUniform1ui(p.material, forward_material[r.material]);
     if (p.face_base >= 0) glUniform1ui(p.face_base, GLuint(first_face[i] + size_t(r.first / 3)));
     if (maps) {
@@ -1025,6 +1108,23 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
     glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));
   }
+}
+
+size_t Snapshot::Impl::draw_depth(size_t i, const dmat4& vp, const GpuMesh& coarse, GLint u_mvp) {
+  if (!meshes[i].masked) {
+    const mat4 mvp(vp * placed_now[i]);
+    glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
+    glBindVertexArray(coarse.vao);
+    glDrawElements(GL_TRIANGLES, coarse.index_count, GL_UNSIGNED_INT, nullptr);
+    return coarse.triangles;
+  }
+  const dmat4 saved = pass_view_proj;
+  pass_view_proj = vp;
+  glUseProgram(depth_masked.id);
+  draw_surface(depth_masked, meshes[i], i);
+  glUseProgram(depth_only.id);
+  pass_view_proj = saved;
+  return meshes[i].triangles;
 }
 
 void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
@@ -1096,12 +1196,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       for (size_t i = 0; i < n_objects; ++i) {
         if (i == l.object || !l.reaches(world_boxes[i]) || !box_in_face(world_boxes[i], apex, f))
           continue;
-        const mat4 mvp(vp * placed_now[i]);
-        glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
-        const GpuMesh& mesh = lod(i, apex, texels_per_unit);
-        glBindVertexArray(mesh.vao);
-        glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
-        st->shadow_triangles += mesh.triangles;
+        st->shadow_triangles += draw_depth(i, vp, lod(i, apex, texels_per_unit), u_mvp);
       }
     }
   }
@@ -1209,12 +1304,7 @@ float Snapshot::Impl::sun_map(const PreviewLight& l, int layer, const std::vecto
   const GLint u_mvp = depth_only.loc("model_view_proj");
   const float texel = float(std::max(hi.x - lo.x, hi.y - lo.y) / res);
   for (uint32_t i : casters) {
-    const mat4 mvp(vp * placed_now[i]);
-    glUniformMatrix4fv(u_mvp, 1, GL_FALSE, glm::value_ptr(mvp));
-    const GpuMesh& mesh = lod_for_span(i, kLodTexels * texel);
-    glBindVertexArray(mesh.vao);
-    glDrawElements(GL_TRIANGLES, mesh.index_count, GL_UNSIGNED_INT, nullptr);
-    st->shadow_triangles += mesh.triangles;
+    st->shadow_triangles += draw_depth(i, vp, lod_for_span(i, kLodTexels * texel), u_mvp);
   }
   ++st->sun_maps;
   return 1.5f * texel;  // the normal offset against acne, as the cube maps' 1.5 texels
@@ -1241,6 +1331,11 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
   glViewport(0, 0, res, res);
   glDepthFunc(GL_GREATER);
   const Program& forward = sp->forward;
+  const Program& masked = sp->forward_masked;  // masked meshes, full detail (GpuMesh::masked)
+  if (masked.id) {
+    glUseProgram(masked.id);
+    set_lighting(masked, st->lights_used, false);
+  }
   glUseProgram(forward.id);
   set_lighting(forward, st->lights_used, false);
   const dmat4 proj = projection(1.f, 1.f, near_z);
@@ -1256,9 +1351,19 @@ void Snapshot::Impl::environment_pass(const vec3& centre, const std::vector<bool
     glClearBufferfv(GL_DEPTH, 0, &far_depth);
     const dmat4 v = look_at(centre, centre + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
     const dmat4 vp = proj * v;
+    if (masked.id) {
+      glUseProgram(masked.id);
+      set_surface_camera(masked, v, vp, centre, res, res);
+      for (size_t i = 0; i < scene->objects.size(); ++i) {
+        if (exclude[i] || !meshes[i].masked || !box_in_face(world_boxes[i], centre, f)) continue;
+        draw_surface(masked, meshes[i], i);
+        st->environment_triangles += meshes[i].triangles;
+      }
+      glUseProgram(forward.id);
+    }
     set_surface_camera(forward, v, vp, centre, res, res);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
-      if (exclude[i] || !box_in_face(world_boxes[i], centre, f)) continue;
+      if (exclude[i] || meshes[i].masked || !box_in_face(world_boxes[i], centre, f)) continue;
       const GpuMesh& mesh = lod(i, centre, 0.5f * float(res));
       draw_surface(forward, mesh, i);
       st->environment_triangles += mesh.triangles;
@@ -1309,15 +1414,17 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   glDepthFunc(GL_GREATER);
   glFrontFace(GL_CW);  // a reflection turns the winding over
   glEnable(GL_CLIP_DISTANCE0);
-  const Program& forward = sp->forward;
-  glUseProgram(forward.id);
-  set_lighting(forward, st->lights_used, false);
-  set_surface_camera(forward, v, vp, eye, w, h);
-  glUniform4f(forward.loc("clip_plane"), n.x, n.y, n.z, -d);
-  for (size_t i = 0; i < scene->objects.size(); ++i) {
-    if (i == o) continue;
-    draw_surface(forward, meshes[i], i);
-    st->mirror_triangles += meshes[i].triangles;
+  for (const Program* p : {&sp->forward, &sp->forward_masked}) {
+    if (!p->id) continue;
+    glUseProgram(p->id);
+    set_lighting(*p, st->lights_used, false);
+    set_surface_camera(*p, v, vp, eye, w, h);
+    glUniform4f(p->loc("clip_plane"), n.x, n.y, n.z, -d);
+    for (size_t i = 0; i < scene->objects.size(); ++i) {
+      if (i == o || meshes[i].masked != (p == &sp->forward_masked)) continue;
+      draw_surface(*p, meshes[i], i);
+      st->mirror_triangles += meshes[i].triangles;
+    }
   }
   glDisable(GL_CLIP_DISTANCE0);
   glFrontFace(GL_CCW);
@@ -1536,10 +1643,22 @@ void Snapshot::count_visible(const FrameView& view, int width, int height,
   const float aspect = float(width) / float(height);
   const dmat4 v = view_matrix(view.camera);
   const dmat4 vp = projection(view.camera, aspect, im.near_z) * v;
+  if (im.ids_masked.id) {
+    glUseProgram(im.ids_masked.id);
+    im.set_surface_camera(im.ids_masked, v, vp, view.camera.eye, width, height);
+  }
   glUseProgram(im.ids.id);
   im.set_surface_camera(im.ids, v, vp, view.camera.eye, width, height);
   im.sort_nearest_first(vp, view.camera.eye);
-  for (uint32_t i : im.draw_order) im.draw_surface(im.ids, im.meshes[i], i);
+  const Program* bound = &im.ids;
+  for (uint32_t i : im.draw_order) {
+    const Program& p = im.meshes[i].masked ? im.ids_masked : im.ids;
+    if (&p != bound) {
+      glUseProgram(p.id);
+      bound = &p;
+    }
+    im.draw_surface(p, im.meshes[i], i);
+  }
   im.background_pass();
   const size_t n = size_t(width) * size_t(height);
   im.id_readback.resize(n);
@@ -1584,6 +1703,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
                       view.object_to_world != view.prev_object_to_world;
   const CameraBasis basis(view.camera, width, height);
   for (const Program& g : im.gbuffer) {
+    if (!g.id) continue;  // a masked variant in a scene without masks
     glUseProgram(g.id);
     im.set_surface_camera(g, v, vp, view.camera.eye, width, height);
     set_pixel_ray(g, basis);
@@ -1595,8 +1715,9 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   // the calling thread, and gained the tables room 2-4 ms.)
   const Program* bound = nullptr;
   const auto gbuffer_for = [&](size_t i) -> const Program& {
-    const Program& g = im.gbuffer[size_t(moving) * 4 + size_t(im.meshes[i].has_normals) * 2 +
-                                  size_t(im.meshes[i].textured)];
+    const GpuMesh& m = im.meshes[i];
+    const Program& g = im.gbuffer[size_t(m.masked) * 8 + size_t(moving) * 4 +
+                                  size_t(m.has_normals) * 2 + size_t(m.textured || m.masked)];
     if (&g != bound) {
       glUseProgram(g.id);
       bound = &g;

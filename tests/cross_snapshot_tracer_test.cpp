@@ -181,5 +181,83 @@ TEST(SnapshotAgainstTracerColour, TexturedGltfSceneUnderTheSun) {
               blocks, worst);
 }
 
+// ---- alpha masks
+// ---------------------------------------------------------------------------------
+
+// A quad with a 4x4 checkerboard of alpha 0 and 1 in front of a wall: the snapshot's object ids
+// (G-buffer), its visibility counts (the id pass, both methods) and the tracer's primary hits
+// must all be the geometry's answer, pixel for pixel away from texel edges, for a static and an
+// instanced quad; and the ids must agree with the tracer's on all but edge pixels.
+TEST(SnapshotAgainstTracerAlpha, MaskedQuadShowsTheWallThroughItsClearTexels) {
+  for (const bool animated : {false, true}) {
+    const Scene scene =
+        test::wall_behind_quad(test::masked_white(0), test::alpha_checker(4), animated);
+    const FrameView view = scene.frame_view(0);
+    constexpr int kW = 96, kH = 96;
+    Tracer tracer(scene);
+    tracer.set_frame(view);
+    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
+    SnapshotOptions so;
+    so.shade = false;
+    Snapshot snap(scene, so);
+    const SnapshotBuffers b = snap.render(view, kW, kH);
+    const test::CheckerMask mask{4};
+    int agree = 0, compared = 0, wrong = 0;
+    std::vector<uint64_t> counted(2, 0);
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        const size_t i = size_t(y) * kW + size_t(x);
+        agree += b.object_id[i] == uint32_t(hits[i].object + 1);
+        if (b.object_id[i] > 0) ++counted[b.object_id[i] - 1];
+        const int expected = test::wall_behind_quad_expected(mask, hits[i].dir, 1e-3);
+        if (expected < 0) continue;
+        ++compared;
+        wrong += b.object_id[i] != uint32_t(expected + 1);
+      }
+    EXPECT_EQ(wrong, 0) << "of " << compared << (animated ? ", animated" : "");
+    EXPECT_GE(agree, kW * kH - 2 * kW) << (animated ? "animated" : "");  // edge pixels only
+    EXPECT_EQ(b.visible_pixels, counted);
+    std::vector<uint64_t> visible;
+    snap.count_visible(view, kW, kH, &visible);
+    EXPECT_EQ(visible, b.visible_pixels);
+    const SnapshotBuffers q = snap.render(view, kW, kH, VisibilityMethod::kQueries);
+    EXPECT_EQ(q.visible_pixels, b.visible_pixels);
+  }
+}
+
+// The preview's shadow of a masked square under a point light has the mask's holes: direct light
+// only (no ambient), so a floor pixel is dark (< 0.01) in the shadow and lit (about 0.08) under
+// a clear texel or beside the square. The margin is wider than the tracer's: the 256^2 cube
+// face's texels are 0.03 floor units here, and its bilinear comparison blurs an edge over two.
+TEST(SnapshotAgainstTracerAlpha, PreviewShadowHasTheMasksHoles) {
+  const Scene scene = test::light_through_mask(test::alpha_checker(4));
+  const FrameView view = scene.frame_view(0);
+  constexpr int kSize = 48;
+  SnapshotOptions so;
+  so.ambient_scale = 0.f;
+  so.shading_step = 1;
+  Snapshot snap(scene, so);
+  const SnapshotBuffers b = snap.render(view, kSize, kSize);
+  const CameraBasis basis(view.camera, kSize, kSize);
+  const test::CheckerMask mask{4};
+  int lit = 0, dark = 0, wrong = 0;
+  for (int y = 0; y < kSize; ++y)
+    for (int x = 0; x < kSize; ++x) {
+      const vec3 d = basis.direction(float(x) + 0.5f, float(y) + 0.5f);
+      const double t = 1.5 / -d.y;
+      const int expected = test::light_through_mask_lit(mask, t * d.x, t * d.z, 0.08);
+      if (expected < 0) continue;
+      const float v = b.colour[size_t(y) * kSize + size_t(x)].g;
+      (expected ? lit : dark) += 1;
+      if ((expected ? v > 0.03f : v < 0.01f)) continue;
+      if (++wrong <= 5)
+        ADD_FAILURE() << "pixel (" << x << ", " << y << "): " << v << ", expected "
+                      << (expected ? "lit" : "dark");
+    }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(lit, 300);
+  EXPECT_GT(dark, 100);
+}
+
 }  // namespace
 }  // namespace sel
