@@ -368,6 +368,64 @@ TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
   EXPECT_NEAR(b.colour[centre].b, 0.2f, 0.2f * 1e-3f);
 }
 
+// The mirrored pass discards a masked object's clear texels too: behind the camera, between it
+// and the emitting wall, hangs a green-emitting square (|x|, |y| <= 0.3 at z = 2.5, uv from x
+// and y) with a 2x2 alpha checker. Unfolding the reflection, the pixel's ray reaches the plane
+// z = 2.5 at (x, y) = d.xy 4.5 / -d.z: there the mirror shows 0.8 times green where the texel
+// is opaque and 0.8 times the wall where it is clear.
+TEST(SnapshotPreview, PlanarMirrorSeesThroughAMaskedObject) {
+  Material mirror;
+  mirror.name = "mirror";
+  mirror.type = MaterialType::Mirror;
+  mirror.colour = vec3(0.8f);
+  Mesh m;
+  test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, 0);  // faces +z
+  Scene s = object_and_wall(mirror, std::move(m), 3.f, vec3(1.f, 0.5f, 0.25f), 2.f, 30.f);
+  s.textures.push_back(test::alpha_checker(2));
+  Material green;
+  green.name = "green";
+  green.type = MaterialType::Light;
+  green.emission = vec3(0.f, 1.f, 0.f);
+  green.two_sided = true;
+  green.colour_texture = 0;
+  green.alpha_cutoff = 0.5f;
+  const uint32_t g = test::add_material(s, green);
+  Mesh square;
+  const float h = 0.3f;
+  test::add_quad(square, {-h, -h, 2.5f}, {h, -h, 2.5f}, {h, h, 2.5f}, {-h, h, 2.5f}, g);
+  square.uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};  // u = (x + h) / 2h, v = (h - y) / 2h
+  s.objects.push_back(test::make_object("masked square", std::move(square)));
+  Snapshot snap(s);
+  SnapshotStats st;
+  const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
+  ASSERT_EQ(st.planar_mirrors, 1u);
+  const CameraBasis basis(s.camera.at(0.f), kW, kH);
+  const test::CheckerMask mask{2};
+  int green_px = 0, wall_px = 0, wrong = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const vec3 d = glm::normalize(basis.direction(float(x) + 0.5f, float(y) + 0.5f));
+      const double px = d.x * 4.5 / -d.z, py = d.y * 4.5 / -d.z;
+      const double u = (px + h) / (2 * h), v = (h - py) / (2 * h);
+      const double margin = 0.05;  // a pixel is 0.02 of the square's uv here
+      if (std::abs(u - 0.5) < margin || std::abs(v - 0.5) < margin || std::abs(u) < margin ||
+          std::abs(v) < margin || std::abs(u - 1) < margin || std::abs(v - 1) < margin)
+        continue;
+      const bool on_square = u > 0 && u < 1 && v > 0 && v < 1;
+      const bool opaque = on_square && mask.opaque(u, v);
+      const vec3 c = b.colour[size_t(y) * kW + size_t(x)];
+      const bool ok = opaque ? c.r < 0.01f && std::abs(c.g - 0.8f) < 0.01f
+                             : std::abs(c.r - 0.8f) < 0.01f && std::abs(c.g - 0.4f) < 0.01f;
+      (opaque ? green_px : wall_px) += on_square;
+      if (!ok && ++wrong <= 5)
+        ADD_FAILURE() << "pixel (" << x << ", " << y << "): (" << c.r << ", " << c.g
+                      << "), expected " << (opaque ? "green" : "the wall");
+    }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(green_px, 50);
+  EXPECT_GT(wall_px, 50);
+}
+
 // A glass cube in front of an emitting wall, seen head-on: the environment map (centred on the
 // cube, which it leaves out) gives the wall through the cube, times (1 - F) and the tint, with
 // F = ((1.5 - 1) / (1.5 + 1))^2 = 0.04 at normal incidence.

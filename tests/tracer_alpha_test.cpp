@@ -141,5 +141,57 @@ TEST(AlphaMask, InstancedShadowsHaveHolesToo) {
   expect_shadow_follows_mask(scene, 1);
 }
 
+// A masked emitter lights only through its opaque texels: the floor under a checker-masked
+// panel must be what it is under the same panel with the checker as its emission texture
+// (white where opaque, black where clear), another code path of the tracer. Direct light only
+// and the same seed: both draw the same points on the panel, which emit 1 or 0 in both, so the
+// images agree to rounding; light sampling that ignored the mask would double the light.
+TEST(AlphaMask, MaskedEmittersLightOnlyThroughOpaqueTexels) {
+  const auto scene = [](bool masked) {
+    Scene s;
+    s.textures.push_back(test::alpha_checker(kN));
+    Texture& t = s.textures[0];
+    if (!masked)
+      for (size_t i = 0; i < t.rgba.size(); i += 4) {
+        const uint8_t a = t.rgba[i + 3];
+        t.rgba[i] = t.rgba[i + 1] = t.rgba[i + 2] = a;
+        t.rgba[i + 3] = 255;
+      }
+    const uint32_t grey = test::add_material(s, test::plastic(vec3(0.5f)));
+    Material lamp = test::light(vec3(2.f));
+    if (masked) {
+      lamp.colour_texture = 0;
+      lamp.alpha_cutoff = 0.5f;
+    } else {
+      lamp.emission_texture = 0;
+    }
+    const uint32_t l = test::add_material(s, lamp);
+    Mesh floor, panel;
+    test::add_quad(floor, {-3, 0, -3}, {-3, 0, 3}, {3, 0, 3}, {3, 0, -3}, grey);  // +y
+    test::add_quad(panel, {-0.5f, 1, -0.5f}, {0.5f, 1, -0.5f}, {0.5f, 1, 0.5f}, {-0.5f, 1, 0.5f},
+                   l);  // faces down
+    panel.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    s.objects.push_back(test::make_object("floor", std::move(floor)));
+    s.objects.push_back(test::make_object("panel", std::move(panel)));
+    const float fov = 2.f * std::atan(1.f / 0.5f) * 180.f / kPi;
+    s.camera.keys = {{0.f, Camera{vec3(0.f, 0.5f, 0.f), vec3(0.f), vec3(0.f, 0.f, 1.f), fov}}};
+    return s;
+  };
+  const Scene masked = scene(true), textured = scene(false);
+  TraceOptions opt;
+  opt.max_depth = 1;
+  Tracer tm(masked), tt(textured);
+  const ImageRGB a = tm.render_uniform(32, 32, 16, opt), b = tt.render_uniform(32, 32, 16, opt);
+  double sum_a = 0, sum_b = 0, worst = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    sum_a += a.pixels[i].g;
+    sum_b += b.pixels[i].g;
+    worst = std::max(worst, double(std::abs(a.pixels[i].g - b.pixels[i].g)));
+  }
+  EXPECT_GT(sum_b, 0.0);
+  EXPECT_NEAR(sum_a, sum_b, 1e-4 * sum_b);
+  EXPECT_LT(worst, 1e-4 * sum_b / double(a.pixels.size()) * 10);
+}
+
 }  // namespace
 }  // namespace sel

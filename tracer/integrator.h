@@ -570,14 +570,20 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     }
   }
   if (im.lights.has_textured()) {
-    // The emission texture at the point the main loop picks (the same barycentrics).
+    // The emission texture and the alpha mask at the point the main loop picks (the same
+    // barycentrics).
     for (int k = 0; k < kLanes; ++k) {
       const TableLight& l = im.lights.light(li[k]);
-      if (!l.texture) continue;
+      if (!l.texture && !l.alpha_texture) continue;
       const float su = std::sqrt(u0[k]);
       const float bu = su * (1.f - L.u_light[1][k]), bv = su * L.u_light[1][k];
-      const vec3 t = l.texture->sample(l.uv0 + bu * l.duv1 + bv * l.duv2);
-      for (int c = 0; c < 3; ++c) lem[c][k] *= t[c];
+      const vec2 uv = l.uv0 + bu * l.duv1 + bv * l.duv2;
+      if (l.texture) {
+        const vec3 t = l.texture->sample(uv);
+        for (int c = 0; c < 3; ++c) lem[c][k] *= t[c];
+      }
+      if (l.alpha_texture && l.alpha * l.alpha_texture->sample_alpha(uv) < l.alpha_cutoff)
+        for (int c = 0; c < 3; ++c) lem[c][k] = 0.f;
     }
   }
   RTCRay16& sr = L.shadow;

@@ -101,6 +101,23 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
         l.emission = mean_emission;  // no uvs: the mean, as for a ray that hits it
       }
     }
+    if (og.alpha) {
+      // A mask: a hidden triangle never emits (no ray reaches it), a cut one not where it is cut.
+      // Its power stays the uncut one: any positive power is unbiased, only less efficient.
+      const AlphaMaterial& am = og.alpha[mi];
+      if (am.kind == AlphaMaterial::kHidden ||
+          (am.kind == AlphaMaterial::kTextured && !og.uvs && !am.opaque_without_uvs)) {
+        l.emission = mean_emission = vec3(0.f);
+      } else if (am.kind == AlphaMaterial::kTextured && og.uvs) {
+        l.alpha_texture = am.texture;
+        l.alpha = am.alpha;
+        l.alpha_cutoff = am.cutoff;
+        l.uv0 = og.uvs[tri.x];
+        l.duv1 = og.uvs[tri.y] - l.uv0;
+        l.duv2 = og.uvs[tri.z] - l.uv0;
+        textured_ = true;
+      }
+    }
     // Any positive power is unbiased (selection and MIS use the same pdf); the texture's mean
     // is the triangle's power when its uvs cover the image evenly.
     power[i] = double(l.area) * luminance(mean_emission) * (m.two_sided ? 2.0 : 1.0);

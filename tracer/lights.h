@@ -30,6 +30,10 @@ struct TableLight {
   // texture that multiplies `emission` at the sampled point (null: constant emission).
   vec2 uv0{0.f}, duv1{0.f}, duv2{0.f};
   const Texture* texture = nullptr;
+  // Masked emitters (Material::alpha_cutoff) with uvs: the sampled point emits nothing where
+  // the mask cuts it, as a ray would pass there (uv0, duv1, duv2 are then set too).
+  const Texture* alpha_texture = nullptr;
+  float alpha = 1.f, alpha_cutoff = -1.f;
 };
 
 class LightTable {
