@@ -898,13 +898,7 @@ void Snapshot::Impl::ensure_shadow_maps(int count) {
 
 const GpuMesh& Snapshot::Impl::lod(size_t i, const vec3& from, float texel) const {
   // A texel at distance d spans d / texel; the object's cells span cell * scale.
-  const float span = kLodTexels * std::sqrt(distance_squared(world_boxes[i], from)) / texel;
-  const std::vector<Lod>& levels = lods[i];
-  const bool exact = meshes[i].triangles <= kExactBelow || levels.empty();
-  const GpuMesh* best = exact ? &meshes[i] : &levels[0].mesh;
-  for (size_t k = exact ? 0 : 1; k < levels.size(); ++k)
-    if (levels[k].cell * object_scale[i] <= span) best = &levels[k].mesh;
-  return *best;
+  return lod_for_span(i, kLodTexels * std::sqrt(distance_squared(world_boxes[i], from)) / texel);
 }
 
 const GpuMesh& Snapshot::Impl::lod_for_span(size_t i, float span) const {
