@@ -599,6 +599,13 @@ TEST(Cli, BundledGltfSceneRendersWithItsLightsTexturesAndCameras) {
         "cameras     2 (in use: dolly;", "frames      49 at 24 fps", "1 animated"})
     EXPECT_NE(r.out.find(part), std::string::npos) << part << "\n" << r.out;
   EXPECT_EQ(r.err.find("studio look"), std::string::npos) << r.err;
+  r = run_selective({"snapshot", scene, "--frame", "24", "--width", "32", "--height", "32",
+                     "--out", "snap", "--quiet"},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = slurp(dir / "snap/courtyard.0024.visibility.json");
+  EXPECT_NE(json.find("\"sun_maps\": 1"), std::string::npos) << json;  // the sun's shadow
+  EXPECT_NE(json.find("\"lights_used\": 4"), std::string::npos) << json;  // 3 + the sign
   for (const char* frame : {"0-0", "48-48"}) {
     r = run_selective({"render", scene, "--width", "24", "--height", "24", "--spp", "2",
                        "--frames", frame, "--out", "seq/", "--quiet"},
@@ -741,6 +748,7 @@ TEST(Cli, SnapshotWritesItsBuffers) {
   const std::string json = slurp(out / "tiny.0000.visibility.json");
   EXPECT_NE(json.find("\"visibility\": \"queries\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"motion_pass\": \"no\""), std::string::npos) << json;  // a still
+  EXPECT_NE(json.find("\"sun_maps\": 0"), std::string::npos) << json;  // no directional light
   double counted = 0;
   for (size_t at = json.find("\"pixels."); at != std::string::npos;
        at = json.find("\"pixels.", at + 1))

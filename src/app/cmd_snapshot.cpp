@@ -201,6 +201,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_uint("lights", stats.lights).add_uint("lights_reaching_screen", stats.lights_reaching_screen);
   j.add_uint("lights_used", stats.lights_used).add_uint("shadow_maps", stats.shadow_maps);
   j.add_uint("shadow_faces", stats.shadow_faces).add_uint("shadow_triangles", stats.shadow_triangles);
+  j.add_uint("sun_maps", stats.sun_maps);
   j.add_string("shading", snapshot_options.shading_step == 1 ? "full" : "half");
   j.add_uint("pixels_shaded", stats.pixels_shaded);
   j.add_uint("environment_maps", stats.environment_maps)
