@@ -477,6 +477,34 @@ TEST(Cli, MalformedGltfSamplesExitTwoNamingTheFile) {
   }
 }
 
+// A copy of BoxTextured whose texture is gone, or is not an image: exit code 2 with one line that
+// names the file and the image, from render as from info (and no output file is started).
+TEST(Cli, GltfWithAMissingOrBrokenTextureExitsTwoNamingTheImage) {
+  SELECTIVE_NEED_GLTF_SAMPLES();
+  TempDir dir("gltf-texture");
+  const fs::path separate = sel::test::kGltfSamples / sel::test::kBoxTexturedForms[0];
+  for (const char* f : {"BoxTextured.gltf", "BoxTextured0.bin"})
+    fs::copy_file(separate.parent_path() / f, dir / f);
+  const std::string gltf = (dir / "BoxTextured.gltf").string();
+  for (const bool present : {false, true}) {
+    if (present) std::ofstream(dir / "CesiumLogoFlat.png") << "not a picture";
+    for (const char* command : {"info", "render"}) {
+      std::vector<std::string> args = {command, gltf};
+      if (std::string(command) == "render")
+        args.insert(args.end(), {"--width", "8", "--height", "8", "--out", "out.exr"});
+      const RunResult r = run_selective(args, dir.path());
+      EXPECT_EQ(r.exit_code, 2) << r.err;
+      EXPECT_EQ(r.err_lines(), 1u) << r.err;
+      EXPECT_EQ(r.first_err_line().rfind(gltf + ": image 0 \"CesiumLogoFlat.png\": ", 0), 0u)
+          << r.err;
+      EXPECT_NE(r.err.find(present ? "not a PNG or JPEG image" : "missing or unreadable"),
+                std::string::npos)
+          << r.err;
+      EXPECT_FALSE(fs::exists(dir / "out.exr"));
+    }
+  }
+}
+
 TEST(Cli, GltfCameraOption) {
   SELECTIVE_NEED_GLTF_SAMPLES();
   TempDir dir("gltf-camera");
