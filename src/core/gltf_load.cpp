@@ -1099,7 +1099,8 @@ class Reader {
       Part part;
       const std::vector<float> pos = floats(pos_it->second, 3, what + " POSITION", max_vertices);
       part.positions.resize(pos.size() / 3);
-      std::memcpy(part.positions.data(), pos.data(), pos.size() * sizeof(float));
+      // memcpy with no elements is still undefined for null pointers (an empty accessor).
+      if (!pos.empty()) std::memcpy(part.positions.data(), pos.data(), pos.size() * sizeof(float));
       const size_t nv = part.positions.size();
       if (const auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
         const std::vector<float> nrm = floats(it->second, 3, what + " NORMAL", max_vertices);
@@ -1129,7 +1130,7 @@ class Reader {
             fail(what + ": " + std::to_string(uv.size() / 2) + " texture coordinates for " +
                  std::to_string(nv) + " positions");
           part.uvs.resize(nv);
-          std::memcpy(part.uvs.data(), uv.data(), uv.size() * sizeof(float));
+          if (!uv.empty()) std::memcpy(part.uvs.data(), uv.data(), uv.size() * sizeof(float));
           for (vec2& t : part.uvs) {
             if (mapping.transform != glm::mat3(1.f)) t = vec2(mapping.transform * vec3(t, 1.f));
             if (!std::isfinite(t.x) || !std::isfinite(t.y))
