@@ -213,6 +213,43 @@ TEST(DegenerateGeometry, LightInsideAClosedObject) {
   EXPECT_EQ(expect_finite(s).nonfinite_samples, 0u);
 }
 
+// An animated object whose scale passes through 0 (keys at 1 and -1: a mirror flip, or an
+// animation that hides it) has no inverse at that frame, which Embree's instancing needs: the
+// tracer leaves it out of that frame instead of stopping, and has it back at the next.
+TEST(DegenerateGeometry, InstanceScaledToZeroIsLeftOutOfThatFrame) {
+  Scene s = stress_room(1.f, vec3(0.f));
+  const uint32_t grey = add_material(s, plastic(vec3(0.5f)));
+  Mesh card;
+  add_quad(card, {-0.3f, 0.5f, 1.f}, {0.3f, 0.5f, 1.f}, {0.3f, 1.1f, 1.f}, {-0.3f, 1.1f, 1.f},
+           grey);
+  Object o = make_object("flipping card", std::move(card));
+  Transform a, b;
+  b.scale = vec3(-1.f, 1.f, 1.f);
+  o.track.keys = {{0.f, a}, {2.f, b}};  // frame 1: x scale 0
+  s.objects.push_back(std::move(o));
+  s.frame_count = 3;
+  Tracer tracer(s);
+  const ImageU8 spp(16, 16, 4);
+  std::vector<double> means;
+  for (int f = 0; f < 3; ++f) {
+    tracer.set_frame(s.frame_view(f));
+    TraceStats st;
+    const ImageRGB img = tracer.render(spp, TraceOptions{}, &st);
+    EXPECT_EQ(st.nonfinite_samples, 0u) << "frame " << f;
+    double sum = 0;
+    for (const vec3& c : img.pixels) sum += double(luminance(c));
+    means.push_back(sum);
+    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(16, 16);
+    int card = 0;
+    for (const Tracer::PrimaryHit& h : hits) card += h.object == int(s.objects.size()) - 1;
+    if (f == 1)
+      EXPECT_EQ(card, 0) << "no card at the frame of zero scale";
+    else
+      EXPECT_GT(card, 0) << "the card is seen at frame " << f;
+  }
+  EXPECT_GT(means[1], 0.0);
+}
+
 // Emitters 1e-6 and 1e6 across and of radiance 1e-6, 1e6 and 1e38 (the loader takes any
 // finite float), beside the room's lamp (light selection by power then spans 1e36 and more).
 // Up to 1e6 no sample overflows; at 1e38 some do, and are dropped and counted, but 255 finite

@@ -59,6 +59,7 @@ struct ObjectGeometry {
   RTCScene child = nullptr;
   RTCGeometry instance = nullptr;
   uint32_t instance_id = RTC_INVALID_GEOMETRY_ID;
+  bool enabled = true;  // the instance is in the scene this frame (set_frame)
   // Per scene material, when some triangle of this object is masked (its Embree geometry then
   // has the alpha filters, with this object as user data); null for the others.
   const AlphaMaterial* alpha = nullptr;

@@ -118,6 +118,8 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
         textured_ = true;
       }
     }
+    // An instance left out of this frame (set_frame: no inverse) is not there to emit.
+    if (og.instanced && !og.enabled) l.emission = mean_emission = vec3(0.f);
     // Any positive power is unbiased (selection and MIS use the same pdf); the texture's mean
     // is the triangle's power when its uvs cover the image evenly.
     power[i] = double(l.area) * luminance(mean_emission) * (m.two_sided ? 2.0 : 1.0);

@@ -13,6 +13,7 @@
 #include <xmmintrin.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <atomic>
 #include <chrono>
 #include <mutex>
@@ -204,7 +205,21 @@ void Tracer::set_frame(const FrameView& view) {
     ObjectGeometry& og = im.objects[i];
     if (!og.instanced) continue;
     og.to_world = view.object_to_world[i];
-    og.normal_to_world = glm::transpose(glm::inverse(mat3(og.to_world)));
+    // Embree moves rays into an instance's space with the inverse transform: a scale that
+    // passes through 0 (a flip, or an animation that hides the object) has none, and Embree
+    // stops on the invalid rays it would make. Such a frame leaves the object out; it has no
+    // volume to show anyway. Denormal determinants count as none too.
+    const float det = glm::determinant(mat3(og.to_world));
+    const bool invertible = std::isfinite(det) && std::abs(det) >= FLT_MIN;
+    if (og.instance && invertible != og.enabled) {
+      if (invertible)
+        rtcEnableGeometry(og.instance);
+      else
+        rtcDisableGeometry(og.instance);
+      og.enabled = invertible;
+    }
+    og.normal_to_world =
+        invertible ? glm::transpose(glm::inverse(mat3(og.to_world))) : mat3(1.f);
     const mat3 m(og.to_world);
     og.abs_linear = mat3(glm::abs(m[0]), glm::abs(m[1]), glm::abs(m[2]));
     og.abs_translate = glm::abs(vec3(og.to_world[3]));
