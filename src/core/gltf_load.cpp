@@ -1218,10 +1218,9 @@ class Reader {
       warn_once("shear" + what, what + ": its animated transform has shear, which is dropped");
     if (!is_finite(t.translate) || !is_finite(t.scale))
       fail(what + ": its animated transform is not finite");
-    // Animations hide objects by scaling them to 0. 1e-6 is as good as hidden and keeps the
-    // keys invertible, so that interpolating between them never needs an inverse that is not
-    // there (the tracer also leaves a singular frame out, but a key at 0 would make every frame
-    // blended towards it shrink through a degenerate shape).
+    // Animations hide objects by scaling them to 0. 1e-6 is as good as hidden and keeps each
+    // key's matrix invertible for whoever inverts it (normal matrices, the tracer's instances;
+    // the tracer also leaves out a frame whose matrix has no inverse, as a JSON flip can make).
     for (int i = 0; i < 3; ++i)
       if (std::abs(t.scale[i]) < kMinAnimatedScale)
         t.scale[i] = std::copysign(kMinAnimatedScale, t.scale[i]);
