@@ -16,6 +16,7 @@ namespace {
 struct LightScene {
   Scene scene;
   std::vector<ObjectGeometry> objects;
+  std::vector<ShadingMaterial> materials;
   LightTable table;
 };
 
@@ -38,8 +39,9 @@ void make_lights(int n, LightScene* ls) {
   og.positions = s.objects[0].mesh.positions.data();
   og.triangles = s.objects[0].mesh.triangles.data();
   og.material = s.objects[0].mesh.material.data();
+  for (const Material& m : s.materials) ls->materials.push_back(make_shading_material(m));
   ls->table.build_object_maps(s);
-  ls->table.update(s, ls->objects);
+  ls->table.update(s, ls->materials, ls->objects);
 }
 
 class LightSelection : public ::testing::TestWithParam<int> {};
@@ -95,7 +97,7 @@ TEST(LightSelection, PunctualLightsArePickedByTheirPower) {
   add(PunctualType::kSpot, vec3(0.2f), 1.f);
   add(PunctualType::kDirectional, vec3(0.05f), 0.f);
   ls.table.build_object_maps(s);
-  ls.table.update(s, ls.objects, s.frame_view(0).lights);
+  ls.table.update(s, ls.materials, ls.objects, s.frame_view(0).lights);
   const LightTable& t = ls.table;
   ASSERT_EQ(t.size(), 5u);
   ASSERT_EQ(t.triangle_count(), 2u);
@@ -111,7 +113,7 @@ TEST(LightSelection, PunctualLightsArePickedByTheirPower) {
   Transform moved;
   moved.translate = vec3(3.f, 4.f, 5.f);
   s.lights[0].track.keys.push_back({1.f, moved});
-  ls.table.update(s, ls.objects, s.frame_view(1).lights);
+  ls.table.update(s, ls.materials, ls.objects, s.frame_view(1).lights);
   EXPECT_EQ(t.light(2).p0, vec3(3.f, 4.f, 5.f));
   EXPECT_EQ(t.light(2).delta_w, 1.f);
   EXPECT_EQ(t.light(4).directional_w, 1.f);

@@ -36,11 +36,6 @@ struct AlphaMaterial {
   bool opaque_without_uvs = true;
 };
 
-struct ObjectGeometry;
-// Whether the surface is there at Embree's barycentrics (u, v) of triangle `prim`: the one test
-// of Material::alpha_cutoff, called from the intersection filters.
-inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v);
-
 // Per-object data the shading code reads after a hit.
 struct ObjectGeometry {
   const vec3* positions = nullptr;  // world space (static) or object space (instanced)
@@ -65,13 +60,19 @@ struct ObjectGeometry {
   const AlphaMaterial* alpha = nullptr;
 };
 
+// The uv at Embree's barycentrics (u, v) of triangle `prim` (the object must have uvs).
+inline vec2 uv_at(const ObjectGeometry& og, uint32_t prim, float u, float v) {
+  const glm::uvec3 t = og.triangles[prim];
+  return (1.f - u - v) * og.uvs[t.x] + u * og.uvs[t.y] + v * og.uvs[t.z];
+}
+
+// Whether the surface is there at barycentrics (u, v) of triangle `prim`: the one test of
+// Material::alpha_cutoff, called from the intersection filters.
 inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v) {
   const AlphaMaterial& a = og.alpha[og.material[prim]];
   if (a.kind != AlphaMaterial::kTextured) return a.kind == AlphaMaterial::kOpaque;
   if (!og.uvs) return a.opaque_without_uvs;
-  const glm::uvec3 t = og.triangles[prim];
-  const vec2 uv = (1.f - u - v) * og.uvs[t.x] + u * og.uvs[t.y] + v * og.uvs[t.z];
-  return a.alpha * a.texture->sample_alpha(uv) >= a.cutoff;
+  return a.alpha * a.texture->sample_alpha(uv_at(og, prim, u, v)) >= a.cutoff;
 }
 
 struct Tracer::Impl {
@@ -175,8 +176,7 @@ inline vec3 point_error(const vec3& a, const vec3& b, const vec3& c) {
 inline vec3 texture_at(const Texture& tex, const vec3& mean, const ObjectGeometry& og,
                        uint32_t prim, float u, float v) {
   if (!og.uvs) return mean;
-  const glm::uvec3 t = og.triangles[prim];
-  return tex.sample((1.f - u - v) * og.uvs[t.x] + u * og.uvs[t.y] + v * og.uvs[t.z]);
+  return tex.sample(uv_at(og, prim, u, v));
 }
 
 inline void init_ray(RTCRay& r, const vec3& o, const vec3& d, float tfar) {

@@ -36,13 +36,6 @@ void LightTable::build_object_maps(const Scene& scene) {
       animated_ = animated_ || scene.objects[o].animated();
     }
   }
-  emission_texture_.assign(scene.materials.size(), nullptr);
-  emission_mean_.assign(scene.materials.size(), vec3(1.f));
-  for (size_t m = 0; m < scene.materials.size(); ++m) {
-    const Texture* t = material_texture(scene.textures, scene.materials[m].emission_texture);
-    emission_texture_[m] = t;
-    if (t) emission_mean_[m] = t->mean();
-  }
   // The sun's power is its irradiance on the disk the scene shows it (pi r^2, pbrt's
   // DistantLight::Phi); only the selection uses it, so frame 0's bounds are good enough.
   scene_radius_ = 1.f;
@@ -57,7 +50,8 @@ void LightTable::build_object_maps(const Scene& scene) {
   built_ = false;
 }
 
-void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& objects,
+void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& materials,
+                        const std::vector<ObjectGeometry>& objects,
                         const std::vector<PunctualLightView>& punctual) {
   if (built_ && !animated_ && same_views(punctual, punctual_)) return;
   punctual_ = punctual;
@@ -89,8 +83,8 @@ void LightTable::update(const Scene& scene, const std::vector<ObjectGeometry>& o
     l.emission = m.emission;
     l.two_sided_w = m.two_sided ? 1.f : 0.f;
     vec3 mean_emission = m.emission;
-    if (const Texture* tex = emission_texture_[mi]) {
-      mean_emission *= emission_mean_[mi];
+    if (const Texture* tex = materials[mi].emission_texture) {
+      mean_emission *= materials[mi].emission_mean;
       if (og.uvs) {
         l.texture = tex;
         l.uv0 = og.uvs[tri.x];

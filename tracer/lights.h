@@ -11,6 +11,7 @@
 namespace sel {
 
 struct ObjectGeometry;
+struct ShadingMaterial;
 
 // One light of the table. Triangles and punctual lights share the record, and the integrator's
 // lane loop tells them apart by the 0/1 weights (selects, not branches, so it vectorises).
@@ -42,7 +43,9 @@ class LightTable {
   void build_object_maps(const Scene& scene);
   // World-space triangles, the frame's punctual lights (FrameView::lights) and the selection
   // distribution; redone only when an emitter moves or a punctual light changes.
-  void update(const Scene& scene, const std::vector<ObjectGeometry>& objects,
+  // `materials` are the tracer's (their emission textures and means, computed once per scene).
+  void update(const Scene& scene, const std::vector<ShadingMaterial>& materials,
+              const std::vector<ObjectGeometry>& objects,
               const std::vector<PunctualLightView>& punctual = {});
 
   bool empty() const { return lights_.empty(); }
@@ -103,9 +106,6 @@ class LightTable {
   std::vector<float> select_pdf_;
   std::vector<std::vector<int32_t>> object_lights_;
   std::vector<std::pair<uint32_t, uint32_t>> sources_;  // (object, prim) per triangle
-  // Per material: its emission texture (or null) and that texture's mean, computed once.
-  std::vector<const Texture*> emission_texture_;
-  std::vector<vec3> emission_mean_;
   std::vector<PunctualLightView> punctual_;  // the views the table was built with
   float scene_radius_ = 1.f;                 // frame 0's bounding sphere, for the sun's power
   bool built_ = false;

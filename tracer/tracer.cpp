@@ -89,10 +89,7 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     const Material& m = scene.materials[k];
     AlphaMaterial& a = im.alpha[k];
     if (!m.masked()) continue;
-    const Texture* tex = m.colour_texture >= 0 && size_t(m.colour_texture) < scene.textures.size()
-                             ? &scene.textures[size_t(m.colour_texture)]
-                             : nullptr;
-    if (tex && tex->empty()) tex = nullptr;
+    const Texture* tex = im.materials[k].colour_texture;
     if (!tex) {
       a.kind = m.alpha >= m.alpha_cutoff ? AlphaMaterial::kOpaque : AlphaMaterial::kHidden;
     } else {
@@ -230,7 +227,7 @@ void Tracer::set_frame(const FrameView& view) {
   }
   rtcCommitScene(im.top);
   check_embree("building the scene's BVH");
-  im.lights.update(scene, im.objects, view.lights);
+  im.lights.update(scene, im.materials, im.objects, view.lights);
 }
 
 ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptions& options,
