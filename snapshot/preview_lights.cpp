@@ -104,7 +104,7 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
       if (!mat.emissive()) continue;
       power += double(area) * double(kPi) * glm::dvec3(mat.emission) * (mat.two_sided ? 2.0 : 1.0);
       auto [it, fresh] = index.try_emplace({o, mesh.material[t]}, groups_.size());
-      if (fresh) groups_.push_back({o, mesh.material[t], {}});
+      if (fresh) groups_.push_back({o, mesh.material[t], {}, mat.emission});
       groups_[it->second].triangles.push_back(t);
     }
   }
@@ -151,8 +151,8 @@ std::vector<PreviewLight> LightModel::at(const FrameView& view) const {
     l.group = gi;
     l.object = g.object;
     // A textured emitter lights the scene with its mean radiance (the emitter itself is drawn
-    // with its texture).
-    l.radiance = mean_material(*scene_, mat).emission;
+    // with its texture), found once in the constructor: a texture's mean scans every texel.
+    l.radiance = g.mean_emission;
     l.two_sided = mat.two_sided;
     vec3 centroid(0.f), area_normal(0.f);
     for (uint32_t t : g.triangles) {

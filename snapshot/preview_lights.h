@@ -89,6 +89,7 @@ class LightModel {
     uint32_t object;
     uint32_t material;
     std::vector<uint32_t> triangles;
+    vec3 mean_emission;  // the material's emission times its emission texture's mean
   };
   const Scene* scene_;
   std::vector<Group> groups_;
