@@ -147,8 +147,9 @@ struct Hash {
   }
 };
 
-// The reference depends on the geometry, the materials, the frame's camera and transforms, the
-// background, the size, the samples and the depth (not on file names or formatting).
+// The reference depends on the geometry, the materials and their textures, the frame's camera,
+// transforms and punctual lights, the background, the size, the samples and the depth (not on
+// file names or formatting).
 uint64_t reference_key(const Scene& scene, int frame, int width, int height, int spp,
                        const TraceOptions& o) {
   Hash k;
@@ -157,6 +158,7 @@ uint64_t reference_key(const Scene& scene, int frame, int width, int height, int
     k.array(obj.mesh.normals);
     k.array(obj.mesh.triangles);
     k.array(obj.mesh.material);
+    k.array(obj.mesh.uvs);
   }
   for (const Material& m : scene.materials) {
     k.value(int(m.type));
@@ -166,6 +168,16 @@ uint64_t reference_key(const Scene& scene, int frame, int width, int height, int
     k.value(m.ior);
     k.value(m.emission);
     k.value(m.two_sided);
+    k.value(m.colour_texture);
+    k.value(m.emission_texture);
+    k.value(m.alpha);
+    k.value(m.alpha_cutoff);
+  }
+  for (const Texture& t : scene.textures) {
+    k.value(t.width);
+    k.value(t.height);
+    k.array(t.rgba);
+    for (int v : {int(t.wrap_u), int(t.wrap_v), int(t.nearest)}) k.value(v);
   }
   const FrameView view = scene.frame_view(frame);
   k.value(view.camera.eye);
@@ -174,6 +186,14 @@ uint64_t reference_key(const Scene& scene, int frame, int width, int height, int
   k.value(view.camera.fov_deg);
   k.value(view.camera.znear);
   k.array(view.object_to_world);
+  for (const PunctualLightView& l : view.lights) {  // by field: the struct has padding bytes
+    k.value(int(l.type));
+    k.value(l.position);
+    k.value(l.direction);
+    k.value(l.intensity);
+    k.value(l.cos_inner);
+    k.value(l.cos_outer);
+  }
   k.value(scene.background);
   for (int v : {width, height, spp, o.max_depth, int(o.light_sampling), int(o.russian_roulette)})
     k.value(v);
