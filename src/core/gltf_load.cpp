@@ -97,7 +97,6 @@ std::string one_line(std::string s) {
   return s;
 }
 
-std::string in_quotes(const std::string& s) { return "\"" + s + "\""; }
 
 const char* mode_name(int mode) {
   switch (mode) {
@@ -439,13 +438,9 @@ class Reader {
     for (const std::string& e : m_.extensionsRequired)
       if (!kKnownExtensions.count(e))
         fail("the file requires the extension " + e + ", which is not supported");
-    bool punctual = !m_.lights.empty();
     std::string ignored;
-    for (const std::string& e : m_.extensionsUsed) {
-      punctual |= e == "KHR_lights_punctual";
+    for (const std::string& e : m_.extensionsUsed)
       if (!kMappedExtensions.count(e)) ignored += (ignored.empty() ? "" : ", ") + e;
-    }
-    (void)punctual;
     // Said once, so that a material that looks wrong can be traced to what was left out.
     if (!ignored.empty())
       warn_once("extensions", "extensions not supported and ignored: " + ignored);

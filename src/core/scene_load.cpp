@@ -34,7 +34,6 @@ constexpr uint32_t kNoMaterial = UINT32_MAX;
 constexpr uint32_t kNoIndex = UINT32_MAX;
 constexpr float kBareObjFovDeg = 40.f;
 
-std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
 std::string num(double x) {
   std::ostringstream s;
@@ -901,7 +900,7 @@ bool has_obj_extension(const std::string& path) {
 }
 
 // A .gltf or .glb file as a scene: its first camera (or --camera NAME), else framed as a bare
-// OBJ is; its animation sampled at options.gltf_fps (24); a white sky when nothing in it emits.
+// OBJ is; its animation sampled at options.gltf_fps (24); the studio look when it has no light.
 Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
                      std::vector<std::string>* warnings) {
   check_overrides(path, options.camera);
@@ -987,6 +986,8 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
 }
 
 }  // namespace
+
+std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
 std::string read_scene_file(const std::string& path) {
   std::error_code ec;

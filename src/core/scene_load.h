@@ -49,6 +49,9 @@ struct SceneLoadOptions {
   ImageDecoder decode_image;
 };
 
+// `s` in double quotes, as the loaders' messages name things.
+std::string in_quotes(std::string_view s);
+
 // The whole of a scene file (JSON, or a glTF's JSON): SceneError "PATH: file not found or not a
 // regular file" or "PATH: cannot read file".
 std::string read_scene_file(const std::string& path);
