@@ -20,17 +20,6 @@ vec3 triangle_cross(const Mesh& m, const mat4& to_world, uint32_t t) {
   return glm::cross(b - a, c - a);
 }
 
-// A material with its textures' mean colours folded in: what it reflects and emits on average
-// over its surface. glTF's textured materials usually have a white factor, so without the mean
-// a textured courtyard counted as reflecting 96 % and its ambient term came out 20 times too
-// bright (rho / (1 - rho) at the 0.95 cap).
-Material mean_material(const Scene& scene, const Material& m) {
-  Material out = m;
-  if (m.colour_texture >= 0) out.colour *= scene.textures[size_t(m.colour_texture)].mean();
-  if (m.emission_texture >= 0) out.emission *= scene.textures[size_t(m.emission_texture)].mean();
-  return out;
-}
-
 // Albedo under uniform light (the ambient term's a): kd + ks, plus kt for glass, which passes
 // light on and so counts like reflecting it in the flux balance.
 vec3 material_albedo(const Material& m) {
@@ -91,7 +80,10 @@ LightModel::LightModel(const Scene& scene, float ambient_scale, float cutoff) : 
   double total_area = 0;
   std::vector<Material> means;
   means.reserve(scene.materials.size());
-  for (const Material& m : scene.materials) means.push_back(mean_material(scene, m));
+  // Textures count by their mean colour (core's mean_material): glTF's textured materials
+  // usually have a white factor, and without the mean a textured courtyard counted as
+  // reflecting 96 %, its ambient term 20 times too bright (rho / (1 - rho) at the 0.95 cap).
+  for (const Material& m : scene.materials) means.push_back(mean_material(scene.textures, m));
   for (uint32_t o = 0; o < scene.objects.size(); ++o) {
     const Mesh& mesh = scene.objects[o].mesh;
     const mat4 m0 = scene.objects[o].track.at(0.f).matrix();

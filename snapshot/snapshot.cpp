@@ -566,10 +566,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   }
-  const auto texture_of = [&](int32_t index) -> const Texture* {
-    return index >= 0 && size_t(index) < scene.textures.size() ? &scene.textures[size_t(index)]
-                                                               : nullptr;
-  };
+  const auto texture_of = [&](int32_t index) { return material_texture(scene.textures, index); };
   std::vector<MaterialGpu> mats;
   for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
   for (uint32_t k = 0; k < scene.materials.size(); ++k) {
@@ -583,11 +580,8 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     im.forward_material.push_back(k);
     if (!colour && !emission) continue;
     // The tracer's stand-in where there is no uv, Texture::mean.
-    Material mean = m;
-    if (colour) mean.colour *= colour->mean();
-    if (emission) mean.emission *= emission->mean();
     im.forward_material.back() = uint32_t(mats.size());
-    mats.push_back(gpu_material(mean));
+    mats.push_back(gpu_material(mean_material(scene.textures, m)));
   }
   if (mats.empty()) mats.push_back({});
 
@@ -616,7 +610,6 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       const Material& mat = scene.materials[r.material];
       if (!mat.masked()) continue;
       const Texture* colour = texture_of(mat.colour_texture);
-      if (colour && colour->empty()) colour = nullptr;
       if (colour && im.meshes[i].textured)
         r.alpha = RangeAlpha::kMasked;
       else if (mat.alpha * (colour ? colour->mean_alpha() : 1.f) < mat.alpha_cutoff)

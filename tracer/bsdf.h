@@ -64,13 +64,6 @@ struct ShadingMaterial {
   vec3 emission_mean{1.f};
 };
 
-// The texture of index `i` in `textures`, or null for -1, an index out of range or an empty
-// image (which would otherwise turn the material black).
-inline const Texture* material_texture(const std::vector<Texture>& textures, int32_t i) {
-  if (i < 0 || size_t(i) >= textures.size() || textures[size_t(i)].empty()) return nullptr;
-  return &textures[size_t(i)];
-}
-
 inline ShadingMaterial make_shading_material(const Material& m,
                                              const std::vector<Texture>& textures = {}) {
   ShadingMaterial s;

@@ -151,6 +151,19 @@ bool Scene::animated() const {
   return std::any_of(objects.begin(), objects.end(), [](const Object& o) { return o.animated(); });
 }
 
+const Texture* material_texture(const std::vector<Texture>& textures, int32_t index) {
+  if (index < 0 || size_t(index) >= textures.size() || textures[size_t(index)].empty())
+    return nullptr;
+  return &textures[size_t(index)];
+}
+
+Material mean_material(const std::vector<Texture>& textures, const Material& m) {
+  Material out = m;
+  if (const Texture* t = material_texture(textures, m.colour_texture)) out.colour *= t->mean();
+  if (const Texture* t = material_texture(textures, m.emission_texture)) out.emission *= t->mean();
+  return out;
+}
+
 const char* punctual_type_name(PunctualType t) {
   switch (t) {
     case PunctualType::kPoint:

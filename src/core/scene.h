@@ -59,6 +59,14 @@ struct Reflectances {
 };
 Reflectances reflectances(const Material& m);
 
+// The texture a material's index names in `textures`: null for -1, an index out of range or an
+// empty image (which would otherwise turn the material black). The one rule for every module.
+const Texture* material_texture(const std::vector<Texture>& textures, int32_t index);
+// `m` with its textures' mean colours folded into colour and emission: what it reflects and
+// emits on average over its surface, the stand-in where a mesh has no uvs (and for the preview's
+// ambient term and light groups). Each call scans the textures: call it once per scene.
+Material mean_material(const std::vector<Texture>& textures, const Material& m);
+
 // An indexed triangle mesh in object space. Optional per-vertex shading normals.
 struct Mesh {
   std::vector<vec3> positions;
