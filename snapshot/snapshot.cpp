@@ -367,6 +367,7 @@ struct Snapshot::Impl {
   // without uvs point at it too).
   std::vector<std::array<GLuint, 2>> material_maps;
   std::vector<bool> material_textured;
+  std::vector<uint8_t> light_reaches;  // per object, for the light whose shadow map is drawn
   std::vector<uint32_t> forward_material;
   Program ids, background, depth_only;
   Program ids_masked, depth_masked;  // any_masked only
@@ -1156,6 +1157,10 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       gpu[k].params = glm::vec4(l.planar ? 1.f : 0.f, float(layer), shadow_near, 0.f);
     }
     ++st->shadow_maps;
+    // Whether the light reaches each object, once per light rather than twice per face (for a
+    // spot it costs a cone test).
+    light_reaches.resize(n_objects);
+    for (size_t i = 0; i < n_objects; ++i) light_reaches[i] = l.reaches(world_boxes[i]);
     for (int f = 0; f < 6; ++f) {
       // Faces behind a one-sided panel or outside a spot's cone, or that no visible object can
       // be lit through, are not read this frame (except next to their edges): cleared, not
@@ -1164,7 +1169,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
                             : !l.planar || l.two_sided || face_sees_front(f, l.normal);
       bool any = false;
       for (size_t i = 0; i < n_objects && receives && !any; ++i)
-        any = visible[i] && box_in_face(world_boxes[i], apex, f) && l.reaches(world_boxes[i]);
+        any = visible[i] && light_reaches[i] && box_in_face(world_boxes[i], apex, f);
       receives = receives && any;
       Face* state = reuse_shadows ? &faces[layer][size_t(f)] : nullptr;
       if (state && *state == Face::kMade) {
@@ -1181,7 +1186,7 @@ void Snapshot::Impl::shadow_pass(const std::vector<PreviewLight>& lights,
       ++st->shadow_faces;
       const dmat4 vp = proj * look_at(apex, apex + kFaces[size_t(f)].axis, kFaces[size_t(f)].up);
       for (size_t i = 0; i < n_objects; ++i) {
-        if (i == l.object || !l.reaches(world_boxes[i]) || !box_in_face(world_boxes[i], apex, f))
+        if (i == l.object || !light_reaches[i] || !box_in_face(world_boxes[i], apex, f))
           continue;
         st->shadow_triangles += draw_depth(i, vp, lod(i, apex, texels_per_unit), u_mvp);
       }
