@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include "tracer/sampler.h"
 #include "tracer/tracer.h"
@@ -284,6 +285,49 @@ TEST(SampleCounts, PerPixelCountsAreHonoured) {
     EXPECT_EQ(img.at(0, y), vec3(0.f)) << "zero samples leave the pixel black";
     EXPECT_GT(img.at(10, y).x, 0.f);
   }
+}
+
+// TraceOptions::first_sample continues each pixel's sequence: renders of n1 samples and then n2
+// more starting at n1, weighted by their counts, are one render of n1 + n2 (the same samples,
+// summed in another order). Independent streams (pass 1) are not.
+TEST(SampleCounts, ContinuedRendersAreOneRenderOfTheTotal) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  Tracer tracer(p.scene);
+  const int w = 24, h = 24;
+  ImageU8 first(w, h), more(w, h), all(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      first.at(x, y) = uint8_t(1 + (x * 7 + y) % 5);
+      more.at(x, y) = uint8_t((x + 3 * y) % 9);
+      all.at(x, y) = uint8_t(first.at(x, y) + more.at(x, y));
+    }
+  TraceOptions o;
+  o.seed = 11;
+  const ImageRGB a = tracer.render(first, o);
+  TraceOptions c = o;
+  c.first_sample = &first;
+  const ImageRGB b = tracer.render(more, c);
+  const ImageRGB whole = tracer.render(all, o);
+  TraceOptions independent = o;
+  independent.pass = 1;
+  const ImageRGB other = tracer.render(more, independent);
+  double differs = 0;
+  for (size_t i = 0; i < whole.size(); ++i) {
+    const float n1 = first.pixels[i], n2 = more.pixels[i];
+    const vec3 joined = (n1 * a.pixels[i] + n2 * b.pixels[i]) / (n1 + n2);
+    for (int k = 0; k < 3; ++k)
+      ASSERT_NEAR(joined[k], whole.pixels[i][k], 1e-5f * (1.f + whole.pixels[i][k])) << i;
+    const vec3 mixed = (n1 * a.pixels[i] + n2 * other.pixels[i]) / (n1 + n2);
+    differs += std::abs(mixed.x - whole.pixels[i].x);
+  }
+  EXPECT_GT(differs, 1e-3) << "pass 1 should be a stream of its own";
+  // Past the sampler's 256 points, or a first-sample image of another size: refused.
+  ImageU8 late(w, h, 200), many(w, h, 100);
+  c.first_sample = &late;
+  EXPECT_THROW(tracer.render(many, c), std::invalid_argument);
+  ImageU8 small(2, 2);
+  c.first_sample = &small;
+  EXPECT_THROW(tracer.render(more, c), std::invalid_argument);
 }
 
 TEST(Sampler, PixelPatternsAreStratifiedForEveryCount) {

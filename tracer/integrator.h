@@ -847,8 +847,9 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       uint32_t seed = pixel_seed(options.seed, im.frame, uint32_t(x), uint32_t(y));
       if (options.pass > 0) seed = hash_combine(seed, options.pass);  // its own stream
       const uint32_t slot = uint32_t((y - y0) * tw + (x - x0));
+      const uint32_t first = options.first_sample ? options.first_sample->at(x, y) : 0u;
       for (int s = 0; s < n; ++s) {
-        L.index[filled] = uint32_t(s);
+        L.index[filled] = first + uint32_t(s);
         L.pixel_seed[filled] = seed;
         L.pixel[filled] = slot;
         lane_x[filled] = float(x);

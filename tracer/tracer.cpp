@@ -269,6 +269,13 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
                         const ProgressFn& progress) {
   Impl& im = *impl_;
   const int width = spp.width, height = spp.height;
+  if (const ImageU8* first = options.first_sample) {
+    if (first->width != width || first->height != height)
+      throw std::invalid_argument("render: the first-sample image does not match the counts");
+    for (size_t i = 0; i < spp.pixels.size(); ++i)
+      if (int(first->pixels[i]) + int(spp.pixels[i]) > 256)
+        throw std::invalid_argument("render: a pixel's samples would pass index 255");
+  }
   ImageRGB image(width, height);
   if (width <= 0 || height <= 0) return image;
 

@@ -31,6 +31,12 @@ struct TraceOptions {
   // Which pass of a render of more than 255 spp this is (render_uniform sets it): pass 0 draws
   // the numbers it always did, pass p > 0 an independent stream of its own for every pixel.
   uint32_t pass = 0;
+  // Per pixel, the index of its first sample (null: 0). A render of counts n2 that starts at
+  // n1 draws samples n1 .. n1 + n2 - 1 of the pixel's stream, so that several renders of one
+  // (seed, pass) together are one stratified set, as a single render of n1 + n2 would be
+  // (render --adaptive traces its passes so). Must match the counts' size, with n1 + n2 at
+  // most 256 (the sampler's table); render() throws std::invalid_argument otherwise.
+  const ImageU8* first_sample = nullptr;
 };
 
 struct TraceStats {
