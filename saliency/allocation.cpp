@@ -265,4 +265,135 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
   return out;
 }
 
+ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& na,
+                              const ImageU8& nb, float sigma) {
+  const size_t n = a.pixels.size();
+  if (b.width != a.width || b.height != a.height || na.width != a.width ||
+      na.height != a.height || nb.width != a.width || nb.height != a.height)
+    throw std::invalid_argument("pooled_sample_variance: the images differ in size");
+  if (!(sigma > 0.f) || sigma > 1000.f)
+    throw std::invalid_argument("pooled_sample_variance: sigma must be above 0 and at most 1000");
+  ImageF estimate(a.width, a.height), has(a.width, a.height);
+  double global_sum = 0, global_count = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float d = a.pixels[i] - b.pixels[i];
+    const int x = na.pixels[i], y = nb.pixels[i];
+    if (x == 0 || y == 0 || !std::isfinite(d)) continue;
+    estimate.pixels[i] = d * d / (1.f / float(x) + 1.f / float(y));
+    has.pixels[i] = 1.f;
+    global_sum += estimate.pixels[i];
+    global_count += 1;
+  }
+  if (n == 0 || global_count == 0) return ImageF(a.width, a.height);
+  // Normalised convolution at sigma (sum / weight), shrunk towards the same at kWide sigma as
+  // if that were kPrior kernels' worth of pairs more: a pixel whose neighbourhood has few
+  // pairs (a first pass of one sample there) or a chance value leans on the wider estimate,
+  // and where no pair is within reach even of that, on the image's mean.
+  constexpr float kWide = 8.f, kPrior = 1.f;
+  const ImageF sum = blur(estimate, sigma), weight = blur(has, sigma);
+  const ImageF wide_sum = blur(estimate, kWide * sigma), wide_weight = blur(has, kWide * sigma);
+  const float global = float(global_sum / global_count);
+  ImageF out(a.width, a.height);
+  for (size_t i = 0; i < n; ++i) {
+    const float prior =
+        wide_weight.pixels[i] > 1e-3f ? wide_sum.pixels[i] / wide_weight.pixels[i] : global;
+    out.pixels[i] = std::max(0.f, (sum.pixels[i] + kPrior * prior) / (weight.pixels[i] + kPrior));
+  }
+  return out;
+}
+
+ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const ImageU8& already,
+                        std::span<const uint8_t> fixed, uint64_t samples, int max_spp,
+                        AllocationStats* stats_ptr) {
+  const size_t n = weights.pixels.size();
+  if (variance.width != weights.width || variance.height != weights.height ||
+      already.width != weights.width || already.height != weights.height ||
+      (!fixed.empty() && fixed.size() != n))
+    throw std::invalid_argument("allocate_top_up: the images differ in size");
+  if (max_spp < 1 || max_spp > 255)
+    throw std::invalid_argument("max spp must be 1 to 255, got " + std::to_string(max_spp));
+  // score < 0: no top-up (held, or already at the cap); 0: only the even lift; > 0: sqrt(w v).
+  std::vector<float> score(n);
+  std::vector<float> base(n);  // already, as float
+  double room_scored = 0, room_free = 0;
+  for (size_t i = 0; i < n; ++i) {
+    base[i] = float(already.pixels[i]);
+    const bool held = (!fixed.empty() && fixed[i] != 0) || already.pixels[i] >= max_spp;
+    const float w = weights.pixels[i], v = variance.pixels[i];
+    const float wv = (w > 0.f && v > 0.f) ? w * v : 0.f;  // NaN -> 0
+    score[i] = held ? -1.f : (std::isfinite(wv) ? std::sqrt(wv) : 0.f);
+    if (score[i] > 0.f) room_scored += max_spp - base[i];
+    else if (score[i] == 0.f) room_free += max_spp - base[i];
+  }
+  const double cap = max_spp;
+  std::vector<double> extra(n, 0.0);
+  // Continuous extras for scale k (scored pixels) and level L (the others), and their total.
+  auto fill = [&](double k, double level) {
+    double total = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const float s = score[i];
+      double t = s > 0.f ? std::min(cap, k * double(s)) : s == 0.f ? std::min(cap, level) : 0.0;
+      const double e = std::max(0.0, t - double(base[i]));
+      extra[i] = e;
+      total += e;
+    }
+    return total;
+  };
+  const double goal = double(samples);
+  double k = 0, level = 0;
+  if (goal >= room_scored) {
+    k = 1e30;  // every scored pixel at the cap
+    if (goal > room_scored && room_free > 0) {
+      double lo = 0, hi = cap;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (fill(k, mid) < goal ? lo : hi) = mid;
+      }
+      level = hi;
+    }
+  } else if (goal > 0) {
+    // The total is continuous and non-decreasing in k: bisection in log space.
+    double lo = 0, hi = 1;
+    while (fill(hi, 0) < goal && hi < 1e30) {
+      lo = hi;
+      hi *= 4;
+    }
+    for (int it = 0; it < 60 && hi - lo > 1e-9 * hi; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (fill(mid, 0) < goal ? lo : hi) = mid;
+    }
+    k = hi;
+  }
+  const double reached = goal > 0 ? fill(k, level) : fill(0, 0);
+  // Integers: floors, then one more to the largest fractional parts until the total is met.
+  ImageU8 out(weights.width, weights.height);
+  int64_t floor_total = 0;
+  std::vector<size_t> fractional;
+  for (size_t i = 0; i < n; ++i) {
+    const double f = std::floor(extra[i]);
+    out.pixels[i] = uint8_t(f);
+    floor_total += int64_t(f);
+    if (extra[i] - f > 0) fractional.push_back(i);
+  }
+  int64_t more = std::clamp<int64_t>(std::llround(std::min(goal, reached)) - floor_total, 0,
+                                     int64_t(fractional.size()));
+  if (more > 0) {
+    auto larger = [&](size_t x, size_t y) {
+      const double fx = extra[x] - std::floor(extra[x]), fy = extra[y] - std::floor(extra[y]);
+      return fx > fy || (fx == fy && x < y);
+    };
+    std::nth_element(fractional.begin(), fractional.begin() + (more - 1), fractional.end(), larger);
+    for (int64_t j = 0; j < more; ++j) ++out.pixels[fractional[size_t(j)]];
+  }
+  AllocationStats st;
+  for (size_t i = 0; i < n; ++i) st.total += out.pixels[i];
+  st.mean = n ? double(st.total) / double(n) : 0.0;
+  st.scale = k;
+  st.lift = level;
+  if (!fixed.empty())
+    for (uint8_t f : fixed) st.fixed += f != 0;
+  if (stats_ptr) *stats_ptr = st;
+  return out;
+}
+
 }  // namespace sel::saliency

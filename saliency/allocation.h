@@ -54,4 +54,33 @@ void validate(const AllocationOptions& o);
 ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const uint8_t> fixed = {},
                  AllocationStats* stats = nullptr);
 
+// Saliency and noise together (render --adaptive, bench hybrid@M): a first pass spread by the
+// map gives every pixel two independent half estimates, their difference a per-sample
+// variance v, and the rest of the budget tops the counts up towards Lagrange's optimum for the
+// error weighted by the map, n ~ sqrt(w v) (docs/attention.md, "Saliency and noise").
+
+// Each pixel's per-sample variance from two estimates a and b of it (e.g. display luma of two
+// half renders) with na and nb samples: for independent halves var(a - b) = s^2 (1/na + 1/nb),
+// so (a - b)^2 / (1/na + 1/nb) is a one-sample estimate of s^2. One sample is far too noisy to
+// allocate by, so the result pools them: the Gaussian-weighted mean (sigma pixels, > 0) over
+// the pixels that have both halves (normalised convolution), shrunk towards the same pooled 8
+// times wider, which counts as one kernel's worth of pairs (so a pixel without pairs near it
+// takes the wider estimate, and without any within reach of that, the image's mean). All 0
+// when no pixel has a pair. Non-finite a or b count as no pair. Throws std::invalid_argument
+// when the sizes differ or sigma is not in (0, 1000].
+ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& na,
+                              const ImageU8& nb, float sigma);
+
+// Counts to add to `already` (integers, total = `samples` where reachable) so that the totals
+// n = already + extra approach argmin sum w v / n: n_i = max(already_i, min(max_spp,
+// k sqrt(w_i v_i))) with k fixed by the total, the fractions settled by largest remainders.
+// Pixels in `fixed` (non-zero bytes) and pixels at max_spp get nothing. When the pixels with
+// w v > 0 are all at max_spp before the samples run out, the rest lifts the other free pixels
+// evenly (a level L: n_i = max(already_i, min(max_spp, L))); what even that cannot place is
+// not spent (stats->total says what was). NaN or negative w and v count as 0. Throws
+// std::invalid_argument on mismatched sizes or max_spp outside 1..255.
+ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const ImageU8& already,
+                        std::span<const uint8_t> fixed, uint64_t samples, int max_spp,
+                        AllocationStats* stats = nullptr);
+
 }  // namespace sel::saliency

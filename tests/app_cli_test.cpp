@@ -264,6 +264,15 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"mean_above_max",
                 {"render", "SCENE", "--mean-spp", "40"},
                 "--mean-spp: expected a mean from 1 to 16 (--min-spp to --max-spp), got 40"},
+        BadCase{"adaptive_with_curve",
+                {"render", "SCENE", "--adaptive", "--curve", "sqrt"},
+                "--curve: applies without --adaptive"},
+        BadCase{"adaptive_uniform",
+                {"render", "SCENE", "--adaptive", "--spp", "4"},
+                "--adaptive: applies to --mode selective"},
+        BadCase{"adaptive_mean_above_max",
+                {"render", "SCENE", "--adaptive", "--max-spp", "8", "--mean-spp", "9"},
+                "--mean-spp: expected a mean from 1 to 8 (--min-spp to --max-spp), got 9"},
         BadCase{"frames_backwards",
                 {"render", "SCENE", "--frames", "5-2"},
                 "--frames: expected FIRST-LAST"},
@@ -1025,21 +1034,23 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     EXPECT_GT(fraction, 0.0) << cells[k];
     EXPECT_LE(fraction, 1.0) << cells[k];
   }
-  // Equal work: selective@M over uniform M, then the paper's mapping's mean spp, its time over
-  // uniform 16's and both one's error on the salient quarter, every cell a finite number.
+  // Equal work: selective@M and hybrid@M over uniform M, then the paper's mapping's mean spp,
+  // its time over uniform 16's and both one's error on the salient quarter, every cell a
+  // finite number.
   const size_t work = md.find("| tiny | ", md.find("selective@4 / uniform 4"));
   ASSERT_NE(work, std::string::npos) << md;
   cells.clear();
   std::stringstream ws(md.substr(work, md.find('\n', work) - work));
   for (std::string c; std::getline(ws, c, '|');) cells.push_back(c);
-  ASSERT_EQ(cells.size(), 9u) << md;  // "", the scene, 7 columns
-  for (size_t k = 2; k < 9; ++k) {
+  ASSERT_EQ(cells.size(), 11u) << md;  // "", the scene, 9 columns
+  for (size_t k = 2; k < 11; ++k) {
     const double v = std::stod(cells[k]);
     EXPECT_TRUE(std::isfinite(v)) << cells[k];
     EXPECT_GT(v, 0.0) << cells[k];
   }
   EXPECT_NEAR(std::stod(cells[4]), vs_uniform["selective@8"], 1e-3);
-  EXPECT_NEAR(std::stod(cells[8]), salient["uniform 16"], 1e-5);
+  EXPECT_NEAR(std::stod(cells[6]), vs_uniform["hybrid@8"], 1e-3);
+  EXPECT_NEAR(std::stod(cells[10]), salient["uniform 16"], 1e-5);
   const std::vector<std::string> refs = entries(out / "references");
   ASSERT_EQ(refs.size(), 1u);
   const auto written = fs::last_write_time(out / "references" / refs[0]);
@@ -1178,6 +1189,19 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json = slurp(dir / "b" / "shot.stats.json");
   EXPECT_NEAR(json_value(json, "mean_spp"), 3.0, 0.015) << json;
+  EXPECT_NE(json.find("\"adaptive\": false"), std::string::npos) << json;
+
+  // --adaptive: the default budget of 4 and cap of 64, its first pass recorded.
+  r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--adaptive",
+                     "--quiet", "--out", (dir / "e" / "shot.exr").string()},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json = slurp(dir / "e" / "shot.stats.json");
+  EXPECT_NE(json.find("\"adaptive\": true"), std::string::npos) << json;
+  EXPECT_NEAR(json_value(json, "mean_spp"), 4.0, 1e-3) << json;
+  EXPECT_EQ(json_value(json, "max_spp"), 64) << json;
+  EXPECT_NEAR(json_value(json, "pilot_mean_spp"), 2.8, 0.01) << json;
+  EXPECT_EQ(json_value(json, "samples"), 4 * 48 * 40) << json;
 
   // A map from elsewhere: all white gives every pixel but the fixed ones the maximum.
   sel::write_exr((dir / "white.exr").string(), sel::ImageF(48, 40, 1.f));

@@ -1,10 +1,12 @@
 // Samples per pixel from a saliency map: the paper's mapping, the budget mode, the fixed-pixel
-// mask, smoothing and the cap on neighbouring jumps.
+// mask, smoothing and the cap on neighbouring jumps; the noise-aware top-up and its variance
+// estimate (render --adaptive).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -235,6 +237,132 @@ TEST(Allocation, BadOptionsAreRejected) {
   o.max_jump = -2;
   bad(o);
   EXPECT_THROW(allocate(m, {}, std::vector<uint8_t>(3, 0)), std::invalid_argument);
+}
+
+// --- the noise-aware top-up: pooled_sample_variance and allocate_top_up ---
+
+// Two independent half estimates of a pixel whose samples have variance s2, with na and nb
+// samples: Gaussian noise of variance s2 / na and s2 / nb around the same value.
+TEST(PooledVariance, RecoversTheSampleVarianceFromUnequalHalves) {
+  const int w = 64, h = 64;
+  ImageF a(w, h), b(w, h);
+  ImageU8 na(w, h, 3), nb(w, h, 1);
+  std::mt19937 rng(7);
+  const float s2 = 0.04f;
+  std::normal_distribution<float> ga(0.f, std::sqrt(s2 / 3.f)), gb(0.f, std::sqrt(s2 / 1.f));
+  for (size_t i = 0; i < a.size(); ++i) {
+    a.pixels[i] = 0.5f + ga(rng);
+    b.pixels[i] = 0.5f + gb(rng);
+  }
+  const ImageF v = pooled_sample_variance(a, b, na, nb, 3.f);
+  // Pooled over about 4 pi 3^2 = 113 pairs, each chi-square with one degree of freedom: the
+  // estimate's relative standard error is about sqrt(2 / 113) = 0.13; the image mean is
+  // much tighter. A formula with (na + nb) or na nb in the wrong place is off by 1.3x or more.
+  double mean = 0;
+  for (float x : v.pixels) mean += x;
+  mean /= double(v.size());
+  EXPECT_NEAR(mean, s2, 0.06 * s2);
+  EXPECT_NEAR(v.at(32, 32), s2, 0.5 * s2);
+}
+
+TEST(PooledVariance, LocalWhereThereArePairsTheWiderEstimateWhereNot) {
+  // A row of 200: pairs with s2 = 0.01 on the left (x < 100) and 0.09 on the right, except for
+  // a gap without pairs at 140..159. Halves of one sample differing by d give d^2 / 2.
+  const int w = 200, h = 1;
+  ImageF a(w, h, 0.f), b(w, h, 0.f);
+  ImageU8 na(w, h, 1), nb(w, h, 1);
+  for (int x = 0; x < w; ++x) a.at(x, 0) = std::sqrt(2.f * (x < 100 ? 0.01f : 0.09f));
+  for (int x = 140; x < 160; ++x) nb.at(x, 0) = 0;
+  a.at(60, 0) = NAN;  // a NaN half is no pair, not a NaN estimate
+  const ImageF v = pooled_sample_variance(a, b, na, nb, 1.f);
+  for (float x : v.pixels) EXPECT_TRUE(std::isfinite(x));
+  // Far from the edge and the gap, local and wide agree: the value itself.
+  EXPECT_NEAR(v.at(30, 0), 0.01f, 1e-5f);
+  EXPECT_NEAR(v.at(60, 0), 0.01f, 1e-5f);
+  EXPECT_NEAR(v.at(125, 0), 0.09f, 1e-5f);
+  // Inside the gap the local kernel (sigma 1) holds no pair: the wide one (sigma 8) speaks,
+  // and it only sees the right side's 0.09.
+  EXPECT_NEAR(v.at(150, 0), 0.09f, 1e-4f);
+  // At the edge the two sides mix, monotonically.
+  for (int x = 90; x < 110; ++x) EXPECT_LE(v.at(x, 0), v.at(x + 1, 0) + 1e-6f) << x;
+  EXPECT_GT(v.at(100, 0), 0.02f);
+  EXPECT_LT(v.at(99, 0), 0.08f);
+  // No pair anywhere: nothing to say, zeros.
+  const ImageF none = pooled_sample_variance(a, b, na, ImageU8(w, h, 0), 1.f);
+  for (float x : none.pixels) EXPECT_EQ(x, 0.f);
+  EXPECT_THROW(pooled_sample_variance(a, b, na, ImageU8(w, 2), 1.f), std::invalid_argument);
+  EXPECT_THROW(pooled_sample_variance(a, b, na, nb, 0.f), std::invalid_argument);
+}
+
+double weighted_mse(const ImageF& w, const ImageF& v, const ImageU8& n) {
+  double e = 0;
+  for (size_t i = 0; i < w.size(); ++i) e += double(w.pixels[i]) * v.pixels[i] / n.pixels[i];
+  return e;
+}
+
+TEST(TopUp, SamplesGoWhereSqrtOfWeightTimesVarianceSays) {
+  // Two halves, equal weights, variance 4x on the right: Lagrange's n ~ sqrt(w v) gives the
+  // right twice the samples of the left.
+  const int w = 20, h = 10;
+  ImageF weights(w, h, 0.5f), variance(w, h, 0.01f);
+  for (int y = 0; y < h; ++y)
+    for (int x = w / 2; x < w; ++x) variance.at(x, y) = 0.04f;
+  const ImageU8 already(w, h, 1);
+  AllocationStats st;
+  const ImageU8 extra = allocate_top_up(weights, variance, already, {}, 5 * w * h, 64, &st);
+  EXPECT_EQ(st.total, uint64_t(5 * w * h));
+  EXPECT_EQ(total(extra), uint64_t(5 * w * h));
+  // Totals 1 + extra: 4 on the left, 8 on the right (mean 6).
+  EXPECT_EQ(extra.at(0, 0) + 1, 4);
+  EXPECT_EQ(extra.at(w - 1, h - 1) + 1, 8);
+}
+
+TEST(TopUp, NearTheIntegerOptimumOfABruteForceSearch) {
+  // Four pixels, already 1, 2, 1, 3; every way of adding 6 samples (at most 10 each) tried.
+  ImageF weights(4, 1), variance(4, 1);
+  weights.pixels = {1.f, 0.2f, 0.6f, 0.9f};
+  variance.pixels = {0.3f, 1.5f, 0.05f, 2.f};
+  ImageU8 already(4, 1);
+  already.pixels = {1, 2, 1, 3};
+  double best = 1e30;
+  for (int a = 0; a <= 6; ++a)
+    for (int b = 0; a + b <= 6; ++b)
+      for (int c = 0; a + b + c <= 6; ++c) {
+        ImageU8 n(4, 1);
+        n.pixels = {uint8_t(1 + a), uint8_t(2 + b), uint8_t(1 + c), uint8_t(3 + 6 - a - b - c)};
+        best = std::min(best, weighted_mse(weights, variance, n));
+      }
+  const ImageU8 extra = allocate_top_up(weights, variance, already, {}, 6, 10);
+  ImageU8 n(4, 1);
+  for (int i = 0; i < 4; ++i) n.pixels[size_t(i)] = uint8_t(already.pixels[size_t(i)] + extra.pixels[size_t(i)]);
+  EXPECT_EQ(total(extra), 6u);
+  EXPECT_LE(weighted_mse(weights, variance, n), 1.05 * best);
+  // Never below what a pixel already has: the top-up only adds.
+  for (int i = 0; i < 4; ++i) EXPECT_GE(n.pixels[size_t(i)], already.pixels[size_t(i)]);
+}
+
+TEST(TopUp, HeldPixelsCapsAndTheEvenLift) {
+  const int w = 6, h = 1;
+  ImageF weights(w, h, 1.f), variance(w, h, 0.f);
+  variance.pixels = {0.1f, 0.1f, 0.f, 0.f, 0.1f, NAN};
+  ImageU8 already(w, h, 2);
+  already.at(4, 0) = 8;                   // at the cap
+  std::vector<uint8_t> fixed(w, 0);
+  fixed[1] = 1;                           // held: background or an emitter
+  // Pixel 0 can take 6 more; the other 8 lift pixels 2, 3 and 5 (no variance, or NaN) evenly.
+  AllocationStats st;
+  ImageU8 extra = allocate_top_up(weights, variance, already, fixed, 14, 8, &st);
+  EXPECT_EQ(extra.pixels, (std::vector<uint8_t>{6, 0, 3, 3, 0, 2}) );  // ties by index
+  EXPECT_EQ(st.total, 14u);
+  // More than every free pixel can take: each at the cap, the rest not spent.
+  extra = allocate_top_up(weights, variance, already, fixed, 1000, 8, &st);
+  EXPECT_EQ(extra.pixels, (std::vector<uint8_t>{6, 0, 6, 6, 0, 6}));
+  EXPECT_EQ(st.total, 24u);
+  // Nothing to spend.
+  extra = allocate_top_up(weights, variance, already, fixed, 0, 8, &st);
+  EXPECT_EQ(st.total, 0u);
+  EXPECT_THROW(allocate_top_up(weights, variance, already, fixed, 4, 0), std::invalid_argument);
+  EXPECT_THROW(allocate_top_up(weights, ImageF(2, 2), already, fixed, 4, 8), std::invalid_argument);
 }
 
 }  // namespace

@@ -6,11 +6,11 @@
 //   uniform N          N = 1, 2, 4, 8, 16 samples per pixel
 //   selective          the paper's mapping (1-16 spp from the preview's saliency map)
 //   selective@M        the same map at a budget of M mean spp (M = 2, 4, 8)
-//   adaptive@M         no saliency: two 1 spp half buffers, a per-pixel error estimate from their
-//                      difference, the other M - 2 samples per pixel spread in proportion to the
-//                      estimated standard deviation (n ~ sigma minimises the plain MSE)
-//   hybrid@M           the same pilot, spread in proportion to sqrt(saliency x variance)
-//                      (n ~ sqrt(w) sigma minimises the MSE weighted by w)
+//   hybrid@M           render --adaptive at a budget of M (M = 4, 8): 70 % of the samples by the
+//                      map's square root, traced as two halves whose difference estimates each
+//                      pixel's noise v, the rest towards n ~ sqrt(S v) (app/adaptive_render.h)
+//   adaptive@M         the same with a flat map and no snapshot: variance-adaptive sampling
+//                      without saliency (n ~ sqrt(v) minimises the plain MSE)
 // Each render is judged against the reference by every compare metric, the weighted RMSE by the
 // reference's own saliency (SelectivePipeline::judging_map: the pipeline's model on the
 // reference's colour and the frame's depth, motion and ids), and by the RMSE over the quarter of
@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "app/adaptive_render.h"
 #include "app/commands.h"
 #include "app/frame_saliency.h"
 #include "app/progress.h"
@@ -67,11 +68,12 @@ constexpr OptionSpec kOptions[] = {
 const std::string kHelp =
     "usage: selective bench SCENE... --out DIR [options]\n\n"
     "Renders each SCENE's frame with every strategy (uniform 1-16 spp, selective with the\n"
-    "paper's mapping and at budgets of 2, 4 and 8 mean spp, a variance-adaptive baseline and a\n"
-    "saliency x variance hybrid at 4 and 8) and measures each one's time and error (RMSE,\n"
-    "relMSE, PSNR, SSIM, the RMSE weighted by the reference's saliency and the RMSE over the\n"
-    "quarter of the pixels that saliency rates highest) against a converged reference, cached\n"
-    "in DIR/references. Writes DIR/bench.csv, DIR/bench.md and DIR/<scene>.<metric>.svg.\n\n"
+    "paper's mapping and at budgets of 2, 4 and 8 mean spp, a variance-adaptive baseline and\n"
+    "render --adaptive (saliency and noise) at 4 and 8 as hybrid@M) and measures each one's\n"
+    "time and error (RMSE, relMSE, PSNR, SSIM, the RMSE weighted by the reference's saliency\n"
+    "and the RMSE over the quarter of the pixels that saliency rates highest) against a\n"
+    "converged reference, cached in DIR/references. Writes DIR/bench.csv, DIR/bench.md and\n"
+    "DIR/<scene>.<metric>.svg.\n\n"
     "options:\n";
 
 struct Settings {
@@ -228,24 +230,6 @@ ImageRGB render_reference(Tracer& tracer, int width, int height, int spp, TraceO
   return tracer.render_uniform(width, height, spp, o, nullptr, progress);
 }
 
-// The value at the `q` quantile of `v` (a copy is sorted).
-float quantile(std::vector<float> v, double q) {
-  if (v.empty()) return 0.f;
-  const size_t k = std::min(v.size() - 1, size_t(q * double(v.size())));
-  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-  return v[k];
-}
-
-// Values over their 99th percentile, clamped to [0, 1] (a handful of fireflies must not
-// flatten the rest).
-void normalise(ImageF* m) {
-  const float top = quantile(m->pixels, 0.99);
-  const float s = top > 0.f ? 1.f / top : 0.f;
-  for (float& v : m->pixels) v = std::clamp(v * s, 0.f, 1.f);
-}
-
-
-
 std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   const Scene scene = load_scene_reporting(path, {}, s.width, s.height);
   const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
@@ -348,62 +332,35 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     selective("selective@" + std::to_string(int(m)), counts, st.mean, m, seconds_since(t0));
   }
 
-  // The pilot: two independent 1 spp buffers, their difference the error estimate.
-  TraceOptions pilot_a = options, pilot_b = options;
-  pilot_a.seed = 100;
-  pilot_b.seed = 101;
-  TraceStats ta, tb;
-  const ImageRGB a = tracer.render_uniform(W, H, 1, pilot_a, &ta);
-  const ImageRGB b = tracer.render_uniform(W, H, 1, pilot_b, &tb);
-  const double pilot_s = ta.trace_s + tb.trace_s;
-  const auto t_estimate = std::chrono::steady_clock::now();
-  const ImageF ya = display_luminance(a), yb = display_luminance(b);
-  ImageF sigma(W, H);  // |difference| ~ the standard deviation of one sample
-  for (size_t i = 0; i < sigma.size(); ++i) sigma.pixels[i] = std::abs(ya.pixels[i] - yb.pixels[i]);
-  const double estimate_s = seconds_since(t_estimate);
-
-  const auto adaptive = [&](const std::string& family, const ImageF& map_in, double m,
-                            bool with_saliency) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ImageF map = map_in;
-    normalise(&map);
-    saliency::AllocationOptions o;
-    o.min_spp = 1;
-    o.max_spp = 14;  // 16 with the pilot's two
-    o.mean_spp = float(m - 2.0);
-    o.smooth = 1.5f;  // one pilot pair is a noisy estimate
-    saliency::AllocationStats st;
-    const ImageU8 extra = saliency::allocate(map, o, {}, &st);
-    const double allocation_s = seconds_since(t0) + estimate_s;
+  // The noise-aware renders (render --adaptive): adaptive@M with a flat map (no saliency, no
+  // snapshot), hybrid@M with the attention map and the pipeline's held pixels.
+  const ImageF flat(W, H, 1.f);
+  const auto adaptive = [&](const std::string& family, double m) {
+    const bool with_saliency = family == "hybrid";
+    AdaptiveOptions ao;  // render --adaptive's defaults (at most 64 spp)
+    ao.mean_spp = m;
     TraceOptions eo = options;
-    eo.seed = family == "adaptive" ? 200 : 300;
-    TraceStats ts;
-    const ImageRGB more = tracer.render(extra, eo, &ts);
-    ImageRGB image(W, H);
-    for (size_t i = 0; i < image.size(); ++i) {
-      const float n = float(extra.pixels[i]);
-      image.pixels[i] = (a.pixels[i] + b.pixels[i] + n * more.pixels[i]) / (2.f + n);
-    }
+    eo.seed = with_saliency ? 300 : 200;
+    const AdaptiveResult ar =
+        with_saliency ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo)
+                      : render_adaptive(tracer, flat, {}, ao, eo);
     Row r;
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;
     r.budget = m;
-    r.mean_spp = 2.0 + st.mean;
-    r.pilot_s = pilot_s;
-    r.allocation_s = allocation_s;
-    r.trace_s = ts.trace_s;
+    r.mean_spp = ar.mean;
+    r.pilot_s = ar.pilot_s;
+    r.allocation_s = ar.estimate_s;
+    r.trace_s = ar.trace_s;
     if (with_saliency) {
       r.snapshot_s = sf.snapshot_s;
       r.map_s = sf.saliency_s;
     }
-    add(r, image);
+    add(r, ar.image);
   };
-  ImageF hybrid_map(W, H);
-  for (size_t i = 0; i < hybrid_map.size(); ++i)
-    hybrid_map.pixels[i] = std::sqrt(selective_map.pixels[i]) * sigma.pixels[i];
   for (double m : {4.0, 8.0}) {
-    adaptive("adaptive", sigma, m, false);
-    adaptive("hybrid", hybrid_map, m, true);
+    adaptive("adaptive", m);
+    adaptive("hybrid", m);
   }
   return rows;
 }
@@ -556,9 +513,10 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
   // Equal work: each budget against uniform at its mean spp (the same seed, the same number of
   // samples); the paper's mapping against uniform 16, by time and by the salient quarter.
   o << "\n| scene | weighted RMSE, selective@2 / uniform 2 | selective@4 / uniform 4 | "
-       "selective@8 / uniform 8 | selective: mean spp | selective's time / uniform 16's | "
+       "selective@8 / uniform 8 | hybrid@4 / uniform 4 | hybrid@8 / uniform 8 | "
+       "selective: mean spp | selective's time / uniform 16's | "
        "salient quarter's RMSE, selective | uniform 16 |\n"
-       "|---|---|---|---|---|---|---|---|\n";
+       "|---|---|---|---|---|---|---|---|---|---|\n";
   const auto cell = [&](double v, const char* format) {
     if (!std::isfinite(v)) return std::string("-");
     std::snprintf(buf, sizeof buf, format, v);
@@ -569,8 +527,8 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
     const Row* u16 = find_row(rows, scene, "uniform 16");
     if (!sel || !u16) continue;
     o << "| " << scene << " |";
-    for (int m : {2, 4, 8}) {
-      const Row* r = find_row(rows, scene, "selective@" + std::to_string(m));
+    for (const char* strategy : {"selective@2", "selective@4", "selective@8", "hybrid@4", "hybrid@8"}) {
+      const Row* r = find_row(rows, scene, strategy);
       o << " " << cell(r ? weighted_vs_uniform(rows, *r) : std::nan(""), "%.3f") << " |";
     }
     const double time_ratio = u16->total_s() > 0 ? sel->total_s() / u16->total_s() : std::nan("");

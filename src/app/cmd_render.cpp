@@ -30,6 +30,7 @@
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
+#include "app/adaptive_render.h"
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
@@ -75,6 +76,10 @@ constexpr OptionSpec kRenderOptions[] = {
                       "pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
     {"--curve", "C", "selective: samples from the map (linear, default: the paper's mapping) "
                      "or from its square root (sqrt)"},
+    {"--adaptive", "",
+     "selective: spread the samples by saliency and by each pixel's noise, measured by a "
+     "first pass of 70 % of them (budget --mean-spp, default 4; --max-spp default 64; "
+     "--min-spp is the first pass's least)"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
@@ -151,7 +156,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
   const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp", "--smooth",
-                                  "--max-jump", "--map", "--stretch", "--curve"};
+                                  "--max-jump", "--map", "--stretch", "--curve", "--adaptive"};
   if (!selective)
     for (const char* name : selective_only)
       if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
@@ -159,9 +164,15 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     for (const OptionSpec& o : saliency_model_option_specs())
       if (args.has(o.name))
         throw UsageError(std::string(o.name) + ": applies to --mode selective");
+  const bool adaptive = args.has("--adaptive");
+  if (adaptive)
+    for (const char* name : {"--smooth", "--max-jump", "--stretch", "--curve"})
+      if (args.has(name))
+        throw UsageError(std::string(name) + ": applies without --adaptive (its first pass "
+                                             "uses the square-root curve, its second the noise)");
   saliency::AllocationOptions alloc;
   alloc.min_spp = int_option(args, "--min-spp", 1, 255).value_or(1);
-  alloc.max_spp = int_option(args, "--max-spp", 1, 255).value_or(16);
+  alloc.max_spp = int_option(args, "--max-spp", 1, 255).value_or(adaptive ? 64 : 16);
   if (alloc.max_spp < alloc.min_spp)
     throw UsageError("--max-spp: expected at least --min-spp (" + std::to_string(alloc.min_spp) +
                      "), got " + std::to_string(alloc.max_spp));
@@ -172,6 +183,20 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
                        " to " + std::to_string(alloc.max_spp) +
                        " (--min-spp to --max-spp), got " + *v);
     alloc.mean_spp = float(m);
+  }
+  AdaptiveOptions adaptive_options;
+  if (adaptive) {
+    if (alloc.mean_spp <= 0.f) {
+      alloc.mean_spp = float(std::clamp(4, alloc.min_spp, alloc.max_spp));
+    }
+    adaptive_options.mean_spp = alloc.mean_spp;
+    adaptive_options.max_spp = alloc.max_spp;
+    adaptive_options.pilot_min_spp = alloc.min_spp;
+    try {
+      validate(adaptive_options);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
   }
   if (auto v = args.get("--smooth")) {
     alloc.smooth = float(parse_number_from("--smooth", *v, 0.0, 1000.0));
@@ -326,8 +351,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       } else {
         record.map_source = "saliency";
       }
-      pipeline->frame(f, &sf, map);
-      const saliency::AllocationStats& alloc_stats = sf.allocation;
+      pipeline->frame(f, &sf, map, !adaptive);
+      saliency::AllocationStats& alloc_stats = sf.allocation;
       counts = std::move(sf.counts);
       record.snapshot_s = sf.snapshot_s;
       record.saliency_s = sf.saliency_s;
@@ -337,6 +362,24 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       record.shadow_maps = sf.snapshot.shadow_maps;
       record.environment_maps = sf.snapshot.environment_maps;
       record.motion_pass = sf.snapshot.moving;
+      std::optional<AdaptiveResult> ar;
+      if (adaptive) {
+        progress.set_samples_per_frame(uint64_t(std::llround(alloc.mean_spp * double(pixels))));
+        ar = render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
+                             adaptive_options, options, on_progress);
+        counts = std::move(ar->counts);
+        image = std::move(ar->image);
+        stats = ar->trace;
+        alloc_stats.total = 0;
+        for (uint8_t c : counts.pixels) alloc_stats.total += c;
+        alloc_stats.mean = double(alloc_stats.total) / double(pixels);
+        alloc_stats.fixed = 0;
+        for (uint8_t c : pipeline->fixed()) alloc_stats.fixed += c != 0;
+        record.adaptive = true;
+        record.pilot_mean_spp = ar->pilot_mean;
+        record.pilot_s = ar->pilot_s;
+        record.estimate_s = ar->estimate_s;
+      }
       if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
         progress.clear();
         std::fprintf(stderr,
@@ -351,9 +394,12 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       record.min_spp = alloc.min_spp;
       record.max_spp = alloc.max_spp;
       record.mode = "selective";
-      before_trace_total_s += record.snapshot_s + record.saliency_s + record.allocation_s;
-      progress.set_samples_per_frame(alloc_stats.total);
-      image = tracer.render(counts, options, &stats, on_progress);
+      before_trace_total_s +=
+          record.snapshot_s + record.saliency_s + record.allocation_s + record.estimate_s;
+      if (!adaptive) {
+        progress.set_samples_per_frame(alloc_stats.total);
+        image = tracer.render(counts, options, &stats, on_progress);
+      }
     } else {
       image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress);
     }

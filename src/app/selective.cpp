@@ -79,7 +79,7 @@ void SelectivePipeline::snapshot_and_map(int f, SelectiveFrame* out, bool comput
   out->saliency_s = seconds_since(t0);
 }
 
-void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
+void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map, bool allocate) {
   snapshot_and_map(f, out, map == nullptr);
   if (!map) map = &maps_.composite;
 
@@ -100,7 +100,7 @@ void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map) {
         }
       fixed_[size_t(y) * size_t(w) + size_t(x)] = same ? 1 : 0;
     }
-  out->counts = saliency::allocate(*map, allocation_, fixed_, &out->allocation);
+  if (allocate) out->counts = saliency::allocate(*map, allocation_, fixed_, &out->allocation);
   out->allocation_s = seconds_since(t0);
 }
 

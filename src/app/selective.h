@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -43,7 +44,9 @@ class SelectivePipeline {
   // allocation. `out` gets the snapshot and saliency parts.
   void map(int f, SelectiveFrame* out);
   // Frame `f` (the next in order): its counts. `map`, if given, replaces the saliency map.
-  void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr);
+  // Without `allocate` only the held pixels (fixed()) are found, for a caller that allocates
+  // itself (render --adaptive); out->counts stays empty.
+  void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr, bool allocate = true);
   // Counts for `map` with other allocation options, holding the last frame's background and
   // directly seen emitters at o.min_spp as frame() does (frame() must have run).
   ImageU8 reallocate(const ImageF& map, const saliency::AllocationOptions& o,
@@ -57,6 +60,8 @@ class SelectivePipeline {
   void skip(int f);
 
   bool still() const { return still_; }
+  // The last frame's held pixels (background, emitters seen directly): one byte per pixel.
+  std::span<const uint8_t> fixed() const { return fixed_; }
   const saliency::Maps& maps() const { return maps_; }
   const SnapshotBuffers& buffers() const { return buffers_; }
 

@@ -188,7 +188,12 @@ std::string frame_stats_json(const FrameStats& s) {
         .add_uint("lights_used", s.lights_used)
         .add_uint("shadow_maps", s.shadow_maps)
         .add_uint("environment_maps", s.environment_maps)
-        .add_string("motion_pass", s.motion_pass ? "yes" : "no");
+        .add_string("motion_pass", s.motion_pass ? "yes" : "no")
+        .add_bool("adaptive", s.adaptive);
+    if (s.adaptive)
+      j.add_number("pilot_mean_spp", s.pilot_mean_spp)
+          .add_number("pilot_s", s.pilot_s)
+          .add_number("estimate_s", s.estimate_s);
   }
   return j.str();
 }

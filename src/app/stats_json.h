@@ -73,6 +73,10 @@ struct FrameStats {
   std::string channels;          // each channel's state, e.g. "rg, ..., motion (still frame)"
   uint32_t shadow_maps = 0, environment_maps = 0, lights_used = 0;
   bool motion_pass = false;
+  // render --adaptive (written when true): the first pass's mean spp and time (its allocation
+  // and trace), and the noise estimate's and top-up's time; trace_s is then both passes'.
+  bool adaptive = false;
+  double pilot_mean_spp = 0, pilot_s = 0, estimate_s = 0;
 };
 
 std::string frame_stats_json(const FrameStats& s);

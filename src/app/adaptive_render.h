@@ -1,0 +1,62 @@
+// The selective render with a noise estimate (render --adaptive, bench hybrid@M): the saliency
+// map alone assumes every pixel's samples are equally noisy, which is far from true (a glossy
+// highlight or a caustic needs many more than a matte wall). Two passes:
+//   1. `pilot_share` of the budget spread by the map (the square-root curve), each pixel's
+//      samples traced as two halves (a pixel with one sample has one half);
+//   2. the halves' difference in display luma gives each pixel's noise v, pooled over a
+//      neighbourhood (saliency::pooled_sample_variance), and the rest of the budget tops the
+//      counts up towards n ~ sqrt(S v) (saliency::allocate_top_up), which minimises the error
+//      weighted by the map S.
+// The halves and the top-up are consecutive parts of each pixel's one stratified sample
+// sequence (TraceOptions::first_sample), so the image, the mean of all samples, is as well
+// stratified as a single render of the final counts. The halves are then not independent and
+// v is not exactly the per-sample variance, but the top-up only needs its relative values
+// (its scale cancels in n ~ sqrt(S v)). With a flat map it is plain variance-adaptive
+// sampling (the bench's adaptive@M baseline). docs/attention.md, "Saliency and noise".
+#pragma once
+
+#include <span>
+
+#include "core/image.h"
+#include "saliency/allocation.h"
+#include "tracer/tracer.h"
+
+namespace sel::app {
+
+struct AdaptiveOptions {
+  double mean_spp = 4;      // the whole budget, both passes, per pixel
+  int max_spp = 64;         // per pixel, both passes together (render --adaptive's default)
+  // Of the budget, in the first pass. The first pass's samples are not lost (they are part of
+  // the image) but are spread by the map alone; the second's estimate needs enough of them.
+  double pilot_share = 0.7;
+  int pilot_min_spp = 1;  // first pass: fewest per pixel (a pixel with one has no halves and
+                          // takes its neighbours' estimate)
+  // The variance estimate's pooling radius as a fraction of the image's longer side (a
+  // Gaussian's sigma: 1 px at 900, at least half a pixel). Noise changes sharply at shadow
+  // and highlight edges, so pooling wider blurs what the estimate is for.
+  double pool_sigma = 1.0 / 900.0;
+};
+
+struct AdaptiveResult {
+  ImageRGB image;
+  ImageU8 counts;        // both passes
+  ImageF variance;       // the pooled noise estimate v (display luma, relative)
+  double pilot_mean = 0; // the first pass's mean spp
+  double mean = 0;       // both passes'
+  double pilot_s = 0, estimate_s = 0, trace_s = 0;  // first pass, variance + top-up, second pass
+  TraceStats trace;      // both passes
+};
+
+// Throws std::invalid_argument naming the option when the options are impossible (a budget
+// under the pilot's least, max below the budget, a share outside (0, 1]).
+void validate(const AdaptiveOptions& o);
+
+// `map` (values in [0, 1]) weights the error; pixels in `fixed` (non-zero bytes: background,
+// emitters seen directly) get pilot_min_spp and nothing more, as the selective render holds
+// them. `trace` gives the seed, pass, depth and threads (its first_sample is replaced).
+// `progress` (if set) gets the samples done out of the whole budget.
+AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
+                               const AdaptiveOptions& o, const TraceOptions& trace,
+                               const ProgressFn& progress = {});
+
+}  // namespace sel::app

@@ -1,0 +1,102 @@
+// render --adaptive's two passes (app/adaptive_render.h): the budget is met, the image is the
+// mean of every sample (checked against the white furnace's closed form), the second pass
+// follows the map, held pixels get the first pass's least, and the result is deterministic.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "app/adaptive_render.h"
+#include "tracer_test_scenes.h"
+
+namespace sel::app {
+namespace {
+
+double mean_of(const ImageU8& n) {
+  double s = 0;
+  for (uint8_t v : n.pixels) s += v;
+  return s / double(n.size());
+}
+
+TEST(AdaptiveRender, FurnaceMeanIsTheClosedFormAndTheBudgetIsMet) {
+  const float albedo = 0.5f, le = 0.5f;
+  const Scene scene = test::furnace_scene(albedo, le);
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(0));
+  TraceOptions t;
+  t.max_depth = 40;
+  t.seed = 3;
+  const int w = 48, h = 48;
+  ImageF map(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) map.at(x, y) = float(x) / float(w - 1);  // a ramp
+  AdaptiveOptions o;
+  o.mean_spp = 8;
+  const AdaptiveResult r = render_adaptive(tracer, map, {}, o, t);
+  EXPECT_NEAR(r.mean, 8.0, 1.0 / (w * h));
+  EXPECT_NEAR(mean_of(r.counts), 8.0, 1.0 / (w * h));
+  EXPECT_NEAR(r.pilot_mean, 0.7 * 8, 1.0 / (w * h));
+  EXPECT_EQ(r.trace.samples, uint64_t(8 * w * h));
+  // le (1 - albedo^41) / (1 - albedo) = 1 (to 1e-12). The passes' images must be weighted by
+  // their counts: dividing by the first pass's alone would give about 8 / 5.6.
+  double sum = 0, sum2 = 0;
+  for (const vec3& c : r.image.pixels) {
+    sum += c.g;
+    sum2 += double(c.g) * c.g;
+  }
+  const double n = double(r.image.size()), mean = sum / n;
+  const double stderr_ = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n);
+  ASSERT_LT(4 * stderr_, 0.02);
+  EXPECT_NEAR(mean, 1.0, 0.02);
+  for (size_t i = 0; i < r.counts.size(); ++i) ASSERT_LE(r.counts.pixels[i], o.max_spp);
+  // The same inputs give the same image.
+  const AdaptiveResult again = render_adaptive(tracer, map, {}, o, t);
+  EXPECT_EQ(again.counts.pixels, r.counts.pixels);
+  for (size_t i = 0; i < r.image.size(); ++i) ASSERT_EQ(again.image.pixels[i], r.image.pixels[i]);
+}
+
+TEST(AdaptiveRender, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
+  const Scene scene = test::furnace_scene(0.5f, 0.5f);
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(0));
+  TraceOptions t;
+  t.seed = 9;
+  const int w = 40, h = 20;
+  ImageF map(w, h, 0.f);
+  for (int y = 0; y < h; ++y)
+    for (int x = w / 2; x < w; ++x) map.at(x, y) = 1.f;  // right half salient
+  std::vector<uint8_t> fixed(size_t(w * h), 0);
+  fixed[size_t(w - 1)] = 1;  // one held pixel, top right
+  AdaptiveOptions o;
+  o.mean_spp = 4;
+  const AdaptiveResult r = render_adaptive(tracer, map, fixed, o, t);
+  EXPECT_NEAR(r.mean, 4.0, 1.0 / (w * h));
+  // The left half (weight 0) keeps its one first-pass sample; the right half has the rest.
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w / 2; ++x) ASSERT_EQ(r.counts.at(x, y), 1) << x << "," << y;
+  EXPECT_EQ(r.counts.at(w - 1, 0), 1);
+  double right = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = w / 2; x < w; ++x) right += r.counts.at(x, y);
+  EXPECT_NEAR(right / (w / 2 * h), 7.0, 0.01);
+}
+
+TEST(AdaptiveRender, ImpossibleOptionsAreRefused) {
+  AdaptiveOptions o;
+  o.mean_spp = 100;  // above max_spp 64
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o = {};
+  o.max_spp = 1;
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o = {};
+  o.pilot_share = 0;
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o = {};
+  o.mean_spp = std::nan("");
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  EXPECT_NO_THROW(validate(AdaptiveOptions{}));
+}
+
+}  // namespace
+}  // namespace sel::app
