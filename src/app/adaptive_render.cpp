@@ -59,7 +59,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   }
   // One stratified stream per pixel for all three renders (TraceOptions::first_sample): B
   // continues after A and the top-up after both, so the image is as well stratified as one
-  // render of the final counts. Three independent streams (TraceOptions::pass) cost 5 to 7 %
+  // render of the final counts. Three independent streams (TraceOptions::pass) cost 3 to 13 %
   // of weighted RMSE in the bench (tables at 8 spp: 0.956 of uniform's against 0.858).
   TraceOptions ta = trace, tb = trace, tc = trace;
   tb.first_sample = &half_a;
