@@ -326,18 +326,23 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
     else if (score[i] == 0.f) room_free += max_spp - base[i];
   }
   const double cap = max_spp;
+  // The total of the continuous extras for scale k (scored pixels) and level L (the others);
+  // `fill` also writes them, once k and L are settled.
   std::vector<double> extra(n, 0.0);
-  // Continuous extras for scale k (scored pixels) and level L (the others), and their total.
+  auto extra_of = [&](size_t i, double k, double level) {
+    const float s = score[i];
+    const double t = s > 0.f ? std::min(cap, k * double(s)) : s == 0.f ? std::min(cap, level) : 0.0;
+    return std::max(0.0, t - double(base[i]));
+  };
+  auto total = [&](double k, double level) {
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) sum += extra_of(i, k, level);
+    return sum;
+  };
   auto fill = [&](double k, double level) {
-    double total = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const float s = score[i];
-      double t = s > 0.f ? std::min(cap, k * double(s)) : s == 0.f ? std::min(cap, level) : 0.0;
-      const double e = std::max(0.0, t - double(base[i]));
-      extra[i] = e;
-      total += e;
-    }
-    return total;
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) sum += extra[i] = extra_of(i, k, level);
+    return sum;
   };
   const double goal = double(samples);
   double k = 0, level = 0;
@@ -347,20 +352,37 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
       double lo = 0, hi = cap;
       for (int it = 0; it < 60; ++it) {
         const double mid = 0.5 * (lo + hi);
-        (fill(k, mid) < goal ? lo : hi) = mid;
+        (total(k, mid) < goal ? lo : hi) = mid;
       }
       level = hi;
     }
   } else if (goal > 0) {
-    // The total is continuous and non-decreasing in k: bisection in log space.
+    // The total is continuous, non-decreasing and piecewise linear in k: bracket it, then
+    // regula falsi with the Illinois halving (a few passes where bisection took about 60),
+    // until the total is within a thousandth of a sample of the goal.
     double lo = 0, hi = 1;
-    while (fill(hi, 0) < goal && hi < 1e30) {
+    while (total(hi, 0) < goal && hi < 1e30) {
       lo = hi;
       hi *= 4;
     }
-    for (int it = 0; it < 60 && hi - lo > 1e-9 * hi; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (fill(mid, 0) < goal ? lo : hi) = mid;
+    // flo and fhi are the Illinois-weighted values; excess is the true one at hi.
+    double flo = total(lo, 0) - goal, fhi = total(hi, 0) - goal, excess = fhi;
+    int side = 0;
+    for (int it = 0; it < 100 && excess > 1e-3 && hi - lo > 1e-14 * hi; ++it) {
+      double mid = hi - fhi * (hi - lo) / (fhi - flo);
+      if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+      const double fm = total(mid, 0) - goal;
+      if (fm < 0) {
+        lo = mid;
+        flo = fm;
+        if (side == -1) fhi *= 0.5;
+        side = -1;
+      } else {
+        hi = mid;
+        fhi = excess = fm;
+        if (side == 1) flo *= 0.5;
+        side = 1;
+      }
     }
     k = hi;
   }

@@ -464,10 +464,11 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     if (selective) {
       const double mean = n ? double(total.samples) / (double(pixels) * n) : 0.0;
       std::fprintf(stderr,
-                   "selective render: %s, %d frame%s of %dx%d, selective %d-%d spp (mean %.2f, "
+                   "selective render: %s, %d frame%s of %dx%d, selective%s %d-%d spp (mean %.2f, "
                    "%.0f%% fewer samples than 16 spp) in %.2f s (load %.2f s, build %.2f s, "
                    "snapshot + map + allocation %.2f s, trace %.2f s, write %.2f s)%s -> %s\n",
-                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, alloc.min_spp,
+                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height,
+                   adaptive ? " and noise-adaptive" : "", alloc.min_spp,
                    alloc.max_spp, mean, 100.0 * (1.0 - mean / 16.0), seconds_since(t_start),
                    load_s, build_s, before_trace_total_s, total.trace_s + set_frame_total_s,
                    write_total_s, skipped_text.c_str(), where.c_str());

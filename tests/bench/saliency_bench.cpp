@@ -137,6 +137,44 @@ BENCHMARK_CAPTURE(BM_Allocate, budget4_smooth_jump, 4.f, 1.5f, 4)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// render --adaptive's second stage at 900x900: the noise estimate from two half images (the
+// corridor map and a shifted copy stand in for the halves' display luma) and the top-up of
+// 30 % of a 4 spp budget over a first pass of the map's square root.
+void BM_AdaptiveEstimate(benchmark::State& state, bool estimate, bool top_up) {
+  const ImageF& map = corridor_map();
+  ImageF b = map;
+  for (size_t i = 1; i < b.size(); ++i) b.pixels[i] = map.pixels[i - 1];
+  saliency::AllocationOptions o;
+  o.mean_spp = 2.8f;
+  o.max_spp = 64;
+  o.curve = saliency::AllocationOptions::Curve::kSqrt;
+  const ImageU8 pilot = saliency::allocate(map, o);
+  ImageU8 na(map.width, map.height), nb(map.width, map.height);
+  for (size_t i = 0; i < pilot.size(); ++i) {
+    na.pixels[i] = uint8_t((pilot.pixels[i] + 1) / 2);
+    nb.pixels[i] = uint8_t(pilot.pixels[i] / 2);
+  }
+  const uint64_t left = uint64_t(1.2 * double(map.size()));
+  saliency::AllocationStats st;
+  ImageF v = saliency::pooled_sample_variance(map, b, na, nb, 1.f);
+  for (auto _ : state) {
+    if (estimate) v = saliency::pooled_sample_variance(map, b, na, nb, 1.f);
+    if (top_up) {
+      const ImageU8 top = saliency::allocate_top_up(map, v, pilot, {}, left, 64, &st);
+      benchmark::DoNotOptimize(top.pixels.data());
+    }
+    benchmark::DoNotOptimize(v.pixels.data());
+  }
+  if (top_up) state.counters["top_up_spp"] = st.mean;
+}
+BENCHMARK_CAPTURE(BM_AdaptiveEstimate, both, true, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_AdaptiveEstimate, estimate, true, false)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_AdaptiveEstimate, top_up, false, true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace
 }  // namespace sel
 
