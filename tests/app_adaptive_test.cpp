@@ -50,6 +50,14 @@ TEST(AdaptiveRender, FurnaceMeanIsTheClosedFormAndTheBudgetIsMet) {
   ASSERT_LT(4 * stderr_, 0.02);
   EXPECT_NEAR(mean, 1.0, 0.02);
   for (size_t i = 0; i < r.counts.size(); ++i) ASSERT_LE(r.counts.pixels[i], o.max_spp);
+  // Two rounds (one top-up) meet the same budget and the same closed form.
+  AdaptiveOptions two = o;
+  two.rounds = 2;
+  const AdaptiveResult r2 = render_adaptive(tracer, map, {}, two, t);
+  EXPECT_EQ(r2.trace.samples, uint64_t(8 * w * h));
+  double two_sum = 0;
+  for (const vec3& c : r2.image.pixels) two_sum += c.g;
+  EXPECT_NEAR(two_sum / n, 1.0, 0.02);
   // The same inputs give the same image.
   const AdaptiveResult again = render_adaptive(tracer, map, {}, o, t);
   EXPECT_EQ(again.counts.pixels, r.counts.pixels);
@@ -91,6 +99,9 @@ TEST(AdaptiveRender, ImpossibleOptionsAreRefused) {
   EXPECT_THROW(validate(o), std::invalid_argument);
   o = {};
   o.pilot_share = 0;
+  EXPECT_THROW(validate(o), std::invalid_argument);
+  o = {};
+  o.rounds = 1;  // a first pass alone would not spend the budget
   EXPECT_THROW(validate(o), std::invalid_argument);
   o = {};
   o.mean_spp = std::nan("");

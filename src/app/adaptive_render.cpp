@@ -30,6 +30,9 @@ void validate(const AdaptiveOptions& o) {
                                 std::to_string(o.max_spp) + ") samples per pixel");
   if (!(o.pilot_share > 0.0 && o.pilot_share <= 1.0))
     throw std::invalid_argument("the pilot's share of the budget must be in (0, 1]");
+  if (o.rounds < 2 || o.rounds > 8)
+    throw std::invalid_argument("the adaptive render needs 2 to 8 rounds, got " +
+                                std::to_string(o.rounds));
   if (!(o.pool_sigma > 0.0 && o.pool_sigma <= 0.5))
     throw std::invalid_argument("the pooling radius must be in (0, 0.5] of the image");
 }
@@ -57,56 +60,108 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     half_a.pixels[i] = uint8_t((pilot.pixels[i] + 1) / 2);
     half_b.pixels[i] = uint8_t(pilot.pixels[i] / 2);
   }
-  // One stratified stream per pixel for all three renders (TraceOptions::first_sample): B
-  // continues after A and the top-up after both, so the image is as well stratified as one
-  // render of the final counts. Three independent streams (TraceOptions::pass) cost 3 to 13 %
+  // One stratified stream per pixel for every render (TraceOptions::first_sample): B
+  // continues after A and each top-up after what came before, so the image is as well
+  // stratified as one render of the final counts. Three independent streams (TraceOptions::pass) cost 3 to 13 %
   // of weighted RMSE in the bench (tables at 8 spp: 0.956 of uniform's against 0.858).
-  TraceOptions ta = trace, tb = trace, tc = trace;
+  TraceOptions ta = trace, tb = trace;
+  ta.first_sample = nullptr;
   tb.first_sample = &half_a;
-  tc.first_sample = &pilot;
   // Progress over the whole budget: each pass reports on top of the samples before it.
   uint64_t done_before = 0;
   const uint64_t all = uint64_t(std::llround(budget));
   ProgressFn report;
   if (progress)
     report = [&](uint64_t done, uint64_t) { progress(std::min(all, done_before + done), all); };
-  TraceStats sa, sb, sc;
+  TraceStats sa, sb;
   const ImageRGB img_a = tracer.render(half_a, ta, &sa, report);
   done_before += sa.samples;
   const ImageRGB img_b = tracer.render(half_b, tb, &sb, report);
   done_before += sb.samples;
   r.pilot_s = seconds_since(t_pilot);
   r.pilot_mean = pilot_stats.mean;
-
-  // 2. The noise, and the rest of the budget by it.
-  const auto t_estimate = std::chrono::steady_clock::now();
-  const float sigma = float(o.pool_sigma * double(std::max(W, H)));
-  r.variance = saliency::pooled_sample_variance(display_luminance(img_a), display_luminance(img_b),
-                                                half_a, half_b, std::max(sigma, 0.5f));
-  const double left = std::max(0.0, budget - double(pilot_stats.total));
-  saliency::AllocationStats top_stats;
-  const ImageU8 top = saliency::allocate_top_up(map, r.variance, pilot, fixed,
-                                                uint64_t(std::llround(left)), o.max_spp, &top_stats);
-  r.estimate_s = seconds_since(t_estimate);
-  const ImageRGB img_c = tracer.render(top, tc, &sc, report);
-  r.trace_s = sc.trace_s;
-
-  r.image = ImageRGB(W, H);
-  r.counts = ImageU8(W, H);
-  uint64_t total = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const float na = half_a.pixels[i], nb = half_b.pixels[i], nc = top.pixels[i];
-    const float all = na + nb + nc;
-    r.counts.pixels[i] = uint8_t(pilot.pixels[i] + top.pixels[i]);
-    total += r.counts.pixels[i];
-    if (all > 0.f)
-      r.image.pixels[i] =
-          (na * img_a.pixels[i] + nb * img_b.pixels[i] + nc * img_c.pixels[i]) / all;
-  }
-  r.mean = n ? double(total) / double(n) : 0.0;
   r.trace = sa;
   r.trace += sb;
-  r.trace += sc;
+
+  // 2. Rounds of: the noise from the two halves so far, and a share of the rest of the budget
+  // by it. Each round but the last is traced as two halves again (the larger to the smaller
+  // side), so the next estimate has more pairs and more samples behind each.
+  const float sigma = std::max(0.5f, float(o.pool_sigma * double(std::max(W, H))));
+  ImageU8 counts = pilot, nx = half_a, ny = half_b;
+  ImageRGB x_mean = img_a, y_mean = img_b, last;
+  ImageU8 last_counts(W, H);
+  uint64_t used = pilot_stats.total;
+  const double rest = std::max(0.0, budget - double(used));
+  for (int round = 1; round < o.rounds; ++round) {
+    const bool final_round = round == o.rounds - 1;
+    const auto t_estimate = std::chrono::steady_clock::now();
+    r.variance = saliency::pooled_sample_variance(display_luminance(x_mean),
+                                                  display_luminance(y_mean), nx, ny, sigma);
+    const double share = final_round ? std::max(0.0, budget - double(used))
+                                     : rest / double(o.rounds - 1);
+    const ImageU8 top = saliency::allocate_top_up(map, r.variance, counts, fixed,
+                                                  uint64_t(std::llround(share)), o.max_spp);
+    r.estimate_s += seconds_since(t_estimate);
+    TraceOptions tc = trace;
+    tc.first_sample = &counts;
+    TraceStats sc;
+    if (final_round) {
+      last = tracer.render(top, tc, &sc, report);
+      last_counts = top;
+      done_before += sc.samples;
+      r.trace_s += sc.trace_s;
+      r.trace += sc;
+      for (size_t i = 0; i < n; ++i) counts.pixels[i] = uint8_t(counts.pixels[i] + top.pixels[i]);
+      break;
+    }
+    ImageU8 to_x(W, H), to_y(W, H), after_x(W, H);
+    for (size_t i = 0; i < n; ++i) {
+      const int t = top.pixels[i], big = (t + 1) / 2;
+      const bool x_smaller = nx.pixels[i] < ny.pixels[i];
+      to_x.pixels[i] = uint8_t(x_smaller ? big : t - big);
+      to_y.pixels[i] = uint8_t(t - to_x.pixels[i]);
+      after_x.pixels[i] = uint8_t(counts.pixels[i] + to_x.pixels[i]);
+    }
+    TraceOptions ty = trace;
+    ty.first_sample = &after_x;
+    TraceStats sy;
+    const ImageRGB img_x = tracer.render(to_x, tc, &sc, report);
+    done_before += sc.samples;
+    const ImageRGB img_y = tracer.render(to_y, ty, &sy, report);
+    done_before += sy.samples;
+    r.trace_s += sc.trace_s + sy.trace_s;
+    r.trace += sc;
+    r.trace += sy;
+    // Each half's running mean, weighted by its counts.
+    const auto merge = [&](ImageRGB& mean, ImageU8& k, const ImageRGB& add, const ImageU8& m) {
+      for (size_t i = 0; i < n; ++i) {
+        const float a0 = k.pixels[i], a1 = m.pixels[i];
+        if (a0 + a1 > 0.f) mean.pixels[i] = (a0 * mean.pixels[i] + a1 * add.pixels[i]) / (a0 + a1);
+        k.pixels[i] = uint8_t(k.pixels[i] + m.pixels[i]);
+      }
+    };
+    merge(x_mean, nx, img_x, to_x);
+    merge(y_mean, ny, img_y, to_y);
+    for (size_t i = 0; i < n; ++i) {
+      counts.pixels[i] = uint8_t(counts.pixels[i] + top.pixels[i]);
+      used += top.pixels[i];
+    }
+  }
+
+  r.image = ImageRGB(W, H);
+  uint64_t total = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float a0 = nx.pixels[i], b0 = ny.pixels[i], c0 = last_counts.pixels[i];
+    const float all = a0 + b0 + c0;
+    total += counts.pixels[i];
+    if (all > 0.f) {
+      vec3 sum = a0 * x_mean.pixels[i] + b0 * y_mean.pixels[i];
+      if (c0 > 0.f) sum += c0 * last.pixels[i];
+      r.image.pixels[i] = sum / all;
+    }
+  }
+  r.counts = std::move(counts);
+  r.mean = n ? double(total) / double(n) : 0.0;
   return r;
 }
 

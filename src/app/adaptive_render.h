@@ -1,13 +1,14 @@
 // The selective render with a noise estimate (render --adaptive, bench hybrid@M): the saliency
 // map alone assumes every pixel's samples are equally noisy, which is far from true (a glossy
-// highlight or a caustic needs many more than a matte wall). Two passes:
+// highlight or a caustic needs many more than a matte wall). In rounds:
 //   1. `pilot_share` of the budget spread by the map (the square-root curve), each pixel's
 //      samples traced as two halves (a pixel with one sample has one half);
 //   2. the halves' difference in display luma gives each pixel's noise v, pooled over a
-//      neighbourhood (saliency::pooled_sample_variance), and the rest of the budget tops the
-//      counts up towards n ~ sqrt(S v) (saliency::allocate_top_up), which minimises the error
-//      weighted by the map S.
-// The halves and the top-up are consecutive parts of each pixel's one stratified sample
+//      neighbourhood (saliency::pooled_sample_variance), and a share of the rest of the budget
+//      tops the counts up towards n ~ sqrt(S v) (saliency::allocate_top_up), which minimises
+//      the error weighted by the map S; repeated `rounds - 1` times, each top-up but the last
+//      traced as two halves again so that the next estimate rests on more samples.
+// The halves and the top-ups are consecutive parts of each pixel's one stratified sample
 // sequence (TraceOptions::first_sample), so the image, the mean of all samples, is as well
 // stratified as a single render of the final counts. The halves are then not independent and
 // v is not exactly the per-sample variance, but the top-up only needs its relative values
@@ -35,6 +36,10 @@ struct AdaptiveOptions {
   // Gaussian's sigma: 1 px at 900, at least half a pixel). Noise changes sharply at shadow
   // and highlight edges, so pooling wider blurs what the estimate is for.
   double pool_sigma = 1.0 / 900.0;
+  // Rounds in all, the first pass included: the rest of the budget is spread over rounds - 1
+  // top-ups, each estimated from all the samples before it (3: 15 % and 15 % after 70 %; 2: one
+  // top-up of 30 %, a few per cent worse in the bench, docs/attention.md).
+  int rounds = 3;
 };
 
 struct AdaptiveResult {
@@ -43,8 +48,8 @@ struct AdaptiveResult {
   ImageF variance;       // the pooled noise estimate v (display luma, relative)
   double pilot_mean = 0; // the first pass's mean spp
   double mean = 0;       // both passes'
-  double pilot_s = 0, estimate_s = 0, trace_s = 0;  // first pass, variance + top-up, second pass
-  TraceStats trace;      // both passes
+  double pilot_s = 0, estimate_s = 0, trace_s = 0;  // first pass; estimates + top-ups; their traces
+  TraceStats trace;      // every pass
 };
 
 // Throws std::invalid_argument naming the option when the options are impossible (a budget

@@ -8,7 +8,8 @@
 //   selective@M        the same map at a budget of M mean spp (M = 2, 4, 8)
 //   hybrid@M           render --adaptive at a budget of M (M = 4, 8): 70 % of the samples by the
 //                      map's square root, traced as two halves whose difference estimates each
-//                      pixel's noise v, the rest towards n ~ sqrt(S v) (app/adaptive_render.h)
+//                      pixel's noise v, the rest in two re-estimated top-ups towards
+//                      n ~ sqrt(S v) (app/adaptive_render.h)
 //   adaptive@M         the same with a flat map and no snapshot: variance-adaptive sampling
 //                      without saliency (n ~ sqrt(v) minimises the plain MSE)
 // Each render is judged against the reference by every compare metric, the weighted RMSE by the
