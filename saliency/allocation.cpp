@@ -87,6 +87,33 @@ void cap_jumps(std::vector<T>* values, int w, int h, T jump) {
     }
 }
 
+// The smallest x in [lo, hi] with f(x) >= 0, to within f(x) <= tol, for f continuous and
+// non-decreasing with f(lo) < 0 <= f(hi) (a total of samples minus its goal, piecewise linear
+// in a scale): regula falsi with the Illinois halving, a few passes where bisection to 1e-14
+// took about 50. The halving weights the stored end values; the stop tests the true one.
+template <class F>
+double illinois_root(double lo, double hi, const F& f, double tol) {
+  double flo = f(lo), fhi = f(hi), at_hi = fhi;
+  int side = 0;
+  for (int it = 0; it < 100 && at_hi > tol && hi - lo > 1e-14 * hi; ++it) {
+    double mid = hi - fhi * (hi - lo) / (fhi - flo);
+    if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+    const double fm = f(mid);
+    if (fm < 0) {
+      lo = mid;
+      flo = fm;
+      if (side == -1) fhi *= 0.5;
+      side = -1;
+    } else {
+      hi = mid;
+      fhi = at_hi = fm;
+      if (side == 1) flo *= 0.5;
+      side = 1;
+    }
+  }
+  return hi;
+}
+
 }  // namespace
 
 ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const uint8_t> fixed,
@@ -166,27 +193,9 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
         }
         lift = thi;
       } else {
-        // The total is monotone and piecewise linear in k: regula falsi with the Illinois
-        // halving converges in a few passes where bisection to 1e-14 took about 50. Stop once
-        // the total is within a thousandth of a sample of the goal (the counts are integers).
-        double flo = fill(lo) - goal, fhi = fill(hi) - goal;
-        int side = 0;
-        for (int it = 0; it < 100 && fhi > 1e-3 && hi - lo > 1e-14 * hi; ++it) {
-          double mid = hi - fhi * (hi - lo) / (fhi - flo);
-          if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-          const double fm = fill(mid) - goal;
-          if (fm < 0) {
-            lo = mid;
-            flo = fm;
-            if (side == -1) fhi *= 0.5;
-            side = -1;
-          } else {
-            hi = mid;
-            fhi = fm;
-            if (side == 1) flo *= 0.5;
-            side = 1;
-          }
-        }
+        // The total is monotone and piecewise linear in k. Stop once it is within a
+        // thousandth of a sample of the goal (the counts are integers).
+        hi = illinois_root(lo, hi, [&](double k) { return fill(k) - goal; }, 1e-3);
       }
       const double reached = fill(hi);  // >= goal unless the goal is out of reach
       st.scale = hi;
@@ -358,33 +367,13 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
     }
   } else if (goal > 0) {
     // The total is continuous, non-decreasing and piecewise linear in k: bracket it, then
-    // regula falsi with the Illinois halving (a few passes where bisection took about 60),
-    // until the total is within a thousandth of a sample of the goal.
+    // find it to a thousandth of a sample.
     double lo = 0, hi = 1;
     while (total(hi, 0) < goal && hi < 1e30) {
       lo = hi;
       hi *= 4;
     }
-    // flo and fhi are the Illinois-weighted values; excess is the true one at hi.
-    double flo = total(lo, 0) - goal, fhi = total(hi, 0) - goal, excess = fhi;
-    int side = 0;
-    for (int it = 0; it < 100 && excess > 1e-3 && hi - lo > 1e-14 * hi; ++it) {
-      double mid = hi - fhi * (hi - lo) / (fhi - flo);
-      if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-      const double fm = total(mid, 0) - goal;
-      if (fm < 0) {
-        lo = mid;
-        flo = fm;
-        if (side == -1) fhi *= 0.5;
-        side = -1;
-      } else {
-        hi = mid;
-        fhi = excess = fm;
-        if (side == 1) flo *= 0.5;
-        side = 1;
-      }
-    }
-    k = hi;
+    k = illinois_root(lo, hi, [&](double x) { return total(x, 0) - goal; }, 1e-3);
   }
   const double reached = goal > 0 ? fill(k, level) : fill(0, 0);
   // Integers: floors, then one more to the largest fractional parts until the total is met.

@@ -38,7 +38,7 @@ struct AdaptiveOptions {
   double pool_sigma = 1.0 / 900.0;
   // Rounds in all, the first pass included: the rest of the budget is spread over rounds - 1
   // top-ups, each estimated from all the samples before it (3: 15 % and 15 % after 70 %; 2: one
-  // top-up of 30 %, a few per cent worse in the bench, docs/attention.md).
+  // top-up of 30 %, up to 10 % more weighted RMSE in the bench, docs/attention.md).
   int rounds = 3;
 };
 
