@@ -34,7 +34,7 @@ TEST(AdaptiveRender, FurnaceMeanIsTheClosedFormAndTheBudgetIsMet) {
   AdaptiveOptions o;
   o.mean_spp = 8;
   const AdaptiveResult r = render_adaptive(tracer, map, {}, o, t);
-  EXPECT_NEAR(r.mean, 8.0, 1.0 / (w * h));
+  EXPECT_NEAR(r.allocation.mean, 8.0, 1.0 / (w * h));
   EXPECT_NEAR(mean_of(r.counts), 8.0, 1.0 / (w * h));
   EXPECT_NEAR(r.pilot_mean, 0.7 * 8, 1.0 / (w * h));
   EXPECT_EQ(r.trace.samples, uint64_t(8 * w * h));
@@ -79,7 +79,7 @@ TEST(AdaptiveRender, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
   AdaptiveOptions o;
   o.mean_spp = 4;
   const AdaptiveResult r = render_adaptive(tracer, map, fixed, o, t);
-  EXPECT_NEAR(r.mean, 4.0, 1.0 / (w * h));
+  EXPECT_NEAR(r.allocation.mean, 4.0, 1.0 / (w * h));
   // The left half (weight 0) keeps its one first-pass sample; the right half has the rest.
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w / 2; ++x) ASSERT_EQ(r.counts.at(x, y), 1) << x << "," << y;

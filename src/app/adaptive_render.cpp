@@ -161,7 +161,9 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     }
   }
   r.counts = std::move(counts);
-  r.mean = n ? double(total) / double(n) : 0.0;
+  r.allocation.total = total;
+  r.allocation.mean = n ? double(total) / double(n) : 0.0;
+  r.allocation.fixed = pilot_stats.fixed;
   return r;
 }
 

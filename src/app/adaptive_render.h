@@ -47,7 +47,8 @@ struct AdaptiveResult {
   ImageU8 counts;        // both passes
   ImageF variance;       // the pooled noise estimate v (display luma, relative)
   double pilot_mean = 0; // the first pass's mean spp
-  double mean = 0;       // both passes'
+  // Every pass's counts together: total, mean, and the held pixels (fixed).
+  saliency::AllocationStats allocation;
   double pilot_s = 0, estimate_s = 0, trace_s = 0;  // first pass; estimates + top-ups; their traces
   TraceStats trace;      // every pass
 };

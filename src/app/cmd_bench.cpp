@@ -349,7 +349,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;
     r.budget = m;
-    r.mean_spp = ar.mean;
+    r.mean_spp = ar.allocation.mean;
     r.pilot_s = ar.pilot_s;
     r.allocation_s = ar.estimate_s;
     r.trace_s = ar.trace_s;

@@ -362,23 +362,19 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       record.shadow_maps = sf.snapshot.shadow_maps;
       record.environment_maps = sf.snapshot.environment_maps;
       record.motion_pass = sf.snapshot.moving;
-      std::optional<AdaptiveResult> ar;
       if (adaptive) {
         progress.set_samples_per_frame(uint64_t(std::llround(alloc.mean_spp * double(pixels))));
-        ar = render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
-                             adaptive_options, options, on_progress);
-        counts = std::move(ar->counts);
-        image = std::move(ar->image);
-        stats = ar->trace;
-        alloc_stats.total = 0;
-        for (uint8_t c : counts.pixels) alloc_stats.total += c;
-        alloc_stats.mean = double(alloc_stats.total) / double(pixels);
-        alloc_stats.fixed = 0;
-        for (uint8_t c : pipeline->fixed()) alloc_stats.fixed += c != 0;
+        AdaptiveResult ar = render_adaptive(tracer, map ? *map : pipeline->maps().composite,
+                                            pipeline->fixed(), adaptive_options, options,
+                                            on_progress);
+        counts = std::move(ar.counts);
+        image = std::move(ar.image);
+        stats = ar.trace;
+        alloc_stats = ar.allocation;
         record.adaptive = true;
-        record.pilot_mean_spp = ar->pilot_mean;
-        record.pilot_s = ar->pilot_s;
-        record.estimate_s = ar->estimate_s;
+        record.pilot_mean_spp = ar.pilot_mean;
+        record.pilot_s = ar.pilot_s;
+        record.estimate_s = ar.estimate_s;
       }
       if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
         progress.clear();
