@@ -23,6 +23,21 @@ Scene load_bundled(const std::string& name) {
   return load_scene(name == "courtyard" ? base + ".glb" : base + ".json", o);
 }
 
+// The tracer's camera-ray hits of one view.
+std::vector<Tracer::PrimaryHit> traced_hits(const Scene& scene, const FrameView& view, int w,
+                                            int h) {
+  Tracer tracer(scene);
+  tracer.set_frame(view);
+  return tracer.primary_hits(w, h);
+}
+
+// Snapshot options for ids, depth and visibility alone.
+SnapshotOptions unshaded() {
+  SnapshotOptions so;
+  so.shade = false;
+  return so;
+}
+
 struct Case {
   const char* scene;
   int frame;  // -1: the middle of the animation
@@ -36,9 +51,7 @@ TEST_P(SnapshotAgainstTracer, IdsDepthAndMotionLineUp) {
   const int frame = c.frame >= 0 ? c.frame : scene.frame_count / 2;
   const FrameView view = scene.frame_view(frame);
   constexpr int kW = 160, kH = 120;
-  Tracer tracer(scene);
-  tracer.set_frame(view);
-  const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
+  const std::vector<Tracer::PrimaryHit> hits = traced_hits(scene, view, kW, kH);
   Snapshot snap(scene);
   const SnapshotBuffers b = snap.render(view, kW, kH);
 
@@ -109,12 +122,8 @@ TEST(SnapshotAgainstTracerNearPlane, ZnearHidesWhatIsNearer) {
                                       znear}}};
     const FrameView view = scene.frame_view(0);
     constexpr int kW = 32, kH = 32;
-    Tracer tracer(scene);
-    tracer.set_frame(view);
-    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
-    SnapshotOptions so;
-    so.shade = false;
-    Snapshot snap(scene, so);
+    const std::vector<Tracer::PrimaryHit> hits = traced_hits(scene, view, kW, kH);
+    Snapshot snap(scene, unshaded());
     const SnapshotBuffers b = snap.render(view, kW, kH);
     const size_t centre = size_t(kH / 2) * kW + kW / 2;
     const int expected = znear > 0.f ? 0 : 1;  // the wall, or the blocker in front of it
@@ -194,12 +203,8 @@ TEST(SnapshotAgainstTracerAlpha, MaskedQuadShowsTheWallThroughItsClearTexels) {
         test::wall_behind_quad(test::masked_white(0), test::alpha_checker(4), animated);
     const FrameView view = scene.frame_view(0);
     constexpr int kW = 96, kH = 96;
-    Tracer tracer(scene);
-    tracer.set_frame(view);
-    const std::vector<Tracer::PrimaryHit> hits = tracer.primary_hits(kW, kH);
-    SnapshotOptions so;
-    so.shade = false;
-    Snapshot snap(scene, so);
+    const std::vector<Tracer::PrimaryHit> hits = traced_hits(scene, view, kW, kH);
+    Snapshot snap(scene, unshaded());
     const SnapshotBuffers b = snap.render(view, kW, kH);
     const test::CheckerMask mask{4};
     int agree = 0, compared = 0, wrong = 0;

@@ -348,14 +348,19 @@ Scene object_and_wall(Material material, Mesh object, float wall_z, vec3 emissio
 // Seen head-on, a planar mirror of reflectance 0.8 shows 0.8 times the emitter behind the
 // camera: the mirrored pass (reflected camera, turned-over winding, clip plane) is drawn
 // instead of an environment map.
-TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
+// A planar mirror of reflectance 0.8 facing the camera, an emitting wall behind the camera.
+Scene mirror_facing_the_camera() {
   Material mirror;
   mirror.name = "mirror";
   mirror.type = MaterialType::Mirror;
   mirror.colour = vec3(0.8f);
   Mesh m;
   test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, 0);  // faces +z
-  const Scene s = object_and_wall(mirror, std::move(m), 3.f, vec3(1.f, 0.5f, 0.25f), 2.f, 30.f);
+  return object_and_wall(mirror, std::move(m), 3.f, vec3(1.f, 0.5f, 0.25f), 2.f, 30.f);
+}
+
+TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
+  const Scene s = mirror_facing_the_camera();
   Snapshot snap(s);
   SnapshotStats st;
   const SnapshotBuffers b = snap.render(s.frame_view(0), kW, kH, VisibilityMethod::kHistogram, &st);
@@ -374,13 +379,7 @@ TEST(SnapshotPreview, PlanarMirrorShowsWhatIsInFrontOfIt) {
 // z = 2.5 at (x, y) = d.xy 4.5 / -d.z: there the mirror shows 0.8 times green where the texel
 // is opaque and 0.8 times the wall where it is clear.
 TEST(SnapshotPreview, PlanarMirrorSeesThroughAMaskedObject) {
-  Material mirror;
-  mirror.name = "mirror";
-  mirror.type = MaterialType::Mirror;
-  mirror.colour = vec3(0.8f);
-  Mesh m;
-  test::add_quad(m, {-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, 0);  // faces +z
-  Scene s = object_and_wall(mirror, std::move(m), 3.f, vec3(1.f, 0.5f, 0.25f), 2.f, 30.f);
+  Scene s = mirror_facing_the_camera();
   s.textures.push_back(test::alpha_checker(2));
   Material green;
   green.name = "green";
