@@ -334,7 +334,7 @@ TEST(TopUp, NearTheIntegerOptimumOfABruteForceSearch) {
       }
   const ImageU8 extra = allocate_top_up(weights, variance, already, {}, 6, 10);
   ImageU8 n(4, 1);
-  for (int i = 0; i < 4; ++i) n.pixels[size_t(i)] = uint8_t(already.pixels[size_t(i)] + extra.pixels[size_t(i)]);
+  for (size_t i = 0; i < 4; ++i) n.pixels[i] = uint8_t(already.pixels[i] + extra.pixels[i]);
   EXPECT_EQ(total(extra), 6u);
   EXPECT_LE(weighted_mse(weights, variance, n), 1.05 * best);
   // Never below what a pixel already has: the top-up only adds.

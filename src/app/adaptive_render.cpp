@@ -62,8 +62,9 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   }
   // One stratified stream per pixel for every render (TraceOptions::first_sample): B
   // continues after A and each top-up after what came before, so the image is as well
-  // stratified as one render of the final counts. Three independent streams (TraceOptions::pass) cost 3 to 13 %
-  // of weighted RMSE in the bench (tables at 8 spp: 0.956 of uniform's against 0.858).
+  // stratified as one render of the final counts. Independent streams (TraceOptions::pass)
+  // cost 3 to 13 % of weighted RMSE in the bench (tables at 8 spp: 0.956 of uniform's
+  // against 0.858).
   TraceOptions ta = trace, tb = trace;
   ta.first_sample = nullptr;
   tb.first_sample = &half_a;
