@@ -275,13 +275,14 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
 }
 
 ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& na,
-                              const ImageU8& nb, float sigma) {
+                              const ImageU8& nb, float sigma, PoolStats* stats) {
   const size_t n = a.pixels.size();
   if (b.width != a.width || b.height != a.height || na.width != a.width ||
       na.height != a.height || nb.width != a.width || nb.height != a.height)
     throw std::invalid_argument("pooled_sample_variance: the images differ in size");
   if (!(sigma > 0.f) || sigma > 1000.f)
     throw std::invalid_argument("pooled_sample_variance: sigma must be above 0 and at most 1000");
+  if (stats) *stats = {};
   ImageF estimate(a.width, a.height), has(a.width, a.height);
   double global_sum = 0, global_count = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -294,19 +295,36 @@ ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& n
     global_count += 1;
   }
   if (n == 0 || global_count == 0) return ImageF(a.width, a.height);
-  // Normalised convolution at sigma (sum / weight), shrunk towards the same at kWide sigma as
-  // if that were kPrior kernels' worth of pairs more: a pixel whose neighbourhood has few
-  // pairs (a first pass of one sample there) or a chance value leans on the wider estimate,
-  // and where no pair is within reach even of that, on the image's mean.
-  constexpr float kWide = 8.f, kPrior = 1.f;
-  const ImageF sum = blur(estimate, sigma), weight = blur(has, sigma);
-  const ImageF wide_sum = blur(estimate, kWide * sigma), wide_weight = blur(has, kWide * sigma);
+  constexpr float kWide = 8.f;
+  constexpr double kTrust = 1.5;
   const float global = float(global_sum / global_count);
+  const ImageF wide_sum = blur(estimate, kWide * sigma), wide_weight = blur(has, kWide * sigma);
   ImageF out(a.width, a.height);
+  double t2 = 0, pairs = 0;
   for (size_t i = 0; i < n; ++i) {
-    const float prior =
+    const float wide =
         wide_weight.pixels[i] > 1e-3f ? wide_sum.pixels[i] / wide_weight.pixels[i] : global;
-    out.pixels[i] = std::max(0.f, (sum.pixels[i] + kPrior * prior) / (weight.pixels[i] + kPrior));
+    out.pixels[i] = wide;
+    if (has.pixels[i] > 0.f && wide > 0.f) {
+      const double t = double(estimate.pixels[i]) / double(wide);
+      t2 += t * t;
+      pairs += 1;
+    }
+  }
+  const double dispersion = pairs > 0 ? t2 / pairs : 0.0;
+  const double trust =
+      dispersion > 3.0 ? std::min(1.0, kTrust * (dispersion - 3.0) / (dispersion - 1.0)) : 0.0;
+  if (stats) {
+    stats->dispersion = dispersion;
+    stats->trust = trust;
+  }
+  if (trust > 0.0) {
+    const ImageF sum = blur(estimate, sigma), weight = blur(has, sigma);
+    for (size_t i = 0; i < n; ++i) {
+      const float wide = out.pixels[i];
+      const float local = weight.pixels[i] > 1e-3f ? sum.pixels[i] / weight.pixels[i] : wide;
+      out.pixels[i] = std::max(0.f, wide + float(trust) * (local - wide));
+    }
   }
   return out;
 }

@@ -61,24 +61,28 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
 
 // Each pixel's per-sample variance from two estimates a and b of it (e.g. display luma of two
 // half renders) with na and nb samples: for independent halves var(a - b) = s^2 (1/na + 1/nb),
-// so (a - b)^2 / (1/na + 1/nb) is a one-sample estimate of s^2. One sample is far too noisy to
-// allocate by, so the result pools them: the Gaussian-weighted mean (sigma pixels, > 0) over
-// the pixels that have both halves (normalised convolution), shrunk towards the same pooled 8
-// times wider, which counts as one kernel's worth of pairs (so a pixel without pairs near it
-// takes the wider estimate, and without any within reach of that, the image's mean). All 0
-// when no pixel has a pair. Non-finite a or b count as no pair. Throws std::invalid_argument
-// when the sizes differ or sigma is not in (0, 1000].
+// so e = (a - b)^2 / (1/na + 1/nb) is a one-sample estimate of s^2. One sample is far too noisy
+// to allocate by, so the result pools them (normalised convolution: the Gaussian-weighted mean
+// over the pixels that have both halves) at two scales and mixes them by what the frame's pairs
+// say about themselves (empirical Bayes):
+//   wide  = e pooled at 8 sigma (without pairs within reach, the image's mean);
+//   local = e pooled at sigma (without pairs within reach, wide);
+//   v     = wide + trust (local - wide),   trust = clamp(kTrust (D - 3) / (D - 1), 0, 1),
+// where D is the mean of (e / wide)^2 over the pairs. Were e Gaussian noise around a variance
+// that changes only at the wide scale, e / wide would be chi-square with one degree of freedom,
+// D = 3, and the local scale would add only noise (trust 0); the excess D - 3 of D - 1 is the
+// share of e's spread that is real local structure (a glossy highlight, a caustic, heavy-tailed
+// paths). kTrust = 1.5 > 1 because a local pair also tells where this frame's own samples are
+// off, which more samples there repair; docs/attention.md has the fit. All 0 when no pixel has
+// a pair; non-finite a or b count as no pair. `stats` (if set) gets D and trust. Throws
+// std::invalid_argument when the sizes differ or sigma is not in (0, 1000].
+struct PoolStats {
+  double dispersion = 0;  // D
+  double trust = 0;       // the local estimate's share
+};
 ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& na,
-                              const ImageU8& nb, float sigma);
+                              const ImageU8& nb, float sigma, PoolStats* stats = nullptr);
 
-// Counts to add to `already` (integers, total = `samples` where reachable) so that the totals
-// n = already + extra approach argmin sum w v / n: n_i = max(already_i, min(max_spp,
-// k sqrt(w_i v_i))) with k fixed by the total, the fractions settled by largest remainders.
-// Pixels in `fixed` (non-zero bytes) and pixels at max_spp get nothing. When the pixels with
-// w v > 0 are all at max_spp before the samples run out, the rest lifts the other free pixels
-// evenly (a level L: n_i = max(already_i, min(max_spp, L))); what even that cannot place is
-// not spent (stats->total says what was). NaN or negative w and v count as 0. Throws
-// std::invalid_argument on mismatched sizes or max_spp outside 1..255.
 ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const ImageU8& already,
                         std::span<const uint8_t> fixed, uint64_t samples, int max_spp,
                         AllocationStats* stats = nullptr);

@@ -90,6 +90,53 @@ TEST(AdaptiveRender, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
   EXPECT_NEAR(right / (w / 2 * h), 7.0, 0.01);
 }
 
+TEST(AdaptiveRender, TopUpsFollowTheReMapOfTheSamplesSoFar) {
+  const Scene scene = test::furnace_scene(0.5f, 0.5f);
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(0));
+  TraceOptions t;
+  t.seed = 5;
+  const int w = 40, h = 20;
+  ImageF right(w, h, 0.f), left(w, h, 0.f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) (x < w / 2 ? left : right).at(x, y) = 1.f;
+  AdaptiveOptions o;
+  o.mean_spp = 4;
+  int calls = 0;
+  double colour_mean = 0;
+  const RemapFn remap = [&](const ImageRGB& colour) {
+    ++calls;
+    EXPECT_EQ(colour.width, w);
+    EXPECT_EQ(colour.height, h);
+    double s = 0;
+    for (const vec3& c : colour.pixels) s += c.g;
+    colour_mean = s / double(colour.size());
+    return left;
+  };
+  // The first pass follows the map given (the right half); the re-map says the left half, so
+  // every top-up goes there: the right keeps its first-pass counts.
+  const AdaptiveResult r = render_adaptive(tracer, right, {}, o, t, {}, remap);
+  EXPECT_EQ(calls, o.rounds - 1);
+  // The colour handed over is the mean of the samples so far (the furnace's 1), not a half's sum.
+  EXPECT_NEAR(colour_mean, 1.0, 0.05);
+  EXPECT_EQ(r.weights.pixels, left.pixels);
+  EXPECT_NEAR(r.allocation.mean, 4.0, 1.0 / (w * h));
+  AdaptiveOptions pilot_only = o;
+  const AdaptiveResult no_remap = render_adaptive(tracer, right, {}, pilot_only, t);
+  double left_sum = 0, left_before = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w / 2; ++x) {
+      left_sum += r.counts.at(x, y);
+      left_before += no_remap.counts.at(x, y);
+    }
+  EXPECT_EQ(left_before, double(w / 2 * h));  // without the re-map the left keeps 1 each
+  // 30 % of the budget (1.2 spp of the image, 2.4 of the half) on top of the left's 1.
+  EXPECT_NEAR(left_sum / (w / 2 * h), 1.0 + 0.3 * 4 * 2, 0.01);
+  // A re-map of the wrong size is refused.
+  const RemapFn wrong = [](const ImageRGB&) { return ImageF(3, 3, 1.f); };
+  EXPECT_THROW(render_adaptive(tracer, right, {}, o, t, {}, wrong), std::invalid_argument);
+}
+
 TEST(AdaptiveRender, ImpossibleOptionsAreRefused) {
   AdaptiveOptions o;
   o.mean_spp = 100;  // above max_spp 64

@@ -1202,6 +1202,10 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   EXPECT_EQ(json_value(json, "max_spp"), 64) << json;
   EXPECT_NEAR(json_value(json, "pilot_mean_spp"), 2.8, 0.01) << json;
   EXPECT_EQ(json_value(json, "samples"), 4 * 48 * 40) << json;
+  EXPECT_NE(json.find("\"top_up_map\": \"first pass\""), std::string::npos) << json;
+  EXPECT_GT(json_value(json, "noise_dispersion"), 0.0) << json;
+  const double trust = json_value(json, "noise_local_trust");
+  EXPECT_TRUE(trust >= 0.0 && trust <= 1.0) << json;
 
   // A map from elsewhere: all white gives every pixel but the fixed ones the maximum.
   sel::write_exr((dir / "white.exr").string(), sel::ImageF(48, 40, 1.f));

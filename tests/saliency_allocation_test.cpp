@@ -254,44 +254,77 @@ TEST(PooledVariance, RecoversTheSampleVarianceFromUnequalHalves) {
     a.pixels[i] = 0.5f + ga(rng);
     b.pixels[i] = 0.5f + gb(rng);
   }
-  const ImageF v = pooled_sample_variance(a, b, na, nb, 3.f);
-  // Pooled over about 4 pi 3^2 = 113 pairs, each chi-square with one degree of freedom: the
-  // estimate's relative standard error is about sqrt(2 / 113) = 0.13; the image mean is
-  // much tighter. A formula with (na + nb) or na nb in the wrong place is off by 1.3x or more.
+  PoolStats st;
+  const ImageF v = pooled_sample_variance(a, b, na, nb, 3.f, &st);
+  // Each pair's e / s2 is chi-square with one degree of freedom: D = E[t^2] = 3, with a
+  // standard error of sqrt(96 / 4096) = 0.15, so the local scale gets (almost) no trust.
+  EXPECT_NEAR(st.dispersion, 3.0, 0.5);
+  EXPECT_LT(st.trust, 0.25);
+  // The wide scale pools about 4 pi 24^2 pairs (clipped by the image): the image mean is
+  // within a few percent; a formula with (na + nb) or na nb in the wrong place is off by 1.3x.
   double mean = 0;
   for (float x : v.pixels) mean += x;
   mean /= double(v.size());
   EXPECT_NEAR(mean, s2, 0.06 * s2);
-  EXPECT_NEAR(v.at(32, 32), s2, 0.5 * s2);
+  EXPECT_NEAR(v.at(32, 32), s2, 0.25 * s2);
 }
 
-TEST(PooledVariance, LocalWhereThereArePairsTheWiderEstimateWhereNot) {
+TEST(PooledVariance, ASmoothFieldIsTheWideEstimateAndGapsTakeIt) {
   // A row of 200: pairs with s2 = 0.01 on the left (x < 100) and 0.09 on the right, except for
-  // a gap without pairs at 140..159. Halves of one sample differing by d give d^2 / 2.
+  // a gap without pairs at 140..159. Halves of one sample differing by d give d^2 / 2. Each
+  // pair equals its neighbourhood (D about 1, under the 3 of pure noise): no local trust.
   const int w = 200, h = 1;
   ImageF a(w, h, 0.f), b(w, h, 0.f);
   ImageU8 na(w, h, 1), nb(w, h, 1);
   for (int x = 0; x < w; ++x) a.at(x, 0) = std::sqrt(2.f * (x < 100 ? 0.01f : 0.09f));
   for (int x = 140; x < 160; ++x) nb.at(x, 0) = 0;
   a.at(60, 0) = NAN;  // a NaN half is no pair, not a NaN estimate
-  const ImageF v = pooled_sample_variance(a, b, na, nb, 1.f);
+  PoolStats st;
+  const ImageF v = pooled_sample_variance(a, b, na, nb, 1.f, &st);
+  EXPECT_LT(st.dispersion, 3.0);
+  EXPECT_EQ(st.trust, 0.0);
   for (float x : v.pixels) EXPECT_TRUE(std::isfinite(x));
-  // Far from the edge and the gap, local and wide agree: the value itself.
+  // Farther than the wide kernel's reach (3 x 8 px) from the edge: the value itself.
   EXPECT_NEAR(v.at(30, 0), 0.01f, 1e-5f);
   EXPECT_NEAR(v.at(60, 0), 0.01f, 1e-5f);
   EXPECT_NEAR(v.at(125, 0), 0.09f, 1e-5f);
-  // Inside the gap the local kernel (sigma 1) holds no pair: the wide one (sigma 8) speaks,
-  // and it only sees the right side's 0.09.
+  // Inside the gap only the right side's pairs are within reach.
   EXPECT_NEAR(v.at(150, 0), 0.09f, 1e-4f);
   // At the edge the two sides mix, monotonically.
   for (int x = 90; x < 110; ++x) EXPECT_LE(v.at(x, 0), v.at(x + 1, 0) + 1e-6f) << x;
   EXPECT_GT(v.at(100, 0), 0.02f);
   EXPECT_LT(v.at(99, 0), 0.08f);
   // No pair anywhere: nothing to say, zeros.
-  const ImageF none = pooled_sample_variance(a, b, na, ImageU8(w, h, 0), 1.f);
+  const ImageF none = pooled_sample_variance(a, b, na, ImageU8(w, h, 0), 1.f, &st);
   for (float x : none.pixels) EXPECT_EQ(x, 0.f);
+  EXPECT_EQ(st.trust, 0.0);
   EXPECT_THROW(pooled_sample_variance(a, b, na, ImageU8(w, 2), 1.f), std::invalid_argument);
   EXPECT_THROW(pooled_sample_variance(a, b, na, nb, 0.f), std::invalid_argument);
+}
+
+TEST(PooledVariance, PairsMoreDispersedThanNoiseEarnTheLocalScale) {
+  // A comb: every k-th pixel's pair says k m, the others 0, so the wide estimate (sigma 8,
+  // far wider than the period) is m everywhere and e / wide is k on a fraction 1/k of the
+  // pairs: D = k. With k = 4, trust = 1.5 (4 - 3) / (4 - 1) = 0.5; with k = 10 it is 1.17,
+  // clamped to 1.
+  const int w = 400, h = 1;
+  const float m = 0.01f;
+  for (const int k : {4, 10}) {
+    ImageF a(w, h, 0.f), b(w, h, 0.f);
+    const ImageU8 na(w, h, 1), nb(w, h, 1);
+    for (int x = 0; x < w; x += k) a.at(x, 0) = std::sqrt(2.f * float(k) * m);
+    PoolStats st;
+    const ImageF v = pooled_sample_variance(a, b, na, nb, 1.f, &st);
+    const double expected_trust = std::min(1.0, 1.5 * (k - 3.0) / (k - 1.0));
+    EXPECT_NEAR(st.dispersion, double(k), 0.04 * k) << k;  // the borders and the 3-sigma cut
+    EXPECT_NEAR(st.trust, expected_trust, 0.01) << k;
+    // At a tooth in the middle: wide m, local k m / sum of the sigma-1 taps (2.5066 within
+    // radius 3; the next tooth is 4 px away, weight e^-8).
+    const int x = 200;
+    const double local = k * m / 2.5066, expected = m + expected_trust * (local - m);
+    EXPECT_NEAR(v.at(x, 0), expected, 0.03 * expected) << k;
+    EXPECT_GT(v.at(x, 0), 1.2f * v.at(x + 2, 0)) << k;
+  }
 }
 
 double weighted_mse(const ImageF& w, const ImageF& v, const ImageU8& n) {

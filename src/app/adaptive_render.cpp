@@ -39,7 +39,7 @@ void validate(const AdaptiveOptions& o) {
 
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
-                               const ProgressFn& progress) {
+                               const ProgressFn& progress, const RemapFn& remap) {
   validate(o);
   const int W = map.width, H = map.height;
   const size_t n = map.size();
@@ -87,6 +87,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   // 2. Rounds of: the noise from the two halves so far, and a share of the rest of the budget
   // by it. Each round but the last is traced as two halves again (the larger to the smaller
   // side), so the next estimate has more pairs and more samples behind each.
+  r.weights = map;
   const float sigma = std::max(0.5f, float(o.pool_sigma * double(std::max(W, H))));
   ImageU8 counts = pilot, nx = half_a, ny = half_b;
   ImageRGB x_mean = img_a, y_mean = img_b, last;
@@ -96,11 +97,22 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   for (int round = 1; round < o.rounds; ++round) {
     const bool final_round = round == o.rounds - 1;
     const auto t_estimate = std::chrono::steady_clock::now();
-    r.variance = saliency::pooled_sample_variance(display_luminance(x_mean),
-                                                  display_luminance(y_mean), nx, ny, sigma);
+    if (remap) {
+      ImageRGB so_far(W, H);
+      for (size_t i = 0; i < n; ++i) {
+        const float a0 = nx.pixels[i], b0 = ny.pixels[i];
+        if (a0 + b0 > 0.f)
+          so_far.pixels[i] = (a0 * x_mean.pixels[i] + b0 * y_mean.pixels[i]) / (a0 + b0);
+      }
+      r.weights = remap(so_far);
+      if (r.weights.width != W || r.weights.height != H)
+        throw std::invalid_argument("render_adaptive: the re-map differs in size from the map");
+    }
+    r.variance = saliency::pooled_sample_variance(
+        display_luminance(x_mean), display_luminance(y_mean), nx, ny, sigma, &r.pool);
     const double share = final_round ? std::max(0.0, budget - double(used))
                                      : rest / double(o.rounds - 1);
-    const ImageU8 top = saliency::allocate_top_up(map, r.variance, counts, fixed,
+    const ImageU8 top = saliency::allocate_top_up(r.weights, r.variance, counts, fixed,
                                                   uint64_t(std::llround(share)), o.max_spp);
     r.estimate_s += seconds_since(t_estimate);
     TraceOptions tc = trace;

@@ -9,7 +9,7 @@
 //   hybrid@M           render --adaptive at a budget of M (M = 4, 8): 70 % of the samples by the
 //                      map's square root, traced as two halves whose difference estimates each
 //                      pixel's noise v, the rest in two re-estimated top-ups towards
-//                      n ~ sqrt(S v) (app/adaptive_render.h)
+//                      n ~ sqrt(S v), S the map of the samples so far (app/adaptive_render.h)
 //   adaptive@M         the same with a flat map and no snapshot: variance-adaptive sampling
 //                      without saliency (n ~ sqrt(v) minimises the plain MSE)
 // Each render is judged against the reference by every compare metric, the weighted RMSE by the
@@ -343,8 +343,10 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     TraceOptions eo = options;
     eo.seed = with_saliency ? 300 : 200;
     const AdaptiveResult ar =
-        with_saliency ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo)
-                      : render_adaptive(tracer, flat, {}, ao, eo);
+        with_saliency
+            ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo, {},
+                              [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); })
+            : render_adaptive(tracer, flat, {}, ao, eo);
     Row r;
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;

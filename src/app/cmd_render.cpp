@@ -364,9 +364,12 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       record.motion_pass = sf.snapshot.moving;
       if (adaptive) {
         progress.set_samples_per_frame(uint64_t(std::llround(alloc.mean_spp * double(pixels))));
-        AdaptiveResult ar = render_adaptive(tracer, map ? *map : pipeline->maps().composite,
-                                            pipeline->fixed(), adaptive_options, options,
-                                            on_progress);
+        // The top-ups follow the map of the first pass's own colour, unless the map is given.
+        RemapFn remap;
+        if (!map) remap = [&](const ImageRGB& c) { return pipeline->rendered_map(c.pixels); };
+        AdaptiveResult ar =
+            render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
+                            adaptive_options, options, on_progress, remap);
         counts = std::move(ar.counts);
         image = std::move(ar.image);
         stats = ar.trace;
@@ -375,6 +378,9 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
         record.pilot_mean_spp = ar.pilot_mean;
         record.pilot_s = ar.pilot_s;
         record.estimate_s = ar.estimate_s;
+        record.noise_dispersion = ar.pool.dispersion;
+        record.noise_local_trust = ar.pool.trust;
+        record.top_up_map = map ? "given" : "first pass";
       }
       if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
         progress.clear();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
 #include "app/frame_saliency.h"
 
@@ -71,8 +72,8 @@ void SelectivePipeline::snapshot_and_map(int f, SelectiveFrame* out, bool comput
   out->channels.clear();
   out->saliency = {};
   if (compute_map) {
-    const std::vector<float> seconds = screen_.seconds(model_.fps);
-    engine_.compute(saliency_input(buffers_, seconds, still_), model_, &maps_, &out->saliency);
+    seconds_ = screen_.seconds(model_.fps);
+    engine_.compute(saliency_input(buffers_, seconds_, still_), model_, &maps_, &out->saliency);
     out->channels = channel_summary(out->saliency);
   }
   screen_.add_frame(buffers_.visible_pixels);
@@ -116,6 +117,16 @@ ImageF SelectivePipeline::judging_map(std::span<const vec3> colour) const {
   saliency::Options model = model_;
   model.channel_maps = false;  // only the composite judges
   engine.compute(saliency_input(buffers_, no_time, still_, colour), model, &maps);
+  return std::move(maps.composite);
+}
+
+ImageF SelectivePipeline::rendered_map(std::span<const vec3> colour) {
+  if (seconds_.size() != scene_.objects.size() || colour.size() != buffers_.colour.size())
+    throw std::logic_error("rendered_map: no map of this size was computed for the frame");
+  saliency::Maps maps;
+  saliency::Options model = model_;
+  model.channel_maps = false;
+  engine_.compute(saliency_input(buffers_, seconds_, still_, colour), model, &maps);
   return std::move(maps.composite);
 }
 

@@ -56,6 +56,11 @@ class SelectivePipeline {
   // screen: the weights that judge a render of the frame (compare, bench, pairs), so that a
   // render is not judged by the map that guided it.
   ImageF judging_map(std::span<const vec3> colour) const;
+  // The last frame's map as map() or frame() computed it (the same model, depth, motion, ids
+  // and time on screen), but of `colour`, a render of that frame, in place of the snapshot's
+  // shading: render --adaptive re-maps from its first pass, which has the lighting the preview
+  // lacks (shadows, indirect light, glossy highlights). frame() must have computed a map.
+  ImageF rendered_map(std::span<const vec3> colour);
   // A frame not rendered (complete already): its visibility still counts for habituation.
   void skip(int f);
 
@@ -79,6 +84,7 @@ class SelectivePipeline {
   saliency::Maps maps_;
   SnapshotBuffers buffers_;
   ScreenTime screen_;
+  std::vector<float> seconds_;  // the last map's time on screen per object
   std::vector<bool> emitter_;
   std::vector<uint8_t> fixed_;
 };

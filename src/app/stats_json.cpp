@@ -193,7 +193,10 @@ std::string frame_stats_json(const FrameStats& s) {
     if (s.adaptive)
       j.add_number("pilot_mean_spp", s.pilot_mean_spp)
           .add_number("pilot_s", s.pilot_s)
-          .add_number("estimate_s", s.estimate_s);
+          .add_number("estimate_s", s.estimate_s)
+          .add_number("noise_dispersion", s.noise_dispersion)
+          .add_number("noise_local_trust", s.noise_local_trust)
+          .add_string("top_up_map", s.top_up_map);
   }
   return j.str();
 }
