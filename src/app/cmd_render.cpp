@@ -77,9 +77,9 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--curve", "C", "selective: samples from the map (linear, default: the paper's mapping) "
                      "or from its square root (sqrt)"},
     {"--adaptive", "",
-     "selective: spread the samples by saliency and by each pixel's noise, measured by a "
-     "first pass of 70 % of them (budget --mean-spp, default 4; --max-spp default 64; "
-     "--min-spp is the first pass's least)"},
+     "selective: spread the samples by saliency and by each pixel's noise, both measured "
+     "again on a first pass of 70 % of them (budget --mean-spp, default 4; --max-spp "
+     "default 64; --min-spp is the first pass's least)"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
