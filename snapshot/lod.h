@@ -17,4 +17,11 @@ namespace sel {
 // back unchanged.
 Mesh cluster_vertices(const Mesh& mesh, int cells);
 
+// Whether the mesh bounds a solid with its front faces (counter-clockwise) outside: with
+// vertices welded by position, every edge of a triangle of non-zero area is shared by exactly
+// one other such triangle, which runs it the other way, and the enclosed volume is positive. A
+// viewer outside such a solid never has a back face as the nearest surface (a ray from outside
+// enters through a front face), so the primary passes may cull its back faces unchanged.
+bool closed_outward(const Mesh& mesh);
+
 }  // namespace sel

@@ -47,6 +47,10 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 constexpr int kLodCells[] = {24, 10, 4};
 constexpr float kLodTexels = 2.f;
 constexpr size_t kExactBelow = 256;
+// Back faces are culled only for closed meshes this large: llvmpipe sets up every triangle it
+// is given, and the kitchen's fruit (40k triangles over a few hundred pixels each) took 11 of
+// its G-buffer pass's 55 ms in back faces; a box gains nothing and is not worth the check.
+constexpr size_t kCullFrom = 1024;
 
 GLuint compile(GLenum type, std::initializer_list<const char*> parts) {
   const GLuint s = glCreateShader(type);
@@ -102,6 +106,9 @@ struct GpuMesh {
   // Some range is not kOpaque: every pass draws the full mesh (a coarse LOD has no uvs to test,
   // and would cast a solid shadow) with its MASKED programs, range by range.
   bool masked = false;
+  // A closed solid with outward front faces (closed_outward), checked for meshes of at least
+  // kCullFrom triangles: the G-buffer and mirror passes may cull its back faces.
+  bool closed = false;
 };
 
 // `faces`, if given, gets each triangle's object-space geometric normal and material, in the
@@ -396,6 +403,11 @@ struct Snapshot::Impl {
   const GpuMesh& lod(size_t i, const vec3& from, float texel) const;
   // The coarsest whose cell spans at most `span` world units.
   const GpuMesh& lod_for_span(size_t i, float span) const;
+  // Whether object i's back faces may be culled in a view from `eye` whose near (or clip)
+  // plane cuts nothing farther than `reach` from it: a closed, unmasked solid, not turned
+  // inside out by its transform, wholly farther than `reach`. A plane through the solid would
+  // show its inside, which is back faces.
+  bool may_cull(size_t i, const vec3& eye, float reach) const;
   std::vector<Bounds> object_boxes;    // object space
   std::vector<bool> reflective;        // has glass or mirror triangles
   std::vector<bool> is_planar_mirror;
@@ -607,6 +619,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     bool textured = false;
     for (uint32_t mat : m.material) textured = textured || im.material_textured[mat];
     im.meshes[i] = upload_mesh(m, im.origin[i], &faces, textured && m.has_uvs());
+    im.meshes[i].closed = m.triangles.size() >= kCullFrom && closed_outward(m);
     for (DrawRange& r : im.meshes[i].ranges) {
       const Material& mat = scene.materials[r.material];
       if (!mat.masked()) continue;
@@ -902,6 +915,12 @@ const GpuMesh& Snapshot::Impl::lod_for_span(size_t i, float span) const {
   for (size_t k = exact ? 0 : 1; k < levels.size(); ++k)
     if (levels[k].cell * object_scale[i] <= span) best = &levels[k].mesh;
   return *best;
+}
+
+bool Snapshot::Impl::may_cull(size_t i, const vec3& eye, float reach) const {
+  if (!options.cull_closed || !meshes[i].closed || meshes[i].masked) return false;
+  if (glm::determinant(glm::dmat3(placed_now[i])) <= 0.0) return false;
+  return distance_squared(world_boxes[i], eye) > reach * reach;
 }
 
 // An object's faces are transformed when its transform differs from the one they were placed
@@ -1394,6 +1413,10 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   const dmat4 v = view_matrix(view.camera) * dmat4(reflect);
   const dmat4 vp = projection(view.camera, float(w) / float(h), near_z) * v;
   const vec3 eye = vec3(reflect * vec4(view.camera.eye, 1.f));
+  const float tan_half = std::tan(glm::radians(view.camera.fov_deg) * 0.5f),
+              aspect = float(w) / float(h);
+  const float reach = 1.01f * std::max(near_z, view.camera.znear) *
+                      std::sqrt(1.f + tan_half * tan_half * (1.f + aspect * aspect));
 
   glBindFramebuffer(GL_FRAMEBUFFER, mirror_fbo);
   glViewport(0, 0, w, h);
@@ -1414,10 +1437,24 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
     glUniform4f(p->loc("clip_plane"), n.x, n.y, n.z, -d);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (i == o || meshes[i].masked != (p == &sp->forward_masked)) continue;
+      // Culled as in the G-buffer pass (the winding is turned over with the view), unless the
+      // mirror's plane, which clips the reflection, might cut the solid.
+      const Bounds& box = world_boxes[i];
+      bool beyond = !box.empty();
+      for (int c = 0; c < 8 && beyond; ++c) {
+        const vec3 corner((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
+                          (c & 4) ? box.hi.z : box.lo.z);
+        beyond = glm::dot(n, corner) > d;
+      }
+      if (beyond && may_cull(i, eye, reach))
+        glEnable(GL_CULL_FACE);
+      else
+        glDisable(GL_CULL_FACE);
       draw_surface(*p, meshes[i], i);
       st->mirror_triangles += meshes[i].triangles;
     }
   }
+  glDisable(GL_CULL_FACE);
   glDisable(GL_CLIP_DISTANCE0);
   glFrontFace(GL_CCW);
   ++st->planar_mirrors;
@@ -1730,6 +1767,21 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     textured = textured || im.meshes[i].textured;
   }
   im.set_gbuffer_targets(moving, normals, textured);
+  // Back faces of closed solids seen from outside are never the nearest surface: culled, the
+  // buffers are the same (tested) and llvmpipe skips their setup. The near plane cuts nothing
+  // beyond the distance of its frustum corners.
+  const float tan_half = std::tan(glm::radians(view.camera.fov_deg) * 0.5f);
+  const float reach = 1.01f * std::max(im.near_z, view.camera.znear) *
+                      std::sqrt(1.f + tan_half * tan_half * (1.f + aspect * aspect));
+  const auto draw = [&](uint32_t i) {
+    const bool cull = im.may_cull(i, view.camera.eye, reach);
+    if (cull)
+      glEnable(GL_CULL_FACE);
+    else
+      glDisable(GL_CULL_FACE);
+    im.draw_surface(gbuffer_for(i), im.meshes[i], i);
+    return cull;
+  };
   if (visibility == VisibilityMethod::kQueries) {
     // Depth pre-pass, then each object drawn again inside its query with depth EQUAL: the
     // samples that pass are the pixels where it is the nearest surface. Objects outside the
@@ -1737,12 +1789,12 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     std::sort(im.draw_order.begin(), im.draw_order.end());
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_GREATER);
-    for (uint32_t i : im.draw_order) im.draw_surface(gbuffer_for(i), im.meshes[i], i);
+    for (uint32_t i : im.draw_order) draw(i);
     glDepthMask(GL_FALSE);
     glDepthFunc(GL_EQUAL);
     for (uint32_t i : im.draw_order) {
       glBeginQuery(GL_SAMPLES_PASSED, im.queries[i]);
-      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
+      draw(i);
       glEndQuery(GL_SAMPLES_PASSED);
     }
     st.occlusion_queries = uint32_t(im.draw_order.size());
@@ -1755,7 +1807,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     // The buffers: visible objects only, depth EQUAL against the pre-pass.
     for (size_t i = 0; i < n_objects; ++i) {
       if (out.visible_pixels[i] == 0) continue;
-      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
+      st.back_faces_culled += draw(uint32_t(i));
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
@@ -1763,11 +1815,12 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   } else {
     glDepthFunc(GL_GREATER);
     for (uint32_t i : im.draw_order) {
-      im.draw_surface(gbuffer_for(i), im.meshes[i], i);
+      st.back_faces_culled += draw(i);
       ++st.objects_drawn;
       st.triangles_drawn += im.meshes[i].triangles;
     }
   }
+  glDisable(GL_CULL_FACE);
   im.background_pass();
   glFinish();
   check_gl("drawing the snapshot");

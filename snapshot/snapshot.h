@@ -39,6 +39,10 @@ struct SnapshotOptions {
   // Keep shadow-map faces from frame to frame while nothing in the scene moves but the camera
   // (a face is made the first time a frame needs it); false: every frame makes its own.
   bool reuse_shadow_maps = true;
+  // Cull the back faces of closed solids (of 1024 triangles or more) seen from outside in the
+  // G-buffer and mirror passes: the same buffers and image, less llvmpipe triangle setup.
+  // false draws them, to check that.
+  bool cull_closed = true;
 
   static constexpr int kMaxLights = 64;
 };
@@ -68,6 +72,7 @@ struct SnapshotStats {
   uint64_t triangles_drawn = 0;  // G-buffer pass
   uint32_t objects_drawn = 0;
   uint32_t objects_culled = 0;   // outside the view pyramid: not drawn, no query
+  uint32_t back_faces_culled = 0;  // objects drawn without their back faces (cull_closed)
   uint32_t occlusion_queries = 0;
   // Lights: in the scene, reaching a visible object, shaded (at most max_lights).
   uint32_t lights = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/scene_load.h"
+#include "core/shapes.h"
 #include "snapshot/snapshot.h"
 #include "tracer_test_scenes.h"
 
@@ -137,6 +138,63 @@ TEST(SnapshotBuffers, CountVisibleEqualsTheFramesCounts) {
   const SnapshotBuffers full = shaded.render(s.frame_view(5), 96, 72);
   shaded.count_visible(s.frame_view(5), 96, 72, &counts);
   EXPECT_EQ(counts, full.visible_pixels);
+}
+
+// Culling the back faces of closed solids changes nothing: a sphere seen from outside (culled),
+// one cut by the near plane, one turned inside out by a mirroring transform, one around the
+// camera (none of these three may be culled: each shows back faces), all before a planar
+// mirror that reflects them, by either visibility method. Each case that must not be culled
+// breaks the equality when it is (tried).
+TEST(SnapshotBuffers, CullingClosedSolidsChangesNothing) {
+  Scene s;
+  s.name = "cull";
+  Material grey, mirror;
+  grey.name = "grey";
+  grey.emission = vec3(0.2f);  // the preview's colour then has something to compare
+  mirror.name = "mirror";
+  mirror.type = MaterialType::Mirror;
+  const uint32_t g = test::add_material(s, grey), m = test::add_material(s, mirror);
+  Mesh wall;
+  test::add_quad(wall, {-3, -3, -2}, {3, -3, -2}, {3, 3, -2}, {-3, 3, -2}, m);
+  s.objects.push_back(test::make_object("mirror", std::move(wall)));
+  const auto sphere = [&](const char* name, vec3 centre, float r, vec3 scale) {
+    Object o = test::make_object(name, make_sphere(r, vec3(0.f), 48, 24, g));
+    o.track.keys[0].transform.translate = centre;
+    o.track.keys[0].transform.scale = scale;
+    s.objects.push_back(std::move(o));
+  };
+  sphere("outside", vec3(0.6f, 0.f, -0.5f), 0.4f, vec3(1.f));
+  sphere("cut by the near plane", vec3(-0.35f, 0.f, 1.55f), 0.3f, vec3(1.f));
+  sphere("mirrored", vec3(-0.6f, -0.3f, -0.6f), 0.3f, vec3(-1.f, 1.f, 1.f));
+  sphere("around", vec3(0.f), 6.f, vec3(1.f));
+  Camera c{vec3(0, 0, 2), vec3(0, 0, 0), vec3(0, 1, 0), 60.f};
+  c.znear = 0.5f;
+  s.camera.keys.push_back({0.f, c});
+  s.frame_count = 1;
+  for (const VisibilityMethod method : {VisibilityMethod::kHistogram, VisibilityMethod::kQueries}) {
+    SnapshotOptions on, off;
+    off.cull_closed = false;
+    Snapshot culled(s, on), drawn(s, off);
+    SnapshotStats st_on, st_off;
+    const SnapshotBuffers a = culled.render(s.frame_view(0), 96, 72, method, &st_on);
+    const SnapshotBuffers b = drawn.render(s.frame_view(0), 96, 72, method, &st_off);
+    EXPECT_EQ(st_on.back_faces_culled, 1u);  // the sphere outside only
+    EXPECT_EQ(st_off.back_faces_culled, 0u);
+    EXPECT_EQ(st_on.planar_mirrors, 1u);
+    // The cut sphere shows its inside at the near plane, the mirrored one is seen at all.
+    uint64_t cut = 0, mirrored = 0;
+    for (uint32_t id : b.object_id) {
+      cut += id == 3;
+      mirrored += id == 4;
+    }
+    EXPECT_GT(cut, 0u);
+    EXPECT_GT(mirrored, 0u);
+    EXPECT_EQ(a.object_id, b.object_id);
+    EXPECT_EQ(a.depth, b.depth);
+    EXPECT_EQ(a.visible_pixels, b.visible_pixels);
+    ASSERT_EQ(a.colour.size(), b.colour.size());
+    for (size_t i = 0; i < a.colour.size(); ++i) ASSERT_EQ(a.colour[i], b.colour[i]) << i;
+  }
 }
 
 }  // namespace

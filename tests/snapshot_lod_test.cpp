@@ -1,4 +1,5 @@
-// Vertex clustering for the shadow and environment maps' coarse meshes.
+// Vertex clustering for the shadow and environment maps' coarse meshes, and the closed-solid
+// test that lets the primary passes cull back faces.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -49,6 +50,36 @@ TEST(SnapshotLod, DegenerateInputComesBackUnchanged) {
   point.triangles = {{0, 1, 2}};
   point.material = {0};
   EXPECT_EQ(cluster_vertices(point, 8).triangles, point.triangles);
+}
+
+TEST(ClosedOutward, SolidsWithOutwardFacesPassAndOthersDoNot) {
+  // The generated solids: a sphere (seam and pole vertices repeated), a box, a cylinder.
+  EXPECT_TRUE(closed_outward(make_sphere(1.f, vec3(0.3f), 64, 32)));
+  EXPECT_TRUE(closed_outward(make_box(vec3(1.f, 2.f, 3.f), vec3(-1.f))));
+  EXPECT_TRUE(closed_outward(make_cylinder(0.5f, 2.f)));  // caps repeat the rim's vertices
+  EXPECT_FALSE(closed_outward(make_cylinder(0.5f, 2.f, vec3(0.f), 32, false)));  // a tube
+  const Mesh box = make_box(vec3(1.f));
+  // Turned inside out (every winding reversed): closed, but its front faces look inwards.
+  Mesh inverted = box;
+  for (glm::uvec3& t : inverted.triangles) std::swap(t.y, t.z);
+  EXPECT_FALSE(closed_outward(inverted));
+  // A hole: one triangle missing.
+  Mesh open = box;
+  open.triangles.pop_back();
+  open.material.pop_back();
+  EXPECT_FALSE(closed_outward(open));
+  // One triangle turned over: its edges run the same way as its neighbours'.
+  Mesh flipped = box;
+  std::swap(flipped.triangles[0].y, flipped.triangles[0].z);
+  EXPECT_FALSE(closed_outward(flipped));
+  // A single quad (a wall, seen from both sides) and a face doubled.
+  EXPECT_FALSE(closed_outward(
+      make_quad({vec3(0.f), vec3(1.f, 0.f, 0.f), vec3(1.f, 1.f, 0.f), vec3(0.f, 1.f, 0.f)})));
+  Mesh doubled = box;
+  doubled.triangles.push_back(box.triangles[0]);
+  doubled.material.push_back(box.material[0]);
+  EXPECT_FALSE(closed_outward(doubled));
+  EXPECT_FALSE(closed_outward(Mesh{}));
 }
 
 }  // namespace
