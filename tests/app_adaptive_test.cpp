@@ -64,10 +64,15 @@ TEST(AdaptiveRender, FurnaceMeanIsTheClosedFormAndTheBudgetIsMet) {
   for (size_t i = 0; i < r.image.size(); ++i) ASSERT_EQ(again.image.pixels[i], r.image.pixels[i]);
 }
 
-TEST(AdaptiveRender, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
+// The white furnace of albedo and emission 0.5, set to its frame.
+class Furnace : public ::testing::Test {
+ protected:
+  Furnace() { tracer.set_frame(scene.frame_view(0)); }
   const Scene scene = test::furnace_scene(0.5f, 0.5f);
-  Tracer tracer(scene);
-  tracer.set_frame(scene.frame_view(0));
+  Tracer tracer{scene};
+};
+
+TEST_F(Furnace, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
   TraceOptions t;
   t.seed = 9;
   const int w = 40, h = 20;
@@ -90,10 +95,7 @@ TEST(AdaptiveRender, SecondPassFollowsTheMapAndHeldPixelsStayAtTheLeast) {
   EXPECT_NEAR(right / (w / 2 * h), 7.0, 0.01);
 }
 
-TEST(AdaptiveRender, TopUpsFollowTheReMapOfTheSamplesSoFar) {
-  const Scene scene = test::furnace_scene(0.5f, 0.5f);
-  Tracer tracer(scene);
-  tracer.set_frame(scene.frame_view(0));
+TEST_F(Furnace, TopUpsFollowTheReMapOfTheSamplesSoFar) {
   TraceOptions t;
   t.seed = 5;
   const int w = 40, h = 20;
