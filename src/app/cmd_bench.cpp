@@ -473,7 +473,8 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
   }
   o << "\n| scene | selective / uniform time at equal weighted error | lowest weighted error at "
        "uniform 4's time | at uniform 8's time | fewest samples for uniform 16's weighted "
-       "error, weights alone | the same, knowing each pixel's error |\n"
+       "error if errors fell as 1/n: weights alone | each pixel's 16 spp error as its "
+       "variance |\n"
        "|---|---|---|---|---|---|\n";
   for (const std::string& scene : scenes) {
     auto f = families(rows, scene);
