@@ -1217,6 +1217,15 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   json = slurp(dir / "c" / "shot.stats.json");
   const double fixed = json_value(json, "fixed_pixels");
   EXPECT_EQ(json_value(json, "samples"), 4 * (48 * 40 - fixed) + fixed) << json;
+  // With --adaptive the top-ups follow the given map, not a re-map of the first pass.
+  r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--map",
+                     (dir / "white.exr").string(), "--adaptive", "--quiet", "--out",
+                     (dir / "g" / "shot.exr").string()},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json = slurp(dir / "g" / "shot.stats.json");
+  EXPECT_NE(json.find("\"top_up_map\": \"given\""), std::string::npos) << json;
+  EXPECT_EQ(json_value(json, "samples"), 4 * 48 * 40) << json;
   r = run_selective({"render", scene.string(), "--width", "40", "--height", "40", "--map",
                      (dir / "white.exr").string(), "--quiet", "--out",
                      (dir / "d" / "shot.exr").string()},
