@@ -83,6 +83,14 @@ struct PoolStats {
 ImageF pooled_sample_variance(const ImageF& a, const ImageF& b, const ImageU8& na,
                               const ImageU8& nb, float sigma, PoolStats* stats = nullptr);
 
+// Counts to add to `already` (integers, total = `samples` where reachable) so that the totals
+// n = already + extra approach argmin sum w v / n: n_i = max(already_i, min(max_spp,
+// k sqrt(w_i v_i))) with k fixed by the total, the fractions settled by largest remainders.
+// Pixels in `fixed` (non-zero bytes) and pixels at max_spp get nothing. When the pixels with
+// w v > 0 are all at max_spp before the samples run out, the rest lifts the other free pixels
+// evenly (a level L: n_i = max(already_i, min(max_spp, L))); what even that cannot place is
+// not spent (stats->total says what was). NaN or negative w and v count as 0. Throws
+// std::invalid_argument on mismatched sizes or max_spp outside 1..255.
 ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const ImageU8& already,
                         std::span<const uint8_t> fixed, uint64_t samples, int max_spp,
                         AllocationStats* stats = nullptr);
