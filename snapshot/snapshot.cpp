@@ -196,6 +196,20 @@ dmat4 projection(const Camera& c, float aspect, float near_z) {
   return projection(std::tan(glm::radians(c.fov_deg) * 0.5f), aspect, std::max(near_z, c.znear));
 }
 
+// How far from the eye the near plane of projection(c, aspect, near_z) reaches: the distance of
+// its frustum corners (with 1 % to spare). A solid wholly farther is not cut by it.
+float near_plane_reach(const Camera& c, float aspect, float near_z) {
+  const float t = std::tan(glm::radians(c.fov_deg) * 0.5f);
+  return 1.01f * std::max(near_z, c.znear) * std::sqrt(1.f + t * t * (1.f + aspect * aspect));
+}
+
+void set_back_face_culling(bool on) {
+  if (on)
+    glEnable(GL_CULL_FACE);
+  else
+    glDisable(GL_CULL_FACE);
+}
+
 // An object's transform with its meshes' local origin folded in (the vertex buffers hold
 // positions minus that origin, so they stay small wherever the object is).
 dmat4 placed(const mat4& object_to_world, const vec3& origin) {
@@ -1413,10 +1427,7 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
   const dmat4 v = view_matrix(view.camera) * dmat4(reflect);
   const dmat4 vp = projection(view.camera, float(w) / float(h), near_z) * v;
   const vec3 eye = vec3(reflect * vec4(view.camera.eye, 1.f));
-  const float tan_half = std::tan(glm::radians(view.camera.fov_deg) * 0.5f),
-              aspect = float(w) / float(h);
-  const float reach = 1.01f * std::max(near_z, view.camera.znear) *
-                      std::sqrt(1.f + tan_half * tan_half * (1.f + aspect * aspect));
+  const float reach = near_plane_reach(view.camera, float(w) / float(h), near_z);
 
   glBindFramebuffer(GL_FRAMEBUFFER, mirror_fbo);
   glViewport(0, 0, w, h);
@@ -1437,19 +1448,9 @@ void Snapshot::Impl::mirror_pass(uint32_t o, const FrameView& view, int w, int h
     glUniform4f(p->loc("clip_plane"), n.x, n.y, n.z, -d);
     for (size_t i = 0; i < scene->objects.size(); ++i) {
       if (i == o || meshes[i].masked != (p == &sp->forward_masked)) continue;
-      // Culled as in the G-buffer pass (the winding is turned over with the view), unless the
-      // mirror's plane, which clips the reflection, might cut the solid.
-      const Bounds& box = world_boxes[i];
-      bool beyond = !box.empty();
-      for (int c = 0; c < 8 && beyond; ++c) {
-        const vec3 corner((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y,
-                          (c & 4) ? box.hi.z : box.lo.z);
-        beyond = glm::dot(n, corner) > d;
-      }
-      if (beyond && may_cull(i, eye, reach))
-        glEnable(GL_CULL_FACE);
-      else
-        glDisable(GL_CULL_FACE);
+      // Culled as in the G-buffer pass (the winding is turned over with the view), and only
+      // when no part of the box is behind the mirror's plane, which clips the reflection.
+      set_back_face_culling(!box_above_plane(world_boxes[i], -n, -d) && may_cull(i, eye, reach));
       draw_surface(*p, meshes[i], i);
       st->mirror_triangles += meshes[i].triangles;
     }
@@ -1768,17 +1769,11 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   }
   im.set_gbuffer_targets(moving, normals, textured);
   // Back faces of closed solids seen from outside are never the nearest surface: culled, the
-  // buffers are the same (tested) and llvmpipe skips their setup. The near plane cuts nothing
-  // beyond the distance of its frustum corners.
-  const float tan_half = std::tan(glm::radians(view.camera.fov_deg) * 0.5f);
-  const float reach = 1.01f * std::max(im.near_z, view.camera.znear) *
-                      std::sqrt(1.f + tan_half * tan_half * (1.f + aspect * aspect));
+  // buffers are the same (tested) and llvmpipe skips their setup.
+  const float reach = near_plane_reach(view.camera, aspect, im.near_z);
   const auto draw = [&](uint32_t i) {
     const bool cull = im.may_cull(i, view.camera.eye, reach);
-    if (cull)
-      glEnable(GL_CULL_FACE);
-    else
-      glDisable(GL_CULL_FACE);
+    set_back_face_culling(cull);
     im.draw_surface(gbuffer_for(i), im.meshes[i], i);
     return cull;
   };
