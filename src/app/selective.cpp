@@ -110,24 +110,24 @@ ImageU8 SelectivePipeline::reallocate(const ImageF& map, const saliency::Allocat
   return saliency::allocate(map, o, fixed_, stats);
 }
 
+ImageF SelectivePipeline::composite_of(std::span<const vec3> colour, std::span<const float> seconds,
+                                       saliency::Engine& engine) const {
+  saliency::Maps maps;
+  saliency::Options model = model_;
+  model.channel_maps = false;  // only the composite is wanted
+  engine.compute(saliency_input(buffers_, seconds, still_, colour), model, &maps);
+  return std::move(maps.composite);
+}
+
 ImageF SelectivePipeline::judging_map(std::span<const vec3> colour) const {
   saliency::Engine engine;
-  saliency::Maps maps;
-  const std::vector<float> no_time(scene_.objects.size(), 0.f);
-  saliency::Options model = model_;
-  model.channel_maps = false;  // only the composite judges
-  engine.compute(saliency_input(buffers_, no_time, still_, colour), model, &maps);
-  return std::move(maps.composite);
+  return composite_of(colour, std::vector<float>(scene_.objects.size(), 0.f), engine);
 }
 
 ImageF SelectivePipeline::rendered_map(std::span<const vec3> colour) {
   if (seconds_.size() != scene_.objects.size() || colour.size() != buffers_.colour.size())
     throw std::logic_error("rendered_map: no map of this size was computed for the frame");
-  saliency::Maps maps;
-  saliency::Options model = model_;
-  model.channel_maps = false;
-  engine_.compute(saliency_input(buffers_, seconds_, still_, colour), model, &maps);
-  return std::move(maps.composite);
+  return composite_of(colour, seconds_, engine_);
 }
 
 }  // namespace sel::app

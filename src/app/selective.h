@@ -72,6 +72,10 @@ class SelectivePipeline {
 
  private:
   void snapshot_and_map(int f, SelectiveFrame* out, bool compute_map);
+  // The model's composite of `colour` with the last frame's depth, motion and ids and these
+  // seconds on screen per object.
+  ImageF composite_of(std::span<const vec3> colour, std::span<const float> seconds,
+                      saliency::Engine& engine) const;
 
   const Scene& scene_;
   int width_, height_;
