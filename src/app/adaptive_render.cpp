@@ -94,15 +94,18 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   ImageU8 last_counts(W, H);
   uint64_t used = pilot_stats.total;
   const double rest = std::max(0.0, budget - double(used));
+  // Pixel i's sum over both halves' samples.
+  const auto halves_sum = [&](size_t i) {
+    return float(nx.pixels[i]) * x_mean.pixels[i] + float(ny.pixels[i]) * y_mean.pixels[i];
+  };
   for (int round = 1; round < o.rounds; ++round) {
     const bool final_round = round == o.rounds - 1;
     const auto t_estimate = std::chrono::steady_clock::now();
     if (remap) {
       ImageRGB so_far(W, H);
       for (size_t i = 0; i < n; ++i) {
-        const float a0 = nx.pixels[i], b0 = ny.pixels[i];
-        if (a0 + b0 > 0.f)
-          so_far.pixels[i] = (a0 * x_mean.pixels[i] + b0 * y_mean.pixels[i]) / (a0 + b0);
+        const float k = float(nx.pixels[i]) + float(ny.pixels[i]);
+        if (k > 0.f) so_far.pixels[i] = halves_sum(i) / k;
       }
       r.weights = remap(so_far);
       if (r.weights.width != W || r.weights.height != H)
@@ -168,7 +171,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     const float all = a0 + b0 + c0;
     total += counts.pixels[i];
     if (all > 0.f) {
-      vec3 sum = a0 * x_mean.pixels[i] + b0 * y_mean.pixels[i];
+      vec3 sum = halves_sum(i);
       if (c0 > 0.f) sum += c0 * last.pixels[i];
       r.image.pixels[i] = sum / all;
     }
