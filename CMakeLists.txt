@@ -72,10 +72,15 @@ target_link_libraries(sel_saliency PUBLIC sel_core PRIVATE TBB::tbb)
 # omp simd pragmas only (vectorised max reductions): no OpenMP runtime.
 target_compile_options(sel_saliency PRIVATE -fopenmp-simd)
 
+# The denoiser: core and TBB only (no tracer, no CLI), so it can be used on any feature buffers.
+file(GLOB DENOISE_SOURCES CONFIGURE_DEPENDS src/denoise/*.cpp)
+add_library(sel_denoise STATIC ${DENOISE_SOURCES})
+target_link_libraries(sel_denoise PUBLIC sel_core PRIVATE TBB::tbb)
+
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
 add_library(sel_app STATIC ${APP_SOURCES})
-target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer sel_snapshot sel_saliency PRIVATE embree TBB::tbb)
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_tracer sel_snapshot sel_saliency sel_denoise PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
 target_link_libraries(selective PRIVATE sel_app)

@@ -8,6 +8,7 @@ include(GoogleTest)
 #   saliency_*_test.cpp -> sel_saliency,
 #   cross_*_test.cpp -> sel_snapshot, sel_tracer and sel_core_io (one module checked against the
 #   other, on scenes that may have textures),
+#   denoise_*_test.cpp -> sel_denoise and sel_tracer (the denoiser on the tracer's features),
 #   app_*_test.cpp -> sel_app (and may run the selective binary).
 function(selective_tests prefix lib)
   file(GLOB files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${prefix}_*_test.cpp)
@@ -30,6 +31,7 @@ selective_tests(tracer sel_tracer)
 selective_tests(snapshot sel_snapshot)
 selective_tests(saliency sel_saliency)
 selective_tests(cross "sel_snapshot;sel_tracer;sel_core_io")
+selective_tests(denoise "sel_denoise;sel_tracer")
 selective_tests(app sel_app)
 
 # app tests run the binary.

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/image_io.h"
+#include "core/image_metrics.h"
 #include "gltf_samples.h"
 
 extern char** environ;
@@ -266,7 +267,19 @@ INSTANTIATE_TEST_SUITE_P(
                 "--mean-spp: expected a mean from 1 to 16 (--min-spp to --max-spp), got 40"},
         BadCase{"adaptive_with_curve",
                 {"render", "SCENE", "--adaptive", "--curve", "sqrt"},
-                "--curve: applies without --adaptive"},
+                "--curve: applies to --allocation paper"},
+        BadCase{"default_with_smooth",
+                {"render", "SCENE", "--smooth", "2"},
+                "--smooth: applies to --allocation paper"},
+        BadCase{"allocation_unknown",
+                {"render", "SCENE", "--allocation", "greedy"},
+                "--allocation: expected adaptive or paper, got \"greedy\""},
+        BadCase{"allocation_paper_adaptive",
+                {"render", "SCENE", "--allocation", "paper", "--adaptive"},
+                "--adaptive: contradicts --allocation paper"},
+        BadCase{"allocation_uniform",
+                {"render", "SCENE", "--allocation", "paper", "--spp", "4"},
+                "--allocation: applies to --mode selective"},
         BadCase{"adaptive_uniform",
                 {"render", "SCENE", "--adaptive", "--spp", "4"},
                 "--adaptive: applies to --mode selective"},
@@ -280,7 +293,7 @@ INSTANTIATE_TEST_SUITE_P(
                 {"render", "SCENE", "--map", "nowhere.exr"},
                 "--map:"},
         BadCase{"max_jump_negative",
-                {"render", "SCENE", "--max-jump", "-1"},
+                {"render", "SCENE", "--allocation", "paper", "--max-jump", "-1"},
                 "--max-jump: expected an integer from 0 to 255"},
         BadCase{"render_unknown_channel",
                 {"render", "SCENE", "--channels", "rg,smell"},
@@ -347,7 +360,8 @@ INSTANTIATE_TEST_SUITE_P(
                 "--curve: expected linear or sqrt"},
         BadCase{"bench_budget_max", {"bench", "SCENE", "--out", "OUT", "--budget-max-spp", "4"},
                 "--budget-max-spp"},
-        BadCase{"render_curve", {"render", "SCENE", "--mode", "selective", "--curve", "log"},
+        BadCase{"render_curve",
+                {"render", "SCENE", "--allocation", "paper", "--curve", "log"},
                 "--curve: expected linear or sqrt"},
         BadCase{"render_curve_uniform", {"render", "SCENE", "--mode", "uniform", "--curve", "sqrt"},
                 "--curve: applies to --mode selective"},
@@ -691,11 +705,11 @@ TEST(Cli, RenderWritesImagesAndStats) {
   const fs::path out = dir / "renders";
   const RunResult r = run_selective(
       {"render", scene.string(), "--mode", "uniform", "--out", (out / "shot.exr").string(),
-       "--quiet", "--seed", "7"},
+       "--quiet", "--seed", "7", "--no-denoise"},
       dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet: no summary
-  // Exactly the four files: no temporaries, no probe.
+  // Exactly the four files: no temporaries, no probe (and, raw, no .noisy.exr).
   EXPECT_EQ(entries(out),
             (std::vector<std::string>{"shot.exr", "shot.png", "shot.spp.png", "shot.stats.json"}));
 
@@ -980,7 +994,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   std::ifstream csv(out / "bench.csv");
   std::string line;
   std::vector<std::string> strategies;
-  std::map<std::string, double> rmse, salient, vs_uniform;
+  std::map<std::string, double> rmse, salient, vs_uniform, denoise_s;
   std::getline(csv, line);
   EXPECT_EQ(line.rfind("scene,strategy,family,", 0), 0u) << line;
   EXPECT_NE(line.find(",weighted_rmse,salient_rmse,weighted_rmse_vs_uniform"), std::string::npos)
@@ -990,18 +1004,27 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     std::stringstream ss(line);
     for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
     if (line.back() == ',') cells.push_back("");  // getline drops an empty last cell
-    ASSERT_EQ(cells.size(), 18u) << line;
+    ASSERT_EQ(cells.size(), 19u) << line;
     strategies.push_back(cells[1]);
-    rmse[cells[1]] = std::stod(cells[11]);
-    salient[cells[1]] = std::stod(cells[16]);
-    if (!cells[17].empty()) vs_uniform[cells[1]] = std::stod(cells[17]);
+    rmse[cells[1]] = std::stod(cells[12]);
+    salient[cells[1]] = std::stod(cells[17]);
+    denoise_s[cells[1]] = std::stod(cells[10]);
+    if (!cells[18].empty()) vs_uniform[cells[1]] = std::stod(cells[18]);
   }
   EXPECT_EQ(strategies,
-            (std::vector<std::string>{"uniform 1", "uniform 2", "uniform 4", "uniform 8",
-                                      "uniform 16", "selective", "selective@2", "selective@4",
-                                      "selective@8", "adaptive@4", "hybrid@4", "adaptive@8",
-                                      "hybrid@8"}));
+            (std::vector<std::string>{
+                "uniform 1",     "uniform 1 +dn",     "uniform 2",     "uniform 2 +dn",
+                "uniform 4",     "uniform 4 +dn",     "uniform 8",     "uniform 8 +dn",
+                "uniform 16",    "uniform 16 +dn",    "uniform 64",    "uniform 256",
+                "selective",     "selective +dn",     "selective@2",   "selective@2 +dn",
+                "selective@4",   "selective@4 +dn",   "selective@8",   "selective@8 +dn",
+                "adaptive@4",    "adaptive@4 +dn",    "hybrid@4",      "hybrid@4 +dn",
+                "adaptive@8",    "adaptive@8 +dn",    "hybrid@8",      "hybrid@8 +dn"}));
   EXPECT_LT(rmse["uniform 16"], rmse["uniform 1"]);
+  EXPECT_LT(rmse["uniform 256"], rmse["uniform 16"]);
+  // Every denoised row is timed with its denoiser.
+  for (const std::string& strategy : strategies)
+    EXPECT_EQ(denoise_s[strategy] > 0.0, strategy.ends_with(" +dn")) << strategy;
   // The error over the reference map's most salient quarter, on every row; the weighted error
   // over uniform's at equal mean spp on the rows with a budget, and only there.
   for (const std::string& strategy : strategies) {
@@ -1010,12 +1033,13 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   }
   EXPECT_GT(salient["uniform 1"], salient["uniform 16"]);
   for (const char* strategy : {"selective@2", "selective@4", "selective@8", "adaptive@4",
-                               "hybrid@4", "adaptive@8", "hybrid@8"}) {
+                               "hybrid@4", "adaptive@8", "hybrid@8", "hybrid@4 +dn",
+                               "selective@8 +dn"}) {
     ASSERT_EQ(vs_uniform.count(strategy), 1u) << strategy;
     EXPECT_TRUE(std::isfinite(vs_uniform[strategy])) << strategy;
     EXPECT_GT(vs_uniform[strategy], 0.0) << strategy;
   }
-  for (const char* strategy : {"uniform 4", "uniform 16", "selective"})
+  for (const char* strategy : {"uniform 4", "uniform 16", "selective", "uniform 4 +dn"})
     EXPECT_EQ(vs_uniform.count(strategy), 0u) << strategy;
   for (const char* m : {"weighted_rmse", "salient_rmse", "rmse", "relmse", "psnr", "dssim"})
     EXPECT_TRUE(fs::is_regular_file(out / ("tiny." + std::string(m) + ".svg"))) << m;
@@ -1158,7 +1182,8 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   TempDir dir("selective");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
   RunResult r = run_selective({"render", scene.string(), "--width", "48", "--height", "40",
-                               "--out", (dir / "a" / "shot.exr").string()},
+                               "--allocation", "paper", "--no-denoise", "--out",
+                               (dir / "a" / "shot.exr").string()},
                               dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.rfind("selective render: tiny, 1 frame of 48x40, selective 1-16 spp", 0), 0u)
@@ -1184,14 +1209,15 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
 
   // A budget: the mean within 0.5 % (3 is within reach: the fixed pixels hold 1 each).
   r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--mean-spp",
-                     "3", "--quiet", "--out", (dir / "b" / "shot.exr").string()},
+                     "3", "--allocation", "paper", "--quiet", "--out",
+                     (dir / "b" / "shot.exr").string()},
                     dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json = slurp(dir / "b" / "shot.stats.json");
   EXPECT_NEAR(json_value(json, "mean_spp"), 3.0, 0.015) << json;
   EXPECT_NE(json.find("\"adaptive\": false"), std::string::npos) << json;
 
-  // --adaptive: the default budget of 4 and cap of 64, its first pass recorded.
+  // --adaptive (the default): the default budget of 4 and cap of 16, its first pass recorded.
   r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--adaptive",
                      "--quiet", "--out", (dir / "e" / "shot.exr").string()},
                     dir.path());
@@ -1199,7 +1225,7 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   json = slurp(dir / "e" / "shot.stats.json");
   EXPECT_NE(json.find("\"adaptive\": true"), std::string::npos) << json;
   EXPECT_NEAR(json_value(json, "mean_spp"), 4.0, 1e-3) << json;
-  EXPECT_EQ(json_value(json, "max_spp"), 64) << json;
+  EXPECT_EQ(json_value(json, "max_spp"), 16) << json;
   EXPECT_NEAR(json_value(json, "pilot_mean_spp"), 2.8, 0.01) << json;
   EXPECT_EQ(json_value(json, "samples"), 4 * 48 * 40) << json;
   EXPECT_NE(json.find("\"top_up_map\": \"first pass\""), std::string::npos) << json;
@@ -1210,8 +1236,8 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   // A map from elsewhere: all white gives every pixel but the fixed ones the maximum.
   sel::write_exr((dir / "white.exr").string(), sel::ImageF(48, 40, 1.f));
   r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--map",
-                     (dir / "white.exr").string(), "--max-spp", "4", "--quiet", "--out",
-                     (dir / "c" / "shot.exr").string()},
+                     (dir / "white.exr").string(), "--max-spp", "4", "--allocation", "paper",
+                     "--quiet", "--out", (dir / "c" / "shot.exr").string()},
                     dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json = slurp(dir / "c" / "shot.stats.json");
@@ -1233,6 +1259,84 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("is 48x40, the image 40x40"), std::string::npos) << r.err;
   EXPECT_TRUE(entries(dir / "d").empty());
+}
+
+// The default pipeline: the adaptive allocation at 4 mean spp (1 to 16), then the denoiser, the
+// raw render kept beside the frame; --no-denoise gives the raw one alone, --aovs the features.
+TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
+  TempDir dir("denoise");
+  const fs::path scene = write_scene(dir, "tiny.json", 1);
+  const std::vector<std::string> common = {"render", scene.string(), "--width", "48",
+                                           "--height", "40", "--quiet"};
+  const auto run = [&](const std::string& folder, std::vector<std::string> extra) {
+    std::vector<std::string> a = common;
+    a.insert(a.end(), extra.begin(), extra.end());
+    a.insert(a.end(), {"--out", (dir / folder / "shot.exr").string()});
+    return run_selective(a, dir.path());
+  };
+  RunResult r = run("d", {});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(entries(dir / "d"), (std::vector<std::string>{"shot.exr", "shot.noisy.exr", "shot.png",
+                                                          "shot.spp.png", "shot.stats.json"}));
+  const std::string json = slurp(dir / "d" / "shot.stats.json");
+  EXPECT_NE(json.find("\"adaptive\": true"), std::string::npos) << json;
+  EXPECT_EQ(json_value(json, "max_spp"), 16) << json;
+  EXPECT_NEAR(json_value(json, "mean_spp"), 4.0, 1e-3) << json;
+  EXPECT_NE(json.find("\"denoised\": true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"denoiser\": \"a-trous"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"noisy_exr\": \"shot.noisy.exr\""), std::string::npos) << json;
+  EXPECT_EQ(json_value(json, "denoise_passes"), 5) << json;
+  EXPECT_GE(json_value(json, "denoise_s"), 0.0) << json;
+
+  // The raw frame beside is the --no-denoise render, pixel for pixel.
+  r = run("raw", {"--no-denoise"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(entries(dir / "raw"),
+            (std::vector<std::string>{"shot.exr", "shot.png", "shot.spp.png", "shot.stats.json"}));
+  EXPECT_NE(slurp(dir / "raw" / "shot.stats.json").find("\"denoised\": false"),
+            std::string::npos);
+  const sel::ImageRGB raw = sel::read_rgb((dir / "raw" / "shot.exr").string());
+  EXPECT_EQ(sel::read_rgb((dir / "d" / "shot.noisy.exr").string()).pixels, raw.pixels);
+  // The denoised frame is another image, close to a converged one. (This scene's direct light
+  // is nearly noise-free at 4 spp; denoising's gain is measured in tests/denoise_filter_test
+  // and the bench.)
+  const sel::ImageRGB den = sel::read_rgb((dir / "d" / "shot.exr").string());
+  EXPECT_NE(den.pixels, raw.pixels);
+  r = run("ref", {"--spp", "1024", "--no-denoise"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const sel::ImageRGB ref = sel::read_rgb((dir / "ref" / "shot.exr").string());
+  EXPECT_LT(sel::relmse(den, ref), 1e-3);
+  EXPECT_GT(sel::ssim(sel::display_luminance(den), sel::display_luminance(ref)), 0.99);
+  EXPECT_NEAR(sel::mean_luminance(den), sel::mean_luminance(ref), 0.05 * sel::mean_luminance(ref));
+
+  // --aovs: the same colour with the feature buffers as named channels.
+  r = run("aov", {"--aovs"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<sel::ImageF> ch = sel::read_channels(
+      (dir / "aov" / "shot.exr").string(),
+      {"R", "G", "B", "albedo.R", "normal.Y", "depth.Z", "emitted.G", "variance.Y", "samples.Y"});
+  for (size_t i = 0; i < den.size(); ++i) ASSERT_EQ(ch[1].pixels[i], den.pixels[i].g) << i;
+  double samples = 0, floor_up = 0;
+  for (size_t i = 0; i < den.size(); ++i) {
+    samples += ch[8].pixels[i];
+    EXPECT_TRUE(ch[3].pixels[i] >= 0.f && ch[3].pixels[i] <= 1.f) << i;
+    EXPECT_GE(ch[7].pixels[i], 0.f) << i;
+    floor_up += ch[4].pixels[i] > 0.99f;
+  }
+  EXPECT_EQ(samples, 4.0 * 48 * 40);
+  EXPECT_GT(floor_up, 100) << "the floor's normal is +y";
+  EXPECT_NE(slurp(dir / "aov" / "shot.stats.json").find("\"aovs\": true"), std::string::npos);
+
+  // Uniform renders are denoised too.
+  r = run("u", {"--spp", "4"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "u" / "shot.noisy.exr"));
+  // --no-denoise with --aovs: the raw colour and the features.
+  r = run("ra", {"--no-denoise", "--aovs"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(sel::read_channels((dir / "ra" / "shot.exr").string(), {"G"})[0].pixels.size(),
+            raw.size());
+  EXPECT_FALSE(fs::exists(dir / "ra" / "shot.noisy.exr"));
 }
 
 // Frames partitioned across runs agree with one run: a shard starting at frame 3 draws the
@@ -1435,7 +1539,7 @@ TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::vector<std::string> expected;
   for (const char* f : {"0000", "0001", "0002"})
-    for (const char* ext : {".exr", ".png", ".spp.png", ".stats.json"})
+    for (const char* ext : {".exr", ".noisy.exr", ".png", ".spp.png", ".stats.json"})
       expected.push_back(std::string("tiny.") + f + ext);
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(entries(dir / "out"), expected);
@@ -1445,12 +1549,13 @@ TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
   EXPECT_EQ(json_value(json, "samples"), 8 * 6);
   // Without --quiet: one summary line (stderr is not a terminal here, so no progress bar).
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
-  EXPECT_EQ(r.err.rfind("selective render: tiny, 3 frames of 8x6 at 1 spp", 0), 0u) << r.err;
+  EXPECT_EQ(r.err.rfind("selective render: tiny, 3 frames of 8x6 at 1 spp, denoised", 0), 0u)
+      << r.err;
   EXPECT_EQ(r.err.find('\r'), std::string::npos);
 
   // A frame pattern with a sub-range.
   r = run_selective({"render", scene.string(), "--frames", "1-2", "--spp", "1", "--quiet", "--out",
-                     "seq/f##.exr"},
+                     "seq/f##.exr", "--no-denoise"},
                     dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> seq = entries(dir / "seq");
@@ -1473,8 +1578,8 @@ TEST(Cli, WriteFailureAfterValidationExitsOne) {
       r.err.rfind("selective render: cannot write \"" + (dir / "o" / "x.png").string() + "\"", 0),
       0u)
       << r.err;
-  // The EXR written before the failure stays; no temporaries.
-  EXPECT_EQ(entries(dir / "o"), (std::vector<std::string>{"x.exr", "x.png"}));
+  // The EXRs written before the failure stay (the raw one first); no temporaries.
+  EXPECT_EQ(entries(dir / "o"), (std::vector<std::string>{"x.exr", "x.noisy.exr", "x.png"}));
 }
 
 // Final-quality frames: uniform renders above the 8-bit per-pixel counts, in passes.

@@ -199,6 +199,19 @@ inline float power_heuristic(float pa, float pb) {
   return a / (a + b);
 }
 
+// The reflectance a feature buffer records for a material: what it reflects in all, diffuse
+// and specular (or transmitted, for glass), clamped to 1 per channel.
+inline vec3 material_albedo(const ShadingMaterial& m) {
+  switch (m.type) {
+    case MaterialType::Glass:
+      return glm::min(m.kt, vec3(1.f));
+    case MaterialType::Light:
+      return vec3(0.f);
+    default:
+      return glm::min(m.kd + m.ks, vec3(1.f));
+  }
+}
+
 // Russian roulette starts after this many scattering events: the first bounces carry most of the
 // image's light and are never cut short.
 constexpr int kRouletteStartDepth = 2;
@@ -259,6 +272,16 @@ struct alignas(64) Lanes {
   RTCRay16 shadow;
   float contribution[3][kLanes];
   int pending[kLanes];
+  // Feature buffers (Tracer::PixelFeatures), when asked for: open until the path's first
+  // non-delta vertex; f_now marks the lanes that took theirs at this vertex (their albedo is
+  // textured in apply_colour_textures).
+  int f_open[kLanes];
+  int f_now[kLanes];
+  float f_albedo[3][kLanes];
+  float f_normal[3][kLanes];
+  float f_depth[kLanes];
+  float f_path[kLanes];  // the path's length so far
+  float f_emit[3][kLanes];
 };
 
 // Lane k of a packet: a ray from (ox, oy, oz) along the unit direction, up to tfar.
@@ -369,12 +392,40 @@ inline void resolve_shadows(const Tracer::Impl& im, Lanes& L, RTCIntersectContex
       L.ks[c][k] = t.ks[c];
     }
     L.p_spec[k] = t.p_spec;
+    if (L.f_now[k]) {
+      const vec3 a = material_albedo(t);
+      for (int c = 0; c < 3; ++c) L.f_albedo[c][k] = L.beta[c][k] * a[c];
+    }
   }
+}
+
+// A lane's features at this vertex (the hit, or the background when hit is null): final unless
+// the surface is ideally specular, in which case they stand until a later vertex replaces them
+// (or the path ends there).
+inline void take_features(Lanes& L, int k, const SurfaceHit* hit, const ShadingMaterial* m,
+                          float side, float t) {
+  L.f_path[k] += t;
+  // The background and surfaces that only emit scatter nothing: albedo 0, so that a pixel
+  // half on a floor and half on the sky has half the floor's albedo, as it has half its
+  // scattered light (their emitted light is recorded apart, in f_emit).
+  if (!hit) {
+    for (int c = 0; c < 3; ++c) L.f_albedo[c][k] = 0.f;
+    L.f_open[k] = false;
+    return;
+  }
+  const vec3 a = m->scatters ? material_albedo(*m) : vec3(0.f);
+  for (int c = 0; c < 3; ++c) {
+    L.f_albedo[c][k] = L.beta[c][k] * a[c];
+    L.f_normal[c][k] = side * hit->ns[c];
+  }
+  L.f_depth[k] = L.f_path[k];
+  L.f_now[k] = true;
+  L.f_open[k] = !m->scatters || m->has_smooth ? false : true;
 }
 
 // Lane by lane: the hit point, emission (with its MIS weight) and the material's parameters.
 inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool nee, int depth,
-                       Lanes& L, int lanes) {
+                       Lanes& L, int lanes, bool features) {
   const RTCRay16& r = L.ray.ray;
   const RTCHit16& h = L.ray.hit;
   for (int k = 0; k < kLanes; ++k) {
@@ -383,10 +434,15 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.lobe[k] = false;
     L.lambert[k] = false;
     L.material[k] = 0;
+    L.f_now[k] = false;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
       for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * im.background[c];
       L.active[k] = false;
+      if (features && L.f_open[k]) {
+        take_features(L, k, nullptr, nullptr, 1.f, 0.f);
+        for (int c = 0; c < 3; ++c) L.f_emit[c][k] = L.rad[c][k];
+      }
       continue;
     }
     const SurfaceHit hit =
@@ -395,6 +451,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     const vec3 wo(-r.dir_x[k], -r.dir_y[k], -r.dir_z[k]);
     const float cos_front = glm::dot(hit.ng, wo);
     const bool front = cos_front > 0.f;
+    if (features && L.f_open[k]) take_features(L, k, &hit, &m, front ? 1.f : -1.f, r.tfar[k]);
     if ((front || m.two_sided) &&
         (m.emission.r > 0.f || m.emission.g > 0.f || m.emission.b > 0.f)) {
       vec3 le = m.emission;
@@ -414,6 +471,8 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
       }
       for (int c = 0; c < 3; ++c) L.rad[c][k] += L.beta[c][k] * le[c] * w;
     }
+    if (L.f_now[k])
+      for (int c = 0; c < 3; ++c) L.f_emit[c][k] = L.rad[c][k];
     if (depth >= options.max_depth || !m.scatters) {
       L.active[k] = false;
       continue;
@@ -441,6 +500,8 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
   // Colour textures in a pass of their own, so that scenes without them run the loop above
   // unchanged.
   if (im.colour_textures) apply_colour_textures(im, L);
+  // (A lane that took its features on a textured surface that does not scatter keeps the
+  // material's untextured albedo.)
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
   for (int k = 0; k < kLanes; ++k) {
     if (L.scatter[k]) continue;
@@ -747,7 +808,8 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
 constexpr int kTileArea = 256;
 inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
                        const TraceOptions& options, const ImageU8& spp, int x0, int y0, int x1,
-                       int y1, ImageRGB* image, PathCounters* counters) {
+                       int y1, ImageRGB* image, PathCounters* counters,
+                       PixelFeatures* features) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();
@@ -756,9 +818,19 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
   // infinity.
   glm::dvec3 sum[kTileArea];
   uint8_t dropped[kTileArea];  // non-finite samples per pixel, left out of its mean
+  // Feature sums (when asked for): albedo, normal, depth, squared luminance.
+  const bool want_features = features != nullptr;
+  vec3 f_albedo[kTileArea], f_normal[kTileArea], f_emit[kTileArea];
+  float f_depth[kTileArea];
+  double f_m2[kTileArea];
   for (int i = 0; i < (y1 - y0) * tw; ++i) {
     sum[i] = glm::dvec3(0.0);
     dropped[i] = 0;
+    if (want_features) {
+      f_albedo[i] = f_normal[i] = f_emit[i] = vec3(0.f);
+      f_depth[i] = 0.f;
+      f_m2[i] = 0.0;
+    }
   }
   Lanes L;
   RTCRay16& r = L.ray.ray;
@@ -786,6 +858,13 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       L.prev_pdf[k] = 0.f;
       L.specular[k] = true;
       L.active[k] = k < lanes;
+      L.f_open[k] = want_features;
+      for (int c = 0; c < 3; ++c) {
+        L.f_albedo[c][k] = 0.f;
+        L.f_normal[c][k] = 0.f;
+      }
+      L.f_depth[k] = L.f_path[k] = 0.f;
+      for (int c = 0; c < 3; ++c) L.f_emit[c][k] = 0.f;
       const vec3 d = glm::normalize(camera.direction(lane_x[k] + jx[k], lane_y[k] + jy[k]));
       set_lane_ray(r, k, camera.eye.x, camera.eye.y, camera.eye.z, d.x, d.y, d.z, INFINITY);
       // The near plane is at view depth znear: along this ray, znear / cos(angle to the axis).
@@ -800,7 +879,7 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       ctx.flags = depth == 0 && im.coherent_camera_packets ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT
                                                            : RTC_INTERSECT_CONTEXT_FLAG_NONE;
       trace_lanes(im, L, lanes, ctx);
-      stage_hits(im, options, nee, depth, L, lanes);
+      stage_hits(im, options, nee, depth, L, lanes, want_features);
       bool any_scatter = false;
       for (int k = 0; k < kLanes; ++k) any_scatter = any_scatter || L.scatter[k];
       if (!any_scatter) break;
@@ -830,6 +909,18 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       const vec3 rad(L.rad[0][k], L.rad[1][k], L.rad[2][k]);
       // The guard of every sample (as pbrt-v4's): a NaN or infinite contribution is never
       // written; it is counted, and its pixel reported.
+      if (want_features) {
+        const uint32_t i = L.pixel[k];
+        f_albedo[i] += vec3(L.f_albedo[0][k], L.f_albedo[1][k], L.f_albedo[2][k]);
+        f_normal[i] += vec3(L.f_normal[0][k], L.f_normal[1][k], L.f_normal[2][k]);
+        f_depth[i] += L.f_depth[k];
+        const vec3 e(L.f_emit[0][k], L.f_emit[1][k], L.f_emit[2][k]);
+        f_emit[i] += e;
+        if (is_finite(rad)) {
+          const double l = double(luminance(rad - e));
+          f_m2[i] += l * l;
+        }
+      }
       if (is_finite(rad)) {
         sum[L.pixel[k]] += glm::dvec3(rad);
       } else {
@@ -867,6 +958,15 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       // The mean of the samples that are left: a dropped one is not counted as black.
       const int n = spp.at(x, y) - dropped[slot];
       image->at(x, y) = n > 0 ? vec3(sum[slot] / double(n)) : vec3(0.f);
+      if (want_features) {
+        const int all = spp.at(x, y);
+        const float inv = all > 0 ? 1.f / float(all) : 0.f;
+        features->albedo.at(x, y) = all > 0 ? f_albedo[slot] * inv : vec3(0.f);
+        features->normal.at(x, y) = f_normal[slot] * inv;
+        features->depth.at(x, y) = f_depth[slot] * inv;
+        features->emitted.at(x, y) = f_emit[slot] * inv;
+        features->luma_m2.at(x, y) = n > 0 ? float(f_m2[slot] / double(n)) : 0.f;
+      }
       if (dropped[slot]) {
         ++counters->nonfinite_pixels;
         counters->first_nonfinite =

@@ -230,14 +230,42 @@ void Tracer::set_frame(const FrameView& view) {
   im.lights.update(scene, im.materials, im.objects, view.lights);
 }
 
+void merge_features(PixelFeatures* into, const ImageU8& into_counts, const PixelFeatures& add,
+                    const ImageU8& add_counts) {
+  const size_t n = add_counts.size();
+  const auto sized = [n](const PixelFeatures& f) {
+    return f.albedo.size() == n && f.normal.size() == n && f.depth.size() == n &&
+           f.emitted.size() == n && f.luma_m2.size() == n;
+  };
+  if (!sized(add) || (into->albedo.size() == n && (!sized(*into) || into_counts.size() != n)))
+    throw std::invalid_argument("merge_features: the buffers and counts differ in size");
+  if (into->albedo.size() != n) {
+    *into = add;
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const float a = into_counts.pixels[i], b = add_counts.pixels[i];
+    if (b == 0.f) continue;
+    const float wa = a / (a + b), wb = b / (a + b);
+    into->albedo.pixels[i] = wa * into->albedo.pixels[i] + wb * add.albedo.pixels[i];
+    into->normal.pixels[i] = wa * into->normal.pixels[i] + wb * add.normal.pixels[i];
+    into->depth.pixels[i] = wa * into->depth.pixels[i] + wb * add.depth.pixels[i];
+    into->emitted.pixels[i] = wa * into->emitted.pixels[i] + wb * add.emitted.pixels[i];
+    into->luma_m2.pixels[i] = wa * into->luma_m2.pixels[i] + wb * add.luma_m2.pixels[i];
+  }
+}
+
 ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptions& options,
-                                TraceStats* stats, const ProgressFn& progress) {
+                                TraceStats* stats, const ProgressFn& progress,
+                                PixelFeatures* features) {
   constexpr int kMaxPassSpp = 255;  // the per-pixel counts are 8 bits
   spp = std::clamp(spp, 0, kMaxUniformSpp);
   if (spp <= kMaxPassSpp) {
     const ImageU8 counts(width, height, uint8_t(spp));
-    return render(counts, options, stats, progress);
+    return render(counts, options, stats, progress, features);
   }
+  if (features) *features = PixelFeatures{};
+  int traced = 0;  // samples per pixel in the features so far
   const int passes = (spp + kMaxPassSpp - 1) / kMaxPassSpp;
   const uint64_t pixels = uint64_t(std::max(width, 0)) * uint64_t(std::max(height, 0));
   const uint64_t total_samples = pixels * uint64_t(spp);
@@ -254,7 +282,22 @@ ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptio
     if (progress)
       pass_progress = [&](uint64_t done, uint64_t) { progress(done_before + done, total_samples); };
     TraceStats s;
-    const ImageRGB pass = render(counts, o, &s, pass_progress);
+    PixelFeatures pass_features;
+    const ImageRGB pass = render(counts, o, &s, pass_progress, features ? &pass_features : nullptr);
+    if (features && p == 0) {
+      *features = std::move(pass_features);
+    } else if (features) {
+      // Every pixel has the same counts, so the running means blend by pass size.
+      const float wb = float(n) / float(traced + n), wa = 1.f - wb;
+      for (size_t i = 0; i < pixels; ++i) {
+        features->albedo.pixels[i] = wa * features->albedo.pixels[i] + wb * pass_features.albedo.pixels[i];
+        features->normal.pixels[i] = wa * features->normal.pixels[i] + wb * pass_features.normal.pixels[i];
+        features->depth.pixels[i] = wa * features->depth.pixels[i] + wb * pass_features.depth.pixels[i];
+        features->emitted.pixels[i] = wa * features->emitted.pixels[i] + wb * pass_features.emitted.pixels[i];
+        features->luma_m2.pixels[i] = wa * features->luma_m2.pixels[i] + wb * pass_features.luma_m2.pixels[i];
+      }
+    }
+    traced += n;
     for (size_t i = 0; i < pixels; ++i) sum[i] += double(n) * glm::dvec3(pass.pixels[i]);
     done_before += pixels * uint64_t(n);
     all += s;  // a pixel may count once per pass in nonfinite_pixels
@@ -266,7 +309,7 @@ ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptio
 }
 
 ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats,
-                        const ProgressFn& progress) {
+                        const ProgressFn& progress, PixelFeatures* features) {
   Impl& im = *impl_;
   const int width = spp.width, height = spp.height;
   if (const ImageU8* first = options.first_sample) {
@@ -277,6 +320,13 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
         throw std::invalid_argument("render: a pixel's samples would pass index 255");
   }
   ImageRGB image(width, height);
+  if (features) {
+    features->albedo.resize(width, height);
+    features->normal.resize(width, height);
+    features->depth.resize(width, height);
+    features->emitted.resize(width, height);
+    features->luma_m2.resize(width, height);
+  }
   if (width <= 0 || height <= 0) return image;
 
   const CameraBasis camera(im.camera, width, height);
@@ -301,7 +351,7 @@ ImageRGB Tracer::render(const ImageU8& spp, const TraceOptions& options, TraceSt
     for (int tile = range.begin(); tile != range.end(); ++tile) {
       const int x0 = (tile % tiles_x) * kTile, y0 = (tile / tiles_x) * kTile;
       const int x1 = std::min(x0 + kTile, width), y1 = std::min(y0 + kTile, height);
-      trace_tile(im, camera, options, spp, x0, y0, x1, y1, &image, &counters);
+      trace_tile(im, camera, options, spp, x0, y0, x1, y1, &image, &counters, features);
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) tile_samples += uint64_t(spp.at(x, y));
     }

@@ -73,6 +73,39 @@ struct TraceStats {
   }
 };
 
+// What a render can record per pixel besides its colour, each the mean over the pixel's samples
+// (all of them, finite or not), for the denoiser (src/denoise) and `render --aovs`. Features are
+// taken at the path's first non-delta vertex: through mirrors, glass and smooth metal the path
+// goes on, and the surface seen in the mirror is what guides the filter (as Open Image Denoise
+// asks of its guides). Deterministic for the seed, frame and counts, like the colour.
+struct PixelFeatures {
+  // Reflectance there (kd + ks, textured, clamped to 1; glass: its tint), times the delta
+  // chain's throughput; 0 for surfaces that only emit and for rays that escape to the
+  // background, which scatter nothing (their light is in `emitted`).
+  ImageRGB albedo;
+  // The unit shading normal there, facing the ray, in world space; 0 where the first ray
+  // escapes (a delta chain that escapes keeps the last delta surface's normal).
+  ImageRGB normal;
+  // The path's length to that vertex (the distance along the camera ray for a direct hit);
+  // 0 where the first ray escapes.
+  ImageF depth;
+  // The light emitted towards the camera by that vertex and the delta chain before it (an
+  // emitter or the background seen directly or in a mirror): the part of the colour that is no
+  // Monte Carlo estimate of scattered light, which the denoiser leaves as it is.
+  ImageRGB emitted;
+  // The mean of the squared luminance() of each sample's colour less its emitted part: with the
+  // means of the colour and of `emitted` it gives the pixel's sample variance of scattered
+  // light. Only finite samples count, as for the colour.
+  ImageF luma_m2;
+};
+
+// Folds `add`, the features of a render of counts `add_counts`, into `into`, those of counts
+// `into_counts` (the same size; an empty `into` is taken as zero counts): each buffer becomes
+// the count-weighted mean, as if one render had traced both. For renders done in parts
+// (render --adaptive, passes above 255 spp).
+void merge_features(PixelFeatures* into, const ImageU8& into_counts, const PixelFeatures& add,
+                    const ImageU8& add_counts);
+
 // Called from one thread at a time with the number of samples finished so far.
 using ProgressFn = std::function<void(uint64_t samples_done, uint64_t samples_total)>;
 
@@ -93,8 +126,10 @@ class Tracer {
 
   // Renders the current frame; `spp` gives each pixel's sample count (0..255; 0 leaves the
   // pixel black) and the image size. Deterministic for (seed, frame, counts) whatever `threads`.
+  // With `features`, its buffers are resized to the counts and filled (costing about 3 % more
+  // time); the colour is the same with or without.
   ImageRGB render(const ImageU8& spp, const TraceOptions& options, TraceStats* stats = nullptr,
-                  const ProgressFn& progress = {});
+                  const ProgressFn& progress = {}, PixelFeatures* features = nullptr);
 
   // Every pixel gets `spp` samples (0 to kMaxUniformSpp). Up to 255 this is one render() of
   // those counts. Above, the samples are traced in P = ceil(spp / 255) passes of nearly equal
@@ -104,7 +139,8 @@ class Tracer {
   // Deterministic for (seed, frame, spp) whatever `threads`.
   static constexpr int kMaxUniformSpp = 65536;
   ImageRGB render_uniform(int width, int height, int spp, const TraceOptions& options,
-                          TraceStats* stats = nullptr, const ProgressFn& progress = {});
+                          TraceStats* stats = nullptr, const ProgressFn& progress = {},
+                          PixelFeatures* features = nullptr);
 
   struct Impl;  // tracer/integrator.h
 

@@ -39,12 +39,24 @@ void validate(const AdaptiveOptions& o) {
 
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
-                               const ProgressFn& progress, const RemapFn& remap) {
+                               const ProgressFn& progress, const RemapFn& remap,
+                               PixelFeatures* features) {
   validate(o);
   const int W = map.width, H = map.height;
   const size_t n = map.size();
   const double budget = o.mean_spp * double(n);
   AdaptiveResult r;
+  // Every pass's features, merged by counts (features_n: the samples behind them so far).
+  if (features) *features = PixelFeatures{};
+  ImageU8 features_n(W, H, 0);
+  PixelFeatures pass_features;
+  PixelFeatures* const pf = features ? &pass_features : nullptr;
+  const auto fold = [&](const ImageU8& pass_counts) {
+    if (!features) return;
+    merge_features(features, features_n, pass_features, pass_counts);
+    for (size_t i = 0; i < n; ++i)
+      features_n.pixels[i] = uint8_t(features_n.pixels[i] + pass_counts.pixels[i]);
+  };
 
   // 1. The pilot: the map's square-root curve (Lagrange's optimum for flat noise) at its share.
   const auto t_pilot = std::chrono::steady_clock::now();
@@ -75,9 +87,11 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   if (progress)
     report = [&](uint64_t done, uint64_t) { progress(std::min(all, done_before + done), all); };
   TraceStats sa, sb;
-  const ImageRGB img_a = tracer.render(half_a, ta, &sa, report);
+  const ImageRGB img_a = tracer.render(half_a, ta, &sa, report, pf);
+  fold(half_a);
   done_before += sa.samples;
-  const ImageRGB img_b = tracer.render(half_b, tb, &sb, report);
+  const ImageRGB img_b = tracer.render(half_b, tb, &sb, report, pf);
+  fold(half_b);
   done_before += sb.samples;
   r.pilot_s = seconds_since(t_pilot);
   r.pilot_mean = pilot_stats.mean;
@@ -122,7 +136,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     tc.first_sample = &counts;
     TraceStats sc;
     if (final_round) {
-      last = tracer.render(top, tc, &sc, report);
+      last = tracer.render(top, tc, &sc, report, pf);
+      fold(top);
       last_counts = top;
       done_before += sc.samples;
       r.trace_s += sc.trace_s;
@@ -141,9 +156,11 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     TraceOptions ty = trace;
     ty.first_sample = &after_x;
     TraceStats sy;
-    const ImageRGB img_x = tracer.render(to_x, tc, &sc, report);
+    const ImageRGB img_x = tracer.render(to_x, tc, &sc, report, pf);
+    fold(to_x);
     done_before += sc.samples;
-    const ImageRGB img_y = tracer.render(to_y, ty, &sy, report);
+    const ImageRGB img_y = tracer.render(to_y, ty, &sy, report, pf);
+    fold(to_y);
     done_before += sy.samples;
     r.trace_s += sc.trace_s + sy.trace_s;
     r.trace += sc;

@@ -71,9 +71,12 @@ void validate(const AdaptiveOptions& o);
 // the map is replaced by remap(the mean of every sample so far), so that the top-ups follow the
 // attention of the lit frame rather than of the preview (render passes
 // SelectivePipeline::rendered_map). The first pass always follows `map`.
+// With `features`, every pass records the tracer's feature buffers and they are merged by the
+// passes' counts into the features of the whole render.
 using RemapFn = std::function<ImageF(const ImageRGB& colour)>;
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
-                               const ProgressFn& progress = {}, const RemapFn& remap = {});
+                               const ProgressFn& progress = {}, const RemapFn& remap = {},
+                               PixelFeatures* features = nullptr);
 
 }  // namespace sel::app

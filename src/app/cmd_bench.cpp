@@ -12,6 +12,11 @@
 //                      n ~ sqrt(S v), S the map of the samples so far (app/adaptive_render.h)
 //   adaptive@M         the same with a flat map and no snapshot: variance-adaptive sampling
 //                      without saliency (n ~ sqrt(v) minimises the plain MSE)
+//   X +dn              each of the above denoised (app/denoised_frame.h), timed with the
+//                      denoiser; its family is the strategy's with "+dn"
+//   uniform 64, 256    raw only: the bars a denoised frame at 4 mean spp is held to
+// hybrid@M traces as `render` does by default (1 to 16 spp), so "hybrid@4 +dn" is the default
+// render at 4 mean spp.
 // Each render is judged against the reference by every compare metric, the weighted RMSE by the
 // reference's own saliency (SelectivePipeline::judging_map: the pipeline's model on the
 // reference's colour and the frame's depth, motion and ids), and by the RMSE over the quarter of
@@ -34,6 +39,7 @@
 
 #include "app/adaptive_render.h"
 #include "app/commands.h"
+#include "app/denoised_frame.h"
 #include "app/frame_saliency.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
@@ -94,8 +100,10 @@ struct Row {
   std::string family;  // the plot's line: uniform, selective, adaptive, hybrid
   double budget = 0;   // the requested mean spp (0: none)
   double mean_spp = 0;
-  double snapshot_s = 0, map_s = 0, allocation_s = 0, pilot_s = 0, trace_s = 0;
-  double total_s() const { return snapshot_s + map_s + allocation_s + pilot_s + trace_s; }
+  double snapshot_s = 0, map_s = 0, allocation_s = 0, pilot_s = 0, trace_s = 0, denoise_s = 0;
+  double total_s() const {
+    return snapshot_s + map_s + allocation_s + pilot_s + trace_s + denoise_s;
+  }
   ImageErrors e;
   // RMSE of display luma over the most salient quarter of the reference's map (salient_rmse);
   // NaN when the map is 0 everywhere, as e.weighted.
@@ -283,7 +291,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   for (float w : weights.pixels) weights_sum += double(w);
 
   std::vector<Row> rows;
-  const auto add = [&](Row r, const ImageRGB& image) {
+  const auto add_one = [&](Row r, const ImageRGB& image) {
     r.scene = name;
     r.e = image_errors(image, reference, weights);
     if (weights_sum > 0.0) r.salient = salient_rmse(image, reference, weights);
@@ -293,23 +301,40 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
           name.c_str(), r.strategy.c_str(), r.mean_spp, r.total_s(), r.e.weighted, r.salient);
     rows.push_back(r);
   };
+  // The raw row, then (with features) its denoised twin.
+  const auto add = [&](Row r, const ImageRGB& image, const PixelFeatures* features,
+                       const ImageU8& counts, const ImageF* map) {
+    add_one(r, image);
+    if (!features) return;
+    const DenoisedFrame d = denoise_frame(image, *features, counts, map, 0);
+    r.strategy += " +dn";
+    r.family += "+dn";
+    r.denoise_s = d.stats.seconds;
+    r.equal = EqualErrorFraction{std::nan(""), std::nan("")};
+    add_one(r, d.image);
+  };
 
-  for (int n : {1, 2, 4, 8, 16}) {
+  for (int n : {1, 2, 4, 8, 16, 64, 256}) {
     TraceStats ts;
-    const ImageRGB image = tracer.render_uniform(W, H, n, options, &ts);
+    PixelFeatures features;
+    const bool denoised = n <= 16;
+    const ImageRGB image =
+        tracer.render_uniform(W, H, n, options, &ts, {}, denoised ? &features : nullptr);
     Row r;
     r.strategy = "uniform " + std::to_string(n);
     r.family = "uniform";
     r.mean_spp = n;
     r.trace_s = ts.trace_s;
     if (n == 16) r.equal = equal_error_fraction(image, reference, weights);
-    add(r, image);
+    add(r, image, denoised ? &features : nullptr, ImageU8(W, H, uint8_t(std::min(n, 255))),
+        nullptr);
   }
 
   const auto selective = [&](const std::string& label, const ImageU8& counts, double mean_spp,
                              double budget, double allocation_s) {
     TraceStats ts;
-    const ImageRGB image = tracer.render(counts, options, &ts);
+    PixelFeatures features;
+    const ImageRGB image = tracer.render(counts, options, &ts, {}, &features);
     Row r;
     r.strategy = label;
     r.family = "selective";
@@ -319,7 +344,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     r.map_s = sf.saliency_s;
     r.allocation_s = allocation_s;
     r.trace_s = ts.trace_s;
-    add(r, image);
+    add(r, image, &features, counts, &selective_map);
   };
   selective("selective", sf.counts, sf.allocation.mean, 0, sf.allocation_s);
   for (double m : {2.0, 4.0, 8.0}) {
@@ -338,15 +363,18 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   const ImageF flat(W, H, 1.f);
   const auto adaptive = [&](const std::string& family, double m) {
     const bool with_saliency = family == "hybrid";
-    AdaptiveOptions ao;  // render --adaptive's defaults (at most 64 spp)
+    AdaptiveOptions ao;  // render's defaults: 1 to 16 spp
     ao.mean_spp = m;
+    ao.max_spp = 16;
     TraceOptions eo = options;
     eo.seed = with_saliency ? 300 : 200;
+    PixelFeatures features;
     const AdaptiveResult ar =
         with_saliency
             ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo, {},
-                              [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); })
-            : render_adaptive(tracer, flat, {}, ao, eo);
+                              [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); },
+                              &features)
+            : render_adaptive(tracer, flat, {}, ao, eo, {}, {}, &features);
     Row r;
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;
@@ -359,7 +387,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
       r.snapshot_s = sf.snapshot_s;
       r.map_s = sf.saliency_s;
     }
-    add(r, ar.image);
+    add(r, ar.image, &features, ar.counts, with_saliency ? &ar.weights : nullptr);
   };
   for (double m : {4.0, 8.0}) {
     adaptive("adaptive", m);
@@ -380,21 +408,26 @@ const Row* find_row(const std::vector<Row>& rows, const std::string& scene,
 // the same samples in all), NaN for rows without a budget or without that uniform row.
 double weighted_vs_uniform(const std::vector<Row>& rows, const Row& r) {
   if (!(r.budget > 0)) return std::nan("");
-  const Row* u = find_row(rows, r.scene, "uniform " + std::to_string(int(r.budget)));
+  // A denoised budget against denoised uniform.
+  const bool dn = r.family.ends_with("+dn");
+  const Row* u =
+      find_row(rows, r.scene, "uniform " + std::to_string(int(r.budget)) + (dn ? " +dn" : ""));
   return u && u->e.weighted > 0 ? r.e.weighted / u->e.weighted : std::nan("");
 }
 
 std::string csv(const std::vector<Row>& rows) {
   std::ostringstream o;
   o << "scene,strategy,family,budget_spp,mean_spp,snapshot_s,map_s,allocation_s,pilot_s,trace_s,"
-       "total_s,rmse,relmse,psnr_db,ssim,weighted_rmse,salient_rmse,weighted_rmse_vs_uniform\n";
+       "denoise_s,total_s,rmse,relmse,psnr_db,ssim,weighted_rmse,salient_rmse,weighted_rmse_vs_uniform\n";
   char buf[512];
   for (const Row& r : rows) {
     const double vs = weighted_vs_uniform(rows, r);
     std::snprintf(buf, sizeof buf,
-                  "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g,%.7g,",
+                  "%s,%s,%s,%g,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.7g,%.7g,%.5f,%.7f,%.7g,"
+                  "%.7g,",
                   r.scene.c_str(), r.strategy.c_str(), r.family.c_str(), r.budget, r.mean_spp,
-                  r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.total_s(),
+                  r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.denoise_s,
+                  r.total_s(),
                   r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted, r.salient);
     o << buf;
     // Empty where there is no budget (uniform itself, the paper's mapping).
@@ -440,7 +473,8 @@ std::map<std::string, std::vector<const Row*>> families(const std::vector<Row>& 
                                                         const std::string& scene) {
   std::map<std::string, std::vector<const Row*>> f;
   for (const Row& r : rows)
-    if (r.scene == scene && r.strategy != "selective") f[r.family].push_back(&r);
+    if (r.scene == scene && r.strategy != "selective" && r.strategy != "selective +dn")
+      f[r.family].push_back(&r);
   for (auto& [name, line] : f)
     std::sort(line.begin(), line.end(),
               [](const Row* a, const Row* b) { return a->total_s() < b->total_s(); });
@@ -539,6 +573,54 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
     o << " " << cell(sel->mean_spp, "%.2f") << " | " << cell(time_ratio, "%.3f") << " | "
       << cell(sel->salient, "%.5f") << " | " << cell(u16->salient, "%.5f") << " |\n";
   }
+
+  // Denoised: the default render at 4 mean spp (hybrid@4 +dn) against raw uniform renders of
+  // 16, 64 and 256 spp, each metric's ratio (SSIM: the default's minus uniform's; under 1, or
+  // for SSIM over 0, the default is better).
+  o << "\n## Denoised\n\nThe default render at 4 mean spp, denoised (`hybrid@4 +dn`), against "
+       "raw uniform renders: relMSE and weighted RMSE as ratios (default / uniform, under 1 is "
+       "better), SSIM as the difference (default - uniform, over 0 is better).\n\n"
+       "| scene | default: relMSE, SSIM, weighted RMSE, time | vs uniform 16 | vs uniform 64 | "
+       "vs uniform 256 |\n|---|---|---|---|---|\n";
+  for (const std::string& scene : scenes) {
+    const Row* d = find_row(rows, scene, "hybrid@4 +dn");
+    if (!d) continue;
+    std::snprintf(buf, sizeof buf, "| %s | %.5f, %.4f, %.5f, %.2f s |", scene.c_str(),
+                  d->e.relmse, d->e.ssim, d->e.weighted, d->total_s());
+    o << buf;
+    for (int n : {16, 64, 256}) {
+      const Row* u = find_row(rows, scene, "uniform " + std::to_string(n));
+      if (!u) {
+        o << " - |";
+        continue;
+      }
+      std::snprintf(buf, sizeof buf, " %.3f, %+.4f, %.3f |", d->e.relmse / u->e.relmse,
+                    d->e.ssim - u->e.ssim, d->e.weighted / u->e.weighted);
+      o << buf;
+    }
+    o << "\n";
+  }
+  o << "\nEqual samples after denoising: weighted RMSE of each denoised budget over denoised "
+       "uniform's at the same mean spp.\n\n"
+       "| scene | hybrid@4 +dn / uniform 4 +dn | hybrid@8 +dn / uniform 8 +dn | "
+       "selective@4 +dn / uniform 4 +dn | selective@8 +dn / uniform 8 +dn | "
+       "adaptive@4 +dn / uniform 4 +dn | denoise time / uniform 4's trace |\n"
+       "|---|---|---|---|---|---|---|\n";
+  for (const std::string& scene : scenes) {
+    o << "| " << scene << " |";
+    for (const char* strategy : {"hybrid@4", "hybrid@8", "selective@4", "selective@8",
+                                 "adaptive@4"}) {
+      const std::string st = strategy;
+      const Row* r = find_row(rows, scene, st + " +dn");
+      const Row* u = find_row(rows, scene, "uniform " + st.substr(st.find('@') + 1) + " +dn");
+      o << " " << cell(r && u && u->e.weighted > 0 ? r->e.weighted / u->e.weighted : std::nan(""),
+                      "%.3f")
+        << " |";
+    }
+    const Row* u4 = find_row(rows, scene, "uniform 4 +dn");
+    o << " " << cell(u4 && u4->trace_s > 0 ? u4->denoise_s / u4->trace_s : std::nan(""), "%.3f")
+      << " |\n";
+  }
   return o.str();
 }
 
@@ -595,10 +677,14 @@ std::string svg(const std::vector<Row>& rows, const std::string& scene, const Me
                 "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">time (s, log)</text>\n",
                 left + 0.5 * (W - left - right), H - 12);
   o << buf;
-  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
-  const char* names[] = {"uniform", "selective", "adaptive", "hybrid"};
+  // Each family's denoised line is its raw line's colour, dashed.
+  const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
+                           "#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
+  const char* names[] = {"uniform",     "selective",     "adaptive",     "hybrid",
+                         "uniform+dn", "selective+dn", "adaptive+dn", "hybrid+dn"};
   auto f = families(rows, scene);
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 8; ++k) {
+    const char* dash = k >= 4 ? " stroke-dasharray=\"6 3\"" : "";
     const auto& line = f[names[k]];
     std::string points;
     for (const Row* r : line) {
@@ -610,13 +696,13 @@ std::string svg(const std::vector<Row>& rows, const std::string& scene, const Me
                     fx(r->total_s()), fy(v), colours[k]);
       o << buf;
     }
-    o << "<polyline fill=\"none\" stroke=\"" << colours[k] << "\" stroke-width=\"2\" points=\""
-      << points << "\"/>\n";
+    o << "<polyline fill=\"none\" stroke=\"" << colours[k] << "\" stroke-width=\"2\"" << dash
+      << " points=\"" << points << "\"/>\n";
     std::snprintf(buf, sizeof buf,
                   "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
-                  "stroke-width=\"2\"/><text x=\"%.1f\" y=\"%.1f\">%s</text>\n",
+                  "stroke-width=\"2\"%s/><text x=\"%.1f\" y=\"%.1f\">%s</text>\n",
                   W - right + 12, top + 14 + 18 * k, W - right + 32, top + 14 + 18 * k,
-                  colours[k], W - right + 38, top + 18 + 18 * k, names[k]);
+                  colours[k], dash, W - right + 38, top + 18 + 18 * k, names[k]);
     o << buf;
   }
   for (const Row& r : rows)

@@ -1,15 +1,19 @@
 // selective render SCENE [options]
 //
 // Path-traces frames of SCENE. Selective (the default): per frame the snapshot, its saliency
-// map (with habituation carried across frames), the map's sample allocation, then the trace
-// with those per-pixel counts. Uniform (--mode uniform, or --spp N): the same number of
-// samples in every pixel. The option table
+// map (with habituation carried across frames), then the trace: by default (--allocation
+// adaptive) a first pass spread by the map, whose noise and re-computed map decide where the
+// rest go (app/adaptive_render.h); with --allocation paper the paper's mapping of the map alone.
+// Uniform (--mode uniform, or --spp N): the same number of samples in every pixel. Every frame
+// is then denoised (src/denoise) unless --no-denoise is given. The option table
 // below (kRenderOptions) is the reference for every option's meaning and default; `--help` prints
 // it. Everything is validated before the first sample: a bad value, an out-of-range frame or an
 // output folder that cannot be written stops the command with one line on stderr and exit code 2.
 //
-// Per frame it writes <base>.exr (linear float RGB), <base>.png (sRGB, 8 bit), <base>.spp.png
-// (samples per pixel as grey, the maximum white) and <base>.stats.json (see app/stats_json.h);
+// Per frame it writes <base>.exr (linear float RGB, denoised; with --aovs also the feature
+// buffers), <base>.png (sRGB, 8 bit), <base>.spp.png (samples per pixel as grey, the maximum
+// white), <base>.noisy.exr (the raw render, when denoised) and <base>.stats.json (see
+// app/stats_json.h);
 // names follow app/output_paths.h. The stats file is written last, so its presence marks a
 // complete frame.
 #include <fcntl.h>
@@ -31,9 +35,11 @@
 #include "app/progress.h"
 #include "app/saliency_options.h"
 #include "app/adaptive_render.h"
+#include "app/denoised_frame.h"
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "denoise/denoise.h"
 #include "saliency/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/gl_context.h"
@@ -63,23 +69,30 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--spp", "N",
      "uniform: samples per pixel, 1 to 65536; above 255 traced in passes of at most 255, "
      "averaged (default: the scene's render.spp)"},
-    {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1)"},
-    {"--max-spp", "N", "selective: most samples per pixel, up to 255 (default 16)"},
+    {"--allocation", "A",
+     "selective: adaptive (default: by saliency and each pixel's noise, both measured again on "
+     "a first pass of 70 % of the samples) or paper (the paper's mapping of the map alone, "
+     "n = min + round(S (max - min)), for comparison)"},
+    {"--adaptive", "", "selective: --allocation adaptive (the default; kept for scripts)"},
+    {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1; adaptive: the "
+                       "first pass's least)"},
+    {"--max-spp", "N", "selective: most samples per pixel, 2 to 255 (default 16)"},
     {"--mean-spp", "X",
-     "selective: scale the allocation to this mean per pixel, from --min-spp to --max-spp "
-     "(default: the paper's mapping n = min + round(S (max - min)))"},
-    {"--smooth", "SIGMA", "selective: blur the map by a Gaussian of SIGMA pixels first "
+     "selective: the budget, mean samples per pixel from --min-spp to --max-spp (adaptive: "
+     "default 4; paper: default none, the mapping as it is)"},
+    {"--smooth", "SIGMA", "--allocation paper: blur the map by a Gaussian of SIGMA pixels first "
                           "(default 0)"},
-    {"--max-jump", "N", "selective: neighbouring pixels differ by at most N samples (raising "
-                        "the lower; default 0, no cap)"},
-    {"--stretch", "", "selective: divide the map by its maximum first, so the most salient "
-                      "pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
-    {"--curve", "C", "selective: samples from the map (linear, default: the paper's mapping) "
-                     "or from its square root (sqrt)"},
-    {"--adaptive", "",
-     "selective: spread the samples by saliency and by each pixel's noise, both measured "
-     "again on a first pass of 70 % of them (budget --mean-spp, default 4; --max-spp "
-     "default 64; --min-spp is the first pass's least)"},
+    {"--max-jump", "N", "--allocation paper: neighbouring pixels differ by at most N samples "
+                        "(raising the lower; default 0, no cap)"},
+    {"--stretch", "", "--allocation paper: divide the map by its maximum first, so the most "
+                      "salient pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
+    {"--curve", "C", "--allocation paper: samples from the map (linear, default) or from its "
+                     "square root (sqrt)"},
+    {"--no-denoise", "", "write the raw Monte Carlo image (default: denoise every frame, and "
+                         "write the raw one beside it as <base>.noisy.exr)"},
+    {"--aovs", "", "also write the feature buffers into the EXR as channels albedo.R/G/B, "
+                   "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (README, "
+                   "\"Outputs\")"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
@@ -111,13 +124,41 @@ const std::vector<OptionSpec>& render_options() {
 
 const std::string kHelp =
     "usage: selective render SCENE [options]\n\n"
-    "Path-traces SCENE (a .json scene or a bare .obj). By default each frame is rasterized,\n"
-    "its saliency map computed and the samples shared out by it (1 to 16 per pixel); with\n"
-    "--mode uniform every pixel gets --spp samples. Per frame it writes <base>.exr (linear),\n"
-    "<base>.png (sRGB), <base>.spp.png (samples per pixel, the maximum white) and\n"
-    "<base>.stats.json (written last: its presence marks a complete frame).\n\noptions:\n";
+    "Path-traces SCENE (a .json, .gltf or .glb scene, or a bare .obj). By default each frame\n"
+    "is rasterized, its saliency map computed, 4 samples per pixel on average (1 to 16) shared\n"
+    "out by the map and by each pixel's measured noise, and the result denoised; with\n"
+    "--mode uniform every pixel gets --spp samples. Per frame it writes <base>.exr (linear,\n"
+    "denoised), <base>.noisy.exr (the raw render), <base>.png (sRGB), <base>.spp.png (samples\n"
+    "per pixel, the maximum white) and <base>.stats.json (written last: its presence marks a\n"
+    "complete frame).\n\noptions:\n";
 
 using Clock = std::chrono::steady_clock;
+
+// The EXR with the feature buffers as named channels (--aovs): the colour as R, G, B, then
+// albedo.R/G/B, normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y (the variance of the pixel's
+// mean luminance of scattered light, from its samples; 0 with fewer than two) and samples.Y.
+void write_exr_with_aovs(const std::string& path, const ImageRGB& colour, const ImageRGB& raw,
+                         const PixelFeatures& f, const ImageU8& counts) {
+  const size_t n = colour.size();
+  const std::vector<std::string> names = {
+      "R",        "G",          "B",         "albedo.R",  "albedo.G",  "albedo.B",
+      "normal.X", "normal.Y",   "normal.Z",  "depth.Z",   "emitted.R", "emitted.G",
+      "emitted.B", "variance.Y", "samples.Y"};
+  std::vector<std::vector<float>> planes(names.size(), std::vector<float>(n));
+  for (size_t i = 0; i < n; ++i) {
+    const vec3 c = colour.pixels[i], a = f.albedo.pixels[i], nn = f.normal.pixels[i],
+               e = f.emitted.pixels[i];
+    const int k = counts.pixels[i];
+    const float l = luminance(raw.pixels[i] - e);
+    const float var = k >= 2 ? std::max(0.f, f.luma_m2.pixels[i] - l * l) / float(k - 1) : 0.f;
+    const float values[] = {c.r, c.g, c.b, a.r, a.g, a.b, nn.x, nn.y, nn.z, f.depth.pixels[i],
+                            e.r, e.g, e.b, var, float(k)};
+    for (size_t p = 0; p < names.size(); ++p) planes[p][i] = values[p];
+  }
+  std::vector<const float*> ptrs;
+  for (const auto& p : planes) ptrs.push_back(p.data());
+  write_exr_channels(path, colour.width, colour.height, names, ptrs);
+}
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -155,8 +196,9 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   if (selective && args.has("--spp"))
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
-  const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp", "--smooth",
-                                  "--max-jump", "--map", "--stretch", "--curve", "--adaptive"};
+  const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp",  "--smooth",
+                                  "--max-jump", "--map",     "--stretch",   "--curve",
+                                  "--adaptive", "--allocation"};
   if (!selective)
     for (const char* name : selective_only)
       if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
@@ -164,15 +206,25 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     for (const OptionSpec& o : saliency_model_option_specs())
       if (args.has(o.name))
         throw UsageError(std::string(o.name) + ": applies to --mode selective");
-  const bool adaptive = args.has("--adaptive");
+  bool adaptive = selective;
+  if (auto a = args.get("--allocation")) {
+    if (*a != "adaptive" && *a != "paper")
+      throw UsageError("--allocation: expected adaptive or paper, got \"" + *a + "\"");
+    if (*a == "paper" && args.has("--adaptive"))
+      throw UsageError("--adaptive: contradicts --allocation paper");
+    adaptive = *a == "adaptive";
+  }
   if (adaptive)
     for (const char* name : {"--smooth", "--max-jump", "--stretch", "--curve"})
       if (args.has(name))
-        throw UsageError(std::string(name) + ": applies without --adaptive (its first pass "
-                                             "uses the square-root curve, its second the noise)");
+        throw UsageError(std::string(name) + ": applies to --allocation paper (the adaptive "
+                                             "allocation's first pass uses the square-root "
+                                             "curve, its top-ups the noise)");
+  const bool denoise_frames = !args.has("--no-denoise");
+  const bool aovs = args.has("--aovs");
   saliency::AllocationOptions alloc;
   alloc.min_spp = int_option(args, "--min-spp", 1, 255).value_or(1);
-  alloc.max_spp = int_option(args, "--max-spp", 1, 255).value_or(adaptive ? 64 : 16);
+  alloc.max_spp = int_option(args, "--max-spp", adaptive ? 2 : 1, 255).value_or(16);
   if (alloc.max_spp < alloc.min_spp)
     throw UsageError("--max-spp: expected at least --min-spp (" + std::to_string(alloc.min_spp) +
                      "), got " + std::to_string(alloc.max_spp));
@@ -247,6 +299,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     for (int f = s.frames.first; f <= s.frames.last; ++f) {
       const FramePaths p = pattern.paths(f);
       outputs.insert(outputs.end(), {p.exr, p.png, p.spp_png, p.stats_json});
+      if (denoise_frames) outputs.push_back(p.noisy_exr);
     }
     claim_outputs(outputs, args.has("--force") || resume, ", --resume skips complete frames");
   }
@@ -316,7 +369,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   // The sample map of a uniform render is the same for every frame.
   const ImageF uniform_spp_map(s.width, s.height, float(s.spp));
   TraceStats total;
-  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0;
+  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0,
+         denoise_total_s = 0;
   int rendered = 0, skipped = 0;
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
     const FramePaths paths = pattern.paths(f);
@@ -327,7 +381,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       continue;
     }
     if (resume)  // a run killed while writing this frame left its temporaries beside it
-      for (const std::string& file : {paths.exr, paths.png, paths.spp_png, paths.stats_json})
+      for (const std::string& file :
+           {paths.exr, paths.png, paths.spp_png, paths.stats_json, paths.noisy_exr})
         remove_stale_temporaries(file);
     const auto t_set = Clock::now();
     tracer.set_frame(scene.frame_view(f));
@@ -337,6 +392,10 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     TraceStats stats;
     ImageRGB image;
     ImageU8 counts;
+    const bool want_features = denoise_frames || aovs;
+    PixelFeatures features;
+    PixelFeatures* const fp = want_features ? &features : nullptr;
+    ImageF guide_map;  // the map the samples followed last (selective), for the denoiser
     if (selective) {
       SelectiveFrame sf;
       ImageF frame_map;
@@ -369,7 +428,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
         if (!map) remap = [&](const ImageRGB& c) { return pipeline->rendered_map(c.pixels); };
         AdaptiveResult ar =
             render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
-                            adaptive_options, options, on_progress, remap);
+                            adaptive_options, options, on_progress, remap, fp);
+        guide_map = std::move(ar.weights);
         counts = std::move(ar.counts);
         image = std::move(ar.image);
         stats = ar.trace;
@@ -400,15 +460,43 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
           record.snapshot_s + record.saliency_s + record.allocation_s + record.estimate_s;
       if (!adaptive) {
         progress.set_samples_per_frame(alloc_stats.total);
-        image = tracer.render(counts, options, &stats, on_progress);
+        image = tracer.render(counts, options, &stats, on_progress, fp);
+        guide_map = map ? *map : pipeline->maps().composite;
       }
     } else {
-      image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress);
+      image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress, fp);
+      counts = ImageU8(s.width, s.height, uint8_t(std::min(s.spp, 255)));
     }
 
+    ImageRGB denoised;
+    if (denoise_frames) {
+      DenoisedFrame dn = denoise_frame(image, features, counts, &guide_map, s.threads);
+      denoised = std::move(dn.image);
+      const denoise::Options& dopt = dn.options;
+      const denoise::Stats& dstats = dn.stats;
+      record.denoised = true;
+      record.denoiser = denoise::method_name();
+      record.denoise_s = dstats.seconds;
+      record.denoise_passes = dopt.passes;
+      record.denoise_sigma_luminance = dopt.sigma_luminance;
+      record.denoise_sigma_normal = dopt.sigma_normal;
+      record.denoise_sigma_depth = dopt.sigma_depth;
+      record.denoise_saliency_strength = dn.saliency_aware ? dopt.saliency_strength : 0.0;
+      record.denoise_outliers = dstats.outliers;
+      record.noisy_exr = fs::path(paths.noisy_exr).filename().string();
+      denoise_total_s += dstats.seconds;
+    }
+    const ImageRGB& final_image = denoise_frames ? denoised : image;
+
     const auto t_write = Clock::now();
-    write_exr(paths.exr, image);
-    write_png(paths.png, image);
+    if (denoise_frames) write_exr(paths.noisy_exr, image);
+    if (aovs) {
+      write_exr_with_aovs(paths.exr, final_image, image, features, counts);
+      record.aovs = true;
+    } else {
+      write_exr(paths.exr, final_image);
+    }
+    write_png(paths.png, final_image);
     if (selective) {
       ImageF spp_map(s.width, s.height);
       for (size_t i = 0; i < pixels; ++i) spp_map.pixels[i] = float(counts.pixels[i]);
@@ -467,20 +555,24 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       const double mean = n ? double(total.samples) / (double(pixels) * n) : 0.0;
       std::fprintf(stderr,
                    "selective render: %s, %d frame%s of %dx%d, selective%s %d-%d spp (mean %.2f, "
-                   "%.0f%% fewer samples than 16 spp) in %.2f s (load %.2f s, build %.2f s, "
-                   "snapshot + map + allocation %.2f s, trace %.2f s, write %.2f s)%s -> %s\n",
+                   "%.0f%% fewer samples than %d spp)%s in %.2f s (load %.2f s, build %.2f s, "
+                   "snapshot + map + allocation %.2f s, trace %.2f s, denoise %.2f s, write "
+                   "%.2f s)%s -> %s\n",
                    scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height,
-                   adaptive ? " and noise-adaptive" : "", alloc.min_spp,
-                   alloc.max_spp, mean, 100.0 * (1.0 - mean / 16.0), seconds_since(t_start),
-                   load_s, build_s, before_trace_total_s, total.trace_s + set_frame_total_s,
+                   adaptive ? " and noise-adaptive" : "", alloc.min_spp, alloc.max_spp, mean,
+                   100.0 * (1.0 - mean / alloc.max_spp), alloc.max_spp,
+                   denoise_frames ? ", denoised" : "", seconds_since(t_start), load_s, build_s,
+                   before_trace_total_s, total.trace_s + set_frame_total_s, denoise_total_s,
                    write_total_s, skipped_text.c_str(), where.c_str());
     } else {
       std::fprintf(stderr,
-                   "selective render: %s, %d frame%s of %dx%d at %d spp in %.2f s (load %.2f s, "
-                   "build %.2f s, trace %.2f s, write %.2f s), %.1f Mrays/s%s -> %s\n",
+                   "selective render: %s, %d frame%s of %dx%d at %d spp%s in %.2f s (load %.2f s, "
+                   "build %.2f s, trace %.2f s, denoise %.2f s, write %.2f s), %.1f Mrays/s%s -> "
+                   "%s\n",
                    scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
-                   seconds_since(t_start), load_s, build_s, total.trace_s + set_frame_total_s,
-                   write_total_s, total.rays_per_s() / 1e6, skipped_text.c_str(), where.c_str());
+                   denoise_frames ? ", denoised" : "", seconds_since(t_start), load_s, build_s,
+                   total.trace_s + set_frame_total_s, denoise_total_s, write_total_s,
+                   total.rays_per_s() / 1e6, skipped_text.c_str(), where.c_str());
     }
   }
   return kExitOk;

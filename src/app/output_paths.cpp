@@ -40,7 +40,7 @@ std::string OutputPattern::base(int frame) const {
 
 FramePaths OutputPattern::paths(int frame) const {
   const std::string b = base(frame);
-  return {b + ".exr", b + ".png", b + ".spp.png", b + ".stats.json"};
+  return {b + ".exr", b + ".png", b + ".spp.png", b + ".stats.json", b + ".noisy.exr"};
 }
 
 std::string OutputPattern::describe() const {

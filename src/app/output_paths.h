@@ -9,7 +9,8 @@
 // - a range without '#' gets ".####" inserted before the extension;
 // - ".exr" is optional; another image extension (.png, .jpg, ...) is refused, since the EXR, the
 //   PNG and the sample map must share one base name.
-// Each frame writes <base>.exr, <base>.png, <base>.spp.png and <base>.stats.json.
+// Each frame writes <base>.exr, <base>.png, <base>.spp.png and <base>.stats.json, and when the
+// frame is denoised its raw render as <base>.noisy.exr.
 #pragma once
 
 #include <string>
@@ -22,6 +23,7 @@ struct FramePaths {
   std::string png;         // sRGB display image
   std::string spp_png;     // samples per pixel, n / max as grey
   std::string stats_json;  // per-frame statistics
+  std::string noisy_exr;   // the raw render of a denoised frame
 };
 
 // A base path with an optional frame-number field, kept apart from the literal text so that a

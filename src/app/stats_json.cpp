@@ -198,6 +198,17 @@ std::string frame_stats_json(const FrameStats& s) {
           .add_number("noise_local_trust", s.noise_local_trust)
           .add_string("top_up_map", s.top_up_map);
   }
+  j.add_bool("denoised", s.denoised).add_bool("aovs", s.aovs);
+  if (s.denoised)
+    j.add_string("denoiser", s.denoiser)
+        .add_number("denoise_s", s.denoise_s)
+        .add_int("denoise_passes", s.denoise_passes)
+        .add_number("denoise_sigma_luminance", s.denoise_sigma_luminance)
+        .add_number("denoise_sigma_normal", s.denoise_sigma_normal)
+        .add_number("denoise_sigma_depth", s.denoise_sigma_depth)
+        .add_number("denoise_saliency_strength", s.denoise_saliency_strength)
+        .add_uint("denoise_outliers", s.denoise_outliers)
+        .add_string("noisy_exr", s.noisy_exr);
   return j.str();
 }
 

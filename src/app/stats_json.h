@@ -81,6 +81,16 @@ struct FrameStats {
   double pilot_mean_spp = 0, pilot_s = 0, estimate_s = 0;
   double noise_dispersion = 0, noise_local_trust = 0;
   std::string top_up_map;
+  // The denoiser (written when denoised is true): its method, time, parameters and outliers,
+  // and the raw render's file.
+  bool denoised = false;
+  std::string denoiser, noisy_exr;
+  double denoise_s = 0;
+  int denoise_passes = 0;
+  double denoise_sigma_luminance = 0, denoise_sigma_normal = 0, denoise_sigma_depth = 0;
+  double denoise_saliency_strength = 0;
+  uint64_t denoise_outliers = 0;
+  bool aovs = false;  // the EXR carries the feature buffers
 };
 
 std::string frame_stats_json(const FrameStats& s);

@@ -187,6 +187,28 @@ RawImage read_raw(const std::string& path, int max_channels, bool single_channel
 
 }  // namespace
 
+std::vector<ImageF> read_channels(const std::string& path, const std::vector<std::string>& names) {
+  auto in = open_checked(path);
+  const OIIO::ImageSpec& spec = in->spec();
+  const size_t n = size_t(spec.width) * size_t(spec.height), nc = size_t(spec.nchannels);
+  std::vector<float> all(n * nc);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data())) {
+    std::string msg = in->geterror();
+    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
+    throw IoError("cannot read " + quoted(path) + ": " + msg);
+  }
+  std::vector<ImageF> planes;
+  for (const std::string& name : names) {
+    const int c = spec.channelindex(name);
+    if (c < 0) throw IoError(quoted(path) + " has no channel \"" + name + "\"");
+    ImageF p(spec.width, spec.height);
+    for (size_t i = 0; i < n; ++i) p.pixels[i] = all[i * nc + size_t(c)];
+    planes.push_back(std::move(p));
+  }
+  in->close();
+  return planes;
+}
+
 void write_exr(const std::string& path, const ImageRGB& image) {
   static_assert(sizeof(vec3) == 3 * sizeof(float), "vec3 must be three packed floats");
   write_atomic(path, image.width, image.height, 3, OIIO::TypeDesc::FLOAT, image.pixels.data(),
@@ -196,6 +218,19 @@ void write_exr(const std::string& path, const ImageRGB& image) {
 void write_exr(const std::string& path, const ImageF& image) {
   write_atomic(path, image.width, image.height, 1, OIIO::TypeDesc::FLOAT, image.pixels.data(),
                {"Y"}, nullptr);
+}
+
+void write_exr_channels(const std::string& path, int width, int height,
+                        const std::vector<std::string>& names,
+                        const std::vector<const float*>& planes) {
+  if (names.size() != planes.size() || names.empty())
+    throw IoError("cannot write " + quoted(path) + ": channel names and planes differ");
+  const size_t n = size_t(std::max(width, 0)) * size_t(std::max(height, 0)), nc = names.size();
+  std::vector<float> interleaved(n * nc);
+  for (size_t c = 0; c < nc; ++c)
+    for (size_t i = 0; i < n; ++i) interleaved[i * nc + c] = planes[c][i];
+  write_atomic(path, width, height, int(nc), OIIO::TypeDesc::FLOAT, interleaved.data(), names,
+               nullptr);
 }
 
 void write_png(const std::string& path, const ImageRGB& image) {

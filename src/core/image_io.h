@@ -24,6 +24,11 @@ float srgb_decode(float encoded);
 
 void write_exr(const std::string& path, const ImageRGB& image);  // linear float32 RGB
 void write_exr(const std::string& path, const ImageF& image);    // float32 single channel "Y"
+// Float32 channels of one size: `names[k]` is the k-th channel, `planes[k]` its pixels. Throws
+// IoError when the sizes differ.
+void write_exr_channels(const std::string& path, int width, int height,
+                        const std::vector<std::string>& names,
+                        const std::vector<const float*>& planes);
 void write_png(const std::string& path, const ImageRGB& image);  // clamped, sRGB-encoded, 8 bit
 // Grey PNG of value * scale, clamped to [0,1], written without a transfer function (data, not
 // light).
@@ -32,6 +37,9 @@ void write_png(const std::string& path, const ImageF& image, float scale = 1.f);
 // EXR/HDR read as linear; 8-bit formats (PNG, JPEG) are decoded from sRGB to linear.
 ImageRGB read_rgb(const std::string& path);
 ImageF read_grey(const std::string& path);  // first channel
+// The named channels of a float image (an EXR written by write_exr_channels), one plane each, in
+// the order asked; throws IoError naming the file and the first channel it lacks.
+std::vector<ImageF> read_channels(const std::string& path, const std::vector<std::string>& names);
 // Width and height from the file's header, without decoding the pixels (IoError as read_rgb).
 struct ImageSize {
   int width = 0, height = 0;

@@ -1,0 +1,23 @@
+#include "app/denoised_frame.h"
+
+namespace sel::app {
+
+DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
+                            const ImageU8& counts, const ImageF* map, int threads) {
+  denoise::Input in;
+  in.colour = &colour;
+  in.albedo = &features.albedo;
+  in.normal = &features.normal;
+  in.depth = &features.depth;
+  in.emitted = &features.emitted;
+  in.luma_m2 = &features.luma_m2;
+  in.counts = &counts;
+  in.importance = map && !map->empty() ? map : nullptr;
+  DenoisedFrame d;
+  d.options.threads = threads;
+  d.saliency_aware = in.importance && d.options.saliency_strength > 0.f;
+  d.image = denoise::denoise(in, d.options, &d.stats);
+  return d;
+}
+
+}  // namespace sel::app

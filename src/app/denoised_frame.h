@@ -1,0 +1,22 @@
+// The denoiser as render and bench run it: the tracer's feature buffers, the frame's sample
+// counts and (selective) the map the samples followed, with the default options.
+#pragma once
+
+#include "core/image.h"
+#include "denoise/denoise.h"
+#include "tracer/tracer.h"
+
+namespace sel::app {
+
+struct DenoisedFrame {
+  ImageRGB image;
+  denoise::Options options;
+  denoise::Stats stats;
+  bool saliency_aware = false;  // a map was given and the options use it
+};
+
+// `map` may be null (uniform renders).
+DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
+                            const ImageU8& counts, const ImageF* map, int threads);
+
+}  // namespace sel::app
