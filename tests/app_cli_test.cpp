@@ -298,6 +298,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"render_unknown_channel",
                 {"render", "SCENE", "--channels", "rg,smell"},
                 "--channels: unknown channel \"smell\""},
+        BadCase{"pairs_test_unknown", {"pairs", "SCENE", "--out", "OUT", "--test", "nlm"},
+                "--test: expected uniform:N, paper or adaptive:M (each optionally +dn), got \"nlm\""},
+        BadCase{"pairs_reference_spp", {"pairs", "SCENE", "--out", "OUT", "--reference", "uniform:0"},
+                "--reference: expected an integer from 1 to 255"},
         BadCase{"mode_unknown",
                 {"render", "SCENE", "--mode", "fast"},
                 "--mode: expected uniform or selective, got \"fast\""},
@@ -1138,6 +1142,18 @@ TEST(Cli, PairsWritesStimuliManifestAndPage) {
     positions.insert(int(json_value(slurp(dir / "s" / "manifest.json"), "reference")));
   }
   EXPECT_EQ(positions, (std::set<int>{1, 2}));
+
+  // Any two renders: a denoised default render at 4 mean spp against uniform 64.
+  r = run_selective({"pairs", still.string(), "--out", (dir / "dn").string(), "--width", "30",
+                     "--height", "24", "--reference", "uniform:64", "--test", "adaptive:4+dn",
+                     "--quiet"},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string dm = slurp(dir / "dn" / "manifest.json");
+  EXPECT_EQ(json_value(dm, "reference_spp"), 64) << dm;
+  EXPECT_NE(dm.find("\"test_render\": \"adaptive:4+dn\""), std::string::npos) << dm;
+  EXPECT_NEAR(json_value(dm, "selective_mean_spp"), 4.0, 1e-3) << dm;
+  EXPECT_GT(json_value(dm, "ssim"), 0.9) << dm;
 }
 
 // analyze: the answers of two files against a manifest, the table on stdout and the three

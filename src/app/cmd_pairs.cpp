@@ -1,7 +1,8 @@
 // selective pairs SCENE... --out DIR [--frames A-B] [--seed S] [options]
 //
 // The stimuli of the paper's 2AFC experiment: per scene, the high-quality reference (uniform
-// 16 spp) and the selective render (the paper's mapping), rendered at 900x900 and filtered down
+// 16 spp; --reference) and the selective render (the paper's mapping; --test), rendered at
+// 900x900 and filtered down
 // to 600x600 for display, as lossless PNG, in a seeded random order within each pair; for an
 // animated scene the pair is two frame sequences. Writes DIR/<pair>/{1,2}.png (stills) or
 // DIR/<pair>/{1,2}/NNNN.png (sequences), and the manifest (manifest.json, manifest.csv) with
@@ -15,7 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "app/adaptive_render.h"
 #include "app/commands.h"
+#include "app/denoised_frame.h"
 #include "app/experiment_page.h"
 #include "app/frame_saliency.h"
 #include "app/selective.h"
@@ -41,16 +44,103 @@ constexpr OptionSpec kOptions[] = {
     {"--display-width", "W", "display width the renders are filtered to (default 2/3 of the "
                              "render: 600)"},
     {"--display-height", "H", "display height (default 2/3 of the render: 600)"},
+    {"--reference", "R", "the pair's reference: uniform:N (N spp everywhere, default uniform:16), "
+                         "paper (the paper's mapping, 1-16 spp) or adaptive:M (render's default "
+                         "allocation at M mean spp); +dn denoises it (e.g. uniform:4+dn)"},
+    {"--test", "T", "the render compared with it, in the same form (default paper)"},
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
 
 const std::string kHelp =
     "usage: selective pairs SCENE... --out DIR [options]\n\n"
-    "Renders, per scene, the reference (uniform 16 spp) and the selective render (paper's\n"
-    "mapping), filters both to the display size and writes them as PNG in a seeded random\n"
-    "order, with manifest.json and manifest.csv (files, order, settings, times, errors).\n\n"
+    "Renders, per scene, the reference (default uniform 16 spp) and the render tested against\n"
+    "it (default the paper's selective mapping), filters both to the display size and writes\n"
+    "them as PNG in a seeded random order, with manifest.json and manifest.csv (files, order,\n"
+    "settings, times, errors). --reference and --test choose any uniform, paper or adaptive\n"
+    "render, raw or denoised.\n\n"
     "options:\n";
+
+// One side of a pair: how it is rendered.
+struct Variant {
+  enum Kind { kUniform, kPaper, kAdaptive } kind = kUniform;
+  int spp = 16;       // uniform
+  double mean = 4;    // adaptive
+  bool denoised = false;
+  std::string text;   // as given, for the manifest
+};
+
+Variant parse_variant(const std::string& option, const std::string& text) {
+  Variant v;
+  v.text = text;
+  std::string t = text;
+  if (t.ends_with("+dn")) {
+    v.denoised = true;
+    t.resize(t.size() - 3);
+  }
+  const auto bad = [&]() {
+    return UsageError(option + ": expected uniform:N, paper or adaptive:M (each optionally "
+                      "+dn), got \"" + text + "\"");
+  };
+  if (t == "paper") {
+    v.kind = Variant::kPaper;
+  } else if (t.starts_with("uniform:")) {
+    v.kind = Variant::kUniform;
+    v.spp = int(parse_integer(option, t.substr(8), 1, 255));
+  } else if (t.starts_with("adaptive:")) {
+    v.kind = Variant::kAdaptive;
+    v.mean = parse_number_from(option, t.substr(9), 1.0, 16.0);
+  } else {
+    throw bad();
+  }
+  return v;
+}
+
+struct VariantRender {
+  ImageRGB image;
+  double seconds = 0, mean_spp = 0;
+};
+
+// `sf` is the frame's selective pipeline output (its snapshot, map and paper counts).
+VariantRender render_variant(const Variant& v, Tracer& tracer, SelectivePipeline& pipeline,
+                             const SelectiveFrame& sf, int W, int H, const TraceOptions& options) {
+  VariantRender r;
+  PixelFeatures features;
+  PixelFeatures* const fp = v.denoised ? &features : nullptr;
+  ImageU8 counts;
+  ImageF map;
+  TraceStats ts;
+  if (v.kind == Variant::kUniform) {
+    r.image = tracer.render_uniform(W, H, v.spp, options, &ts, {}, fp);
+    counts = ImageU8(W, H, uint8_t(v.spp));
+    r.seconds = ts.trace_s;
+    r.mean_spp = v.spp;
+  } else if (v.kind == Variant::kPaper) {
+    r.image = tracer.render(sf.counts, options, &ts, {}, fp);
+    counts = sf.counts;
+    map = pipeline.maps().composite;
+    r.seconds = sf.snapshot_s + sf.saliency_s + sf.allocation_s + ts.trace_s;
+    r.mean_spp = sf.allocation.mean;
+  } else {
+    AdaptiveOptions ao;
+    ao.mean_spp = v.mean;
+    ao.max_spp = 16;
+    AdaptiveResult ar = render_adaptive(
+        tracer, pipeline.maps().composite, pipeline.fixed(), ao, options, {},
+        [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); }, fp);
+    r.image = std::move(ar.image);
+    counts = std::move(ar.counts);
+    map = std::move(ar.weights);
+    r.seconds = sf.snapshot_s + sf.saliency_s + ar.pilot_s + ar.estimate_s + ar.trace_s;
+    r.mean_spp = ar.allocation.mean;
+  }
+  if (v.denoised) {
+    DenoisedFrame d = denoise_frame(r.image, features, counts, &map, options.threads);
+    r.image = std::move(d.image);
+    r.seconds += d.stats.seconds;
+  }
+  return r;
+}
 
 // Area filtering: each display pixel is the mean of the render over its footprint, partial
 // pixels weighted by the area covered (a box filter the size of a display pixel), in linear
@@ -114,13 +204,19 @@ std::string json_list(const std::vector<std::string>& v) {
 }
 
 std::string manifest_json(const std::vector<Pair>& pairs, uint32_t seed, int w, int h, int dw,
-                          int dh) {
+                          int dh, const Variant& ref, const Variant& test) {
   std::ostringstream o;
   o << "{\n  \"seed\": " << seed << ",\n  \"render_width\": " << w << ",\n  \"render_height\": "
     << h << ",\n  \"display_width\": " << dw << ",\n  \"display_height\": " << dh
     << ",\n  \"filter\": \"area (box over each display pixel's footprint, linear radiance)\","
-       "\n  \"reference_spp\": 16,\n  \"selective\": \"paper mapping, 1-16 spp, default "
-       "saliency\",\n  \"pairs\": [";
+       "\n  \"reference_spp\": "
+    << (ref.kind == Variant::kUniform ? std::to_string(ref.spp) : std::string("null"))
+    << ",\n  \"reference_render\": " << json_string(ref.text)
+    << ",\n  \"test_render\": " << json_string(test.text) << ",\n  \"selective\": "
+    << json_string(test.kind == Variant::kPaper
+                       ? std::string("paper mapping, 1-16 spp, default saliency")
+                       : test.text)
+    << ",\n  \"pairs\": [";
   for (size_t i = 0; i < pairs.size(); ++i) {
     const Pair& p = pairs[i];
     std::string frames = "[";
@@ -186,6 +282,8 @@ int cmd_pairs(std::span<const std::string> argv) {
   FrameRange range{0, 23};
   if (auto f = args.get("--frames")) range = parse_frame_range("--frames", *f);
   const bool quiet = args.has("--quiet");
+  const Variant ref_variant = parse_variant("--reference", args.get("--reference").value_or("uniform:16"));
+  const Variant test_variant = parse_variant("--test", args.get("--test").value_or("paper"));
   for (const std::string& s : args.positionals)
     if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
   check_output_folder(out);
@@ -221,15 +319,15 @@ int cmd_pairs(std::span<const std::string> argv) {
     double spp_sum = 0;
     for (int f : p.frames) {
       tracer.set_frame(scene.frame_view(f));
-      TraceStats rs;
-      const ImageRGB reference = tracer.render_uniform(W, H, 16, options, &rs);
       SelectiveFrame sf;
       pipeline.frame(f, &sf);
-      TraceStats ss;
-      const ImageRGB selective = tracer.render(sf.counts, options, &ss);
-      p.reference_s += rs.trace_s;
-      p.selective_s += sf.snapshot_s + sf.saliency_s + sf.allocation_s + ss.trace_s;
-      spp_sum += sf.allocation.mean;
+      const VariantRender rr = render_variant(ref_variant, tracer, pipeline, sf, W, H, options);
+      const VariantRender tr = render_variant(test_variant, tracer, pipeline, sf, W, H, options);
+      const ImageRGB& reference = rr.image;
+      const ImageRGB& selective = tr.image;
+      p.reference_s += rr.seconds;
+      p.selective_s += tr.seconds;
+      spp_sum += tr.mean_spp;
       // The reference's own saliency weighs the errors (as in `bench`).
       p.errors.add(selective, reference, pipeline.judging_map(reference.pixels));
       char frame_name[32];
@@ -243,19 +341,20 @@ int cmd_pairs(std::span<const std::string> argv) {
         (slot == 1 ? p.first : p.second).push_back(rel);
       }
       if (!quiet)
-        std::fprintf(stderr, "%s: frame %d: reference %.2f s, selective %.2f s (%.2f spp)\n",
-                     name.c_str(), f, rs.trace_s,
-                     sf.snapshot_s + sf.saliency_s + sf.allocation_s + ss.trace_s,
-                     sf.allocation.mean);
+        std::fprintf(stderr, "%s: frame %d: reference (%s) %.2f s, test (%s) %.2f s (%.2f spp)\n",
+                     name.c_str(), f, ref_variant.text.c_str(), rr.seconds,
+                     test_variant.text.c_str(), tr.seconds, tr.mean_spp);
     }
     p.mean_spp = spp_sum / double(p.frames.size());
     pairs.push_back(p);
     // Rewritten after every scene: a run stopped part way keeps a manifest of what it made.
-    write_text_file_atomic(out + "/manifest.json", manifest_json(pairs, seed, W, H, DW, DH));
+    write_text_file_atomic(out + "/manifest.json",
+                           manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
     write_text_file_atomic(out + "/manifest.csv", manifest_csv(pairs));
     std::string page = kExperimentPage;
     const size_t at = page.find("MANIFEST_JSON");
-    page.replace(at, std::strlen("MANIFEST_JSON"), manifest_json(pairs, seed, W, H, DW, DH));
+    page.replace(at, std::strlen("MANIFEST_JSON"),
+                 manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
     write_text_file_atomic(out + "/experiment.html", page);
   }
   if (!quiet)

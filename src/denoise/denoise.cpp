@@ -96,7 +96,7 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
   if (o.passes < 1 || o.passes > 8)
     throw std::invalid_argument("denoise: passes must be 1 to 8, got " + std::to_string(o.passes));
   if (!(o.sigma_luminance > 0.f) || !(o.sigma_normal >= 0.f) || !(o.sigma_depth > 0.f) ||
-      !(o.saliency_strength >= 0.f) || !(o.outlier_ratio > 1.f) || !std::isfinite(o.sigma_luminance) ||
+      !(o.saliency_strength >= 0.f && o.saliency_strength < 1.f) || !(o.outlier_ratio > 1.f) || !std::isfinite(o.sigma_luminance) ||
       !std::isfinite(o.sigma_normal) || !std::isfinite(o.sigma_depth) ||
       !std::isfinite(o.saliency_strength) || !std::isfinite(o.outlier_ratio))
     throw std::invalid_argument("denoise: an option is out of range");
@@ -157,8 +157,8 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
         s2 = std::max(0.f, m2 - lc * lc) * float(n) / float(n - 1) / (la * la);
       }
       own[i] = s2;
-      const float s = in.importance ? std::clamp(in.importance->pixels[i], 0.f, 1.f) : 1.f;
-      slum[i] = o.sigma_luminance * (1.f + o.saliency_strength * (1.f - s));
+      const float s = in.importance ? std::clamp(in.importance->pixels[i], 0.f, 1.f) : 0.f;
+      slum[i] = o.sigma_luminance * (1.f - o.saliency_strength * s);
     }
     nonfinite += bad;
   });

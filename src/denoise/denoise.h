@@ -39,8 +39,8 @@ struct Input {
   // Mean squared luminance of the samples (less their emitted part, when `emitted` is given).
   const ImageF* luma_m2 = nullptr;
   const ImageU8* counts = nullptr;    // samples per pixel
-  // Optional: the saliency map (values in [0, 1]). Where it is low the filter trusts the noise
-  // estimate less and filters harder (Options::saliency_strength).
+  // Optional: the saliency map (values in [0, 1]). Where it is high the filter keeps more
+  // detail (Options::saliency_strength).
   const ImageF* importance = nullptr;
 };
 
@@ -49,9 +49,10 @@ struct Options {
   float sigma_luminance = 8.f; // lighting difference accepted, in noise standard deviations
   float sigma_normal = 64.f;   // exponent of the normals' cosine
   float sigma_depth = 1.f;     // depth difference accepted, in units of the local gradient
-  // Where the importance map is S, sigma_luminance is multiplied by
-  // 1 + saliency_strength (1 - S): 0 ignores the map.
-  float saliency_strength = 0.f;
+  // Where the importance map is S, sigma_luminance is multiplied by 1 - saliency_strength S,
+  // in [0, 1): 0 ignores the map. 0.5 halves the lighting test's tolerance where people look
+  // (3 % less map-weighted RMSE in the test room, 1 % in the tables room, docs/denoise.md).
+  float saliency_strength = 0.5f;
   // A pixel is an outlier when its own sample variance exceeds its neighbourhood's median by
   // this factor (or, with one sample, when it stands this many squared deviations out).
   float outlier_ratio = 64.f;
