@@ -52,6 +52,83 @@ float mean_but_largest(const float* v, int n) {
   return s / float(n - 1);
 }
 
+// One tap of the a-trous kernel for a row's pixels [xa, xb): pixel p = row + x against
+// q = qrow + x, added into the row's accumulators. Plain pointers, restrict-qualified, and the
+// normals' exponent a template parameter, so that the loop vectorises.
+struct TapRow {
+  const float* l;
+  const float* use;
+  const float* inv_dl;
+  const float* z;
+  const float* inv_dz;
+  const float *nx, *ny, *nz, *hit;
+  const float *r, *g, *b, *var;
+  float *aw, *ar, *ag, *ab, *av;
+};
+
+template <int kSquarings>
+void tap_row_n(const TapRow& t, size_t row, ptrdiff_t qrow, int xa, int xb, float h,
+               float inv_dist) {
+  // Each plane at p's row and at q's: the loop indexes by x alone.
+  const float* __restrict lp = t.l + row;
+  const float* __restrict lq = t.l + qrow;
+  const float* __restrict use = t.use + qrow;
+  const float* __restrict inv_dl = t.inv_dl + row;
+  const float* __restrict zp = t.z + row;
+  const float* __restrict zq = t.z + qrow;
+  const float* __restrict inv_dz = t.inv_dz + row;
+  const float* __restrict nxp = t.nx + row;
+  const float* __restrict nyp = t.ny + row;
+  const float* __restrict nzp = t.nz + row;
+  const float* __restrict hp = t.hit + row;
+  const float* __restrict nxq = t.nx + qrow;
+  const float* __restrict nyq = t.ny + qrow;
+  const float* __restrict nzq = t.nz + qrow;
+  const float* __restrict hq = t.hit + qrow;
+  const float* __restrict r = t.r + qrow;
+  const float* __restrict g = t.g + qrow;
+  const float* __restrict b = t.b + qrow;
+  const float* __restrict var = t.var + qrow;
+  float* __restrict aw = t.aw;
+  float* __restrict ar = t.ar;
+  float* __restrict ag = t.ag;
+  float* __restrict ab = t.ab;
+  float* __restrict av = t.av;
+  // GCC does not take local restrict pointers as a promise; the planes never overlap the
+  // accumulators.
+#pragma GCC ivdep
+  for (int x = xa; x < xb; ++x) {
+    const float dl = std::abs(lp[x] - lq[x]) * inv_dl[x];
+    const float dz = std::abs(zp[x] - zq[x]) * inv_dz[x] * inv_dist;
+    float c = nxp[x] * nxq[x] + nyp[x] * nyq[x] + nzp[x] * nzq[x];
+    c = c > 0.f ? c : 0.f;
+    for (int k = 0; k < kSquarings; ++k) c *= c;
+    // Background pixels (no normal) are alike only to each other.
+    c = hp[x] * hq[x] * c + (1.f - hp[x]) * (1.f - hq[x]);
+    const float w = h * exp_neg(dl + dz) * c * use[x];
+    aw[x] += w;
+    ar[x] += w * r[x];
+    ag[x] += w * g[x];
+    ab[x] += w * b[x];
+    av[x] += w * w * var[x];
+  }
+}
+
+void tap_row(const TapRow& t, int squarings, size_t row, ptrdiff_t qrow, int xa, int xb, float h,
+             float inv_dist) {
+  switch (squarings) {
+    case 0: return tap_row_n<0>(t, row, qrow, xa, xb, h, inv_dist);
+    case 1: return tap_row_n<1>(t, row, qrow, xa, xb, h, inv_dist);
+    case 2: return tap_row_n<2>(t, row, qrow, xa, xb, h, inv_dist);
+    case 3: return tap_row_n<3>(t, row, qrow, xa, xb, h, inv_dist);
+    case 4: return tap_row_n<4>(t, row, qrow, xa, xb, h, inv_dist);
+    case 5: return tap_row_n<5>(t, row, qrow, xa, xb, h, inv_dist);
+    case 6: return tap_row_n<6>(t, row, qrow, xa, xb, h, inv_dist);
+    case 7: return tap_row_n<7>(t, row, qrow, xa, xb, h, inv_dist);
+    default: return tap_row_n<8>(t, row, qrow, xa, xb, h, inv_dist);
+  }
+}
+
 float median(float* v, int n) {
   std::sort(v, v + n);
   return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
@@ -296,22 +373,16 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
           // outlier becomes the mean of its neighbourhood).
           const float* l = pass == 0 ? guide.data() : lum.data();
           const float* use = pass == 0 ? usable.data() : valid.data();
-          for (int x = xa; x < xb; ++x) {
-            const size_t p = row + x, q = qrow + x + off;
-            const float dl = std::abs(l[p] - l[q]) * inv_dl[p];
-            const float dz = std::abs(z[p] - z[q]) * inv_dz[p] * inv_dist;
-            float c = nx[p] * nx[q] + ny[p] * ny[q] + nz[p] * nz[q];
-            c = c > 0.f ? c : 0.f;
-            for (int k = 0; k < normal_squarings; ++k) c *= c;
-            // Background pixels (no normal) are alike only to each other.
-            c = hit[p] * hit[q] * c + (1.f - hit[p]) * (1.f - hit[q]);
-            const float w = h * exp_neg(dl + dz) * c * use[q];
-            aw[x] += w;
-            a_r[x] += w * cur.r[q];
-            a_g[x] += w * cur.g[q];
-            a_b[x] += w * cur.b[q];
-            a_v[x] += w * w * cur.var[q];
-          }
+          TapRow t;
+          t.l = l;
+          t.use = use;
+          t.inv_dl = inv_dl.data();
+          t.z = z.data();
+          t.inv_dz = inv_dz.data();
+          t.nx = nx.data(), t.ny = ny.data(), t.nz = nz.data(), t.hit = hit.data();
+          t.r = cur.r.data(), t.g = cur.g.data(), t.b = cur.b.data(), t.var = cur.var.data();
+          t.aw = aw, t.ar = a_r, t.ag = a_g, t.ab = a_b, t.av = a_v;
+          tap_row(t, normal_squarings, row, ptrdiff_t(qrow) + off, xa, xb, h, inv_dist);
         }
       }
       for (int x = 0; x < W; ++x) {
