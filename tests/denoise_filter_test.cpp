@@ -197,10 +197,11 @@ TEST(Denoise, RemovesNoiseFromARoomAndLeavesItsLampAlone) {
       out2 += std::pow(double(d.at(x, y).g - ref.at(x, y).g), 2);
     }
   EXPECT_GT(lamp, 10);
-  // Measured 0.57: most of what is left is light leaking into the contact shadows under the box
+  // Measured 0.66 (0.57 with the normals' exponent at 64, which loses 20 % more relMSE in the
+  // tables room): most of what is left is light leaking into the contact shadows under the box
   // and the sphere, whose 4-sample pixels are black beside noisy lit ones (docs/denoise.md,
   // "What it cannot do").
-  EXPECT_LT(std::sqrt(out2), 0.65 * std::sqrt(raw2));
+  EXPECT_LT(std::sqrt(out2), 0.7 * std::sqrt(raw2));
   EXPECT_NEAR(mean_luminance_of(d), mean_luminance_of(r.colour), 0.01 * mean_luminance_of(ref));
 }
 

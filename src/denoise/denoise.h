@@ -47,7 +47,7 @@ struct Input {
 struct Options {
   int passes = 5;              // a-trous passes (strides 1, 2, 4, ...), 1 to 8
   float sigma_luminance = 8.f; // lighting difference accepted, in noise standard deviations
-  float sigma_normal = 64.f;   // exponent of the normals' cosine
+  float sigma_normal = 16.f;    // exponent of the normals' cosine
   float sigma_depth = 1.f;     // depth difference accepted, in units of the local gradient
   // Where the importance map is S, sigma_luminance is multiplied by 1 - saliency_strength S,
   // in [0, 1): 0 ignores the map. 0.5 halves the lighting test's tolerance where people look
