@@ -317,6 +317,16 @@ TEST(Denoise, NothingNonFiniteComesOut) {
   EXPECT_NEAR(d.at(3, 4).g, 0.5f, 0.05f);
 }
 
+TEST(Denoise, TinyImagesComeThroughWhole) {
+  for (const auto& [w, h] : {std::pair{1, 1}, {3, 1}, {1, 5}, {2, 2}}) {
+    const Render r = flat_noise(w, h, 3);
+    const ImageRGB d = denoised(r);
+    ASSERT_EQ(d.width, w);
+    ASSERT_EQ(d.height, h);
+    for (const vec3& c : d.pixels) EXPECT_NEAR(c.g, 0.5f, 0.2f) << w << "x" << h;
+  }
+}
+
 TEST(Denoise, RefusesMissingBuffersMismatchedSizesAndBadOptions) {
   Render r = flat_noise(8, 8, 1);
   denoise::Input in{&r.colour,         &r.features.albedo,  &r.features.normal,

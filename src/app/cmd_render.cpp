@@ -465,6 +465,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       }
     } else {
       image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress, fp);
+      // The denoiser's counts are 8 bits: above 255 spp it takes the noise of 255, which is
+      // already small.
       counts = ImageU8(s.width, s.height, uint8_t(std::min(s.spp, 255)));
     }
 
