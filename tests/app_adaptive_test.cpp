@@ -139,6 +139,46 @@ TEST_F(Furnace, TopUpsFollowTheReMapOfTheSamplesSoFar) {
   EXPECT_THROW(render_adaptive(tracer, right, {}, o, t, {}, wrong), std::invalid_argument);
 }
 
+TEST_F(Furnace, TopUpsFollowTheNoiseTheDenoiserWouldLeave) {
+  // A flat map and flat noise; the shape says the denoiser removes all of the left half's
+  // noise and none of the right's, so the top-ups all go right.
+  TraceOptions t;
+  t.seed = 7;
+  const int w = 40, h = 20;
+  const ImageF flat(w, h, 1.f);
+  ImageF right_only(w, h, 0.f);
+  for (int y = 0; y < h; ++y)
+    for (int x = w / 2; x < w; ++x) right_only.at(x, y) = 1.f;
+  AdaptiveOptions o;
+  o.mean_spp = 4;
+  int calls = 0;
+  const NoiseShapeFn shape = [&](const ImageRGB& colour, const PixelFeatures& f,
+                                 const ImageU8& counts) {
+    ++calls;
+    EXPECT_EQ(colour.width, w);
+    // The features cover the samples so far: the furnace's walls are all albedo 0.5.
+    EXPECT_EQ(f.albedo.width, w);
+    EXPECT_NEAR(f.albedo.at(3, 3).g, 0.5f, 1e-6f);
+    for (uint8_t n : counts.pixels) EXPECT_GE(n, 1);
+    return right_only;
+  };
+  PixelFeatures features;
+  const AdaptiveResult r = render_adaptive(tracer, flat, {}, o, t, {}, {}, &features, shape);
+  EXPECT_EQ(calls, o.rounds - 1);
+  EXPECT_NEAR(r.allocation.mean, 4.0, 1.0 / (w * h));
+  double left = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w / 2; ++x) left += r.counts.at(x, y);
+  // The pilot's 70 % by the flat map, 2.8 spp per pixel, and nothing more on the left.
+  EXPECT_NEAR(left / (w / 2 * h), 0.7 * 4, 0.05);
+  // The features of the whole render are merged by counts: the furnace's albedo everywhere.
+  for (const vec3& a : features.albedo.pixels) ASSERT_NEAR(a.g, 0.5f, 1e-6f);
+  // Without features the shape is not asked.
+  calls = 0;
+  render_adaptive(tracer, flat, {}, o, t, {}, {}, nullptr, shape);
+  EXPECT_EQ(calls, 0);
+}
+
 TEST(AdaptiveRender, ImpossibleOptionsAreRefused) {
   AdaptiveOptions o;
   o.mean_spp = 100;  // above max_spp 64

@@ -317,6 +317,25 @@ TEST(Denoise, NothingNonFiniteComesOut) {
   EXPECT_NEAR(d.at(3, 4).g, 0.5f, 0.05f);
 }
 
+TEST(Denoise, ReportsTheShareOfNoiseItLeaves) {
+  Render r = flat_noise(32, 32, 8);
+  // One pixel faces another way: no neighbour is like it, so it keeps all its noise.
+  r.features.normal.at(10, 10) = vec3(1.f, 0.f, 0.f);
+  denoise::Options o;
+  o.report_remaining = true;
+  denoise::Stats st;
+  denoised(r, o, &st);
+  ASSERT_EQ(st.remaining.width, 32);
+  EXPECT_FLOAT_EQ(st.remaining.at(10, 10), 1.f);
+  // A flat wall is averaged over many pixels: little of a pixel's noise is left.
+  EXPECT_LT(st.remaining.at(20, 20), 0.05f);
+  EXPECT_GT(st.remaining.at(20, 20), 0.f);
+  // Not asked for, not filled.
+  denoise::Stats plain;
+  denoised(r, {}, &plain);
+  EXPECT_TRUE(plain.remaining.empty());
+}
+
 TEST(Denoise, TinyImagesComeThroughWhole) {
   for (const auto& [w, h] : {std::pair{1, 1}, {3, 1}, {1, 5}, {2, 2}}) {
     const Render r = flat_noise(w, h, 3);

@@ -40,7 +40,7 @@ void validate(const AdaptiveOptions& o) {
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
                                const ProgressFn& progress, const RemapFn& remap,
-                               PixelFeatures* features) {
+                               PixelFeatures* features, const NoiseShapeFn& shape) {
   validate(o);
   const int W = map.width, H = map.height;
   const size_t n = map.size();
@@ -115,18 +115,28 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   for (int round = 1; round < o.rounds; ++round) {
     const bool final_round = round == o.rounds - 1;
     const auto t_estimate = std::chrono::steady_clock::now();
-    if (remap) {
-      ImageRGB so_far(W, H);
+    const bool shaped = shape && features;
+    ImageRGB so_far;
+    if (remap || shaped) {
+      so_far = ImageRGB(W, H);
       for (size_t i = 0; i < n; ++i) {
         const float k = float(nx.pixels[i]) + float(ny.pixels[i]);
         if (k > 0.f) so_far.pixels[i] = halves_sum(i) / k;
       }
+    }
+    if (remap) {
       r.weights = remap(so_far);
       if (r.weights.width != W || r.weights.height != H)
         throw std::invalid_argument("render_adaptive: the re-map differs in size from the map");
     }
     r.variance = saliency::pooled_sample_variance(
         display_luminance(x_mean), display_luminance(y_mean), nx, ny, sigma, &r.pool);
+    if (shaped) {
+      const ImageF g = shape(so_far, *features, features_n);
+      if (g.width != W || g.height != H)
+        throw std::invalid_argument("render_adaptive: the noise shape differs in size from the map");
+      for (size_t i = 0; i < n; ++i) r.variance.pixels[i] *= g.pixels[i];
+    }
     const double share = final_round ? std::max(0.0, budget - double(used))
                                      : rest / double(o.rounds - 1);
     const ImageU8 top = saliency::allocate_top_up(r.weights, r.variance, counts, fixed,

@@ -73,10 +73,17 @@ void validate(const AdaptiveOptions& o);
 // SelectivePipeline::rendered_map). The first pass always follows `map`.
 // With `features`, every pass records the tracer's feature buffers and they are merged by the
 // passes' counts into the features of the whole render.
+// With `features` and `shape`, each top-up also weighs every pixel's noise by shape(the
+// colour so far, the features so far, their counts): the share of the noise that the
+// denoiser will leave there (render passes denoise::Stats::remaining), so that the samples go
+// where the frame that is shipped, the denoised one, still needs them.
 using RemapFn = std::function<ImageF(const ImageRGB& colour)>;
+using NoiseShapeFn = std::function<ImageF(const ImageRGB& colour, const PixelFeatures& features,
+                                          const ImageU8& counts)>;
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
                                const ProgressFn& progress = {}, const RemapFn& remap = {},
-                               PixelFeatures* features = nullptr);
+                               PixelFeatures* features = nullptr,
+                               const NoiseShapeFn& shape = {});
 
 }  // namespace sel::app

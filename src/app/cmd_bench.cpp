@@ -15,8 +15,8 @@
 //   X +dn              each of the above denoised (app/denoised_frame.h), timed with the
 //                      denoiser; its family is the strategy's with "+dn"
 //   uniform 64, 256    raw only: the bars a denoised frame at 4 mean spp is held to
-// hybrid@M traces as `render` does by default (1 to 16 spp), so "hybrid@4 +dn" is the default
-// render at 4 mean spp.
+// hybrid@M traces as `render` does by default (1 to 16 spp, the noise weighed by what the
+// denoiser leaves of it), so "hybrid@4 +dn" is the default render at 4 mean spp.
 // Each render is judged against the reference by every compare metric, the weighted RMSE by the
 // reference's own saliency (SelectivePipeline::judging_map: the pipeline's model on the
 // reference's colour and the frame's depth, motion and ids), and by the RMSE over the quarter of
@@ -369,12 +369,16 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     TraceOptions eo = options;
     eo.seed = with_saliency ? 300 : 200;
     PixelFeatures features;
+    // As render does: the top-ups weigh the noise by what the denoiser will leave of it.
+    const NoiseShapeFn shape = [](const ImageRGB& c, const PixelFeatures& pf, const ImageU8& n) {
+      return denoiser_remaining(c, pf, n, 0);
+    };
     const AdaptiveResult ar =
         with_saliency
             ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo, {},
                               [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); },
-                              &features)
-            : render_adaptive(tracer, flat, {}, ao, eo, {}, {}, &features);
+                              &features, shape)
+            : render_adaptive(tracer, flat, {}, ao, eo, {}, {}, &features, shape);
     Row r;
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;

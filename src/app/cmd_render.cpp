@@ -76,7 +76,8 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--adaptive", "", "selective: --allocation adaptive (the default; kept for scripts)"},
     {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1; adaptive: the "
                        "first pass's least)"},
-    {"--max-spp", "N", "selective: most samples per pixel, 2 to 255 (default 16)"},
+    {"--max-spp", "N", "selective: most samples per pixel, up to 255 (default 16; adaptive: at "
+                       "least 2)"},
     {"--mean-spp", "X",
      "selective: the budget, mean samples per pixel from --min-spp to --max-spp (adaptive: "
      "default 4; paper: default none, the mapping as it is)"},
@@ -426,9 +427,15 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
         // The top-ups follow the map of the first pass's own colour, unless the map is given.
         RemapFn remap;
         if (!map) remap = [&](const ImageRGB& c) { return pipeline->rendered_map(c.pixels); };
+        // A denoised frame's top-ups weigh the noise by what the denoiser will leave of it.
+        NoiseShapeFn shape;
+        if (denoise_frames)
+          shape = [&](const ImageRGB& c, const PixelFeatures& pf, const ImageU8& n) {
+            return denoiser_remaining(c, pf, n, s.threads);
+          };
         AdaptiveResult ar =
             render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
-                            adaptive_options, options, on_progress, remap, fp);
+                            adaptive_options, options, on_progress, remap, fp, shape);
         guide_map = std::move(ar.weights);
         counts = std::move(ar.counts);
         image = std::move(ar.image);

@@ -20,4 +20,22 @@ DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& feature
   return d;
 }
 
+ImageF denoiser_remaining(const ImageRGB& colour, const PixelFeatures& features,
+                          const ImageU8& counts, int threads) {
+  denoise::Input in;
+  in.colour = &colour;
+  in.albedo = &features.albedo;
+  in.normal = &features.normal;
+  in.depth = &features.depth;
+  in.emitted = &features.emitted;
+  in.luma_m2 = &features.luma_m2;
+  in.counts = &counts;
+  denoise::Options o;
+  o.threads = threads;
+  o.report_remaining = true;
+  denoise::Stats st;
+  denoise::denoise(in, o, &st);
+  return std::move(st.remaining);
+}
+
 }  // namespace sel::app

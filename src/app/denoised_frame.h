@@ -19,4 +19,10 @@ struct DenoisedFrame {
 DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
                             const ImageU8& counts, const ImageF* map, int threads);
 
+// The share of each pixel's noise variance that denoise_frame would leave (denoise::Stats::
+// remaining): render_adaptive's noise shape, so that a denoised frame's top-ups go where the
+// denoiser cannot average the noise away.
+ImageF denoiser_remaining(const ImageRGB& colour, const PixelFeatures& features,
+                          const ImageU8& counts, int threads);
+
 }  // namespace sel::app

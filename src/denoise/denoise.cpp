@@ -321,6 +321,8 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     }
   });
 
+  const std::vector<float> var_in = o.report_remaining ? cur.var : std::vector<float>{};
+
   // 3. The a-trous passes.
   std::vector<float> inv_dl(N);
   int normal_squarings = 0;
@@ -417,6 +419,12 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     }
   });
 
+  if (stats && o.report_remaining) {
+    stats->remaining = ImageF(W, H, 1.f);
+    for (size_t i = 0; i < N; ++i)
+      if (valid[i] && var_in[i] > 0.f)
+        stats->remaining.pixels[i] = std::clamp(cur.var[i] / var_in[i], 0.f, 1.f);
+  }
   if (stats) {
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -56,11 +56,16 @@ struct Options {
   // A pixel is an outlier when its own sample variance exceeds its neighbourhood's median by
   // this factor (or, with one sample, when it stands this many squared deviations out).
   float outlier_ratio = 64.f;
+  bool report_remaining = false;  // fill Stats::remaining
   int threads = 0;  // 0: all cores
 };
 
 struct Stats {
   double seconds = 0;
+  // With Options::report_remaining: per pixel, the share of its noise variance that the
+  // filter leaves (the variance of the weighted mean the passes carry over the input's), in
+  // [0, 1]; 1 where the pixel did not count. What a sample there still buys after denoising.
+  ImageF remaining;
   uint64_t outliers = 0;        // pixels found to be fireflies
   uint64_t nonfinite_in = 0;    // input pixels with a NaN or infinite value (left out)
   size_t bytes = 0;             // working memory
