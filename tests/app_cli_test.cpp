@@ -1304,7 +1304,9 @@ TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   EXPECT_EQ(json_value(json, "denoise_passes"), 5) << json;
   EXPECT_GE(json_value(json, "denoise_s"), 0.0) << json;
 
-  // The raw frame beside is the --no-denoise render, pixel for pixel.
+  // --no-denoise: the raw frame alone. Its top-ups follow the raw noise, where a denoised
+  // frame's follow what the denoiser will leave, so its samples differ from .noisy.exr's; the
+  // budget is the same.
   r = run("raw", {"--no-denoise"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(entries(dir / "raw"),
@@ -1312,7 +1314,8 @@ TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   EXPECT_NE(slurp(dir / "raw" / "shot.stats.json").find("\"denoised\": false"),
             std::string::npos);
   const sel::ImageRGB raw = sel::read_rgb((dir / "raw" / "shot.exr").string());
-  EXPECT_EQ(sel::read_rgb((dir / "d" / "shot.noisy.exr").string()).pixels, raw.pixels);
+  EXPECT_EQ(json_value(slurp(dir / "raw" / "shot.stats.json"), "samples"),
+            json_value(json, "samples"));
   // The denoised frame is another image, close to a converged one. (This scene's direct light
   // is nearly noise-free at 4 spp; denoising's gain is measured in tests/denoise_filter_test
   // and the bench.)
@@ -1343,10 +1346,16 @@ TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   EXPECT_GT(floor_up, 100) << "the floor's normal is +y";
   EXPECT_NE(slurp(dir / "aov" / "shot.stats.json").find("\"aovs\": true"), std::string::npos);
 
-  // Uniform renders are denoised too.
+  // Uniform renders are denoised too, and there the raw frame beside is the --no-denoise
+  // render pixel for pixel.
   r = run("u", {"--spp", "4"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(fs::exists(dir / "u" / "shot.noisy.exr"));
+  r = run("ur", {"--spp", "4", "--no-denoise"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(sel::read_rgb((dir / "u" / "shot.noisy.exr").string()).pixels,
+            sel::read_rgb((dir / "ur" / "shot.exr").string()).pixels);
+  EXPECT_NE(sel::read_rgb((dir / "u" / "shot.exr").string()).pixels,
+            sel::read_rgb((dir / "ur" / "shot.exr").string()).pixels);
   // --no-denoise with --aovs: the raw colour and the features.
   r = run("ra", {"--no-denoise", "--aovs"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
