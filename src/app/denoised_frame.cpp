@@ -2,8 +2,11 @@
 
 namespace sel::app {
 
-DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
-                            const ImageU8& counts, const ImageF* map, int threads) {
+namespace {
+
+// The denoiser's view of a render: its colour, the tracer's features and the counts.
+denoise::Input input_of(const ImageRGB& colour, const PixelFeatures& features,
+                        const ImageU8& counts) {
   denoise::Input in;
   in.colour = &colour;
   in.albedo = &features.albedo;
@@ -12,6 +15,14 @@ DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& feature
   in.emitted = &features.emitted;
   in.luma_m2 = &features.luma_m2;
   in.counts = &counts;
+  return in;
+}
+
+}  // namespace
+
+DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
+                            const ImageU8& counts, const ImageF* map, int threads) {
+  denoise::Input in = input_of(colour, features, counts);
   in.importance = map && !map->empty() ? map : nullptr;
   DenoisedFrame d;
   d.options.threads = threads;
@@ -22,19 +33,11 @@ DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& feature
 
 ImageF denoiser_remaining(const ImageRGB& colour, const PixelFeatures& features,
                           const ImageU8& counts, int threads) {
-  denoise::Input in;
-  in.colour = &colour;
-  in.albedo = &features.albedo;
-  in.normal = &features.normal;
-  in.depth = &features.depth;
-  in.emitted = &features.emitted;
-  in.luma_m2 = &features.luma_m2;
-  in.counts = &counts;
   denoise::Options o;
   o.threads = threads;
   o.report_remaining = true;
   denoise::Stats st;
-  denoise::denoise(in, o, &st);
+  denoise::denoise(input_of(colour, features, counts), o, &st);
   return std::move(st.remaining);
 }
 
