@@ -386,7 +386,9 @@ TEST_F(GltfTest, PunctualLightsKeepTheirKindIntensityAndPlacement) {
   ASSERT_EQ(s.lights.size(), 3u);
   EXPECT_EQ(s.lights[0].name, "bulb");
   EXPECT_EQ(s.lights[0].type, PunctualType::kPoint);
-  expect_near(s.lights[0].intensity, vec3(20.f, 10.f, 5.f));  // colour times candela
+  // Colour times candela, over 683 lm/W (Blender's convention, the default): W/sr.
+  expect_near(s.lights[0].intensity, vec3(20.f, 10.f, 5.f) / 683.f);
+  expect_near(s.lights[2].intensity, vec3(3.f) / 683.f);  // lux over 683: W/m^2
   EXPECT_EQ(s.lights[1].type, PunctualType::kSpot);
   EXPECT_FLOAT_EQ(s.lights[1].inner_cone, 0.2f);
   EXPECT_FLOAT_EQ(s.lights[1].outer_cone, 0.5f);
@@ -405,6 +407,35 @@ TEST_F(GltfTest, PunctualLightsKeepTheirKindIntensityAndPlacement) {
   for (const auto& w : warnings) all += w + "\n";
   EXPECT_FALSE(contains(all, "studio look")) << all;
   EXPECT_FALSE(contains(all, "range is ignored")) << all;  // directional lights have no range
+}
+
+// What Blender 3.4.1 writes in its default (Standard) lighting mode, and what Cycles renders of
+// it (measured in Blender): a sun of E W/m^2 is 683 E lux, a P W point lamp 683 P / (4 pi) cd.
+// A white diffuse plane facing a 3 W/m^2 sun reads 3 / pi = 0.955, and 2 m under a 300 W point
+// lamp 300 / (4 pi) / 2^2 / pi = 1.90. The loaded lights give exactly those irradiances, E and
+// I / d^2 (the tracer's own closed-form tests, tracer_punctual_test, take it from there).
+TEST_F(GltfTest, LightUnitsFollowBlendersConventionAndUnitlessOnRequest) {
+  const double kPi = 3.14159265358979;
+  const std::string blender = R"([{"type": "directional", "intensity": )" +
+                              std::to_string(683.0 * 3.0) + R"(},
+      {"type": "point", "intensity": )" + std::to_string(683.0 * 300.0 / (4 * kPi)) + R"(},
+      {"type": "point", "intensity": 1}])";
+  const Scene s = load(lights_doc(blender));
+  ASSERT_EQ(s.lights.size(), 3u);
+  const double sun_radiance = double(s.lights[0].intensity.g) / kPi;
+  EXPECT_NEAR(sun_radiance, 3.0 / kPi, 1e-5);  // 0.955, Cycles' reading
+  const double point_radiance = double(s.lights[1].intensity.g) / (2.0 * 2.0) / kPi;
+  EXPECT_NEAR(point_radiance, 300.0 / (4 * kPi) / 4.0 / kPi, 1e-5);  // 1.90
+  EXPECT_NEAR(point_radiance, 1.90, 0.005);
+  // --gltf-lights unitless: the numbers as W/sr and W/m^2.
+  SceneLoadOptions unitless;
+  unitless.gltf_light_units = GltfLightUnits::kUnitless;
+  const Scene u = load(lights_doc(blender), unitless);
+  EXPECT_NEAR(u.lights[0].intensity.g, 683.f * 3.f, 1e-2f);
+  EXPECT_FLOAT_EQ(u.lights[2].intensity.g, 1.f);
+  // The one conversion factor.
+  EXPECT_FLOAT_EQ(gltf_light_scale(GltfLightUnits::kPhotometric), 1.f / 683.f);
+  EXPECT_FLOAT_EQ(gltf_light_scale(GltfLightUnits::kUnitless), 1.f);
 }
 
 TEST_F(GltfTest, BadPunctualLightsAreRefused) {

@@ -353,14 +353,18 @@ def build():
            translation=(2.0, 0.35, 0.8), rotation=axis_angle((1, 0, 1), 30))
 
     # Lights. Units as the file format says: lux for the sun, candela for the others, which
-    # Selective takes as its W/m^2 and W/sr (README, "Your own scenes").
+    # Selective divides by 683 lm/W into its W/m^2 and W/sr, as Blender's importer does (README,
+    # "Your own scenes"): 2.2 W/m^2, 6 and 40 W/sr.
+    LM_PER_W = 683.0
     sun_dir_from = (6.0, 7.0, 5.0)  # the sun stands up and to the front right
-    g.light("sun", root, {"type": "directional", "color": [1.0, 0.93, 0.82], "intensity": 2.2},
+    g.light("sun", root, {"type": "directional", "color": [1.0, 0.93, 0.82],
+                          "intensity": 2.2 * LM_PER_W},
             rotation=look_rotation(sun_dir_from, (0, 0, 0)))
-    g.light("bulb", root, {"type": "point", "color": [1.0, 0.75, 0.45], "intensity": 6.0},
+    g.light("bulb", root, {"type": "point", "color": [1.0, 0.75, 0.45],
+                           "intensity": 6.0 * LM_PER_W},
             translation=(-4.5, 2.6, -4.5))
     spot_at = (1.8, 3.6, 1.2)
-    g.light("spot", root, {"type": "spot", "color": [1.0, 1.0, 1.0], "intensity": 40.0,
+    g.light("spot", root, {"type": "spot", "color": [1.0, 1.0, 1.0], "intensity": 40.0 * LM_PER_W,
                            "spot": {"innerConeAngle": 0.18, "outerConeAngle": 0.3}},
             translation=spot_at, rotation=look_rotation(spot_at, (0, 1.1, -1)))
 

@@ -68,6 +68,7 @@ constexpr OptionSpec kOptions[] = {
                      "paper's mapping scaled to the budget) or sqrt (render --curve)"},
     {"--budget-max-spp", "N", "the budget renders' most samples per pixel, 8 to 255 (default "
                               "16)"},
+    kGltfLightsOption,
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
@@ -92,6 +93,7 @@ struct Settings {
   bool fresh = false, quiet = false;
   saliency::AllocationOptions::Curve curve = saliency::AllocationOptions::Curve::kLinear;
   int budget_max_spp = 16;
+  GltfLightUnits gltf_lights = GltfLightUnits::kPhotometric;
 };
 
 // One strategy's render of one scene.
@@ -240,7 +242,7 @@ ImageRGB render_reference(Tracer& tracer, int width, int height, int spp, TraceO
 }
 
 std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
-  const Scene scene = load_scene_reporting(path, {}, s.width, s.height);
+  const Scene scene = load_scene_reporting(path, {}, s.width, s.height, 0.f, s.gltf_lights);
   const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
   if (s.frame && (*s.frame < 0 || *s.frame >= scene.frame_count))
     throw UsageError("--frame: expected a frame from 0 to " + std::to_string(scene.frame_count - 1) +
@@ -746,6 +748,7 @@ int cmd_bench(std::span<const std::string> argv) {
   s.quiet = args.has("--quiet");
   s.curve = parse_curve_option(args);
   s.budget_max_spp = int_option(args, "--budget-max-spp", 8, 255).value_or(s.budget_max_spp);
+  s.gltf_lights = parse_gltf_light_units(args);
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
   check_output_folder(s.out);

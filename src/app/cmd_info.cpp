@@ -57,7 +57,7 @@ int cmd_info(std::span<const std::string> argv) {
   }
   const std::string& path = scene_argument(args);
   const CameraOverrides camera = parse_camera_overrides(args);
-  const Scene scene = load_scene_reporting(path, camera);
+  const Scene scene = load_scene_reporting(path, camera, 0, 0, 0.f, parse_gltf_light_units(args));
 
   std::printf("scene       %s (%s)\n", scene.name.c_str(), scene.source_path.c_str());
   std::printf("triangles   %zu\n", scene.triangle_count());

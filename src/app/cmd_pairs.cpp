@@ -48,6 +48,7 @@ constexpr OptionSpec kOptions[] = {
                          "paper (the paper's mapping, 1-16 spp) or adaptive:M (render's default "
                          "allocation at M mean spp); +dn denoises it (e.g. uniform:4+dn)"},
     {"--test", "T", "the render compared with it, in the same form (default paper)"},
+    kGltfLightsOption,
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
@@ -289,6 +290,7 @@ int cmd_pairs(std::span<const std::string> argv) {
   const bool quiet = args.has("--quiet");
   const Variant ref_variant = parse_variant("--reference", args.get("--reference").value_or("uniform:16"));
   const Variant test_variant = parse_variant("--test", args.get("--test").value_or("paper"));
+  const GltfLightUnits gltf_lights = parse_gltf_light_units(args);
   for (const std::string& s : args.positionals)
     if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
   check_output_folder(out);
@@ -297,7 +299,7 @@ int cmd_pairs(std::span<const std::string> argv) {
 
   std::vector<Pair> pairs;
   for (const std::string& path : args.positionals) {
-    const Scene scene = load_scene_reporting(path, {}, W, H);
+    const Scene scene = load_scene_reporting(path, {}, W, H, 0.f, gltf_lights);
     const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
     const bool moving = scene.frame_count > 1;
     Pair p;

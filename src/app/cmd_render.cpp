@@ -274,13 +274,14 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   if (auto v = args.get("--seed")) s.seed = uint32_t(parse_integer("--seed", *v, 0, UINT32_MAX));
   s.quiet = args.has("--quiet");
   const CameraOverrides camera = parse_camera_overrides(args);
+  const GltfLightUnits gltf_lights = parse_gltf_light_units(args);
   const std::string out_arg = args.get("--out").value_or("");
   if (args.has("--out") && out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
 
   const auto t_load = Clock::now();
   // --fps (selective mode) is also the rate a glTF file's animation is sampled at.
   const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
-                                           height_opt.value_or(0), model.fps);
+                                           height_opt.value_or(0), model.fps, gltf_lights);
   const double load_s = seconds_since(t_load);
 
   // What depends on the scene.

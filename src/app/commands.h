@@ -52,6 +52,15 @@ void check_render(std::span<const std::string> args, RenderPlan* plan);
 std::span<const OptionSpec> camera_option_specs();
 CameraOverrides parse_camera_overrides(const ParsedArgs& args);
 
+// --gltf-lights photometric|unitless (core/gltf_load.h): in the camera options' table, and in
+// bench's and pairs'.
+inline constexpr OptionSpec kGltfLightsOption = {
+    "--gltf-lights", "U",
+    "glTF light intensities: photometric (default: candela and lux, as the specification and "
+    "Blender's default export write them, divided by 683 lm/W) or unitless (W/sr and W/m^2, "
+    "Blender's Unitless export)"};
+GltfLightUnits parse_gltf_light_units(const ParsedArgs& args);
+
 // A command's own options followed by the camera options (its option table, made once).
 std::vector<OptionSpec> with_camera_options(std::span<const OptionSpec> own);
 
@@ -78,7 +87,8 @@ const std::string& scene_argument(const ParsedArgs& args);
 // Loads a scene, printing its warnings; width and height (when > 0) are the image size a bare
 // OBJ is framed for; gltf_fps (when > 0, from --fps) the rate a glTF animation is sampled at.
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
-                           int height = 0, float gltf_fps = 0.f);
+                           int height = 0, float gltf_fps = 0.f,
+                           GltfLightUnits gltf_lights = GltfLightUnits::kPhotometric);
 
 // An integer option in [lo, hi], if given (UsageError naming the option otherwise).
 std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,

@@ -23,6 +23,7 @@ constexpr OptionSpec kCameraOptions[] = {
     {"--up", "X,Y,Z", "camera up direction (default 0,1,0 for a bare OBJ)"},
     {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
     {"--camera", "NAME", "a glTF scene's camera, by its name or its node's (default: the first)"},
+    kGltfLightsOption,
 };
 
 }  // namespace
@@ -59,6 +60,13 @@ CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
     c.name = *v;
   }
   return c;
+}
+
+GltfLightUnits parse_gltf_light_units(const ParsedArgs& args) {
+  const auto v = args.get("--gltf-lights");
+  if (!v || *v == "photometric") return GltfLightUnits::kPhotometric;
+  if (*v == "unitless") return GltfLightUnits::kUnitless;
+  throw UsageError("--gltf-lights: expected photometric or unitless, got \"" + *v + "\"");
 }
 
 FrameChoice parse_frame_choice(const ParsedArgs& args) {
@@ -104,8 +112,9 @@ const std::string& scene_argument(const ParsedArgs& args) {
 }
 
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width,
-                           int height, float gltf_fps) {
+                           int height, float gltf_fps, GltfLightUnits gltf_lights) {
   SceneLoadOptions options;
+  options.gltf_light_units = gltf_lights;
   options.gltf_fps = gltf_fps;
   options.camera = camera;
   options.width = width;

@@ -1269,9 +1269,9 @@ class Reader {
     model_out_.objects.push_back(std::move(obj));
   }
 
-  // KHR_lights_punctual: the light's colour times its intensity, taken as the scene's units as
-  // they are (candela as W/sr, lux as W/m^2: README, "Your own scenes"), placed at its node's
-  // origin and shining along the node's -z axis.
+  // KHR_lights_punctual: the light's colour times its intensity, converted to W/sr or W/m^2 by
+  // gltf_light_scale (gltf_load.h, README "Your own scenes"), placed at its node's origin and
+  // shining along the node's -z axis.
   void add_light(int index) {
     const tinygltf::Node& node = m_.nodes[size_t(index)];
     const auto ext = node.extensions.find("KHR_lights_punctual");
@@ -1303,7 +1303,7 @@ class Reader {
       fail(lw + ": intensity must be finite and >= 0, got " + std::to_string(gl.intensity));
     if (colour.r < 0.f || colour.g < 0.f || colour.b < 0.f)
       fail(lw + ": color must not be negative");
-    l.intensity = colour * float(gl.intensity);
+    l.intensity = colour * float(gl.intensity) * gltf_light_scale(options_.light_units);
     if (!is_finite(l.intensity)) fail(lw + ": intensity is too large");
     if (l.type == PunctualType::kSpot) {
       const double inner = gl.spot.innerConeAngle, outer = gl.spot.outerConeAngle;

@@ -31,12 +31,28 @@ struct GltfModel {
   int frame_count = 1;                // round(animation duration * fps) + 1
 };
 
+// What a KHR_lights_punctual intensity means. The specification's units are photometric: candela
+// for point and spot lights, lux for directional ones. Blender's exporter, in its default
+// (Standard) lighting mode, writes a lamp of P W as 683 P / (4 pi) cd and a sun of E W/m^2 as
+// 683 E lux, and writes emission strengths as they are; its importer divides by the same 683
+// lm/W. kPhotometric does the same, so lamps and emissive surfaces agree as they do in Blender.
+// kUnitless takes the numbers as W/sr and W/m^2, for files exported in Unitless mode.
+enum class GltfLightUnits { kPhotometric, kUnitless };
+
+// The factor a light's colour x intensity is multiplied by to give the tracer's radiant
+// intensity (W/sr) or irradiance (W/m^2): 1 / 683 or 1. The one place the conversion lives.
+constexpr float kLumensPerWatt = 683.f;
+inline float gltf_light_scale(GltfLightUnits units) {
+  return units == GltfLightUnits::kPhotometric ? 1.f / kLumensPerWatt : 1.f;
+}
+
 struct GltfReadOptions {
   size_t max_triangles = size_t(1) << 27;
   float fps = 24.f;  // animation is sampled at every frame of this rate
   // Decodes the base-colour and emissive textures' images (core/image_io.h's decode_image).
   // Without one, textures are left out with a warning and materials keep their factors.
   ImageDecoder decode_image;
+  GltfLightUnits light_units = GltfLightUnits::kPhotometric;
 };
 
 // Reads a .gltf or .glb file (chosen by the extension). Warnings (unused texture kinds, skins at

@@ -734,7 +734,9 @@ class JsonLoader {
     const fs::path file = referenced_file(file_v, "glTF");
     GltfModel model;
     try {
-      model = read_gltf(file.string(), {triangles_left(), scene_.fps, options_.decode_image},
+      model = read_gltf(file.string(),
+                        {triangles_left(), scene_.fps, options_.decode_image,
+                         options_.gltf_light_units},
                         warnings_);
     } catch (const SceneError& e) {
       file_v.fail(e.what());
@@ -907,7 +909,8 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
   if (!(options.gltf_fps >= 0.f && options.gltf_fps <= 1e6f))
     throw SceneError(path + ": frame rate " + num(options.gltf_fps) + " out of range");
   const float fps = options.gltf_fps > 0.f ? options.gltf_fps : 24.f;
-  GltfModel model = read_gltf(path, {options.max_triangles, fps, options.decode_image}, warnings);
+  GltfModel model = read_gltf(
+      path, {options.max_triangles, fps, options.decode_image, options.gltf_light_units}, warnings);
   Scene scene;
   scene.name = fs::path(path).stem().string();
   scene.source_path = path;

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/gltf_load.h"
 #include "core/scene.h"
 
 namespace sel {
@@ -47,6 +48,9 @@ struct SceneLoadOptions {
   // Decodes glTF textures' images (core/image_io.h's decode_image; the commands pass it). Without
   // one a glTF file's textures are left out with a warning.
   ImageDecoder decode_image;
+  // The units of glTF files' KHR_lights_punctual intensities (gltf_load.h): photometric, as the
+  // specification and Blender's default export have them, unless told otherwise.
+  GltfLightUnits gltf_light_units = GltfLightUnits::kPhotometric;
 };
 
 // `s` in double quotes, as the loaders' messages name things.
