@@ -261,6 +261,30 @@ TEST_F(GltfTest, MaterialsMapOntoPlasticMetalGlassAndLights) {
   EXPECT_EQ(s.objects[0].mesh.material, (std::vector<uint32_t>{0, 1, 2, 3, 4}));
 }
 
+// The specification mixes transmission into the dielectric part only: metallic first, then
+// transmission of what is left. So metallic 1 with transmission 1 is metal (TransmissionTest's
+// metal row), and the heaviest of metal m, glass (1 - m) t and plastic (1 - m)(1 - t) decides.
+TEST_F(GltfTest, MetallicComesBeforeTransmission) {
+  Doc d;
+  d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "material": 0},
+                                 {"attributes": {"POSITION": 0}, "material": 1},
+                                 {"attributes": {"POSITION": 0}, "material": 2},
+                                 {"attributes": {"POSITION": 0}, "material": 3}]}])";
+  const auto mat = [](double m, double t) {
+    return R"({"extensions": {"KHR_materials_transmission": {"transmissionFactor": )" +
+           std::to_string(t) + R"(}}, "pbrMetallicRoughness": {"metallicFactor": )" +
+           std::to_string(m) + "}}";
+  };
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission"], "materials": [)" +
+           mat(1, 1) + "," + mat(0.3, 0.9) + "," + mat(0.6, 1) + "," + mat(0.2, 0.4) + "]";
+  const Scene s = load(d);
+  ASSERT_GE(s.materials.size(), 4u);
+  EXPECT_EQ(s.materials[0].type, MaterialType::Metal);    // 1 against glass 0
+  EXPECT_EQ(s.materials[1].type, MaterialType::Glass);    // glass 0.63
+  EXPECT_EQ(s.materials[2].type, MaterialType::Metal);    // 0.6 against glass 0.4
+  EXPECT_EQ(s.materials[3].type, MaterialType::Plastic);  // plastic 0.48, glass 0.32, metal 0.2
+}
+
 TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   Doc d;
   std::vector<std::string> warnings;

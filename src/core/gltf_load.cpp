@@ -781,13 +781,17 @@ class Reader {
       Material out;
       out.name = g.name.empty() ? "material" + std::to_string(i) : g.name;
       // The metallic-roughness model is a blend; Selective's materials are not. Whichever lobe
-      // dominates decides (README, "Your own scenes"). Perceptual roughness squared is the GGX
-      // alpha, as in the glTF specification's BRDF.
-      if (has_transmission && transmission >= 0.5f) {
+      // weighs most decides (README, "Your own scenes"), with the weights in the
+      // specification's order: metal is metallic, and transmission takes its share of the
+      // dielectric rest, (1 - metallic) transmission, so metallic 1 leaves no transmission.
+      // Perceptual roughness squared is the GGX alpha, as in the glTF specification's BRDF.
+      const float w_glass = has_transmission ? (1.f - metallic) * transmission : 0.f;
+      const float w_plastic = (1.f - metallic) - w_glass;
+      if (w_glass > metallic && w_glass >= w_plastic) {
         out.type = MaterialType::Glass;
         out.colour = base;
         out.ior = std::clamp(float(ior), 1.0001f, 100.f);
-      } else if (metallic >= 0.5f) {
+      } else if (metallic >= w_plastic) {
         out.type = MaterialType::Metal;
         out.colour = base;
         out.specularity = 1.f;
