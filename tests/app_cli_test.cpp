@@ -1364,6 +1364,38 @@ TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   EXPECT_FALSE(fs::exists(dir / "ra" / "shot.noisy.exr"));
 }
 
+// A bare model without light gets the studio look; with --studio off it renders black, and
+// render says so with the reason.
+TEST(Cli, RenderWarnsOfANearlyBlackFrameAndSaysWhy) {
+  TempDir dir("black");
+  std::ofstream(dir / "quad.obj") << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n";
+  const std::string obj = (dir / "quad.obj").string();
+  RunResult r = run_selective({"render", obj, "--width", "24", "--height", "24", "--spp", "2",
+                               "--quiet", "--out", (dir / "lit.exr").string()},
+                              dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("nearly black"), std::string::npos) << r.err;
+  EXPECT_GT(sel::mean_luminance(sel::read_rgb((dir / "lit.exr").string())), 0.01);
+  r = run_selective({"render", obj, "--width", "24", "--height", "24", "--spp", "2", "--quiet",
+                     "--studio", "off", "--out", (dir / "dark.exr").string()},
+                    dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: frame 0 renders nearly black (mean luminance 0): the scene has "
+                       "no lights and nothing emits; a bare OBJ or glTF model takes --studio on"),
+            std::string::npos)
+      << r.err;
+  r = run_selective({"render", obj, "--studio", "dim", "--out", (dir / "x.exr").string()},
+                    dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--studio: expected auto, on or off, got \"dim\""), std::string::npos)
+      << r.err;
+  r = run_selective({"render", obj, "--gltf-lights", "watts", "--out", (dir / "x.exr").string()},
+                    dir.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--gltf-lights: expected photometric or unitless"), std::string::npos)
+      << r.err;
+}
+
 // Frames partitioned across runs agree with one run: a shard starting at frame 3 draws the
 // frames before it for visibility (habituation) and gives bit-identical images.
 TEST(Cli, RenderShardGivesTheFullRunsFrames) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <set>
 
 #include "core/gltf_load.h"
 #include "core/scene_load.h"
@@ -291,8 +292,53 @@ TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   const Scene s = load(d, {}, &warnings);
   EXPECT_EQ(s.background, vec3(0.2f));
   EXPECT_EQ(s.objects.size(), file_objects(s) + 2);
+  // The geometry's own bounds leave the panels out (`info` reports those).
+  Bounds own;
+  for (const Object& o : s.objects)
+    if (!o.studio)
+      for (const vec3& p : o.mesh.positions) own.extend(vec3(o.track.at(0.f).matrix() * vec4(p, 1.f)));
+  const Bounds b = s.bounds(0, false);
+  expect_near(b.lo, own.lo);
+  expect_near(b.hi, own.hi);
+  EXPECT_GT(glm::length(s.bounds(0).extent()), glm::length(b.extent()));
   ASSERT_FALSE(warnings.empty());
   EXPECT_TRUE(contains(warnings.back(), "no lights and nothing emits"));
+}
+
+// The studio look is for models that bring no light of their own: decided by the power their
+// emitters send out against the look's (a tenth of it), and forced on or off by --studio.
+TEST_F(GltfTest, WeakEmittersGetTheStudioLookALampDoesNotAndTheOptionForcesIt) {
+  const auto glowing = [](const char* emission) {
+    Doc d;
+    d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
+    d.rest = std::string(R"(, "extensionsUsed": ["KHR_materials_emissive_strength"],
+      "materials": [{"emissiveFactor": [1, 1, 1], "extensions":
+        {"KHR_materials_emissive_strength": {"emissiveStrength": )") +
+             emission + "}}}]";
+    return d;
+  };
+  // A display's glow (emission 1e-3 over half a square metre): the studio look, and why.
+  std::vector<std::string> warnings;
+  const Scene weak = load(glowing("0.001"), {}, &warnings);
+  EXPECT_EQ(weak.objects.size(), file_objects(weak) + 2);
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_TRUE(contains(all, "under a tenth of the studio look's 3.3, so they do not light it"))
+      << all;
+  // A lamp (emission 50): lit by itself.
+  const Scene lamp = load(glowing("50"));
+  EXPECT_EQ(lamp.objects.size(), file_objects(lamp));
+  EXPECT_EQ(lamp.background, vec3(0.f));
+  // Forced.
+  SceneLoadOptions on, off;
+  on.studio = SceneLoadOptions::Studio::kOn;
+  off.studio = SceneLoadOptions::Studio::kOff;
+  EXPECT_EQ(load(glowing("50"), on).objects.size(), file_objects(lamp) + 2);
+  const Scene dark = load(Doc{}, off);
+  EXPECT_EQ(dark.objects.size(), file_objects(dark));
+  EXPECT_EQ(dark.background, vec3(0.f));
+  // The power the rule weighs: pi x area x emission, per side.
+  EXPECT_NEAR(lamp.emitted_power(0), kPi * 0.5 * 50.0, 1e-3);
 }
 
 TEST_F(GltfTest, WithoutAnImageDecoderTexturesAreLeftOutAndSaidSo) {
@@ -915,10 +961,17 @@ TEST(GltfSamples, SamplesLoadWithTheirTriangleCounts) {
   const Scene engine = load_scene(
       (kSamples / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb").string(), {}, &warnings);
   size_t dropped = 0;
+  std::set<std::string> meshes;
   for (const std::string& w : warnings)
-    if (const size_t at = w.find(": dropped "); at != std::string::npos)
+    if (const size_t at = w.find(": dropped "); at != std::string::npos) {
       dropped += std::stoul(w.substr(at + 10));
+      // Once per mesh, not once per instance (it used to say it 40 times).
+      const size_t m = w.find(": mesh ");
+      ASSERT_NE(m, std::string::npos) << w;
+      EXPECT_TRUE(meshes.insert(w.substr(m, at - m)).second) << w;
+    }
   EXPECT_EQ(file_triangles(engine) + dropped, 121496u);
+  EXPECT_GT(meshes.size(), 0u);
   EXPECT_EQ(file_triangles(engine), 110336u);
 }
 

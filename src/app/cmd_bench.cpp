@@ -69,6 +69,7 @@ constexpr OptionSpec kOptions[] = {
     {"--budget-max-spp", "N", "the budget renders' most samples per pixel, 8 to 255 (default "
                               "16)"},
     kGltfLightsOption,
+    kStudioOption,
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
@@ -93,7 +94,7 @@ struct Settings {
   bool fresh = false, quiet = false;
   saliency::AllocationOptions::Curve curve = saliency::AllocationOptions::Curve::kLinear;
   int budget_max_spp = 16;
-  GltfLightUnits gltf_lights = GltfLightUnits::kPhotometric;
+  ModelOptions gltf_lights;
 };
 
 // One strategy's render of one scene.
@@ -748,7 +749,7 @@ int cmd_bench(std::span<const std::string> argv) {
   s.quiet = args.has("--quiet");
   s.curve = parse_curve_option(args);
   s.budget_max_spp = int_option(args, "--budget-max-spp", 8, 255).value_or(s.budget_max_spp);
-  s.gltf_lights = parse_gltf_light_units(args);
+  s.gltf_lights = parse_model_options(args);
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
   check_output_folder(s.out);

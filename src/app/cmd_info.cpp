@@ -19,27 +19,6 @@ const std::string kHelp =
     "Describes SCENE (a .json scene, an .obj, or a .gltf/.glb file): triangles, objects,\n"
     "lights, materials, textures, cameras, frames, resolution and bounds at frame 0.\n\noptions:\n";
 
-// Emitted power of a Lambertian emitter of radiance L over area A is pi * A * L per side; the
-// luminance of the emission stands in for L so that one number summarises a coloured light.
-double emitted_power(const Scene& scene) {
-  double power = 0;
-  for (const Object& o : scene.objects) {
-    const mat4 m = o.track.at(0.f).matrix();
-    const Mesh& mesh = o.mesh;
-    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      const Material& mat = scene.materials[mesh.material[t]];
-      if (!mat.emissive()) continue;
-      const glm::uvec3 tri = mesh.triangles[t];
-      const vec3 a = vec3(m * vec4(mesh.positions[tri.x], 1.f));
-      const vec3 b = vec3(m * vec4(mesh.positions[tri.y], 1.f));
-      const vec3 c = vec3(m * vec4(mesh.positions[tri.z], 1.f));
-      const double area = 0.5 * double(glm::length(glm::cross(b - a, c - a)));
-      power += area * double(kPi) * double(luminance(mat.emission)) * (mat.two_sided ? 2.0 : 1.0);
-    }
-  }
-  return power;
-}
-
 std::string fmt_vec(const vec3& v) {
   char buf[96];
   std::snprintf(buf, sizeof buf, "(%g, %g, %g)", double(v.x), double(v.y), double(v.z));
@@ -57,7 +36,7 @@ int cmd_info(std::span<const std::string> argv) {
   }
   const std::string& path = scene_argument(args);
   const CameraOverrides camera = parse_camera_overrides(args);
-  const Scene scene = load_scene_reporting(path, camera, 0, 0, 0.f, parse_gltf_light_units(args));
+  const Scene scene = load_scene_reporting(path, camera, 0, 0, 0.f, parse_model_options(args));
 
   std::printf("scene       %s (%s)\n", scene.name.c_str(), scene.source_path.c_str());
   std::printf("triangles   %zu\n", scene.triangle_count());
@@ -77,7 +56,7 @@ int cmd_info(std::span<const std::string> argv) {
   std::printf(
       "lights      %zu emissive triangles, emitted power %.6g "
       "(sum of area * pi * luminance(emission), x2 if two-sided)\n",
-      scene.emissive_triangle_count(), emitted_power(scene));
+      scene.emissive_triangle_count(), scene.emitted_power(0));
   if (!scene.lights.empty()) {
     std::printf(
         "            %zu punctual (intensity: W/sr for point and spot, W/m^2 for "
@@ -133,12 +112,16 @@ int cmd_info(std::span<const std::string> argv) {
   std::printf("resolution  %dx%d, %d spp, max depth %d\n", scene.settings.width,
               scene.settings.height, scene.settings.spp, scene.settings.max_depth);
   std::printf("background  %s\n", fmt_vec(scene.background).c_str());
-  const Bounds b = scene.bounds(0);
+  // The geometry's own bounds: the studio look's panels are lighting, not the model.
+  const Bounds b = scene.bounds(0, false);
+  bool studio = false;
+  for (const Object& o : scene.objects) studio = studio || o.studio;
   if (b.empty())
     std::printf("bounds      empty at frame 0\n");
   else
-    std::printf("bounds      %s to %s at frame 0, size %s\n", fmt_vec(b.lo).c_str(),
-                fmt_vec(b.hi).c_str(), fmt_vec(b.extent()).c_str());
+    std::printf("bounds      %s to %s at frame 0, size %s%s\n", fmt_vec(b.lo).c_str(),
+                fmt_vec(b.hi).c_str(), fmt_vec(b.extent()).c_str(),
+                studio ? " (the studio look's panels not counted)" : "");
 
   // A closed or full stdout (`selective info x.json > /dev/full`) must not look like success.
   if (std::fflush(stdout) != 0 || std::ferror(stdout)) {

@@ -49,6 +49,7 @@ constexpr OptionSpec kOptions[] = {
                          "allocation at M mean spp); +dn denoises it (e.g. uniform:4+dn)"},
     {"--test", "T", "the render compared with it, in the same form (default paper)"},
     kGltfLightsOption,
+    kStudioOption,
     kForceOption,
     {"--quiet", "", "no progress lines"},
 };
@@ -290,7 +291,7 @@ int cmd_pairs(std::span<const std::string> argv) {
   const bool quiet = args.has("--quiet");
   const Variant ref_variant = parse_variant("--reference", args.get("--reference").value_or("uniform:16"));
   const Variant test_variant = parse_variant("--test", args.get("--test").value_or("paper"));
-  const GltfLightUnits gltf_lights = parse_gltf_light_units(args);
+  const ModelOptions gltf_lights = parse_model_options(args);
   for (const std::string& s : args.positionals)
     if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
   check_output_folder(out);

@@ -39,6 +39,7 @@
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/image_metrics.h"
 #include "denoise/denoise.h"
 #include "saliency/allocation.h"
 #include "saliency/saliency.h"
@@ -274,7 +275,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   if (auto v = args.get("--seed")) s.seed = uint32_t(parse_integer("--seed", *v, 0, UINT32_MAX));
   s.quiet = args.has("--quiet");
   const CameraOverrides camera = parse_camera_overrides(args);
-  const GltfLightUnits gltf_lights = parse_gltf_light_units(args);
+  const ModelOptions gltf_lights = parse_model_options(args);
   const std::string out_arg = args.get("--out").value_or("");
   if (args.has("--out") && out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
 
@@ -374,6 +375,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0,
          denoise_total_s = 0;
   int rendered = 0, skipped = 0;
+  bool black_warned = false;  // once per run
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
     const FramePaths paths = pattern.paths(f);
     if (resume && frame_complete(pattern, f)) {
@@ -476,6 +478,23 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       // The denoiser's counts are 8 bits: above 255 spp it takes the noise of 255, which is
       // already small.
       counts = ImageU8(s.width, s.height, uint8_t(std::min(s.spp, 255)));
+    }
+
+    // A black frame is almost never what was meant: say so, and why it may be.
+    if (const double mean = mean_luminance(image); mean < 1e-4 && !black_warned) {
+      black_warned = true;
+      progress.clear();
+      const double power = scene.emitted_power(f);
+      std::string why = scene.lights.empty() && power <= 0.0
+                            ? "the scene has no lights and nothing emits"
+                        : scene.lights.empty()
+                            ? "its only light is what its emitters send out (" +
+                                  std::to_string(power) + " W)"
+                            : "its lights do not reach what the camera sees";
+      std::fprintf(stderr,
+                   "warning: frame %d renders nearly black (mean luminance %.3g): %s%s\n", f,
+                   mean, why.c_str(),
+                   scene.lights.empty() ? "; a bare OBJ or glTF model takes --studio on" : "");
     }
 
     ImageRGB denoised;

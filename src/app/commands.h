@@ -52,14 +52,24 @@ void check_render(std::span<const std::string> args, RenderPlan* plan);
 std::span<const OptionSpec> camera_option_specs();
 CameraOverrides parse_camera_overrides(const ParsedArgs& args);
 
-// --gltf-lights photometric|unitless (core/gltf_load.h): in the camera options' table, and in
-// bench's and pairs'.
+// --gltf-lights photometric|unitless (core/gltf_load.h) and --studio auto|on|off: in the camera
+// options' table, and in bench's and pairs'.
 inline constexpr OptionSpec kGltfLightsOption = {
     "--gltf-lights", "U",
     "glTF light intensities: photometric (default: candela and lux, as the specification and "
     "Blender's default export write them, divided by 683 lm/W) or unitless (W/sr and W/m^2, "
     "Blender's Unitless export)"};
-GltfLightUnits parse_gltf_light_units(const ParsedArgs& args);
+inline constexpr OptionSpec kStudioOption = {
+    "--studio", "S",
+    "a bare OBJ or glTF model's studio look (two soft panels and a sky): auto (default: when "
+    "the model brings no punctual light and its emitters give it under a tenth of the look's "
+    "light), on or off"};
+// What --gltf-lights and --studio say about reading a bare model.
+struct ModelOptions {
+  GltfLightUnits lights = GltfLightUnits::kPhotometric;
+  SceneLoadOptions::Studio studio = SceneLoadOptions::Studio::kAuto;
+};
+ModelOptions parse_model_options(const ParsedArgs& args);
 
 // A command's own options followed by the camera options (its option table, made once).
 std::vector<OptionSpec> with_camera_options(std::span<const OptionSpec> own);
@@ -88,7 +98,7 @@ const std::string& scene_argument(const ParsedArgs& args);
 // OBJ is framed for; gltf_fps (when > 0, from --fps) the rate a glTF animation is sampled at.
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
                            int height = 0, float gltf_fps = 0.f,
-                           GltfLightUnits gltf_lights = GltfLightUnits::kPhotometric);
+                           const ModelOptions& model = {});
 
 // An integer option in [lo, hi], if given (UsageError naming the option otherwise).
 std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,

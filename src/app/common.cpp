@@ -24,6 +24,7 @@ constexpr OptionSpec kCameraOptions[] = {
     {"--fov", "DEG", "vertical field of view in degrees, between 0 and 180"},
     {"--camera", "NAME", "a glTF scene's camera, by its name or its node's (default: the first)"},
     kGltfLightsOption,
+    kStudioOption,
 };
 
 }  // namespace
@@ -62,11 +63,23 @@ CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
   return c;
 }
 
-GltfLightUnits parse_gltf_light_units(const ParsedArgs& args) {
-  const auto v = args.get("--gltf-lights");
-  if (!v || *v == "photometric") return GltfLightUnits::kPhotometric;
-  if (*v == "unitless") return GltfLightUnits::kUnitless;
-  throw UsageError("--gltf-lights: expected photometric or unitless, got \"" + *v + "\"");
+ModelOptions parse_model_options(const ParsedArgs& args) {
+  ModelOptions m;
+  if (const auto v = args.get("--gltf-lights")) {
+    if (*v == "unitless")
+      m.lights = GltfLightUnits::kUnitless;
+    else if (*v != "photometric")
+      throw UsageError("--gltf-lights: expected photometric or unitless, got \"" + *v + "\"");
+  }
+  if (const auto v = args.get("--studio")) {
+    if (*v == "on")
+      m.studio = SceneLoadOptions::Studio::kOn;
+    else if (*v == "off")
+      m.studio = SceneLoadOptions::Studio::kOff;
+    else if (*v != "auto")
+      throw UsageError("--studio: expected auto, on or off, got \"" + *v + "\"");
+  }
+  return m;
 }
 
 FrameChoice parse_frame_choice(const ParsedArgs& args) {
@@ -112,9 +125,10 @@ const std::string& scene_argument(const ParsedArgs& args) {
 }
 
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width,
-                           int height, float gltf_fps, GltfLightUnits gltf_lights) {
+                           int height, float gltf_fps, const ModelOptions& model) {
   SceneLoadOptions options;
-  options.gltf_light_units = gltf_lights;
+  options.gltf_light_units = model.lights;
+  options.studio = model.studio;
   options.gltf_fps = gltf_fps;
   options.camera = camera;
   options.width = width;

@@ -359,6 +359,16 @@ class Reader {
     read_animation();
     update_world(0.f, false);
     for (int n : order_) visit_node(n);
+    // One warning per mesh, however many nodes instance it.
+    for (const auto& [mesh, d] : dropped_by_mesh_)
+      if (warnings_)
+        warnings_->push_back(path_ + ": mesh " + std::to_string(mesh) + " " +
+                             in_quotes(m_.meshes[size_t(mesh)].name) + ": dropped " +
+                             std::to_string(d.triangles) + " degenerate triangle" +
+                             (d.triangles == 1 ? "" : "s") +
+                             (d.instances > 1 ? " in " + std::to_string(d.instances) +
+                                                    " of its instances"
+                                              : ""));
     sample_animation();
     if (model_out_.objects.empty())
       fail(dropped_ ? "no triangles left (all " + std::to_string(dropped_) + " were degenerate)"
@@ -372,6 +382,11 @@ class Reader {
   std::vector<std::string>* warnings_;
   tinygltf::Model m_;
   GltfModel model_out_;
+  struct DroppedTriangles {
+    size_t triangles = 0;
+    int instances = 0;
+  };
+  std::map<int, DroppedTriangles> dropped_by_mesh_;
   std::vector<int> parent_;  // -1 for roots; only nodes of the scene
   std::vector<int> order_;   // scene nodes, parents before children
   std::vector<NodeAnimation> anim_;
@@ -1261,12 +1276,15 @@ class Reader {
         if (!is_finite(p)) fail(what + ": its world transform takes vertices out of float range");
       obj.track.keys.push_back({0.f, Transform{}});
     }
+    // Degenerate in world space (a scale may flatten an instance), so counted per instance and
+    // reported per mesh after the traversal.
     const size_t dropped = drop_degenerate_triangles(obj.mesh);
     dropped_ += dropped;
-    if (dropped && warnings_)
-      warnings_->push_back(path_ + ": object " + in_quotes(obj.name) + ": dropped " +
-                           std::to_string(dropped) + " degenerate triangle" +
-                           (dropped == 1 ? "" : "s"));
+    if (dropped) {
+      DroppedTriangles& d = dropped_by_mesh_[node.mesh];
+      d.triangles += dropped;
+      ++d.instances;
+    }
     if (obj.mesh.triangles.empty()) return;
     triangles_ += obj.mesh.triangles.size();
     if (animated) animated_objects_.push_back({model_out_.objects.size(), index});

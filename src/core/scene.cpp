@@ -176,9 +176,35 @@ const char* punctual_type_name(PunctualType t) {
   return "?";
 }
 
-Bounds Scene::bounds(int frame) const {
+double Scene::emitted_power(int frame) const {
+  std::vector<double> radiance(materials.size(), -1.0);
+  double power = 0;
+  for (const Object& o : objects) {
+    const mat4 m = o.track.at(float(frame)).matrix();
+    const Mesh& mesh = o.mesh;
+    for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+      const uint32_t mi = mesh.material[t];
+      const Material& mat = materials[mi];
+      if (!mat.emissive()) continue;
+      if (radiance[mi] < 0.0) {
+        const Material mean = mean_material(textures, mat);
+        radiance[mi] = double(luminance(mean.emission)) * (mat.two_sided ? 2.0 : 1.0);
+      }
+      const glm::uvec3 tri = mesh.triangles[t];
+      const vec3 a = vec3(m * vec4(mesh.positions[tri.x], 1.f));
+      const vec3 b = vec3(m * vec4(mesh.positions[tri.y], 1.f));
+      const vec3 c = vec3(m * vec4(mesh.positions[tri.z], 1.f));
+      const double area = 0.5 * double(glm::length(glm::cross(b - a, c - a)));
+      power += area * double(kPi) * radiance[mi];
+    }
+  }
+  return power;
+}
+
+Bounds Scene::bounds(int frame, bool with_studio) const {
   Bounds b;
   for (const Object& o : objects) {
+    if (o.studio && !with_studio) continue;
     const mat4 m = o.track.at(float(frame)).matrix();
     for (const vec3& p : o.mesh.positions) b.extend(vec3(m * vec4(p, 1.f)));
   }

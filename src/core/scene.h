@@ -244,7 +244,13 @@ struct Scene {
   size_t emissive_triangle_count() const;
   bool has_lights() const { return emissive_triangle_count() > 0 || !lights.empty(); }
   bool animated() const;           // camera or any object moves
-  Bounds bounds(int frame) const;  // world-space bounds at a frame
+  // World-space bounds at a frame; without the studio look's panels when with_studio is false
+  // (the geometry the file brought, as `info` reports it).
+  Bounds bounds(int frame, bool with_studio = true) const;
+  // The power its emissive triangles send out at a frame: pi x area x the luminance of the
+  // emission (its texture's mean folded in) per emitting side. One number for how much light
+  // the emitters bring (info prints it; the studio look's rule weighs it).
+  double emitted_power(int frame) const;
   FrameView frame_view(int frame) const;
 };
 

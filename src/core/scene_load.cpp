@@ -800,7 +800,13 @@ class JsonLoader {
 // s = a / sqrt(a^2 + D^2): 0.2308 L for a = D / 4.) A grey of albedo 0.5 then shows about 0.73
 // where the key lights it, 0.52 under the fill alone and 0.35 in shadow (display values). 60
 // degrees from the camera's axis, both stay out of view for fields of view up to about 80 degrees.
-void add_studio_look(Scene& scene) {
+// The studio look's two panels: where they stand and how bright they are.
+struct StudioPanel {
+  const char* name;
+  vec3 corners[4];
+  float radiance;
+};
+std::vector<StudioPanel> studio_panels(const Scene& scene) {
   const Bounds b = scene.bounds(0);
   const vec3 c = b.centre();
   const float radius = std::max(0.5f * glm::length(b.hi - b.lo), 1e-6f);
@@ -818,6 +824,7 @@ void add_studio_look(Scene& scene) {
     const char* name;
     float elevation_deg, azimuth_deg, irradiance;  // azimuth: positive to the image's right
   };
+  std::vector<StudioPanel> panels;
   for (const Panel& p :
        {Panel{"studio key", 45.f, -45.f, 2.5f}, Panel{"studio fill", 15.f, 60.f, 0.8f}}) {
     const float el = glm::radians(p.elevation_deg), az = glm::radians(p.azimuth_deg);
@@ -828,22 +835,63 @@ void add_studio_look(Scene& scene) {
     const vec3 u = glm::normalize(glm::cross(up, dir));
     const vec3 v = glm::cross(dir, u);
     const float a = 0.25f * D;
+    const float s = 0.25f / std::sqrt(1.0625f);
+    panels.push_back({p.name,
+                      {centre - a * u - a * v, centre - a * u + a * v, centre + a * u + a * v,
+                       centre + a * u - a * v},
+                      p.irradiance / (4.f * s * std::atan(s))});
+  }
+  return panels;
+}
+
+void add_studio_look(Scene& scene) {
+  for (const StudioPanel& p : studio_panels(scene)) {
     Material m;
     m.name = p.name;
     m.type = MaterialType::Light;
-    const float s = 0.25f / std::sqrt(1.0625f);
-    m.emission = vec3(p.irradiance / (4.f * s * std::atan(s)));
+    m.emission = vec3(p.radiance);
     scene.materials.push_back(m);
     Object o;
     o.name = p.name;
-    o.mesh = make_quad({centre - a * u - a * v, centre - a * u + a * v, centre + a * u + a * v,
-                        centre + a * u - a * v},
+    o.mesh = make_quad({p.corners[0], p.corners[1], p.corners[2], p.corners[3]},
                        uint32_t(scene.materials.size() - 1));
     o.track.keys.push_back({});
     o.studio = true;
     scene.objects.push_back(std::move(o));
   }
   scene.background = vec3(0.2f);
+}
+
+// Whether a bare model gets the studio look (SceneLoadOptions::studio). In auto, a model is lit
+// by its own light when it has a punctual light, or when its emitters' power P, spread over a
+// hemisphere of the model's radius R (E = P / (2 pi R^2)), gives at least a tenth of the studio
+// look's irradiance at the model (2.5 + 0.8). P is the largest of five frames spread over the
+// animation (an emitter may be hidden at frame 0). An emissive plane standing in for a lamp
+// lights the model; a display's glow or an emissive factor of 1 over a mostly black map does
+// not. *why says what decided.
+bool wants_studio_look(const Scene& scene, SceneLoadOptions::Studio mode, std::string* why) {
+  if (mode == SceneLoadOptions::Studio::kOn) {
+    *why = "the studio look asked for (--studio on)";
+    return true;
+  }
+  if (mode == SceneLoadOptions::Studio::kOff) return false;
+  if (!scene.lights.empty()) return false;
+  double emitted = 0;
+  const int last = std::max(0, scene.frame_count - 1);
+  for (int k = 0; k <= 4; ++k) emitted = std::max(emitted, scene.emitted_power(last * k / 4));
+  if (emitted <= 0.0) {
+    *why = "no lights and nothing emits";
+    return true;
+  }
+  const Bounds b = scene.bounds(0);
+  const double radius = std::max(0.5 * double(glm::length(b.hi - b.lo)), 1e-6);
+  const double irradiance = emitted / (2.0 * double(kPi) * radius * radius);
+  constexpr double kStudioIrradiance = 2.5 + 0.8;  // the key's and the fill's (add_studio_look)
+  if (irradiance >= 0.1 * kStudioIrradiance) return false;
+  *why = "its emitters send out " + num(emitted) + " W, about " + num(irradiance) +
+         " W/m^2 over the model, under a tenth of the studio look's " + num(kStudioIrradiance) +
+         ", so they do not light it";
+  return true;
 }
 
 Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
@@ -890,8 +938,9 @@ Scene load_bare_obj(const std::string& path, const SceneLoadOptions& options,
   if (const std::string problem = camera_problem(c); !problem.empty())
     throw SceneError(path + ": with the camera overrides, " + problem);
   scene.camera.keys.push_back({0.f, c});
-  // Without emitters a bare model would render black: the studio look shows its shape.
-  if (scene.emissive_triangle_count() == 0) add_studio_look(scene);
+  // Without light of its own a bare model would render black: the studio look shows its shape.
+  std::string why;
+  if (wants_studio_look(scene, options.studio, &why)) add_studio_look(scene);
   return scene;
 }
 
@@ -978,12 +1027,13 @@ Scene load_bare_gltf(const std::string& path, const SceneLoadOptions& options,
       throw SceneError(path + ": with the camera overrides, " + problem);
     scene.camera.keys.push_back({0.f, c});
   }
-  if (!scene.has_lights()) {
+  std::string why;
+  if (wants_studio_look(scene, options.studio, &why)) {
     add_studio_look(scene);
     if (warnings)
-      warnings->push_back(path +
-                          ": no lights and nothing emits: lit by the studio look (a key "
-                          "and a fill panel, a soft sky)");
+      warnings->push_back(path + ": " + why +
+                          ": lit by the studio look (a key and a fill panel, a soft sky; "
+                          "--studio off leaves it out)");
   }
   return scene;
 }

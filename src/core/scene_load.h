@@ -51,6 +51,10 @@ struct SceneLoadOptions {
   // The units of glTF files' KHR_lights_punctual intensities (gltf_load.h): photometric, as the
   // specification and Blender's default export have them, unless told otherwise.
   GltfLightUnits gltf_light_units = GltfLightUnits::kPhotometric;
+  // The studio look for a bare OBJ or glTF model (scene_load.cpp, wants_studio_look): kAuto when
+  // the file brings no punctual light and its emitters give the model under a tenth of the
+  // studio look's irradiance (a display's glow, a mostly black emissive map); or forced.
+  enum class Studio { kAuto, kOn, kOff } studio = Studio::kAuto;
 };
 
 // `s` in double quotes, as the loaders' messages name things.
