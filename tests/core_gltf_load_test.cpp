@@ -366,9 +366,10 @@ TEST_F(GltfTest, TextureIndicesOutOfRangeAreRefused) {
 }
 
 // alphaMode: MASK keeps its cutoff (0.5 when absent) and the base colour factor's alpha;
-// BLEND becomes MASK at 0.5 and says so once, however many materials blend; OPAQUE ignores
-// alpha (the factor's alpha is not kept, so nothing downstream can cut).
-TEST_F(GltfTest, AlphaModesMapToACutoff) {
+// BLEND is coverage (alpha_blend, for the tracer) with a cutoff of 0.5 for the preview, and says
+// so once, however many materials blend; OPAQUE ignores alpha (the factor's alpha is not kept,
+// so nothing downstream can cut).
+TEST_F(GltfTest, AlphaModesMapToACutoffOrCoverage) {
   Doc d;
   d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "material": 0},
                                  {"attributes": {"POSITION": 0}, "material": 1},
@@ -392,9 +393,12 @@ TEST_F(GltfTest, AlphaModesMapToACutoff) {
   EXPECT_FLOAT_EQ(s.materials[0].alpha, 0.75f);
   EXPECT_FLOAT_EQ(s.materials[1].alpha_cutoff, 0.5f);  // the specification's default
   EXPECT_FLOAT_EQ(s.materials[1].alpha, 1.f);
-  EXPECT_FLOAT_EQ(s.materials[2].alpha_cutoff, 0.5f);  // BLEND: as MASK at 0.5
+  EXPECT_FLOAT_EQ(s.materials[2].alpha_cutoff, 0.5f);  // BLEND: the preview's MASK at 0.5
   EXPECT_FLOAT_EQ(s.materials[2].alpha, 0.25f);
+  EXPECT_TRUE(s.materials[2].alpha_blend);  // and the tracer's coverage
   EXPECT_FLOAT_EQ(s.materials[3].alpha_cutoff, 0.5f);
+  EXPECT_TRUE(s.materials[3].alpha_blend);
+  EXPECT_FALSE(s.materials[0].alpha_blend);
   EXPECT_FALSE(s.materials[4].masked());
   EXPECT_FLOAT_EQ(s.materials[4].alpha, 1.f);
   int blend_warnings = 0;
@@ -403,8 +407,8 @@ TEST_F(GltfTest, AlphaModesMapToACutoff) {
   for (const auto& w : warnings)
     if (contains(w, "BLEND")) {
       EXPECT_TRUE(contains(w, "material 2 \"decal\"")) << w;
-      EXPECT_TRUE(contains(w, "MASK with alphaCutoff 0.5")) << w;
-      EXPECT_TRUE(contains(w, "no blending")) << w;
+      EXPECT_TRUE(contains(w, "coverage (a ray passes with probability 1 - alpha)")) << w;
+      EXPECT_TRUE(contains(w, "the preview as MASK at 0.5")) << w;
     }
 }
 

@@ -195,3 +195,100 @@ TEST(AlphaMask, MaskedEmittersLightOnlyThroughOpaqueTexels) {
 
 }  // namespace
 }  // namespace sel
+
+// ---- BLEND: coverage (stochastic transparency) ---------------------------------------------------
+
+namespace sel {
+namespace {
+
+// A quad that only emits white (radiance 1), with coverage `alpha`, filling the view in front of
+// a red sky: each camera ray sees the quad with probability alpha, so green is alpha.
+Scene blended_quad(float alpha, bool animated) {
+  Scene s;
+  Material lamp = test::light(vec3(1.f));
+  lamp.alpha = alpha;
+  lamp.alpha_blend = true;
+  lamp.alpha_cutoff = 0.5f;  // what gltf_load sets for the preview; the tracer ignores it
+  const uint32_t m = test::add_material(s, lamp);
+  Mesh q;
+  test::add_quad(q, {4, -4, 1}, {-4, -4, 1}, {-4, 4, 1}, {4, 4, 1}, m);  // faces -z
+  s.objects.push_back(test::make_object("veil", std::move(q)));
+  if (animated) {
+    s.objects[0].track.keys.push_back({1.f, Transform{}});
+    s.frame_count = 2;
+  }
+  s.background = vec3(1.f, 0.f, 0.f);
+  s.camera.keys = {{0.f, Camera{vec3(0.f), vec3(0.f, 0.f, 1.f), vec3(0.f, 1.f, 0.f), 40.f}}};
+  return s;
+}
+
+TEST(AlphaBlend, ThirtyPercentCoverageShowsThirtyPercentOfTheSurface) {
+  for (const bool animated : {false, true}) {
+    const Scene s = blended_quad(0.3f, animated);
+    Tracer tracer(s);
+    tracer.set_frame(s.frame_view(0));
+    TraceOptions o;
+    o.seed = 4;
+    const int w = 32, h = 32, spp = 16;
+    const ImageRGB img = tracer.render_uniform(w, h, spp, o);
+    double g = 0, r = 0;
+    for (const vec3& c : img.pixels) g += c.g, r += c.r;
+    const double n = double(w * h * spp);
+    g /= double(img.size());
+    r /= double(img.size());
+    // Each sample's green is 1 with probability 0.3: the mean's standard error is
+    // sqrt(0.21 / n) = 0.0036; 4 of them.
+    const double se = std::sqrt(0.3 * 0.7 / n);
+    ASSERT_LT(4 * se, 0.02);
+    EXPECT_NEAR(g, 0.3, 4 * se) << (animated ? "instanced" : "static");
+    EXPECT_NEAR(r, 1.0, 1e-6);  // red behind, white in front: red is 1 either way
+    // The same seed gives the same image (the coin is a hash of the ray).
+    EXPECT_EQ(tracer.render_uniform(w, h, spp, o).pixels, img.pixels);
+  }
+}
+
+TEST(AlphaBlend, AHalfCoveredLampLightsAsAHalfBrightOne) {
+  // Next-event estimation weighs the lamp by its coverage, BSDF-sampled rays meet it with
+  // that probability: the floor under a half-covered lamp equals the floor under a lamp of half
+  // the radiance, both ways of sampling.
+  test::PlaneUnderLight blended = test::plane_under_light(1.f);
+  test::PlaneUnderLight half = test::plane_under_light(1.f);
+  for (Material& m : blended.scene.materials)
+    if (m.type == MaterialType::Light) {
+      m.alpha = 0.5f;
+      m.alpha_blend = true;
+      m.alpha_cutoff = 0.5f;
+      m.two_sided = true;
+    }
+  for (Material& m : half.scene.materials)
+    if (m.type == MaterialType::Light) {
+      m.emission *= 0.5f;
+      m.two_sided = true;
+    }
+  for (const LightSampling ls : {LightSampling::kNeeMis, LightSampling::kBsdfOnly}) {
+    TraceOptions o;
+    o.light_sampling = ls;
+    o.seed = 11;
+    Tracer a(blended.scene), b(half.scene);
+    // BSDF sampling finds the small lamp rarely: it takes more samples for the same power.
+    const int spp = ls == LightSampling::kNeeMis ? 256 : 4096;
+    const ImageRGB ia = a.render_uniform(16, 16, spp, o), ib = b.render_uniform(16, 16, spp, o);
+    // Pixel by pixel, the difference: the falloff cancels, its spread is the two renders' noise.
+    double md = 0, m2d = 0, mb = 0;
+    for (size_t i = 0; i < ia.size(); ++i) {
+      const double d = double(ia.pixels[i].g) - double(ib.pixels[i].g);
+      md += d;
+      m2d += d * d;
+      mb += ib.pixels[i].g;
+    }
+    const double n = double(ia.size());
+    md /= n, mb /= n;
+    const double se = std::sqrt(std::max(0.0, m2d / n - md * md) / n);
+    const char* which = ls == LightSampling::kNeeMis ? "NEE" : "BSDF";
+    ASSERT_LT(4 * se, 0.05 * mb) << "too few samples for a 5 % test: " << which;
+    EXPECT_LT(std::abs(md), 4 * se) << which;
+  }
+}
+
+}  // namespace
+}  // namespace sel

@@ -34,6 +34,10 @@ struct AlphaMaterial {
   float alpha = 1.f;
   float cutoff = -1.f;
   bool opaque_without_uvs = true;
+  // BLEND (Material::alpha_blend): the surface is there with probability alpha (x the texture's
+  // alpha, or its mean without uvs), decided by a hash of the ray and the triangle.
+  bool coverage = false;
+  float mean_alpha = 1.f;  // the texture's mean alpha (1 without a texture)
 };
 
 // Per-object data the shading code reads after a hit.
@@ -67,9 +71,17 @@ inline vec2 uv_at(const ObjectGeometry& og, uint32_t prim, float u, float v) {
 }
 
 // Whether the surface is there at barycentrics (u, v) of triangle `prim`: the one test of
-// Material::alpha_cutoff, called from the intersection filters.
-inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v) {
+// Material::alpha_cutoff, called from the intersection filters. `chance` (uniform in [0, 1),
+// fixed by the ray and the triangle) decides a BLEND surface's coverage.
+inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v,
+                         float chance) {
   const AlphaMaterial& a = og.alpha[og.material[prim]];
+  if (a.coverage) {
+    const float alpha = a.alpha * (!a.texture ? 1.f
+                                   : og.uvs   ? a.texture->sample_alpha(uv_at(og, prim, u, v))
+                                              : a.mean_alpha);
+    return chance < alpha;
+  }
   if (a.kind != AlphaMaterial::kTextured) return a.kind == AlphaMaterial::kOpaque;
   if (!og.uvs) return a.opaque_without_uvs;
   return a.alpha * a.texture->sample_alpha(uv_at(og, prim, u, v)) >= a.cutoff;
@@ -644,8 +656,13 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
         const vec3 t = l.texture->sample(uv);
         for (int c = 0; c < 3; ++c) lem[c][k] *= t[c];
       }
-      if (l.alpha_texture && l.alpha * l.alpha_texture->sample_alpha(uv) < l.alpha_cutoff)
+      if (l.alpha_texture && l.alpha_coverage) {
+        // A BLEND emitter emits as much as it covers: the expectation of the rays' coin.
+        const float cover = l.alpha * l.alpha_texture->sample_alpha(uv);
+        for (int c = 0; c < 3; ++c) lem[c][k] *= cover;
+      } else if (l.alpha_texture && l.alpha * l.alpha_texture->sample_alpha(uv) < l.alpha_cutoff) {
         for (int c = 0; c < 3; ++c) lem[c][k] = 0.f;
+      }
     }
   }
   RTCRay16& sr = L.shadow;

@@ -99,7 +99,21 @@ void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& 
       // A mask: a hidden triangle never emits (no ray reaches it), a cut one not where it is cut.
       // Its power stays the uncut one: any positive power is unbiased, only less efficient.
       const AlphaMaterial& am = og.alpha[mi];
-      if (am.kind == AlphaMaterial::kHidden ||
+      if (am.coverage) {
+        // BLEND: it emits as much as it covers (the expectation of the rays' coin).
+        if (am.texture && og.uvs) {
+          l.alpha_texture = am.texture;
+          l.alpha = am.alpha;
+          l.alpha_coverage = true;
+          l.uv0 = og.uvs[tri.x];
+          l.duv1 = og.uvs[tri.y] - l.uv0;
+          l.duv2 = og.uvs[tri.z] - l.uv0;
+          textured_ = true;
+        } else {
+          l.emission *= am.alpha * am.mean_alpha;
+          mean_emission *= am.alpha * am.mean_alpha;
+        }
+      } else if (am.kind == AlphaMaterial::kHidden ||
           (am.kind == AlphaMaterial::kTextured && !og.uvs && !am.opaque_without_uvs)) {
         l.emission = mean_emission = vec3(0.f);
       } else if (am.kind == AlphaMaterial::kTextured && og.uvs) {

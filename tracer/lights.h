@@ -35,6 +35,7 @@ struct TableLight {
   // the mask cuts it, as a ray would pass there (uv0, duv1, duv2 are then set too).
   const Texture* alpha_texture = nullptr;
   float alpha = 1.f, alpha_cutoff = -1.f;
+  bool alpha_coverage = false;  // BLEND: emission x alpha x the texture's alpha, no cut
 };
 
 class LightTable {

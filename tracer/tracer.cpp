@@ -13,6 +13,7 @@
 #include <xmmintrin.h>
 
 #include <algorithm>
+#include <bit>
 #include <cfloat>
 #include <atomic>
 #include <chrono>
@@ -42,7 +43,19 @@ void alpha_filter(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < n; ++i) {
     if (args->valid[i] != -1) continue;
     const uint32_t prim = RTCHitN_primID(args->hit, n, i);
-    if (!alpha_passes(og, prim, RTCHitN_u(args->hit, n, i), RTCHitN_v(args->hit, n, i)))
+    // A BLEND surface's coin: a hash of the ray and the triangle, so a ray meets the same
+    // surface the same way however often traversal offers the hit, and the image is fixed by the
+    // seed whatever the threads.
+    float chance = 0.f;
+    if (og.alpha[og.material[prim]].coverage) {
+      uint32_t h = hash_u32(prim);
+      for (const float f : {RTCRayN_org_x(args->ray, n, i), RTCRayN_org_y(args->ray, n, i),
+                            RTCRayN_org_z(args->ray, n, i), RTCRayN_dir_x(args->ray, n, i),
+                            RTCRayN_dir_y(args->ray, n, i), RTCRayN_dir_z(args->ray, n, i)})
+        h = hash_combine(h, std::bit_cast<uint32_t>(f));
+      chance = float(h >> 8) * 0x1p-24f;
+    }
+    if (!alpha_passes(og, prim, RTCHitN_u(args->hit, n, i), RTCHitN_v(args->hit, n, i), chance))
       args->valid[i] = 0;
   }
 }
@@ -88,9 +101,18 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   for (size_t k = 0; k < scene.materials.size(); ++k) {
     const Material& m = scene.materials[k];
     AlphaMaterial& a = im.alpha[k];
-    if (!m.masked()) continue;
+    if (!m.masked() && !m.alpha_blend) continue;
     const Texture* tex = im.materials[k].colour_texture;
-    if (!tex) {
+    if (m.alpha_blend) {
+      a.coverage = true;
+      a.kind = AlphaMaterial::kTextured;  // cut by the filter's coin
+      a.texture = tex;
+      a.alpha = m.alpha;
+      a.mean_alpha = tex ? tex->mean_alpha() : 1.f;
+      a.opaque_without_uvs = false;
+      if (m.alpha * a.mean_alpha >= 1.f && (!tex || tex->mean_alpha() >= 1.f))
+        a.kind = AlphaMaterial::kOpaque, a.coverage = false;  // covers everywhere
+    } else if (!tex) {
       a.kind = m.alpha >= m.alpha_cutoff ? AlphaMaterial::kOpaque : AlphaMaterial::kHidden;
     } else {
       a.kind = AlphaMaterial::kTextured;

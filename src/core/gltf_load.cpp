@@ -759,10 +759,10 @@ class Reader {
       const vec3 base =
           glm::clamp(factor3(pbr.baseColorFactor, 4, what + ": baseColorFactor"), 0.f, 1.f);
       const float alpha = std::clamp(float(pbr.baseColorFactor[3]), 0.f, 1.f);
-      // Alpha modes. A path tracer has nothing to blend with (a ray sees one surface, and
-      // stochastic transparency would add noise to every such pixel), so BLEND is cut like
-      // MASK at 0.5: hair cards and foliage keep their silhouettes, glass-like fades are lost.
+      // Alpha modes. BLEND is coverage: the tracer lets a ray through with probability
+      // 1 - alpha (stochastic transparency, unbiased), the preview cuts it as MASK at 0.5.
       float cutoff = -1.f;
+      bool blend = false;
       if (g.alphaMode == "MASK") {
         if (!std::isfinite(g.alphaCutoff) || g.alphaCutoff < 0.0 || g.alphaCutoff > 1.0)
           fail(what + ": alphaCutoff must be a number from 0 to 1, got " +
@@ -770,10 +770,11 @@ class Reader {
         cutoff = float(g.alphaCutoff);
       } else if (g.alphaMode == "BLEND") {
         warn_once("blend", what +
-                               ": alphaMode BLEND is rendered as MASK with alphaCutoff 0.5 "
-                               "(no blending in a path tracer: alpha below 0.5 is a hole, the "
-                               "rest opaque); so are any other BLEND materials");
+                               ": alphaMode BLEND: the tracer renders it as coverage (a ray "
+                               "passes with probability 1 - alpha), the preview as MASK at "
+                               "0.5; so are any other BLEND materials");
         cutoff = 0.5f;
+        blend = true;
       } else if (g.alphaMode != "OPAQUE") {
         fail(what + ": alphaMode must be OPAQUE, MASK or BLEND, got " + in_quotes(g.alphaMode));
       }
@@ -824,6 +825,7 @@ class Reader {
       out.two_sided = g.doubleSided;
       out.alpha_cutoff = cutoff;
       out.alpha = cutoff >= 0.f ? alpha : 1.f;  // OPAQUE: the alpha means nothing
+      out.alpha_blend = blend;
       // One uv mapping per material (a mesh has one set of uvs): the base colour texture's, else
       // the emissive texture's, with its KHR_texture_transform.
       UvMapping uv;

@@ -44,6 +44,10 @@ struct Material {
   // A path tracer has no use for blending, so BLEND arrives here as MASK at 0.5 (gltf_load).
   float alpha_cutoff = -1.f;
   float alpha = 1.f;  // the base colour factor's alpha, [0, 1]
+  // glTF's alphaMode BLEND: alpha (x the colour texture's) is the surface's coverage. The tracer
+  // lets a ray through with probability 1 - alpha, decided per ray, which is unbiased
+  // transparency; the snapshot cuts it as MASK at alpha_cutoff (0.5).
+  bool alpha_blend = false;
 
   bool emissive() const { return emission.r > 0.f || emission.g > 0.f || emission.b > 0.f; }
   bool masked() const { return alpha_cutoff >= 0.f; }
