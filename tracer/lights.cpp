@@ -83,14 +83,18 @@ void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& 
     l.emission = m.emission;
     l.two_sided_w = m.two_sided ? 1.f : 0.f;
     vec3 mean_emission = m.emission;
+    // The triangle's uvs, for a texture read at the sampled point.
+    const auto take_uvs = [&] {
+      l.uv0 = og.uvs[tri.x];
+      l.duv1 = og.uvs[tri.y] - l.uv0;
+      l.duv2 = og.uvs[tri.z] - l.uv0;
+      textured_ = true;
+    };
     if (const Texture* tex = materials[mi].emission_texture) {
       mean_emission *= materials[mi].emission_mean;
       if (og.uvs) {
         l.texture = tex;
-        l.uv0 = og.uvs[tri.x];
-        l.duv1 = og.uvs[tri.y] - l.uv0;
-        l.duv2 = og.uvs[tri.z] - l.uv0;
-        textured_ = true;
+        take_uvs();
       } else {
         l.emission = mean_emission;  // no uvs: the mean, as for a ray that hits it
       }
@@ -105,10 +109,7 @@ void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& 
           l.alpha_texture = am.texture;
           l.alpha = am.alpha;
           l.alpha_coverage = true;
-          l.uv0 = og.uvs[tri.x];
-          l.duv1 = og.uvs[tri.y] - l.uv0;
-          l.duv2 = og.uvs[tri.z] - l.uv0;
-          textured_ = true;
+          take_uvs();
         } else {
           l.emission *= am.alpha * am.mean_alpha;
           mean_emission *= am.alpha * am.mean_alpha;
@@ -120,10 +121,7 @@ void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& 
         l.alpha_texture = am.texture;
         l.alpha = am.alpha;
         l.alpha_cutoff = am.cutoff;
-        l.uv0 = og.uvs[tri.x];
-        l.duv1 = og.uvs[tri.y] - l.uv0;
-        l.duv2 = og.uvs[tri.z] - l.uv0;
-        textured_ = true;
+        take_uvs();
       }
     }
     // An instance left out of this frame (set_frame: no inverse) is not there to emit.
