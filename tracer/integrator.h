@@ -432,7 +432,7 @@ inline void take_features(Lanes& L, int k, const SurfaceHit* hit, const ShadingM
   }
   L.f_depth[k] = L.f_path[k];
   L.f_now[k] = true;
-  L.f_open[k] = !m->scatters || m->has_smooth ? false : true;
+  L.f_open[k] = m->scatters && !m->has_smooth;  // a delta surface: look through it
 }
 
 // Lane by lane: the hit point, emission (with its MIS weight) and the material's parameters.
@@ -512,8 +512,6 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
   // Colour textures in a pass of their own, so that scenes without them run the loop above
   // unchanged.
   if (im.colour_textures) apply_colour_textures(im, L);
-  // (A lane that took its features on a textured surface that does not scatter keeps the
-  // material's untextured albedo.)
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
   for (int k = 0; k < kLanes; ++k) {
     if (L.scatter[k]) continue;
@@ -835,7 +833,7 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
   // infinity.
   glm::dvec3 sum[kTileArea];
   uint8_t dropped[kTileArea];  // non-finite samples per pixel, left out of its mean
-  // Feature sums (when asked for): albedo, normal, depth, squared luminance.
+  // Feature sums (when asked for): albedo, normal, depth, emitted light, squared luminance.
   const bool want_features = features != nullptr;
   vec3 f_albedo[kTileArea], f_normal[kTileArea], f_emit[kTileArea];
   float f_depth[kTileArea];
@@ -876,12 +874,10 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       L.specular[k] = true;
       L.active[k] = k < lanes;
       L.f_open[k] = want_features;
-      for (int c = 0; c < 3; ++c) {
-        L.f_albedo[c][k] = 0.f;
-        L.f_normal[c][k] = 0.f;
+      if (want_features) {
+        for (int c = 0; c < 3; ++c) L.f_albedo[c][k] = L.f_normal[c][k] = L.f_emit[c][k] = 0.f;
+        L.f_depth[k] = L.f_path[k] = 0.f;
       }
-      L.f_depth[k] = L.f_path[k] = 0.f;
-      for (int c = 0; c < 3; ++c) L.f_emit[c][k] = 0.f;
       const vec3 d = glm::normalize(camera.direction(lane_x[k] + jx[k], lane_y[k] + jy[k]));
       set_lane_ray(r, k, camera.eye.x, camera.eye.y, camera.eye.z, d.x, d.y, d.z, INFINITY);
       // The near plane is at view depth znear: along this ray, znear / cos(angle to the axis).
@@ -978,7 +974,7 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       if (want_features) {
         const int all = spp.at(x, y);
         const float inv = all > 0 ? 1.f / float(all) : 0.f;
-        features->albedo.at(x, y) = all > 0 ? f_albedo[slot] * inv : vec3(0.f);
+        features->albedo.at(x, y) = f_albedo[slot] * inv;
         features->normal.at(x, y) = f_normal[slot] * inv;
         features->depth.at(x, y) = f_depth[slot] * inv;
         features->emitted.at(x, y) = f_emit[slot] * inv;

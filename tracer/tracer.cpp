@@ -252,6 +252,20 @@ void Tracer::set_frame(const FrameView& view) {
   im.lights.update(scene, im.materials, im.objects, view.lights);
 }
 
+namespace {
+
+// Pixel i of `into` becomes (1 - wb) of itself and wb of `add`'s: a running mean's update.
+void mix_features_at(PixelFeatures* into, const PixelFeatures& add, size_t i, float wb) {
+  const float wa = 1.f - wb;
+  into->albedo.pixels[i] = wa * into->albedo.pixels[i] + wb * add.albedo.pixels[i];
+  into->normal.pixels[i] = wa * into->normal.pixels[i] + wb * add.normal.pixels[i];
+  into->depth.pixels[i] = wa * into->depth.pixels[i] + wb * add.depth.pixels[i];
+  into->emitted.pixels[i] = wa * into->emitted.pixels[i] + wb * add.emitted.pixels[i];
+  into->luma_m2.pixels[i] = wa * into->luma_m2.pixels[i] + wb * add.luma_m2.pixels[i];
+}
+
+}  // namespace
+
 void merge_features(PixelFeatures* into, const ImageU8& into_counts, const PixelFeatures& add,
                     const ImageU8& add_counts) {
   const size_t n = add_counts.size();
@@ -267,13 +281,7 @@ void merge_features(PixelFeatures* into, const ImageU8& into_counts, const Pixel
   }
   for (size_t i = 0; i < n; ++i) {
     const float a = into_counts.pixels[i], b = add_counts.pixels[i];
-    if (b == 0.f) continue;
-    const float wa = a / (a + b), wb = b / (a + b);
-    into->albedo.pixels[i] = wa * into->albedo.pixels[i] + wb * add.albedo.pixels[i];
-    into->normal.pixels[i] = wa * into->normal.pixels[i] + wb * add.normal.pixels[i];
-    into->depth.pixels[i] = wa * into->depth.pixels[i] + wb * add.depth.pixels[i];
-    into->emitted.pixels[i] = wa * into->emitted.pixels[i] + wb * add.emitted.pixels[i];
-    into->luma_m2.pixels[i] = wa * into->luma_m2.pixels[i] + wb * add.luma_m2.pixels[i];
+    if (b > 0.f) mix_features_at(into, add, i, b / (a + b));
   }
 }
 
@@ -309,15 +317,10 @@ ImageRGB Tracer::render_uniform(int width, int height, int spp, const TraceOptio
     if (features && p == 0) {
       *features = std::move(pass_features);
     } else if (features) {
-      // Every pixel has the same counts, so the running means blend by pass size.
-      const float wb = float(n) / float(traced + n), wa = 1.f - wb;
-      for (size_t i = 0; i < pixels; ++i) {
-        features->albedo.pixels[i] = wa * features->albedo.pixels[i] + wb * pass_features.albedo.pixels[i];
-        features->normal.pixels[i] = wa * features->normal.pixels[i] + wb * pass_features.normal.pixels[i];
-        features->depth.pixels[i] = wa * features->depth.pixels[i] + wb * pass_features.depth.pixels[i];
-        features->emitted.pixels[i] = wa * features->emitted.pixels[i] + wb * pass_features.emitted.pixels[i];
-        features->luma_m2.pixels[i] = wa * features->luma_m2.pixels[i] + wb * pass_features.luma_m2.pixels[i];
-      }
+      // Every pixel has the same counts, so the running means blend by pass size (the 8-bit
+      // counts merge_features takes would overflow above 255).
+      const float wb = float(n) / float(traced + n);
+      for (size_t i = 0; i < pixels; ++i) mix_features_at(features, pass_features, i, wb);
     }
     traced += n;
     for (size_t i = 0; i < pixels; ++i) sum[i] += double(n) * glm::dvec3(pass.pixels[i]);

@@ -329,29 +329,13 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
   for (float e = 1.f; e < o.sigma_normal; e *= 2.f) ++normal_squarings;
   for (int pass = 0; pass < o.passes; ++pass) {
     const int step = 1 << pass;
-    // The luminance test's scale: the 3x3 Gaussian of the variance (as SVGF), which steadies a
-    // noisy estimate.
+    // The lighting test's scale: the pixel's own noise deviation. (SVGF's 3x3 blur of the
+    // variance would let a firefly's variance open its neighbours to it: docs/denoise.md.)
     rows([&](int y) {
       for (int x = 0; x < W; ++x) {
         const size_t i = size_t(y) * W + x;
         lum[i] = 0.2126f * cur.r[i] + 0.7152f * cur.g[i] + 0.0722f * cur.b[i];
-      }
-    });
-    rows([&](int y) {
-      for (int x = 0; x < W; ++x) {
-        float s = 0.f, ws = 0.f;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int xx = x + dx, yy = y + dy;
-            if (xx < 0 || yy < 0 || xx >= W || yy >= H) continue;
-            const size_t j = size_t(yy) * W + xx;
-            const float w = (dx ? 0.5f : 1.f) * (dy ? 0.5f : 1.f) * valid[j];
-            s += w * cur.var[j];
-            ws += w;
-          }
-        const size_t i = size_t(y) * W + x;
-        const float sd = std::sqrt(cur.var[i]);
-        inv_dl[i] = 1.f / (slum[i] * sd + 1e-4f * std::abs(lum[i]) + 1e-12f);
+        inv_dl[i] = 1.f / (slum[i] * std::sqrt(cur.var[i]) + 1e-4f * std::abs(lum[i]) + 1e-12f);
       }
     });
     rows([&](int y) {
