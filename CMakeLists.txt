@@ -59,7 +59,8 @@ target_link_libraries(sel_tracer PUBLIC sel_core PRIVATE embree TBB::tbb)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
-# Never OpenGL::GL next to OSMesa: calls would go to the wrong library (PLATFORM.md).
+# Never OpenGL::GL next to OSMesa: libOSMesa exports the gl* entry points itself, and with libGL
+# linked too the calls go to libGL, which has no context (seen on Debian 12).
 file(GLOB SNAPSHOT_SOURCES CONFIGURE_DEPENDS snapshot/*.cpp)
 add_library(sel_snapshot STATIC ${SNAPSHOT_SOURCES})
 target_include_directories(sel_snapshot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,7 +18,7 @@ packages=(
   # not listed: some machines' nodejs package (NodeSource's) bundles it and conflicts with
   # Debian's npm, which is installed below only when no npm command exists.
   chromium nodejs
-  # The fixation metrics' cross-check against ../shared/tools/fixation-metrics (Python).
+  # The fixation metrics' cross-check against their reference Python scripts (where present).
   python3-numpy python3-scipy python3-opencv
   # selective farm's tests on a one-node Slurm cluster on loopback (tests/slurm/cluster.sh):
   # slurmctld, slurmd and the client commands, and munge for their authentication.

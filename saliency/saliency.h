@@ -1,7 +1,7 @@
 // The saliency map. Two models share one engine: the attention model (the default; see Model
 // below and docs/attention.md), a predictor of human fixations fitted on OSIE, and the classic
 // model described next: seven Itti-style channels and their weighted composite, after section 4
-// of Longhurst, Debattista and Chalmers 2006, as DESIGN.md reconstructs it. Pure functions on
+// of Longhurst, Debattista and Chalmers 2006, as the project's reference design reconstructs it. Pure functions on
 // plain buffers (no OpenGL, no Embree), so any picture can be analysed, and the snapshot's
 // buffers feed the model-space channels. How each stage works and why: saliency/README.md.
 //
@@ -14,7 +14,7 @@
 //   (i + 0.5) * 2^L. A level exists while both its sides are at least 1 pixel; a (c, s) pair is
 //   used only if level s exists. Full-resolution pixel X (centre X + 0.5) samples level L
 //   bilinearly at u = (X + 0.5) / 2^L - 0.5, clamped to [0, w_L - 1] (likewise in y);
-//   luminance is 0.64 R + 0.32 G + 0.04 B of display values, as DESIGN.md prints it;
+//   luminance is 0.64 R + 0.32 G + 0.04 B of display values, as the reference design prints it;
 //   R-G, B-Y and luminance centre-surround differences at (c, s) in {(2,5), (2,6), (3,6), (3,7),
 //   (4,7), (4,8)}, each evaluated at full resolution from bilinear samples of both levels and
 //   summed over the pairs that exist (divided by their number n);
@@ -64,11 +64,11 @@ inline bool is_multiplicative(Channel c) {
 //     blur_deg degrees, multiplied by the centre prior, divided by its maximum and raised to
 //     calibration_gamma, then upsampled and multiplied by depth and habituation. Weights of
 //     additive channels are relative; depth, habituation and centre weights are exponents.
-//   kClassic: the paper's model as DESIGN.md reconstructs it (full-resolution channels and a
+//   kClassic: the paper's model as the reference design reconstructs it (full-resolution channels and a
 //     weighted mean; Options::classic() sets its defaults). No spectral or centre channel.
 enum class Model { kAttention, kClassic };
 
-// R-G and B-Y as DESIGN.md prints them (with inner absolute values, likely an artefact of its
+// R-G and B-Y as the reference design prints them (with inner absolute values, likely an artefact of its
 // copy of the paper), or Itti's double opponency, which the same formulas give without them:
 //   kItti:    R-G = |(Cr - Cg) - (Sg - Sr)|,  B-Y = |(Cb - (Cr + Cg) / 2) - ((Sr + Sg) / 2 - Sb)|
 //   kPrinted: R-G = ||Cg - Sr| - |Cr - Sg||,  B-Y = ||Cb - (Sg + Sr) / 2| - |(Cg + Cr) / 2 - Sb||

@@ -2,8 +2,9 @@
 // "What do different evaluation metrics tell us about saliency models?"), to judge a saliency map
 // against where people looked, and the gain of a sample allocation weighted by that.
 //
-// Conventions follow ../shared/tools/fixation-metrics (fixation_eval.py, human_gain.py), the
-// independent reference the project is checked against:
+// Conventions follow the reference Python scripts of these metrics (fixation_eval.py,
+// human_gain.py), the independent implementation the cross-check test runs where a machine has
+// them (README, "Against human fixations"):
 // - a fixation at sub-pixel (x, y) falls on pixel (round(x), round(y)), rounded half to even as
 //   Python's round() does, clamped into the image;
 // - the density is those pixels blurred by a Gaussian (scipy's gaussian_filter, mode 'constant':
