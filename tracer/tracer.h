@@ -1,6 +1,6 @@
 // The Embree path tracer: unidirectional path tracing with next-event estimation to area lights
 // and punctual lights, multiple importance sampling, Russian roulette, colour and emission
-// textures, and per-pixel sample counts (see the README, "How the tracer works").
+// textures, and per-pixel sample counts (see the docs/tracer.md, "How the tracer works").
 //
 // A Tracer is built once per scene (meshes go to Embree once); set_frame() moves animated objects
 // by updating instance transforms and re-committing the top level only.

@@ -93,7 +93,7 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--no-denoise", "", "write the raw Monte Carlo image (default: denoise every frame, and "
                          "write the raw one beside it as <base>.noisy.exr)"},
     {"--aovs", "", "also write the feature buffers into the EXR as channels albedo.R/G/B, "
-                   "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (README, "
+                   "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (docs/commands.md, "
                    "\"Outputs\")"},
     {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
                       "image's size; a run of # is the frame number) instead of computing one"},

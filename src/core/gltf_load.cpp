@@ -797,7 +797,7 @@ class Reader {
       Material out;
       out.name = g.name.empty() ? "material" + std::to_string(i) : g.name;
       // The metallic-roughness model is a blend; Selective's materials are not. Whichever lobe
-      // weighs most decides (README, "Your own scenes"), with the weights in the
+      // weighs most decides (docs/scenes.md, "Your own scenes"), with the weights in the
       // specification's order: metal is metallic, and transmission takes its share of the
       // dielectric rest, (1 - metallic) transmission, so metallic 1 leaves no transmission.
       // Perceptual roughness squared is the GGX alpha, as in the glTF specification's BRDF.
@@ -1294,7 +1294,7 @@ class Reader {
   }
 
   // KHR_lights_punctual: the light's colour times its intensity, converted to W/sr or W/m^2 by
-  // gltf_light_scale (gltf_load.h, README "Your own scenes"), placed at its node's origin and
+  // gltf_light_scale (gltf_load.h, docs/scenes.md "Your own scenes"), placed at its node's origin and
   // shining along the node's -z axis.
   void add_light(int index) {
     const tinygltf::Node& node = m_.nodes[size_t(index)];

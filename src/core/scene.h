@@ -21,7 +21,7 @@
 
 namespace sel {
 
-// Materials after Radiance (see README "Materials").
+// Materials after Radiance (see docs/scenes.md "Materials").
 enum class MaterialType : uint8_t { Plastic, Metal, Glass, Mirror, Light };
 
 const char* material_type_name(MaterialType t);
@@ -171,7 +171,7 @@ struct Object {
 
 // A light with no area (KHR_lights_punctual): it sits at its transform's origin and shines
 // along the transform's -z axis (spot and directional). Units are the scene's radiometric ones,
-// which for glTF are its photometric numbers taken as they are (README, "Your own scenes").
+// which for glTF are its photometric numbers taken as they are (docs/scenes.md, "Your own scenes").
 enum class PunctualType : uint8_t { kPoint, kSpot, kDirectional };
 
 const char* punctual_type_name(PunctualType t);

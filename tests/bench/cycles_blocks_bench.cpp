@@ -1,8 +1,8 @@
-// The comparison of a render with Cycles' render of the same glTF scene that ../shared's
-// gltf-blender and gltf-samples READMEs describe: 10x10-pixel blocks that the geometry covers
-// fully in Cycles' alpha and whose Cycles luminance is at least 0.02; per block the ratio of its
-// mean luminance to Cycles'; the median ratio and the share of blocks within 25 %. A measuring
-// tool, not a ctest (the data are not in the repository).
+// How close a render of a glTF scene comes to Cycles' render of the same file (docs/scenes.md,
+// "Your own scenes"): 10x10-pixel blocks that the geometry covers fully in Cycles' alpha and
+// whose Cycles luminance is at least 0.02; per block the ratio of its mean luminance to Cycles';
+// the median ratio and the share of blocks within 25 %. A measuring tool, not a ctest (the
+// Cycles renders are not in the repository).
 //
 //   cycles_blocks_bench RENDER.exr CYCLES.exr
 #include <algorithm>
