@@ -373,9 +373,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     eo.seed = with_saliency ? 300 : 200;
     PixelFeatures features;
     // As render does: the top-ups weigh the noise by what the denoiser will leave of it.
-    const NoiseShapeFn shape = [](const ImageRGB& c, const PixelFeatures& pf, const ImageU8& n) {
-      return denoiser_remaining(c, pf, n, 0);
-    };
+    const NoiseShapeFn shape = denoiser_noise_shape(0);
     const AdaptiveResult ar =
         with_saliency
             ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo, {},

@@ -127,11 +127,7 @@ VariantRender render_variant(const Variant& v, Tracer& tracer, SelectivePipeline
     AdaptiveOptions ao;
     ao.mean_spp = v.mean;
     ao.max_spp = 16;
-    NoiseShapeFn shape;
-    if (v.denoised)
-      shape = [&](const ImageRGB& c, const PixelFeatures& pf, const ImageU8& n) {
-        return denoiser_remaining(c, pf, n, options.threads);
-      };
+    const NoiseShapeFn shape = v.denoised ? denoiser_noise_shape(options.threads) : NoiseShapeFn{};
     AdaptiveResult ar = render_adaptive(
         tracer, pipeline.maps().composite, pipeline.fixed(), ao, options, {},
         [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); }, fp, shape);

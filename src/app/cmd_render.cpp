@@ -431,11 +431,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
         RemapFn remap;
         if (!map) remap = [&](const ImageRGB& c) { return pipeline->rendered_map(c.pixels); };
         // A denoised frame's top-ups weigh the noise by what the denoiser will leave of it.
-        NoiseShapeFn shape;
-        if (denoise_frames)
-          shape = [&](const ImageRGB& c, const PixelFeatures& pf, const ImageU8& n) {
-            return denoiser_remaining(c, pf, n, s.threads);
-          };
+        const NoiseShapeFn shape =
+            denoise_frames ? denoiser_noise_shape(s.threads) : NoiseShapeFn{};
         AdaptiveResult ar =
             render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
                             adaptive_options, options, on_progress, remap, fp, shape);

@@ -31,14 +31,15 @@ DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& feature
   return d;
 }
 
-ImageF denoiser_remaining(const ImageRGB& colour, const PixelFeatures& features,
-                          const ImageU8& counts, int threads) {
-  denoise::Options o;
-  o.threads = threads;
-  o.report_remaining = true;
-  denoise::Stats st;
-  denoise::denoise(input_of(colour, features, counts), o, &st);
-  return std::move(st.remaining);
+NoiseShapeFn denoiser_noise_shape(int threads) {
+  return [threads](const ImageRGB& colour, const PixelFeatures& features, const ImageU8& counts) {
+    denoise::Options o;
+    o.threads = threads;
+    o.report_remaining = true;
+    denoise::Stats st;
+    denoise::denoise(input_of(colour, features, counts), o, &st);
+    return std::move(st.remaining);
+  };
 }
 
 }  // namespace sel::app

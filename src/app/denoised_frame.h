@@ -2,6 +2,7 @@
 // counts and (selective) the map the samples followed, with the default options.
 #pragma once
 
+#include "app/adaptive_render.h"
 #include "core/image.h"
 #include "denoise/denoise.h"
 #include "tracer/tracer.h"
@@ -19,10 +20,9 @@ struct DenoisedFrame {
 DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& features,
                             const ImageU8& counts, const ImageF* map, int threads);
 
-// The share of each pixel's noise variance that denoise_frame would leave (denoise::Stats::
-// remaining): render_adaptive's noise shape, so that a denoised frame's top-ups go where the
-// denoiser cannot average the noise away.
-ImageF denoiser_remaining(const ImageRGB& colour, const PixelFeatures& features,
-                          const ImageU8& counts, int threads);
+// render_adaptive's noise shape for a frame that will be denoised: the share of each pixel's
+// noise variance that denoise_frame would leave (denoise::Stats::remaining), so that the top-ups
+// go where the denoiser cannot average the noise away.
+NoiseShapeFn denoiser_noise_shape(int threads);
 
 }  // namespace sel::app
