@@ -24,8 +24,8 @@ struct AllocationOptions {
   bool stretch = false;
   // The allocation curve: samples from S itself (the paper's linear mapping) or from sqrt(S).
   // The square root is Lagrange's optimum n ~ sqrt(w) for an error weighted by w = S with
-  // flat per-sample variance; the linear curve puts more on the peaks (docs/benchmarks.md, "Allocation
-  // curve").
+  // flat per-sample variance; the linear curve puts more on the peaks (docs/benchmarks.md,
+  // "Allocation curve").
   enum class Curve { kLinear, kSqrt };
   Curve curve = Curve::kLinear;
 };

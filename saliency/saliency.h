@@ -1,9 +1,10 @@
 // The saliency map. Two models share one engine: the attention model (the default; see Model
 // below and docs/attention.md), a predictor of human fixations fitted on OSIE, and the classic
 // model described next: seven Itti-style channels and their weighted composite, after section 4
-// of Longhurst, Debattista and Chalmers 2006, as the project's reference design reconstructs it. Pure functions on
-// plain buffers (no OpenGL, no Embree), so any picture can be analysed, and the snapshot's
-// buffers feed the model-space channels. How each stage works and why: saliency/README.md.
+// of Longhurst, Debattista and Chalmers 2006, as the project's reference design reconstructs it.
+// Pure functions on plain buffers (no OpenGL, no Embree), so any picture can be analysed, and the
+// snapshot's buffers feed the model-space channels. How each stage works and why:
+// saliency/README.md.
 //
 // The classic model:
 // Image space, from the preview tone-mapped to display values (tonemap_display):
@@ -64,12 +65,13 @@ inline bool is_multiplicative(Channel c) {
 //     blur_deg degrees, multiplied by the centre prior, divided by its maximum and raised to
 //     calibration_gamma, then upsampled and multiplied by depth and habituation. Weights of
 //     additive channels are relative; depth, habituation and centre weights are exponents.
-//   kClassic: the paper's model as the reference design reconstructs it (full-resolution channels and a
+//   kClassic: the paper's model as the reference design reconstructs it (full-resolution channels
+//   and a
 //     weighted mean; Options::classic() sets its defaults). No spectral or centre channel.
 enum class Model { kAttention, kClassic };
 
-// R-G and B-Y as the reference design prints them (with inner absolute values, likely an artefact of its
-// copy of the paper), or Itti's double opponency, which the same formulas give without them:
+// R-G and B-Y as the reference design prints them (with inner absolute values, likely an artefact
+// of its copy of the paper), or Itti's double opponency, which the same formulas give without them:
 //   kItti:    R-G = |(Cr - Cg) - (Sg - Sr)|,  B-Y = |(Cb - (Cr + Cg) / 2) - ((Sr + Sg) / 2 - Sb)|
 //   kPrinted: R-G = ||Cg - Sr| - |Cr - Sg||,  B-Y = ||Cb - (Sg + Sr) / 2| - |(Cg + Cr) / 2 - Sb||
 enum class Opponency { kItti, kPrinted };

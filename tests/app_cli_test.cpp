@@ -10,8 +10,8 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -289,18 +289,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"frames_backwards",
                 {"render", "SCENE", "--frames", "5-2"},
                 "--frames: expected FIRST-LAST"},
-        BadCase{"map_missing",
-                {"render", "SCENE", "--map", "nowhere.exr"},
-                "--map:"},
+        BadCase{"map_missing", {"render", "SCENE", "--map", "nowhere.exr"}, "--map:"},
         BadCase{"max_jump_negative",
                 {"render", "SCENE", "--allocation", "paper", "--max-jump", "-1"},
                 "--max-jump: expected an integer from 0 to 255"},
         BadCase{"render_unknown_channel",
                 {"render", "SCENE", "--channels", "rg,smell"},
                 "--channels: unknown channel \"smell\""},
-        BadCase{"pairs_test_unknown", {"pairs", "SCENE", "--out", "OUT", "--test", "nlm"},
-                "--test: expected uniform:N, paper or adaptive:M (each optionally +dn), got \"nlm\""},
-        BadCase{"pairs_reference_spp", {"pairs", "SCENE", "--out", "OUT", "--reference", "uniform:0"},
+        BadCase{
+            "pairs_test_unknown",
+            {"pairs", "SCENE", "--out", "OUT", "--test", "nlm"},
+            "--test: expected uniform:N, paper or adaptive:M (each optionally +dn), got \"nlm\""},
+        BadCase{"pairs_reference_spp",
+                {"pairs", "SCENE", "--out", "OUT", "--reference", "uniform:0"},
                 "--reference: expected an integer from 1 to 255"},
         BadCase{"mode_unknown",
                 {"render", "SCENE", "--mode", "fast"},
@@ -324,7 +325,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"snapshot_ambient_negative",
                 {"snapshot", "SCENE", "--ambient", "-0.5"},
                 "--ambient: expected a number from 0 to less than 100, got \"-0.5\""},
-        BadCase{"saliency_no_scene", {"saliency"}, "missing SCENE (a .json scene, an .obj file or a .gltf/.glb file) or --image FILE"},
+        BadCase{"saliency_no_scene",
+                {"saliency"},
+                "missing SCENE (a .json scene, an .obj file or a .gltf/.glb file) or --image FILE"},
         BadCase{"saliency_channel",
                 {"saliency", "SCENE", "--channels", "rg,colour"},
                 "--channels: unknown channel \"colour\""},
@@ -335,7 +338,8 @@ INSTANTIATE_TEST_SUITE_P(
                 {"saliency", "SCENE", "--channels", "rg", "--weights", "edges=2"},
                 "--weights: edges has a weight but is not in --channels"},
         BadCase{"saliency_all_zero",
-                {"saliency", "SCENE", "--weights", "rg=0,by=0,luminance=0,edges=0,spectral=0,"
+                {"saliency", "SCENE", "--weights",
+                 "rg=0,by=0,luminance=0,edges=0,spectral=0,"
                  "motion=0,depth=0,habituation=0,centre=0"},
                 "every channel has weight 0"},
         BadCase{"saliency_opponency",
@@ -357,51 +361,63 @@ INSTANTIATE_TEST_SUITE_P(
                 {"saliency", "SCENE", "--image", "x.png"},
                 "give a SCENE or --image FILE, not both"},
         BadCase{"compare_one_file", {"compare", "a.exr"}, "expected IMAGE and REFERENCE, got 1"},
-        BadCase{"compare_epsilon", {"compare", "a.exr", "b.exr", "--epsilon", "0"},
+        BadCase{"compare_epsilon",
+                {"compare", "a.exr", "b.exr", "--epsilon", "0"},
                 "--epsilon: expected a number"},
         BadCase{"bench_no_out", {"bench", "SCENE"}, "--out DIR is required"},
-        BadCase{"bench_curve", {"bench", "SCENE", "--out", "OUT", "--curve", "cubic"},
+        BadCase{"bench_curve",
+                {"bench", "SCENE", "--out", "OUT", "--curve", "cubic"},
                 "--curve: expected linear or sqrt"},
-        BadCase{"bench_budget_max", {"bench", "SCENE", "--out", "OUT", "--budget-max-spp", "4"},
+        BadCase{"bench_budget_max",
+                {"bench", "SCENE", "--out", "OUT", "--budget-max-spp", "4"},
                 "--budget-max-spp"},
         BadCase{"render_curve",
                 {"render", "SCENE", "--allocation", "paper", "--curve", "log"},
                 "--curve: expected linear or sqrt"},
-        BadCase{"render_curve_uniform", {"render", "SCENE", "--mode", "uniform", "--curve", "sqrt"},
+        BadCase{"render_curve_uniform",
+                {"render", "SCENE", "--mode", "uniform", "--curve", "sqrt"},
                 "--curve: applies to --mode selective"},
-        BadCase{"saliency_model", {"saliency", "SCENE", "--model", "itti"},
+        BadCase{"saliency_model",
+                {"saliency", "SCENE", "--model", "itti"},
                 "--model: expected attention or classic"},
-        BadCase{"saliency_classic_blur", {"saliency", "SCENE", "--model", "classic", "--blur", "1"},
+        BadCase{"saliency_classic_blur",
+                {"saliency", "SCENE", "--model", "classic", "--blur", "1"},
                 "--blur applies to --model attention"},
-        BadCase{"saliency_classic_centre", {"saliency", "SCENE", "--model", "classic", "--weights",
-                                            "centre=1"},
+        BadCase{"saliency_classic_centre",
+                {"saliency", "SCENE", "--model", "classic", "--weights", "centre=1"},
                 "centre is a channel of the attention model"},
-        BadCase{"saliency_calibration", {"saliency", "SCENE", "--calibration", "0"},
-                "--calibration"},
-        BadCase{"saliency_competition", {"saliency", "SCENE", "--competition", "21"},
-                "--competition"},
-        BadCase{"saliency_pooling", {"saliency", "SCENE", "--object-pooling", "1.5"},
+        BadCase{
+            "saliency_calibration", {"saliency", "SCENE", "--calibration", "0"}, "--calibration"},
+        BadCase{
+            "saliency_competition", {"saliency", "SCENE", "--competition", "21"}, "--competition"},
+        BadCase{"saliency_pooling",
+                {"saliency", "SCENE", "--object-pooling", "1.5"},
                 "--object-pooling"},
         BadCase{"bench_no_scene", {"bench", "--out", "OUT"}, "missing SCENE"},
-        BadCase{"bench_reference_spp", {"bench", "SCENE", "--out", "OUT", "--reference-spp", "8"},
+        BadCase{"bench_reference_spp",
+                {"bench", "SCENE", "--out", "OUT", "--reference-spp", "8"},
                 "--reference-spp"},
-        BadCase{"bench_missing_scene", {"bench", "nowhere.json", "--out", "OUT"},
+        BadCase{"bench_missing_scene",
+                {"bench", "nowhere.json", "--out", "OUT"},
                 "nowhere.json: file not found"},
-        BadCase{"bench_out_unwritable", {"bench", "SCENE", "--out", "/proc/selective-bench"},
+        BadCase{"bench_out_unwritable",
+                {"bench", "SCENE", "--out", "/proc/selective-bench"},
                 "/proc/selective-bench"},
         BadCase{"pairs_no_scene", {"pairs", "--out", "OUT"}, "missing SCENE"},
         BadCase{"pairs_no_out", {"pairs", "SCENE"}, "--out DIR is required"},
-        BadCase{"pairs_frames_backwards", {"pairs", "SCENE", "--out", "OUT", "--frames", "5-2"},
+        BadCase{"pairs_frames_backwards",
+                {"pairs", "SCENE", "--out", "OUT", "--frames", "5-2"},
                 "--frames"},
-        BadCase{"pairs_display_larger", {"pairs", "SCENE", "--out", "OUT", "--width", "32",
-                                         "--display-width", "64"},
+        BadCase{"pairs_display_larger",
+                {"pairs", "SCENE", "--out", "OUT", "--width", "32", "--display-width", "64"},
                 "--display-width"},
-        BadCase{"analyze_no_answers", {"analyze", "--manifest", "m.json"},
-                "missing ANSWERS.csv"},
+        BadCase{"analyze_no_answers", {"analyze", "--manifest", "m.json"}, "missing ANSWERS.csv"},
         BadCase{"analyze_no_manifest", {"analyze", "a.csv"}, "--manifest FILE is required"},
-        BadCase{"analyze_missing_manifest", {"analyze", "a.csv", "--manifest", "nowhere.json"},
+        BadCase{"analyze_missing_manifest",
+                {"analyze", "a.csv", "--manifest", "nowhere.json"},
                 "nowhere.json: cannot be read"},
-        BadCase{"analyze_alpha", {"analyze", "a.csv", "--manifest", "m.json", "--alpha", "1"},
+        BadCase{"analyze_alpha",
+                {"analyze", "a.csv", "--manifest", "m.json", "--alpha", "1"},
                 "--alpha"}),
     [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.label); });
 
@@ -707,10 +723,10 @@ TEST(Cli, RenderWritesImagesAndStats) {
   TempDir dir("render");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
   const fs::path out = dir / "renders";
-  const RunResult r = run_selective(
-      {"render", scene.string(), "--mode", "uniform", "--out", (out / "shot.exr").string(),
-       "--quiet", "--seed", "7", "--no-denoise"},
-      dir.path());
+  const RunResult r =
+      run_selective({"render", scene.string(), "--mode", "uniform", "--out",
+                     (out / "shot.exr").string(), "--quiet", "--seed", "7", "--no-denoise"},
+                    dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;  // --quiet: no summary
   // Exactly the four files: no temporaries, no probe (and, raw, no .noisy.exr).
@@ -1015,15 +1031,14 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     denoise_s[cells[1]] = std::stod(cells[10]);
     if (!cells[18].empty()) vs_uniform[cells[1]] = std::stod(cells[18]);
   }
-  EXPECT_EQ(strategies,
-            (std::vector<std::string>{
-                "uniform 1",     "uniform 1 +dn",     "uniform 2",     "uniform 2 +dn",
-                "uniform 4",     "uniform 4 +dn",     "uniform 8",     "uniform 8 +dn",
-                "uniform 16",    "uniform 16 +dn",    "uniform 64",    "uniform 256",
-                "selective",     "selective +dn",     "selective@2",   "selective@2 +dn",
-                "selective@4",   "selective@4 +dn",   "selective@8",   "selective@8 +dn",
-                "adaptive@4",    "adaptive@4 +dn",    "hybrid@4",      "hybrid@4 +dn",
-                "adaptive@8",    "adaptive@8 +dn",    "hybrid@8",      "hybrid@8 +dn"}));
+  EXPECT_EQ(strategies, (std::vector<std::string>{
+                            "uniform 1",   "uniform 1 +dn",   "uniform 2",   "uniform 2 +dn",
+                            "uniform 4",   "uniform 4 +dn",   "uniform 8",   "uniform 8 +dn",
+                            "uniform 16",  "uniform 16 +dn",  "uniform 64",  "uniform 256",
+                            "selective",   "selective +dn",   "selective@2", "selective@2 +dn",
+                            "selective@4", "selective@4 +dn", "selective@8", "selective@8 +dn",
+                            "adaptive@4",  "adaptive@4 +dn",  "hybrid@4",    "hybrid@4 +dn",
+                            "adaptive@8",  "adaptive@8 +dn",  "hybrid@8",    "hybrid@8 +dn"}));
   EXPECT_LT(rmse["uniform 16"], rmse["uniform 1"]);
   EXPECT_LT(rmse["uniform 256"], rmse["uniform 16"]);
   // Every denoised row is timed with its denoiser.
@@ -1036,9 +1051,9 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     EXPECT_GE(salient[strategy], 0.0) << strategy;
   }
   EXPECT_GT(salient["uniform 1"], salient["uniform 16"]);
-  for (const char* strategy : {"selective@2", "selective@4", "selective@8", "adaptive@4",
-                               "hybrid@4", "adaptive@8", "hybrid@8", "hybrid@4 +dn",
-                               "selective@8 +dn"}) {
+  for (const char* strategy :
+       {"selective@2", "selective@4", "selective@8", "adaptive@4", "hybrid@4", "adaptive@8",
+        "hybrid@8", "hybrid@4 +dn", "selective@8 +dn"}) {
     ASSERT_EQ(vs_uniform.count(strategy), 1u) << strategy;
     EXPECT_TRUE(std::isfinite(vs_uniform[strategy])) << strategy;
     EXPECT_GT(vs_uniform[strategy], 0.0) << strategy;
@@ -1144,10 +1159,10 @@ TEST(Cli, PairsWritesStimuliManifestAndPage) {
   EXPECT_EQ(positions, (std::set<int>{1, 2}));
 
   // Any two renders: a denoised default render at 4 mean spp against uniform 64.
-  r = run_selective({"pairs", still.string(), "--out", (dir / "dn").string(), "--width", "30",
-                     "--height", "24", "--reference", "uniform:64", "--test", "adaptive:4+dn",
-                     "--quiet"},
-                    dir.path());
+  r = run_selective(
+      {"pairs", still.string(), "--out", (dir / "dn").string(), "--width", "30", "--height", "24",
+       "--reference", "uniform:64", "--test", "adaptive:4+dn", "--quiet"},
+      dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string dm = slurp(dir / "dn" / "manifest.json");
   EXPECT_EQ(json_value(dm, "reference_spp"), 64) << dm;
@@ -1197,10 +1212,10 @@ std::vector<uint64_t> spp_counts(const fs::path& spp_png, int max_spp) {
 TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   TempDir dir("selective");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
-  RunResult r = run_selective({"render", scene.string(), "--width", "48", "--height", "40",
-                               "--allocation", "paper", "--no-denoise", "--out",
-                               (dir / "a" / "shot.exr").string()},
-                              dir.path());
+  RunResult r =
+      run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--allocation",
+                     "paper", "--no-denoise", "--out", (dir / "a" / "shot.exr").string()},
+                    dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.rfind("selective render: tiny, 1 frame of 48x40, selective 1-16 spp", 0), 0u)
       << r.err;
@@ -1224,10 +1239,10 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   EXPECT_NEAR(json_value(json, "samples_saved"), 1.0 - double(sum) / (16.0 * 48 * 40), 1e-9);
 
   // A budget: the mean within 0.5 % (3 is within reach: the fixed pixels hold 1 each).
-  r = run_selective({"render", scene.string(), "--width", "48", "--height", "40", "--mean-spp",
-                     "3", "--allocation", "paper", "--quiet", "--out",
-                     (dir / "b" / "shot.exr").string()},
-                    dir.path());
+  r = run_selective(
+      {"render", scene.string(), "--width", "48", "--height", "40", "--mean-spp", "3",
+       "--allocation", "paper", "--quiet", "--out", (dir / "b" / "shot.exr").string()},
+      dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json = slurp(dir / "b" / "shot.stats.json");
   EXPECT_NEAR(json_value(json, "mean_spp"), 3.0, 0.015) << json;
@@ -1282,8 +1297,8 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
 TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   TempDir dir("denoise");
   const fs::path scene = write_scene(dir, "tiny.json", 1);
-  const std::vector<std::string> common = {"render", scene.string(), "--width", "48",
-                                           "--height", "40", "--quiet"};
+  const std::vector<std::string> common = {"render",   scene.string(), "--width", "48",
+                                           "--height", "40",           "--quiet"};
   const auto run = [&](const std::string& folder, std::vector<std::string> extra) {
     std::vector<std::string> a = common;
     a.insert(a.end(), extra.begin(), extra.end());
@@ -1311,8 +1326,7 @@ TEST(Cli, RenderDenoisesByDefaultAndKeepsTheRawFrameBeside) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(entries(dir / "raw"),
             (std::vector<std::string>{"shot.exr", "shot.png", "shot.spp.png", "shot.stats.json"}));
-  EXPECT_NE(slurp(dir / "raw" / "shot.stats.json").find("\"denoised\": false"),
-            std::string::npos);
+  EXPECT_NE(slurp(dir / "raw" / "shot.stats.json").find("\"denoised\": false"), std::string::npos);
   const sel::ImageRGB raw = sel::read_rgb((dir / "raw" / "shot.exr").string());
   EXPECT_EQ(json_value(slurp(dir / "raw" / "shot.stats.json"), "samples"),
             json_value(json, "samples"));

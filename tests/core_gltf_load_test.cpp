@@ -276,8 +276,8 @@ TEST_F(GltfTest, MetallicComesBeforeTransmission) {
            std::to_string(t) + R"(}}, "pbrMetallicRoughness": {"metallicFactor": )" +
            std::to_string(m) + "}}";
   };
-  d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission"], "materials": [)" +
-           mat(1, 1) + "," + mat(0.3, 0.9) + "," + mat(0.6, 1) + "," + mat(0.2, 0.4) + "]";
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission"], "materials": [)" + mat(1, 1) +
+           "," + mat(0.3, 0.9) + "," + mat(0.6, 1) + "," + mat(0.2, 0.4) + "]";
   const Scene s = load(d);
   ASSERT_GE(s.materials.size(), 4u);
   EXPECT_EQ(s.materials[0].type, MaterialType::Metal);    // 1 against glass 0
@@ -296,7 +296,8 @@ TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   Bounds own;
   for (const Object& o : s.objects)
     if (!o.studio)
-      for (const vec3& p : o.mesh.positions) own.extend(vec3(o.track.at(0.f).matrix() * vec4(p, 1.f)));
+      for (const vec3& p : o.mesh.positions)
+        own.extend(vec3(o.track.at(0.f).matrix() * vec4(p, 1.f)));
   const Bounds b = s.bounds(0, false);
   expect_near(b.lo, own.lo);
   expect_near(b.hi, own.hi);
@@ -310,7 +311,8 @@ TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
 TEST_F(GltfTest, WeakEmittersGetTheStudioLookALampDoesNotAndTheOptionForcesIt) {
   const auto glowing = [](const char* emission) {
     Doc d;
-    d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
+    d.meshes =
+        R"([{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "material": 0}]}])";
     d.rest = std::string(R"(, "extensionsUsed": ["KHR_materials_emissive_strength"],
       "materials": [{"emissiveFactor": [1, 1, 1], "extensions":
         {"KHR_materials_emissive_strength": {"emissiveStrength": )") +
@@ -492,7 +494,8 @@ TEST_F(GltfTest, LightUnitsFollowBlendersConventionAndUnitlessOnRequest) {
   const double kPi = 3.14159265358979;
   const std::string blender = R"([{"type": "directional", "intensity": )" +
                               std::to_string(683.0 * 3.0) + R"(},
-      {"type": "point", "intensity": )" + std::to_string(683.0 * 300.0 / (4 * kPi)) + R"(},
+      {"type": "point", "intensity": )" +
+                              std::to_string(683.0 * 300.0 / (4 * kPi)) + R"(},
       {"type": "point", "intensity": 1}])";
   const Scene s = load(lights_doc(blender));
   ASSERT_EQ(s.lights.size(), 3u);

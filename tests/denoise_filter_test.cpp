@@ -34,8 +34,8 @@ Render render(const Scene& scene, int w, int h, int spp, uint32_t seed = 1, int 
 }
 
 ImageRGB denoised(const Render& r, const denoise::Options& o = {}, denoise::Stats* st = nullptr) {
-  denoise::Input in{&r.colour,         &r.features.albedo,  &r.features.normal,
-                    &r.features.depth, &r.features.emitted, &r.features.luma_m2, &r.counts};
+  denoise::Input in{&r.colour,           &r.features.albedo,  &r.features.normal, &r.features.depth,
+                    &r.features.emitted, &r.features.luma_m2, &r.counts};
   return denoise::denoise(in, o, st);
 }
 
@@ -96,7 +96,7 @@ TEST(Features, TheSurfaceSeenInAMirror) {
   const uint32_t mm = test::add_material(s, mirror);
   const uint32_t wm = test::add_material(s, test::plastic(vec3(0.5f)));
   Mesh m, wall;
-  test::add_quad(m, {4, -4, 1}, {-4, -4, 1}, {-4, 4, 1}, {4, 4, 1}, mm);        // faces -z
+  test::add_quad(m, {4, -4, 1}, {-4, -4, 1}, {-4, 4, 1}, {4, 4, 1}, mm);         // faces -z
   test::add_quad(wall, {-9, -9, -2}, {9, -9, -2}, {9, 9, -2}, {-9, 9, -2}, wm);  // faces +z
   s.objects.push_back(test::make_object("mirror", std::move(m)));
   s.objects.push_back(test::make_object("wall", std::move(wall)));
@@ -107,8 +107,9 @@ TEST(Features, TheSurfaceSeenInAMirror) {
     for (int x = 0; x < 16; ++x) {
       EXPECT_NEAR(r.features.albedo.at(x, y).r, 0.4f, 1e-5f);
       EXPECT_NEAR(r.features.normal.at(x, y).z, 1.f, 1e-5f);
-      const float centre = 1.f / std::cos(std::atan(std::tan(glm::radians(10.f)) *
-                                                    std::hypot(x - 7.5f, y - 7.5f) / 8.f));
+      const float centre =
+          1.f /
+          std::cos(std::atan(std::tan(glm::radians(10.f)) * std::hypot(x - 7.5f, y - 7.5f) / 8.f));
       EXPECT_NEAR(r.features.depth.at(x, y), 4.f * centre, 0.02f);
     }
 }
@@ -234,8 +235,8 @@ Scene checker_floor() {
   s.objects.push_back(test::make_object("floor", std::move(fl)));
   s.objects.push_back(test::make_object("lamp", std::move(lamp)));
   s.background = vec3(0.5f);
-  s.camera.keys = {{0.f, Camera{vec3(0.f, 1.5f, -0.2f), vec3(0.f, 0.f, 0.f), vec3(0.f, 0.f, 1.f),
-                                60.f}}};
+  s.camera.keys = {
+      {0.f, Camera{vec3(0.f, 1.5f, -0.2f), vec3(0.f, 0.f, 0.f), vec3(0.f, 0.f, 1.f), 60.f}}};
   return s;
 }
 
@@ -311,7 +312,8 @@ TEST(Denoise, NothingNonFiniteComesOut) {
   r.counts.at(10, 10) = 0;
   denoise::Stats st;
   const ImageRGB d = denoised(r, {}, &st);
-  for (const vec3& c : d.pixels) ASSERT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+  for (const vec3& c : d.pixels)
+    ASSERT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
   EXPECT_EQ(st.nonfinite_in, 2u);
   // The pixels around the bad ones are still filtered values near 0.5.
   EXPECT_NEAR(d.at(3, 4).g, 0.5f, 0.05f);
@@ -348,8 +350,8 @@ TEST(Denoise, TinyImagesComeThroughWhole) {
 
 TEST(Denoise, RefusesMissingBuffersMismatchedSizesAndBadOptions) {
   Render r = flat_noise(8, 8, 1);
-  denoise::Input in{&r.colour,         &r.features.albedo,  &r.features.normal,
-                    &r.features.depth, &r.features.emitted, &r.features.luma_m2, &r.counts};
+  denoise::Input in{&r.colour,           &r.features.albedo,  &r.features.normal, &r.features.depth,
+                    &r.features.emitted, &r.features.luma_m2, &r.counts};
   denoise::Input missing = in;
   missing.normal = nullptr;
   EXPECT_THROW(denoise::denoise(missing), std::invalid_argument);

@@ -196,7 +196,8 @@ TEST(AlphaMask, MaskedEmittersLightOnlyThroughOpaqueTexels) {
 }  // namespace
 }  // namespace sel
 
-// ---- BLEND: coverage (stochastic transparency) ---------------------------------------------------
+// ---- BLEND: coverage (stochastic transparency)
+// ---------------------------------------------------
 
 namespace sel {
 namespace {

@@ -73,8 +73,7 @@ inline vec2 uv_at(const ObjectGeometry& og, uint32_t prim, float u, float v) {
 // Whether the surface is there at barycentrics (u, v) of triangle `prim`: the one test of
 // Material::alpha_cutoff, called from the intersection filters. `chance` (uniform in [0, 1),
 // fixed by the ray and the triangle) decides a BLEND surface's coverage.
-inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v,
-                         float chance) {
+inline bool alpha_passes(const ObjectGeometry& og, uint32_t prim, float u, float v, float chance) {
   const AlphaMaterial& a = og.alpha[og.material[prim]];
   if (a.coverage) {
     const float alpha = a.alpha * (!a.texture ? 1.f
@@ -823,8 +822,7 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
 constexpr int kTileArea = 256;
 inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
                        const TraceOptions& options, const ImageU8& spp, int x0, int y0, int x1,
-                       int y1, ImageRGB* image, PathCounters* counters,
-                       PixelFeatures* features) {
+                       int y1, ImageRGB* image, PathCounters* counters, PixelFeatures* features) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   const bool nee = options.light_sampling == LightSampling::kNeeMis && !im.lights.empty();

@@ -115,7 +115,7 @@ void LightTable::update(const Scene& scene, const std::vector<ShadingMaterial>& 
           mean_emission *= am.alpha * am.mean_alpha;
         }
       } else if (am.kind == AlphaMaterial::kHidden ||
-          (am.kind == AlphaMaterial::kTextured && !og.uvs && !am.opaque_without_uvs)) {
+                 (am.kind == AlphaMaterial::kTextured && !og.uvs && !am.opaque_without_uvs)) {
         l.emission = mean_emission = vec3(0.f);
       } else if (am.kind == AlphaMaterial::kTextured && og.uvs) {
         l.alpha_texture = am.texture;

@@ -13,9 +13,9 @@
 #include <xmmintrin.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cfloat>
-#include <atomic>
 #include <chrono>
 #include <mutex>
 #include <stdexcept>

@@ -134,7 +134,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     if (shaped) {
       const ImageF g = shape(so_far, *features, features_n);
       if (g.width != W || g.height != H)
-        throw std::invalid_argument("render_adaptive: the noise shape differs in size from the map");
+        throw std::invalid_argument(
+            "render_adaptive: the noise shape differs in size from the map");
       for (size_t i = 0; i < n; ++i) r.variance.pixels[i] *= g.pixels[i];
     }
     const double share = final_round ? std::max(0.0, budget - double(used))

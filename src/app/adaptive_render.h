@@ -83,7 +83,6 @@ using NoiseShapeFn = std::function<ImageF(const ImageRGB& colour, const PixelFea
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
                                const ProgressFn& progress = {}, const RemapFn& remap = {},
-                               PixelFeatures* features = nullptr,
-                               const NoiseShapeFn& shape = {});
+                               PixelFeatures* features = nullptr, const NoiseShapeFn& shape = {});
 
 }  // namespace sel::app

@@ -56,18 +56,22 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr OptionSpec kOptions[] = {
-    {"--out", "DIR", "folder for bench.csv, bench.md, the SVG plots and the reference cache "
-                     "(required)"},
+    {"--out", "DIR",
+     "folder for bench.csv, bench.md, the SVG plots and the reference cache "
+     "(required)"},
     {"--width", "W", "image width, 16 to 16384 (default 900)"},
     {"--height", "H", "image height, 16 to 16384 (default 900)"},
     {"--frame", "N", "the frame to render (default: the middle one)"},
     {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
-    {"--fresh-reference", "", "render the reference even if the cache has it (after a change "
-                              "to the tracer: the key is the scene and the settings only)"},
-    {"--curve", "C", "the budget renders' allocation curve (selective@M): linear (default, the "
-                     "paper's mapping scaled to the budget) or sqrt (render --curve)"},
-    {"--budget-max-spp", "N", "the budget renders' most samples per pixel, 8 to 255 (default "
-                              "16)"},
+    {"--fresh-reference", "",
+     "render the reference even if the cache has it (after a change "
+     "to the tracer: the key is the scene and the settings only)"},
+    {"--curve", "C",
+     "the budget renders' allocation curve (selective@M): linear (default, the "
+     "paper's mapping scaled to the budget) or sqrt (render --curve)"},
+    {"--budget-max-spp", "N",
+     "the budget renders' most samples per pixel, 8 to 255 (default "
+     "16)"},
     kGltfLightsOption,
     kStudioOption,
     kForceOption,
@@ -375,11 +379,11 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
     // As render does: the top-ups weigh the noise by what the denoiser will leave of it.
     const NoiseShapeFn shape = denoiser_noise_shape(0);
     const AdaptiveResult ar =
-        with_saliency
-            ? render_adaptive(tracer, selective_map, pipeline.fixed(), ao, eo, {},
-                              [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); },
-                              &features, shape)
-            : render_adaptive(tracer, flat, {}, ao, eo, {}, {}, &features, shape);
+        with_saliency ? render_adaptive(
+                            tracer, selective_map, pipeline.fixed(), ao, eo, {},
+                            [&](const ImageRGB& c) { return pipeline.rendered_map(c.pixels); },
+                            &features, shape)
+                      : render_adaptive(tracer, flat, {}, ao, eo, {}, {}, &features, shape);
     Row r;
     r.strategy = family + "@" + std::to_string(int(m));
     r.family = family;
@@ -423,7 +427,8 @@ double weighted_vs_uniform(const std::vector<Row>& rows, const Row& r) {
 std::string csv(const std::vector<Row>& rows) {
   std::ostringstream o;
   o << "scene,strategy,family,budget_spp,mean_spp,snapshot_s,map_s,allocation_s,pilot_s,trace_s,"
-       "denoise_s,total_s,rmse,relmse,psnr_db,ssim,weighted_rmse,salient_rmse,weighted_rmse_vs_uniform\n";
+       "denoise_s,total_s,rmse,relmse,psnr_db,ssim,weighted_rmse,salient_rmse,weighted_rmse_vs_"
+       "uniform\n";
   char buf[512];
   for (const Row& r : rows) {
     const double vs = weighted_vs_uniform(rows, r);
@@ -432,8 +437,7 @@ std::string csv(const std::vector<Row>& rows) {
                   "%.7g,",
                   r.scene.c_str(), r.strategy.c_str(), r.family.c_str(), r.budget, r.mean_spp,
                   r.snapshot_s, r.map_s, r.allocation_s, r.pilot_s, r.trace_s, r.denoise_s,
-                  r.total_s(),
-                  r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted, r.salient);
+                  r.total_s(), r.e.rmse, r.e.relmse, r.e.psnr, r.e.ssim, r.e.weighted, r.salient);
     o << buf;
     // Empty where there is no budget (uniform itself, the paper's mapping).
     if (std::isfinite(vs)) {
@@ -590,8 +594,8 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
   for (const std::string& scene : scenes) {
     const Row* d = find_row(rows, scene, "hybrid@4 +dn");
     if (!d) continue;
-    std::snprintf(buf, sizeof buf, "| %s | %.5f, %.4f, %.5f, %.2f s |", scene.c_str(),
-                  d->e.relmse, d->e.ssim, d->e.weighted, d->total_s());
+    std::snprintf(buf, sizeof buf, "| %s | %.5f, %.4f, %.5f, %.2f s |", scene.c_str(), d->e.relmse,
+                  d->e.ssim, d->e.weighted, d->total_s());
     o << buf;
     for (int n : {16, 64, 256}) {
       const Row* u = find_row(rows, scene, "uniform " + std::to_string(n));
@@ -613,13 +617,13 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
        "|---|---|---|---|---|---|---|\n";
   for (const std::string& scene : scenes) {
     o << "| " << scene << " |";
-    for (const char* strategy : {"hybrid@4", "hybrid@8", "selective@4", "selective@8",
-                                 "adaptive@4"}) {
+    for (const char* strategy :
+         {"hybrid@4", "hybrid@8", "selective@4", "selective@8", "adaptive@4"}) {
       const std::string st = strategy;
       const Row* r = find_row(rows, scene, st + " +dn");
       const Row* u = find_row(rows, scene, "uniform " + st.substr(st.find('@') + 1) + " +dn");
-      o << " " << cell(r && u && u->e.weighted > 0 ? r->e.weighted / u->e.weighted : std::nan(""),
-                      "%.3f")
+      o << " "
+        << cell(r && u && u->e.weighted > 0 ? r->e.weighted / u->e.weighted : std::nan(""), "%.3f")
         << " |";
     }
     const Row* u4 = find_row(rows, scene, "uniform 4 +dn");
@@ -685,7 +689,7 @@ std::string svg(const std::vector<Row>& rows, const std::string& scene, const Me
   // Each family's denoised line is its raw line's colour, dashed.
   const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd",
                            "#1f77b4", "#d62728", "#2ca02c", "#9467bd"};
-  const char* names[] = {"uniform",     "selective",     "adaptive",     "hybrid",
+  const char* names[] = {"uniform",    "selective",    "adaptive",    "hybrid",
                          "uniform+dn", "selective+dn", "adaptive+dn", "hybrid+dn"};
   auto f = families(rows, scene);
   for (int k = 0; k < 8; ++k) {
@@ -706,8 +710,8 @@ std::string svg(const std::vector<Row>& rows, const std::string& scene, const Me
     std::snprintf(buf, sizeof buf,
                   "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
                   "stroke-width=\"2\"%s/><text x=\"%.1f\" y=\"%.1f\">%s</text>\n",
-                  W - right + 12, top + 14 + 18 * k, W - right + 32, top + 14 + 18 * k,
-                  colours[k], dash, W - right + 38, top + 18 + 18 * k, names[k]);
+                  W - right + 12, top + 14 + 18 * k, W - right + 32, top + 14 + 18 * k, colours[k],
+                  dash, W - right + 38, top + 18 + 18 * k, names[k]);
     o << buf;
   }
   for (const Row& r : rows)

@@ -9,8 +9,8 @@
 // per pair the files, the order, the settings, render times and the selective render's errors
 // against its reference; and experiment.html, the experiment itself (experiment_page.h).
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -36,17 +36,20 @@ namespace fs = std::filesystem;
 
 constexpr OptionSpec kOptions[] = {
     {"--out", "DIR", "folder for the pairs and the manifest (required)"},
-    {"--frames", "A-B", "frames of animated scenes, one sequence per scene (default 0-23, cut "
-                        "to the scene's length); still scenes give frame 0"},
+    {"--frames", "A-B",
+     "frames of animated scenes, one sequence per scene (default 0-23, cut "
+     "to the scene's length); still scenes give frame 0"},
     {"--seed", "S", "seed of the order within each pair (default 1)"},
     {"--width", "W", "render width, 16 to 4096 (default 900)"},
     {"--height", "H", "render height, 16 to 4096 (default 900)"},
-    {"--display-width", "W", "display width the renders are filtered to (default 2/3 of the "
-                             "render: 600)"},
+    {"--display-width", "W",
+     "display width the renders are filtered to (default 2/3 of the "
+     "render: 600)"},
     {"--display-height", "H", "display height (default 2/3 of the render: 600)"},
-    {"--reference", "R", "the pair's reference: uniform:N (N spp everywhere, default uniform:16), "
-                         "paper (the paper's mapping, 1-16 spp) or adaptive:M (render's default "
-                         "allocation at M mean spp); +dn denoises it (e.g. uniform:4+dn)"},
+    {"--reference", "R",
+     "the pair's reference: uniform:N (N spp everywhere, default uniform:16), "
+     "paper (the paper's mapping, 1-16 spp) or adaptive:M (render's default "
+     "allocation at M mean spp); +dn denoises it (e.g. uniform:4+dn)"},
     {"--test", "T", "the render compared with it, in the same form (default paper)"},
     kGltfLightsOption,
     kStudioOption,
@@ -66,10 +69,10 @@ const std::string kHelp =
 // One side of a pair: how it is rendered.
 struct Variant {
   enum Kind { kUniform, kPaper, kAdaptive } kind = kUniform;
-  int spp = 16;       // uniform
-  double mean = 4;    // adaptive
+  int spp = 16;     // uniform
+  double mean = 4;  // adaptive
   bool denoised = false;
-  std::string text;   // as given, for the manifest
+  std::string text;  // as given, for the manifest
 };
 
 Variant parse_variant(const std::string& option, const std::string& text) {
@@ -81,8 +84,10 @@ Variant parse_variant(const std::string& option, const std::string& text) {
     t.resize(t.size() - 3);
   }
   const auto bad = [&]() {
-    return UsageError(option + ": expected uniform:N, paper or adaptive:M (each optionally "
-                      "+dn), got \"" + text + "\"");
+    return UsageError(option +
+                      ": expected uniform:N, paper or adaptive:M (each optionally "
+                      "+dn), got \"" +
+                      text + "\"");
   };
   if (t == "paper") {
     v.kind = Variant::kPaper;
@@ -209,8 +214,9 @@ std::string json_list(const std::vector<std::string>& v) {
 std::string manifest_json(const std::vector<Pair>& pairs, uint32_t seed, int w, int h, int dw,
                           int dh, const Variant& ref, const Variant& test) {
   std::ostringstream o;
-  o << "{\n  \"seed\": " << seed << ",\n  \"render_width\": " << w << ",\n  \"render_height\": "
-    << h << ",\n  \"display_width\": " << dw << ",\n  \"display_height\": " << dh
+  o << "{\n  \"seed\": " << seed << ",\n  \"render_width\": " << w
+    << ",\n  \"render_height\": " << h << ",\n  \"display_width\": " << dw
+    << ",\n  \"display_height\": " << dh
     << ",\n  \"filter\": \"area (box over each display pixel's footprint, linear radiance)\","
        "\n  \"reference_spp\": "
     << (ref.kind == Variant::kUniform ? std::to_string(ref.spp) : std::string("null"))
@@ -285,7 +291,8 @@ int cmd_pairs(std::span<const std::string> argv) {
   FrameRange range{0, 23};
   if (auto f = args.get("--frames")) range = parse_frame_range("--frames", *f);
   const bool quiet = args.has("--quiet");
-  const Variant ref_variant = parse_variant("--reference", args.get("--reference").value_or("uniform:16"));
+  const Variant ref_variant =
+      parse_variant("--reference", args.get("--reference").value_or("uniform:16"));
   const Variant test_variant = parse_variant("--test", args.get("--test").value_or("paper"));
   const ModelOptions gltf_lights = parse_model_options(args);
   for (const std::string& s : args.positionals)

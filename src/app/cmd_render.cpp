@@ -20,22 +20,22 @@
 #include <tbb/info.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <algorithm>
 #include <memory>
 #include <optional>
 #include <system_error>
 
+#include "app/adaptive_render.h"
 #include "app/commands.h"
+#include "app/denoised_frame.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "app/adaptive_render.h"
-#include "app/denoised_frame.h"
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
@@ -75,28 +75,37 @@ constexpr OptionSpec kRenderOptions[] = {
      "a first pass of 70 % of the samples) or paper (the paper's mapping of the map alone, "
      "n = min + round(S (max - min)), for comparison)"},
     {"--adaptive", "", "selective: --allocation adaptive (the default; kept for scripts)"},
-    {"--min-spp", "N", "selective: fewest samples per pixel, 1 to 255 (default 1; adaptive: the "
-                       "first pass's least)"},
-    {"--max-spp", "N", "selective: most samples per pixel, up to 255 (default 16; adaptive: at "
-                       "least 2)"},
+    {"--min-spp", "N",
+     "selective: fewest samples per pixel, 1 to 255 (default 1; adaptive: the "
+     "first pass's least)"},
+    {"--max-spp", "N",
+     "selective: most samples per pixel, up to 255 (default 16; adaptive: at "
+     "least 2)"},
     {"--mean-spp", "X",
      "selective: the budget, mean samples per pixel from --min-spp to --max-spp (adaptive: "
      "default 4; paper: default none, the mapping as it is)"},
-    {"--smooth", "SIGMA", "--allocation paper: blur the map by a Gaussian of SIGMA pixels first "
-                          "(default 0)"},
-    {"--max-jump", "N", "--allocation paper: neighbouring pixels differ by at most N samples "
-                        "(raising the lower; default 0, no cap)"},
-    {"--stretch", "", "--allocation paper: divide the map by its maximum first, so the most "
-                      "salient pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
-    {"--curve", "C", "--allocation paper: samples from the map (linear, default) or from its "
-                     "square root (sqrt)"},
-    {"--no-denoise", "", "write the raw Monte Carlo image (default: denoise every frame, and "
-                         "write the raw one beside it as <base>.noisy.exr)"},
-    {"--aovs", "", "also write the feature buffers into the EXR as channels albedo.R/G/B, "
-                   "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (docs/commands.md, "
-                   "\"Outputs\")"},
-    {"--map", "FILE", "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
-                      "image's size; a run of # is the frame number) instead of computing one"},
+    {"--smooth", "SIGMA",
+     "--allocation paper: blur the map by a Gaussian of SIGMA pixels first "
+     "(default 0)"},
+    {"--max-jump", "N",
+     "--allocation paper: neighbouring pixels differ by at most N samples "
+     "(raising the lower; default 0, no cap)"},
+    {"--stretch", "",
+     "--allocation paper: divide the map by its maximum first, so the most "
+     "salient pixel gets --max-spp (maps peaking under 0.05 are left alone)"},
+    {"--curve", "C",
+     "--allocation paper: samples from the map (linear, default) or from its "
+     "square root (sqrt)"},
+    {"--no-denoise", "",
+     "write the raw Monte Carlo image (default: denoise every frame, and "
+     "write the raw one beside it as <base>.noisy.exr)"},
+    {"--aovs", "",
+     "also write the feature buffers into the EXR as channels albedo.R/G/B, "
+     "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (docs/commands.md, "
+     "\"Outputs\")"},
+    {"--map", "FILE",
+     "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
+     "image's size; a run of # is the frame number) instead of computing one"},
     {"--resume", "", "skip frames whose files are all complete"},
     kForceOption,
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
@@ -142,10 +151,10 @@ using Clock = std::chrono::steady_clock;
 void write_exr_with_aovs(const std::string& path, const ImageRGB& colour, const ImageRGB& raw,
                          const PixelFeatures& f, const ImageU8& counts) {
   const size_t n = colour.size();
-  const std::vector<std::string> names = {
-      "R",        "G",          "B",         "albedo.R",  "albedo.G",  "albedo.B",
-      "normal.X", "normal.Y",   "normal.Z",  "depth.Z",   "emitted.R", "emitted.G",
-      "emitted.B", "variance.Y", "samples.Y"};
+  const std::vector<std::string> names = {"R",         "G",          "B",         "albedo.R",
+                                          "albedo.G",  "albedo.B",   "normal.X",  "normal.Y",
+                                          "normal.Z",  "depth.Z",    "emitted.R", "emitted.G",
+                                          "emitted.B", "variance.Y", "samples.Y"};
   std::vector<std::vector<float>> planes(names.size(), std::vector<float>(n));
   for (size_t i = 0; i < n; ++i) {
     const vec3 c = colour.pixels[i], a = f.albedo.pixels[i], nn = f.normal.pixels[i],
@@ -153,7 +162,7 @@ void write_exr_with_aovs(const std::string& path, const ImageRGB& colour, const 
     const int k = counts.pixels[i];
     const float l = luminance(raw.pixels[i] - e);
     const float var = k >= 2 ? std::max(0.f, f.luma_m2.pixels[i] - l * l) / float(k - 1) : 0.f;
-    const float values[] = {c.r, c.g, c.b, a.r, a.g, a.b, nn.x, nn.y, nn.z, f.depth.pixels[i],
+    const float values[] = {c.r, c.g, c.b, a.r, a.g,     a.b, nn.x, nn.y, nn.z, f.depth.pixels[i],
                             e.r, e.g, e.b, var, float(k)};
     for (size_t p = 0; p < names.size(); ++p) planes[p][i] = values[p];
   }
@@ -198,8 +207,8 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   if (selective && args.has("--spp"))
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
-  const char* selective_only[] = {"--min-spp", "--max-spp", "--mean-spp",  "--smooth",
-                                  "--max-jump", "--map",     "--stretch",   "--curve",
+  const char* selective_only[] = {"--min-spp",  "--max-spp",   "--mean-spp", "--smooth",
+                                  "--max-jump", "--map",       "--stretch",  "--curve",
                                   "--adaptive", "--allocation"};
   if (!selective)
     for (const char* name : selective_only)
@@ -219,9 +228,10 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   if (adaptive)
     for (const char* name : {"--smooth", "--max-jump", "--stretch", "--curve"})
       if (args.has(name))
-        throw UsageError(std::string(name) + ": applies to --allocation paper (the adaptive "
-                                             "allocation's first pass uses the square-root "
-                                             "curve, its top-ups the noise)");
+        throw UsageError(std::string(name) +
+                         ": applies to --allocation paper (the adaptive "
+                         "allocation's first pass uses the square-root "
+                         "curve, its top-ups the noise)");
   const bool denoise_frames = !args.has("--no-denoise");
   const bool aovs = args.has("--aovs");
   saliency::AllocationOptions alloc;
@@ -372,8 +382,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   // The sample map of a uniform render is the same for every frame.
   const ImageF uniform_spp_map(s.width, s.height, float(s.spp));
   TraceStats total;
-  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0,
-         denoise_total_s = 0;
+  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0, denoise_total_s = 0;
   int rendered = 0, skipped = 0;
   bool black_warned = false;  // once per run
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
@@ -482,15 +491,13 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
       black_warned = true;
       progress.clear();
       const double power = scene.emitted_power(f);
-      std::string why = scene.lights.empty() && power <= 0.0
-                            ? "the scene has no lights and nothing emits"
-                        : scene.lights.empty()
-                            ? "its only light is what its emitters send out (" +
-                                  std::to_string(power) + " W)"
-                            : "its lights do not reach what the camera sees";
-      std::fprintf(stderr,
-                   "warning: frame %d renders nearly black (mean luminance %.3g): %s%s\n", f,
-                   mean, why.c_str(),
+      std::string why =
+          scene.lights.empty() && power <= 0.0 ? "the scene has no lights and nothing emits"
+          : scene.lights.empty()
+              ? "its only light is what its emitters send out (" + std::to_string(power) + " W)"
+              : "its lights do not reach what the camera sees";
+      std::fprintf(stderr, "warning: frame %d renders nearly black (mean luminance %.3g): %s%s\n",
+                   f, mean, why.c_str(),
                    scene.lights.empty() ? "; a bare OBJ or glTF model takes --studio on" : "");
     }
 

@@ -457,9 +457,9 @@ int cmd_saliency(std::span<const std::string> argv) {
   const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);
   const std::optional<int> height_opt = int_option(args, "--height", 1, 16384);
   const CameraOverrides camera = parse_camera_overrides(args);
-  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
-                                           height_opt.value_or(0), o.fps,
-                                           parse_model_options(args));
+  const Scene scene =
+      load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0), o.fps,
+                           parse_model_options(args));
   const FrameRange frames = select_frames(frame_choice, args, scene);
   const int width = width_opt.value_or(scene.settings.width);
   const int height = height_opt.value_or(scene.settings.height);

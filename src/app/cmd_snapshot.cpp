@@ -121,9 +121,8 @@ int cmd_snapshot(std::span<const std::string> argv) {
   }
   const CameraOverrides camera = parse_camera_overrides(args);
 
-  const Scene scene =
-      load_scene_reporting(scene_path, camera, width_opt.value_or(0), height_opt.value_or(0), 0.f,
-                           parse_model_options(args));
+  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
+                                           height_opt.value_or(0), 0.f, parse_model_options(args));
   if (frame >= scene.frame_count)
     throw UsageError("--frame: " + std::to_string(frame) + " is past the scene's last frame " +
                      std::to_string(scene.frame_count - 1));

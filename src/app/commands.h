@@ -97,8 +97,7 @@ const std::string& scene_argument(const ParsedArgs& args);
 // Loads a scene, printing its warnings; width and height (when > 0) are the image size a bare
 // OBJ is framed for; gltf_fps (when > 0, from --fps) the rate a glTF animation is sampled at.
 Scene load_scene_reporting(const std::string& path, const CameraOverrides& camera, int width = 0,
-                           int height = 0, float gltf_fps = 0.f,
-                           const ModelOptions& model = {});
+                           int height = 0, float gltf_fps = 0.f, const ModelOptions& model = {});
 
 // An integer option in [lo, hi], if given (UsageError naming the option otherwise).
 std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,

@@ -362,13 +362,11 @@ class Reader {
     // One warning per mesh, however many nodes instance it.
     for (const auto& [mesh, d] : dropped_by_mesh_)
       if (warnings_)
-        warnings_->push_back(path_ + ": mesh " + std::to_string(mesh) + " " +
-                             in_quotes(m_.meshes[size_t(mesh)].name) + ": dropped " +
-                             std::to_string(d.triangles) + " degenerate triangle" +
-                             (d.triangles == 1 ? "" : "s") +
-                             (d.instances > 1 ? " in " + std::to_string(d.instances) +
-                                                    " of its instances"
-                                              : ""));
+        warnings_->push_back(
+            path_ + ": mesh " + std::to_string(mesh) + " " +
+            in_quotes(m_.meshes[size_t(mesh)].name) + ": dropped " + std::to_string(d.triangles) +
+            " degenerate triangle" + (d.triangles == 1 ? "" : "s") +
+            (d.instances > 1 ? " in " + std::to_string(d.instances) + " of its instances" : ""));
     sample_animation();
     if (model_out_.objects.empty())
       fail(dropped_ ? "no triangles left (all " + std::to_string(dropped_) + " were degenerate)"
@@ -1294,8 +1292,8 @@ class Reader {
   }
 
   // KHR_lights_punctual: the light's colour times its intensity, converted to W/sr or W/m^2 by
-  // gltf_light_scale (gltf_load.h, docs/scenes.md "Your own scenes"), placed at its node's origin and
-  // shining along the node's -z axis.
+  // gltf_light_scale (gltf_load.h, docs/scenes.md "Your own scenes"), placed at its node's origin
+  // and shining along the node's -z axis.
   void add_light(int index) {
     const tinygltf::Node& node = m_.nodes[size_t(index)];
     const auto ext = node.extensions.find("KHR_lights_punctual");

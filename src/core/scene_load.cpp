@@ -734,10 +734,10 @@ class JsonLoader {
     const fs::path file = referenced_file(file_v, "glTF");
     GltfModel model;
     try {
-      model = read_gltf(file.string(),
-                        {triangles_left(), scene_.fps, options_.decode_image,
-                         options_.gltf_light_units},
-                        warnings_);
+      model = read_gltf(
+          file.string(),
+          {triangles_left(), scene_.fps, options_.decode_image, options_.gltf_light_units},
+          warnings_);
     } catch (const SceneError& e) {
       file_v.fail(e.what());
     }

@@ -117,15 +117,24 @@ void tap_row_n(const TapRow& t, size_t row, ptrdiff_t qrow, int xa, int xb, floa
 void tap_row(const TapRow& t, int squarings, size_t row, ptrdiff_t qrow, int xa, int xb, float h,
              float inv_dist) {
   switch (squarings) {
-    case 0: return tap_row_n<0>(t, row, qrow, xa, xb, h, inv_dist);
-    case 1: return tap_row_n<1>(t, row, qrow, xa, xb, h, inv_dist);
-    case 2: return tap_row_n<2>(t, row, qrow, xa, xb, h, inv_dist);
-    case 3: return tap_row_n<3>(t, row, qrow, xa, xb, h, inv_dist);
-    case 4: return tap_row_n<4>(t, row, qrow, xa, xb, h, inv_dist);
-    case 5: return tap_row_n<5>(t, row, qrow, xa, xb, h, inv_dist);
-    case 6: return tap_row_n<6>(t, row, qrow, xa, xb, h, inv_dist);
-    case 7: return tap_row_n<7>(t, row, qrow, xa, xb, h, inv_dist);
-    default: return tap_row_n<8>(t, row, qrow, xa, xb, h, inv_dist);
+    case 0:
+      return tap_row_n<0>(t, row, qrow, xa, xb, h, inv_dist);
+    case 1:
+      return tap_row_n<1>(t, row, qrow, xa, xb, h, inv_dist);
+    case 2:
+      return tap_row_n<2>(t, row, qrow, xa, xb, h, inv_dist);
+    case 3:
+      return tap_row_n<3>(t, row, qrow, xa, xb, h, inv_dist);
+    case 4:
+      return tap_row_n<4>(t, row, qrow, xa, xb, h, inv_dist);
+    case 5:
+      return tap_row_n<5>(t, row, qrow, xa, xb, h, inv_dist);
+    case 6:
+      return tap_row_n<6>(t, row, qrow, xa, xb, h, inv_dist);
+    case 7:
+      return tap_row_n<7>(t, row, qrow, xa, xb, h, inv_dist);
+    default:
+      return tap_row_n<8>(t, row, qrow, xa, xb, h, inv_dist);
   }
 }
 
@@ -134,7 +143,9 @@ float median(float* v, int n) {
   return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
 }
 
-bool finite3(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite3(const vec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 template <class T>
 void check_size(const Image2D<T>* img, int w, int h, const char* name) {
@@ -173,9 +184,10 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
   if (o.passes < 1 || o.passes > 8)
     throw std::invalid_argument("denoise: passes must be 1 to 8, got " + std::to_string(o.passes));
   if (!(o.sigma_luminance > 0.f) || !(o.sigma_normal >= 0.f) || !(o.sigma_depth > 0.f) ||
-      !(o.saliency_strength >= 0.f && o.saliency_strength < 1.f) || !(o.outlier_ratio > 1.f) || !std::isfinite(o.sigma_luminance) ||
-      !std::isfinite(o.sigma_normal) || !std::isfinite(o.sigma_depth) ||
-      !std::isfinite(o.saliency_strength) || !std::isfinite(o.outlier_ratio))
+      !(o.saliency_strength >= 0.f && o.saliency_strength < 1.f) || !(o.outlier_ratio > 1.f) ||
+      !std::isfinite(o.sigma_luminance) || !std::isfinite(o.sigma_normal) ||
+      !std::isfinite(o.sigma_depth) || !std::isfinite(o.saliency_strength) ||
+      !std::isfinite(o.outlier_ratio))
     throw std::invalid_argument("denoise: an option is out of range");
 
   const size_t N = size_t(W) * size_t(H);
@@ -396,8 +408,8 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     for (int x = 0; x < W; ++x) {
       const size_t i = size_t(y) * W + x;
       const vec3 f(cur.r[i], cur.g[i], cur.b[i]);
-      vec3 c = valid[i] ? vec3(f.r * ar[i], f.g * ag[i], f.b * ab[i]) + emit[i]
-                        : in.colour->pixels[i];
+      vec3 c =
+          valid[i] ? vec3(f.r * ar[i], f.g * ag[i], f.b * ab[i]) + emit[i] : in.colour->pixels[i];
       if (!finite3(c)) c = finite3(in.colour->pixels[i]) ? in.colour->pixels[i] : vec3(0.f);
       out.pixels[i] = c;
     }
@@ -410,11 +422,11 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
         stats->remaining.pixels[i] = std::clamp(cur.var[i] / var_in[i], 0.f, 1.f);
   }
   if (stats) {
-    stats->seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats->outliers = outliers.load();
     stats->nonfinite_in = nonfinite.load();
-    // 13 planes of guides and scratch, the guide and usable planes, the emitted light, two of four for the passes, one for inv_dl, and the output.
+    // 13 planes of guides and scratch, the guide and usable planes, the emitted light, two of four
+    // for the passes, one for inv_dl, and the output.
     stats->bytes = N * sizeof(float) * (13 + 2 + 8 + 1) + 2 * N * sizeof(vec3);
   }
   return out;

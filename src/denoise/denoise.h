@@ -27,10 +27,10 @@ namespace sel::denoise {
 
 // Per pixel, each the mean over the pixel's samples (tracer/tracer.h, PixelFeatures).
 struct Input {
-  const ImageRGB* colour = nullptr;   // linear radiance
-  const ImageRGB* albedo = nullptr;   // reflectance at the first non-delta vertex (0: none)
-  const ImageRGB* normal = nullptr;   // shading normal there (0: nothing hit)
-  const ImageF* depth = nullptr;      // path length to it (0: nothing hit)
+  const ImageRGB* colour = nullptr;  // linear radiance
+  const ImageRGB* albedo = nullptr;  // reflectance at the first non-delta vertex (0: none)
+  const ImageRGB* normal = nullptr;  // shading normal there (0: nothing hit)
+  const ImageF* depth = nullptr;     // path length to it (0: nothing hit)
   // Optional: the light emitted towards the camera at the first non-delta vertex (emitters
   // and background seen directly or in mirrors), which is left out of the filter and added
   // back: it has no Monte Carlo noise, only the pixel's own antialiasing, and a lamp's edge
@@ -38,17 +38,17 @@ struct Input {
   const ImageRGB* emitted = nullptr;
   // Mean squared luminance of the samples (less their emitted part, when `emitted` is given).
   const ImageF* luma_m2 = nullptr;
-  const ImageU8* counts = nullptr;    // samples per pixel
+  const ImageU8* counts = nullptr;  // samples per pixel
   // Optional: the saliency map (values in [0, 1]). Where it is high the filter keeps more
   // detail (Options::saliency_strength).
   const ImageF* importance = nullptr;
 };
 
 struct Options {
-  int passes = 5;              // a-trous passes (strides 1, 2, 4, ...), 1 to 8
-  float sigma_luminance = 8.f; // lighting difference accepted, in noise standard deviations
+  int passes = 5;               // a-trous passes (strides 1, 2, 4, ...), 1 to 8
+  float sigma_luminance = 8.f;  // lighting difference accepted, in noise standard deviations
   float sigma_normal = 16.f;    // exponent of the normals' cosine
-  float sigma_depth = 1.f;     // depth difference accepted, in units of the local gradient
+  float sigma_depth = 1.f;      // depth difference accepted, in units of the local gradient
   // Where the importance map is S, sigma_luminance is multiplied by 1 - saliency_strength S,
   // in [0, 1): 0 ignores the map. 0.5 halves the lighting test's tolerance where people look
   // (3 % less map-weighted RMSE in the test room, 1 % in the tables room, docs/denoise.md).
@@ -57,7 +57,7 @@ struct Options {
   // this factor (or, with one sample, when it stands this many squared deviations out).
   float outlier_ratio = 64.f;
   bool report_remaining = false;  // fill Stats::remaining
-  int threads = 0;  // 0: all cores
+  int threads = 0;                // 0: all cores
 };
 
 struct Stats {
@@ -66,9 +66,9 @@ struct Stats {
   // filter leaves (the variance of the weighted mean the passes carry over the input's), in
   // [0, 1]; 1 where the pixel did not count. What a sample there still buys after denoising.
   ImageF remaining;
-  uint64_t outliers = 0;        // pixels found to be fireflies
-  uint64_t nonfinite_in = 0;    // input pixels with a NaN or infinite value (left out)
-  size_t bytes = 0;             // working memory
+  uint64_t outliers = 0;      // pixels found to be fireflies
+  uint64_t nonfinite_in = 0;  // input pixels with a NaN or infinite value (left out)
+  size_t bytes = 0;           // working memory
 };
 
 // Throws std::invalid_argument when a buffer is missing, the sizes differ or an option is out of

@@ -49,10 +49,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const std::vector<ImageF> ch = read_channels(
-        argv[1], {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y",
-                  "normal.Z", "depth.Z", "emitted.R", "emitted.G", "emitted.B", "variance.Y",
-                  "samples.Y"});
+    const std::vector<ImageF> ch =
+        read_channels(argv[1], {"R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X",
+                                "normal.Y", "normal.Z", "depth.Z", "emitted.R", "emitted.G",
+                                "emitted.B", "variance.Y", "samples.Y"});
     const int W = ch[0].width, H = ch[0].height;
     const size_t n = size_t(W) * size_t(H);
     ImageRGB colour(W, H), albedo(W, H), normal(W, H), emitted(W, H);
@@ -79,8 +79,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> variants;
     for (int i = first_variant; i < argc; ++i) variants.push_back(argv[i]);
     if (variants.empty())
-      variants = {"passes=5", "passes=4", "passes=6", "sl=2", "sl=8", "sn=16", "sn=256", "sz=4",
-                  "out=4", "out=64"};
+      variants = {"passes=5", "passes=4", "passes=6", "sl=2",  "sl=8",
+                  "sn=16",    "sn=256",   "sz=4",     "out=4", "out=64"};
     const auto report = [&](const std::string& name, const ImageRGB& img, double s) {
       std::printf("%-28s relmse %.5f  ssim %.4f  psnr %6.2f", name.c_str(), relmse(img, ref),
                   ssim(display_luminance(img), display_luminance(ref)), psnr(img, ref));
@@ -89,8 +89,8 @@ int main(int argc, char** argv) {
     };
     report("raw", colour, 0.0);
     for (const std::string& v : variants) {
-      denoise::Input in{&colour, &albedo, &normal, &depth, &emitted, &m2, &counts,
-                        map.empty() ? nullptr : &map};
+      denoise::Input in{&colour,  &albedo, &normal, &depth,
+                        &emitted, &m2,     &counts, map.empty() ? nullptr : &map};
       denoise::Stats st;
       const ImageRGB out = denoise::denoise(in, parse_variant(v), &st);
       report(v, out, st.seconds);

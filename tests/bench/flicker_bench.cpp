@@ -45,7 +45,8 @@ Flicker flicker(const std::string& ref, const std::string& seq, int first, int l
       const vec3 e = (d1.pixels[i] - d0.pixels[i]) - (r1.pixels[i] - r0.pixels[i]);
       s_lin += double(glm::dot(e, e));
       n_lin += 3;
-      const double ey = double(dy1.pixels[i] - dy0.pixels[i]) - double(ry1.pixels[i] - ry0.pixels[i]);
+      const double ey =
+          double(dy1.pixels[i] - dy0.pixels[i]) - double(ry1.pixels[i] - ry0.pixels[i]);
       s_luma += ey * ey;
       ++n_luma;
     }
@@ -68,8 +69,7 @@ int main(int argc, char** argv) {
     }
   }
   if (patterns.size() < 2 || first < 0 || last <= first) {
-    std::fprintf(stderr, "usage: %s REFERENCE_PATTERN SEQUENCE_PATTERN... --frames A-B\n",
-                 argv[0]);
+    std::fprintf(stderr, "usage: %s REFERENCE_PATTERN SEQUENCE_PATTERN... --frames A-B\n", argv[0]);
     return 2;
   }
   try {

@@ -1,6 +1,6 @@
 // What any allocation of samples could reach if it knew each pixel's expected error curve, for
-// issue 17's equal-work target (docs/benchmarks.md, "Run time against error"). For a bundled scene's bench
-// frame at 900x900 (the middle frame, as `selective bench` renders it):
+// issue 17's equal-work target (docs/benchmarks.md, "Run time against error"). For a bundled
+// scene's bench frame at 900x900 (the middle frame, as `selective bench` renders it):
 //   1. K independent uniform renders at each of 2, 8 and 32 spp give each pixel's mean squared
 //      display-luma error against the reference, 3x3-pooled;
 //   2. a power law e_i(n) = c_i n^-a_i is fitted per pixel (least squares in log-log), and, as
