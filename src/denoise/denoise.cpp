@@ -12,6 +12,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sel::denoise {
@@ -114,28 +115,16 @@ void tap_row_n(const TapRow& t, size_t row, ptrdiff_t qrow, int xa, int xb, floa
   }
 }
 
+// tap_row_n for 0 to 8 squarings (the normals' exponent 1 to 256), chosen at run time.
+template <size_t... K>
+constexpr auto tap_rows(std::index_sequence<K...>) {
+  return std::array{&tap_row_n<int(K)>...};
+}
+constexpr auto kTapRows = tap_rows(std::make_index_sequence<9>{});
+
 void tap_row(const TapRow& t, int squarings, size_t row, ptrdiff_t qrow, int xa, int xb, float h,
              float inv_dist) {
-  switch (squarings) {
-    case 0:
-      return tap_row_n<0>(t, row, qrow, xa, xb, h, inv_dist);
-    case 1:
-      return tap_row_n<1>(t, row, qrow, xa, xb, h, inv_dist);
-    case 2:
-      return tap_row_n<2>(t, row, qrow, xa, xb, h, inv_dist);
-    case 3:
-      return tap_row_n<3>(t, row, qrow, xa, xb, h, inv_dist);
-    case 4:
-      return tap_row_n<4>(t, row, qrow, xa, xb, h, inv_dist);
-    case 5:
-      return tap_row_n<5>(t, row, qrow, xa, xb, h, inv_dist);
-    case 6:
-      return tap_row_n<6>(t, row, qrow, xa, xb, h, inv_dist);
-    case 7:
-      return tap_row_n<7>(t, row, qrow, xa, xb, h, inv_dist);
-    default:
-      return tap_row_n<8>(t, row, qrow, xa, xb, h, inv_dist);
-  }
+  kTapRows[size_t(std::clamp(squarings, 0, 8))](t, row, qrow, xa, xb, h, inv_dist);
 }
 
 float median(float* v, int n) {
