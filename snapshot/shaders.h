@@ -42,8 +42,18 @@ inline const char* kAlphaMask = R"(
 uniform sampler2D alpha_map;  // the colour texture (white where there is none)
 uniform float alpha_factor;   // the base colour factor's alpha
 uniform float alpha_cutoff;   // < 0: this draw's material is opaque
+// BLEND (Material::alpha_blend) as coverage: the cutoff is a 4x4 ordered dither's threshold,
+// so alpha a keeps a of the pixels, which the saliency's coarse levels see as a mix.
+uniform int alpha_dither;
+const float kBayer[16] = float[16](0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0,
+                                   3.0, 11.0, 1.0, 9.0, 15.0, 7.0, 13.0, 5.0);
 void alpha_test(vec2 uv) {
-  if (alpha_factor * textureLod(alpha_map, uv, 0.0).a < alpha_cutoff) discard;
+  float cut = alpha_cutoff;
+  if (alpha_dither != 0) {
+    ivec2 q = ivec2(gl_FragCoord.xy) & 3;
+    cut = (kBayer[q.y * 4 + q.x] + 0.5) / 16.0;
+  }
+  if (alpha_factor * textureLod(alpha_map, uv, 0.0).a < cut) discard;
 }
 #endif
 )";
@@ -333,12 +343,13 @@ float sun_shadow(LightGpu l, vec3 p, vec3 n) {
 }
 #endif
 
-// scene.h's spot_falloff (glTF's): t^2, t the cosine's place between the cones.
-float spot_falloff(float c, float cos_inner, float cos_outer) {
-  float span = cos_inner - cos_outer;
+// scene.h's spot_falloff (Blender's): cos times a smoothstep between the outer cone and
+// cos_full; 1 for lights without a cone (cos_outer < -1).
+float spot_falloff(float c, float cos_full, float cos_outer) {
+  float span = cos_full - cos_outer;
   float t = span > 1e-6 ? (c - cos_outer) / span : (c >= cos_outer ? 1.0 : 0.0);
   t = clamp(t, 0.0, 1.0);
-  return t * t;
+  return cos_outer < -1.5 ? 1.0 : t * t * (3.0 - 2.0 * t) * c;
 }
 
 // tracer/bsdf.h's smooth_lobes: f * cos_i of the diffuse and GGX lobes.

@@ -94,6 +94,11 @@ struct DrawRange {
   GLsizei count = 0;
   uint32_t material = 0;
   RangeAlpha alpha = RangeAlpha::kOpaque;
+  // kMasked by BLEND's coverage (the shader's dither); `cover` is its alpha factor, with the
+  // texture's mean alpha folded in where the mesh has no uvs to read the texture by.
+  bool dither = false;
+  float cover = 1.f;
+  bool sample_map = false;  // the colour texture's alpha is read per fragment
 };
 
 struct GpuMesh {
@@ -323,7 +328,7 @@ GLuint upload_texture(const Texture& t) {
   GLuint id = 0;
   glGenTextures(1, &id);
   glBindTexture(GL_TEXTURE_2D, id);
-  glTexStorage2D(GL_TEXTURE_2D, levels, GL_SRGB8_ALPHA8, w, h);
+  glTexStorage2D(GL_TEXTURE_2D, levels, t.linear ? GL_RGBA8 : GL_SRGB8_ALPHA8, w, h);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   // Row 0 is the image's top, v = 0, and GL's t = 0 is the first row given: uv needs no flip.
   glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE,
@@ -346,7 +351,8 @@ struct Program {
   // The per-draw uniforms of the surface passes, looked up once: draw_surface runs per object.
   GLint model = -1, model_view = -1, model_view_proj = -1, prev_clip_from_object = -1,
         normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1,
-        colour_map = -1, emission_map = -1, alpha_map = -1, alpha_factor = -1, alpha_cutoff = -1;
+        colour_map = -1, emission_map = -1, alpha_map = -1, alpha_factor = -1, alpha_cutoff = -1,
+        alpha_dither = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -363,6 +369,7 @@ struct Program {
     alpha_map = loc("alpha_map");
     alpha_factor = loc("alpha_factor");
     alpha_cutoff = loc("alpha_cutoff");
+    alpha_dither = loc("alpha_dither");
   }
 };
 
@@ -583,7 +590,16 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     throw GlError("the snapshot numbers faces in 31 bits: at most 2147483647 triangles, the "
                   "scene has " + std::to_string(scene.triangle_count()));
   // Textures, and per material its maps and the entry the passes without uvs use.
-  for (const Texture& t : scene.textures) im.textures.push_back(upload_texture(t));
+  // Only the maps the preview draws with: the colour and emission textures (the data maps,
+  // metallic-roughness, normal and transmission, enter by their means, single_material).
+  {
+    std::vector<bool> drawn(scene.textures.size(), false);
+    for (const Material& m : scene.materials)
+      for (int32_t t : {m.colour_texture, m.emission_texture})
+        if (t >= 0 && size_t(t) < drawn.size()) drawn[size_t(t)] = true;
+    for (size_t t = 0; t < scene.textures.size(); ++t)
+      im.textures.push_back(drawn[t] ? upload_texture(scene.textures[t]) : 0u);
+  }
   {
     static const uint8_t kWhite[4] = {255, 255, 255, 255};
     glGenTextures(1, &im.white_texture);
@@ -595,7 +611,11 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   }
   const auto texture_of = [&](int32_t index) { return material_texture(scene.textures, index); };
   std::vector<MaterialGpu> mats;
-  for (const Material& m : scene.materials) mats.push_back(gpu_material(m));
+  // Each material as one of Radiance's (the glTF blend by its maps' means), once per scene.
+  std::vector<Material> single;
+  single.reserve(scene.materials.size());
+  for (const Material& m : scene.materials) single.push_back(single_material(scene.textures, m));
+  for (const Material& m : single) mats.push_back(gpu_material(m));
   for (uint32_t k = 0; k < scene.materials.size(); ++k) {
     const Material& m = scene.materials[k];
     const Texture* colour = texture_of(m.colour_texture);
@@ -608,7 +628,10 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     if (!colour && !emission) continue;
     // The tracer's stand-in where there is no uv, Texture::mean.
     im.forward_material.back() = uint32_t(mats.size());
-    mats.push_back(gpu_material(mean_material(scene.textures, m)));
+    Material mean = single[k];
+    if (colour) mean.colour *= colour->mean();
+    if (emission) mean.emission *= emission->mean();
+    mats.push_back(gpu_material(mean));  // mean_material, without scanning the data maps again
   }
   if (mats.empty()) mats.push_back({});
 
@@ -623,7 +646,7 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     const Mesh& m = scene.objects[i].mesh;
     for (const vec3& p : m.positions) im.object_boxes[i].extend(p);
     for (uint32_t mat : m.material) {
-      const MaterialType t = scene.materials[mat].type;
+      const MaterialType t = single[mat].type;
       if (t == MaterialType::Glass || t == MaterialType::Mirror) im.reflective[i] = true;
     }
     im.is_planar_mirror[i] = planar_mirror(m, scene.materials);
@@ -638,10 +661,20 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
       const Material& mat = scene.materials[r.material];
       if (!mat.masked()) continue;
       const Texture* colour = texture_of(mat.colour_texture);
-      if (colour && im.meshes[i].textured)
+      const bool per_fragment = colour && im.meshes[i].textured;
+      if (mat.alpha_blend) {
+        const float mean = colour ? colour->mean_alpha() : 1.f;
+        r.dither = true;
+        r.sample_map = per_fragment;
+        r.cover = mat.alpha * (per_fragment ? 1.f : mean);
+        if (mat.alpha * mean < 1.f) r.alpha = RangeAlpha::kMasked;
+      } else if (per_fragment) {
         r.alpha = RangeAlpha::kMasked;
-      else if (mat.alpha * (colour ? colour->mean_alpha() : 1.f) < mat.alpha_cutoff)
+        r.sample_map = true;
+        r.cover = mat.alpha;
+      } else if (mat.alpha * (colour ? colour->mean_alpha() : 1.f) < mat.alpha_cutoff) {
         r.alpha = RangeAlpha::kHidden;
+      }
       im.meshes[i].masked = im.meshes[i].masked || r.alpha != RangeAlpha::kOpaque;
     }
     im.any_masked = im.any_masked || im.meshes[i].masked;
@@ -1113,10 +1146,11 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
     if (alpha_test) {
       const Material& m = scene->materials[r.material];
       const bool cut = r.alpha == RangeAlpha::kMasked;
-      glUniform1f(p.alpha_cutoff, cut ? m.alpha_cutoff : -1.f);
-      glUniform1f(p.alpha_factor, m.alpha);
+      glUniform1f(p.alpha_cutoff, cut ? (r.dither ? 0.f : m.alpha_cutoff) : -1.f);
+      glUniform1i(p.alpha_dither, cut && r.dither ? 1 : 0);
+      glUniform1f(p.alpha_factor, r.cover);
       glActiveTexture(GL_TEXTURE11);
-      glBindTexture(GL_TEXTURE_2D, cut ? material_maps[r.material][0] : white_texture);
+      glBindTexture(GL_TEXTURE_2D, cut && r.sample_map ? material_maps[r.material][0] : white_texture);
     }
     glUniform1ui(p.material, forward_material[r.material]);
     if (p.face_base >= 0) glUniform1ui(p.face_base, GLuint(first_face[i] + size_t(r.first / 3)));

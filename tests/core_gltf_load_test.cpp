@@ -264,7 +264,8 @@ TEST_F(GltfTest, MaterialsMapOntoPlasticMetalGlassAndLights) {
 
 // The specification mixes transmission into the dielectric part only: metallic first, then
 // transmission of what is left. So metallic 1 with transmission 1 is metal (TransmissionTest's
-// metal row), and the heaviest of metal m, glass (1 - m) t and plastic (1 - m)(1 - t) decides.
+// metal row), transmission 1 alone is glass, and the rest keep the blend's weights for the
+// tracer to mix per hit (tracer_blend_test.cpp renders them).
 TEST_F(GltfTest, MetallicComesBeforeTransmission) {
   Doc d;
   d.meshes = R"([{"primitives": [{"attributes": {"POSITION": 0}, "material": 0},
@@ -277,13 +278,24 @@ TEST_F(GltfTest, MetallicComesBeforeTransmission) {
            std::to_string(m) + "}}";
   };
   d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission"], "materials": [)" + mat(1, 1) +
-           "," + mat(0.3, 0.9) + "," + mat(0.6, 1) + "," + mat(0.2, 0.4) + "]";
+           "," + mat(0.3, 0.9) + "," + mat(0, 1) + "," + mat(0.2, 0.4) + "]";
   const Scene s = load(d);
   ASSERT_GE(s.materials.size(), 4u);
-  EXPECT_EQ(s.materials[0].type, MaterialType::Metal);    // 1 against glass 0
-  EXPECT_EQ(s.materials[1].type, MaterialType::Glass);    // glass 0.63
-  EXPECT_EQ(s.materials[2].type, MaterialType::Metal);    // 0.6 against glass 0.4
-  EXPECT_EQ(s.materials[3].type, MaterialType::Plastic);  // plastic 0.48, glass 0.32, metal 0.2
+  EXPECT_EQ(s.materials[0].type, MaterialType::Metal);  // metallic 1: no glass left
+  EXPECT_FLOAT_EQ(s.materials[0].specularity, 1.f);
+  EXPECT_EQ(s.materials[2].type, MaterialType::Glass);  // transmission 1, no metal
+  for (int k : {1, 3}) {
+    const Material& m = s.materials[size_t(k)];
+    EXPECT_EQ(m.type, MaterialType::Plastic) << k;
+    EXPECT_TRUE(m.blended()) << k;
+  }
+  EXPECT_FLOAT_EQ(s.materials[1].metallic, 0.3f);
+  EXPECT_FLOAT_EQ(s.materials[1].transmission, 0.9f);
+  EXPECT_FLOAT_EQ(s.materials[3].metallic, 0.2f);
+  EXPECT_FLOAT_EQ(s.materials[3].transmission, 0.4f);
+  // The preview's one type: glass where its share (1 - m) t is at least a half.
+  EXPECT_EQ(single_material({}, s.materials[1]).type, MaterialType::Glass);  // 0.63
+  EXPECT_EQ(single_material({}, s.materials[3]).type, MaterialType::Plastic);  // 0.32
 }
 
 TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
@@ -403,15 +415,8 @@ TEST_F(GltfTest, AlphaModesMapToACutoffOrCoverage) {
   EXPECT_FALSE(s.materials[0].alpha_blend);
   EXPECT_FALSE(s.materials[4].masked());
   EXPECT_FLOAT_EQ(s.materials[4].alpha, 1.f);
-  int blend_warnings = 0;
-  for (const auto& w : warnings) blend_warnings += contains(w, "BLEND");
-  EXPECT_EQ(blend_warnings, 1);
-  for (const auto& w : warnings)
-    if (contains(w, "BLEND")) {
-      EXPECT_TRUE(contains(w, "material 2 \"decal\"")) << w;
-      EXPECT_TRUE(contains(w, "coverage (a ray passes with probability 1 - alpha)")) << w;
-      EXPECT_TRUE(contains(w, "the preview as MASK at 0.5")) << w;
-    }
+  // Both the tracer and the preview render BLEND as coverage now: nothing to warn about.
+  for (const auto& w : warnings) EXPECT_FALSE(contains(w, "BLEND")) << w;
 }
 
 TEST_F(GltfTest, BadAlphaModesAndCutoffsAreRefused) {
@@ -473,7 +478,8 @@ TEST_F(GltfTest, PunctualLightsKeepTheirKindIntensityAndPlacement) {
   expect_near(v.lights[0].position, vec3(1.f, 2.f, 3.f));
   expect_near(v.lights[1].position, vec3(0.f, -1.f, 0.f));
   expect_near(v.lights[1].direction, vec3(0.f, 1.f, 0.f));  // -z rotated 90 degrees about x
-  EXPECT_NEAR(v.lights[1].cos_inner, std::cos(0.2f), 1e-6f);
+  // Blender's blend 1 - inner / outer = 0.6 of the way from cos_outer to 1 (spot_cos_full).
+  EXPECT_NEAR(v.lights[1].cos_inner, std::cos(0.5f) + (1 - std::cos(0.5f)) * 0.6f, 1e-6f);
   EXPECT_NEAR(v.lights[1].cos_outer, std::cos(0.5f), 1e-6f);
   expect_near(v.lights[2].direction, vec3(0.f, 0.f, -1.f));
   // A scene with lights gets no studio look.
@@ -555,14 +561,25 @@ TEST_F(GltfTest, AnimatedLightsGetAKeyPerFrame) {
 
 TEST_F(GltfTest, OtherExtensionsUsedAreNamedInOneWarning) {
   Doc d;
-  d.rest = R"(, "extensionsUsed": ["KHR_materials_clearcoat", "KHR_materials_ior", "EXT_foo"])";
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_clearcoat", "KHR_materials_ior", "EXT_foo",
+                                   "KHR_materials_volume", "KHR_materials_sheen", "EXT_bar",
+                                   "KHR_materials_specular", "KHR_texture_transform"])";
   std::vector<std::string> warnings;
   load(d, {}, &warnings);
   std::string all;
   for (const auto& w : warnings) all += w + "\n";
-  EXPECT_TRUE(
-      contains(all, "extensions not supported and ignored: KHR_materials_clearcoat, EXT_foo\n"))
-      << all;
+  // The unknown ones in one line; Blender's that are dropped each say what is lost; the mapped
+  // ones (ior, specular, texture transform) in none.
+  EXPECT_TRUE(contains(all, "extensions not supported and ignored: EXT_foo, EXT_bar\n")) << all;
+  EXPECT_TRUE(contains(all, "KHR_materials_clearcoat: the clear coat layer is not rendered"));
+  EXPECT_TRUE(contains(all, "KHR_materials_sheen: the sheen layer is not rendered"));
+  EXPECT_TRUE(contains(all, "KHR_materials_volume: its absorption"));
+  EXPECT_FALSE(contains(all, "KHR_materials_ior")) << all;
+  EXPECT_FALSE(contains(all, "KHR_materials_specular")) << all;
+  EXPECT_FALSE(contains(all, "KHR_texture_transform")) << all;
+  size_t about_extensions = 0;
+  for (const auto& w : warnings) about_extensions += contains(w, "KHR_") || contains(w, "EXT_");
+  EXPECT_EQ(about_extensions, 4u) << all;
 }
 
 // ---- animation ----------------------------------------------------------------------------------

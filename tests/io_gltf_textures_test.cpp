@@ -264,17 +264,31 @@ TEST_F(HandMade, AMissingOrBrokenImageIsRefusedByName) {
   EXPECT_TRUE(contains(cut, "image 0 \"cut.png\": cannot decode")) << cut;
 }
 
-TEST_F(HandMade, UnusedTextureKindsCostNothing) {
-  // A normal map whose file is missing: not rendered, so only a warning.
-  const fs::path p = write(R"({"normalTexture": {"index": 0}})",
-                           R"(, "textures": [{"source": 0}], "images": [{"uri": "gone.png"}])");
-  std::vector<std::string> warnings;
-  const Scene s = load_scene(p.string(), with_decoder(), &warnings);
-  EXPECT_TRUE(s.textures.empty());
-  std::string all;
-  for (const auto& w : warnings) all += w + "\n";
-  EXPECT_TRUE(contains(all, "normal, occlusion and metallic-roughness textures are not used"))
-      << all;
+TEST_F(HandMade, OcclusionMapsAreNotReadAndOtherMapsMustExist) {
+  // An occlusion map is not used (the tracer finds its own occlusion): its missing file costs
+  // a warning only.
+  {
+    const fs::path p = write(R"({"occlusionTexture": {"index": 0}})",
+                             R"(, "textures": [{"source": 0}], "images": [{"uri": "gone.png"}])");
+    std::vector<std::string> warnings;
+    const Scene s = load_scene(p.string(), with_decoder(), &warnings);
+    EXPECT_TRUE(s.textures.empty());
+    std::string all;
+    for (const auto& w : warnings) all += w + "\n";
+    EXPECT_TRUE(contains(all, "occlusion textures are not used")) << all;
+  }
+  // A normal map is rendered: a missing file is refused, naming it.
+  for (const char* m : {R"({"normalTexture": {"index": 0}})",
+                        R"({"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0}}})"}) {
+    const fs::path p =
+        write(m, R"(, "textures": [{"source": 0}], "images": [{"uri": "gone.png"}])");
+    try {
+      load_scene(p.string(), with_decoder());
+      ADD_FAILURE() << m << " loaded";
+    } catch (const SceneError& e) {
+      EXPECT_TRUE(contains(e.what(), "gone.png")) << e.what();
+    }
+  }
 }
 
 TEST_F(HandMade, ATexturedPrimitiveWithoutUvsUsesTheMeanAndSaysSo) {

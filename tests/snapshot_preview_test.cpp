@@ -775,9 +775,9 @@ TEST(SnapshotPreview, PointLightGivesTheInverseSquareIrradiance) {
 }
 
 // A spot straight down, cones 20 and 30 degrees: I spot_falloff(cos) cos / d^2, so full
-// inside 20 degrees, black outside 30 and glTF's t^2 ramp between, where its angles say. Its
+// inside Blender's full cone (spot_cos_full), black outside 30 and its ramp between. Its
 // cone meets one cube face only, the one looking down: the others are not drawn.
-TEST(SnapshotPreview, SpotLightsItsConeWithGltfsFalloff) {
+TEST(SnapshotPreview, SpotLightsItsConeWithBlendersFalloff) {
   const float intensity = 2.f;
   const test::PlaneUnderLight p = floor_lit_by(
       punctual(PunctualType::kSpot, {0.f, 1.f, 0.f}, {0.f, -1.f, 0.f}, intensity, 20.f, 30.f));
@@ -786,7 +786,8 @@ TEST(SnapshotPreview, SpotLightsItsConeWithGltfsFalloff) {
   SnapshotStats st;
   const SnapshotBuffers b = snap.render(view, kW, kH, VisibilityMethod::kHistogram, &st);
   EXPECT_EQ(st.shadow_faces, 1u);
-  const float cos_inner = std::cos(glm::radians(20.f)), cos_outer = std::cos(glm::radians(30.f));
+  const float cos_inner = spot_cos_full(glm::radians(20.f), glm::radians(30.f));
+  const float cos_outer = std::cos(glm::radians(30.f));
   const double peak = p.albedo / M_PI * intensity;
   size_t inside = 0, ramp = 0, outside = 0;
   for (size_t i = 0; i < b.colour.size(); ++i) {

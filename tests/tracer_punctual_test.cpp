@@ -269,13 +269,15 @@ TEST(PunctualLights, MeshWithoutUvsTakesTheTexturesMeanColour) {
 }
 
 // cos at which a spot pointing straight down at a plane at distance h gives half its centre
-// value: the plane's irradiance is I falloff(cos) cos^3 / h^2, falloff glTF's
-// t^2, t = (cos - cos_outer) / (cos_inner - cos_outer) clamped to [0, 1]. Increasing in cos,
-// so bisection.
-double half_value_cos(double cos_inner, double cos_outer) {
+// value: the plane's irradiance is I falloff(cos) cos^3 / h^2, falloff Blender's (measured in
+// Cycles 3.4.1): cos smoothstep(t), t = (cos - cos_outer) / ((1 - cos_outer)(1 - inner / outer))
+// clamped to [0, 1]. Increasing in cos, so bisection.
+double half_value_cos(double inner, double outer) {
+  const double cos_outer = std::cos(outer);
+  const double smooth = (1.0 - cos_outer) * (1.0 - inner / outer);
   const auto g = [&](double c) {
-    const double t = std::clamp((c - cos_outer) / (cos_inner - cos_outer), 0.0, 1.0);
-    return t * t * c * c * c;
+    const double t = std::clamp((c - cos_outer) / smooth, 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t) * c * c * c * c;
   };
   double lo = cos_outer, hi = 1.0;
   for (int i = 0; i < 100; ++i) {
@@ -304,7 +306,7 @@ TEST(PunctualLights, SpotFallsToHalfWhereTheConePredictsAndIsDarkOutside) {
   const ImageRGB img = tracer.render_uniform(size, size, 256, opt);
   const double centre = double(f.colour.x) * 3.0 / (M_PI * h * h);
   EXPECT_NEAR(img.at(c0, c0).x, centre, 0.01 * centre);
-  const double c_half = half_value_cos(std::cos(inner), std::cos(outer));
+  const double c_half = half_value_cos(inner, outer);
   const double r_half_px = h * std::tan(std::acos(c_half)) / pixel;
   // Along the four half-axes from the centre: where the profile crosses half the centre value,
   // interpolated between pixel centres.

@@ -5,7 +5,11 @@
 //   plastic  f = kd/pi + ks * D G2 / (4 cos_o cos_i), kd = colour (1 - s), ks = s (white)
 //   metal    as plastic with ks = s * colour
 //   mirror   ideal reflection, weight colour
-//   glass    smooth dielectric: Fresnel reflection / refraction, transmission tinted by colour
+//   glass    dielectric: Fresnel reflection / refraction, transmission tinted by colour; smooth,
+//            or rough (alpha = roughness) with GGX microfacets (Walter et al. 2007), sampled
+//            through visible normals with weight G2 / G1 for either branch
+//   blend    glTF's metallic-roughness mix (Material::blended), made one of the above at each
+//            hit by blend_at: glass with the probability of its share, else the opaque rest
 // D is GGX (Trowbridge-Reitz) with alpha = roughness; Radiance uses Ward's Gaussian lobe with the
 // same alpha, we use GGX for its exact visible-normal sampling (Heitz 2018). G2 is the
 // height-correlated Smith term, so the specular lobe loses, never gains, energy. Roughness below
@@ -62,7 +66,86 @@ struct ShadingMaterial {
   const Texture* emission_texture = nullptr;
   vec3 colour_mean{1.f};
   vec3 emission_mean{1.f};
+  // glTF's blend (Material::blended) when it varies over the surface or is part glass: the
+  // lanes then take their material from blend_at at each hit. Its parameters before the maps:
+  bool blend = false;
+  vec3 base{1.f};          // Material::colour, clamped
+  float spec = 0.04f;      // the dielectric's specularity
+  float metallic = 0.f;    // Material::metallic
+  float glass = 0.f;       // Material::transmission
+  float perceptual = 0.f;  // sqrt(roughness): the metallic-roughness map's green multiplies it
+  const Texture* metal_rough_texture = nullptr;
+  const Texture* transmission_texture = nullptr;
+  const Texture* normal_texture = nullptr;
+  float normal_scale = 1.f;
+  vec3 metal_rough_mean{1.f};  // stand-ins without uvs, as colour_mean
+  float transmission_mean = 1.f;
 };
+
+// The flags of plastic's and metal's lobes from kd, ks and alpha.
+inline void set_smooth_lobes(ShadingMaterial& s) {
+  s.delta_spec = s.alpha < kDeltaAlpha;
+  const float ld = luminance(s.kd), ls = luminance(s.ks);
+  s.p_spec = ld + ls > 0.f ? ls / (ld + ls) : 0.f;
+  s.has_smooth = ld > 0.f || (!s.delta_spec && ls > 0.f);
+  s.scatters = ld + ls > 0.f;
+  s.lobe_choice = s.p_spec > 0.f && s.p_spec < 1.f;
+  s.ggx = !s.delta_spec && s.p_spec > 0.f;
+  s.lambertian = s.p_spec == 0.f;
+}
+
+// The flags of glass from its alpha. Smooth glass has only delta lobes. Rough glass's
+// reflection is a GGX lobe that light sampling evaluates (with the Fresnel term, smooth_lobes'
+// kFresnel): ks white, sampled with probability F inside bsdf_sample, so p_spec 1. Its
+// refraction is sampled only.
+inline void set_glass_lobes(ShadingMaterial& s) {
+  s.delta_spec = s.alpha < kDeltaAlpha;
+  s.kd = vec3(0.f);
+  s.ks = s.delta_spec ? vec3(0.f) : vec3(1.f);
+  s.p_spec = s.delta_spec ? 0.f : 1.f;
+  s.ggx = !s.delta_spec;
+  s.has_smooth = !s.delta_spec;
+  s.scatters = true;
+  s.lobe_choice = true;
+  s.lambertian = false;
+}
+
+// What a blended material's maps read at a hit (1 where it has none).
+struct BlendMaps {
+  vec3 colour{1.f};
+  float metal = 1.f;         // the metallic-roughness map's blue
+  float rough = 1.f;         // its green
+  float transmission = 1.f;  // the transmission map's red
+};
+
+// A blended material at one hit: glass with probability (1 - metallic) transmission (u_glass
+// decides), else the opaque rest, metal and dielectric renormalised to share 1:
+//   f = metal f_metal + (1 - metal) (t f_glass + (1 - t) f_dielectric)
+// so picking a part with the probability of its weight and shading it alone is an unbiased
+// estimate of the whole (each part's estimate, light sampling included, is unbiased on its own).
+inline ShadingMaterial blend_at(const ShadingMaterial& m, const BlendMaps& maps, float u_glass) {
+  ShadingMaterial t = m;
+  t.blend = false;
+  const vec3 c = glm::clamp(m.base * maps.colour, vec3(0.f), vec3(1.f));
+  const float metal = std::clamp(m.metallic * maps.metal, 0.f, 1.f);
+  const float r = std::clamp(m.perceptual * maps.rough, 0.f, 1.f);
+  const float glass = (1.f - metal) * std::clamp(m.glass * maps.transmission, 0.f, 1.f);
+  t.alpha = r * r;
+  if (u_glass < glass) {
+    t.type = MaterialType::Glass;
+    t.kt = c;
+    set_glass_lobes(t);
+    return t;
+  }
+  const float opaque = 1.f - glass;
+  const float share = opaque > 0.f ? std::min(metal / opaque, 1.f) : 1.f;
+  t.type = MaterialType::Plastic;
+  t.kd = c * (1.f - m.spec) * (1.f - share);
+  t.ks = vec3(m.spec * (1.f - share)) + c * share;
+  t.kt = vec3(1.f);
+  set_smooth_lobes(t);
+  return t;
+}
 
 inline ShadingMaterial make_shading_material(const Material& m,
                                              const std::vector<Texture>& textures = {}) {
@@ -82,14 +165,30 @@ inline ShadingMaterial make_shading_material(const Material& m,
     case MaterialType::Plastic:
     case MaterialType::Metal: {
       s.alpha = std::clamp(m.roughness, 0.f, 1.f);
-      s.delta_spec = s.alpha < kDeltaAlpha;
-      const float ld = luminance(s.kd), ls = luminance(s.ks);
-      s.p_spec = ld + ls > 0.f ? ls / (ld + ls) : 0.f;
-      s.has_smooth = ld > 0.f || (!s.delta_spec && ls > 0.f);
-      s.scatters = ld + ls > 0.f;
-      s.lobe_choice = s.p_spec > 0.f && s.p_spec < 1.f;
-      s.ggx = !s.delta_spec && s.p_spec > 0.f;
-      s.lambertian = s.p_spec == 0.f;
+      set_smooth_lobes(s);
+      if (m.type == MaterialType::Plastic && m.blended()) {
+        s.base = glm::clamp(m.colour, vec3(0.f), vec3(1.f));
+        s.spec = std::clamp(m.specularity, 0.f, 1.f);
+        s.metallic = std::clamp(m.metallic, 0.f, 1.f);
+        s.glass = std::clamp(m.transmission, 0.f, 1.f);
+        s.perceptual = std::sqrt(s.alpha);
+        s.ior = m.ior;
+        s.metal_rough_texture = material_texture(textures, m.metal_rough_texture);
+        s.transmission_texture = material_texture(textures, m.transmission_texture);
+        s.normal_texture = material_texture(textures, m.normal_texture);
+        s.normal_scale = m.normal_scale;
+        if (s.metal_rough_texture) s.metal_rough_mean = s.metal_rough_texture->mean();
+        if (s.transmission_texture) s.transmission_mean = s.transmission_texture->mean().r;
+        const float w_glass = (1.f - s.metallic) * s.glass;
+        // Per hit when something varies (a map) or the glass share is neither none nor all;
+        // otherwise the one material it always is.
+        s.blend = s.colour_texture || s.metal_rough_texture || s.transmission_texture ||
+                  s.normal_texture || (w_glass > 0.f && w_glass < 1.f);
+        if (!s.blend && w_glass >= 1.f) {
+          const ShadingMaterial g = blend_at(s, BlendMaps{}, 0.f);
+          s = g;
+        }
+      }
       break;
     }
     case MaterialType::Mirror:
@@ -100,8 +199,8 @@ inline ShadingMaterial make_shading_material(const Material& m,
       break;
     case MaterialType::Glass:
       s.ior = m.ior;
-      s.has_smooth = false;
-      s.lobe_choice = true;
+      s.alpha = std::clamp(m.roughness, 0.f, 1.f);
+      set_glass_lobes(s);
       break;
     case MaterialType::Light:
       s.scatters = false;
@@ -200,6 +299,13 @@ inline float fresnel_dielectric(float cos_i, float eta) {
   return 0.5f * (r_par * r_par + r_perp * r_perp);
 }
 
+// Smith's Lambda for GGX at a direction with cosine cos_t to the normal.
+inline float ggx_lambda(float cos_t, float alpha) {
+  const float c2 = cos_t * cos_t;
+  const float t2 = std::max(0.f, 1.f - c2) / std::max(c2, 1e-12f);
+  return 0.5f * (-1.f + std::sqrt(1.f + alpha * alpha * t2));
+}
+
 // --- The BSDF interface used by the integrator ---------------------------------------------------
 // wo points away from the surface with wo.z > 0 (the caller flips the frame to wo's side);
 // `front` says whether wo is on the geometric front side (glass: entering the medium).
@@ -220,15 +326,21 @@ struct SmoothLobesResult {
   float pdf;
 };
 
+// kFresnel: the GGX lobe is rough glass's reflection, weighted (in f and in the density) by the
+// dielectric Fresnel term F(wo . h) at eta, the lane's transmitted over incident index; lanes
+// with eta 0 are not glass and keep F = 1.
+template <bool kFresnel = false>
 [[gnu::always_inline]] inline SmoothLobesResult smooth_lobes(const float kd[3], const float ks[3],
                                                              float alpha, float p_spec, bool spec,
                                                              float wox, float woy, float woz,
-                                                             float wix, float wiy, float wiz) {
+                                                             float wix, float wiy, float wiz,
+                                                             float eta = 0.f) {
   const bool ok = (wiz > 0.f) & (woz > 0.f);  // & and ?: on values keep the code branch-free
   const float cd = wiz * kInvPi;
   // GGX terms; on lanes without the lobe (or with ok false) they may be NaN and are dropped.
   const float hx = wox + wix, hy = woy + wiy, hz = woz + wiz;
-  const float hz_unit = hz / std::sqrt(hx * hx + hy * hy + hz * hz);
+  const float inv_h = 1.f / std::sqrt(hx * hx + hy * hy + hz * hz);
+  const float hz_unit = hz * inv_h;
   const float a2 = alpha * alpha;
   const float dd = hz_unit * hz_unit * (a2 - 1.f) + 1.f;
   const float d = a2 / (kPi * dd * dd);
@@ -241,29 +353,91 @@ struct SmoothLobesResult {
   // Computed on every lane, then selected: a conditional division would be a branch.
   const float ggx_f = d / (1.f + lo + li) * inv_4cos_o;
   const float ggx_pdf = d / (1.f + lo) * inv_4cos_o;
-  const float spec_f = spec ? ggx_f : 0.f;
-  const float spec_pdf = spec ? ggx_pdf : 0.f;
+  float fresnel = 1.f;
+  if constexpr (kFresnel) {
+    // fresnel_dielectric without branches; total internal reflection gives 1.
+    const bool glass = eta > 0.f;
+    const float e = glass ? eta : 1.5f;
+    const float c = (wox * hx + woy * hy + woz * hz) * inv_h;
+    const float sin2_t = (1.f - c * c) / (e * e);
+    const float cos_t = std::sqrt(sin2_t < 1.f ? 1.f - sin2_t : 0.f);
+    const float r_par = (e * c - cos_t) / (e * c + cos_t);
+    const float r_perp = (c - e * cos_t) / (c + e * cos_t);
+    const float f = sin2_t >= 1.f ? 1.f : 0.5f * (r_par * r_par + r_perp * r_perp);
+    fresnel = glass ? f : 1.f;
+  }
+  const float spec_f = spec ? fresnel * ggx_f : 0.f;
+  const float spec_pdf = spec ? fresnel * ggx_pdf : 0.f;
   SmoothLobesResult r;
   for (int c = 0; c < 3; ++c) r.f[c] = ok ? kd[c] * cd + ks[c] * spec_f : 0.f;
   r.pdf = ok ? (1.f - p_spec) * cd + p_spec * spec_pdf : 0.f;
   return r;
 }
 
-inline SmoothLobesResult smooth_lobes(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
+// `front`: wo is on the geometric front (glass: outside), which sets rough glass's eta.
+inline SmoothLobesResult smooth_lobes(const ShadingMaterial& m, const vec3& wo, const vec3& wi,
+                                      bool front = true) {
   const float kd[3] = {m.kd.r, m.kd.g, m.kd.b}, ks[3] = {m.ks.r, m.ks.g, m.ks.b};
+  if (m.type == MaterialType::Glass)
+    return smooth_lobes<true>(kd, ks, m.alpha, m.p_spec, m.ggx, wo.x, wo.y, wo.z, wi.x, wi.y,
+                              wi.z, front ? m.ior : 1.f / m.ior);
   return smooth_lobes(kd, ks, m.alpha, m.p_spec, m.ggx, wo.x, wo.y, wo.z, wi.x, wi.y, wi.z);
 }
 
-// f * cos_i for the non-delta lobes.
-inline vec3 bsdf_eval(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
-  if (m.type != MaterialType::Plastic && m.type != MaterialType::Metal) return vec3(0.f);
-  const SmoothLobesResult r = smooth_lobes(m, wo, wi);
+// Whether light sampling evaluates the material: plastic, metal, and rough glass's reflection.
+inline bool has_smooth_eval(const ShadingMaterial& m) {
+  return m.type == MaterialType::Plastic || m.type == MaterialType::Metal ||
+         (m.type == MaterialType::Glass && m.ggx);
+}
+
+// f * cos_i for the non-delta lobes (rough glass: its reflection; its refraction is sampled
+// only, and reported as delta).
+inline vec3 bsdf_eval(const ShadingMaterial& m, const vec3& wo, const vec3& wi, bool front = true) {
+  if (!has_smooth_eval(m)) return vec3(0.f);
+  const SmoothLobesResult r = smooth_lobes(m, wo, wi, front);
   return {r.f[0], r.f[1], r.f[2]};
 }
 
-inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi) {
-  if (m.type != MaterialType::Plastic && m.type != MaterialType::Metal) return 0.f;
-  return smooth_lobes(m, wo, wi).pdf;
+inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi, bool front = true) {
+  if (!has_smooth_eval(m)) return 0.f;
+  return smooth_lobes(m, wo, wi, front).pdf;
+}
+
+// A rough dielectric (Walter et al. 2007): a microfacet normal h from the visible normals of wo,
+// then reflection with probability F(wo . h), else refraction through h. With h drawn from
+// D_wo(h) = G1(wo) D(h) (wo . h) / cos_o, f cos_i / pdf is G2(wo, wi) / G1(wo) for both
+// branches (Heitz 2018, section 2), times the tint and the (1 / eta)^2 radiance compression
+// for refraction. A reflection has the density F D G1(wo) / (4 cos_o), which smooth_lobes'
+// kFresnel also gives, so it is weighed against light sampling; a refraction is reported as
+// delta: light sampling reaches only the side wo is on, so the emitters a refracted ray finds
+// count fully, as after smooth glass.
+inline bool rough_dielectric_sample(const ShadingMaterial& m, const vec3& wo, bool front,
+                                    const vec2& u, float u_lobe, BsdfSample* s) {
+  const float eta = front ? m.ior : 1.f / m.ior;  // transmitted over incident
+  const vec3 h = ggx_sample_vndf(wo, m.alpha, u);
+  const float cos_oh = glm::dot(wo, h);
+  if (!(cos_oh > 0.f)) return false;
+  const float f = fresnel_dielectric(cos_oh, eta);
+  s->pdf = 0.f;
+  s->delta = true;
+  const float lo = ggx_lambda(wo.z, m.alpha);
+  if (u_lobe < f) {
+    s->wi = glm::reflect(-wo, h);
+    if (!(s->wi.z > 0.f)) return false;
+    s->weight = vec3((1.f + lo) / (1.f + lo + ggx_lambda(s->wi.z, m.alpha)));
+    s->delta = false;
+    s->pdf = smooth_lobes(m, wo, s->wi, front).pdf;
+    if (!(s->pdf > 0.f)) return false;
+    return true;
+  }
+  const float sin2_t = (1.f - cos_oh * cos_oh) / (eta * eta);
+  if (sin2_t >= 1.f) return false;  // F is 1 there: not reached
+  const float cos_t = std::sqrt(1.f - sin2_t);
+  s->wi = glm::normalize(-wo / eta + (cos_oh / eta - cos_t) * h);
+  if (!(s->wi.z < 0.f)) return false;
+  const float g = (1.f + lo) / (1.f + lo + ggx_lambda(-s->wi.z, m.alpha));
+  s->weight = m.kt * (g / (eta * eta));
+  return true;
 }
 
 // u: direction sample; u_lobe: lobe choice. Returns false when no direction could be made.
@@ -307,6 +481,7 @@ inline float bsdf_pdf(const ShadingMaterial& m, const vec3& wo, const vec3& wi) 
       s->delta = true;
       return true;
     case MaterialType::Glass: {
+      if (!m.delta_spec) return rough_dielectric_sample(m, wo, front, u, u_lobe, s);
       const float eta = front ? m.ior : 1.f / m.ior;  // transmitted over incident
       const float f = fresnel_dielectric(wo.z, eta);
       s->pdf = 0.f;

@@ -47,6 +47,10 @@ struct ObjectGeometry {
   const glm::uvec3* triangles = nullptr;
   const uint32_t* material = nullptr;
   const vec2* uvs = nullptr;  // one per position, or null (textures then use their mean)
+  // One per position, or null: Mesh::tangents, in world space for static objects (handedness
+  // flipped where the transform mirrors), object space for instanced ones.
+  const glm::vec4* tangents = nullptr;
+  std::vector<glm::vec4> world_tangents;
   bool instanced = false;
   mat4 to_world{1.f};
   mat3 normal_to_world{1.f};
@@ -98,7 +102,8 @@ struct Tracer::Impl {
   uint32_t frame = 0;
   float offset_abs = 1e-12f;            // smallest ray offset, from the scene's extent (tiny)
   bool coherent_camera_packets = true;  // false when the scene has instances (see trace_pixel)
-  bool colour_textures = false;         // some material has a colour texture
+  bool colour_textures = false;         // some material has a colour texture or is a blend
+  bool rough_glass = false;             // some material may be rough glass at a hit
   std::vector<AlphaMaterial> alpha;     // per scene material (ObjectGeometry::alpha)
   double build_s = 0;
 };
@@ -268,9 +273,11 @@ struct alignas(64) Lanes {
   int nee[kLanes];      // next-event estimation at this vertex
   int lobe[kLanes];     // the material picks a lobe with a random number
   int lambert[kLanes];  // plastic or metal without specular lobe: sampled in the vector loop
-  // Lanes on a colour-textured surface sample their BSDF from a copy of the material with the
-  // texture applied (the others read im.materials).
+  float eta[kLanes];    // rough glass: transmitted over incident index (its Fresnel); else 0
+  // Lanes on a colour-textured or blended surface (own set) sample their BSDF from their own
+  // copy of the material, worked out at the hit (the others read im.materials).
   ShadingMaterial lane_material[kLanes];
+  int own[kLanes];
   // Shading frame (t, b, n) and wo in it.
   float ft[3][kLanes], fb[3][kLanes], fn[3][kLanes];
   float wo[3][kLanes];
@@ -385,27 +392,96 @@ inline void resolve_shadows(const Tracer::Impl& im, Lanes& L, RTCIntersectContex
   }
 }
 
-// The colour textures of the lanes that scatter on textured materials: their reflectances and
-// lobe probability, and their copy of the material for bsdf_sample (stage_bounce).
-[[gnu::noinline]] inline void apply_colour_textures(const Tracer::Impl& im, Lanes& L) {
+// The shading normal at a hit of a normal-mapped material: the map's tangent-space normal
+// (2 texel - 1, x and y times the scale) in the frame (T, w N x T, N) of the interpolated
+// tangent and normal, on the side of `ns` (the interpolated normal, flipped to the side the ray
+// arrived from, `side`). Unchanged where the mesh has no tangents or the result is degenerate.
+inline vec3 mapped_normal(const ShadingMaterial& m, const ObjectGeometry& og, uint32_t prim,
+                          float u, float v, const vec3& ns, float side) {
+  if (!og.tangents || !og.uvs) return ns;
+  const glm::uvec3 tri = og.triangles[prim];
+  const float w = 1.f - u - v;
+  const glm::vec4 t4 = w * og.tangents[tri.x] + u * og.tangents[tri.y] + v * og.tangents[tri.z];
+  vec3 t(t4);
+  float hand = og.tangents[tri.x].w < 0.f ? -1.f : 1.f;
+  if (og.instanced) {
+    t = mat3(og.to_world) * t;
+    if (glm::determinant(mat3(og.to_world)) < 0.f) hand = -hand;
+  }
+  const vec3 n = side * ns;  // the interpolated normal's own orientation
+  t -= n * glm::dot(n, t);
+  const float tl = glm::length(t);
+  if (!(tl > 1e-12f)) return ns;
+  t /= tl;
+  const vec3 b = hand * glm::cross(n, t);
+  vec3 c = m.normal_texture->sample(uv_at(og, prim, u, v)) * 2.f - 1.f;
+  c.x *= m.normal_scale;
+  c.y *= m.normal_scale;
+  const vec3 mapped = c.x * t + c.y * b + c.z * n;
+  const float ml = glm::length(mapped);
+  if (!(ml > 1e-12f) || !std::isfinite(ml)) return ns;
+  return side * (mapped / ml);
+}
+
+// The lanes that scatter on colour-textured or blended materials: their own copy of the
+// material at the hit (for bsdf_sample in stage_bounce), its reflectances and lobe flags, and a
+// normal map's shading normal.
+[[gnu::noinline]] inline void apply_hit_materials(const Tracer::Impl& im, Lanes& L, int depth) {
   const RTCHit16& h = L.ray.hit;
   for (int k = 0; k < kLanes; ++k) {
     if (!L.scatter[k]) continue;
     const ShadingMaterial& m = im.materials[L.material[k]];
-    if (!m.colour_texture) continue;
+    if (!m.colour_texture && !m.blend) continue;
     const uint32_t top_id =
         h.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? h.instID[0][k] : h.geomID[k];
     const ObjectGeometry& og = im.objects[size_t(im.geom_object[top_id])];
-    const vec3 tex = texture_at(*m.colour_texture, m.colour_mean, og, h.primID[k], h.u[k], h.v[k]);
-    const ShadingMaterial& t = L.lane_material[k] = textured_material(m, tex);
+    const uint32_t prim = h.primID[k];
+    const float u = h.u[k], v = h.v[k];
+    L.own[k] = true;
+    if (!m.blend) {
+      const vec3 tex = texture_at(*m.colour_texture, m.colour_mean, og, prim, u, v);
+      L.lane_material[k] = textured_material(m, tex);
+    } else {
+      BlendMaps maps;
+      if (m.colour_texture) maps.colour = texture_at(*m.colour_texture, m.colour_mean, og, prim, u, v);
+      if (m.metal_rough_texture) {
+        const vec3 mr = texture_at(*m.metal_rough_texture, m.metal_rough_mean, og, prim, u, v);
+        maps.rough = mr.g;
+        maps.metal = mr.b;
+      }
+      if (m.transmission_texture)
+        maps.transmission = og.uvs ? m.transmission_texture->sample(uv_at(og, prim, u, v)).r
+                                   : m.transmission_mean;
+      // The part of the blend this path takes here: a number of its own for each vertex, from
+      // the pixel's seed and the sample's index (apart from the sampler's dimensions).
+      const uint32_t seed = hash_combine(L.pixel_seed[k], 0x80000000u + uint32_t(depth));
+      const float u_glass = u32_to_unit_float(hash_u32(seed ^ (L.index[k] * 0x9e3779b9U)));
+      L.lane_material[k] = blend_at(m, maps, u_glass);
+      if (m.normal_texture) {
+        const float side = L.front[k] ? 1.f : -1.f;
+        const vec3 ns(L.ns[0][k], L.ns[1][k], L.ns[2][k]);
+        const vec3 n = mapped_normal(m, og, prim, u, v, ns, side);
+        for (int c = 0; c < 3; ++c) L.ns[c][k] = n[c];
+        if (L.f_now[k])
+          for (int c = 0; c < 3; ++c) L.f_normal[c][k] = n[c];
+      }
+    }
+    const ShadingMaterial& t = L.lane_material[k];
     for (int c = 0; c < 3; ++c) {
       L.kd[c][k] = t.kd[c];
       L.ks[c][k] = t.ks[c];
     }
     L.p_spec[k] = t.p_spec;
+    L.alpha[k] = t.alpha;
+    L.ggx[k] = t.ggx;
+    L.nee[k] = L.nee[k] && t.has_smooth;  // stage_hits set it from nee && the base's has_smooth
+    L.lobe[k] = t.lobe_choice;
+    L.lambert[k] = t.lambertian;
+    L.eta[k] = t.type == MaterialType::Glass && t.ggx ? (L.front[k] ? t.ior : 1.f / t.ior) : 0.f;
     if (L.f_now[k]) {
       const vec3 a = material_albedo(t);
       for (int c = 0; c < 3; ++c) L.f_albedo[c][k] = L.beta[c][k] * a[c];
+      L.f_open[k] = t.scatters && !t.has_smooth;
     }
   }
 }
@@ -445,6 +521,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.lobe[k] = false;
     L.lambert[k] = false;
     L.material[k] = 0;
+    L.own[k] = false;
     L.f_now[k] = false;
     if (k >= lanes || !L.active[k]) continue;
     if (h.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
@@ -503,14 +580,17 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.alpha[k] = m.alpha;
     L.p_spec[k] = m.p_spec;
     L.ggx[k] = m.ggx;
-    L.nee[k] = nee && m.has_smooth;
+    // A blend's part is picked per hit (apply_hit_materials), which clears this where it is
+    // glass.
+    L.nee[k] = nee && (m.has_smooth || m.blend);
     L.lobe[k] = m.lobe_choice;
     L.lambert[k] = m.lambertian;
+    L.eta[k] = m.type == MaterialType::Glass && m.ggx ? (front ? m.ior : 1.f / m.ior) : 0.f;
     L.scatter[k] = true;
   }
-  // Colour textures in a pass of their own, so that scenes without them run the loop above
-  // unchanged.
-  if (im.colour_textures) apply_colour_textures(im, L);
+  // Colour textures and blends in a pass of their own, so that scenes without them run the
+  // loop above unchanged.
+  if (im.colour_textures) apply_hit_materials(im, L, depth);
   // Lanes that do not scatter get a well-formed vertex, so the vector stages compute on numbers.
   for (int k = 0; k < kLanes; ++k) {
     if (L.scatter[k]) continue;
@@ -522,6 +602,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.alpha[k] = 1.f;
     L.p_spec[k] = 0.f;
     L.ggx[k] = false;
+    L.eta[k] = 0.f;
   }
 }
 
@@ -611,7 +692,9 @@ inline void offset_lane(float px, float py, float pz, float nx, float ny, float 
 // with f = BSDF * cos at the receiver as for triangles; weight 1, as no BSDF-sampled ray can hit
 // them. Both kinds run through the same loop with selects; kPunctual (the table has punctual
 // lights) compiles their arithmetic in, so scenes of emissive triangles only pay nothing for it.
-template <bool kPunctual>
+// kFresnel: some lane may be rough glass (Tracer::Impl::rough_glass), whose reflection carries
+// the Fresnel term.
+template <bool kPunctual, bool kFresnel>
 inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
   // Gather what each lane needs of its light into local arrays first: the compiler cannot tell
   // the light table from the lane state, and would not vectorise a loop that reads one and
@@ -691,8 +774,9 @@ inline void stage_lights(const Tracer::Impl& im, Lanes& L) {
     const float wiz = dx * L.fn[0][k] + dy * L.fn[1][k] + dz * L.fn[2][k];
     const float kd[3] = {L.kd[0][k], L.kd[1][k], L.kd[2][k]};
     const float ks[3] = {L.ks[0][k], L.ks[1][k], L.ks[2][k]};
-    const SmoothLobesResult f = smooth_lobes(kd, ks, L.alpha[k], L.p_spec[k], L.ggx[k] != 0,
-                                             L.wo[0][k], L.wo[1][k], L.wo[2][k], wix, wiy, wiz);
+    const SmoothLobesResult f =
+        smooth_lobes<kFresnel>(kd, ks, L.alpha[k], L.p_spec[k], L.ggx[k] != 0, L.wo[0][k],
+                               L.wo[1][k], L.wo[2][k], wix, wiy, wiz, L.eta[k]);
     const int any_f = int(f.f[0] > 0.f) | int(f.f[1] > 0.f) | int(f.f[2] > 0.f);
     const float light_pdf = lpdf[k] * dist2 / (cos_l * larea[k]);
     float scale = power_heuristic(light_pdf, f.pdf) / light_pdf;
@@ -755,8 +839,7 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
   }
   for (int k = 0; k < kLanes; ++k) {
     if (!L.scatter[k] || L.lambert[k]) continue;
-    const ShadingMaterial& base = im.materials[L.material[k]];
-    const ShadingMaterial& m = base.colour_texture ? L.lane_material[k] : base;
+    const ShadingMaterial& m = L.own[k] ? L.lane_material[k] : im.materials[L.material[k]];
     const float u_lobe = L.lobe[k] ? L.u_lobe[k] : 0.5f;
     BsdfSample s;
     if (!bsdf_sample(m, {L.wo[0][k], L.wo[1][k], L.wo[2][k]}, L.front[k],
@@ -903,10 +986,11 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       const bool rr = options.russian_roulette && depth + 1 >= kRouletteStartDepth;
       stage_samples(L, depth, any_nee, any_lobe, rr);
       if (any_nee) {
-        if (im.lights.has_punctual())
-          stage_lights<true>(im, L);
+        const bool punctual = im.lights.has_punctual();
+        if (im.rough_glass)
+          punctual ? stage_lights<true, true>(im, L) : stage_lights<false, true>(im, L);
         else
-          stage_lights<false>(im, L);
+          punctual ? stage_lights<true, false>(im, L) : stage_lights<false, false>(im, L);
         uint32_t shadows = 0;
         for (int k = 0; k < kLanes; ++k) shadows += L.pending[k];
         counters->shadow_rays += shadows;

@@ -93,8 +93,11 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
   im.materials.reserve(scene.materials.size());
   for (const Material& m : scene.materials)
     im.materials.push_back(make_shading_material(m, scene.textures));
-  for (const ShadingMaterial& m : im.materials)
-    im.colour_textures = im.colour_textures || m.colour_texture != nullptr;
+  for (const ShadingMaterial& m : im.materials) {
+    im.colour_textures = im.colour_textures || m.colour_texture != nullptr || m.blend;
+    im.rough_glass = im.rough_glass || (m.type == MaterialType::Glass && m.ggx) ||
+                     (m.blend && m.glass > 0.f);
+  }
   im.background = scene.background;
   im.alpha.resize(scene.materials.size());
   bool any_masked = false;
@@ -163,6 +166,15 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
         for (size_t v = 0; v < o.mesh.normals.size(); ++v)
           og.world_normals[v] = glm::normalize(nm * o.mesh.normals[v]);
       }
+      if (o.mesh.tangents.size() == o.mesh.positions.size() && og.uvs) {
+        const float hand = glm::determinant(mat3(m)) < 0.f ? -1.f : 1.f;
+        og.world_tangents.resize(o.mesh.tangents.size());
+        for (size_t v = 0; v < o.mesh.tangents.size(); ++v) {
+          const glm::vec4& t = o.mesh.tangents[v];
+          og.world_tangents[v] = glm::vec4(mat3(m) * vec3(t), hand * t.w);
+        }
+        og.tangents = og.world_tangents.data();
+      }
       og.face_normals.resize(o.mesh.triangles.size());
       for (size_t f = 0; f < o.mesh.triangles.size(); ++f) {
         const glm::uvec3 t = o.mesh.triangles[f];
@@ -181,6 +193,8 @@ Tracer::Tracer(const Scene& scene) : impl_(std::make_unique<Impl>()) {
     } else {
       og.positions = o.mesh.positions.data();
       og.normals = o.mesh.has_normals() ? o.mesh.normals.data() : nullptr;
+      if (o.mesh.tangents.size() == o.mesh.positions.size() && og.uvs)
+        og.tangents = o.mesh.tangents.data();
       og.child = rtcNewScene(device);
       RTCGeometry g = make_triangle_geometry(device, o.mesh.positions, o.mesh.triangles, masked);
       rtcAttachGeometry(og.child, g);

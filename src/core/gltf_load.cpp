@@ -145,13 +145,15 @@ const std::map<std::string_view, Kind>& schema_kinds() {
                    "wrapS",      "wrapT"})
       k[n] = Kind::Index;
     for (auto n : {"strength", "metallicFactor", "roughnessFactor", "alphaCutoff", "yfov", "znear",
-                   "zfar", "aspectRatio", "xmag", "ymag"})
+                   "zfar", "aspectRatio", "xmag", "ymag", "transmissionFactor", "ior",
+                   "emissiveStrength", "specularFactor"})
       k[n] = Kind::Number;
     k["scale"] = Kind::NumberOrArray;  // a texture's scale, or a node's
     // A primitive's indices or a sparse accessor's; a buffer view's target or a channel's.
     k["indices"] = k["target"] = Kind::IndexOrObject;
     for (auto n : {"extensions", "pbrMetallicRoughness", "normalTexture", "occlusionTexture",
-                   "emissiveTexture", "baseColorTexture", "metallicRoughnessTexture", "asset",
+                   "emissiveTexture", "baseColorTexture", "metallicRoughnessTexture",
+                   "transmissionTexture", "asset",
                    "perspective", "orthographic", "attributes", "sparse", "values"})
       k[n] = Kind::Object;
     // clang-format off
@@ -280,9 +282,16 @@ void check_schema_of_file(const std::string& path, bool binary) {
 
 // Extensions whose properties the mapping reads; the others in kKnownExtensions only cost
 // fidelity and are named in a warning.
-const std::set<std::string> kMappedExtensions = {"KHR_lights_punctual", "KHR_texture_transform",
-                                                 "KHR_materials_emissive_strength",
-                                                 "KHR_materials_transmission", "KHR_materials_ior"};
+const std::set<std::string> kMappedExtensions = {
+    "KHR_lights_punctual",        "KHR_texture_transform", "KHR_materials_emissive_strength",
+    "KHR_materials_transmission", "KHR_materials_ior",     "KHR_materials_specular"};
+// Known extensions that are dropped, and what the render loses (docs/scenes.md, "glTF").
+const std::map<std::string, std::string> kDroppedExtensions = {
+    {"KHR_materials_volume",
+     "its absorption (attenuationColor, attenuationDistance) and thickness are not rendered: "
+     "glass is clear inside, tinted at its surface only"},
+    {"KHR_materials_clearcoat", "the clear coat layer is not rendered"},
+    {"KHR_materials_sheen", "the sheen layer is not rendered"}};
 
 struct Sampler {
   enum class Interp { Step, Linear, Cubic } interp = Interp::Linear;
@@ -391,7 +400,8 @@ class Reader {
   std::vector<bool> animated_;  // the node or an ancestor is animated
   std::vector<Sampler> samplers_;
   std::map<int, Mesh> mesh_cache_;
-  std::map<int, int32_t> texture_cache_;  // glTF texture -> index in model_out_.textures
+  // glTF texture (-2 - index for its linear decoding) -> index in model_out_.textures
+  std::map<int, int32_t> texture_cache_;
   // Which TEXCOORD_n a textured material reads (-1: untextured), and the KHR_texture_transform
   // that maps it (uv' = offset + rotation (scale uv)), applied to the mesh's uvs at load.
   struct UvMapping {
@@ -452,8 +462,14 @@ class Reader {
       if (!kKnownExtensions.count(e))
         fail("the file requires the extension " + e + ", which is not supported");
     std::string ignored;
-    for (const std::string& e : m_.extensionsUsed)
-      if (!kMappedExtensions.count(e)) ignored += (ignored.empty() ? "" : ", ") + e;
+    for (const std::string& e : m_.extensionsUsed) {
+      if (kMappedExtensions.count(e)) continue;
+      if (const auto it = kDroppedExtensions.find(e); it != kDroppedExtensions.end()) {
+        warn_once(e, e + ": " + it->second);
+        continue;
+      }
+      ignored += (ignored.empty() ? "" : ", ") + e;
+    }
     // Said once, so that a material that looks wrong can be traced to what was left out.
     if (!ignored.empty())
       warn_once("extensions", "extensions not supported and ignored: " + ignored);
@@ -645,10 +661,13 @@ class Reader {
 
   // The scene texture of glTF texture `index` (decoded once however many materials use it), or
   // -1 when there is no decoder.
-  int32_t texture(int index, const std::string& what) {
+  // `linear`: the map holds data (metallic-roughness, normal, transmission), not sRGB colour; a
+  // texture used both ways is decoded once for each.
+  int32_t texture(int index, const std::string& what, bool linear = false) {
     if (index < 0 || size_t(index) >= m_.textures.size())
       fail(what + ": texture " + std::to_string(index) + " does not exist");
-    if (const auto it = texture_cache_.find(index); it != texture_cache_.end()) return it->second;
+    const int key = linear ? -2 - index : index;
+    if (const auto it = texture_cache_.find(key); it != texture_cache_.end()) return it->second;
     const tinygltf::Texture& t = m_.textures[size_t(index)];
     const std::string tw = "texture " + std::to_string(index) + " " + in_quotes(t.name);
     if (t.source < 0 || size_t(t.source) >= m_.images.size())
@@ -663,7 +682,7 @@ class Reader {
       warn_once("decoder",
                 "textures are left out: this program was built without an image "
                 "decoder (materials keep their factors)");
-      texture_cache_[index] = -1;
+      texture_cache_[key] = -1;
       return -1;
     }
     if (im.image.empty())
@@ -679,6 +698,7 @@ class Reader {
     tex.width = d.width;
     tex.height = d.height;
     tex.rgba = std::move(d.rgba);
+    tex.linear = linear;
     if (t.sampler >= 0) {
       if (size_t(t.sampler) >= m_.samplers.size())
         fail(tw + ": sampler " + std::to_string(t.sampler) + " does not exist");
@@ -702,7 +722,7 @@ class Reader {
     }
     const int32_t out = int32_t(model_out_.textures.size());
     model_out_.textures.push_back(std::move(tex));
-    texture_cache_[index] = out;
+    texture_cache_[key] = out;
     return out;
   }
 
@@ -743,22 +763,42 @@ class Reader {
     return m;
   }
 
+  // A texture reference inside an extension ({"index": n, "texCoord": m, "extensions": ...}),
+  // as tinygltf's TextureInfo; index -1 when the extension has none.
+  tinygltf::TextureInfo ext_texture(const tinygltf::ExtensionMap& ext, const char* name,
+                                    const char* key, const std::string& what) const {
+    tinygltf::TextureInfo info;
+    const auto it = ext.find(name);
+    if (it == ext.end() || !it->second.IsObject() || !it->second.Has(key)) return info;
+    const tinygltf::Value& v = it->second.Get(key);
+    const std::string where = what + ": " + name + " " + key;
+    if (!v.IsObject() || !v.Has("index") || !v.Get("index").IsInt())
+      fail(where + " must be an object with a texture index");
+    info.index = v.Get("index").GetNumberAsInt();
+    if (info.index < 0) fail(where + ": index must not be negative");
+    if (v.Has("texCoord")) {
+      if (!v.Get("texCoord").IsInt() || v.Get("texCoord").GetNumberAsInt() < 0)
+        fail(where + ": texCoord must be an index");
+      info.texCoord = v.Get("texCoord").GetNumberAsInt();
+    }
+    if (v.Has("extensions") && v.Get("extensions").IsObject()) {
+      const tinygltf::Value& e = v.Get("extensions");
+      for (const std::string& k : e.Keys()) info.extensions[k] = e.Get(k);
+    }
+    return info;
+  }
+
   void read_materials() {
     material_uv_.assign(m_.materials.size(), UvMapping{});
     for (size_t i = 0; i < m_.materials.size(); ++i) {
       const tinygltf::Material& g = m_.materials[i];
       const std::string what = "material " + std::to_string(i) + " " + in_quotes(g.name);
       const auto& pbr = g.pbrMetallicRoughness;
-      if (pbr.metallicRoughnessTexture.index >= 0 || g.normalTexture.index >= 0 ||
-          g.occlusionTexture.index >= 0)
-        warn_once("unused textures",
-                  "normal, occlusion and metallic-roughness textures are not used (their "
-                  "materials' factors are)");
       const vec3 base =
           glm::clamp(factor3(pbr.baseColorFactor, 4, what + ": baseColorFactor"), 0.f, 1.f);
       const float alpha = std::clamp(float(pbr.baseColorFactor[3]), 0.f, 1.f);
       // Alpha modes. BLEND is coverage: the tracer lets a ray through with probability
-      // 1 - alpha (stochastic transparency, unbiased), the preview cuts it as MASK at 0.5.
+      // 1 - alpha (stochastic transparency, unbiased), the preview dithers it.
       float cutoff = -1.f;
       bool blend = false;
       if (g.alphaMode == "MASK") {
@@ -767,10 +807,6 @@ class Reader {
                std::to_string(g.alphaCutoff));
         cutoff = float(g.alphaCutoff);
       } else if (g.alphaMode == "BLEND") {
-        warn_once("blend", what +
-                               ": alphaMode BLEND: the tracer renders it as coverage (a ray "
-                               "passes with probability 1 - alpha), the preview as MASK at "
-                               "0.5; so are any other BLEND materials");
         cutoff = 0.5f;
         blend = true;
       } else if (g.alphaMode != "OPAQUE") {
@@ -782,41 +818,61 @@ class Reader {
       };
       const float metallic = unit(pbr.metallicFactor, "metallicFactor");
       const float rough = unit(pbr.roughnessFactor, "roughnessFactor");
-      bool has_transmission = false;
-      const float transmission = unit(ext_number(g.extensions, "KHR_materials_transmission",
-                                                 "transmissionFactor", 0.0, &has_transmission),
-                                      "transmissionFactor");
+      const float transmission = unit(
+          ext_number(g.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0),
+          "transmissionFactor");
       const double ior = ext_number(g.extensions, "KHR_materials_ior", "ior", 1.5);
       const double strength =
           ext_number(g.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
       if (!std::isfinite(ior) || !std::isfinite(strength) || strength < 0.0)
         fail(what + ": ior and emissiveStrength must be finite (and the strength >= 0)");
+      // KHR_materials_specular scales the dielectric's reflectance at normal incidence; its
+      // colour enters by its luminance (Selective's dielectric specular is white).
+      bool has_specular = false;
+      const double specular_factor = ext_number(g.extensions, "KHR_materials_specular",
+                                                "specularFactor", 1.0, &has_specular);
+      vec3 specular_colour(1.f);
+      if (has_specular) {
+        const auto& e = g.extensions.at("KHR_materials_specular");
+        if (e.IsObject() && e.Has("specularColorFactor")) {
+          const tinygltf::Value& c = e.Get("specularColorFactor");
+          if (!c.IsArray() || c.ArrayLen() != 3)
+            fail(what + ": KHR_materials_specular specularColorFactor must have 3 numbers");
+          for (int k = 0; k < 3; ++k) {
+            const double x = c.Get(k).IsNumber() ? c.Get(k).GetNumberAsDouble() : NAN;
+            if (!std::isfinite(x) || x < 0.0)
+              fail(what + ": KHR_materials_specular specularColorFactor must be finite and >= 0");
+            specular_colour[k] = float(x);
+          }
+        }
+        if (e.IsObject() && (e.Has("specularTexture") || e.Has("specularColorTexture")))
+          warn_once("specular texture", "KHR_materials_specular: its textures are not used (its "
+                                        "factors are)");
+      }
+      if (!std::isfinite(specular_factor) || specular_factor < 0.0)
+        fail(what + ": KHR_materials_specular specularFactor must be finite and >= 0");
+      if (g.occlusionTexture.index >= 0)
+        warn_once("occlusion", "occlusion textures are not used: the path tracer finds its own "
+                               "occlusion (as Cycles does)");
 
       Material out;
       out.name = g.name.empty() ? "material" + std::to_string(i) : g.name;
-      // The metallic-roughness model is a blend; Selective's materials are not. Whichever lobe
-      // weighs most decides (docs/scenes.md, "Your own scenes"), with the weights in the
-      // specification's order: metal is metallic, and transmission takes its share of the
-      // dielectric rest, (1 - metallic) transmission, so metallic 1 leaves no transmission.
-      // Perceptual roughness squared is the GGX alpha, as in the glTF specification's BRDF.
-      const float w_glass = has_transmission ? (1.f - metallic) * transmission : 0.f;
-      const float w_plastic = (1.f - metallic) - w_glass;
-      if (w_glass > metallic && w_glass >= w_plastic) {
-        out.type = MaterialType::Glass;
-        out.colour = base;
-        out.ior = std::clamp(float(ior), 1.0001f, 100.f);
-      } else if (metallic >= w_plastic) {
-        out.type = MaterialType::Metal;
-        out.colour = base;
-        out.specularity = 1.f;
-        out.roughness = rough * rough;
-      } else {
-        // A dielectric's normal-incidence reflectance, (ior-1)^2/(ior+1)^2 = 0.04 at 1.5.
-        out.type = MaterialType::Plastic;
-        out.colour = base;
-        out.specularity = 0.04f;
-        out.roughness = rough * rough;
-      }
+      // glTF's metallic-roughness blend as the specification defines it (docs/scenes.md,
+      // "Your own scenes"): metal is `metallic`, transmission is its share of the dielectric
+      // rest, the dielectric reflects F0 = ((ior - 1) / (ior + 1))^2 at normal incidence.
+      // Perceptual roughness squared is the GGX alpha. The tracer works the blend out per hit;
+      // transmission 1 without metal or maps is glass outright.
+      const float ior_f = std::clamp(float(ior), 1.0001f, 100.f);
+      const float f0 = ((ior_f - 1.f) / (ior_f + 1.f)) * ((ior_f - 1.f) / (ior_f + 1.f));
+      out.type = MaterialType::Plastic;
+      out.colour = base;
+      out.specularity =
+          std::clamp(f0 * float(specular_factor) * luminance(glm::min(specular_colour, 1.f / f0)),
+                     0.f, 1.f);
+      out.roughness = rough * rough;
+      out.ior = ior_f;
+      out.metallic = metallic;
+      out.transmission = transmission;
       const vec3 emissive = glm::max(factor3(g.emissiveFactor, 3, what + ": emissiveFactor"), 0.f);
       out.emission = emissive * float(strength);
       if (!is_finite(out.emission)) fail(what + ": emission is too large");
@@ -824,24 +880,61 @@ class Reader {
       out.alpha_cutoff = cutoff;
       out.alpha = cutoff >= 0.f ? alpha : 1.f;  // OPAQUE: the alpha means nothing
       out.alpha_blend = blend;
-      // One uv mapping per material (a mesh has one set of uvs): the base colour texture's, else
-      // the emissive texture's, with its KHR_texture_transform.
+      // The maps, and one uv mapping for all of them (a mesh has one set of uvs in Selective):
+      // the first map's, in the order below, with its KHR_texture_transform.
       UvMapping uv;
-      if (pbr.baseColorTexture.index >= 0) {
-        out.colour_texture = texture(pbr.baseColorTexture.index, what + ": baseColorTexture");
-        uv = uv_mapping(pbr.baseColorTexture, what + ": baseColorTexture");
+      std::string uv_owner;
+      const auto map = [&](const tinygltf::TextureInfo& info, const char* name, bool linear,
+                           int32_t* slot) {
+        if (info.index < 0) return;
+        const std::string where = what + ": " + name;
+        *slot = texture(info.index, where, linear);
+        const UvMapping m = uv_mapping(info, where);
+        if (uv.set < 0) {
+          uv = m;
+          uv_owner = name;
+        } else if (m.set != uv.set || m.transform != uv.transform) {
+          warn_once("uv sets" + what, what + ": its " + name + "'s TEXCOORD_" +
+                                          std::to_string(m.set) +
+                                          " or texture transform differs from the " + uv_owner +
+                                          "'s; using the " + uv_owner + "'s for all its maps");
+        }
+      };
+      map(pbr.baseColorTexture, "baseColorTexture", false, &out.colour_texture);
+      map(pbr.metallicRoughnessTexture, "metallicRoughnessTexture", true,
+          &out.metal_rough_texture);
+      if (g.normalTexture.index >= 0) {
+        tinygltf::TextureInfo info;
+        info.index = g.normalTexture.index;
+        info.texCoord = g.normalTexture.texCoord;
+        info.extensions = g.normalTexture.extensions;
+        map(info, "normalTexture", true, &out.normal_texture);
+        if (!std::isfinite(g.normalTexture.scale))
+          fail(what + ": normalTexture scale must be finite");
+        out.normal_scale = float(g.normalTexture.scale);
       }
-      if (g.emissiveTexture.index >= 0 && out.emissive()) {
-        out.emission_texture = texture(g.emissiveTexture.index, what + ": emissiveTexture");
-        const UvMapping e = uv_mapping(g.emissiveTexture, what + ": emissiveTexture");
-        if (uv.set >= 0 && (e.set != uv.set || e.transform != uv.transform))
-          warn_once("uv sets" + what, what + ": its emissive texture's TEXCOORD_" +
-                                          std::to_string(e.set) +
-                                          " or texture transform differs from the base "
-                                          "colour's; using the base colour's for both");
-        if (uv.set < 0) uv = e;
+      if (out.transmission > 0.f)
+        map(ext_texture(g.extensions, "KHR_materials_transmission", "transmissionTexture", what),
+            "transmissionTexture", true, &out.transmission_texture);
+      if (out.emissive()) map(g.emissiveTexture, "emissiveTexture", false, &out.emission_texture);
+      bool any_map = false;
+      for (int32_t t : {out.colour_texture, out.metal_rough_texture, out.normal_texture,
+                        out.transmission_texture, out.emission_texture})
+        any_map = any_map || t >= 0;
+      if (!any_map) uv = UvMapping{};
+      // Where the blend is one of Radiance's materials everywhere, say so in its type: glass
+      // (transmission 1 without metal), metal (metallic 1); the tracer renders these the same
+      // either way, and `info` and the preview read them plainly.
+      const bool varies = out.metal_rough_texture >= 0 || out.transmission_texture >= 0 ||
+                          out.normal_texture >= 0;
+      if (!varies && out.metallic <= 0.f && out.transmission >= 1.f) {
+        out.type = MaterialType::Glass;
+        out.metallic = out.transmission = 0.f;
+      } else if (!varies && out.metallic >= 1.f) {
+        out.type = MaterialType::Metal;
+        out.specularity = 1.f;
+        out.metallic = out.transmission = 0.f;
       }
-      if (out.colour_texture < 0 && out.emission_texture < 0) uv = UvMapping{};
       material_uv_[i] = uv;
       model_out_.materials.push_back(out);
     }
@@ -1086,9 +1179,11 @@ class Reader {
     struct Part {
       std::vector<vec3> positions, normals;
       std::vector<vec2> uvs;
+      std::vector<glm::vec4> tangents;  // the file's TANGENT, when the material is normal-mapped
       std::vector<glm::uvec3> triangles;
       uint32_t material;
     };
+    bool normal_mapped = false;
     std::vector<Part> parts;
     size_t triangles = 0;
     const size_t left = triangles_left();
@@ -1133,6 +1228,20 @@ class Reader {
           warn_once("normals" + what, what + ": zero-length normals; shading it flat");
           part.normals.clear();
         }
+      }
+      const bool mapped = p.material >= 0 && size_t(p.material) < model_out_.materials.size() &&
+                          model_out_.materials[size_t(p.material)].normal_texture >= 0;
+      normal_mapped = normal_mapped || mapped;
+      if (const auto it = p.attributes.find("TANGENT");
+          mapped && !part.normals.empty() && it != p.attributes.end()) {
+        const std::vector<float> tan = floats(it->second, 4, what + " TANGENT", max_vertices);
+        if (tan.size() != 4 * nv)
+          fail(what + ": " + std::to_string(tan.size() / 4) + " tangents for " +
+               std::to_string(nv) + " positions");
+        part.tangents.resize(nv);
+        for (size_t i = 0; i < nv; ++i)
+          part.tangents[i] = glm::vec4(tan[4 * i], tan[4 * i + 1], tan[4 * i + 2],
+                                       tan[4 * i + 3] < 0.f ? -1.f : 1.f);
       }
       if (p.material >= 0 && size_t(p.material) < material_uv_.size() &&
           material_uv_[size_t(p.material)].set >= 0) {
@@ -1186,9 +1295,11 @@ class Reader {
       part.material = p.material >= 0 ? uint32_t(p.material) : kNoMaterial;
       parts.push_back(std::move(part));
     }
-    bool any_normals = false, any_uvs = false;
-    for (const Part& part : parts)
+    bool any_normals = false, any_uvs = false, all_tangents = true;
+    for (const Part& part : parts) {
       any_normals |= !part.normals.empty(), any_uvs |= !part.uvs.empty();
+      all_tangents &= !part.tangents.empty();
+    }
     Mesh mesh;
     mesh.triangles.reserve(triangles);
     for (Part& part : parts) {
@@ -1215,9 +1326,15 @@ class Reader {
       mesh.positions.insert(mesh.positions.end(), part.positions.begin(), part.positions.end());
       mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
       mesh.uvs.insert(mesh.uvs.end(), part.uvs.begin(), part.uvs.end());
+      mesh.tangents.insert(mesh.tangents.end(), part.tangents.begin(), part.tangents.end());
       for (const glm::uvec3& t : part.triangles)
         mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
     }
+    // Normal maps read in the file's tangent frames when every part brings them, else in ones
+    // built as MikkTSpace builds them (compute_tangents); none without normals and uvs.
+    if (!normal_mapped || !all_tangents || mesh.tangents.size() != mesh.positions.size())
+      mesh.tangents.clear();
+    if (normal_mapped && mesh.tangents.empty()) compute_tangents(&mesh);
     if (mesh.positions.size() >= kMaxElements)
       fail("mesh " + std::to_string(index) + " has too many vertices");
     return mesh;

@@ -1,5 +1,6 @@
 #include "core/scene.h"
 
+#include <cmath>
 #include <algorithm>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -10,10 +11,13 @@ Reflectances reflectances(const Material& m) {
   const float spec = std::clamp(m.specularity, 0.f, 1.f);
   Reflectances r;
   switch (m.type) {
-    case MaterialType::Plastic:
-      r.kd = c * (1.f - spec);
-      r.ks = vec3(spec);
+    case MaterialType::Plastic: {
+      // metallic 0 leaves Radiance's plastic bit for bit: c (1 - s) 1 and s 1 + c 0.
+      const float metal = std::clamp(m.metallic, 0.f, 1.f);
+      r.kd = c * (1.f - spec) * (1.f - metal);
+      r.ks = vec3(spec * (1.f - metal)) + c * metal;
       break;
+    }
     case MaterialType::Metal:
       r.kd = c * (1.f - spec);
       r.ks = c * spec;
@@ -157,8 +161,31 @@ const Texture* material_texture(const std::vector<Texture>& textures, int32_t in
   return &textures[size_t(index)];
 }
 
-Material mean_material(const std::vector<Texture>& textures, const Material& m) {
+Material single_material(const std::vector<Texture>& textures, const Material& m) {
   Material out = m;
+  if (m.type != MaterialType::Plastic || !m.blended()) return out;
+  if (const Texture* t = material_texture(textures, m.metal_rough_texture)) {
+    const vec3 mean = t->mean();
+    out.metallic *= mean.b;
+    out.roughness *= mean.g * mean.g;
+  }
+  if (const Texture* t = material_texture(textures, m.transmission_texture))
+    out.transmission *= t->mean().r;
+  out.metal_rough_texture = out.transmission_texture = out.normal_texture = -1;
+  if ((1.f - out.metallic) * out.transmission >= 0.5f) {
+    out.type = MaterialType::Glass;
+  } else if (out.metallic >= 0.5f) {
+    // A metal, whose colour (and colour texture) is its specular reflectance.
+    out.type = MaterialType::Metal;
+    out.specularity = 1.f;
+  }
+  if (out.type != MaterialType::Plastic) out.metallic = 0.f;
+  out.transmission = 0.f;
+  return out;
+}
+
+Material mean_material(const std::vector<Texture>& textures, const Material& m) {
+  Material out = single_material(textures, m);
   if (const Texture* t = material_texture(textures, m.colour_texture)) out.colour *= t->mean();
   if (const Texture* t = material_texture(textures, m.emission_texture)) out.emission *= t->mean();
   return out;
@@ -235,7 +262,7 @@ FrameView Scene::frame_view(int frame) const {
     lv.direction = is_finite(d) && glm::dot(d, d) > 0.f ? glm::normalize(d) : vec3(0.f, 0.f, -1.f);
     lv.intensity = l.intensity;
     if (l.type == PunctualType::kSpot) {
-      lv.cos_inner = std::cos(l.inner_cone);
+      lv.cos_inner = spot_cos_full(l.inner_cone, l.outer_cone);
       lv.cos_outer = std::cos(l.outer_cone);
     } else {
       lv.cos_inner = -1.f;  // no cone: every direction at full intensity
@@ -244,6 +271,60 @@ FrameView Scene::frame_view(int frame) const {
     v.lights.push_back(lv);
   }
   return v;
+}
+
+}  // namespace sel
+
+namespace sel {
+
+void compute_tangents(Mesh* mesh) {
+  Mesh& m = *mesh;
+  m.tangents.clear();
+  const size_t n = m.positions.size();
+  if (!m.has_normals() || !m.has_uvs() || m.normals.size() != n || m.uvs.size() != n) return;
+  std::vector<glm::dvec3> t(n, glm::dvec3(0.0)), b(n, glm::dvec3(0.0));
+  for (const glm::uvec3& tri : m.triangles) {
+    const uint32_t v[3] = {tri.x, tri.y, tri.z};
+    if (v[0] >= n || v[1] >= n || v[2] >= n) continue;
+    const glm::dvec3 p0(m.positions[v[0]]), p1(m.positions[v[1]]), p2(m.positions[v[2]]);
+    // v flipped, so that the bitangent follows decreasing glTF v (up in the image).
+    const glm::dvec2 w0(m.uvs[v[0]].x, -m.uvs[v[0]].y), w1(m.uvs[v[1]].x, -m.uvs[v[1]].y),
+        w2(m.uvs[v[2]].x, -m.uvs[v[2]].y);
+    const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
+    const glm::dvec2 d1 = w1 - w0, d2 = w2 - w0;
+    const double det = d1.x * d2.y - d2.x * d1.y;
+    if (!(std::abs(det) > 0.0) || !std::isfinite(det)) continue;
+    glm::dvec3 ft = (e1 * d2.y - e2 * d1.y) / det;
+    glm::dvec3 fb = (e2 * d1.x - e1 * d2.x) / det;
+    const double lt = glm::length(ft), lb = glm::length(fb);
+    if (!(lt > 0.0) || !(lb > 0.0) || !std::isfinite(lt) || !std::isfinite(lb)) continue;
+    ft /= lt, fb /= lb;
+    const glm::dvec3 p[3] = {p0, p1, p2};
+    for (int k = 0; k < 3; ++k) {
+      const glm::dvec3 a = p[(k + 1) % 3] - p[k], c = p[(k + 2) % 3] - p[k];
+      const double la = glm::length(a), lc = glm::length(c);
+      if (!(la > 0.0) || !(lc > 0.0)) continue;
+      const double angle = std::acos(std::clamp(glm::dot(a, c) / (la * lc), -1.0, 1.0));
+      t[v[k]] += angle * ft;
+      b[v[k]] += angle * fb;
+    }
+  }
+  m.tangents.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const glm::dvec3 nn(m.normals[i]);
+    glm::dvec3 tt = t[i] - nn * glm::dot(nn, t[i]);
+    const double len = glm::length(tt);
+    if (!(len > 1e-12) || !std::isfinite(len)) {
+      // No uv gradient here: any tangent in the plane, right-handed.
+      const glm::dvec3 axis = std::abs(nn.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+      tt = glm::normalize(axis - nn * glm::dot(nn, axis));
+      m.tangents[i] = glm::vec4(vec3(tt), 1.f);
+      continue;
+    }
+    tt /= len;
+    const double w = glm::dot(glm::cross(nn, tt), b[i]) < 0.0 ? -1.0 : 1.0;
+    m.tangents[i] = glm::vec4(vec3(tt), float(w));
+  }
 }
 
 }  // namespace sel

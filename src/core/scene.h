@@ -12,6 +12,8 @@
 // - Animation time is measured in frames (float); seconds = frame / fps.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -31,7 +33,7 @@ struct Material {
   MaterialType type = MaterialType::Plastic;
   vec3 colour{0.5f};  // plastic/metal: reflectance; glass: transmission tint; mirror: reflectance
   float specularity = 0.f;  // plastic/metal: fraction of reflection that is specular, [0, 1]
-  float roughness = 0.f;    // plastic/metal: microfacet roughness alpha, [0, 1]; 0 = ideal specular
+  float roughness = 0.f;    // plastic/metal/glass: microfacet roughness alpha, [0, 1]; 0 = ideal
   float ior = 1.5f;         // glass: index of refraction
   vec3 emission{0.f};       // emitted radiance (W sr^-1 m^-2 per channel); any material may emit
   bool two_sided = false;   // emitters: emit from both faces
@@ -49,8 +51,32 @@ struct Material {
   // transparency; the snapshot cuts it as MASK at alpha_cutoff (0.5).
   bool alpha_blend = false;
 
+  // glTF's metallic-roughness model, on plastic (its dielectric). `metallic` is the share of
+  // metal in the blend: kd = colour (1 - s)(1 - metallic), ks = s (1 - metallic) + colour
+  // metallic (reflectances()). `transmission` is the share of the dielectric rest that is glass
+  // of `ior` and `roughness`, tinted by colour: the tracer makes a hit glass with probability
+  // (1 - metallic) transmission, which renders the blend without bias. Both 0 for Radiance's
+  // materials, which leaves them as they were.
+  float metallic = 0.f;
+  float transmission = 0.f;
+  // Maps of linear data (Texture::linear), -1 for none, read per hit by the tracer at the
+  // colour texture's uv (one uv set per material). Metallic-roughness: blue multiplies
+  // `metallic`, green the perceptual roughness sqrt(roughness). Transmission: red multiplies
+  // `transmission`. Normal: a tangent-space normal (x, y scaled by normal_scale) in the frame of
+  // the mesh's tangents. The preview and meshes without uvs use the maps' means.
+  int32_t metal_rough_texture = -1;
+  int32_t transmission_texture = -1;
+  int32_t normal_texture = -1;
+  float normal_scale = 1.f;
+
   bool emissive() const { return emission.r > 0.f || emission.g > 0.f || emission.b > 0.f; }
   bool masked() const { return alpha_cutoff >= 0.f; }
+  // The glTF blend is in use (a metallic share, transmission or a data map): the tracer then
+  // works out the material per hit.
+  bool blended() const {
+    return metallic > 0.f || transmission > 0.f || metal_rough_texture >= 0 ||
+           transmission_texture >= 0 || normal_texture >= 0;
+  }
 };
 
 // The reflectances a material's parameters mean, the one definition the tracer's BSDF and the
@@ -66,9 +92,16 @@ Reflectances reflectances(const Material& m);
 // The texture a material's index names in `textures`: null for -1, an index out of range or an
 // empty image (which would otherwise turn the material black). The one rule for every module.
 const Texture* material_texture(const std::vector<Texture>& textures, int32_t index);
-// `m` with its textures' mean colours folded into colour and emission: what it reflects and
-// emits on average over its surface, the stand-in where a mesh has no uvs (and for the preview's
-// ambient term and light groups). Each call scans the textures: call it once per scene.
+// `m` as one of Radiance's materials, for code that needs a single type (the preview): the
+// data maps' means folded into metallic, roughness and transmission, and glass when the glass
+// share (1 - metallic) transmission is at least a half (then with the tint and no metal),
+// metal when metallic is (its colour the specular reflectance), else plastic with its metallic
+// share below a half. The
+// colour and emission textures stay. Each call scans the data maps: call it once per scene.
+Material single_material(const std::vector<Texture>& textures, const Material& m);
+// single_material with its textures' mean colours folded into colour and emission as well:
+// what it reflects and emits on average over its surface, the stand-in where a mesh has no uvs
+// (and for the preview's ambient term and light groups). Call it once per scene.
 Material mean_material(const std::vector<Texture>& textures, const Material& m);
 
 // An indexed triangle mesh in object space. Optional per-vertex shading normals.
@@ -76,13 +109,25 @@ struct Mesh {
   std::vector<vec3> positions;
   std::vector<vec3> normals;          // empty, or one per position
   std::vector<vec2> uvs;              // empty, or one per position (glTF convention, texture.h)
+  // Empty, or one per position (with normals and uvs): the tangent along increasing u, and in
+  // w the handedness, bitangent = w cross(normal, tangent), which points along decreasing v
+  // (glTF's, and MikkTSpace's, convention). Normal maps are read in this frame.
+  std::vector<glm::vec4> tangents;
   std::vector<glm::uvec3> triangles;  // counter-clockwise from the front
   std::vector<uint32_t> material;     // one index into Scene::materials per triangle
 
   size_t triangle_count() const { return triangles.size(); }
   bool has_normals() const { return !normals.empty(); }
   bool has_uvs() const { return !uvs.empty(); }
+  bool has_tangents() const { return !tangents.empty(); }
 };
+
+// Per-vertex tangents for a mesh with normals and uvs, as MikkTSpace builds them for a mesh
+// whose uv seams already split its vertices (glTF's): each face's tangent and bitangent from
+// its uv gradients, normalised, summed at its corners weighted by the corner's angle, then made
+// orthogonal to the vertex normal. A corner whose uvs have no area gets a tangent from the
+// normal alone. Leaves `tangents` empty when the mesh has no normals or uvs.
+void compute_tangents(Mesh* mesh);
 
 // Scale, then rotate, then translate.
 struct Transform {
@@ -189,14 +234,27 @@ struct PunctualLight {
   bool animated() const { return track.animated(); }
 };
 
-// glTF's recommended spot falloff: t^2 with t = (cos - cos_outer) / (cos_inner - cos_outer)
-// clamped to [0, 1]; 1 on the axis side of the inner cone, 0 outside the outer.
-inline float spot_falloff(float cos_angle, float cos_inner, float cos_outer) {
-  const float span = cos_inner - cos_outer;
+// A spot's cone as Blender (Cycles 3.4) shapes it, measured there: the cosine to the axis times
+// smoothstep(0, 1, (cos - cos_outer) / (cos_full - cos_outer)), 0 outside the outer cone.
+// cos_full - cos_outer is Blender's spot_smooth, (1 - cos_outer) blend, with blend = 1 - inner
+// / outer, as Blender's glTF importer turns glTF's cones into its blend (frame_view computes
+// cos_full). glTF recommends t^2 over the cosines between its cones, but leaves the curve to the
+// renderer: files come from Blender, and should look as they did there (docs/scenes.md).
+// A cos_outer below -1 marks a light without a cone: 1 everywhere.
+inline float spot_falloff(float cos_angle, float cos_full, float cos_outer) {
+  const float span = cos_full - cos_outer;
   const float t =
       span > 1e-6f ? (cos_angle - cos_outer) / span : (cos_angle >= cos_outer ? 1.f : 0.f);
   const float c = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
-  return c * c;
+  const float cone = c * c * (3.f - 2.f * c) * cos_angle;
+  return cos_outer < -1.5f ? 1.f : cone;
+}
+
+// The cosine where a spot of these cone half-angles (radians) reaches its full intensity.
+inline float spot_cos_full(float inner, float outer) {
+  const float cos_outer = std::cos(outer);
+  const float blend = outer > 0.f ? 1.f - std::clamp(inner / outer, 0.f, 1.f) : 0.f;
+  return cos_outer + (1.f - cos_outer) * blend;
 }
 
 // A punctual light placed for one frame, in world space.
@@ -205,7 +263,7 @@ struct PunctualLightView {
   vec3 position{0.f};
   vec3 direction{0.f, 0.f, -1.f};  // unit, the way the light travels (spot axis, sun rays)
   vec3 intensity{0.f};
-  float cos_inner = 1.f;
+  float cos_inner = 1.f;  // spot: spot_cos_full of its cones (spot_falloff's cos_full)
   float cos_outer = 0.f;
 };
 

@@ -437,10 +437,13 @@ class JsonLoader {
         if (const Value* x = mv.find("roughness"))
           mat.roughness = read_range(*x, "roughness", 0, 1);
       } else if (type == "glass") {
-        mv.check_keys({"type", "colour", "color", "ior", "emission", "two_sided"}, what);
+        mv.check_keys({"type", "colour", "color", "ior", "roughness", "emission", "two_sided"},
+                      what);
         mat.type = MaterialType::Glass;
         mat.colour = vec3(1.f);
         if (const Value* x = mv.find("ior")) mat.ior = read_range(*x, "ior", 1.0, 100.0, true);
+        if (const Value* x = mv.find("roughness"))
+          mat.roughness = read_range(*x, "roughness", 0, 1);
       } else if (type == "mirror") {
         mv.check_keys({"type", "colour", "color", "emission", "two_sided"}, what);
         mat.type = MaterialType::Mirror;

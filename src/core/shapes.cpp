@@ -169,6 +169,7 @@ Mesh repeat(const Mesh& mesh, const glm::uvec3& count, const vec3& step) {
         for (const vec3& p : mesh.positions) m.positions.push_back(p + offset);
         m.normals.insert(m.normals.end(), mesh.normals.begin(), mesh.normals.end());
         m.uvs.insert(m.uvs.end(), mesh.uvs.begin(), mesh.uvs.end());
+        m.tangents.insert(m.tangents.end(), mesh.tangents.begin(), mesh.tangents.end());
         for (const glm::uvec3& t : mesh.triangles) m.triangles.push_back(t + first);
         m.material.insert(m.material.end(), mesh.material.begin(), mesh.material.end());
       }

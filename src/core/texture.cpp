@@ -43,8 +43,9 @@ int wrap_texel(int i, int n, TextureWrap mode) {
 }
 
 vec3 Texture::texel(int x, int y) const {
-  const float* lut = srgb8_to_linear_table();
   const uint8_t* p = &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
+  if (linear) return vec3(p[0], p[1], p[2]) * (1.f / 255.f);
+  const float* lut = srgb8_to_linear_table();
   return {lut[p[0]], lut[p[1]], lut[p[2]]};
 }
 

@@ -1,7 +1,7 @@
 // Image textures for materials (glTF base-colour and emissive maps), shared by the tracer and the
 // snapshot preview so both see the same colours.
 //
-// Texels are kept as 8-bit sRGB RGBA, as the files store them (4 bytes a texel: a 4096^2 map is
+// Texels are kept as 8-bit RGBA (sRGB colour, or linear data), as the files store them (4 bytes a texel: a 4096^2 map is
 // 64 MiB, not 192 as linear floats), and decoded through a 256-entry table when sampled.
 // Bilinear filtering happens after decoding, in linear light, as GL does for sRGB textures.
 //
@@ -28,6 +28,9 @@ struct Texture {
   int width = 0;
   int height = 0;
   std::vector<uint8_t> rgba;  // sRGB-encoded RGB, linear alpha; row 0 at the top (v = 0)
+  // The RGB codes are linear data, not sRGB colour: glTF's metallic-roughness, normal and
+  // transmission maps. They decode as code / 255, and the preview uploads them as RGBA8.
+  bool linear = false;
   TextureWrap wrap_u = TextureWrap::kRepeat;
   TextureWrap wrap_v = TextureWrap::kRepeat;
   bool nearest = false;  // magnification NEAREST: the texel under uv, no blending

@@ -4,10 +4,13 @@
 // the median ratio and the share of blocks within 25 %. A measuring tool, not a ctest (the
 // Cycles renders are not in the repository).
 //
-//   cycles_blocks_bench RENDER.exr CYCLES.exr
+//   cycles_blocks_bench RENDER.exr CYCLES.exr [--map]
+//
+// --map prints the blocks as a grid: '.' within 25 %, '-' darker, '+' brighter, ' ' not counted.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "core/image_io.h"
@@ -15,8 +18,9 @@
 using namespace sel;
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: %s RENDER.exr CYCLES.exr\n", argv[0]);
+  const bool map = argc == 4 && std::string(argv[3]) == "--map";
+  if (argc != 3 && !map) {
+    std::fprintf(stderr, "usage: %s RENDER.exr CYCLES.exr [--map]\n", argv[0]);
     return 2;
   }
   try {
@@ -30,7 +34,8 @@ int main(int argc, char** argv) {
     }
     constexpr int kBlock = 10;
     std::vector<double> ratios;
-    for (int by = 0; by + kBlock <= H; by += kBlock)
+    std::string grid;
+    for (int by = 0; by + kBlock <= H; by += kBlock, grid += '\n')
       for (int bx = 0; bx + kBlock <= W; bx += kBlock) {
         double mine = 0, theirs = 0;
         bool covered = true;
@@ -42,8 +47,12 @@ int main(int argc, char** argv) {
           }
         mine /= kBlock * kBlock;
         theirs /= kBlock * kBlock;
-        if (covered && theirs >= 0.02) ratios.push_back(mine / theirs);
+        const bool counted = covered && theirs >= 0.02;
+        if (counted) ratios.push_back(mine / theirs);
+        const double r = mine / theirs;
+        grid += !counted ? ' ' : r < 0.75 ? '-' : r > 1.25 ? '+' : '.';
       }
+    if (map) std::fputs(grid.c_str(), stdout);
     if (ratios.empty()) {
       std::fprintf(stderr, "no block is covered and lit in %s\n", argv[2]);
       return 1;
