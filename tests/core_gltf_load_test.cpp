@@ -298,6 +298,123 @@ TEST_F(GltfTest, MetallicComesBeforeTransmission) {
   EXPECT_EQ(single_material({}, s.materials[3]).type, MaterialType::Plastic);  // 0.32
 }
 
+// A stand-in image decoder: every image is one texel of the file's first byte, grey.
+SceneLoadOptions grey_decoder() {
+  SceneLoadOptions o;
+  o.decode_image = [](const unsigned char* data, size_t size, DecodedImage* out, std::string*) {
+    out->width = out->height = 1;
+    out->rgba = {size ? data[0] : uint8_t(0), size ? data[0] : uint8_t(0),
+                 size ? data[0] : uint8_t(0), 255};
+    return true;
+  };
+  return o;
+}
+
+// The triangle with normals, uvs and (when `tangents`) the file's TANGENT, one material.
+Doc mapped_triangle(const std::string& material, bool tangents) {
+  Doc d;
+  const int n = d.add_floats({0, 0, 1, 0, 0, 1, 0, 0, 1}, "VEC3", 3);
+  const int uv = d.add_floats({0, 1, 1, 1, 0, 0}, "VEC2", 2);
+  std::string attributes = R"({"POSITION": 0, "NORMAL": )" + std::to_string(n) +
+                           R"(, "TEXCOORD_0": )" + std::to_string(uv);
+  if (tangents) {
+    const int t = d.add_floats({0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1}, "VEC4", 4);
+    attributes += R"(, "TANGENT": )" + std::to_string(t);
+  }
+  d.meshes = R"([{"primitives": [{"attributes": )" + attributes + R"(}, "indices": 1,
+                                  "material": 0}]}])";
+  d.rest = R"(, "extensionsUsed": ["KHR_materials_transmission", "KHR_materials_specular",
+                                   "KHR_materials_ior"],
+    "images": [{"uri": "data:image/png;base64,gA=="}],
+    "textures": [{"source": 0}, {"source": 0}], "materials": [)" +
+           material + "]";
+  return d;
+}
+
+// The maps the tracer reads per hit: metallic-roughness, normal (with its scale and the
+// file's tangents, or ones built from the uvs) and transmission, all as linear data; the base
+// colour of the same image as sRGB colour, so the image is decoded once each way.
+TEST_F(GltfTest, DataMapsAreLinearAndNormalMapsGetTangents) {
+  const std::string material = R"({"pbrMetallicRoughness": {
+      "baseColorTexture": {"index": 0}, "metallicRoughnessTexture": {"index": 1},
+      "metallicFactor": 0.5, "roughnessFactor": 0.6},
+    "normalTexture": {"index": 1, "scale": 0.8},
+    "extensions": {"KHR_materials_transmission": {"transmissionFactor": 0.3,
+                                                  "transmissionTexture": {"index": 0}}}})";
+  for (const bool tangents : {true, false}) {
+    const Scene s = load(mapped_triangle(material, tangents), grey_decoder());
+    const Material& m = s.materials[0];
+    EXPECT_EQ(m.type, MaterialType::Plastic);
+    EXPECT_TRUE(m.blended());
+    EXPECT_FLOAT_EQ(m.metallic, 0.5f);
+    EXPECT_FLOAT_EQ(m.roughness, 0.36f);
+    EXPECT_FLOAT_EQ(m.transmission, 0.3f);
+    EXPECT_FLOAT_EQ(m.normal_scale, 0.8f);
+    ASSERT_GE(m.colour_texture, 0);
+    ASSERT_GE(m.metal_rough_texture, 0);
+    ASSERT_GE(m.normal_texture, 0);
+    ASSERT_GE(m.transmission_texture, 0);
+    // glTF texture 0 as colour (base) and as data (transmission), texture 1 as data: each
+    // decoded once for each use.
+    ASSERT_EQ(s.textures.size(), 3u);
+    EXPECT_NE(m.transmission_texture, m.colour_texture);
+    EXPECT_FALSE(s.textures[size_t(m.colour_texture)].linear);
+    EXPECT_TRUE(s.textures[size_t(m.metal_rough_texture)].linear);
+    EXPECT_EQ(m.normal_texture, m.metal_rough_texture);
+    EXPECT_TRUE(s.textures[size_t(m.transmission_texture)].linear);
+    // 128 as data is 128 / 255; as sRGB colour 0.216.
+    EXPECT_NEAR(s.textures[size_t(m.metal_rough_texture)].texel(0, 0).x, 128.f / 255.f, 1e-6f);
+    EXPECT_NEAR(s.textures[size_t(m.colour_texture)].texel(0, 0).x, 0.2158f, 1e-4f);
+    const Mesh& mesh = s.objects[0].mesh;
+    ASSERT_EQ(mesh.tangents.size(), 3u);
+    if (tangents) {  // the file's: +y, left-handed
+      EXPECT_EQ(mesh.tangents[0], glm::vec4(0, 1, 0, -1));
+    } else {  // u grows along +x; v grows along -y, so the bitangent (decreasing v) is +y
+      EXPECT_NEAR(mesh.tangents[0].x, 1.f, 1e-6f);
+      EXPECT_EQ(mesh.tangents[0].w, 1.f);
+    }
+  }
+}
+
+// KHR_materials_ior and KHR_materials_specular set the dielectric's reflectance at normal
+// incidence, ((ior - 1) / (ior + 1))^2 times the specular factor and its colour's luminance;
+// the specular textures are named as unused.
+TEST_F(GltfTest, IorAndSpecularSetTheDielectricsReflectance) {
+  const std::string material = R"({"pbrMetallicRoughness": {"metallicFactor": 0},
+    "extensions": {"KHR_materials_ior": {"ior": 2.0},
+      "KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1, 0.5, 0.5],
+                                 "specularTexture": {"index": 0}}}})";
+  std::vector<std::string> warnings;
+  const Scene s = load(mapped_triangle(material, false), grey_decoder(), &warnings);
+  const float f0 = (1.f / 3.f) * (1.f / 3.f);
+  const float lum = luminance(vec3(1.f, 0.5f, 0.5f));
+  EXPECT_NEAR(s.materials[0].specularity, f0 * 0.5f * lum, 1e-6f);
+  EXPECT_FLOAT_EQ(s.materials[0].ior, 2.f);
+  std::string all;
+  for (const auto& w : warnings) all += w + "\n";
+  EXPECT_TRUE(contains(all, "KHR_materials_specular: its textures are not used")) << all;
+}
+
+TEST_F(GltfTest, BadMapsAndSpecularAreRefused) {
+  const auto bad = [&](const std::string& material) {
+    return refusal(mapped_triangle(material, false), grey_decoder());
+  };
+  EXPECT_TRUE(contains(
+      bad(R"({"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1,
+                                                            "transmissionTexture": 3}}})"),
+      "transmissionTexture must be an object with a texture index"));
+  EXPECT_TRUE(contains(
+      bad(R"({"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1,
+                                                            "transmissionTexture": {"index": 9}}}})"),
+      "texture 9 does not exist"));
+  EXPECT_TRUE(contains(bad(R"({"extensions": {"KHR_materials_specular": {"specularFactor": -1}}})"),
+                       "specularFactor must be finite and >= 0"));
+  EXPECT_TRUE(contains(
+      bad(R"({"extensions": {"KHR_materials_specular": {"specularColorFactor": [1, 2]}}})"),
+      "specularColorFactor must have 3 numbers"));
+  EXPECT_TRUE(contains(bad(R"({"normalTexture": {"index": 5}})"), "texture 5 does not exist"));
+}
+
 TEST_F(GltfTest, WithoutEmittersTheStudioLooksLightsTheModelAndSaysSo) {
   Doc d;
   std::vector<std::string> warnings;

@@ -230,6 +230,43 @@ TEST(SnapshotAgainstTracerAlpha, MaskedQuadShowsTheWallThroughItsClearTexels) {
   }
 }
 
+// BLEND as coverage in both: a quad of alpha 0.3 (no texture) in front of the wall covers 30 %
+// of its pixels in the tracer's first hits (a coin per ray) and 5 / 16 in the preview (its 4x4
+// ordered dither passes the thresholds (k + 0.5) / 16 below 0.3), and the G-buffer keeps the
+// dither's pattern, not a cut at 0.5 (which would hide the quad). Alpha 0.8: 13 / 16.
+TEST(SnapshotAgainstTracerAlpha, BlendCoversItsAlphaInBoth) {
+  for (const float alpha : {0.3f, 0.8f}) {
+    Material m = test::masked_white(-1);
+    m.alpha = alpha;
+    m.alpha_blend = true;
+    const Scene scene = test::wall_behind_quad(m, Texture{});
+    const FrameView view = scene.frame_view(0);
+    constexpr int kW = 96, kH = 96;
+    const std::vector<Tracer::PrimaryHit> hits = traced_hits(scene, view, kW, kH);
+    Snapshot snap(scene, unshaded());
+    const SnapshotBuffers b = snap.render(view, kW, kH);
+    int inside = 0, traced = 0, previewed = 0;
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        const size_t i = size_t(y) * kW + size_t(x);
+        // Pixels whose ray meets the quad's square well inside its edges.
+        const vec3 d = hits[i].dir;
+        if (std::abs(d.x / d.z) > 0.45f || std::abs(d.y / d.z) > 0.45f) continue;
+        ++inside;
+        traced += hits[i].object == 1;
+        previewed += b.object_id[i] == 2u;
+      }
+    ASSERT_GT(inside, 1000);
+    const double t = double(traced) / inside, p = double(previewed) / inside;
+    const double dither = alpha < 0.5f ? 5.0 / 16 : 13.0 / 16;
+    // The tracer's share: binomial, standard error sqrt(a (1 - a) / n) < 0.015; 4 of them.
+    EXPECT_NEAR(t, alpha, 4 * std::sqrt(alpha * (1 - alpha) / inside)) << alpha;
+    // The dither's share up to the pixels a 4x4 tile is cut at the square's edges.
+    EXPECT_NEAR(p, dither, 0.02) << alpha;
+    std::printf("alpha %.1f: tracer covers %.3f, preview %.3f\n", alpha, t, p);
+  }
+}
+
 // The preview's shadow of a masked square under a point light has the mask's holes: direct light
 // only (no ambient), so a floor pixel is dark (< 0.01) in the shadow and lit (about 0.08) under
 // a clear texel or beside the square. The margin is wider than the tracer's: the 256^2 cube
