@@ -88,13 +88,25 @@ int cmd_info(std::span<const std::string> argv) {
       std::printf("  colour texture %s", scene.textures[size_t(m.colour_texture)].name.c_str());
     if (m.emission_texture >= 0)
       std::printf("  emission texture %s", scene.textures[size_t(m.emission_texture)].name.c_str());
+    if (m.blended()) {
+      // glTF's blend, worked out per hit: its shares and the data maps that vary them.
+      std::printf("  metallic %g transmission %g", double(m.metallic), double(m.transmission));
+      const auto map = [&](int32_t t, const char* what) {
+        if (t >= 0) std::printf("  %s map %s", what, scene.textures[size_t(t)].name.c_str());
+      };
+      map(m.metal_rough_texture, "metallic-roughness");
+      map(m.normal_texture, "normal");
+      map(m.transmission_texture, "transmission");
+    }
+    if (m.type == MaterialType::Glass && m.roughness > 0.f)
+      std::printf("  roughness %g", double(m.roughness));
     std::printf("\n");
   }
   if (!scene.textures.empty()) {
     std::printf("textures    %zu\n", scene.textures.size());
     for (const Texture& t : scene.textures)
-      std::printf("  %s  %dx%d%s\n", t.name.c_str(), t.width, t.height,
-                  t.nearest ? ", nearest" : "");
+      std::printf("  %s  %dx%d%s%s\n", t.name.c_str(), t.width, t.height,
+                  t.nearest ? ", nearest" : "", t.linear ? ", data (linear)" : "");
   }
   if (!scene.camera_choices.empty()) {
     std::printf("cameras     %zu (in use: %s; --camera NAME picks another)\n",
