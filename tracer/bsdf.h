@@ -339,8 +339,8 @@ template <bool kFresnel = false>
   const float cd = wiz * kInvPi;
   // GGX terms; on lanes without the lobe (or with ok false) they may be NaN and are dropped.
   const float hx = wox + wix, hy = woy + wiy, hz = woz + wiz;
-  const float inv_h = 1.f / std::sqrt(hx * hx + hy * hy + hz * hz);
-  const float hz_unit = hz * inv_h;
+  const float h_len = std::sqrt(hx * hx + hy * hy + hz * hz);
+  const float hz_unit = hz / h_len;
   const float a2 = alpha * alpha;
   const float dd = hz_unit * hz_unit * (a2 - 1.f) + 1.f;
   const float d = a2 / (kPi * dd * dd);
@@ -358,7 +358,7 @@ template <bool kFresnel = false>
     // fresnel_dielectric without branches; total internal reflection gives 1.
     const bool glass = eta > 0.f;
     const float e = glass ? eta : 1.5f;
-    const float c = (wox * hx + woy * hy + woz * hz) * inv_h;
+    const float c = (wox * hx + woy * hy + woz * hz) / h_len;
     const float sin2_t = (1.f - c * c) / (e * e);
     const float cos_t = std::sqrt(sin2_t < 1.f ? 1.f - sin2_t : 0.f);
     const float r_par = (e * c - cos_t) / (e * c + cos_t);
