@@ -83,12 +83,22 @@ out vec3 world_normal;
 #ifdef TEXTURED
 out vec2 tex_uv;
 #endif
+#if defined(NORMALS) && defined(TEXTURED)
+// Mesh::tangents (0 where the mesh has none, which leaves the normal map unused), to world
+// space by the model's linear part.
+layout(location = 3) in vec4 tangent;
+uniform mat3 tangent_matrix;
+out vec4 world_tangent;
+#endif
 invariant gl_Position;
 void main() {
   gl_Position = model_view_proj * vec4(position, 1.0);
   view_depth = -(model_view * vec4(position, 1.0)).z;
 #ifdef TEXTURED
   tex_uv = uv;
+#endif
+#if defined(NORMALS) && defined(TEXTURED)
+  world_tangent = vec4(tangent_matrix * tangent.xyz, tangent.w);
 #endif
 #ifdef MOTION
   prev_clip = prev_clip_from_object * vec4(position, 1.0);
@@ -196,7 +206,14 @@ layout(location = 2) out uint out_normal;
 in vec2 tex_uv;
 uniform sampler2D colour_map;    // a white texel where the material has none
 uniform sampler2D emission_map;
+uniform sampler2D metal_rough_map;
 layout(location = 3) out uvec4 out_texture;
+#endif
+#if defined(NORMALS) && defined(TEXTURED)
+in vec4 world_tangent;
+uniform sampler2D normal_map;
+uniform float normal_scale;  // 0: the material has no normal map
+uniform float tangent_hand;  // -1 where the model matrix mirrors
 #endif
 void main() {
   uint face = face_base + uint(gl_PrimitiveID);
@@ -206,12 +223,31 @@ void main() {
   vec2 m = gl_FragCoord.xy - prev;  // window space, y up
   out_motion = vec2(m.x, -m.y);     // raster space, y down
 #endif
-#ifdef NORMALS
+#if defined(NORMALS) && defined(TEXTURED)
+  // A normal map (Material::normal_texture) bends the normal as the tracer's mapped_normal
+  // does: the texel's tangent-space normal, x and y times the scale, in the frame (T, w N x T,
+  // N); tangent_hand flips w where the model matrix mirrors.
+  vec3 nn = world_normal;
+  if (normal_scale != 0.0) {
+    vec3 n = normalize(world_normal);
+    vec3 t = world_tangent.xyz - n * dot(n, world_tangent.xyz);
+    if (dot(t, t) > 1e-20) {
+      t = normalize(t);
+      vec3 b = (world_tangent.w < 0.0 ? -tangent_hand : tangent_hand) * cross(n, t);
+      vec3 c = texture(normal_map, tex_uv).xyz * 2.0 - 1.0;
+      vec3 m = c.x * normal_scale * t + c.y * normal_scale * b + c.z * n;
+      if (dot(m, m) > 1e-20) nn = m;
+    }
+  }
+  out_normal = encode_normal(nn);
+#elif defined(NORMALS)
   out_normal = encode_normal(world_normal);
 #endif
 #ifdef TEXTURED
   vec3 c = texture(colour_map, tex_uv).rgb, e = texture(emission_map, tex_uv).rgb;
-  out_texture = uvec4(packHalf2x16(c.rg), packHalf2x16(vec2(c.b, e.r)), packHalf2x16(e.gb), 0u);
+  vec2 mr = texture(metal_rough_map, tex_uv).bg;  // metallic, roughness (white: none)
+  out_texture = uvec4(packHalf2x16(c.rg), packHalf2x16(vec2(c.b, e.r)), packHalf2x16(e.gb),
+                      packHalf2x16(mr));
 #endif
 #ifdef MASKED  // last: the texture reads above need their neighbours' uvs for derivatives
   alpha_test(tex_uv);
@@ -421,12 +457,24 @@ vec3 direct(vec3 p, vec3 n, vec3 wo, vec3 kd, vec3 ks, float alpha) {
 // Emission, and for plastic and metal the direct light and the ambient term. `tex` and
 // `tex_emission` are the textures' colours (white where there are none): the colour map scales
 // plastic's kd and metal's ks (plastic's specular stays white), as reflectances() says.
+// mr: the metallic-roughness map's blue and green at the pixel (1, 1 without one), which a
+// glTF blend's entry (type 5, gpu_blend_material: base colour, then specularity, metallic and
+// perceptual roughness) turns into kd and ks as the tracer's blend_at does for its opaque part.
 vec3 shade_opaque(vec3 p, vec3 n, bool front, uint material, vec3 wo, vec3 tex,
-                  vec3 tex_emission) {
+                  vec3 tex_emission, vec2 mr) {
   MaterialGpu m = material_at(material);
   vec3 c = vec3(0.0);
   if (front || m.emission_sides.w > 0.5) c += m.emission_sides.rgb * tex_emission;
-  if (m.kd_type.w < 1.5) {
+  if (m.kd_type.w > 4.5) {
+    vec3 base = clamp(m.kd_type.rgb * tex, 0.0, 1.0);
+    float s = m.ks_alpha.x;
+    float metal = clamp(m.ks_alpha.y * mr.x, 0.0, 1.0);
+    float r = clamp(m.ks_alpha.z * mr.y, 0.0, 1.0);
+    vec3 kd = base * (1.0 - s) * (1.0 - metal);
+    vec3 ks = vec3(s * (1.0 - metal)) + base * metal;
+    c += direct(p, n, wo, kd, ks, max(r * r, min_alpha));
+    c += (kd + ks) * ambient;
+  } else if (m.kd_type.w < 1.5) {
     vec3 kd = m.kd_type.rgb * tex;
     vec3 ks = m.kd_type.w > 0.5 ? m.ks_alpha.rgb * tex : m.ks_alpha.rgb;
     c += direct(p, n, wo, kd, ks, max(m.ks_alpha.w, min_alpha));
@@ -485,7 +533,7 @@ void main() {
   surface_normals(world_pos, world_normal, ns, front);
   vec3 wo = normalize(eye - world_pos);
   out_colour = vec4(finite_radiance(shade_opaque(world_pos, ns, front, material, wo, vec3(1.0),
-                                                 vec3(1.0)) +
+                                                 vec3(1.0), vec2(1.0)) +
                                     shade_reflective(ns, front, material, wo, false, vec3(0.0))),
                     1.0);
 #ifdef MASKED  // last: surface_normals' derivatives need every fragment of the quad
@@ -555,16 +603,18 @@ vec4 shade_pixel(ivec2 px) {
     }
   }
   vec3 tex = vec3(1.0), tex_emission = vec3(1.0);
+  vec2 mr = vec2(1.0);
 #ifdef TEXTURED  // a frame without textures compiles the fetch out (llvmpipe runs both sides)
   if ((face_code & 2u) != 0u) {
-    uvec3 t = texelFetch(texture_colours, px, 0).xyz;
+    uvec4 t = texelFetch(texture_colours, px, 0);
     vec2 by = unpackHalf2x16(t.y);
     tex = vec3(unpackHalf2x16(t.x), by.x);
     tex_emission = vec3(by.y, unpackHalf2x16(t.z));
+    mr = unpackHalf2x16(t.w);
   }
 #endif
   return vec4(finite_radiance(shade_opaque(p, n, (code & 1u) == 1u, face_code >> 2, wo, tex,
-                                           tex_emission)),
+                                           tex_emission, mr)),
               1.0);
 }
 )";

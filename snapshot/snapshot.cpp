@@ -102,7 +102,7 @@ struct DrawRange {
 };
 
 struct GpuMesh {
-  GLuint vao = 0, vbo = 0, nbo = 0, ubo = 0, ibo = 0;
+  GLuint vao = 0, vbo = 0, nbo = 0, ubo = 0, tbo = 0, ibo = 0;
   GLsizei index_count = 0;
   size_t triangles = 0;
   std::vector<DrawRange> ranges;  // triangles sorted by material, one draw per material
@@ -165,6 +165,8 @@ GpuMesh upload_mesh(const Mesh& m, const vec3& origin, std::vector<glm::vec4>* f
   if (uvs && m.has_uvs()) {
     attribute(&g.ubo, 2, m.uvs.data(), m.uvs.size(), 2);
     g.textured = true;
+    if (m.tangents.size() == m.positions.size() && g.has_normals)
+      attribute(&g.tbo, 3, m.tangents.data(), m.tangents.size(), 4);
   }
   glGenBuffers(1, &g.ibo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
@@ -311,6 +313,19 @@ MaterialGpu gpu_material(const Material& m) {
   return g;
 }
 
+// A glTF blend with a metallic-roughness map, for faces whose G-buffer holds the map
+// (shaders.h, shade_opaque's type 5): base colour, then specularity, metallic and perceptual
+// roughness, which the map's blue and green multiply per pixel.
+MaterialGpu gpu_blend_material(const Material& m) {
+  MaterialGpu g;
+  g.kd_type = glm::vec4(glm::clamp(m.colour, vec3(0.f), vec3(1.f)), 5.f);
+  g.ks_alpha = glm::vec4(std::clamp(m.specularity, 0.f, 1.f), std::clamp(m.metallic, 0.f, 1.f),
+                         std::sqrt(std::clamp(m.roughness, 0.f, 1.f)), 0.f);
+  g.kt_ior = glm::vec4(vec3(1.f), m.ior);
+  g.emission_sides = glm::vec4(m.emission, m.two_sided ? 1.f : 0.f);
+  return g;
+}
+
 // A texture's GL object: sRGB8_ALPHA8, so that GL decodes before it filters (in linear light,
 // as Texture::sample does), glTF's wrap modes, bilinear magnification (or nearest) and
 // trilinear minification over a full mip chain (README, "Textures").
@@ -352,7 +367,8 @@ struct Program {
   GLint model = -1, model_view = -1, model_view_proj = -1, prev_clip_from_object = -1,
         normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1,
         colour_map = -1, emission_map = -1, alpha_map = -1, alpha_factor = -1, alpha_cutoff = -1,
-        alpha_dither = -1;
+        alpha_dither = -1, normal_map = -1, normal_scale = -1, tangent_matrix = -1,
+        tangent_hand = -1, metal_rough_map = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -370,6 +386,11 @@ struct Program {
     alpha_factor = loc("alpha_factor");
     alpha_cutoff = loc("alpha_cutoff");
     alpha_dither = loc("alpha_dither");
+    normal_map = loc("normal_map");
+    normal_scale = loc("normal_scale");
+    tangent_matrix = loc("tangent_matrix");
+    tangent_hand = loc("tangent_hand");
+    metal_rough_map = loc("metal_rough_map");
   }
 };
 
@@ -393,7 +414,8 @@ struct Snapshot::Impl {
   // and the material-buffer entry the forward and reflective passes use, which have no uvs:
   // for a textured material a copy with the textures' mean colours (the faces of meshes
   // without uvs point at it too).
-  std::vector<std::array<GLuint, 2>> material_maps;
+  std::vector<std::array<GLuint, 4>> material_maps;  // colour, emission, normal, metal-rough
+  std::vector<float> material_normal_scale;           // 0: no normal map
   std::vector<bool> material_textured;
   std::vector<uint8_t> light_reaches;  // per object, for the light whose shadow map is drawn
   std::vector<uint32_t> forward_material;
@@ -590,12 +612,13 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     throw GlError("the snapshot numbers faces in 31 bits: at most 2147483647 triangles, the "
                   "scene has " + std::to_string(scene.triangle_count()));
   // Textures, and per material its maps and the entry the passes without uvs use.
-  // Only the maps the preview draws with: the colour and emission textures (the data maps,
-  // metallic-roughness, normal and transmission, enter by their means, single_material).
+  // Only the maps the preview draws with: colour, emission, normal and metallic-roughness (the
+  // transmission map enters by its mean, single_material).
   {
     std::vector<bool> drawn(scene.textures.size(), false);
     for (const Material& m : scene.materials)
-      for (int32_t t : {m.colour_texture, m.emission_texture})
+      for (int32_t t : {m.colour_texture, m.emission_texture, m.normal_texture,
+                        m.metal_rough_texture})
         if (t >= 0 && size_t(t) < drawn.size()) drawn[size_t(t)] = true;
     for (size_t t = 0; t < scene.textures.size(); ++t)
       im.textures.push_back(drawn[t] ? upload_texture(scene.textures[t]) : 0u);
@@ -615,17 +638,28 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   std::vector<Material> single;
   single.reserve(scene.materials.size());
   for (const Material& m : scene.materials) single.push_back(single_material(scene.textures, m));
-  for (const Material& m : single) mats.push_back(gpu_material(m));
+  for (size_t k = 0; k < single.size(); ++k) {
+    const Material& m = scene.materials[k];
+    const bool per_pixel = material_texture(scene.textures, m.metal_rough_texture) &&
+                           (single[k].type == MaterialType::Plastic ||
+                            single[k].type == MaterialType::Metal);
+    mats.push_back(per_pixel ? gpu_blend_material(m) : gpu_material(single[k]));
+  }
   for (uint32_t k = 0; k < scene.materials.size(); ++k) {
     const Material& m = scene.materials[k];
     const Texture* colour = texture_of(m.colour_texture);
     const Texture* emission = texture_of(m.emission_texture);
+    const Texture* normal = texture_of(m.normal_texture);
+    const Texture* metal_rough = texture_of(m.metal_rough_texture);
     im.material_maps.push_back(
         {colour ? im.textures[size_t(m.colour_texture)] : im.white_texture,
-         emission ? im.textures[size_t(m.emission_texture)] : im.white_texture});
-    im.material_textured.push_back(colour || emission);
+         emission ? im.textures[size_t(m.emission_texture)] : im.white_texture,
+         normal ? im.textures[size_t(m.normal_texture)] : im.white_texture,
+         metal_rough ? im.textures[size_t(m.metal_rough_texture)] : im.white_texture});
+    im.material_normal_scale.push_back(normal && m.normal_scale != 0.f ? m.normal_scale : 0.f);
+    im.material_textured.push_back(colour || emission || normal || metal_rough);
     im.forward_material.push_back(k);
-    if (!colour && !emission) continue;
+    if (!colour && !emission && !normal && !metal_rough) continue;
     // The tracer's stand-in where there is no uv, Texture::mean.
     im.forward_material.back() = uint32_t(mats.size());
     Material mean = single[k];
@@ -772,6 +806,7 @@ Snapshot::~Snapshot() {
     glDeleteBuffers(1, &g.vbo);
     if (g.nbo) glDeleteBuffers(1, &g.nbo);
     if (g.ubo) glDeleteBuffers(1, &g.ubo);
+    if (g.tbo) glDeleteBuffers(1, &g.tbo);
     glDeleteBuffers(1, &g.ibo);
     glDeleteVertexArrays(1, &g.vao);
   };
@@ -1131,6 +1166,11 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
     glUniformMatrix4fv(p.prev_clip_from_object, 1, GL_FALSE, glm::value_ptr(prev));
   }
   glUniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, glm::value_ptr(normal_matrices[i]));
+  if (p.tangent_matrix >= 0) {
+    const mat3 linear(model);
+    glUniformMatrix3fv(p.tangent_matrix, 1, GL_FALSE, glm::value_ptr(linear));
+    glUniform1f(p.tangent_hand, glm::determinant(linear) < 0.f ? -1.f : 1.f);
+  }
   glUniform1ui(p.object_id, GLuint(i + 1));
   glUniform1i(p.has_normals, mesh.has_normals ? 1 : 0);
   glBindVertexArray(mesh.vao);
@@ -1159,6 +1199,17 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
       glBindTexture(GL_TEXTURE_2D, material_maps[r.material][0]);
       glActiveTexture(GL_TEXTURE9);
       glBindTexture(GL_TEXTURE_2D, material_maps[r.material][1]);
+      if (p.metal_rough_map >= 0) {
+        glUniform1i(p.metal_rough_map, 13);
+        glActiveTexture(GL_TEXTURE13);
+        glBindTexture(GL_TEXTURE_2D, material_maps[r.material][3]);
+      }
+      if (p.normal_map >= 0) {
+        glUniform1i(p.normal_map, 12);
+        glUniform1f(p.normal_scale, material_normal_scale[r.material]);
+        glActiveTexture(GL_TEXTURE12);
+        glBindTexture(GL_TEXTURE_2D, material_maps[r.material][2]);
+      }
     }
     glDrawElements(GL_TRIANGLES, r.count, GL_UNSIGNED_INT,
                    reinterpret_cast<const void*>(size_t(r.first) * sizeof(uint32_t)));

@@ -190,6 +190,109 @@ TEST(SnapshotAgainstTracerColour, TexturedGltfSceneUnderTheSun) {
               blocks, worst);
 }
 
+// The glTF blend's maps in the preview against the tracer's direct light: a floor seen from
+// above under a sun 30 degrees off the vertical, with a metallic-roughness map in thirds (metal,
+// half metal, dielectric; blue 255, 128, 0, green 0.3) and a normal map of bumps along x
+// (slope up to 0.19). Per column band the two must agree within 8 %, and the diffuse bands
+// within 4 %: the preview reads the normal map through its mip-maps (the average of the
+// normals, where the tracer averages the shading of each), which moves a sharp metal glint
+// (alpha 0.09) by a few per cent. Without the normal map in the preview they would not agree:
+// the bumps change the bands by 10 % (diffuse) to a factor of 5 (where they catch the glint).
+TEST(SnapshotAgainstTracerColour, MetallicRoughnessAndNormalMapsShadeAsInTheTracer) {
+  Scene s;
+  s.name = "maps";
+  Material m;
+  m.name = "pbr";
+  m.type = MaterialType::Plastic;
+  m.colour = vec3(0.8f, 0.6f, 0.4f);
+  m.specularity = 0.04f;
+  m.metallic = 1.f;
+  m.roughness = 1.f;
+  m.metal_rough_texture = 0;
+  m.normal_texture = 1;
+  s.materials.push_back(m);
+  Texture mr;
+  mr.name = "mr";
+  mr.width = 3;
+  mr.height = 1;
+  mr.linear = mr.nearest = true;
+  mr.rgba = {0, 77, 255, 255, 0, 77, 128, 255, 0, 77, 0, 255};
+  s.textures.push_back(mr);
+  const float A = 0.03f, k = 2.f * kPi;
+  const auto slope = [&](float x) { return A * k * std::cos(k * (x + 1.f)); };
+  Texture nm;
+  nm.name = "bumps";
+  nm.width = 256;
+  nm.height = 1;
+  nm.linear = true;
+  for (int i = 0; i < nm.width; ++i) {
+    const float x = -1.f + 2.f * (float(i) + 0.5f) / float(nm.width);
+    const vec3 n = glm::normalize(vec3(-slope(x), 0.f, 1.f));  // tangent space: +x, bitangent, up
+    for (float c : {n.x, n.y, n.z}) nm.rgba.push_back(uint8_t(std::lround((c * 0.5f + 0.5f) * 255)));
+    nm.rgba.push_back(255);
+  }
+  s.textures.push_back(nm);
+  Mesh floor;
+  test::add_quad(floor, {-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}, 0);
+  floor.uvs = {{0, 0}, {0, 1}, {1, 1}, {1, 0}};
+  floor.normals.assign(4, vec3(0.f, 1.f, 0.f));
+  compute_tangents(&floor);
+  s.objects.push_back(test::make_object("floor", floor));
+  PunctualLight sun;
+  sun.name = "sun";
+  sun.type = PunctualType::kDirectional;
+  sun.intensity = vec3(2.f);
+  Transform t;
+  const vec3 travel = glm::normalize(vec3(0.5f, -0.866f, 0.f)), a(0.f, 0.f, -1.f);
+  const vec3 axis = glm::cross(a, travel);
+  t.rotate = glm::angleAxis(std::atan2(glm::length(axis), glm::dot(a, travel)), glm::normalize(axis));
+  sun.track.keys.push_back({0.f, t});
+  s.lights.push_back(sun);
+  const float fov = 2.f * std::atan(1.f / 10.f) * 180.f / kPi;
+  s.camera.keys.push_back({0.f, Camera{vec3(0, 10, 0), vec3(0.f), vec3(0, 0, 1), fov}});
+  constexpr int kW = 120, kH = 120;
+  const FrameView view = s.frame_view(0);
+  SnapshotOptions so;
+  so.ambient_scale = 0.f;
+  so.shading_step = 1;
+  const SnapshotBuffers with = Snapshot(s, so).render(view, kW, kH);
+  Tracer tracer(s);
+  tracer.set_frame(view);
+  TraceOptions to;
+  to.max_depth = 1;
+  const ImageRGB traced = tracer.render_uniform(kW, kH, 64, to);
+  Scene flat = s;
+  flat.materials[0].normal_texture = -1;
+  const SnapshotBuffers without = Snapshot(flat, so).render(view, kW, kH);
+  // Bands of 10 columns (x runs right to left in the image: looking down with +z up), away from
+  // the thirds' borders; rows away from the edges.
+  int bands = 0, close = 0, flat_close = 0;
+  double worst = 0;
+  for (int bx = 0; bx + 10 <= kW; bx += 10) {
+    if (bx % 40 == 30 || bx % 40 == 0) continue;  // a third's border (every 40 columns)
+    double p = 0, q = 0, f = 0;
+    for (int y = 10; y < kH - 10; ++y)
+      for (int x = bx; x < bx + 10; ++x) {
+        const size_t i = size_t(y) * kW + size_t(x);
+        p += luminance(with.colour[i]);
+        f += luminance(without.colour[i]);
+        q += luminance(traced.at(x, y));
+      }
+    if (q < 1e-3) continue;
+    ++bands;
+    const double rel = std::abs(p - q) / q;
+    worst = std::max(worst, rel);
+    close += rel <= 0.04;
+    flat_close += std::abs(f - q) / q <= 0.08;
+    std::printf("band at column %3d: preview %.4f, tracer %.4f, preview without the map %.4f\n", bx,
+                p / 1000, q / 1000, f / 1000);
+  }
+  ASSERT_GE(bands, 6);
+  EXPECT_LT(worst, 0.08);
+  EXPECT_GE(close, bands - 2) << "worst " << worst;  // the metal third's two may be over 4 %
+  EXPECT_LT(flat_close, bands / 2);
+}
+
 // ---- alpha masks
 // ---------------------------------------------------------------------------------
 
