@@ -379,4 +379,40 @@ ImageErrors image_errors(const ImageRGB& a, const ImageRGB& ref, const ImageF& w
   return e;
 }
 
+BlockRatios block_luminance_ratios(const ImageRGB& image, const ImageRGB& reference,
+                                   const ImageF& reference_alpha, std::string* grid) {
+  constexpr int kBlock = 10;
+  const int w = reference.width, h = reference.height;
+  std::vector<double> ratios;
+  if (grid) grid->clear();
+  for (int by = 0; by + kBlock <= h; by += kBlock) {
+    for (int bx = 0; bx + kBlock <= w; bx += kBlock) {
+      double mine = 0, theirs = 0;
+      bool covered = true;
+      for (int y = by; y < by + kBlock; ++y)
+        for (int x = bx; x < bx + kBlock; ++x) {
+          covered = covered && reference_alpha.at(x, y) >= 0.999f;
+          mine += luminance(image.at(x, y));
+          theirs += luminance(reference.at(x, y));
+        }
+      mine /= kBlock * kBlock;
+      theirs /= kBlock * kBlock;
+      const bool counted = covered && theirs >= 0.02;
+      const double r = counted ? mine / theirs : 0.0;
+      if (counted) ratios.push_back(r);
+      if (grid) *grid += !counted ? ' ' : r < 0.75 ? '-' : r > 1.25 ? '+' : '.';
+    }
+    if (grid) *grid += '\n';
+  }
+  BlockRatios out;
+  out.blocks = ratios.size();
+  if (ratios.empty()) return out;
+  size_t within = 0;
+  for (double r : ratios) within += std::abs(r - 1.0) <= 0.25;
+  out.within_25 = double(within) / double(ratios.size());
+  std::nth_element(ratios.begin(), ratios.begin() + ptrdiff_t(ratios.size() / 2), ratios.end());
+  out.median = ratios[ratios.size() / 2];
+  return out;
+}
+
 }  // namespace sel

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "core/image.h"
@@ -113,5 +114,18 @@ double mean_luminance_ratio(const ImageRGB& test, const ImageRGB& reference);
 // std::invalid_argument if the sizes differ or the images are empty; NaN if either image is
 // constant (its deviations are all 0) or holds a non-finite value.
 double pearson(const ImageF& a, const ImageF& b);
+
+// How close a render comes to another renderer's render of the same scene (Cycles', for glTF
+// files; docs/scenes.md, "Your own scenes"): 10x10-pixel blocks that the reference's coverage
+// (alpha) fills and whose reference luminance is at least 0.02; per block the ratio of the mean
+// luminance to the reference's. `grid` (if given) gets a character per block, row by row:
+// '.' within 25 %, '-' darker, '+' brighter, ' ' not counted. Images of one size.
+struct BlockRatios {
+  size_t blocks = 0;
+  double median = 0;      // of the ratios (0 without blocks)
+  double within_25 = 0;   // share of blocks with |ratio - 1| <= 0.25, [0, 1]
+};
+BlockRatios block_luminance_ratios(const ImageRGB& image, const ImageRGB& reference,
+                                   const ImageF& reference_alpha, std::string* grid = nullptr);
 
 }  // namespace sel
