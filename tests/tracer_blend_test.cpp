@@ -277,12 +277,7 @@ TEST(GlassShare, TransmissionMixesGlassAndMetallicOneLeavesNone) {
     }));
     s.textures.back().nearest = true;
     s.objects.push_back(test::make_object("floor", uv_floor(0)));
-    Material lamp;
-    lamp.name = "lamp";
-    lamp.type = MaterialType::Light;
-    lamp.colour = vec3(0.f);
-    lamp.emission = vec3(1.f, 0.f, 0.f);
-    const uint32_t li = test::add_material(s, lamp);
+    const uint32_t li = test::add_material(s, test::light(vec3(1.f, 0.f, 0.f)));
     Mesh below;
     test::add_quad(below, {-5, -1, -5}, {-5, -1, 5}, {5, -1, 5}, {5, -1, -5}, li);
     s.objects.push_back(test::make_object("lamp", below));
@@ -314,12 +309,7 @@ TEST(RoughGlass, WhiteFurnaceLosesLittleAndGainsNothing) {
   for (float roughness : {0.f, 0.25f}) {
     Scene s;
     s.name = "furnace";
-    Material g;
-    g.name = "glass";
-    g.type = MaterialType::Glass;
-    g.colour = vec3(1.f);
-    g.roughness = roughness;
-    s.materials.push_back(g);
+    s.materials.push_back(test::glass(roughness));
     s.objects.push_back(test::make_object("ball", make_sphere(1.f, vec3(0.f), 64, 32, 0)));
     s.background = vec3(1.f);
     s.camera.keys.push_back({0.f, Camera{vec3(0, 0, 5), vec3(0.f), vec3(0, 1, 0), 20.f}});
@@ -355,18 +345,9 @@ TEST(RoughGlass, WhiteFurnaceLosesLittleAndGainsNothing) {
 TEST(RoughGlass, LightSamplingAgreesWithBsdfSamplingOnly) {
   Scene s;
   s.name = "rough glass";
-  Material g;
-  g.name = "glass";
-  g.type = MaterialType::Glass;
-  g.colour = vec3(1.f);
-  g.roughness = 0.2f;
-  s.materials.push_back(g);
+  s.materials.push_back(test::glass(0.2f));
   s.objects.push_back(test::make_object("floor", uv_floor(0)));
-  Material lamp;
-  lamp.name = "lamp";
-  lamp.type = MaterialType::Light;
-  lamp.colour = vec3(0.f);
-  lamp.emission = vec3(20.f);
+  Material lamp = test::light(vec3(20.f));
   lamp.two_sided = true;
   const uint32_t li = test::add_material(s, lamp);
   Mesh panel;
@@ -383,13 +364,10 @@ TEST(RoughGlass, LightSamplingAgreesWithBsdfSamplingOnly) {
   b.light_sampling = LightSampling::kBsdfOnly;
   const ImageRGB ia = tracer.render_uniform(32, 32, 256, a);
   const ImageRGB ib = tracer.render_uniform(32, 32, 256, b);
-  double s1 = 0, s2 = 0, mean_a = 0;
-  const int n = int(ia.size());
-  for (int i = 0; i < n; ++i) {
-    const double d = ia.pixels[i].x - ib.pixels[i].x;
-    s1 += d, s2 += d * d, mean_a += ia.pixels[i].x / n;
-  }
-  const double mean_d = s1 / n, se_d = std::sqrt((s2 / n - mean_d * mean_d) / (n - 1));
+  double mean_a = 0;
+  for (const vec3& v : ia.pixels) mean_a += v.x / double(ia.size());
+  const test::PairedDifference d = test::paired_difference(ia, ib, 0);
+  const double mean_d = d.mean, se_d = d.se;
   std::printf("NEE %.4f, difference %.5f +- %.5f\n", mean_a, mean_d, se_d);
   EXPECT_GT(mean_a, 0.05);           // the reflection is there
   EXPECT_LT(se_d, 0.05 * mean_a);    // and measured finely enough to tell a wrong density
@@ -408,12 +386,7 @@ TEST(RoughDielectric, SamplingMatchesTheBsdfIntegral) {
   for (const float alpha : {0.2f, 0.5f})
     for (const bool front : {true, false})
       for (const float theta_o : {0.3f, 1.0f, 1.4f}) {
-        Material g;
-        g.type = MaterialType::Glass;
-        g.colour = vec3(1.f);
-        g.roughness = alpha;
-        g.ior = 1.5f;
-        const ShadingMaterial m = make_shading_material(g);
+        const ShadingMaterial m = make_shading_material(test::glass(alpha));
         const double eta = front ? 1.5 : 1.0 / 1.5;
         const vec3 wo(std::sin(theta_o), 0.f, std::cos(theta_o));
         const auto D = [&](const glm::dvec3& h) {

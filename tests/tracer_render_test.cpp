@@ -232,16 +232,8 @@ TEST(Estimators, NeeMisAgreesWithBsdfSamplingOnly) {
   const ImageRGB ib = tracer.render_uniform(48, 48, 64, b);
   for (int c = 0; c < 3; ++c) {
     const MeanAndError ma = image_mean(ia, c), mb = image_mean(ib, c);
-    // Pixel means vary with the image content as well as noise, so compare per pixel: the mean
-    // over pixels of the difference has a standard error from the differences' spread.
-    double s = 0, s2 = 0;
-    const int n = int(ia.size());
-    for (int i = 0; i < n; ++i) {
-      const double d = ia.pixels[i][c] - ib.pixels[i][c];
-      s += d;
-      s2 += d * d;
-    }
-    const double mean_d = s / n, se_d = std::sqrt((s2 / n - mean_d * mean_d) / (n - 1));
+    const test::PairedDifference d = test::paired_difference(ia, ib, c);
+    const double mean_d = d.mean, se_d = d.se;
     EXPECT_LT(std::abs(mean_d), 3 * se_d)
         << "channel " << c << ": " << ma.mean << " vs " << mb.mean;
     EXPECT_GT(ma.mean, 0.01);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/image.h"
 #include "core/scene.h"
 #include "core/shapes.h"
 
@@ -139,6 +140,36 @@ inline Material light(vec3 radiance) {
   m.colour = vec3(0.f);
   m.emission = radiance;
   return m;
+}
+
+inline Material glass(float roughness = 0.f, float ior = 1.5f) {
+  Material m;
+  m.name = "glass";
+  m.type = MaterialType::Glass;
+  m.colour = vec3(1.f);
+  m.roughness = roughness;
+  m.ior = ior;
+  return m;
+}
+
+// Two estimators of one image compared pixel by pixel in channel c: the mean over pixels of
+// their difference and its standard error from the differences' spread (pixel means vary with
+// the image content as well as with noise, so the difference is what has a known spread).
+struct PairedDifference {
+  double mean = 0, se = 0;
+};
+inline PairedDifference paired_difference(const ImageRGB& a, const ImageRGB& b, int c) {
+  double s = 0, s2 = 0;
+  const int n = int(a.size());
+  for (int i = 0; i < n; ++i) {
+    const double d = double(a.pixels[size_t(i)][c]) - double(b.pixels[size_t(i)][c]);
+    s += d;
+    s2 += d * d;
+  }
+  PairedDifference r;
+  r.mean = s / n;
+  r.se = std::sqrt((s2 / n - r.mean * r.mean) / (n - 1));
+  return r;
 }
 
 inline Mesh transformed(Mesh m, float scale, vec3 offset) {
