@@ -1,5 +1,6 @@
 #include "saliency/saliency.h"
 
+#include "core/timing.h"
 #include "saliency/attention.h"
 
 #include <tbb/blocked_range.h>
@@ -41,10 +42,6 @@ void require(bool ok, const std::string& what) {
 }
 
 bool positive(float v) { return std::isfinite(v) && v > 0.f; }
-
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 // exp(-x) for x >= 0 (0 from x = 87 on, where e^-x is below float's normal range): 2^-n
 // times a degree-8 Taylor series of e^y on y in (-ln 2, 0], relative error under 2e-7.

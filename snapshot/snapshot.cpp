@@ -17,6 +17,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "core/timing.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/lod.h"
 #include "snapshot/preview_lights.h"
@@ -33,10 +34,6 @@ constexpr uint32_t kBackgroundCode = 0xffffffffu;  // shaders.h's kGbufferCodes
 
 bool same_camera(const Camera& a, const Camera& b) {
   return a.eye == b.eye && a.look_at == b.look_at && a.up == b.up && a.fov_deg == b.fov_deg;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 // The shadow and environment maps draw each object at the coarsest of these levels whose

@@ -21,16 +21,13 @@
 #include <stdexcept>
 #include <vector>
 
+#include "core/timing.h"
 #include "tracer/embree_device.h"
 #include "tracer/integrator.h"
 
 namespace sel {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Embree's intersection and occlusion filter for the geometry of a masked object: a candidate
 // hit where the alpha is below the cutoff is refused, and traversal goes on behind it, so camera,

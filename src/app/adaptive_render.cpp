@@ -7,16 +7,9 @@
 #include <string>
 
 #include "core/image_metrics.h"
+#include "core/timing.h"
 
 namespace sel::app {
-
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 void validate(const AdaptiveOptions& o) {
   if (o.max_spp < 2 || o.max_spp > 255)

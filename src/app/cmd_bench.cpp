@@ -47,6 +47,7 @@
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
+#include "core/timing.h"
 #include "tracer/tracer.h"
 
 namespace sel::app {
@@ -137,10 +138,6 @@ const Metric kMetrics[] = {
     {"psnr", "PSNR, dB (display RGB)", false, [](const Row& r) { return r.e.psnr; }},
     {"dssim", "1 - SSIM (display luma)", true, [](const Row& r) { return 1.0 - r.e.ssim; }},
 };
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // The reference's seed, and its way of sampling: 2 since the tracer's own passes (render_uniform
 // above 255 spp) replaced passes of seeds 1000, 1001, ... here, so older cache entries miss.

@@ -40,6 +40,7 @@
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
+#include "core/timing.h"
 #include "denoise/denoise.h"
 #include "saliency/allocation.h"
 #include "saliency/saliency.h"
@@ -143,8 +144,6 @@ const std::string kHelp =
     "per pixel, the maximum white) and <base>.stats.json (written last: its presence marks a\n"
     "complete frame).\n\noptions:\n";
 
-using Clock = std::chrono::steady_clock;
-
 // The EXR with the feature buffers as named channels (--aovs): the colour as R, G, B, then
 // albedo.R/G/B, normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y (the variance of the pixel's
 // mean luminance of scattered light, from its samples; 0 with fewer than two) and samples.Y.
@@ -169,10 +168,6 @@ void write_exr_with_aovs(const std::string& path, const ImageRGB& colour, const 
   std::vector<const float*> ptrs;
   for (const auto& p : planes) ptrs.push_back(p.data());
   write_exr_channels(path, colour.width, colour.height, names, ptrs);
-}
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 struct Settings {

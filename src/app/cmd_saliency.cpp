@@ -24,6 +24,7 @@
 #include "app/selective.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/timing.h"
 #include "saliency/saliency.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
@@ -84,10 +85,6 @@ const std::string kHelp =
     "(AUC-Judd, sAUC, NSS, CC, KL, SIM, f, gain), beside a centred Gaussian (floor) and each\n"
     "observer predicted from the others (ceiling): a table on stdout, <out>/fixations.json\n"
     "and <out>/fixations.md.\n\noptions:\n";
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::string fixed_seconds(double s) {
   char b[32];

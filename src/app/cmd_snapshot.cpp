@@ -13,6 +13,7 @@
 #include "app/output_paths.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/timing.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
 
@@ -57,10 +58,6 @@ const std::string kHelp =
     "G = y down; PNG hue = direction, brightness = length) and\n"
     "<scene>.<frame>.visibility.json (visible pixels per object, lights, shadow and\n"
     "environment map work, times).\n\noptions:\n";
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // A distinct, stable colour per object id (0 black).
 vec3 id_colour(uint32_t id) {

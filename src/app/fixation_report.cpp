@@ -9,6 +9,7 @@
 #include <functional>
 
 #include "app/stats_json.h"
+#include "core/timing.h"
 
 namespace sel::app {
 
@@ -56,10 +57,6 @@ std::string scores_json(const MapScores& s, const std::string& indent) {
   }
   (void)indent;
   return j + "}";
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/timing.h"
+
 namespace sel::app {
 
 std::string format_duration(double seconds) {
@@ -53,8 +55,7 @@ Progress::~Progress() { clear(); }
 
 void Progress::update(uint64_t samples_done_in_frame) {
   if (!enabled_) return;
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double elapsed = seconds_since(start_);
   if (!throttle_.due(elapsed)) return;
   ProgressState s;
   s.frames_done = frames_done_;

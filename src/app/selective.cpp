@@ -5,16 +5,9 @@
 #include <stdexcept>
 
 #include "app/frame_saliency.h"
+#include "core/timing.h"
 
 namespace sel::app {
-
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 SelectivePipeline::SelectivePipeline(const Scene& scene, int width, int height,
                                      const saliency::Options& model,

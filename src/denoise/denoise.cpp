@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/timing.h"
+
 namespace sel::denoise {
 
 namespace {
@@ -411,7 +413,7 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
         stats->remaining.pixels[i] = std::clamp(cur.var[i] / var_in[i], 0.f, 1.f);
   }
   if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->seconds = seconds_since(t0);
     stats->outliers = outliers.load();
     stats->nonfinite_in = nonfinite.load();
     // 13 planes of guides and scratch, the guide and usable planes, the emitted light, two of four
