@@ -90,6 +90,12 @@ endif()
 set_tests_properties(fixations_crosscheck.Python.AgreesWithTheReferenceScripts
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# docs/commands.md is generated from the commands' option tables: it must be what
+# `selective help --markdown` prints (regenerate it with that command when an option changes).
+add_test(NAME docs.Commands.MatchesTheHelp
+         COMMAND sh -c "$<TARGET_FILE:selective> help --markdown | \
+                        diff -u ${PROJECT_SOURCE_DIR}/docs/commands.md - && echo up to date")
+
 # The bundled glTF scene is generated: the file in the repository must be what its script writes
 # (pure Python, no packages), so an edit to one without the other is caught.
 if(EXISTS /usr/bin/python3)

@@ -1,7 +1,7 @@
 // The attention model (issue 17): its stages against closed forms, and the whole map on
 // synthetic scenes whose answer is known (a colour or brightness pop-out, a flat picture, a
 // camera pan against an object moving on its own). How well it predicts human fixations is
-// measured on OSIE by the fixation report (docs/commands.md, "Against human fixations").
+// measured on OSIE by the fixation report (docs/usage.md, "Against human fixations").
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -102,7 +102,7 @@ constexpr OptionSpec kRenderOptions[] = {
      "write the raw one beside it as <base>.noisy.exr)"},
     {"--aovs", "",
      "also write the feature buffers into the EXR as channels albedo.R/G/B, "
-     "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (docs/commands.md, "
+     "normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y and samples.Y (docs/usage.md, "
      "\"Outputs\")"},
     {"--map", "FILE",
      "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "

@@ -4,7 +4,7 @@
 //
 // Conventions follow the reference Python scripts of these metrics (fixation_eval.py,
 // human_gain.py), the independent implementation the cross-check test runs where a machine has
-// them (docs/commands.md, "Against human fixations"):
+// them (docs/usage.md, "Against human fixations"):
 // - a fixation at sub-pixel (x, y) falls on pixel (round(x), round(y)), rounded half to even as
 //   Python's round() does, clamped into the image;
 // - the density is those pixels blurred by a Gaussian (scipy's gaussian_filter, mode 'constant':
