@@ -1,4 +1,4 @@
-// render --adaptive's two passes (app/adaptive_render.h): the budget is met, the image is the
+// render --adaptive's two passes (selective/adaptive.h): the budget is met, the image is the
 // mean of every sample (checked against the white furnace's closed form), the second pass
 // follows the map, held pixels get the first pass's least, and the result is deterministic.
 #include <gtest/gtest.h>
@@ -7,10 +7,12 @@
 #include <stdexcept>
 #include <vector>
 
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 #include "tracer_test_scenes.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 namespace {
 
 double mean_of(const ImageU8& n) {

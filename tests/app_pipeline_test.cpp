@@ -10,10 +10,12 @@
 #include <utility>
 #include <vector>
 
-#include "app/selective.h"
+#include "selective/pipeline.h"
 #include "core/scene_load.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 namespace {
 
 constexpr int kW = 64, kH = 48;
@@ -36,7 +38,7 @@ TEST(RenderedMap, ThePreviewsColourGivesTheFramesMapWithItsTimeOnScreen) {
   const Scene scene = bundled("test_room.json");
   saliency::Options model;
   model.fps = scene.fps;
-  SelectivePipeline pipeline(scene, kW, kH, model, saliency::AllocationOptions{});
+  SelectivePipeline pipeline(scene, kW, kH, model, selective::AllocationOptions{});
   const int f = 30;
   pipeline.start(f);
   SelectiveFrame sf;
@@ -51,7 +53,7 @@ TEST(RenderedMap, ThePreviewsColourGivesTheFramesMapWithItsTimeOnScreen) {
 
 TEST(RenderedMap, ABrightPatchInTheColourDrawsTheMap) {
   const Scene scene = bundled("cornell.json");
-  SelectivePipeline pipeline(scene, kW, kH, saliency::Options{}, saliency::AllocationOptions{});
+  SelectivePipeline pipeline(scene, kW, kH, saliency::Options{}, selective::AllocationOptions{});
   pipeline.start(0);
   SelectiveFrame sf;
   pipeline.frame(0, &sf, nullptr, false);
@@ -79,7 +81,7 @@ TEST(RenderedMap, ABrightPatchInTheColourDrawsTheMap) {
 
 TEST(RenderedMap, IsRefusedBeforeAMapOrForAnotherSize) {
   const Scene scene = bundled("cornell.json");
-  SelectivePipeline pipeline(scene, kW, kH, saliency::Options{}, saliency::AllocationOptions{});
+  SelectivePipeline pipeline(scene, kW, kH, saliency::Options{}, selective::AllocationOptions{});
   const std::vector<vec3> colour(size_t(kW) * kH, vec3(0.5f));
   EXPECT_THROW(pipeline.rendered_map(colour), std::logic_error);
   pipeline.start(0);

@@ -11,11 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "saliency/saliency.h"
 
 namespace sel::saliency {
 namespace {
+
+using namespace sel::selective;  // the allocation (src/selective)
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();

@@ -9,10 +9,10 @@
 //   hybrid@M           render --adaptive at a budget of M (M = 4, 8): 70 % of the samples by the
 //                      map's square root, traced as two halves whose difference estimates each
 //                      pixel's noise v, the rest in two re-estimated top-ups towards
-//                      n ~ sqrt(S v), S the map of the samples so far (app/adaptive_render.h)
+//                      n ~ sqrt(S v), S the map of the samples so far (selective/adaptive.h)
 //   adaptive@M         the same with a flat map and no snapshot: variance-adaptive sampling
 //                      without saliency (n ~ sqrt(v) minimises the plain MSE)
-//   X +dn              each of the above denoised (app/denoised_frame.h), timed with the
+//   X +dn              each of the above denoised (selective/denoised_frame.h), timed with the
 //                      denoiser; its family is the strategy's with "+dn"
 //   uniform 64, 256    raw only: the bars a denoised frame at 4 mean spp is held to
 // hybrid@M traces as `render` does by default (1 to 16 spp, the noise weighed by what the
@@ -37,13 +37,13 @@
 #include <string>
 #include <vector>
 
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "app/denoised_frame.h"
-#include "app/frame_saliency.h"
+#include "selective/denoised_frame.h"
+#include "selective/frame_saliency.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "app/selective.h"
+#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
@@ -51,6 +51,8 @@
 #include "tracer/tracer.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 
 namespace {
 
@@ -97,7 +99,7 @@ struct Settings {
   std::optional<int> frame;
   int reference_spp = 512;
   bool fresh = false, quiet = false;
-  saliency::AllocationOptions::Curve curve = saliency::AllocationOptions::Curve::kLinear;
+  selective::AllocationOptions::Curve curve = selective::AllocationOptions::Curve::kLinear;
   int budget_max_spp = 16;
   ModelOptions gltf_lights;
 };
@@ -281,7 +283,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   saliency::Options model;
   model.fps = scene.fps;
   model.channel_maps = false;  // only the composite is used (and judging_map's)
-  SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
+  SelectivePipeline pipeline(scene, W, H, model, selective::AllocationOptions{});
   const int warm = frame > 0 ? frame - 1 : 0;
   pipeline.start(warm);
   SelectiveFrame sf;
@@ -352,12 +354,12 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   };
   selective("selective", sf.counts, sf.allocation.mean, 0, sf.allocation_s);
   for (double m : {2.0, 4.0, 8.0}) {
-    saliency::AllocationOptions a;
+    selective::AllocationOptions a;
     a.mean_spp = float(m);
     a.curve = s.curve;
     a.max_spp = s.budget_max_spp;
     const auto t0 = std::chrono::steady_clock::now();
-    saliency::AllocationStats st;
+    selective::AllocationStats st;
     const ImageU8 counts = pipeline.reallocate(selective_map, a, &st);
     selective("selective@" + std::to_string(int(m)), counts, st.mean, m, seconds_since(t0));
   }
@@ -498,7 +500,7 @@ std::string markdown(const std::vector<Row>& rows, const std::vector<std::string
                 "pixels that saliency rates highest (display luma, unweighted there). The budget "
                 "renders selective@M: the %s curve, 1 to %d spp.\n\n",
                 s.width, s.height, s.reference_spp,
-                s.curve == saliency::AllocationOptions::Curve::kSqrt ? "square-root" : "linear",
+                s.curve == selective::AllocationOptions::Curve::kSqrt ? "square-root" : "linear",
                 s.budget_max_spp);
   o << buf;
   o << "| scene | strategy | mean spp | time | weighted RMSE | salient quarter's RMSE | RMSE | "

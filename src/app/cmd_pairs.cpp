@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "app/denoised_frame.h"
+#include "selective/denoised_frame.h"
 #include "app/experiment_page.h"
-#include "app/frame_saliency.h"
-#include "app/selective.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
@@ -29,6 +29,8 @@
 #include "tracer/tracer.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 
 namespace {
 
@@ -325,7 +327,7 @@ int cmd_pairs(std::span<const std::string> argv) {
     saliency::Options model;
     model.fps = scene.fps;
     model.channel_maps = false;  // pairs write renders, not channel maps
-    SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
+    SelectivePipeline pipeline(scene, W, H, model, selective::AllocationOptions{});
     pipeline.start(first);
     double spp_sum = 0;
     for (int f : p.frames) {

@@ -3,7 +3,7 @@
 // Path-traces frames of SCENE. Selective (the default): per frame the snapshot, its saliency
 // map (with habituation carried across frames), then the trace: by default (--allocation
 // adaptive) a first pass spread by the map, whose noise and re-computed map decide where the
-// rest go (app/adaptive_render.h); with --allocation paper the paper's mapping of the map alone.
+// rest go (selective/adaptive.h); with --allocation paper the paper's mapping of the map alone.
 // Uniform (--mode uniform, or --spp N): the same number of samples in every pixel. Every frame
 // is then denoised (src/denoise) unless --no-denoise is given. The option table
 // below (kRenderOptions) is the reference for every option's meaning and default; `--help` prints
@@ -30,25 +30,27 @@
 #include <optional>
 #include <system_error>
 
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "app/denoised_frame.h"
+#include "selective/denoised_frame.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "app/selective.h"
+#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/timing.h"
 #include "denoise/denoise.h"
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 
 namespace fs = std::filesystem;
 
@@ -229,7 +231,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
                          "curve, its top-ups the noise)");
   const bool denoise_frames = !args.has("--no-denoise");
   const bool aovs = args.has("--aovs");
-  saliency::AllocationOptions alloc;
+  selective::AllocationOptions alloc;
   alloc.min_spp = int_option(args, "--min-spp", 1, 255).value_or(1);
   alloc.max_spp = int_option(args, "--max-spp", adaptive ? 2 : 1, 255).value_or(16);
   if (alloc.max_spp < alloc.min_spp)
@@ -419,7 +421,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
         record.map_source = "saliency";
       }
       pipeline->frame(f, &sf, map, !adaptive);
-      saliency::AllocationStats& alloc_stats = sf.allocation;
+      selective::AllocationStats& alloc_stats = sf.allocation;
       counts = std::move(sf.counts);
       record.snapshot_s = sf.snapshot_s;
       record.saliency_s = sf.saliency_s;

@@ -18,10 +18,10 @@
 #include "app/commands.h"
 #include "app/fixation_report.h"
 #include "app/progress.h"
-#include "app/frame_saliency.h"
+#include "selective/frame_saliency.h"
 #include "app/output_paths.h"
 #include "app/saliency_options.h"
-#include "app/selective.h"
+#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/timing.h"
@@ -30,6 +30,8 @@
 #include "snapshot/snapshot.h"
 
 namespace sel::app {
+
+using namespace sel::selective;  // the method (src/selective)
 
 namespace {
 
@@ -477,7 +479,7 @@ int cmd_saliency(std::span<const std::string> argv) {
   const bool interactive = !quiet && ::isatty(STDERR_FILENO);
   try {
     // Habituation needs each object's time on screen before the first frame asked for.
-    SelectivePipeline pipeline(scene, width, height, o, saliency::AllocationOptions{});
+    SelectivePipeline pipeline(scene, width, height, o, selective::AllocationOptions{});
     const auto t0 = std::chrono::steady_clock::now();
     bool counted = false;
     pipeline.start(frames.first, [&](int done) {

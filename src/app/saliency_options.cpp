@@ -193,10 +193,10 @@ sal::Options parse_saliency_model_options(const ParsedArgs& args) {
 
 std::span<const OptionSpec> saliency_model_option_specs() { return kModelOptions; }
 
-saliency::AllocationOptions::Curve parse_curve_option(const ParsedArgs& args) {
+selective::AllocationOptions::Curve parse_curve_option(const ParsedArgs& args) {
   const auto c = args.get("--curve");
-  if (!c || *c == "linear") return saliency::AllocationOptions::Curve::kLinear;
-  if (*c == "sqrt") return saliency::AllocationOptions::Curve::kSqrt;
+  if (!c || *c == "linear") return selective::AllocationOptions::Curve::kLinear;
+  if (*c == "sqrt") return selective::AllocationOptions::Curve::kSqrt;
   throw UsageError("--curve: expected linear or sqrt, got \"" + *c + "\"");
 }
 

@@ -6,7 +6,7 @@
 #include <span>
 
 #include "app/cli.h"
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "saliency/saliency.h"
 
 namespace sel::app {
@@ -19,6 +19,6 @@ std::span<const OptionSpec> saliency_model_option_specs();
 saliency::Options parse_saliency_model_options(const ParsedArgs& args);
 
 // --curve linear|sqrt (render's and bench's allocation curve); linear when not given.
-saliency::AllocationOptions::Curve parse_curve_option(const ParsedArgs& args);
+selective::AllocationOptions::Curve parse_curve_option(const ParsedArgs& args);
 
 }  // namespace sel::app

@@ -75,7 +75,7 @@ struct FrameStats {
   bool motion_pass = false;
   // render --adaptive (written when true): the first pass's mean spp and time (its allocation
   // and trace), and the noise estimate's and top-up's time; trace_s is then both passes'.
-  // The last noise estimate's dispersion D and local trust (saliency::PoolStats), and the map
+  // The last noise estimate's dispersion D and local trust (selective::PoolStats), and the map
   // the top-ups followed: "first pass" (re-mapped from the render) or "given" (--map).
   bool adaptive = false;
   double pilot_mean_spp = 0, pilot_s = 0, estimate_s = 0;

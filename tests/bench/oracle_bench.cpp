@@ -22,13 +22,14 @@
 #include <string>
 #include <vector>
 
-#include "app/selective.h"
+#include "selective/pipeline.h"
 #include "bundled_scenes.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "tracer/tracer.h"
 
 using namespace sel;
+using namespace sel::selective;
 
 namespace {
 
@@ -87,10 +88,10 @@ int main(int argc, char** argv) {
   saliency::Options model;
   model.fps = scene.fps;
   model.channel_maps = false;
-  app::SelectivePipeline pipeline(scene, W, H, model, saliency::AllocationOptions{});
+  selective::SelectivePipeline pipeline(scene, W, H, model, selective::AllocationOptions{});
   const int warm = frame > 0 ? frame - 1 : 0;
   pipeline.start(warm);
-  app::SelectiveFrame sf;
+  selective::SelectiveFrame sf;
   pipeline.frame(warm, &sf, nullptr, false);
   pipeline.frame(frame, &sf, nullptr, false);
   const ImageF judge = pipeline.judging_map(reference.pixels);

@@ -27,7 +27,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "app/frame_saliency.h"
+#include "selective/frame_saliency.h"
 #include "app/progress.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
@@ -38,6 +38,8 @@
 #include "tracer/tracer.h"
 
 namespace sel {
+
+using namespace sel::selective;  // the method (src/selective)
 namespace {
 
 using app::UsageError;
@@ -159,10 +161,10 @@ struct SaliencyAgreement {
 SaliencyAgreement saliency_agreement(const Scene& scene, const SnapshotBuffers& b,
                                      const ImageRGB& preview, const ImageRGB& reference) {
   namespace sal = saliency;
-  const bool still = app::is_still(scene);
+  const bool still = selective::is_still(scene);
   const std::vector<float> screen_time(scene.objects.size(), 0.f);  // frame 0: nothing yet
   auto maps_of = [&](const ImageRGB& colour, bool image_only) {
-    const sal::Input in = app::saliency_input(b, screen_time, still, colour.pixels);
+    const sal::Input in = selective::saliency_input(b, screen_time, still, colour.pixels);
     sal::Options o;
     o.fps = scene.fps;
     if (image_only)

@@ -13,14 +13,16 @@
 #include <memory>
 #include <string>
 
-#include "app/frame_saliency.h"
+#include "selective/frame_saliency.h"
 #include "core/scene_load.h"
 #include "bundled_scenes.h"
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 
 namespace sel {
+
+using namespace sel::selective;  // the method (src/selective)
 namespace {
 
 struct Frame {
@@ -50,7 +52,7 @@ const Frame& frame(const std::string& name) {
 void run(benchmark::State& state, const std::string& name, bool model_space,
          bool channel_maps = false, bool classic = false) {
   const Frame& f = frame(name);
-  const saliency::Input in = app::saliency_input(f.buffers, f.screen_time, false);
+  const saliency::Input in = selective::saliency_input(f.buffers, f.screen_time, false);
   saliency::Options o = classic ? saliency::Options::classic() : saliency::Options{};
   o.channel_maps = channel_maps;
   if (!model_space)
@@ -112,7 +114,7 @@ const ImageF& corridor_map() {
     const Frame& f = frame("corridor");
     saliency::Engine engine;
     saliency::Maps maps;
-    engine.compute(app::saliency_input(f.buffers, f.screen_time, false), saliency::Options{}, &maps);
+    engine.compute(selective::saliency_input(f.buffers, f.screen_time, false), saliency::Options{}, &maps);
     return maps.composite;
   }();
   return map;
@@ -120,13 +122,13 @@ const ImageF& corridor_map() {
 
 void BM_Allocate(benchmark::State& state, float mean, float smooth, int jump) {
   const ImageF& map = corridor_map();
-  saliency::AllocationOptions o;
+  selective::AllocationOptions o;
   o.mean_spp = mean;
   o.smooth = smooth;
   o.max_jump = jump;
-  saliency::AllocationStats st;
+  selective::AllocationStats st;
   for (auto _ : state) {
-    const ImageU8 counts = saliency::allocate(map, o, {}, &st);
+    const ImageU8 counts = selective::allocate(map, o, {}, &st);
     benchmark::DoNotOptimize(counts.pixels.data());
   }
   state.counters["mean_spp"] = st.mean;
@@ -144,23 +146,23 @@ void BM_AdaptiveEstimate(benchmark::State& state, bool estimate, bool top_up) {
   const ImageF& map = corridor_map();
   ImageF b = map;
   for (size_t i = 1; i < b.size(); ++i) b.pixels[i] = map.pixels[i - 1];
-  saliency::AllocationOptions o;
+  selective::AllocationOptions o;
   o.mean_spp = 2.8f;
   o.max_spp = 64;
-  o.curve = saliency::AllocationOptions::Curve::kSqrt;
-  const ImageU8 pilot = saliency::allocate(map, o);
+  o.curve = selective::AllocationOptions::Curve::kSqrt;
+  const ImageU8 pilot = selective::allocate(map, o);
   ImageU8 na(map.width, map.height), nb(map.width, map.height);
   for (size_t i = 0; i < pilot.size(); ++i) {
     na.pixels[i] = uint8_t((pilot.pixels[i] + 1) / 2);
     nb.pixels[i] = uint8_t(pilot.pixels[i] / 2);
   }
   const uint64_t left = uint64_t(1.2 * double(map.size()));
-  saliency::AllocationStats st;
-  ImageF v = saliency::pooled_sample_variance(map, b, na, nb, 1.f);
+  selective::AllocationStats st;
+  ImageF v = selective::pooled_sample_variance(map, b, na, nb, 1.f);
   for (auto _ : state) {
-    if (estimate) v = saliency::pooled_sample_variance(map, b, na, nb, 1.f);
+    if (estimate) v = selective::pooled_sample_variance(map, b, na, nb, 1.f);
     if (top_up) {
-      const ImageU8 top = saliency::allocate_top_up(map, v, pilot, {}, left, 64, &st);
+      const ImageU8 top = selective::allocate_top_up(map, v, pilot, {}, left, 64, &st);
       benchmark::DoNotOptimize(top.pixels.data());
     }
     benchmark::DoNotOptimize(v.pixels.data());

@@ -27,14 +27,16 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "app/frame_saliency.h"
-#include "app/selective.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
 #include "tracer/tracer.h"
 #include "bundled_scenes.h"
 
 namespace sel {
+
+using namespace sel::selective;  // the method (src/selective)
 namespace {
 
 using app::UsageError;
@@ -96,7 +98,7 @@ int run(const Settings& s) {
     TraceStats uniform_stats;
     const ImageRGB uniform = tracer.render_uniform(s.width, s.height, 16, options, &uniform_stats);
 
-    saliency::AllocationOptions allocation;
+    selective::AllocationOptions allocation;
     allocation.stretch = s.stretch;
     allocation.max_spp = s.max_spp;
     allocation.mean_spp = float(s.mean_spp);
@@ -108,15 +110,15 @@ int run(const Settings& s) {
       for (saliency::Channel c : {saliency::Channel::kMotion, saliency::Channel::kDepth,
                                   saliency::Channel::kHabituation})
         model.weights[size_t(c)] = 0.f;
-    app::SelectivePipeline pipeline(scene, s.width, s.height, model, allocation);
+    selective::SelectivePipeline pipeline(scene, s.width, s.height, model, allocation);
     const int warm = std::max(frame - 2, 0);
     pipeline.start(warm);
-    app::SelectiveFrame sf;
+    selective::SelectiveFrame sf;
     // Warm-up, untimed: the two frames before (fewer at an animation's start); a still, which
     // has no habituation to disturb, renders its frame again instead.
     int warmed = 0;
     for (int f = warm; f < frame; ++f, ++warmed) pipeline.frame(f, &sf);
-    if (app::is_still(scene))
+    if (selective::is_still(scene))
       for (; warmed < 2; ++warmed) pipeline.frame(frame, &sf);
     pipeline.frame(frame, &sf);
     TraceStats selective_stats;
@@ -145,7 +147,7 @@ int run(const Settings& s) {
       o.fps = scene.fps;
       o.normalization = model.normalization;
       o.combination = model.combination;
-      engine.compute(app::saliency_input(pipeline.buffers(), no_time, pipeline.still(),
+      engine.compute(selective::saliency_input(pipeline.buffers(), no_time, pipeline.still(),
                                          reference.pixels),
                      o, &maps);
       // The fewest samples, as a fraction of uniform's, with which any allocation could match

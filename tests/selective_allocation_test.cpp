@@ -10,9 +10,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 
-namespace sel::saliency {
+namespace sel::selective {
 namespace {
 
 // A smooth blob plus a deterministic hash texture: values all over [0, 1].
@@ -399,4 +399,4 @@ TEST(TopUp, HeldPixelsCapsAndTheEvenLift) {
 }
 
 }  // namespace
-}  // namespace sel::saliency
+}  // namespace sel::selective

@@ -10,7 +10,7 @@
 
 #include "core/image.h"
 
-namespace sel::saliency {
+namespace sel::selective {
 
 struct AllocationOptions {
   int min_spp = 1;
@@ -95,4 +95,4 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
                         std::span<const uint8_t> fixed, uint64_t samples, int max_spp,
                         AllocationStats* stats = nullptr);
 
-}  // namespace sel::saliency
+}  // namespace sel::selective

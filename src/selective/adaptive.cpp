@@ -1,4 +1,4 @@
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,7 +9,7 @@
 #include "core/image_metrics.h"
 #include "core/timing.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 void validate(const AdaptiveOptions& o) {
   if (o.max_spp < 2 || o.max_spp > 255)
@@ -53,13 +53,13 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
 
   // 1. The pilot: the map's square-root curve (Lagrange's optimum for flat noise) at its share.
   const auto t_pilot = std::chrono::steady_clock::now();
-  saliency::AllocationOptions a;
+  selective::AllocationOptions a;
   a.min_spp = o.pilot_min_spp;
   a.max_spp = o.max_spp;
   a.mean_spp = float(std::max(double(o.pilot_min_spp), o.pilot_share * o.mean_spp));
-  a.curve = saliency::AllocationOptions::Curve::kSqrt;
-  saliency::AllocationStats pilot_stats;
-  const ImageU8 pilot = saliency::allocate(map, a, fixed, &pilot_stats);
+  a.curve = selective::AllocationOptions::Curve::kSqrt;
+  selective::AllocationStats pilot_stats;
+  const ImageU8 pilot = selective::allocate(map, a, fixed, &pilot_stats);
   ImageU8 half_a(W, H), half_b(W, H);
   for (size_t i = 0; i < n; ++i) {
     half_a.pixels[i] = uint8_t((pilot.pixels[i] + 1) / 2);
@@ -122,7 +122,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
       if (r.weights.width != W || r.weights.height != H)
         throw std::invalid_argument("render_adaptive: the re-map differs in size from the map");
     }
-    r.variance = saliency::pooled_sample_variance(
+    r.variance = selective::pooled_sample_variance(
         display_luminance(x_mean), display_luminance(y_mean), nx, ny, sigma, &r.pool);
     if (shaped) {
       const ImageF g = shape(so_far, *features, features_n);
@@ -133,7 +133,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     }
     const double share = final_round ? std::max(0.0, budget - double(used))
                                      : rest / double(o.rounds - 1);
-    const ImageU8 top = saliency::allocate_top_up(r.weights, r.variance, counts, fixed,
+    const ImageU8 top = selective::allocate_top_up(r.weights, r.variance, counts, fixed,
                                                   uint64_t(std::llround(share)), o.max_spp);
     r.estimate_s += seconds_since(t_estimate);
     TraceOptions tc = trace;
@@ -204,4 +204,4 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   return r;
 }
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -6,8 +6,8 @@
 //   2. the map S is computed again from the samples so far (when a re-map is given), the
 //      halves' difference in display luma gives each pixel's noise v, pooled over a
 //      neighbourhood as far as the pairs show real local structure
-//      (saliency::pooled_sample_variance), and a share of the rest of the budget tops the
-//      counts up towards n ~ sqrt(S v) (saliency::allocate_top_up), which minimises the error
+//      (selective::pooled_sample_variance), and a share of the rest of the budget tops the
+//      counts up towards n ~ sqrt(S v) (selective::allocate_top_up), which minimises the error
 //      weighted by S; repeated `rounds - 1` times, each top-up but the last traced as two
 //      halves again so that the next estimate rests on more samples.
 // The halves and the top-ups are consecutive parts of each pixel's one stratified sample
@@ -22,10 +22,10 @@
 #include <span>
 
 #include "core/image.h"
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "tracer/tracer.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 struct AdaptiveOptions {
   double mean_spp = 4;      // the whole budget, both passes, per pixel
@@ -37,7 +37,7 @@ struct AdaptiveOptions {
                           // takes its neighbours' estimate)
   // The variance estimate's local pooling radius as a fraction of the image's longer side (a
   // Gaussian's sigma: half a pixel at 900, and never less); the wide one is 8 times it, and
-  // the frame's pairs decide how the two mix (saliency::pooled_sample_variance). Noise changes
+  // the frame's pairs decide how the two mix (selective::pooled_sample_variance). Noise changes
   // sharply at shadow and highlight edges, so pooling wider blurs what the estimate is for.
   double pool_sigma = 0.5 / 900.0;
   // Rounds in all, the first pass included: the rest of the budget is spread over rounds - 1
@@ -51,10 +51,10 @@ struct AdaptiveResult {
   ImageU8 counts;        // both passes
   ImageF variance;       // the pooled noise estimate v (display luma, relative)
   ImageF weights;        // the map the last top-up followed (`map`, or the last re-map)
-  saliency::PoolStats pool;  // the last estimate's dispersion and local trust
+  selective::PoolStats pool;  // the last estimate's dispersion and local trust
   double pilot_mean = 0; // the first pass's mean spp
   // Every pass's counts together: total, mean, and the held pixels (fixed).
-  saliency::AllocationStats allocation;
+  selective::AllocationStats allocation;
   double pilot_s = 0, estimate_s = 0, trace_s = 0;  // first pass; estimates + top-ups; their traces
   TraceStats trace;      // every pass
 };
@@ -85,4 +85,4 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
                                const ProgressFn& progress = {}, const RemapFn& remap = {},
                                PixelFeatures* features = nullptr, const NoiseShapeFn& shape = {});
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -8,7 +8,7 @@
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 // A still: one frame, or nothing moves. It has no motion or habituation channel.
 inline bool is_still(const Scene& scene) { return scene.frame_count == 1 || !scene.animated(); }
@@ -41,4 +41,4 @@ inline saliency::Input saliency_input(const SnapshotBuffers& b, std::span<const 
   return in;
 }
 
-}  // namespace sel::app
+}  // namespace sel::selective

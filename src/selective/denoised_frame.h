@@ -2,12 +2,12 @@
 // counts and (selective) the map the samples followed, with the default options.
 #pragma once
 
-#include "app/adaptive_render.h"
+#include "selective/adaptive.h"
 #include "core/image.h"
 #include "denoise/denoise.h"
 #include "tracer/tracer.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 struct DenoisedFrame {
   ImageRGB image;
@@ -25,4 +25,4 @@ DenoisedFrame denoise_frame(const ImageRGB& colour, const PixelFeatures& feature
 // go where the denoiser cannot average the noise away.
 NoiseShapeFn denoiser_noise_shape(int threads);
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -13,7 +13,7 @@
 
 #include "core/scene.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 class ScreenTime {
  public:
@@ -33,4 +33,4 @@ class ScreenTime {
 ScreenTime screen_time_before(const Scene& scene, int frame, int width, int height,
                               const std::function<void(int)>& on_frame = {});
 
-}  // namespace sel::app
+}  // namespace sel::selective

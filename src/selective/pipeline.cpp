@@ -1,17 +1,17 @@
-#include "app/selective.h"
+#include "selective/pipeline.h"
 
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
-#include "app/frame_saliency.h"
+#include "selective/frame_saliency.h"
 #include "core/timing.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 SelectivePipeline::SelectivePipeline(const Scene& scene, int width, int height,
                                      const saliency::Options& model,
-                                     const saliency::AllocationOptions& allocation)
+                                     const selective::AllocationOptions& allocation)
     : scene_(scene),
       width_(width),
       height_(height),
@@ -94,13 +94,13 @@ void SelectivePipeline::frame(int f, SelectiveFrame* out, const ImageF* map, boo
         }
       fixed_[size_t(y) * size_t(w) + size_t(x)] = same ? 1 : 0;
     }
-  if (allocate) out->counts = saliency::allocate(*map, allocation_, fixed_, &out->allocation);
+  if (allocate) out->counts = selective::allocate(*map, allocation_, fixed_, &out->allocation);
   out->allocation_s = seconds_since(t0);
 }
 
-ImageU8 SelectivePipeline::reallocate(const ImageF& map, const saliency::AllocationOptions& o,
-                                      saliency::AllocationStats* stats) const {
-  return saliency::allocate(map, o, fixed_, stats);
+ImageU8 SelectivePipeline::reallocate(const ImageF& map, const selective::AllocationOptions& o,
+                                      selective::AllocationStats* stats) const {
+  return selective::allocate(map, o, fixed_, stats);
 }
 
 ImageF SelectivePipeline::composite_of(std::span<const vec3> colour, std::span<const float> seconds,
@@ -123,4 +123,4 @@ ImageF SelectivePipeline::rendered_map(std::span<const vec3> colour) {
   return composite_of(colour, seconds_, engine_);
 }
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -1,4 +1,4 @@
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace sel::saliency {
+namespace sel::selective {
 
 void validate(const AllocationOptions& o) {
   if (o.min_spp < 1 || o.min_spp > 255)
@@ -425,4 +425,4 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
   return out;
 }
 
-}  // namespace sel::saliency
+}  // namespace sel::selective

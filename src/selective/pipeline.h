@@ -12,18 +12,18 @@
 #include <string>
 #include <vector>
 
-#include "app/screen_time.h"
+#include "selective/screen_time.h"
 #include "core/image.h"
 #include "core/scene.h"
-#include "saliency/allocation.h"
+#include "selective/allocation.h"
 #include "saliency/saliency.h"
 #include "snapshot/snapshot.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 struct SelectiveFrame {
   ImageU8 counts;
-  saliency::AllocationStats allocation;
+  selective::AllocationStats allocation;
   saliency::Stats saliency;  // empty states when the map came from outside
   SnapshotStats snapshot;
   double snapshot_s = 0, saliency_s = 0, allocation_s = 0;
@@ -34,7 +34,7 @@ class SelectivePipeline {
  public:
   // Throws GlError when OSMesa cannot give the snapshot's context.
   SelectivePipeline(const Scene& scene, int width, int height, const saliency::Options& model,
-                    const saliency::AllocationOptions& allocation);
+                    const selective::AllocationOptions& allocation);
   ~SelectivePipeline();
 
   // Frames before `first` counted for habituation (visibility only), if habituation is used;
@@ -49,8 +49,8 @@ class SelectivePipeline {
   void frame(int f, SelectiveFrame* out, const ImageF* map = nullptr, bool allocate = true);
   // Counts for `map` with other allocation options, holding the last frame's background and
   // directly seen emitters at o.min_spp as frame() does (frame() must have run).
-  ImageU8 reallocate(const ImageF& map, const saliency::AllocationOptions& o,
-                     saliency::AllocationStats* stats = nullptr) const;
+  ImageU8 reallocate(const ImageF& map, const selective::AllocationOptions& o,
+                     selective::AllocationStats* stats = nullptr) const;
   // The saliency of `colour` (a render of the frame frame() or map() last made, e.g. a
   // reference) with that frame's depth, motion and ids, the pipeline's model and no time on
   // screen: the weights that judge a render of the frame (compare, bench, pairs), so that a
@@ -80,7 +80,7 @@ class SelectivePipeline {
   const Scene& scene_;
   int width_, height_;
   saliency::Options model_;
-  saliency::AllocationOptions allocation_;
+  selective::AllocationOptions allocation_;
   bool still_, habituation_;
   Snapshot snapshot_;
   std::unique_ptr<Snapshot> visibility_;
@@ -93,4 +93,4 @@ class SelectivePipeline {
   std::vector<uint8_t> fixed_;
 };
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -1,6 +1,6 @@
-#include "app/denoised_frame.h"
+#include "selective/denoised_frame.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 namespace {
 
@@ -42,4 +42,4 @@ NoiseShapeFn denoiser_noise_shape(int threads) {
   };
 }
 
-}  // namespace sel::app
+}  // namespace sel::selective

@@ -1,10 +1,10 @@
-#include "app/screen_time.h"
+#include "selective/screen_time.h"
 
 #include <stdexcept>
 
 #include "snapshot/snapshot.h"
 
-namespace sel::app {
+namespace sel::selective {
 
 void ScreenTime::add_frame(std::span<const uint64_t> visible_pixels) {
   if (visible_pixels.size() != frames_on_screen_.size())
@@ -35,4 +35,4 @@ ScreenTime screen_time_before(const Scene& scene, int frame, int width, int heig
   return t;
 }
 
-}  // namespace sel::app
+}  // namespace sel::selective
