@@ -142,6 +142,24 @@ TEST(FarmSummary, AddsTheFramesStats) {
   EXPECT_THROW(add_frame_stats(&s, "[1]"), std::exception);
 }
 
+// The savings are against each frame's own most samples a pixel may get: a selective frame's
+// max_spp, a uniform frame's spp (16 when a stats file has neither).
+TEST(FarmSummary, SavingsAreAgainstEachFramesMostSamples) {
+  AnimationSummary s;
+  s.frames_total = 2;
+  add_frame_stats(&s, R"({"mode": "selective", "width": 10, "height": 10, "samples": 200,
+                          "max_spp": 8, "spp": 8})");
+  add_frame_stats(&s, R"({"mode": "selective", "width": 10, "height": 10, "samples": 200,
+                          "max_spp": 8, "spp": 8})");
+  EXPECT_DOUBLE_EQ(s.samples_saved(), 1.0 - 2.0 / 8.0);
+  EXPECT_NE(summary_line(s).find("75.0 % fewer samples than 8 spp"), std::string::npos)
+      << summary_line(s);
+  AnimationSummary u;
+  add_frame_stats(&u, R"({"mode": "uniform", "width": 10, "height": 10, "samples": 3200,
+                          "spp": 32})");
+  EXPECT_DOUBLE_EQ(u.samples_saved(), 0.0);
+}
+
 TEST_F(FarmDir, DryRunPrintsTheScriptAndSubmitsNothing) {
   fake_sbatch("must not be called", 1);
   const ProcessResult r =

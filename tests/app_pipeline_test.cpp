@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "selective/pipeline.h"
 #include "core/scene_load.h"
+#include "selective/pipeline.h"
 
 namespace sel::app {
 

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "selective/allocation.h"
 #include "saliency/saliency.h"
+#include "selective/allocation.h"
 
 namespace sel::saliency {
 namespace {

@@ -37,17 +37,17 @@
 #include <string>
 #include <vector>
 
-#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "selective/denoised_frame.h"
-#include "selective/frame_saliency.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/timing.h"
+#include "selective/adaptive.h"
+#include "selective/denoised_frame.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "tracer/tracer.h"
 
 namespace sel::app {

@@ -16,15 +16,15 @@
 #include <string>
 #include <vector>
 
-#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "selective/denoised_frame.h"
 #include "app/experiment_page.h"
-#include "selective/frame_saliency.h"
-#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
+#include "selective/adaptive.h"
+#include "selective/denoised_frame.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "tracer/sampler.h"
 #include "tracer/tracer.h"
 

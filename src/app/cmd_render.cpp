@@ -30,20 +30,20 @@
 #include <optional>
 #include <system_error>
 
-#include "selective/adaptive.h"
 #include "app/commands.h"
-#include "selective/denoised_frame.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
-#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/timing.h"
 #include "denoise/denoise.h"
-#include "selective/allocation.h"
 #include "saliency/saliency.h"
+#include "selective/adaptive.h"
+#include "selective/allocation.h"
+#include "selective/denoised_frame.h"
+#include "selective/pipeline.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
@@ -184,56 +184,69 @@ struct Settings {
   bool quiet = false;
 };
 
-// The render command; with `plan` set it stops after every check (options, scene, frames,
-// outputs) and describes the frames instead of rendering them.
-int render_command(std::span<const std::string> argv, RenderPlan* plan) {
-  const auto t_start = Clock::now();
-  const ParsedArgs args = parse_args(argv, render_options());
-  if (args.help) {
-    std::printf("%s%s", kHelp.c_str(), format_options(render_options()).c_str());
-    return kExitOk;
-  }
+// What the command line asks for, with every check that needs no scene.
+struct Request {
+  bool selective = true;
+  bool adaptive = true;
+  bool denoise = true;
+  bool aovs = false;
+  bool resume = false;
+  selective::AllocationOptions alloc;
+  AdaptiveOptions adaptive_options;
+  saliency::Options model;
+  std::string map_arg;
+  std::string scene_path;
+  std::string out_arg;
+  FrameChoice frame_choice;
+  std::optional<int> spp, width, height, depth;
+  Settings s;  // threads, seed and quiet so far
+  CameraOverrides camera;
+  ModelOptions gltf_lights;
+};
 
-  // Everything that can be checked without the scene, before loading it.
-  bool selective = !args.has("--spp");
+// --mode, --allocation and the options that apply to one of them only.
+void parse_mode(const ParsedArgs& args, Request* r) {
+  r->selective = !args.has("--spp");
   if (auto mode = args.get("--mode")) {
     if (*mode != "uniform" && *mode != "selective")
       throw UsageError("--mode: expected uniform or selective, got \"" + *mode + "\"");
-    selective = *mode == "selective";
+    r->selective = *mode == "selective";
   }
-  if (selective && args.has("--spp"))
+  if (r->selective && args.has("--spp"))
     throw UsageError("--spp: applies to --mode uniform (selective takes --min-spp, --max-spp, "
                      "--mean-spp)");
   const char* selective_only[] = {"--min-spp",  "--max-spp",   "--mean-spp", "--smooth",
                                   "--max-jump", "--map",       "--stretch",  "--curve",
                                   "--adaptive", "--allocation"};
-  if (!selective)
+  if (!r->selective)
     for (const char* name : selective_only)
       if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
-  if (!selective)
+  if (!r->selective)
     for (const OptionSpec& o : saliency_model_option_specs())
       if (args.has(o.name))
         throw UsageError(std::string(o.name) + ": applies to --mode selective");
-  bool adaptive = selective;
+  r->adaptive = r->selective;
   if (auto a = args.get("--allocation")) {
     if (*a != "adaptive" && *a != "paper")
       throw UsageError("--allocation: expected adaptive or paper, got \"" + *a + "\"");
     if (*a == "paper" && args.has("--adaptive"))
       throw UsageError("--adaptive: contradicts --allocation paper");
-    adaptive = *a == "adaptive";
+    r->adaptive = *a == "adaptive";
   }
-  if (adaptive)
+  if (r->adaptive)
     for (const char* name : {"--smooth", "--max-jump", "--stretch", "--curve"})
       if (args.has(name))
         throw UsageError(std::string(name) +
                          ": applies to --allocation paper (the adaptive "
                          "allocation's first pass uses the square-root "
                          "curve, its top-ups the noise)");
-  const bool denoise_frames = !args.has("--no-denoise");
-  const bool aovs = args.has("--aovs");
-  selective::AllocationOptions alloc;
+}
+
+// The sample counts: --min-spp, --max-spp, --mean-spp and the paper mapping's shape.
+void parse_allocation(const ParsedArgs& args, Request* r) {
+  selective::AllocationOptions& alloc = r->alloc;
   alloc.min_spp = int_option(args, "--min-spp", 1, 255).value_or(1);
-  alloc.max_spp = int_option(args, "--max-spp", adaptive ? 2 : 1, 255).value_or(16);
+  alloc.max_spp = int_option(args, "--max-spp", r->adaptive ? 2 : 1, 255).value_or(16);
   if (alloc.max_spp < alloc.min_spp)
     throw UsageError("--max-spp: expected at least --min-spp (" + std::to_string(alloc.min_spp) +
                      "), got " + std::to_string(alloc.max_spp));
@@ -245,16 +258,15 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
                        " (--min-spp to --max-spp), got " + *v);
     alloc.mean_spp = float(m);
   }
-  AdaptiveOptions adaptive_options;
-  if (adaptive) {
+  if (r->adaptive) {
     if (alloc.mean_spp <= 0.f) {
       alloc.mean_spp = float(std::clamp(4, alloc.min_spp, alloc.max_spp));
     }
-    adaptive_options.mean_spp = alloc.mean_spp;
-    adaptive_options.max_spp = alloc.max_spp;
-    adaptive_options.pilot_min_spp = alloc.min_spp;
+    r->adaptive_options.mean_spp = alloc.mean_spp;
+    r->adaptive_options.max_spp = alloc.max_spp;
+    r->adaptive_options.pilot_min_spp = alloc.min_spp;
     try {
-      validate(adaptive_options);
+      validate(r->adaptive_options);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
@@ -265,346 +277,455 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
   alloc.max_jump = int_option(args, "--max-jump", 0, 255).value_or(0);
   alloc.stretch = args.has("--stretch");
   alloc.curve = parse_curve_option(args);
-  saliency::Options model = selective ? parse_saliency_model_options(args) : saliency::Options{};
-  // The counts need the composite alone; render writes no channel map, so none is upsampled.
-  model.channel_maps = false;
-  const std::string map_arg = args.get("--map").value_or("");
-  if (args.has("--map") && map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");
-  const bool resume = args.has("--resume");
-  const std::string& scene_path = scene_argument(args);
-  const FrameChoice frame_choice = parse_frame_choice(args);
-  const std::optional<int> spp_opt = int_option(args, "--spp", 1, kMaxSpp);
-  const std::optional<int> width_opt = int_option(args, "--width", 1, kMaxSide);
-  const std::optional<int> height_opt = int_option(args, "--height", 1, kMaxSide);
-  const std::optional<int> depth_opt = int_option(args, "--max-depth", 0, kMaxDepth);
-  Settings s;
-  s.threads = int_option(args, "--threads", 0, kMaxThreads).value_or(0);
-  if (auto v = args.get("--seed")) s.seed = uint32_t(parse_integer("--seed", *v, 0, UINT32_MAX));
-  s.quiet = args.has("--quiet");
-  const CameraOverrides camera = parse_camera_overrides(args);
-  const ModelOptions gltf_lights = parse_model_options(args);
-  const std::string out_arg = args.get("--out").value_or("");
-  if (args.has("--out") && out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
+}
 
+Request parse_request(const ParsedArgs& args) {
+  Request r;
+  parse_mode(args, &r);
+  r.denoise = !args.has("--no-denoise");
+  r.aovs = args.has("--aovs");
+  parse_allocation(args, &r);
+  r.model = r.selective ? parse_saliency_model_options(args) : saliency::Options{};
+  // The counts need the composite alone; render writes no channel map, so none is upsampled.
+  r.model.channel_maps = false;
+  r.map_arg = args.get("--map").value_or("");
+  if (args.has("--map") && r.map_arg.empty()) throw UsageError("--map: expected a file, got \"\"");
+  r.resume = args.has("--resume");
+  r.scene_path = scene_argument(args);
+  r.frame_choice = parse_frame_choice(args);
+  r.spp = int_option(args, "--spp", 1, kMaxSpp);
+  r.width = int_option(args, "--width", 1, kMaxSide);
+  r.height = int_option(args, "--height", 1, kMaxSide);
+  r.depth = int_option(args, "--max-depth", 0, kMaxDepth);
+  r.s.threads = int_option(args, "--threads", 0, kMaxThreads).value_or(0);
+  if (auto v = args.get("--seed")) r.s.seed = uint32_t(parse_integer("--seed", *v, 0, UINT32_MAX));
+  r.s.quiet = args.has("--quiet");
+  r.camera = parse_camera_overrides(args);
+  r.gltf_lights = parse_model_options(args);
+  r.out_arg = args.get("--out").value_or("");
+  if (args.has("--out") && r.out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
+  return r;
+}
+
+// A --map file: grey, the image's size.
+ImageF read_map(const std::string& path, int width, int height) {
+  ImageF m;
+  try {
+    m = read_grey(path);
+  } catch (const IoError& e) {
+    throw UsageError("--map: " + std::string(e.what()));
+  }
+  if (m.width != width || m.height != height)
+    throw UsageError("--map: " + path + " is " + std::to_string(m.width) + "x" +
+                     std::to_string(m.height) + ", the image " + std::to_string(width) + "x" +
+                     std::to_string(height));
+  return m;
+}
+
+// The scene and what depends on it: the image size, the frames, the outputs (claimed before
+// any work) and a --map without a frame field (read now, so a missing file or a wrong size
+// stops the command before any work).
+struct Prepared {
+  Scene scene;
+  double load_s = 0;
+  Settings s;
+  OutputPattern pattern;
+  OutputPattern map_pattern;  // a run of # = frame number
+  bool map_per_frame = false;
+  std::optional<ImageF> fixed_map;
+};
+
+Prepared prepare(const ParsedArgs& args, const Request& r) {
+  Prepared p;
+  p.s = r.s;
   const auto t_load = Clock::now();
   // --fps (selective mode) is also the rate a glTF file's animation is sampled at.
-  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
-                                           height_opt.value_or(0), model.fps, gltf_lights);
-  const double load_s = seconds_since(t_load);
-
-  // What depends on the scene.
-  s.width = width_opt.value_or(scene.settings.width);
-  s.height = height_opt.value_or(scene.settings.height);
-  s.max_depth = depth_opt.value_or(scene.settings.max_depth);
-  s.spp = selective ? alloc.max_spp : spp_opt.value_or(scene.settings.spp);
+  p.scene = load_scene_reporting(r.scene_path, r.camera, r.width.value_or(0), r.height.value_or(0),
+                                 r.model.fps, r.gltf_lights);
+  p.load_s = seconds_since(t_load);
+  const Scene& scene = p.scene;
+  Settings& s = p.s;
+  s.width = r.width.value_or(scene.settings.width);
+  s.height = r.height.value_or(scene.settings.height);
+  s.max_depth = r.depth.value_or(scene.settings.max_depth);
+  s.spp = r.selective ? r.alloc.max_spp : r.spp.value_or(scene.settings.spp);
   check_image_size(s.width, s.height);
-  s.frames = select_frames(frame_choice, args, scene, &s.frame_range);
+  s.frames = select_frames(r.frame_choice, args, scene, &s.frame_range);
 
   std::error_code ec;
-  const bool out_is_dir = !out_arg.empty() && fs::is_directory(out_arg, ec);
-  const OutputPattern pattern = make_output_pattern(out_arg, scene.name, s.frame_range, out_is_dir);
-  check_output_folder(pattern.directory());
-  {
-    std::vector<std::string> outputs;
-    for (int f = s.frames.first; f <= s.frames.last; ++f) {
-      const FramePaths p = pattern.paths(f);
-      outputs.insert(outputs.end(), {p.exr, p.png, p.spp_png, p.stats_json});
-      if (denoise_frames) outputs.push_back(p.noisy_exr);
-    }
-    claim_outputs(outputs, args.has("--force") || resume, ", --resume skips complete frames");
-  }
-
-  // A --map without a frame field is read now, so a missing file or a wrong size stops the
-  // command before any work.
-  const OutputPattern map_pattern = split_frame_field(map_arg);  // a run of # = frame number
-  const bool map_per_frame = map_pattern.digits > 0;
-  std::optional<ImageF> fixed_map;
-  auto read_map = [&](const std::string& path) {
-    ImageF m;
-    try {
-      m = read_grey(path);
-    } catch (const IoError& e) {
-      throw UsageError("--map: " + std::string(e.what()));
-    }
-    if (m.width != s.width || m.height != s.height)
-      throw UsageError("--map: " + path + " is " + std::to_string(m.width) + "x" +
-                       std::to_string(m.height) + ", the image " + std::to_string(s.width) + "x" +
-                       std::to_string(s.height));
-    return m;
-  };
-  if (selective && !map_arg.empty() && !map_per_frame) fixed_map = read_map(map_arg);
-  if (plan) {
-    plan->scene_name = scene.name;
-    plan->frames = s.frames;
-    plan->frame_range = s.frame_range;
-    plan->pattern = pattern;
-    plan->selective = selective;
-    plan->width = s.width;
-    plan->height = s.height;
-    plan->spp = s.spp;
-    return kExitOk;
-  }
-
-  // The work.
-  const auto t_build = Clock::now();
-  Tracer tracer(scene);
-  // Wall time of the whole construction, which includes what tracer.build_s() counts.
-  const double build_s = seconds_since(t_build);
-
-  TraceOptions options;
-  options.max_depth = s.max_depth;
-  options.seed = s.seed;
-  options.threads = s.threads;
-  const int threads_used = s.threads > 0 ? s.threads : tbb::info::default_concurrency();
-
-  const uint64_t pixels = uint64_t(s.width) * uint64_t(s.height);
-  const uint64_t samples_per_frame =
-      pixels * uint64_t(selective && alloc.mean_spp > 0 ? alloc.mean_spp : s.spp);
-  Progress progress(!s.quiet && ::isatty(STDERR_FILENO), s.frames.count(), samples_per_frame);
-  const ProgressFn on_progress = [&progress](uint64_t done, uint64_t) { progress.update(done); };
-
-  // Selective: the snapshot, the saliency engine, and each object's time on screen before the
-  // first frame (a shard starting at frame N draws 0..N-1 for visibility only, so it gives the
-  // frames a full run gives).
-  std::unique_ptr<SelectivePipeline> pipeline;
-  if (selective) {
-    try {
-      pipeline = std::make_unique<SelectivePipeline>(scene, s.width, s.height, model, alloc);
-      pipeline->start(s.frames.first);
-    } catch (const GlError& e) {
-      throw IoError(std::string("the snapshot needs OpenGL: ") + e.what());
-    }
-  }
-
-  // The sample map of a uniform render is the same for every frame.
-  const ImageF uniform_spp_map(s.width, s.height, float(s.spp));
-  TraceStats total;
-  double set_frame_total_s = 0, write_total_s = 0, before_trace_total_s = 0, denoise_total_s = 0;
-  int rendered = 0, skipped = 0;
-  bool black_warned = false;  // once per run
+  const bool out_is_dir = !r.out_arg.empty() && fs::is_directory(r.out_arg, ec);
+  p.pattern = make_output_pattern(r.out_arg, scene.name, s.frame_range, out_is_dir);
+  check_output_folder(p.pattern.directory());
+  std::vector<std::string> outputs;
   for (int f = s.frames.first; f <= s.frames.last; ++f) {
-    const FramePaths paths = pattern.paths(f);
-    if (resume && frame_complete(pattern, f)) {
-      ++skipped;
-      if (pipeline) pipeline->skip(f);  // its visibility still counts for habituation
-      progress.frame_finished();
-      continue;
+    const FramePaths fp = p.pattern.paths(f);
+    outputs.insert(outputs.end(), {fp.exr, fp.png, fp.spp_png, fp.stats_json});
+    if (r.denoise) outputs.push_back(fp.noisy_exr);
+  }
+  claim_outputs(outputs, args.has("--force") || r.resume, ", --resume skips complete frames");
+
+  p.map_pattern = split_frame_field(r.map_arg);
+  p.map_per_frame = p.map_pattern.digits > 0;
+  if (r.selective && !r.map_arg.empty() && !p.map_per_frame)
+    p.fixed_map = read_map(r.map_arg, s.width, s.height);
+  return p;
+}
+
+// One frame's samples: the image, its per-pixel counts, the map they followed (selective; the
+// denoiser's guide) and the tracer's statistics.
+struct Sampled {
+  ImageRGB image;
+  ImageU8 counts;
+  ImageF guide_map;
+  TraceStats stats;
+};
+
+// Sums over the frames, for the summary line.
+struct Totals {
+  TraceStats trace;
+  double set_frame_s = 0, write_s = 0, before_trace_s = 0, denoise_s = 0;
+  int rendered = 0, skipped = 0;
+};
+
+// The frame loop's state and its stages, frame by frame.
+class FrameRenderer {
+ public:
+  FrameRenderer(const Request& r, const Prepared& p, std::chrono::steady_clock::time_point t_start)
+      : r_(r), p_(p), s_(p.s), scene_(p.scene), t_start_(t_start) {
+    const auto t_build = Clock::now();
+    tracer_ = std::make_unique<Tracer>(scene_);
+    // Wall time of the whole construction, which includes what tracer.build_s() counts.
+    build_s_ = seconds_since(t_build);
+    options_.max_depth = s_.max_depth;
+    options_.seed = s_.seed;
+    options_.threads = s_.threads;
+    threads_used_ = s_.threads > 0 ? s_.threads : tbb::info::default_concurrency();
+    pixels_ = uint64_t(s_.width) * uint64_t(s_.height);
+    const uint64_t samples_per_frame =
+        pixels_ * uint64_t(r_.selective && r_.alloc.mean_spp > 0 ? r_.alloc.mean_spp : s_.spp);
+    progress_ = std::make_unique<Progress>(!s_.quiet && ::isatty(STDERR_FILENO), s_.frames.count(),
+                                           samples_per_frame);
+    on_progress_ = [this](uint64_t done, uint64_t) { progress_->update(done); };
+    // Selective: the snapshot, the saliency engine, and each object's time on screen before the
+    // first frame (a shard starting at frame N draws 0..N-1 for visibility only, so it gives
+    // the frames a full run gives).
+    if (r_.selective) {
+      try {
+        pipeline_ = std::make_unique<SelectivePipeline>(scene_, s_.width, s_.height, r_.model,
+                                                        r_.alloc);
+        pipeline_->start(s_.frames.first);
+      } catch (const GlError& e) {
+        throw IoError(std::string("the snapshot needs OpenGL: ") + e.what());
+      }
     }
-    if (resume)  // a run killed while writing this frame left its temporaries beside it
+  }
+
+  void run(Totals* totals) {
+    for (int f = s_.frames.first; f <= s_.frames.last; ++f) frame(f, totals);
+    progress_->clear();
+  }
+
+  double build_s() const { return build_s_; }
+
+ private:
+  void frame(int f, Totals* totals) {
+    const FramePaths paths = p_.pattern.paths(f);
+    if (r_.resume && frame_complete(p_.pattern, f)) {
+      ++totals->skipped;
+      if (pipeline_) pipeline_->skip(f);  // its visibility still counts for habituation
+      progress_->frame_finished();
+      return;
+    }
+    if (r_.resume)  // a run killed while writing this frame left its temporaries beside it
       for (const std::string& file :
            {paths.exr, paths.png, paths.spp_png, paths.stats_json, paths.noisy_exr})
         remove_stale_temporaries(file);
     const auto t_set = Clock::now();
-    tracer.set_frame(scene.frame_view(f));
+    tracer_->set_frame(scene_.frame_view(f));
     const double set_frame_s = seconds_since(t_set);
 
     FrameStats record;
-    TraceStats stats;
-    ImageRGB image;
-    ImageU8 counts;
-    const bool want_features = denoise_frames || aovs;
     PixelFeatures features;
-    PixelFeatures* const fp = want_features ? &features : nullptr;
-    ImageF guide_map;  // the map the samples followed last (selective), for the denoiser
-    if (selective) {
-      SelectiveFrame sf;
-      ImageF frame_map;
-      const ImageF* map = nullptr;
-      if (fixed_map) {
-        map = &*fixed_map;
-        record.map_source = map_arg;
-      } else if (map_per_frame) {
-        record.map_source = map_pattern.base(f);
-        frame_map = read_map(record.map_source);
-        map = &frame_map;
-      } else {
-        record.map_source = "saliency";
-      }
-      pipeline->frame(f, &sf, map, !adaptive);
-      selective::AllocationStats& alloc_stats = sf.allocation;
-      counts = std::move(sf.counts);
-      record.snapshot_s = sf.snapshot_s;
-      record.saliency_s = sf.saliency_s;
-      record.allocation_s = sf.allocation_s;
-      record.channels = sf.channels;
-      record.lights_used = sf.snapshot.lights_used;
-      record.shadow_maps = sf.snapshot.shadow_maps;
-      record.environment_maps = sf.snapshot.environment_maps;
-      record.motion_pass = sf.snapshot.moving;
-      if (adaptive) {
-        progress.set_samples_per_frame(uint64_t(std::llround(alloc.mean_spp * double(pixels))));
-        // The top-ups follow the map of the first pass's own colour, unless the map is given.
-        RemapFn remap;
-        if (!map) remap = [&](const ImageRGB& c) { return pipeline->rendered_map(c.pixels); };
-        // A denoised frame's top-ups weigh the noise by what the denoiser will leave of it.
-        const NoiseShapeFn shape =
-            denoise_frames ? denoiser_noise_shape(s.threads) : NoiseShapeFn{};
-        AdaptiveResult ar =
-            render_adaptive(tracer, map ? *map : pipeline->maps().composite, pipeline->fixed(),
-                            adaptive_options, options, on_progress, remap, fp, shape);
-        guide_map = std::move(ar.weights);
-        counts = std::move(ar.counts);
-        image = std::move(ar.image);
-        stats = ar.trace;
-        alloc_stats = ar.allocation;
-        record.adaptive = true;
-        record.pilot_mean_spp = ar.pilot_mean;
-        record.pilot_s = ar.pilot_s;
-        record.estimate_s = ar.estimate_s;
-        record.noise_dispersion = ar.pool.dispersion;
-        record.noise_local_trust = ar.pool.trust;
-        record.top_up_map = map ? "given" : "first pass";
-      }
-      if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
-        progress.clear();
-        std::fprintf(stderr,
-                     "warning: frame %d: --mean-spp %g is out of reach (%llu pixels are held at "
-                     "--min-spp: background or emitters seen directly); the mean is %.3f\n",
-                     f, double(alloc.mean_spp), (unsigned long long)alloc_stats.fixed,
-                     alloc_stats.mean);
-      }
-      record.fixed_pixels = alloc_stats.fixed;
-      record.mean_spp = alloc_stats.mean;
-      record.samples_saved = 1.0 - double(alloc_stats.total) / (16.0 * double(pixels));
-      record.min_spp = alloc.min_spp;
-      record.max_spp = alloc.max_spp;
-      record.mode = "selective";
-      before_trace_total_s +=
-          record.snapshot_s + record.saliency_s + record.allocation_s + record.estimate_s;
-      if (!adaptive) {
-        progress.set_samples_per_frame(alloc_stats.total);
-        image = tracer.render(counts, options, &stats, on_progress, fp);
-        guide_map = map ? *map : pipeline->maps().composite;
-      }
-    } else {
-      image = tracer.render_uniform(s.width, s.height, s.spp, options, &stats, on_progress, fp);
-      // The denoiser's counts are 8 bits: above 255 spp it takes the noise of 255, which is
-      // already small.
-      counts = ImageU8(s.width, s.height, uint8_t(std::min(s.spp, 255)));
-    }
-
-    // A black frame is almost never what was meant: say so, and why it may be.
-    if (const double mean = mean_luminance(image); mean < 1e-4 && !black_warned) {
-      black_warned = true;
-      progress.clear();
-      const double power = scene.emitted_power(f);
-      std::string why =
-          scene.lights.empty() && power <= 0.0 ? "the scene has no lights and nothing emits"
-          : scene.lights.empty()
-              ? "its only light is what its emitters send out (" + std::to_string(power) + " W)"
-              : "its lights do not reach what the camera sees";
-      std::fprintf(stderr, "warning: frame %d renders nearly black (mean luminance %.3g): %s%s\n",
-                   f, mean, why.c_str(),
-                   scene.lights.empty() ? "; a bare OBJ or glTF model takes --studio on" : "");
-    }
-
+    PixelFeatures* const fp = r_.denoise || r_.aovs ? &features : nullptr;
+    Sampled sampled = r_.selective ? sample_selective(f, fp, &record, totals) : sample_uniform(fp);
+    warn_if_black(f, sampled.image);
     ImageRGB denoised;
-    if (denoise_frames) {
-      DenoisedFrame dn = denoise_frame(image, features, counts, &guide_map, s.threads);
-      denoised = std::move(dn.image);
-      const denoise::Options& dopt = dn.options;
-      const denoise::Stats& dstats = dn.stats;
-      record.denoised = true;
-      record.denoiser = denoise::method_name();
-      record.denoise_s = dstats.seconds;
-      record.denoise_passes = dopt.passes;
-      record.denoise_sigma_luminance = dopt.sigma_luminance;
-      record.denoise_sigma_normal = dopt.sigma_normal;
-      record.denoise_sigma_depth = dopt.sigma_depth;
-      record.denoise_saliency_strength = dn.saliency_aware ? dopt.saliency_strength : 0.0;
-      record.denoise_outliers = dstats.outliers;
-      record.noisy_exr = fs::path(paths.noisy_exr).filename().string();
-      denoise_total_s += dstats.seconds;
-    }
-    const ImageRGB& final_image = denoise_frames ? denoised : image;
+    if (r_.denoise) denoised = denoise(sampled, features, paths, &record, totals);
+    const ImageRGB& final_image = r_.denoise ? denoised : sampled.image;
+    const double write_s = write_images(paths, final_image, sampled, features, &record);
+    describe(f, paths, set_frame_s, write_s, sampled.stats, &record);
+    write_text_file_atomic(paths.stats_json, frame_stats_json(record));
+    warn_if_nonfinite(f, sampled.stats);
+    totals->trace += sampled.stats;
+    totals->set_frame_s += set_frame_s;
+    totals->write_s += write_s;
+    ++totals->rendered;
+    progress_->frame_finished();
+  }
 
+  // The selective frame: the snapshot and its map (or the given one), the counts, and the
+  // trace, in the adaptive rounds or in one pass.
+  Sampled sample_selective(int f, PixelFeatures* fp, FrameStats* record, Totals* totals) {
+    Sampled out;
+    SelectiveFrame sf;
+    ImageF frame_map;
+    const ImageF* map = nullptr;
+    if (p_.fixed_map) {
+      map = &*p_.fixed_map;
+      record->map_source = r_.map_arg;
+    } else if (p_.map_per_frame) {
+      record->map_source = p_.map_pattern.base(f);
+      frame_map = read_map(record->map_source, s_.width, s_.height);
+      map = &frame_map;
+    } else {
+      record->map_source = "saliency";
+    }
+    pipeline_->frame(f, &sf, map, !r_.adaptive);
+    selective::AllocationStats& alloc_stats = sf.allocation;
+    out.counts = std::move(sf.counts);
+    record->snapshot_s = sf.snapshot_s;
+    record->saliency_s = sf.saliency_s;
+    record->allocation_s = sf.allocation_s;
+    record->channels = sf.channels;
+    record->lights_used = sf.snapshot.lights_used;
+    record->shadow_maps = sf.snapshot.shadow_maps;
+    record->environment_maps = sf.snapshot.environment_maps;
+    record->motion_pass = sf.snapshot.moving;
+    const selective::AllocationOptions& alloc = r_.alloc;
+    if (r_.adaptive) {
+      progress_->set_samples_per_frame(uint64_t(std::llround(alloc.mean_spp * double(pixels_))));
+      // The top-ups follow the map of the first pass's own colour, unless the map is given.
+      RemapFn remap;
+      if (!map) remap = [&](const ImageRGB& c) { return pipeline_->rendered_map(c.pixels); };
+      // A denoised frame's top-ups weigh the noise by what the denoiser will leave of it.
+      const NoiseShapeFn shape = r_.denoise ? denoiser_noise_shape(s_.threads) : NoiseShapeFn{};
+      AdaptiveResult ar = render_adaptive(*tracer_, map ? *map : pipeline_->maps().composite,
+                                          pipeline_->fixed(), r_.adaptive_options, options_,
+                                          on_progress_, remap, fp, shape);
+      out.guide_map = std::move(ar.weights);
+      out.counts = std::move(ar.counts);
+      out.image = std::move(ar.image);
+      out.stats = ar.trace;
+      alloc_stats = ar.allocation;
+      record->adaptive = true;
+      record->pilot_mean_spp = ar.pilot_mean;
+      record->pilot_s = ar.pilot_s;
+      record->estimate_s = ar.estimate_s;
+      record->noise_dispersion = ar.pool.dispersion;
+      record->noise_local_trust = ar.pool.trust;
+      record->top_up_map = map ? "given" : "first pass";
+    }
+    if (alloc.mean_spp > 0.f && alloc_stats.mean < 0.995 * alloc.mean_spp) {
+      progress_->clear();
+      std::fprintf(stderr,
+                   "warning: frame %d: --mean-spp %g is out of reach (%llu pixels are held at "
+                   "--min-spp: background or emitters seen directly); the mean is %.3f\n",
+                   f, double(alloc.mean_spp), (unsigned long long)alloc_stats.fixed,
+                   alloc_stats.mean);
+    }
+    record->fixed_pixels = alloc_stats.fixed;
+    record->mean_spp = alloc_stats.mean;
+    // Against uniform rendering at the most samples a pixel may get (--max-spp).
+    record->samples_saved =
+        1.0 - double(alloc_stats.total) / (double(alloc.max_spp) * double(pixels_));
+    record->min_spp = alloc.min_spp;
+    record->max_spp = alloc.max_spp;
+    record->mode = "selective";
+    totals->before_trace_s +=
+        record->snapshot_s + record->saliency_s + record->allocation_s + record->estimate_s;
+    if (!r_.adaptive) {
+      progress_->set_samples_per_frame(alloc_stats.total);
+      out.image = tracer_->render(out.counts, options_, &out.stats, on_progress_, fp);
+      out.guide_map = map ? *map : pipeline_->maps().composite;
+    }
+    return out;
+  }
+
+  Sampled sample_uniform(PixelFeatures* fp) {
+    Sampled out;
+    out.image =
+        tracer_->render_uniform(s_.width, s_.height, s_.spp, options_, &out.stats, on_progress_, fp);
+    // The denoiser's counts are 8 bits: above 255 spp it takes the noise of 255, which is
+    // already small.
+    out.counts = ImageU8(s_.width, s_.height, uint8_t(std::min(s_.spp, 255)));
+    return out;
+  }
+
+  // A black frame is almost never what was meant: say so (once a run), and why it may be.
+  void warn_if_black(int f, const ImageRGB& image) {
+    const double mean = mean_luminance(image);
+    if (mean >= 1e-4 || black_warned_) return;
+    black_warned_ = true;
+    progress_->clear();
+    const double power = scene_.emitted_power(f);
+    std::string why =
+        scene_.lights.empty() && power <= 0.0 ? "the scene has no lights and nothing emits"
+        : scene_.lights.empty()
+            ? "its only light is what its emitters send out (" + std::to_string(power) + " W)"
+            : "its lights do not reach what the camera sees";
+    std::fprintf(stderr, "warning: frame %d renders nearly black (mean luminance %.3g): %s%s\n", f,
+                 mean, why.c_str(),
+                 scene_.lights.empty() ? "; a bare OBJ or glTF model takes --studio on" : "");
+  }
+
+  ImageRGB denoise(const Sampled& sampled, const PixelFeatures& features, const FramePaths& paths,
+                   FrameStats* record, Totals* totals) {
+    DenoisedFrame dn =
+        denoise_frame(sampled.image, features, sampled.counts, &sampled.guide_map, s_.threads);
+    const denoise::Options& dopt = dn.options;
+    const denoise::Stats& dstats = dn.stats;
+    record->denoised = true;
+    record->denoiser = denoise::method_name();
+    record->denoise_s = dstats.seconds;
+    record->denoise_passes = dopt.passes;
+    record->denoise_sigma_luminance = dopt.sigma_luminance;
+    record->denoise_sigma_normal = dopt.sigma_normal;
+    record->denoise_sigma_depth = dopt.sigma_depth;
+    record->denoise_saliency_strength = dn.saliency_aware ? dopt.saliency_strength : 0.0;
+    record->denoise_outliers = dstats.outliers;
+    record->noisy_exr = fs::path(paths.noisy_exr).filename().string();
+    totals->denoise_s += dstats.seconds;
+    return std::move(dn.image);
+  }
+
+  // The frame's images (the stats file comes after them); returns the seconds they took.
+  double write_images(const FramePaths& paths, const ImageRGB& final_image, const Sampled& sampled,
+                      const PixelFeatures& features, FrameStats* record) {
     const auto t_write = Clock::now();
-    if (denoise_frames) write_exr(paths.noisy_exr, image);
-    if (aovs) {
-      write_exr_with_aovs(paths.exr, final_image, image, features, counts);
-      record.aovs = true;
+    if (r_.denoise) write_exr(paths.noisy_exr, sampled.image);
+    if (r_.aovs) {
+      write_exr_with_aovs(paths.exr, final_image, sampled.image, features, sampled.counts);
+      record->aovs = true;
     } else {
       write_exr(paths.exr, final_image);
     }
     write_png(paths.png, final_image);
-    if (selective) {
-      ImageF spp_map(s.width, s.height);
-      for (size_t i = 0; i < pixels; ++i) spp_map.pixels[i] = float(counts.pixels[i]);
-      write_png(paths.spp_png, spp_map, 1.f / float(alloc.max_spp));
+    if (r_.selective) {
+      ImageF spp_map(s_.width, s_.height);
+      for (size_t i = 0; i < pixels_; ++i) spp_map.pixels[i] = float(sampled.counts.pixels[i]);
+      write_png(paths.spp_png, spp_map, 1.f / float(r_.alloc.max_spp));
     } else {
-      write_png(paths.spp_png, uniform_spp_map, 1.f / float(s.spp));
+      // The sample map of a uniform render is the same for every frame.
+      if (uniform_spp_map_.empty()) uniform_spp_map_ = ImageF(s_.width, s_.height, float(s_.spp));
+      write_png(paths.spp_png, uniform_spp_map_, 1.f / float(s_.spp));
     }
-    const double write_s = seconds_since(t_write);
-
-    record.scene = scene.name;
-    record.scene_path = scene.source_path.empty() ? scene_path : scene.source_path;
-    record.frame = f;
-    record.width = s.width;
-    record.height = s.height;
-    record.spp = s.spp;
-    record.max_depth = s.max_depth;
-    record.seed = s.seed;
-    record.threads = threads_used;
-    record.load_s = load_s;
-    record.build_s = build_s;
-    record.set_frame_s = set_frame_s;
-    record.write_s = write_s;
-    record.total_s = seconds_since(t_start);
-    record.trace = stats;
-    record.exr = fs::path(paths.exr).filename().string();
-    record.png = fs::path(paths.png).filename().string();
-    record.spp_png = fs::path(paths.spp_png).filename().string();
-    write_text_file_atomic(paths.stats_json, frame_stats_json(record));
-
-    if (stats.nonfinite_samples > 0) {
-      progress.clear();
-      std::fprintf(stderr,
-                   "warning: frame %d: %llu samples in %llu pixels were NaN or infinite and were "
-                   "dropped (first at pixel %d,%d; those pixels average their other samples)\n",
-                   f, static_cast<unsigned long long>(stats.nonfinite_samples),
-                   static_cast<unsigned long long>(stats.nonfinite_pixels),
-                   stats.first_nonfinite_x, stats.first_nonfinite_y);
-    }
-    total += stats;
-    set_frame_total_s += set_frame_s;
-    write_total_s += write_s;
-    ++rendered;
-    progress.frame_finished();
+    return seconds_since(t_write);
   }
-  progress.clear();
 
-  if (!s.quiet) {
-    const int n = rendered;
-    const std::string where = s.frames.count() == 1 ? pattern.paths(s.frames.first).exr
-                                                    : pattern.describe();
-    const std::string skipped_text =
-        skipped ? ", " + std::to_string(skipped) + " complete frame" + (skipped == 1 ? "" : "s") +
-                      " skipped"
+  // What stats.json records of the frame besides its samples and denoising.
+  void describe(int f, const FramePaths& paths, double set_frame_s, double write_s,
+                const TraceStats& stats, FrameStats* record) const {
+    record->scene = scene_.name;
+    record->scene_path = scene_.source_path.empty() ? r_.scene_path : scene_.source_path;
+    record->frame = f;
+    record->width = s_.width;
+    record->height = s_.height;
+    record->spp = s_.spp;
+    record->max_depth = s_.max_depth;
+    record->seed = s_.seed;
+    record->threads = threads_used_;
+    record->load_s = p_.load_s;
+    record->build_s = build_s_;
+    record->set_frame_s = set_frame_s;
+    record->write_s = write_s;
+    record->total_s = seconds_since(t_start_);
+    record->trace = stats;
+    record->exr = fs::path(paths.exr).filename().string();
+    record->png = fs::path(paths.png).filename().string();
+    record->spp_png = fs::path(paths.spp_png).filename().string();
+  }
+
+  void warn_if_nonfinite(int f, const TraceStats& stats) {
+    if (stats.nonfinite_samples == 0) return;
+    progress_->clear();
+    std::fprintf(stderr,
+                 "warning: frame %d: %llu samples in %llu pixels were NaN or infinite and were "
+                 "dropped (first at pixel %d,%d; those pixels average their other samples)\n",
+                 f, static_cast<unsigned long long>(stats.nonfinite_samples),
+                 static_cast<unsigned long long>(stats.nonfinite_pixels), stats.first_nonfinite_x,
+                 stats.first_nonfinite_y);
+  }
+
+  const Request& r_;
+  const Prepared& p_;
+  const Settings& s_;
+  const Scene& scene_;
+  const std::chrono::steady_clock::time_point t_start_;
+  std::unique_ptr<Tracer> tracer_;
+  double build_s_ = 0;
+  TraceOptions options_;
+  int threads_used_ = 0;
+  uint64_t pixels_ = 0;
+  std::unique_ptr<Progress> progress_;
+  ProgressFn on_progress_;
+  std::unique_ptr<SelectivePipeline> pipeline_;
+  ImageF uniform_spp_map_;
+  bool black_warned_ = false;  // once per run
+};
+
+// The line render prints when it is done.
+void print_summary(const Request& r, const Prepared& p, const Totals& t, double build_s,
+                   double total_s) {
+  const Settings& s = p.s;
+  const int n = t.rendered;
+  const uint64_t pixels = uint64_t(s.width) * uint64_t(s.height);
+  const std::string where =
+      s.frames.count() == 1 ? p.pattern.paths(s.frames.first).exr : p.pattern.describe();
+  const std::string skipped_text =
+      t.skipped ? ", " + std::to_string(t.skipped) + " complete frame" +
+                      (t.skipped == 1 ? "" : "s") + " skipped"
                 : "";
-    if (selective) {
-      const double mean = n ? double(total.samples) / (double(pixels) * n) : 0.0;
-      std::fprintf(stderr,
-                   "selective render: %s, %d frame%s of %dx%d, selective%s %d-%d spp (mean %.2f, "
-                   "%.0f%% fewer samples than %d spp)%s in %.2f s (load %.2f s, build %.2f s, "
-                   "snapshot + map + allocation %.2f s, trace %.2f s, denoise %.2f s, write "
-                   "%.2f s)%s -> %s\n",
-                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height,
-                   adaptive ? " and noise-adaptive" : "", alloc.min_spp, alloc.max_spp, mean,
-                   100.0 * (1.0 - mean / alloc.max_spp), alloc.max_spp,
-                   denoise_frames ? ", denoised" : "", seconds_since(t_start), load_s, build_s,
-                   before_trace_total_s, total.trace_s + set_frame_total_s, denoise_total_s,
-                   write_total_s, skipped_text.c_str(), where.c_str());
-    } else {
-      std::fprintf(stderr,
-                   "selective render: %s, %d frame%s of %dx%d at %d spp%s in %.2f s (load %.2f s, "
-                   "build %.2f s, trace %.2f s, denoise %.2f s, write %.2f s), %.1f Mrays/s%s -> "
-                   "%s\n",
-                   scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
-                   denoise_frames ? ", denoised" : "", seconds_since(t_start), load_s, build_s,
-                   total.trace_s + set_frame_total_s, denoise_total_s, write_total_s,
-                   total.rays_per_s() / 1e6, skipped_text.c_str(), where.c_str());
-    }
+  if (r.selective) {
+    const double mean = n ? double(t.trace.samples) / (double(pixels) * n) : 0.0;
+    std::fprintf(stderr,
+                 "selective render: %s, %d frame%s of %dx%d, selective%s %d-%d spp (mean %.2f, "
+                 "%.0f%% fewer samples than %d spp)%s in %.2f s (load %.2f s, build %.2f s, "
+                 "snapshot + map + allocation %.2f s, trace %.2f s, denoise %.2f s, write "
+                 "%.2f s)%s -> %s\n",
+                 p.scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height,
+                 r.adaptive ? " and noise-adaptive" : "", r.alloc.min_spp, r.alloc.max_spp, mean,
+                 100.0 * (1.0 - mean / r.alloc.max_spp), r.alloc.max_spp,
+                 r.denoise ? ", denoised" : "", total_s, p.load_s, build_s, t.before_trace_s,
+                 t.trace.trace_s + t.set_frame_s, t.denoise_s, t.write_s, skipped_text.c_str(),
+                 where.c_str());
+  } else {
+    std::fprintf(stderr,
+                 "selective render: %s, %d frame%s of %dx%d at %d spp%s in %.2f s (load %.2f s, "
+                 "build %.2f s, trace %.2f s, denoise %.2f s, write %.2f s), %.1f Mrays/s%s -> "
+                 "%s\n",
+                 p.scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
+                 r.denoise ? ", denoised" : "", total_s, p.load_s, build_s,
+                 t.trace.trace_s + t.set_frame_s, t.denoise_s, t.write_s,
+                 t.trace.rays_per_s() / 1e6, skipped_text.c_str(), where.c_str());
   }
+}
+
+// The render command; with `plan` set it stops after every check (options, scene, frames,
+// outputs) and describes the frames instead of rendering them.
+int render_command(std::span<const std::string> argv, RenderPlan* plan) {
+  const auto t_start = Clock::now();
+  const ParsedArgs args = parse_args(argv, render_options());
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(render_options()).c_str());
+    return kExitOk;
+  }
+  const Request r = parse_request(args);  // everything that can be checked without the scene
+  const Prepared p = prepare(args, r);
+  if (plan) {
+    plan->scene_name = p.scene.name;
+    plan->frames = p.s.frames;
+    plan->frame_range = p.s.frame_range;
+    plan->pattern = p.pattern;
+    plan->selective = r.selective;
+    plan->width = p.s.width;
+    plan->height = p.s.height;
+    plan->spp = p.s.spp;
+    return kExitOk;
+  }
+  FrameRenderer renderer(r, p, t_start);
+  Totals totals;
+  renderer.run(&totals);
+  if (!p.s.quiet) print_summary(r, p, totals, renderer.build_s(), seconds_since(t_start));
   return kExitOk;
 }
 

@@ -17,15 +17,15 @@
 
 #include "app/commands.h"
 #include "app/fixation_report.h"
-#include "app/progress.h"
-#include "selective/frame_saliency.h"
 #include "app/output_paths.h"
+#include "app/progress.h"
 #include "app/saliency_options.h"
-#include "selective/pipeline.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
 #include "core/timing.h"
 #include "saliency/saliency.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
 

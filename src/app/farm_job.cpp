@@ -143,7 +143,11 @@ void add_frame_stats(AnimationSummary* s, std::string_view text) {
   s->frame_time_s += num("set_frame_s") + num("snapshot_s") + num("saliency_s") +
                      num("allocation_s") + num("trace_s") + num("write_s");
   s->samples += uint64_t(num("samples"));
-  s->pixels += uint64_t(num("width")) * uint64_t(num("height"));
+  const uint64_t pixels = uint64_t(num("width")) * uint64_t(num("height"));
+  s->pixels += pixels;
+  // Selective frames record their max_spp; a uniform frame's own spp is its most.
+  const double most = m == "selective" && v.find("max_spp") ? num("max_spp") : num("spp");
+  s->baseline_samples += double(pixels) * (most > 0 ? most : 16.0);
   ++s->frames_complete;
 }
 
@@ -167,12 +171,14 @@ std::string summary_json(const AnimationSummary& s, std::string_view scene,
 
 std::string summary_line(const AnimationSummary& s) {
   const double saved = s.samples_saved();
+  // The baseline in spp: one number when every frame had the same most (the usual case).
+  const double base = s.pixels ? s.baseline_samples / double(s.pixels) : 16.0;
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "%d of %d frames, %.2f s of frame time (%.3f s per frame), mean %.2f spp, "
-                "%.1f %% %s samples than 16 spp",
+                "%.1f %% %s samples than %g spp",
                 s.frames_complete, s.frames_total, s.frame_time_s, s.mean_frame_s(), s.mean_spp(),
-                100.0 * std::abs(saved), saved >= 0 ? "fewer" : "more");
+                100.0 * std::abs(saved), saved >= 0 ? "fewer" : "more", base);
   return buf;
 }
 

@@ -60,13 +60,19 @@ struct AnimationSummary {
                             // trace + write (a frame's own work; load and build are per task)
   uint64_t samples = 0;
   uint64_t pixels = 0;  // summed over the frames
+  // Summed over the frames: pixels x the most samples a pixel of the frame may get (selective:
+  // its max_spp; uniform: its spp), the baseline of samples_saved.
+  double baseline_samples = 0;
   std::string mode;     // "uniform", "selective" or "mixed"
   double wall_s = -1;   // of the farm --wait run, when known
 
   double mean_frame_s() const { return frames_complete ? frame_time_s / frames_complete : 0; }
   double mean_spp() const { return pixels ? double(samples) / double(pixels) : 0; }
-  // 1 - samples / (16 x pixels): against uniform 16 spp, as each frame's samples_saved.
-  double samples_saved() const { return pixels ? 1.0 - double(samples) / (16.0 * pixels) : 0; }
+  // 1 - samples / baseline: against uniform rendering at each frame's most samples a pixel may
+  // get (16 by default), as each frame's samples_saved.
+  double samples_saved() const {
+    return baseline_samples > 0 ? 1.0 - double(samples) / baseline_samples : 0;
+  }
 };
 
 // Adds one frame's stats file (its text); throws std::runtime_error on a file that is not one.

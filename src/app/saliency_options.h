@@ -6,8 +6,8 @@
 #include <span>
 
 #include "app/cli.h"
-#include "selective/allocation.h"
 #include "saliency/saliency.h"
+#include "selective/allocation.h"
 
 namespace sel::app {
 

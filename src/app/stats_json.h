@@ -67,7 +67,7 @@ struct FrameStats {
   double snapshot_s = 0, saliency_s = 0, allocation_s = 0;
   int min_spp = 0, max_spp = 0;
   double mean_spp = 0;           // samples / pixels
-  double samples_saved = 0;      // 1 - samples / (16 x pixels): against uniform 16 spp
+  double samples_saved = 0;      // 1 - samples / (max_spp x pixels): against uniform at max_spp
   uint64_t fixed_pixels = 0;     // held at min_spp: background, emitters seen directly
   std::string map_source;        // "saliency" or the --map file
   std::string channels;          // each channel's state, e.g. "rg, ..., motion (still frame)"

@@ -2,9 +2,9 @@
 // counts and (selective) the map the samples followed, with the default options.
 #pragma once
 
-#include "selective/adaptive.h"
 #include "core/image.h"
 #include "denoise/denoise.h"
+#include "selective/adaptive.h"
 #include "tracer/tracer.h"
 
 namespace sel::selective {

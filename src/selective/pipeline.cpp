@@ -4,8 +4,8 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "selective/frame_saliency.h"
 #include "core/timing.h"
+#include "selective/frame_saliency.h"
 
 namespace sel::selective {
 

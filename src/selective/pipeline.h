@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "selective/screen_time.h"
 #include "core/image.h"
 #include "core/scene.h"
-#include "selective/allocation.h"
 #include "saliency/saliency.h"
+#include "selective/allocation.h"
+#include "selective/screen_time.h"
 #include "snapshot/snapshot.h"
 
 namespace sel::selective {

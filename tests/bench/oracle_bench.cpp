@@ -22,10 +22,10 @@
 #include <string>
 #include <vector>
 
-#include "selective/pipeline.h"
 #include "bundled_scenes.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
+#include "selective/pipeline.h"
 #include "tracer/tracer.h"
 
 using namespace sel;

@@ -27,13 +27,13 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "selective/frame_saliency.h"
 #include "app/progress.h"
+#include "bundled_scenes.h"
 #include "core/image_io.h"
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
-#include "bundled_scenes.h"
 #include "saliency/saliency.h"
+#include "selective/frame_saliency.h"
 #include "snapshot/snapshot.h"
 #include "tracer/tracer.h"
 

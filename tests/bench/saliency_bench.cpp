@@ -13,11 +13,11 @@
 #include <memory>
 #include <string>
 
-#include "selective/frame_saliency.h"
-#include "core/scene_load.h"
 #include "bundled_scenes.h"
-#include "selective/allocation.h"
+#include "core/scene_load.h"
 #include "saliency/saliency.h"
+#include "selective/allocation.h"
+#include "selective/frame_saliency.h"
 #include "snapshot/snapshot.h"
 
 namespace sel {

@@ -27,12 +27,12 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
-#include "selective/frame_saliency.h"
-#include "selective/pipeline.h"
+#include "bundled_scenes.h"
 #include "core/image_metrics.h"
 #include "core/scene_load.h"
+#include "selective/frame_saliency.h"
+#include "selective/pipeline.h"
 #include "tracer/tracer.h"
-#include "bundled_scenes.h"
 
 namespace sel {
 
