@@ -788,6 +788,40 @@ class Reader {
     return info;
   }
 
+  // KHR_materials_specular: it scales the dielectric's reflectance at normal incidence by its
+  // factor, and by its colour's luminance (Selective's dielectric specular is white).
+  struct SpecularExt {
+    float factor = 1.f;
+    vec3 colour{1.f};
+  };
+  SpecularExt specular_extension(const tinygltf::Material& g, const std::string& what) {
+    SpecularExt out;
+    bool has_specular = false;
+    const double specular_factor = ext_number(g.extensions, "KHR_materials_specular",
+                                              "specularFactor", 1.0, &has_specular);
+    if (has_specular) {
+      const auto& e = g.extensions.at("KHR_materials_specular");
+      if (e.IsObject() && e.Has("specularColorFactor")) {
+        const tinygltf::Value& c = e.Get("specularColorFactor");
+        if (!c.IsArray() || c.ArrayLen() != 3)
+          fail(what + ": KHR_materials_specular specularColorFactor must have 3 numbers");
+        for (int k = 0; k < 3; ++k) {
+          const double x = c.Get(k).IsNumber() ? c.Get(k).GetNumberAsDouble() : NAN;
+          if (!std::isfinite(x) || x < 0.0)
+            fail(what + ": KHR_materials_specular specularColorFactor must be finite and >= 0");
+          out.colour[k] = float(x);
+        }
+      }
+      if (e.IsObject() && (e.Has("specularTexture") || e.Has("specularColorTexture")))
+        warn_once("specular texture", "KHR_materials_specular: its textures are not used (its "
+                                      "factors are)");
+    }
+    if (!std::isfinite(specular_factor) || specular_factor < 0.0)
+      fail(what + ": KHR_materials_specular specularFactor must be finite and >= 0");
+    out.factor = float(specular_factor);
+    return out;
+  }
+
   void read_materials() {
     material_uv_.assign(m_.materials.size(), UvMapping{});
     for (size_t i = 0; i < m_.materials.size(); ++i) {
@@ -826,31 +860,7 @@ class Reader {
           ext_number(g.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
       if (!std::isfinite(ior) || !std::isfinite(strength) || strength < 0.0)
         fail(what + ": ior and emissiveStrength must be finite (and the strength >= 0)");
-      // KHR_materials_specular scales the dielectric's reflectance at normal incidence; its
-      // colour enters by its luminance (Selective's dielectric specular is white).
-      bool has_specular = false;
-      const double specular_factor = ext_number(g.extensions, "KHR_materials_specular",
-                                                "specularFactor", 1.0, &has_specular);
-      vec3 specular_colour(1.f);
-      if (has_specular) {
-        const auto& e = g.extensions.at("KHR_materials_specular");
-        if (e.IsObject() && e.Has("specularColorFactor")) {
-          const tinygltf::Value& c = e.Get("specularColorFactor");
-          if (!c.IsArray() || c.ArrayLen() != 3)
-            fail(what + ": KHR_materials_specular specularColorFactor must have 3 numbers");
-          for (int k = 0; k < 3; ++k) {
-            const double x = c.Get(k).IsNumber() ? c.Get(k).GetNumberAsDouble() : NAN;
-            if (!std::isfinite(x) || x < 0.0)
-              fail(what + ": KHR_materials_specular specularColorFactor must be finite and >= 0");
-            specular_colour[k] = float(x);
-          }
-        }
-        if (e.IsObject() && (e.Has("specularTexture") || e.Has("specularColorTexture")))
-          warn_once("specular texture", "KHR_materials_specular: its textures are not used (its "
-                                        "factors are)");
-      }
-      if (!std::isfinite(specular_factor) || specular_factor < 0.0)
-        fail(what + ": KHR_materials_specular specularFactor must be finite and >= 0");
+      const SpecularExt specular_ext = specular_extension(g, what);
       if (g.occlusionTexture.index >= 0)
         warn_once("occlusion", "occlusion textures are not used: the path tracer finds its own "
                                "occlusion (as Cycles does)");
@@ -866,9 +876,8 @@ class Reader {
       const float f0 = ((ior_f - 1.f) / (ior_f + 1.f)) * ((ior_f - 1.f) / (ior_f + 1.f));
       out.type = MaterialType::Plastic;
       out.colour = base;
-      out.specularity =
-          std::clamp(f0 * float(specular_factor) * luminance(glm::min(specular_colour, 1.f / f0)),
-                     0.f, 1.f);
+      out.specularity = std::clamp(
+          f0 * specular_ext.factor * luminance(glm::min(specular_ext.colour, 1.f / f0)), 0.f, 1.f);
       out.roughness = rough * rough;
       out.ior = ior_f;
       out.metallic = metallic;
@@ -1172,17 +1181,70 @@ class Reader {
   }
 
   // The mesh in node space: primitives merged, one material per triangle.
+  // One primitive's data, before the primitives of a mesh are merged into one Mesh.
+  struct Part {
+    std::vector<vec3> positions, normals;
+    std::vector<vec2> uvs;
+    std::vector<glm::vec4> tangents;  // the file's TANGENT, when the material is normal-mapped
+    std::vector<glm::uvec3> triangles;
+    uint32_t material;
+  };
+
+  // The primitives as one mesh with a material per triangle. Normals and uvs are all or nothing
+  // in a Mesh: parts without them get face normals (their own corners) and zero uvs. Normal maps
+  // read the file's tangents when every part brings them, else ones built from the uvs.
+  Mesh merge_parts(std::vector<Part>& parts, bool normal_mapped, int index) {
+    bool any_normals = false, any_uvs = false, all_tangents = true;
+    for (const Part& part : parts) {
+      any_normals |= !part.normals.empty(), any_uvs |= !part.uvs.empty();
+      all_tangents &= !part.tangents.empty();
+    }
+    Mesh mesh;
+    size_t triangles = 0;
+    for (const Part& part : parts) triangles += part.triangles.size();
+    mesh.triangles.reserve(triangles);
+    for (Part& part : parts) {
+      const uint32_t mat = part.material == kNoMaterial ? grey() : part.material;
+      // uvs too are all or nothing; a part without them is untextured (or uses the mean).
+      if (any_uvs && part.uvs.empty()) part.uvs.assign(part.positions.size(), vec2(0.f));
+      if (any_normals && part.normals.empty()) {
+        // Mesh normals are all or nothing: a flat part gets its own corners with face normals.
+        for (const glm::uvec3& t : part.triangles) {
+          const vec3 a = part.positions[t.x], b = part.positions[t.y], c = part.positions[t.z];
+          const vec3 g = glm::cross(b - a, c - a);
+          const float len = glm::length(g);
+          const vec3 n = len > 0.f && std::isfinite(len) ? g / len : vec3(0.f, 1.f, 0.f);
+          const uint32_t base = uint32_t(mesh.positions.size());
+          for (const vec3& q : {a, b, c}) mesh.positions.push_back(q), mesh.normals.push_back(n);
+          if (any_uvs)
+            for (uint32_t v : {t.x, t.y, t.z}) mesh.uvs.push_back(part.uvs[v]);
+          mesh.triangles.push_back({base, base + 1, base + 2});
+          mesh.material.push_back(mat);
+        }
+        continue;
+      }
+      const uint32_t base = uint32_t(mesh.positions.size());
+      mesh.positions.insert(mesh.positions.end(), part.positions.begin(), part.positions.end());
+      mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
+      mesh.uvs.insert(mesh.uvs.end(), part.uvs.begin(), part.uvs.end());
+      mesh.tangents.insert(mesh.tangents.end(), part.tangents.begin(), part.tangents.end());
+      for (const glm::uvec3& t : part.triangles)
+        mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
+    }
+    // Normal maps read in the file's tangent frames when every part brings them, else in ones
+    // built as MikkTSpace builds them (compute_tangents); none without normals and uvs.
+    if (!normal_mapped || !all_tangents || mesh.tangents.size() != mesh.positions.size())
+      mesh.tangents.clear();
+    if (normal_mapped && mesh.tangents.empty()) compute_tangents(&mesh);
+    if (mesh.positions.size() >= kMaxElements)
+      fail("mesh " + std::to_string(index) + " has too many vertices");
+    return mesh;
+  }
+
   Mesh build_mesh(int index) {
     if (index < 0 || size_t(index) >= m_.meshes.size())
       fail("mesh " + std::to_string(index) + " does not exist");
     const tinygltf::Mesh& gm = m_.meshes[size_t(index)];
-    struct Part {
-      std::vector<vec3> positions, normals;
-      std::vector<vec2> uvs;
-      std::vector<glm::vec4> tangents;  // the file's TANGENT, when the material is normal-mapped
-      std::vector<glm::uvec3> triangles;
-      uint32_t material;
-    };
     bool normal_mapped = false;
     std::vector<Part> parts;
     size_t triangles = 0;
@@ -1295,49 +1357,7 @@ class Reader {
       part.material = p.material >= 0 ? uint32_t(p.material) : kNoMaterial;
       parts.push_back(std::move(part));
     }
-    bool any_normals = false, any_uvs = false, all_tangents = true;
-    for (const Part& part : parts) {
-      any_normals |= !part.normals.empty(), any_uvs |= !part.uvs.empty();
-      all_tangents &= !part.tangents.empty();
-    }
-    Mesh mesh;
-    mesh.triangles.reserve(triangles);
-    for (Part& part : parts) {
-      const uint32_t mat = part.material == kNoMaterial ? grey() : part.material;
-      // uvs too are all or nothing; a part without them is untextured (or uses the mean).
-      if (any_uvs && part.uvs.empty()) part.uvs.assign(part.positions.size(), vec2(0.f));
-      if (any_normals && part.normals.empty()) {
-        // Mesh normals are all or nothing: a flat part gets its own corners with face normals.
-        for (const glm::uvec3& t : part.triangles) {
-          const vec3 a = part.positions[t.x], b = part.positions[t.y], c = part.positions[t.z];
-          const vec3 g = glm::cross(b - a, c - a);
-          const float len = glm::length(g);
-          const vec3 n = len > 0.f && std::isfinite(len) ? g / len : vec3(0.f, 1.f, 0.f);
-          const uint32_t base = uint32_t(mesh.positions.size());
-          for (const vec3& q : {a, b, c}) mesh.positions.push_back(q), mesh.normals.push_back(n);
-          if (any_uvs)
-            for (uint32_t v : {t.x, t.y, t.z}) mesh.uvs.push_back(part.uvs[v]);
-          mesh.triangles.push_back({base, base + 1, base + 2});
-          mesh.material.push_back(mat);
-        }
-        continue;
-      }
-      const uint32_t base = uint32_t(mesh.positions.size());
-      mesh.positions.insert(mesh.positions.end(), part.positions.begin(), part.positions.end());
-      mesh.normals.insert(mesh.normals.end(), part.normals.begin(), part.normals.end());
-      mesh.uvs.insert(mesh.uvs.end(), part.uvs.begin(), part.uvs.end());
-      mesh.tangents.insert(mesh.tangents.end(), part.tangents.begin(), part.tangents.end());
-      for (const glm::uvec3& t : part.triangles)
-        mesh.triangles.push_back(t + base), mesh.material.push_back(mat);
-    }
-    // Normal maps read in the file's tangent frames when every part brings them, else in ones
-    // built as MikkTSpace builds them (compute_tangents); none without normals and uvs.
-    if (!normal_mapped || !all_tangents || mesh.tangents.size() != mesh.positions.size())
-      mesh.tangents.clear();
-    if (normal_mapped && mesh.tangents.empty()) compute_tangents(&mesh);
-    if (mesh.positions.size() >= kMaxElements)
-      fail("mesh " + std::to_string(index) + " has too many vertices");
-    return mesh;
+    return merge_parts(parts, normal_mapped, index);
   }
 
   // Shear (from non-uniform scale under a rotated parent) has no place in a Transform and is

@@ -114,14 +114,10 @@ double illinois_root(double lo, double hi, const F& f, double tol) {
   return hi;
 }
 
-}  // namespace
-
-ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const uint8_t> fixed,
-                 AllocationStats* stats_ptr) {
-  validate(o);
+// The map as the counts follow it: clamped to [0, 1] (NaN as 0), blurred (--smooth), through
+// the square-root curve, stretched to a peak of 1.
+ImageF shaped_map(const ImageF& map, const AllocationOptions& o) {
   const size_t n = map.pixels.size();
-  if (!fixed.empty() && fixed.size() != n)
-    throw std::invalid_argument("allocate: the fixed-pixel mask does not match the map");
   ImageF s(map.width, map.height);
   for (size_t i = 0; i < n; ++i) {
     const float v = map.pixels[i];
@@ -135,6 +131,63 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
     if (peak >= 0.05f)
       for (float& v : s.pixels) v /= peak;
   }
+  return s;
+}
+
+// Integer counts from continuous ones v totalling `want`: each pixel's floor, and one more for
+// the pixels with the largest fractional parts (ties by index, so equal values stay
+// deterministic) until the total is want (or every pixel with a fraction has one).
+void round_largest_remainders(const std::vector<double>& v, int64_t want,
+                              std::vector<int>* counts_out) {
+  std::vector<int>& counts = *counts_out;
+  const size_t n = v.size();
+  // Fractional parts in a histogram first: only the bin where the extra samples run out needs
+  // sorting (nth_element over every pixel took most of the budget's time).
+  constexpr int kBins = 4096;
+  std::vector<int64_t> bin_count(kBins, 0);
+  std::vector<uint16_t> bin(n);
+  int64_t floor_total = 0, with_fraction = 0;
+  for (size_t i = 0; i < n; ++i) {
+    counts[i] = int(std::floor(v[i]));
+    floor_total += counts[i];
+    const double f = v[i] - counts[i];
+    bin[i] = uint16_t(std::min(kBins - 1, int(f * kBins)));
+    if (f > 0) {
+      ++bin_count[bin[i]];
+      ++with_fraction;
+    }
+  }
+  int64_t extra = std::clamp<int64_t>(want - floor_total, 0, with_fraction);
+  int cut = kBins;  // bins above cut all get one more
+  while (cut > 0 && extra >= bin_count[size_t(cut - 1)]) extra -= bin_count[size_t(--cut)];
+  std::vector<size_t> edge;
+  for (size_t i = 0; i < n; ++i) {
+    const double f = v[i] - counts[i];
+    if (!(f > 0)) continue;
+    if (bin[i] >= cut) ++counts[i];
+    else if (cut > 0 && bin[i] == cut - 1) edge.push_back(i);
+  }
+  if (extra > 0) {
+    std::vector<double> frac(edge.size());
+    for (size_t j = 0; j < edge.size(); ++j) frac[j] = v[edge[j]] - counts[edge[j]];
+    std::vector<size_t> order(edge.size());
+    for (size_t j = 0; j < order.size(); ++j) order[j] = j;
+    std::nth_element(order.begin(), order.begin() + extra, order.end(), [&](size_t a, size_t b) {
+      return frac[a] > frac[b] || (frac[a] == frac[b] && edge[a] < edge[b]);
+    });
+    for (int64_t e = 0; e < extra; ++e) ++counts[edge[order[size_t(e)]]];
+  }
+}
+
+}  // namespace
+
+ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const uint8_t> fixed,
+                 AllocationStats* stats_ptr) {
+  validate(o);
+  const size_t n = map.pixels.size();
+  if (!fixed.empty() && fixed.size() != n)
+    throw std::invalid_argument("allocate: the fixed-pixel mask does not match the map");
+  const ImageF s = shaped_map(map, o);
 
   AllocationStats st;
   const float range = float(o.max_spp - o.min_spp);
@@ -200,45 +253,7 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
       const double reached = fill(hi);  // >= goal unless the goal is out of reach
       st.scale = hi;
       st.lift = lift;
-      // Fractional parts in a histogram first: only the bin where the extra samples run out
-      // needs sorting (nth_element over every pixel took most of the budget's time).
-      constexpr int kBins = 4096;
-      std::vector<int64_t> bin_count(kBins, 0);
-      std::vector<uint16_t> bin(n);
-      int64_t floor_total = 0, with_fraction = 0;
-      for (size_t i = 0; i < n; ++i) {
-        counts[i] = int(std::floor(v[i]));
-        floor_total += counts[i];
-        const double f = v[i] - counts[i];
-        bin[i] = uint16_t(std::min(kBins - 1, int(f * kBins)));
-        if (f > 0) {
-          ++bin_count[bin[i]];
-          ++with_fraction;
-        }
-      }
-      const int64_t want = std::llround(std::min(goal, reached));
-      int64_t extra = std::clamp<int64_t>(want - floor_total, 0, with_fraction);
-      // Largest fractional parts first; ties by index, so equal values stay deterministic.
-      int cut = kBins;  // bins above cut all get one more
-      while (cut > 0 && extra >= bin_count[size_t(cut - 1)]) extra -= bin_count[size_t(--cut)];
-      std::vector<size_t> edge;
-      for (size_t i = 0; i < n; ++i) {
-        const double f = v[i] - counts[i];
-        if (!(f > 0)) continue;
-        if (bin[i] >= cut) ++counts[i];
-        else if (cut > 0 && bin[i] == cut - 1) edge.push_back(i);
-      }
-      if (extra > 0) {
-        std::vector<double> frac(edge.size());
-        for (size_t j = 0; j < edge.size(); ++j) frac[j] = v[edge[j]] - counts[edge[j]];
-        std::vector<size_t> order(edge.size());
-        for (size_t j = 0; j < order.size(); ++j) order[j] = j;
-        std::nth_element(order.begin(), order.begin() + extra, order.end(),
-                         [&](size_t a, size_t b) {
-                           return frac[a] > frac[b] || (frac[a] == frac[b] && edge[a] < edge[b]);
-                         });
-        for (int64_t e = 0; e < extra; ++e) ++counts[edge[order[size_t(e)]]];
-      }
+      round_largest_remainders(v, std::llround(std::min(goal, reached)), &counts);
     };
     integer_counts(target);
     if (o.max_jump > 0) {
