@@ -252,6 +252,42 @@ std::string printable(std::string_view s, size_t max) {
   return out + "\"";
 }
 
+namespace {
+
+// A face as read: its corners in a shared list, its material (an index into the usemtl names,
+// or -1) and its line.
+struct Polygon {
+  uint32_t first, count;
+  int32_t material;
+  size_t line;
+};
+
+// Faces as triangles: quads split along the shorter diagonal (as tinyobjloader splits them, so
+// meshes triangulate as they did), larger polygons fanned from their first corner.
+void triangulate(const std::vector<Polygon>& polygons, const std::vector<ObjCorner>& corners,
+                 const std::vector<int32_t>& resolved, ObjData* out) {
+  for (const Polygon& p : polygons) {
+    const ObjCorner* c = &corners[p.first];
+    const int32_t mat = p.material < 0 ? -1 : resolved[size_t(p.material)];
+    const auto tri = [&](int a, int b, int d) { out->triangles.push_back({{c[a], c[b], c[d]}, mat}); };
+    if (p.count == 4) {
+      const vec3 d02 = out->positions[c[2].v] - out->positions[c[0].v];
+      const vec3 d13 = out->positions[c[3].v] - out->positions[c[1].v];
+      if (glm::dot(d02, d02) < glm::dot(d13, d13)) {
+        tri(0, 1, 2);
+        tri(0, 2, 3);
+      } else {
+        tri(0, 1, 3);
+        tri(1, 2, 3);
+      }
+    } else {
+      for (uint32_t k = 1; k + 1 < p.count; ++k) tri(0, int(k), int(k + 1));
+    }
+  }
+}
+
+}  // namespace
+
 ObjData read_obj_file(const fs::path& file, size_t max_triangles,
                       std::vector<std::string>* warnings) {
   const std::string text = read_all(file);
@@ -263,11 +299,6 @@ ObjData read_obj_file(const fs::path& file, size_t max_triangles,
   size_t texcoords = 0;
   IndexUse use_v, use_t, use_n;
 
-  struct Polygon {
-    uint32_t first, count;
-    int32_t material;  // index into used_names, or -1
-    size_t line;
-  };
   std::vector<ObjCorner> corners;
   std::vector<Polygon> polygons;
   size_t triangles = 0;
@@ -387,25 +418,7 @@ ObjData read_obj_file(const fs::path& file, size_t max_triangles,
   }
 
   out.triangles.reserve(triangles);
-  for (const Polygon& p : polygons) {
-    const ObjCorner* c = &corners[p.first];
-    const int32_t mat = p.material < 0 ? -1 : resolved[size_t(p.material)];
-    const auto tri = [&](int a, int b, int d) { out.triangles.push_back({{c[a], c[b], c[d]}, mat}); };
-    if (p.count == 4) {
-      // The shorter diagonal, as tinyobjloader splits quads (so meshes triangulate as before).
-      const vec3 d02 = out.positions[c[2].v] - out.positions[c[0].v];
-      const vec3 d13 = out.positions[c[3].v] - out.positions[c[1].v];
-      if (glm::dot(d02, d02) < glm::dot(d13, d13)) {
-        tri(0, 1, 2);
-        tri(0, 2, 3);
-      } else {
-        tri(0, 1, 3);
-        tri(1, 2, 3);
-      }
-    } else {
-      for (uint32_t k = 1; k + 1 < p.count; ++k) tri(0, int(k), int(k + 1));
-    }
-  }
+  triangulate(polygons, corners, resolved, &out);
   return out;
 }
 
