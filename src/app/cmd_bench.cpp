@@ -245,6 +245,30 @@ ImageRGB render_reference(Tracer& tracer, int width, int height, int spp, TraceO
   return tracer.render_uniform(width, height, spp, o, nullptr, progress);
 }
 
+// The scene's reference at s.reference_spp, from the command's cache when its key matches (the
+// scene's content, frame, size, spp and trace options), else rendered and cached.
+ImageRGB bench_reference(const Settings& s, const Scene& scene, const std::string& name,
+                         int frame, Tracer& tracer, const TraceOptions& options) {
+  const int W = s.width, H = s.height;
+  const uint64_t key = reference_key(scene, frame, W, H, s.reference_spp, options);
+  const std::string cached =
+      s.out + "/references/" + name + "." + std::to_string(frame) + "." + hex(key) + ".exr";
+  if (!s.fresh && fs::is_regular_file(cached)) {
+    if (!s.quiet) std::fprintf(stderr, "%s: reference from %s\n", name.c_str(), cached.c_str());
+    return read_rgb(cached);
+  }
+  if (!s.quiet)
+    std::fprintf(stderr, "%s: frame %d, reference at %d spp, %dx%d ...\n", name.c_str(), frame,
+                 s.reference_spp, W, H);
+  ImageRGB reference = render_reference(tracer, W, H, s.reference_spp, options, name, s.quiet);
+  ensure_parent_dir(cached);
+  // The cache is the command's own: --fresh-reference replaces its entry without --force.
+  std::error_code ec;
+  if (s.fresh) fs::remove(cached, ec);
+  write_exr(cached, reference);
+  return reference;
+}
+
 std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   const Scene scene = load_scene_reporting(path, {}, s.width, s.height, 0.f, s.gltf_lights);
   const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
@@ -258,25 +282,7 @@ std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
   TraceOptions options;
   options.max_depth = scene.settings.max_depth;
 
-  // The reference, from the cache when its key matches.
-  const uint64_t key = reference_key(scene, frame, W, H, s.reference_spp, options);
-  const std::string cached =
-      s.out + "/references/" + name + "." + std::to_string(frame) + "." + hex(key) + ".exr";
-  ImageRGB reference;
-  if (!s.fresh && fs::is_regular_file(cached)) {
-    reference = read_rgb(cached);
-    if (!s.quiet) std::fprintf(stderr, "%s: reference from %s\n", name.c_str(), cached.c_str());
-  } else {
-    if (!s.quiet)
-      std::fprintf(stderr, "%s: frame %d, reference at %d spp, %dx%d ...\n", name.c_str(), frame,
-                   s.reference_spp, W, H);
-    reference = render_reference(tracer, W, H, s.reference_spp, options, name, s.quiet);
-    ensure_parent_dir(cached);
-    // The cache is the command's own: --fresh-reference replaces its entry without --force.
-    std::error_code ec;
-    if (s.fresh) fs::remove(cached, ec);
-    write_exr(cached, reference);
-  }
+  const ImageRGB reference = bench_reference(s, scene, name, frame, tracer, options);
 
   // The selective pipeline: the frame before, untimed (llvmpipe compiles its shaders on the
   // first draw, which an animation pays once), then the frame itself.

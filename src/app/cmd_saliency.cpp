@@ -262,6 +262,66 @@ struct StemFilter {
   }
 };
 
+// The pictures --image names (files and folders), narrowed by --stems, and their stems, which
+// must differ (their outputs and fixations would be mixed up).
+std::vector<std::string> select_pictures(const ParsedArgs& args, const std::string& first,
+                                         std::vector<std::string>* stems) {
+  const std::optional<std::string> stems_list = args.get("--stems");
+  std::optional<StemFilter> stem_filter;
+  if (stems_list) stem_filter.emplace(*stems_list);
+
+  std::vector<std::string> files = picture_paths(first, args.positionals);
+  if (stems_list) {
+    const size_t given = files.size();
+    std::erase_if(files, [&](const std::string& f) {
+      return !stem_filter->matches(std::filesystem::path(f).stem().string());
+    });
+    if (files.empty())
+      throw UsageError("--stems " + *stems_list + ": none of the " + std::to_string(given) +
+                       " pictures has such a name");
+  }
+  {
+    std::map<std::string, std::string> seen;
+    for (const std::string& f : files) {
+      const std::string stem = std::filesystem::path(f).stem().string();
+      if (auto it = seen.find(stem); it != seen.end())
+        throw UsageError("--image: \"" + it->second + "\" and \"" + f + "\" have the same name " +
+                         stem + " (their outputs and fixations would be mixed up)");
+      seen.emplace(stem, f);
+      stems->push_back(stem);
+    }
+  }
+  return files;
+}
+
+// The fixation scorer of --fixations FILE.csv for these pictures; refused when the file has no
+// fixations on any of them.
+FixationScorer make_scorer(const ParsedArgs& args, const std::string& fixations_path,
+                           double sigma_px, const std::vector<std::string>& files,
+                           const std::vector<std::string>& stems) {
+  std::vector<ScoredPicture> pictures;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const ImageSize size = read_image_size(files[i]);
+    pictures.push_back({stems[i], size.width, size.height});
+  }
+  FixationScoringOptions so;
+  so.csv_path = fixations_path;
+  so.skip_first = args.has("--skip-first-fixation");
+  so.sigma_px = sigma_px;
+  std::optional<FixationScorer> scorer;
+  try {
+    scorer.emplace(so, std::move(pictures));
+  } catch (const FixationError& e) {
+    throw UsageError(e.what());
+  }
+  const std::vector<std::string> missing = scorer->stems_without_fixations();
+  if (missing.size() == files.size())
+    throw UsageError("--fixations " + fixations_path + " has no fixations on any of the " +
+                     std::to_string(files.size()) + " pictures (its image column names file "
+                     "stems, e.g. \"" + stems[0] + "\")");
+  return std::move(*scorer);
+}
+
 int run_images(const ParsedArgs& args, const std::string& first, const std::string& out_dir,
                sal::Options o, bool colormap, bool quiet) {
   const auto t_start = std::chrono::steady_clock::now();
@@ -287,55 +347,10 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
   double sigma_px = 0;
   if (auto s = args.get("--fixation-sigma"))
     sigma_px = parse_number_open("--fixation-sigma", *s, 0, 1000);
-  const std::optional<std::string> stems_list = args.get("--stems");
-  std::optional<StemFilter> stem_filter;
-  if (stems_list) stem_filter.emplace(*stems_list);
-
-  std::vector<std::string> files = picture_paths(first, args.positionals);
-  if (stems_list) {
-    const size_t given = files.size();
-    std::erase_if(files, [&](const std::string& f) {
-      return !stem_filter->matches(std::filesystem::path(f).stem().string());
-    });
-    if (files.empty())
-      throw UsageError("--stems " + *stems_list + ": none of the " + std::to_string(given) +
-                       " pictures has such a name");
-  }
   std::vector<std::string> stems;
-  {
-    std::map<std::string, std::string> seen;
-    for (const std::string& f : files) {
-      const std::string stem = std::filesystem::path(f).stem().string();
-      if (auto it = seen.find(stem); it != seen.end())
-        throw UsageError("--image: \"" + it->second + "\" and \"" + f + "\" have the same name " +
-                         stem + " (their outputs and fixations would be mixed up)");
-      seen.emplace(stem, f);
-      stems.push_back(stem);
-    }
-  }
-
+  const std::vector<std::string> files = select_pictures(args, first, &stems);
   std::optional<FixationScorer> scorer;
-  if (fixations_path) {
-    std::vector<ScoredPicture> pictures;
-    for (size_t i = 0; i < files.size(); ++i) {
-      const ImageSize size = read_image_size(files[i]);
-      pictures.push_back({stems[i], size.width, size.height});
-    }
-    FixationScoringOptions so;
-    so.csv_path = *fixations_path;
-    so.skip_first = args.has("--skip-first-fixation");
-    so.sigma_px = sigma_px;
-    try {
-      scorer.emplace(so, std::move(pictures));
-    } catch (const FixationError& e) {
-      throw UsageError(e.what());
-    }
-    const std::vector<std::string> missing = scorer->stems_without_fixations();
-    if (missing.size() == files.size())
-      throw UsageError("--fixations " + *fixations_path + " has no fixations on any of the " +
-                       std::to_string(files.size()) + " pictures (its image column names file "
-                       "stems, e.g. \"" + stems[0] + "\")");
-  }
+  if (fixations_path) scorer = make_scorer(args, *fixations_path, sigma_px, files, stems);
 
   check_output_folder(out_dir);
   {
