@@ -34,6 +34,7 @@
 #include "app/progress.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/timing.h"
 
 namespace sel::app {
 
@@ -104,7 +105,6 @@ const std::string kHelp =
     "on a file system every node sees, and the same selective build on every node.\n\n"
     "options (then render's, passed to every task):\n";
 
-using Clock = std::chrono::steady_clock;
 
 // --sbatch-arg may be given several times: its values are taken out before the table's parser,
 // which takes each option once.
@@ -254,7 +254,7 @@ std::vector<int> follow(const Submitted& job, const RenderPlan& plan, double pol
         if (f >= job.ranges[t].first && f <= job.ranges[t].last) failed.insert(int(t));
     }
     const int done = total - int(missing.size());
-    const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double elapsed = seconds_since(t0);
     const int new_frames = done - done_at_start;
     std::string eta = "ETA -";
     if (new_frames > 0 && done < total)
@@ -298,6 +298,55 @@ std::map<int, std::string> task_states(const std::string& job_id) {
   return states;
 }
 
+// Every task's render command: absolute paths (a task starts in the submission folder, but a
+// resubmitted script need not), the render options as given, --resume.
+std::vector<std::string> task_render_command(const ParsedArgs& args, const std::string& scene_arg,
+                                             const std::string& out_arg) {
+  std::vector<std::string> render = {self_executable(), "render",
+                                     fs::absolute(scene_arg).lexically_normal().string(), "--out",
+                                     fs::absolute(out_arg).string()};
+  for (const OptionSpec& o : render_option_specs()) {
+    if (!forwarded(o.name) || !args.has(o.name)) continue;
+    render.emplace_back(o.name);
+    if (o.value_name.empty()) continue;
+    const std::string v = *args.get(o.name);
+    // A file (the --map pattern) is named absolutely too, like the scene and the outputs.
+    render.push_back(o.name == "--map" && !v.empty() ? fs::absolute(v).string() : v);
+  }
+  render.emplace_back("--resume");
+  return render;
+}
+
+// A job of the same name still queued or running would render the same frames twice.
+void refuse_duplicate_job(const std::string& job_name) {
+  if (!find_on_path("squeue")) return;
+  const ProcessResult q = run_process({"squeue", "-h", "--me", "--name=" + job_name, "-o", "%A"});
+  if (q.exit_code == 0 && !trimmed(q.out).empty()) {
+    const std::string id = trimmed(q.out.substr(0, q.out.find('\n')));
+    throw UsageError("job " + id + " (\"" + job_name +
+                     "\") is still queued or running; wait "
+                     "for it (squeue -j " +
+                     id + ") or cancel it (scancel " + id +
+                     ") before submitting these frames again");
+  }
+}
+
+// Each task that ended without its frames: which frames, its state and its log.
+void report_failed_tasks(const Submitted& sub, const AnimationSummary& summary,
+                         const std::vector<int>& failed) {
+  const std::map<int, std::string> states = task_states(sub.job_id);
+  for (int t : failed) {
+    std::vector<int> lost;
+    for (int f : summary.missing)
+      if (f >= sub.ranges[size_t(t)].first && f <= sub.ranges[size_t(t)].last) lost.push_back(f);
+    const auto st = states.find(t);
+    const std::string state = st == states.end() ? "" : " (" + st->second + ")";
+    std::fprintf(stderr, "farm: task %d (frames %s) ended without frames %s%s; read %s\n", t,
+                 frame_range_text(sub.ranges[size_t(t)]).c_str(), frame_list_text(lost).c_str(),
+                 state.c_str(), sub.log(t).c_str());
+  }
+}
+
 }  // namespace
 
 int cmd_farm(std::span<const std::string> argv) {
@@ -333,20 +382,7 @@ int cmd_farm(std::span<const std::string> argv) {
   if (cpus) sbatch_options.push_back("--cpus-per-task=" + std::to_string(*cpus));
   sbatch_options.insert(sbatch_options.end(), sbatch_extra.begin(), sbatch_extra.end());
 
-  // Every task's render command: absolute paths (a task starts in the submission folder, but a
-  // resubmitted script need not), the render options as given, --resume.
-  std::vector<std::string> render = {self_executable(), "render",
-                                     fs::absolute(scene_arg).lexically_normal().string(), "--out",
-                                     fs::absolute(out_arg).string()};
-  for (const OptionSpec& o : render_option_specs()) {
-    if (!forwarded(o.name) || !args.has(o.name)) continue;
-    render.emplace_back(o.name);
-    if (o.value_name.empty()) continue;
-    const std::string v = *args.get(o.name);
-    // A file (the --map pattern) is named absolutely too, like the scene and the outputs.
-    render.push_back(o.name == "--map" && !v.empty() ? fs::absolute(v).string() : v);
-  }
-  render.emplace_back("--resume");
+  const std::vector<std::string> render = task_render_command(args, scene_arg, out_arg);
   auto command_text = [](const std::vector<std::string>& words) {
     std::string s;
     for (const std::string& w : words) s += (s.empty() ? "" : " ") + shell_quote(w);
@@ -423,18 +459,7 @@ int cmd_farm(std::span<const std::string> argv) {
     return kExitOk;
   }
 
-  // A job of the same name still queued or running would render the same frames twice.
-  if (find_on_path("squeue")) {
-    const ProcessResult q = run_process({"squeue", "-h", "--me", "--name=" + job_name, "-o", "%A"});
-    if (q.exit_code == 0 && !trimmed(q.out).empty()) {
-      const std::string id = trimmed(q.out.substr(0, q.out.find('\n')));
-      throw UsageError("job " + id + " (\"" + job_name +
-                       "\") is still queued or running; wait "
-                       "for it (squeue -j " +
-                       id + ") or cancel it (scancel " + id +
-                       ") before submitting these frames again");
-    }
-  }
+  refuse_duplicate_job(job_name);
 
   std::error_code ec;
   fs::create_directories(job_dir, ec);
@@ -462,21 +487,10 @@ int cmd_farm(std::span<const std::string> argv) {
 
   const auto t0 = Clock::now();
   const std::vector<int> failed = follow(sub, plan, poll_s);
-  const AnimationSummary summary = write_summary(
-      plan, job_name, job_dir, std::chrono::duration<double>(Clock::now() - t0).count());
+  const AnimationSummary summary = write_summary(plan, job_name, job_dir, seconds_since(t0));
   if (summary.missing.empty()) return kExitOk;
 
-  const std::map<int, std::string> states = task_states(sub.job_id);
-  for (int t : failed) {
-    std::vector<int> lost;
-    for (int f : summary.missing)
-      if (f >= sub.ranges[size_t(t)].first && f <= sub.ranges[size_t(t)].last) lost.push_back(f);
-    const auto st = states.find(t);
-    const std::string state = st == states.end() ? "" : " (" + st->second + ")";
-    std::fprintf(stderr, "farm: task %d (frames %s) ended without frames %s%s; read %s\n", t,
-                 frame_range_text(sub.ranges[size_t(t)]).c_str(), frame_list_text(lost).c_str(),
-                 state.c_str(), sub.log(t).c_str());
-  }
+  report_failed_tasks(sub, summary, failed);
   throw IoError(std::to_string(summary.missing.size()) + " of " +
                 std::to_string(summary.frames_total) + " frames are missing (" +
                 frame_list_text(summary.missing) +
