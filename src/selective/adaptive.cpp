@@ -30,6 +30,60 @@ void validate(const AdaptiveOptions& o) {
     throw std::invalid_argument("the pooling radius must be in (0, 0.5] of the image");
 }
 
+namespace {
+
+// Counts in two halves, the larger (by one, for an odd count) first.
+void split_counts(const ImageU8& counts, ImageU8* a, ImageU8* b) {
+  *a = ImageU8(counts.width, counts.height);
+  *b = ImageU8(counts.width, counts.height);
+  for (size_t i = 0; i < counts.size(); ++i) {
+    a->pixels[i] = uint8_t((counts.pixels[i] + 1) / 2);
+    b->pixels[i] = uint8_t(counts.pixels[i] / 2);
+  }
+}
+
+// The mean of both halves' samples so far (black where neither has any).
+ImageRGB halves_mean(const ImageU8& nx, const ImageRGB& x_mean, const ImageU8& ny,
+                     const ImageRGB& y_mean) {
+  ImageRGB out(nx.width, nx.height);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const float k = float(nx.pixels[i]) + float(ny.pixels[i]);
+    if (k > 0.f)
+      out.pixels[i] =
+          (float(nx.pixels[i]) * x_mean.pixels[i] + float(ny.pixels[i]) * y_mean.pixels[i]) / k;
+  }
+  return out;
+}
+
+// A top-up round's samples as two halves, the larger to the side with fewer so far: to_x and
+// to_y, and after_x, the counts before the round plus x's share (where y's stream continues).
+void split_top_up(const ImageU8& top, const ImageU8& nx, const ImageU8& ny, const ImageU8& counts,
+                  ImageU8* to_x, ImageU8* to_y, ImageU8* after_x) {
+  const int W = top.width, H = top.height;
+  *to_x = ImageU8(W, H);
+  *to_y = ImageU8(W, H);
+  *after_x = ImageU8(W, H);
+  for (size_t i = 0; i < top.size(); ++i) {
+    const int t = top.pixels[i], big = (t + 1) / 2;
+    const bool x_smaller = nx.pixels[i] < ny.pixels[i];
+    to_x->pixels[i] = uint8_t(x_smaller ? big : t - big);
+    to_y->pixels[i] = uint8_t(t - to_x->pixels[i]);
+    after_x->pixels[i] = uint8_t(counts.pixels[i] + to_x->pixels[i]);
+  }
+}
+
+// A half's running mean, weighted by its counts: `mean` over `k` samples takes `add` over `m`.
+void merge_mean(ImageRGB* mean, ImageU8* k, const ImageRGB& add, const ImageU8& m) {
+  for (size_t i = 0; i < mean->size(); ++i) {
+    const float a0 = k->pixels[i], a1 = m.pixels[i];
+    if (a0 + a1 > 0.f)
+      mean->pixels[i] = (a0 * mean->pixels[i] + a1 * add.pixels[i]) / (a0 + a1);
+    k->pixels[i] = uint8_t(k->pixels[i] + m.pixels[i]);
+  }
+}
+
+}  // namespace
+
 AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<const uint8_t> fixed,
                                const AdaptiveOptions& o, const TraceOptions& trace,
                                const ProgressFn& progress, const RemapFn& remap,
@@ -60,11 +114,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   a.curve = selective::AllocationOptions::Curve::kSqrt;
   selective::AllocationStats pilot_stats;
   const ImageU8 pilot = selective::allocate(map, a, fixed, &pilot_stats);
-  ImageU8 half_a(W, H), half_b(W, H);
-  for (size_t i = 0; i < n; ++i) {
-    half_a.pixels[i] = uint8_t((pilot.pixels[i] + 1) / 2);
-    half_b.pixels[i] = uint8_t(pilot.pixels[i] / 2);
-  }
+  ImageU8 half_a, half_b;  // the pilot in two halves, the larger first
+  split_counts(pilot, &half_a, &half_b);
   // One stratified stream per pixel for every render (TraceOptions::first_sample): B
   // continues after A and each top-up after what came before, so the image is as well
   // stratified as one render of the final counts. Independent streams (TraceOptions::pass)
@@ -110,13 +161,7 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     const auto t_estimate = std::chrono::steady_clock::now();
     const bool shaped = shape && features;
     ImageRGB so_far;
-    if (remap || shaped) {
-      so_far = ImageRGB(W, H);
-      for (size_t i = 0; i < n; ++i) {
-        const float k = float(nx.pixels[i]) + float(ny.pixels[i]);
-        if (k > 0.f) so_far.pixels[i] = halves_sum(i) / k;
-      }
-    }
+    if (remap || shaped) so_far = halves_mean(nx, x_mean, ny, y_mean);
     if (remap) {
       r.weights = remap(so_far);
       if (r.weights.width != W || r.weights.height != H)
@@ -149,14 +194,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
       for (size_t i = 0; i < n; ++i) counts.pixels[i] = uint8_t(counts.pixels[i] + top.pixels[i]);
       break;
     }
-    ImageU8 to_x(W, H), to_y(W, H), after_x(W, H);
-    for (size_t i = 0; i < n; ++i) {
-      const int t = top.pixels[i], big = (t + 1) / 2;
-      const bool x_smaller = nx.pixels[i] < ny.pixels[i];
-      to_x.pixels[i] = uint8_t(x_smaller ? big : t - big);
-      to_y.pixels[i] = uint8_t(t - to_x.pixels[i]);
-      after_x.pixels[i] = uint8_t(counts.pixels[i] + to_x.pixels[i]);
-    }
+    ImageU8 to_x, to_y, after_x;
+    split_top_up(top, nx, ny, counts, &to_x, &to_y, &after_x);
     TraceOptions ty = trace;
     ty.first_sample = &after_x;
     TraceStats sy;
@@ -169,16 +208,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     r.trace_s += sc.trace_s + sy.trace_s;
     r.trace += sc;
     r.trace += sy;
-    // Each half's running mean, weighted by its counts.
-    const auto merge = [&](ImageRGB& mean, ImageU8& k, const ImageRGB& add, const ImageU8& m) {
-      for (size_t i = 0; i < n; ++i) {
-        const float a0 = k.pixels[i], a1 = m.pixels[i];
-        if (a0 + a1 > 0.f) mean.pixels[i] = (a0 * mean.pixels[i] + a1 * add.pixels[i]) / (a0 + a1);
-        k.pixels[i] = uint8_t(k.pixels[i] + m.pixels[i]);
-      }
-    };
-    merge(x_mean, nx, img_x, to_x);
-    merge(y_mean, ny, img_y, to_y);
+    merge_mean(&x_mean, &nx, img_x, to_x);
+    merge_mean(&y_mean, &ny, img_y, to_y);
     for (size_t i = 0; i < n; ++i) {
       counts.pixels[i] = uint8_t(counts.pixels[i] + top.pixels[i]);
       used += top.pixels[i];
