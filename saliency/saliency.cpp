@@ -12,6 +12,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -477,7 +478,34 @@ float habituation_saliency(float t, const Options& o) {
   return exp_neg(t * t * falloff_k(o.habituation_a, o.habituation_h));
 }
 
+// One compute call: its input, options and outputs, the pyramid's levels and centre-surround
+// pairs, and which channels are computed (Stats::state).
+struct Frame {
+  const Input& in;
+  const Options& o;
+  Maps& out;
+  Stats& st;
+  int W = 0, H = 0;
+  size_t N = 0;
+  bool attention = false;
+  bool itti = false;  // Itti's opponent planes (always in the attention model)
+  int levels = 1, work = 0, n_pairs = 0;
+  int pairs[6][2] = {};
+  bool need_cs = false, need_edges = false, need_spectral = false;
+
+  bool computed(Channel c) const { return st.state[size_t(c)] == ChannelState::kComputed; }
+  void set_state(Channel c, ChannelState s) {
+    if (computed(c)) st.state[size_t(c)] = s;
+  }
+};
+
 struct Engine::Impl {
+  // The stages of Engine::compute.
+  void tonemap_pyramid(Frame& f);
+  std::array<float, kChannelCount> centre_surround(Frame& f);  // the maps' raw maxima
+  void model_space(Frame& f);
+  void classic_composite(Frame& f, const std::array<float, kChannelCount>& raw_max);
+
   Planes level[kMaxLevels];  // level 0 is not kept: its rows are filtered as they are made
   Planes tmp;                // the downsampling's intermediate
   Planes up[kMaxLevels];     // level L upsampled in x: full width, level height
@@ -525,7 +553,6 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   check_size(in.motion.size(), "motion");
   check_size(in.object_id.size(), "object id");
 
-  Impl& im = *impl_;
   Maps& out = *out_ptr;
   Stats st;
   out.width = W;
@@ -592,6 +619,43 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     }
   }
 
+  Frame f{in, o, out, st};
+  f.W = W, f.H = H, f.N = N;
+  f.attention = attention, f.itti = itti;
+  f.levels = levels, f.work = work, f.n_pairs = n_pairs;
+  std::memcpy(f.pairs, pairs, sizeof pairs);
+  f.need_cs = need_cs, f.need_edges = need_edges, f.need_spectral = need_spectral;
+
+  // The stages, each a member of Impl: the tone-mapped pyramid, centre-surround and edges at
+  // full resolution (the classic model), the model-space channels, then a composite.
+  impl_->tonemap_pyramid(f);
+  const std::array<float, kChannelCount> raw_max = impl_->centre_surround(f);
+  impl_->model_space(f);
+
+  if (attention) {
+    const auto t0 = std::chrono::steady_clock::now();
+    attention_composite(in, o, work, pairs, n_pairs, &st, &out);
+    st.composite_s = seconds_since(t0);
+    st.total_s = seconds_since(t_start);
+    if (stats_ptr) *stats_ptr = st;
+    return;
+  }
+
+  impl_->classic_composite(f, raw_max);
+  st.total_s = seconds_since(t_start);
+  if (stats_ptr) *stats_ptr = st;
+}
+
+void Engine::Impl::tonemap_pyramid(Frame& f) {
+  const Input& in = f.in;
+  const Options& o = f.o;
+  Stats& st = f.st;
+  const int W = f.W, H = f.H;
+  const bool attention = f.attention, itti = f.itti;
+  const bool need_cs = f.need_cs, need_edges = f.need_edges;
+  const int n_pairs = f.n_pairs, work = f.work;
+  const auto& pairs = f.pairs;
+  Impl& im = *this;
   // Tone map and level 1 in one pass over bands of level-1 rows: each input row a band reads
   // is made display-referred (and, for Itti's opponency, R-G, B-Y, L, which are linear in the
   // display values and so commute with the filter) and filtered in x into the band's scratch,
@@ -599,7 +663,7 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
   // level-0-height intermediate was 5 MB written and read again at 900x900); the two rows a
   // band shares with each neighbour are tone-mapped twice (3 %).
   auto t0 = std::chrono::steady_clock::now();
-  if (need_cs || need_edges || need_spectral) {
+  if (need_cs || need_edges || f.need_spectral) {
     const int w1 = W / 2, h1 = H / 2;
     Planes& l1 = im.level[1];
     l1.resize(w1, h1);
@@ -650,12 +714,23 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     for (int l = 2; l <= top; ++l) downsample(im.level[l - 1], &im.level[l], &im.tmp, 3);
   }
   st.tonemap_pyramid_s = seconds_since(t0);
+}
 
+std::array<float, kChannelCount> Engine::Impl::centre_surround(Frame& f) {
+  Maps& out = f.out;
+  Stats& st = f.st;
+  const int W = f.W, H = f.H;
+  const bool attention = f.attention, itti = f.itti;
+  const bool need_cs = f.need_cs, need_edges = f.need_edges;
+  const int n_pairs = f.n_pairs;
+  const auto& pairs = f.pairs;
+  Impl& im = *this;
+  const auto computed = [&](Channel c) { return f.computed(c); };
+  std::array<float, kChannelCount> raw_max{};
   // Centre-surround and edges at full resolution. Every level is upsampled once, not once per
   // pair and channel: first in x at its own height (small), then per output row in y into a
   // row buffer, from which all six pairs are evaluated.
-  t0 = std::chrono::steady_clock::now();
-  std::array<float, kChannelCount> raw_max{};
+  auto t0 = std::chrono::steady_clock::now();
   if (!attention && (need_cs || need_edges)) {
     bool used[kMaxLevels] = {};
     if (need_cs)
@@ -783,9 +858,22 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     }
   }
   st.centre_surround_s = seconds_since(t0);
+  return raw_max;
+}
 
+void Engine::Impl::model_space(Frame& f) {
+  const Input& in = f.in;
+  const Options& o = f.o;
+  Maps& out = f.out;
+  Stats& st = f.st;
+  const int W = f.W;
+  const size_t N = f.N;
+  const bool attention = f.attention;
+  Impl& im = *this;
+  const auto computed = [&](Channel c) { return f.computed(c); };
+  const auto set_state = [&](Channel c, ChannelState cs) { f.set_state(c, cs); };
   // Model space.
-  t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   if (in.still) {
     set_state(Channel::kMotion, ChannelState::kStill);
     set_state(Channel::kHabituation, ChannelState::kStill);
@@ -895,18 +983,18 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     });
   }
   st.model_s = seconds_since(t0);
+}
 
-  if (attention) {
-    t0 = std::chrono::steady_clock::now();
-    attention_composite(in, o, work, pairs, n_pairs, &st, &out);
-    st.composite_s = seconds_since(t0);
-    st.total_s = seconds_since(t_start);
-    if (stats_ptr) *stats_ptr = st;
-    return;
-  }
-
+void Engine::Impl::classic_composite(Frame& f, const std::array<float, kChannelCount>& raw_max) {
+  const Options& o = f.o;
+  Maps& out = f.out;
+  Stats& st = f.st;
+  const int W = f.W, H = f.H;
+  const size_t N = f.N;
+  Impl& im = *this;
+  const auto computed = [&](Channel c) { return f.computed(c); };
   // Normalisation and composite.
-  t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   st.factor.fill(0.f);
   st.raw_max = raw_max;
   float scale[kChannelCount], weight[kChannelCount];
@@ -968,8 +1056,6 @@ void Engine::compute(const Input& in, const Options& o, Maps* out_ptr, Stats* st
     }
   });
   st.composite_s = seconds_since(t0);
-  st.total_s = seconds_since(t_start);
-  if (stats_ptr) *stats_ptr = st;
 }
 
 void Engine::attention_composite(const Input& in, const Options& o, int work,
