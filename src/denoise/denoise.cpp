@@ -157,52 +157,58 @@ struct Planes {
   }
 };
 
-}  // namespace
+// The filter's working state over one image: the guides and the lighting as planes, and its
+// stages, which Filter::run calls in order (docs/denoise.md, "How it works").
+class Filter {
+ public:
+  Filter(const Input& in, const Options& o, int W, int H)
+      : in(in), o(o), W(W), H(H), N(size_t(W) * size_t(H)),
+        arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic) {
+    for (std::vector<float>* v : {&valid, &ar, &ag, &ab, &nx, &ny, &nz, &hit, &z, &lum, &own,
+                                  &slum, &inv_dz, &guide, &usable, &inv_dl})
+      v->resize(N);
+    emit.resize(N);
+    cur.resize(N);
+    next.resize(N);
+  }
 
-const char* method_name() { return "a-trous, albedo-demodulated, variance-guided"; }
+  // The filtered image; `remaining` (when o.report_remaining) gets each pixel's variance after
+  // the passes over its variance before them.
+  ImageRGB run(ImageF* remaining) {
+    prepare();
+    estimate_noise();
+    first_pass_guides();
+    const std::vector<float> var_in = o.report_remaining ? cur.var : std::vector<float>{};
+    normal_squarings = 0;
+    for (float e = 1.f; e < o.sigma_normal; e *= 2.f) ++normal_squarings;
+    for (int pass = 0; pass < o.passes; ++pass) atrous_pass(pass);
+    ImageRGB out(W, H);
+    remodulate(&out);
+    if (remaining && o.report_remaining) {
+      *remaining = ImageF(W, H, 1.f);
+      for (size_t i = 0; i < N; ++i)
+        if (valid[i] && var_in[i] > 0.f)
+          remaining->pixels[i] = std::clamp(cur.var[i] / var_in[i], 0.f, 1.f);
+    }
+    return out;
+  }
 
-ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!in.colour) throw std::invalid_argument("denoise: no colour buffer");
-  const int W = in.colour->width, H = in.colour->height;
-  check_size(in.albedo, W, H, "albedo");
-  check_size(in.normal, W, H, "normal");
-  check_size(in.depth, W, H, "depth");
-  check_size(in.luma_m2, W, H, "luma_m2");
-  check_size(in.counts, W, H, "counts");
-  if (in.importance) check_size(in.importance, W, H, "importance");
-  if (in.emitted) check_size(in.emitted, W, H, "emitted");
-  if (o.passes < 1 || o.passes > 8)
-    throw std::invalid_argument("denoise: passes must be 1 to 8, got " + std::to_string(o.passes));
-  if (!(o.sigma_luminance > 0.f) || !(o.sigma_normal >= 0.f) || !(o.sigma_depth > 0.f) ||
-      !(o.saliency_strength >= 0.f && o.saliency_strength < 1.f) || !(o.outlier_ratio > 1.f) ||
-      !std::isfinite(o.sigma_luminance) || !std::isfinite(o.sigma_normal) ||
-      !std::isfinite(o.sigma_depth) || !std::isfinite(o.saliency_strength) ||
-      !std::isfinite(o.outlier_ratio))
-    throw std::invalid_argument("denoise: an option is out of range");
+  std::atomic<uint64_t> nonfinite{0}, outliers{0};
 
-  const size_t N = size_t(W) * size_t(H);
-  ImageRGB out(W, H);
-  if (N == 0) return out;
-
-  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
-  const auto rows = [&](auto&& body) {
+ private:
+  // body(y) for every row, in parallel in the filter's arena.
+  template <class Body>
+  void rows(Body&& body) {
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int>& r) {
         for (int y = r.begin(); y != r.end(); ++y) body(y);
       });
     });
-  };
+  }
 
+  void prepare() {
   // 1. Per pixel: whether it counts, the demodulating albedo, the lighting, the guides, and its
   // own sample variance of the lighting's luminance (-1 where it has fewer than two samples).
-  std::vector<float> valid(N), ar(N), ag(N), ab(N), nx(N), ny(N), nz(N), hit(N), z(N), lum(N),
-      own(N), slum(N), inv_dz(N);
-  std::vector<vec3> emit(N);
-  Planes cur, next;
-  cur.resize(N);
-  next.resize(N);
-  std::atomic<uint64_t> nonfinite{0}, outliers{0};
   rows([&](int y) {
     uint64_t bad = 0;
     for (int x = 0; x < W; ++x) {
@@ -242,12 +248,13 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     }
     nonfinite += bad;
   });
+  }
 
+  void estimate_noise() {
   // 2. Each pixel's noise: the median of its 3x3 neighbourhood's own variances (robust to a
   // firefly among them), or with too few of those, the neighbourhood's spread by the median
   // absolute deviation; an outlier keeps its own. And the depth's local gradient, the scale of
   // the depth test (the smaller one-sided difference, so that an edge does not widen it).
-  std::vector<float> guide(N), usable(N);
   rows([&](int y) {
     uint64_t found = 0;
     float v[9], l[9];
@@ -299,7 +306,9 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     }
     outliers += found;
   });
+  }
 
+  void first_pass_guides() {
   // The first pass's lighting test compares 3x3 medians of the usable pixels' lighting, not the
   // pixels' own values: weights that depend on the very value they average favour the values
   // near the centre's, and with the skewed noise of path tracing (rare bright samples) that
@@ -323,14 +332,10 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
       guide[i] = nl ? median(l, nl) : lum[i];
     }
   });
+  }
 
-  const std::vector<float> var_in = o.report_remaining ? cur.var : std::vector<float>{};
-
-  // 3. The a-trous passes.
-  std::vector<float> inv_dl(N);
-  int normal_squarings = 0;
-  for (float e = 1.f; e < o.sigma_normal; e *= 2.f) ++normal_squarings;
-  for (int pass = 0; pass < o.passes; ++pass) {
+  // 3. One a-trous pass, of step 2^pass.
+  void atrous_pass(int pass) {
     const int step = 1 << pass;
     // The lighting test's scale: the pixel's own noise deviation. (SVGF's 3x3 blur of the
     // variance would let a firefly's variance open its neighbours to it: docs/denoise.md.)
@@ -393,6 +398,8 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
     std::swap(cur, next);
   }
 
+  void remodulate(ImageRGB* out_ptr) {
+    ImageRGB& out = *out_ptr;
   // 4. The albedo multiplied back; a pixel that did not count keeps its input where that is
   // finite.
   rows([&](int y) {
@@ -405,17 +412,57 @@ ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
       out.pixels[i] = c;
     }
   });
-
-  if (stats && o.report_remaining) {
-    stats->remaining = ImageF(W, H, 1.f);
-    for (size_t i = 0; i < N; ++i)
-      if (valid[i] && var_in[i] > 0.f)
-        stats->remaining.pixels[i] = std::clamp(cur.var[i] / var_in[i], 0.f, 1.f);
   }
+
+  const Input& in;
+  const Options& o;
+  const int W, H;
+  const size_t N;
+  tbb::task_arena arena;
+  std::vector<float> valid, ar, ag, ab, nx, ny, nz, hit, z, lum, own, slum, inv_dz;
+  std::vector<vec3> emit;
+  Planes cur, next;
+  std::vector<float> guide, usable;  // the first pass's lighting test: medians, and no outliers
+  std::vector<float> inv_dl;
+  int normal_squarings = 0;
+};
+
+}  // namespace
+
+const char* method_name() { return "a-trous, albedo-demodulated, variance-guided"; }
+
+ImageRGB denoise(const Input& in, const Options& o, Stats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!in.colour) throw std::invalid_argument("denoise: no colour buffer");
+  const int W = in.colour->width, H = in.colour->height;
+  check_size(in.albedo, W, H, "albedo");
+  check_size(in.normal, W, H, "normal");
+  check_size(in.depth, W, H, "depth");
+  check_size(in.luma_m2, W, H, "luma_m2");
+  check_size(in.counts, W, H, "counts");
+  if (in.importance) check_size(in.importance, W, H, "importance");
+  if (in.emitted) check_size(in.emitted, W, H, "emitted");
+  if (o.passes < 1 || o.passes > 8)
+    throw std::invalid_argument("denoise: passes must be 1 to 8, got " + std::to_string(o.passes));
+  if (!(o.sigma_luminance > 0.f) || !(o.sigma_normal >= 0.f) || !(o.sigma_depth > 0.f) ||
+      !(o.saliency_strength >= 0.f && o.saliency_strength < 1.f) || !(o.outlier_ratio > 1.f) ||
+      !std::isfinite(o.sigma_luminance) || !std::isfinite(o.sigma_normal) ||
+      !std::isfinite(o.sigma_depth) || !std::isfinite(o.saliency_strength) ||
+      !std::isfinite(o.outlier_ratio))
+    throw std::invalid_argument("denoise: an option is out of range");
+
+  const size_t N = size_t(W) * size_t(H);
+  ImageRGB out(W, H);
+  if (N == 0) return out;
+
+  Filter filter(in, o, W, H);
+  ImageF remaining;
+  out = filter.run(stats ? &remaining : nullptr);
+  if (stats && o.report_remaining) stats->remaining = std::move(remaining);
   if (stats) {
     stats->seconds = seconds_since(t0);
-    stats->outliers = outliers.load();
-    stats->nonfinite_in = nonfinite.load();
+    stats->outliers = filter.outliers.load();
+    stats->nonfinite_in = filter.nonfinite.load();
     // 13 planes of guides and scratch, the guide and usable planes, the emitted light, two of four
     // for the passes, one for inv_dl, and the output.
     stats->bytes = N * sizeof(float) * (13 + 2 + 8 + 1) + 2 * N * sizeof(vec3);
