@@ -393,6 +393,18 @@ struct Program {
 
 }  // namespace
 
+// One frame of Snapshot::render: the view, the size, what the passes share, and the outputs.
+struct FramePass {
+  const FrameView& view;
+  int width = 0, height = 0;
+  SnapshotBuffers& out;
+  SnapshotStats& st;
+  bool moving = false;    // something moves: the G-buffer draws motion
+  bool textured = false;  // some drawn mesh is textured
+  dmat4 v{1.0}, vp{1.0};  // view, and projection times view
+  CameraBasis basis;
+};
+
 struct Snapshot::Impl {
   const Scene* scene = nullptr;
   SnapshotOptions options;
@@ -556,6 +568,18 @@ struct Snapshot::Impl {
   // Shades `fixups` (points) and writes them into `colour` (row 0 at the top).
   void fixup_pass(const CameraBasis& basis, bool mirror, const SnapshotStats& st,
                   std::vector<vec3>* colour);
+  // The stages of Snapshot::render, over one frame's FramePass.
+  void gbuffer_pass(FramePass& f, VisibilityMethod visibility);
+  void read_gbuffer(FramePass& f, VisibilityMethod visibility);
+  std::vector<bool> light_pass(FramePass& f);  // which objects are visible
+  struct Reflections {
+    int64_t mirror = -1;  // the planar mirror with a mirrored pass, or -1
+    double weight = 0;    // pixels of the glass and mirrors sharing the environment map
+    std::vector<bool> reflecting;
+  };
+  Reflections reflection_passes(FramePass& f, const std::vector<bool>& visible);
+  void shade_pass(FramePass& f, const Reflections& r);
+
   void shadow_pass(const std::vector<PreviewLight>& lights, const std::vector<uint32_t>& used,
                    const std::vector<bool>& visible, const FrameView& view, SnapshotStats* st);
   void environment_pass(const vec3& centre, const std::vector<bool>& exclude,
@@ -1821,6 +1845,37 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     set_pixel_ray(g, basis);
   }
   im.prev_view_proj = prev_vp;
+  SnapshotStats st;
+  FramePass f{view, width, height, out, st};
+  f.moving = moving, f.v = v, f.vp = vp, f.basis = basis;
+  im.gbuffer_pass(f, visibility);
+  st.draw_s = seconds_since(t0);
+
+  im.read_gbuffer(f, visibility);
+  if (!im.options.shade) {
+    out.colour.clear();
+    st.total_s = seconds_since(t0);
+    if (stats) *stats = st;
+    return;
+  }
+
+  const std::vector<bool> visible = im.light_pass(f);
+  const Impl::Reflections reflections = im.reflection_passes(f, visible);
+  im.shade_pass(f, reflections);
+  st.total_s = seconds_since(t0);
+  if (stats) *stats = st;
+}
+
+void Snapshot::Impl::gbuffer_pass(FramePass& f, VisibilityMethod visibility) {
+  Impl& im = *this;
+  const FrameView& view = f.view;
+  const int width = f.width, height = f.height;
+  SnapshotBuffers& out = f.out;
+  SnapshotStats& st = f.st;
+  const size_t n_objects = scene->objects.size();
+  const bool moving = f.moving;
+  const dmat4& vp = f.vp;
+  const float aspect = float(width) / float(height);
   // Object i's program. The targets stay the same for the whole pass: meshes without normals
   // leave the normal target as it was, where it is never read. (Switching the draw buffers
   // with the program cost the kitchen's pass 54 -> 61-73 ms, in llvmpipe's state changes on
@@ -1837,14 +1892,13 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
     return g;
   };
 
-  SnapshotStats st;
   st.moving = moving;
   out.width = width;
   out.height = height;
   out.visible_pixels.assign(n_objects, 0);
   im.place_objects(view);
   st.objects_culled = im.sort_nearest_first(vp, view.camera.eye);
-  bool normals = false, textured = false;
+  bool normals = false, textured = false;  // textured: f.textured, below
   for (uint32_t i : im.draw_order) {
     normals = normals || im.meshes[i].has_normals;
     textured = textured || im.meshes[i].textured;
@@ -1901,8 +1955,15 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   im.background_pass();
   glFinish();
   check_gl("drawing the snapshot");
-  st.draw_s = seconds_since(t0);
+  f.textured = textured;
+}
 
+void Snapshot::Impl::read_gbuffer(FramePass& f, VisibilityMethod visibility) {
+  Impl& im = *this;
+  const int width = f.width, height = f.height;
+  SnapshotBuffers& out = f.out;
+  SnapshotStats& st = f.st;
+  const bool moving = f.moving;
   const auto t1 = std::chrono::steady_clock::now();
   const size_t n = size_t(width) * size_t(height);
   im.surface_readback.resize(n);
@@ -1959,14 +2020,15 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
       std::fill_n(motion, width, vec2(0.f));
   });
   st.readback_s = seconds_since(t1);
+}
 
-  if (!im.options.shade) {
-    out.colour.clear();
-    st.total_s = seconds_since(t0);
-    if (stats) *stats = st;
-    return;
-  }
-
+std::vector<bool> Snapshot::Impl::light_pass(FramePass& f) {
+  Impl& im = *this;
+  const FrameView& view = f.view;
+  SnapshotBuffers& out = f.out;
+  SnapshotStats& st = f.st;
+  const size_t n_objects = scene->objects.size();
+  const bool textured = f.textured;
   // Lights: those reaching a visible object, the most significant K of them shadowed and used.
   const auto t_shadow = std::chrono::steady_clock::now();
   std::vector<bool> visible(n_objects);
@@ -1996,6 +2058,16 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glFinish();  // so that each pass's time is its own (GL runs behind the calls)
   st.shadow_s = seconds_since(t_shadow);
 
+  return visible;
+}
+
+Snapshot::Impl::Reflections Snapshot::Impl::reflection_passes(FramePass& f, const std::vector<bool>& visible) {
+  Impl& im = *this;
+  const FrameView& view = f.view;
+  const int width = f.width, height = f.height;
+  SnapshotBuffers& out = f.out;
+  SnapshotStats& st = f.st;
+  const size_t n_objects = scene->objects.size();
   // Reflections: the planar mirror with most pixels gets a mirrored pass; other visible glass
   // and mirrors share one environment map, centred on them (weighted by their pixels) and
   // leaving them out.
@@ -2019,6 +2091,23 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glFinish();
   st.environment_s = seconds_since(t_env);
 
+  return {mirror, weight, std::move(reflecting)};
+}
+
+void Snapshot::Impl::shade_pass(FramePass& f, const Reflections& r) {
+  Impl& im = *this;
+  const FrameView& view = f.view;
+  const int width = f.width, height = f.height;
+  SnapshotBuffers& out = f.out;
+  SnapshotStats& st = f.st;
+  const size_t n_objects = scene->objects.size();
+  const size_t n = size_t(width) * size_t(height);
+  const CameraBasis& basis = f.basis;
+  const dmat4& v = f.v;
+  const dmat4& vp = f.vp;
+  const int64_t mirror = r.mirror;
+  const double weight = r.weight;
+  const std::vector<bool>& reflecting = r.reflecting;
   // Deferred shading: every pixel once, or one in four and the rest filled on the CPU
   // (shading_step 2; fill_half_size).
   const auto t_shade = std::chrono::steady_clock::now();
@@ -2101,8 +2190,7 @@ void Snapshot::render(const FrameView& view, int width, int height, SnapshotBuff
   glEnable(GL_DEPTH_TEST);
   check_gl("shading the snapshot");
   st.shade_s = seconds_since(t_shade);
-  st.total_s = seconds_since(t0);
-  if (stats) *stats = st;
 }
+
 
 }  // namespace sel
