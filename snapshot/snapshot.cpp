@@ -572,6 +572,10 @@ struct Snapshot::Impl {
   void gbuffer_pass(FramePass& f, VisibilityMethod visibility);
   void read_gbuffer(FramePass& f, VisibilityMethod visibility);
   std::vector<bool> light_pass(FramePass& f);  // which objects are visible
+  // The stages of the constructor. upload_materials also gives each material as one type.
+  std::vector<MaterialGpu> upload_materials(const Scene& scene, std::vector<Material>* single);
+  void upload_objects(const Scene& scene, const std::vector<Material>& single);
+  void compile_masked_programs();
   struct Reflections {
     int64_t mirror = -1;  // the planar mirror with a mirrored pass, or -1
     double weight = 0;    // pixels of the glass and mirrors sharing the environment map
@@ -632,6 +636,63 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
   if (scene.triangle_count() >= (size_t(1) << 31))
     throw GlError("the snapshot numbers faces in 31 bits: at most 2147483647 triangles, the "
                   "scene has " + std::to_string(scene.triangle_count()));
+  // Textures and materials, then the objects' meshes, ranges and LODs, then the masked
+  // programs the scene needs.
+  std::vector<Material> single;
+  const std::vector<MaterialGpu> mats = im.upload_materials(scene, &single);
+
+  im.upload_objects(scene, single);
+  if (im.any_masked) im.compile_masked_programs();
+
+  glGenBuffers(1, &im.material_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
+               mats.data(), GL_STATIC_DRAW);
+  glGenBuffers(1, &im.light_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.light_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
+               nullptr, GL_DYNAMIC_DRAW);
+  GLint max_texels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
+  const std::vector<glm::vec4>& faces = im.object_faces;
+  im.first_face.push_back(uint32_t(faces.size()));
+  const size_t face_texels = std::max<size_t>(faces.size(), 1);
+  if (face_texels > size_t(max_texels) || 4 * mats.size() > size_t(max_texels))
+    throw GlError("the scene's " + std::to_string(faces.size()) + " triangles and " +
+                  std::to_string(mats.size()) +
+                  " materials do not fit the texture buffers of this OpenGL (" +
+                  std::to_string(max_texels) + " texels)");
+  glGenBuffers(1, &im.face_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, im.face_buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(face_texels * sizeof(glm::vec4)), nullptr,
+               GL_DYNAMIC_DRAW);
+  im.faces_transform.assign(scene.objects.size(), mat4(std::nanf("")));
+  glGenTextures(1, &im.tex_lights);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_lights);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.light_buffer);
+  glGenTextures(1, &im.tex_faces);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_faces);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.face_buffer);
+  glGenTextures(1, &im.tex_materials);
+  glBindTexture(GL_TEXTURE_BUFFER, im.tex_materials);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.material_buffer);
+
+  // A face depends on the light and the casters only, not the camera: while nothing moves, it
+  // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
+  bool moving = false;
+  for (const Object& o : scene.objects) moving = moving || o.animated();
+  for (const PunctualLight& l : scene.lights) moving = moving || l.animated();
+  im.reuse_shadows = options.reuse_shadow_maps && !moving &&
+                     im.light_model.size() <= size_t(SnapshotOptions::kMaxLights);
+  im.faces.assign(im.reuse_shadows ? im.light_model.size() : 0, {});
+  im.queries.resize(scene.objects.size());
+  if (!im.queries.empty()) glGenQueries(GLsizei(im.queries.size()), im.queries.data());
+  check_gl("uploading the scene's meshes");
+}
+std::vector<MaterialGpu> Snapshot::Impl::upload_materials(const Scene& scene,
+                                                       std::vector<Material>* single_out) {
+  Impl& im = *this;
+  const auto texture_of = [&](int32_t index) { return material_texture(scene.textures, index); };
   // Textures, and per material its maps and the entry the passes without uvs use.
   // Only the maps the preview draws with: colour, emission, normal and metallic-roughness (the
   // transmission map enters by its mean, single_material).
@@ -653,10 +714,10 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   }
-  const auto texture_of = [&](int32_t index) { return material_texture(scene.textures, index); };
   std::vector<MaterialGpu> mats;
   // Each material as one of Radiance's (the glTF blend by its maps' means), once per scene.
-  std::vector<Material> single;
+  std::vector<Material>& single = *single_out;
+  single.clear();
   single.reserve(scene.materials.size());
   for (const Material& m : scene.materials) single.push_back(single_material(scene.textures, m));
   for (size_t k = 0; k < single.size(); ++k) {
@@ -689,7 +750,12 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     mats.push_back(gpu_material(mean));  // mean_material, without scanning the data maps again
   }
   if (mats.empty()) mats.push_back({});
+  return mats;
+}
 
+void Snapshot::Impl::upload_objects(const Scene& scene, const std::vector<Material>& single) {
+  Impl& im = *this;
+  const auto texture_of = [&](int32_t index) { return material_texture(scene.textures, index); };
   std::vector<glm::vec4>& faces = im.object_faces;
   faces.reserve(scene.triangle_count());
   im.meshes.resize(scene.objects.size());
@@ -752,7 +818,11 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
     }
   }
   glBindVertexArray(0);
-  if (im.any_masked) {
+}
+
+void Snapshot::Impl::compile_masked_programs() {
+  using namespace shaders;
+  Impl& im = *this;
     for (int k = 9; k < 16; k += 2) {
       const std::string defines = std::string("#define MASKED\n") +
                                   (k & 4 ? "#define MOTION\n" : "") +
@@ -773,52 +843,8 @@ Snapshot::Snapshot(const Scene& scene, const SnapshotOptions& options)
         compile(GL_FRAGMENT_SHADER, {kHeader, masked, kAlphaMask, kDepthMaskedFragment}));
     im.depth_masked.find_draw_uniforms();
     im.sp->forward_masked = im.make_forward_masked(0);
-  }
-
-  glGenBuffers(1, &im.material_buffer);
-  glBindBuffer(GL_TEXTURE_BUFFER, im.material_buffer);
-  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(mats.size() * sizeof(MaterialGpu)),
-               mats.data(), GL_STATIC_DRAW);
-  glGenBuffers(1, &im.light_buffer);
-  glBindBuffer(GL_TEXTURE_BUFFER, im.light_buffer);
-  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(SnapshotOptions::kMaxLights * sizeof(LightGpu)),
-               nullptr, GL_DYNAMIC_DRAW);
-  GLint max_texels = 0;
-  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
-  im.first_face.push_back(uint32_t(faces.size()));
-  const size_t face_texels = std::max<size_t>(faces.size(), 1);
-  if (face_texels > size_t(max_texels) || 4 * mats.size() > size_t(max_texels))
-    throw GlError("the scene's " + std::to_string(faces.size()) + " triangles and " +
-                  std::to_string(mats.size()) +
-                  " materials do not fit the texture buffers of this OpenGL (" +
-                  std::to_string(max_texels) + " texels)");
-  glGenBuffers(1, &im.face_buffer);
-  glBindBuffer(GL_TEXTURE_BUFFER, im.face_buffer);
-  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(face_texels * sizeof(glm::vec4)), nullptr,
-               GL_DYNAMIC_DRAW);
-  im.faces_transform.assign(scene.objects.size(), mat4(std::nanf("")));
-  glGenTextures(1, &im.tex_lights);
-  glBindTexture(GL_TEXTURE_BUFFER, im.tex_lights);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.light_buffer);
-  glGenTextures(1, &im.tex_faces);
-  glBindTexture(GL_TEXTURE_BUFFER, im.tex_faces);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.face_buffer);
-  glGenTextures(1, &im.tex_materials);
-  glBindTexture(GL_TEXTURE_BUFFER, im.tex_materials);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, im.material_buffer);
-
-  // A face depends on the light and the casters only, not the camera: while nothing moves, it
-  // stays right. Kept for up to kMaxLights lights (64 lights x 6 faces x 256^2 x 4 bytes: 100 MB).
-  bool moving = false;
-  for (const Object& o : scene.objects) moving = moving || o.animated();
-  for (const PunctualLight& l : scene.lights) moving = moving || l.animated();
-  im.reuse_shadows = options.reuse_shadow_maps && !moving &&
-                     im.light_model.size() <= size_t(SnapshotOptions::kMaxLights);
-  im.faces.assign(im.reuse_shadows ? im.light_model.size() : 0, {});
-  im.queries.resize(scene.objects.size());
-  if (!im.queries.empty()) glGenQueries(GLsizei(im.queries.size()), im.queries.data());
-  check_gl("uploading the scene's meshes");
 }
+
 
 Snapshot::~Snapshot() {
   if (!impl_) return;
