@@ -499,12 +499,30 @@ struct Frame {
   }
 };
 
+// The attention model's working grid: level wl of the pyramid, ww x wh = wn cells; edges and
+// the spectral residual read level el.
+struct AttentionGrid {
+  const Input& in;
+  const Options& o;
+  Stats* st;
+  int W = 0;
+  int wl = 0, ww = 1, wh = 1, el = 0;
+  size_t wn = 1;
+  const int (*pairs)[2] = nullptr;
+  int n_pairs = 0;
+};
+
 struct Engine::Impl {
   // The stages of Engine::compute.
   void tonemap_pyramid(Frame& f);
   std::array<float, kChannelCount> centre_surround(Frame& f);  // the maps' raw maxima
   void model_space(Frame& f);
   void classic_composite(Frame& f, const std::array<float, kChannelCount>& raw_max);
+  // The attention model's channels on its working grid (Engine::attention_composite).
+  void attention_features(const AttentionGrid& g);  // colour and luminance contrasts
+  void attention_edges(const AttentionGrid& g);
+  void attention_spectral(const AttentionGrid& g);
+  void attention_motion(const AttentionGrid& g);  // relative motion
 
   Planes level[kMaxLevels];  // level 0 is not kept: its rows are filtered as they are made
   Planes tmp;                // the downsampling's intermediate
@@ -1074,183 +1092,13 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
   }
   for (auto& a : im.att) a.resize(wn);
 
-  // A level sampled on the working grid: working pixel X reads level L bilinearly at
-  // u = (X + 0.5) 2^(work - L) - 0.5, clamped (a 2x2 mean for L = work - 1).
-  auto to_work = [&](const Planes& lv, const Taps& tx, const Taps& ty, int p, float* dst) {
-    const int* __restrict ix0 = tx.i0.data();
-    const int* __restrict ix1 = tx.i1.data();
-    const float* __restrict t = tx.t.data();
-    for (int y = 0; y < wh; ++y) {
-      const float* __restrict r0 = lv.row(p, ty.i0[size_t(y)]);
-      const float* __restrict r1 = lv.row(p, ty.i1[size_t(y)]);
-      const float v = ty.t[size_t(y)];
-      float* __restrict d = dst + size_t(y) * size_t(ww);
-      for (int x = 0; x < ww; ++x) {
-        const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * t[x];
-        const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * t[x];
-        d[x] = a + (b - a) * v;
-      }
-    }
-  };
-  // Planes of the opponent pyramid: 0 R-G, 1 B-Y, 2 luminance.
-  const Channel plane_channel[3] = {Channel::kRG, Channel::kBY, Channel::kLuminance};
-  const bool need_cs =
-      computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
-  auto features = [&] {
-  if (need_cs) {
-    // Each used level on the working grid once, then every (plane, pair) feature map
-    // |C - S| competes on its own, in parallel.
-    bool used[kMaxLevels] = {};
-    for (int q = 0; q < n_pairs; ++q) used[pairs[q][0]] = used[pairs[q][1]] = true;
-    im.pair_maps.resize(wn * size_t(3 * kMaxLevels + 3 * n_pairs));
-    float* level_work = im.pair_maps.data();  // 3 * kMaxLevels maps
-    float* feature = level_work + wn * size_t(3 * kMaxLevels);
-    std::vector<std::pair<int, int>> jobs;
-    for (int l = 0; l < kMaxLevels; ++l)
-      if (used[l])
-        for (int p = 0; p < 3; ++p)
-          if (computed(plane_channel[p])) jobs.push_back({l, p});
-    // Working pixel X reads level L at u = (X + 0.5) 2^(work - L) - 0.5 (a 2x2 mean for
-    // L = work - 1); the taps once per level, for its three planes.
-    Taps work_x[kMaxLevels], work_y[kMaxLevels];
-    for (int l = 0; l < kMaxLevels; ++l)
-      if (used[l]) {
-        const float f = std::ldexp(1.f, wl - l);
-        work_x[l].make_scaled(ww, im.level[l].w, f);
-        work_y[l].make_scaled(wh, im.level[l].h, f);
-      }
-    tbb::parallel_for(size_t(0), jobs.size(), [&](size_t j) {
-      const auto [l, p] = jobs[j];
-      to_work(im.level[l], work_x[l], work_y[l], p, level_work + wn * size_t(3 * l + p));
-    });
-    std::vector<float> raw(size_t(3 * n_pairs), 0.f);
-    tbb::parallel_for(0, 3 * n_pairs, [&](int j) {
-      const int p = j / n_pairs, q = j % n_pairs;
-      if (!computed(plane_channel[p])) return;
-      const float* c = level_work + wn * size_t(3 * pairs[q][0] + p);
-      const float* s = level_work + wn * size_t(3 * pairs[q][1] + p);
-      float* f = feature + wn * size_t(j);
-      for (size_t i = 0; i < wn; ++i) f[i] = std::abs(c[i] - s[i]);
-      raw[size_t(j)] = attention::compete(f, ww, wh, o.competition_iterations, o.noise_floor,
-                                          &im.att_scratch.local());
-    });
-    tbb::parallel_for(0, 3, [&](int p) {
-      if (!computed(plane_channel[p])) return;
-      float* sum = im.att[size_t(plane_channel[p])].data();
-      std::fill(sum, sum + wn, 0.f);
-      float top = 0.f;
-      for (int q = 0; q < n_pairs; ++q) {
-        const float* f = feature + wn * size_t(p * n_pairs + q);
-        for (size_t i = 0; i < wn; ++i) sum[i] += f[i];
-        top = std::max(top, raw[size_t(p * n_pairs + q)]);
-      }
-      st->raw_max[size_t(plane_channel[p])] = top;
-      attention::compete(sum, ww, wh, o.competition_iterations, 0.05f, &im.att_scratch.local());
-    });
-  }
-  };
-  const int el = std::min(2, wl);  // edges and the spectral residual read this level
-  auto edges = [&] {
-  if (computed(Channel::kEdges)) {
-    // |Sobel_x| + |Sobel_y| of the luminance, indices clamped, area-pooled to the grid.
-    const Planes& lv = im.level[el];
-    const int w1 = lv.w, h1 = lv.h;
-    const float* lum = lv.c[2].data();
-    std::vector<float>& e = im.edge_map;
-    e.resize(size_t(w1) * size_t(h1));
-    for (int y = 0; y < h1; ++y) sobel_row(lum, w1, h1, y, e.data() + size_t(y) * size_t(w1));
-    float* dst = im.att[size_t(Channel::kEdges)].data();
-    attention::resample_area(e.data(), w1, h1, dst, ww, wh, &im.att_scratch.local());
-    st->raw_max[size_t(Channel::kEdges)] =
-        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor,
-                           &im.att_scratch.local());
-  }
-  };
-  auto spectral = [&] {
-  if (computed(Channel::kSpectral)) {
-    const Planes& lv = im.level[el];
-    attention::spectral_residual(lv.c[2].data(), lv.w, lv.h,
-                                 im.att[size_t(Channel::kSpectral)].data(), ww, wh,
-                                 &im.att_scratch.local());
-    st->raw_max[size_t(Channel::kSpectral)] = 1.f;
-  }
-  };
-  auto motion = [&] {
-  if (computed(Channel::kMotion)) {
-    // Relative motion: block means of the motion field on the grid, minus their Gaussian
-    // surround, so that what moves with its surroundings (a camera pan) is not salient.
-    im.motion_x.resize(wn);  // every block is written below
-    im.motion_y.resize(wn);
-    // Block rows in parallel: per block row, the sanitised vectors summed down its b rows
-    // (contiguous, so it vectorises), then across each block's b columns. (One add per pixel
-    // into its block's sum was a chain of dependent adds: a tenth of the map's time.) The grid
-    // covers (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom
-    // is left out.
-    const int b = 1 << wl;
-    const float inv = 1.f / float(b * b);  // block sums to block means
-    const int span = ww * b;  // pixels of a row that the grid covers
-    tbb::enumerable_thread_specific<uint64_t> bad_motion(0);
-    tbb::enumerable_thread_specific<std::vector<float>> column_sums;
-    tbb::parallel_for(tbb::blocked_range<int>(0, wh), [&](const tbb::blocked_range<int>& r) {
-      std::vector<float>& acc = column_sums.local();
-      acc.resize(2 * size_t(span));
-      uint64_t bad = 0;
-      for (int by = r.begin(); by < r.end(); ++by) {
-        float* __restrict sum_x = acc.data();
-        float* __restrict sum_y = sum_x + span;
-        std::fill(sum_x, sum_x + 2 * span, 0.f);
-        for (int y = by * b; y < (by + 1) * b; ++y) {
-          const float* __restrict row = &in.motion[size_t(y) * size_t(W)].x;  // packed vec2
-#pragma omp simd reduction(+ : bad)
-          for (int x = 0; x < span; ++x) {
-            const float u = row[2 * x], v = row[2 * x + 1];
-            const bool ok = u - u == 0.f && v - v == 0.f;  // both finite
-            bad += ok ? 0 : 1;
-            const float su = ok ? u : 0.f, sv = ok ? v : 0.f;  // a select, not a masked store
-            sum_x[x] = sum_x[x] + su;
-            sum_y[x] = sum_y[x] + sv;
-          }
-        }
-        float* mx = im.motion_x.data() + size_t(by) * size_t(ww);
-        float* my = im.motion_y.data() + size_t(by) * size_t(ww);
-        for (int bx = 0; bx < ww; ++bx) {
-          float sx = 0.f, sy = 0.f;
-          for (int j = 0; j < b; ++j) {
-            sx += sum_x[bx * b + j];
-            sy += sum_y[bx * b + j];
-          }
-          mx[bx] = sx * inv;
-          my[bx] = sy * inv;
-        }
-      }
-      bad_motion.local() += bad;
-    });
-    st->nonfinite_motion = bad_motion.combine(std::plus<uint64_t>());
-    attention::Scratch& sc = im.att_scratch.local();
-    std::vector<float>& sx = im.motion_surround;
-    sx.resize(2 * wn);
-    attention::surround(im.motion_x.data(), ww, wh, o.motion_surround, sx.data(), &sc);
-    attention::surround(im.motion_y.data(), ww, wh, o.motion_surround, sx.data() + wn, &sc);
-    const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
-                    o.fps;
-    const float kk = falloff_k(o.motion_a, o.motion_m);
-    const float threshold = std::max(o.stationary, std::numeric_limits<float>::min());
-    float* dst = im.att[size_t(Channel::kMotion)].data();
-    for (size_t i = 0; i < wn; ++i) {
-      const float dx = im.motion_x[i] - sx[i], dy = im.motion_y[i] - sx[wn + i];
-      const float v = std::sqrt(dx * dx + dy * dy) * k;  // retinal speed, deg/s
-      // Rising with the relative speed: the paper's fall-off S_M is 1 at the slowest motion,
-      // which would make the faint halo a surround leaves around a moving object outshine the
-      // object. 1 - S_M is 0 when still and halves at A_M m sqrt(2 ln 2) = 9.4 deg/s.
-      dst[i] = v >= threshold ? 1.f - exp_neg(v * v * kk) : 0.f;
-    }
-    st->raw_max[size_t(Channel::kMotion)] =
-        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor, &sc);
-  }
-
-  };
+  // The stages on the working grid, each a member of Impl.
+  AttentionGrid g{in, o, st};
+  g.W = W, g.wl = wl, g.ww = ww, g.wh = wh, g.wn = wn, g.el = std::min(2, wl);
+  g.pairs = pairs, g.n_pairs = n_pairs;
   // The four are independent: run them side by side (each stage is small and partly serial).
-  tbb::parallel_invoke(features, edges, spectral, motion);
+  tbb::parallel_invoke([&] { im.attention_features(g); }, [&] { im.attention_edges(g); },
+                      [&] { im.attention_spectral(g); }, [&] { im.attention_motion(g); });
 
   // The weighted sum of the additive channels on the grid; without any (or with no signal in
   // them: a black frame) the multiplicative channels alone shape the map.
@@ -1366,5 +1214,207 @@ void Engine::attention_composite(const Input& in, const Options& o, int work,
     }
   }
 }
+void Engine::Impl::attention_features(const AttentionGrid& g) {
+  Impl& im = *this;
+  const Options& o = g.o;
+  Stats* st = g.st;
+  const int wl = g.wl, ww = g.ww, wh = g.wh;
+  const size_t wn = g.wn;
+  const int n_pairs = g.n_pairs;
+  const int (*pairs)[2] = g.pairs;
+  auto computed = [&](Channel c) { return st->state[size_t(c)] == ChannelState::kComputed; };
+  // A level sampled on the working grid: working pixel X reads level L bilinearly at
+  // u = (X + 0.5) 2^(work - L) - 0.5, clamped (a 2x2 mean for L = work - 1).
+  auto to_work = [&](const Planes& lv, const Taps& tx, const Taps& ty, int p, float* dst) {
+    const int* __restrict ix0 = tx.i0.data();
+    const int* __restrict ix1 = tx.i1.data();
+    const float* __restrict t = tx.t.data();
+    for (int y = 0; y < wh; ++y) {
+      const float* __restrict r0 = lv.row(p, ty.i0[size_t(y)]);
+      const float* __restrict r1 = lv.row(p, ty.i1[size_t(y)]);
+      const float v = ty.t[size_t(y)];
+      float* __restrict d = dst + size_t(y) * size_t(ww);
+      for (int x = 0; x < ww; ++x) {
+        const float a = r0[ix0[x]] + (r0[ix1[x]] - r0[ix0[x]]) * t[x];
+        const float b = r1[ix0[x]] + (r1[ix1[x]] - r1[ix0[x]]) * t[x];
+        d[x] = a + (b - a) * v;
+      }
+    }
+  };
+  // Planes of the opponent pyramid: 0 R-G, 1 B-Y, 2 luminance.
+  const Channel plane_channel[3] = {Channel::kRG, Channel::kBY, Channel::kLuminance};
+  const bool need_cs =
+      computed(Channel::kRG) || computed(Channel::kBY) || computed(Channel::kLuminance);
+  if (need_cs) {
+    // Each used level on the working grid once, then every (plane, pair) feature map
+    // |C - S| competes on its own, in parallel.
+    bool used[kMaxLevels] = {};
+    for (int q = 0; q < n_pairs; ++q) used[pairs[q][0]] = used[pairs[q][1]] = true;
+    im.pair_maps.resize(wn * size_t(3 * kMaxLevels + 3 * n_pairs));
+    float* level_work = im.pair_maps.data();  // 3 * kMaxLevels maps
+    float* feature = level_work + wn * size_t(3 * kMaxLevels);
+    std::vector<std::pair<int, int>> jobs;
+    for (int l = 0; l < kMaxLevels; ++l)
+      if (used[l])
+        for (int p = 0; p < 3; ++p)
+          if (computed(plane_channel[p])) jobs.push_back({l, p});
+    // Working pixel X reads level L at u = (X + 0.5) 2^(work - L) - 0.5 (a 2x2 mean for
+    // L = work - 1); the taps once per level, for its three planes.
+    Taps work_x[kMaxLevels], work_y[kMaxLevels];
+    for (int l = 0; l < kMaxLevels; ++l)
+      if (used[l]) {
+        const float f = std::ldexp(1.f, wl - l);
+        work_x[l].make_scaled(ww, im.level[l].w, f);
+        work_y[l].make_scaled(wh, im.level[l].h, f);
+      }
+    tbb::parallel_for(size_t(0), jobs.size(), [&](size_t j) {
+      const auto [l, p] = jobs[j];
+      to_work(im.level[l], work_x[l], work_y[l], p, level_work + wn * size_t(3 * l + p));
+    });
+    std::vector<float> raw(size_t(3 * n_pairs), 0.f);
+    tbb::parallel_for(0, 3 * n_pairs, [&](int j) {
+      const int p = j / n_pairs, q = j % n_pairs;
+      if (!computed(plane_channel[p])) return;
+      const float* c = level_work + wn * size_t(3 * pairs[q][0] + p);
+      const float* s = level_work + wn * size_t(3 * pairs[q][1] + p);
+      float* f = feature + wn * size_t(j);
+      for (size_t i = 0; i < wn; ++i) f[i] = std::abs(c[i] - s[i]);
+      raw[size_t(j)] = attention::compete(f, ww, wh, o.competition_iterations, o.noise_floor,
+                                          &im.att_scratch.local());
+    });
+    tbb::parallel_for(0, 3, [&](int p) {
+      if (!computed(plane_channel[p])) return;
+      float* sum = im.att[size_t(plane_channel[p])].data();
+      std::fill(sum, sum + wn, 0.f);
+      float top = 0.f;
+      for (int q = 0; q < n_pairs; ++q) {
+        const float* f = feature + wn * size_t(p * n_pairs + q);
+        for (size_t i = 0; i < wn; ++i) sum[i] += f[i];
+        top = std::max(top, raw[size_t(p * n_pairs + q)]);
+      }
+      st->raw_max[size_t(plane_channel[p])] = top;
+      attention::compete(sum, ww, wh, o.competition_iterations, 0.05f, &im.att_scratch.local());
+    });
+  }
+}
+
+void Engine::Impl::attention_edges(const AttentionGrid& g) {
+  Impl& im = *this;
+  const Options& o = g.o;
+  Stats* st = g.st;
+  const int ww = g.ww, wh = g.wh, el = g.el;
+  auto computed = [&](Channel c) { return st->state[size_t(c)] == ChannelState::kComputed; };
+  if (computed(Channel::kEdges)) {
+    // |Sobel_x| + |Sobel_y| of the luminance, indices clamped, area-pooled to the grid.
+    const Planes& lv = im.level[el];
+    const int w1 = lv.w, h1 = lv.h;
+    const float* lum = lv.c[2].data();
+    std::vector<float>& e = im.edge_map;
+    e.resize(size_t(w1) * size_t(h1));
+    for (int y = 0; y < h1; ++y) sobel_row(lum, w1, h1, y, e.data() + size_t(y) * size_t(w1));
+    float* dst = im.att[size_t(Channel::kEdges)].data();
+    attention::resample_area(e.data(), w1, h1, dst, ww, wh, &im.att_scratch.local());
+    st->raw_max[size_t(Channel::kEdges)] =
+        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor,
+                           &im.att_scratch.local());
+  }
+}
+
+void Engine::Impl::attention_spectral(const AttentionGrid& g) {
+  Impl& im = *this;
+  Stats* st = g.st;
+  const int ww = g.ww, wh = g.wh, el = g.el;
+  auto computed = [&](Channel c) { return st->state[size_t(c)] == ChannelState::kComputed; };
+  if (computed(Channel::kSpectral)) {
+    const Planes& lv = im.level[el];
+    attention::spectral_residual(lv.c[2].data(), lv.w, lv.h,
+                                 im.att[size_t(Channel::kSpectral)].data(), ww, wh,
+                                 &im.att_scratch.local());
+    st->raw_max[size_t(Channel::kSpectral)] = 1.f;
+  }
+}
+
+void Engine::Impl::attention_motion(const AttentionGrid& g) {
+  Impl& im = *this;
+  const Input& in = g.in;
+  const Options& o = g.o;
+  Stats* st = g.st;
+  const int W = g.W;
+  const int wl = g.wl, ww = g.ww, wh = g.wh;
+  const size_t wn = g.wn;
+  auto computed = [&](Channel c) { return st->state[size_t(c)] == ChannelState::kComputed; };
+  if (computed(Channel::kMotion)) {
+    // Relative motion: block means of the motion field on the grid, minus their Gaussian
+    // surround, so that what moves with its surroundings (a camera pan) is not salient.
+    im.motion_x.resize(wn);  // every block is written below
+    im.motion_y.resize(wn);
+    // Block rows in parallel: per block row, the sanitised vectors summed down its b rows
+    // (contiguous, so it vectorises), then across each block's b columns. (One add per pixel
+    // into its block's sum was a chain of dependent adds: a tenth of the map's time.) The grid
+    // covers (ww << wl) x (wh << wl) <= W x H pixels: a partial block at the right or bottom
+    // is left out.
+    const int b = 1 << wl;
+    const float inv = 1.f / float(b * b);  // block sums to block means
+    const int span = ww * b;  // pixels of a row that the grid covers
+    tbb::enumerable_thread_specific<uint64_t> bad_motion(0);
+    tbb::enumerable_thread_specific<std::vector<float>> column_sums;
+    tbb::parallel_for(tbb::blocked_range<int>(0, wh), [&](const tbb::blocked_range<int>& r) {
+      std::vector<float>& acc = column_sums.local();
+      acc.resize(2 * size_t(span));
+      uint64_t bad = 0;
+      for (int by = r.begin(); by < r.end(); ++by) {
+        float* __restrict sum_x = acc.data();
+        float* __restrict sum_y = sum_x + span;
+        std::fill(sum_x, sum_x + 2 * span, 0.f);
+        for (int y = by * b; y < (by + 1) * b; ++y) {
+          const float* __restrict row = &in.motion[size_t(y) * size_t(W)].x;  // packed vec2
+#pragma omp simd reduction(+ : bad)
+          for (int x = 0; x < span; ++x) {
+            const float u = row[2 * x], v = row[2 * x + 1];
+            const bool ok = u - u == 0.f && v - v == 0.f;  // both finite
+            bad += ok ? 0 : 1;
+            const float su = ok ? u : 0.f, sv = ok ? v : 0.f;  // a select, not a masked store
+            sum_x[x] = sum_x[x] + su;
+            sum_y[x] = sum_y[x] + sv;
+          }
+        }
+        float* mx = im.motion_x.data() + size_t(by) * size_t(ww);
+        float* my = im.motion_y.data() + size_t(by) * size_t(ww);
+        for (int bx = 0; bx < ww; ++bx) {
+          float sx = 0.f, sy = 0.f;
+          for (int j = 0; j < b; ++j) {
+            sx += sum_x[bx * b + j];
+            sy += sum_y[bx * b + j];
+          }
+          mx[bx] = sx * inv;
+          my[bx] = sy * inv;
+        }
+      }
+      bad_motion.local() += bad;
+    });
+    st->nonfinite_motion = bad_motion.combine(std::plus<uint64_t>());
+    attention::Scratch& sc = im.att_scratch.local();
+    std::vector<float>& sx = im.motion_surround;
+    sx.resize(2 * wn);
+    attention::surround(im.motion_x.data(), ww, wh, o.motion_surround, sx.data(), &sc);
+    attention::surround(im.motion_y.data(), ww, wh, o.motion_surround, sx.data() + wn, &sc);
+    const float k = (o.degrees_per_pixel > 0.f ? o.degrees_per_pixel : o.view_angle / float(W)) *
+                    o.fps;
+    const float kk = falloff_k(o.motion_a, o.motion_m);
+    const float threshold = std::max(o.stationary, std::numeric_limits<float>::min());
+    float* dst = im.att[size_t(Channel::kMotion)].data();
+    for (size_t i = 0; i < wn; ++i) {
+      const float dx = im.motion_x[i] - sx[i], dy = im.motion_y[i] - sx[wn + i];
+      const float v = std::sqrt(dx * dx + dy * dy) * k;  // retinal speed, deg/s
+      // Rising with the relative speed: the paper's fall-off S_M is 1 at the slowest motion,
+      // which would make the faint halo a surround leaves around a moving object outshine the
+      // object. 1 - S_M is 0 when still and halves at A_M m sqrt(2 ln 2) = 9.4 deg/s.
+      dst[i] = v >= threshold ? 1.f - exp_neg(v * v * kk) : 0.f;
+    }
+    st->raw_max[size_t(Channel::kMotion)] =
+        attention::compete(dst, ww, wh, o.competition_iterations, o.noise_floor, &sc);
+  }
+}
+
 
 }  // namespace sel::saliency
