@@ -896,6 +896,44 @@ inline void stage_bounce(const Tracer::Impl& im, bool rr, Lanes& L, PathCounters
   counters->extension_rays += extended;
 }
 
+// A tile's per-pixel sums (trace_tile's arrays, kTileArea each; the feature sums only when
+// features are asked for).
+struct TileSums {
+  const glm::dvec3* sum;
+  const uint8_t* dropped;  // non-finite samples per pixel, left out of its mean
+  const vec3 *albedo, *normal, *emit;
+  const float* depth;
+  const double* m2;
+};
+
+// The tile's pixels from its sums: each the mean of its finite samples (a dropped one is not
+// counted as black), its features the means over all its samples, and the pixels that lost a
+// sample counted.
+inline void write_tile(const ImageU8& spp, int x0, int y0, int x1, int y1, const TileSums& t,
+                       ImageRGB* image, PathCounters* counters, PixelFeatures* features) {
+  const int tw = x1 - x0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const int slot = (y - y0) * tw + (x - x0);
+      const int n = spp.at(x, y) - t.dropped[slot];
+      image->at(x, y) = n > 0 ? vec3(t.sum[slot] / double(n)) : vec3(0.f);
+      if (features) {
+        const int all = spp.at(x, y);
+        const float inv = all > 0 ? 1.f / float(all) : 0.f;
+        features->albedo.at(x, y) = t.albedo[slot] * inv;
+        features->normal.at(x, y) = t.normal[slot] * inv;
+        features->depth.at(x, y) = t.depth[slot] * inv;
+        features->emitted.at(x, y) = t.emit[slot] * inv;
+        features->luma_m2.at(x, y) = n > 0 ? float(t.m2[slot] / double(n)) : 0.f;
+      }
+      if (t.dropped[slot]) {
+        ++counters->nonfinite_pixels;
+        counters->first_nonfinite =
+            std::min(counters->first_nonfinite, uint64_t(y) * uint64_t(image->width) + uint64_t(x));
+      }
+    }
+}
+
 // Every sample of the pixels [x0, x1) x [y0, y1) (at most kTileArea of them), `spp` samples
 // each, into `image`. Samples are packed into lanes across pixels, in pixel order and by sample
 // index within a pixel: a pixel of one sample fills one lane of sixteen, not a whole packet of
@@ -1047,27 +1085,8 @@ inline void trace_tile(const Tracer::Impl& im, const CameraBasis& camera,
       }
     }
   if (filled > 0) run(filled);
-  for (int y = y0; y < y1; ++y)
-    for (int x = x0; x < x1; ++x) {
-      const int slot = (y - y0) * tw + (x - x0);
-      // The mean of the samples that are left: a dropped one is not counted as black.
-      const int n = spp.at(x, y) - dropped[slot];
-      image->at(x, y) = n > 0 ? vec3(sum[slot] / double(n)) : vec3(0.f);
-      if (want_features) {
-        const int all = spp.at(x, y);
-        const float inv = all > 0 ? 1.f / float(all) : 0.f;
-        features->albedo.at(x, y) = f_albedo[slot] * inv;
-        features->normal.at(x, y) = f_normal[slot] * inv;
-        features->depth.at(x, y) = f_depth[slot] * inv;
-        features->emitted.at(x, y) = f_emit[slot] * inv;
-        features->luma_m2.at(x, y) = n > 0 ? float(f_m2[slot] / double(n)) : 0.f;
-      }
-      if (dropped[slot]) {
-        ++counters->nonfinite_pixels;
-        counters->first_nonfinite =
-            std::min(counters->first_nonfinite, uint64_t(y) * uint64_t(image->width) + uint64_t(x));
-      }
-    }
+  TileSums sums{sum, dropped, f_albedo, f_normal, f_emit, f_depth, f_m2};
+  write_tile(spp, x0, y0, x1, y1, sums, image, counters, features);
 }
 
 }  // namespace sel
