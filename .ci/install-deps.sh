@@ -20,6 +20,8 @@ packages=(
   chromium nodejs
   # The fixation metrics' cross-check against their reference Python scripts (where present).
   python3-numpy python3-scipy python3-opencv
+  # The check that no function grows past 150 lines (tests/tools/long_functions.sh).
+  universal-ctags
   # selective farm's tests on a one-node Slurm cluster on loopback (tests/slurm/cluster.sh):
   # slurmctld, slurmd and the client commands, and munge for their authentication.
   slurm-wlm munge

@@ -91,6 +91,12 @@ endif()
 set_tests_properties(fixations_crosscheck.Python.AgreesWithTheReferenceScripts
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# No function in the product's code longer than 150 lines (tests/tools/long_functions.sh;
+# skipped without Universal Ctags).
+add_test(NAME house.Functions.AtMost150Lines
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/long_functions.sh 150)
+set_tests_properties(house.Functions.AtMost150Lines PROPERTIES SKIP_RETURN_CODE 77)
+
 # docs/commands.md is generated from the commands' option tables: it must be what
 # `selective help --markdown` prints (regenerate it with that command when an option changes).
 add_test(NAME docs.Commands.MatchesTheHelp
