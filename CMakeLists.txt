@@ -41,7 +41,7 @@ if(NOT TINYGLTF_INCLUDE_DIR OR NOT TINYGLTF_LIBRARY)
 endif()
 
 # One library per part, each linked only to what it may use, so the build keeps the design's
-# dependency direction: core <- tracer, snapshot, saliency, denoise <- selective <- app.
+# dependency direction: core <- eval, tracer, snapshot, saliency, denoise <- selective <- app.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
 add_library(sel_core STATIC ${CORE_SOURCES})
@@ -78,18 +78,24 @@ file(GLOB DENOISE_SOURCES CONFIGURE_DEPENDS src/denoise/*.cpp)
 add_library(sel_denoise STATIC ${DENOISE_SOURCES})
 target_link_libraries(sel_denoise PUBLIC sel_core PRIVATE TBB::tbb)
 
+# Evaluation: image error metrics and the fixation metrics (core only), for the method's noise
+# estimate, the bench, compare, pairs and the fixation report.
+file(GLOB EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cpp)
+add_library(sel_eval STATIC ${EVAL_SOURCES})
+target_link_libraries(sel_eval PUBLIC sel_core PRIVATE TBB::tbb)
+
 # The method: the snapshot-to-samples pipeline, the allocation and its noise estimate, the
 # adaptive rounds, screen time and the denoised frame. Above the parts it wires, below the CLI.
 file(GLOB SELECTIVE_SOURCES CONFIGURE_DEPENDS src/selective/*.cpp)
 add_library(sel_selective STATIC ${SELECTIVE_SOURCES})
-target_link_libraries(sel_selective PUBLIC sel_core sel_tracer sel_snapshot sel_saliency sel_denoise
-                      PRIVATE TBB::tbb)
+target_link_libraries(sel_selective PUBLIC sel_core sel_eval sel_tracer sel_snapshot sel_saliency
+                      sel_denoise PRIVATE TBB::tbb)
 target_compile_options(sel_selective PRIVATE -fopenmp-simd)
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 list(REMOVE_ITEM APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/app/main.cpp)
 add_library(sel_app STATIC ${APP_SOURCES})
-target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_selective PRIVATE embree TBB::tbb)
+target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_eval sel_selective PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
 target_link_libraries(selective PRIVATE sel_app)

@@ -27,12 +27,13 @@ endfunction()
 
 selective_tests(core sel_core)
 selective_tests(io sel_core_io)
+selective_tests(eval sel_eval)
 selective_tests(tracer sel_tracer)
 selective_tests(snapshot sel_snapshot)
 selective_tests(saliency "sel_saliency;sel_selective")
 selective_tests(selective sel_selective)
-selective_tests(cross "sel_snapshot;sel_tracer;sel_core_io")
-selective_tests(denoise "sel_denoise;sel_tracer")
+selective_tests(cross "sel_snapshot;sel_tracer;sel_core_io;sel_eval")
+selective_tests(denoise "sel_denoise;sel_tracer;sel_eval")
 selective_tests(app sel_app)
 
 # app tests run the binary.

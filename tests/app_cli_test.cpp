@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 #include "gltf_samples.h"
 
 extern char** environ;

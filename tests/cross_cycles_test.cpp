@@ -12,8 +12,8 @@
 #include <string>
 
 #include "core/image_io.h"
-#include "core/image_metrics.h"
 #include "core/scene_load.h"
+#include "eval/image_metrics.h"
 #include "tracer/tracer.h"
 
 namespace sel {

@@ -8,8 +8,8 @@
 #include <limits>
 #include <random>
 
-#include "core/image_metrics.h"
 #include "denoise/denoise.h"
+#include "eval/image_metrics.h"
 #include "tracer/tracer.h"
 #include "tracer_test_scenes.h"
 

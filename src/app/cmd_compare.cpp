@@ -13,7 +13,7 @@
 #include "app/commands.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 #include "saliency/saliency.h"
 
 namespace sel::app {

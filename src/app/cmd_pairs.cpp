@@ -20,7 +20,7 @@
 #include "app/experiment_page.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 #include "selective/adaptive.h"
 #include "selective/denoised_frame.h"
 #include "selective/frame_saliency.h"

@@ -1,5 +1,5 @@
 // `selective saliency --image ... --fixations FILE.csv`: scores each picture's maps against the
-// fixations on it (core/fixations.h), with the benchmark's floor (a centred Gaussian) and
+// fixations on it (eval/fixations.h), with the benchmark's floor (a centred Gaussian) and
 // ceiling (each observer from the others), and reports the means as a table, JSON and Markdown.
 #pragma once
 
@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "core/fixations.h"
 #include "core/image.h"
+#include "eval/fixations.h"
 
 namespace sel::app {
 

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/image_metrics.h"
 #include "core/timing.h"
+#include "eval/image_metrics.h"
 
 namespace sel::selective {
 

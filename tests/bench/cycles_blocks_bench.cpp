@@ -1,5 +1,5 @@
 // How close a render of a glTF scene comes to Cycles' render of the same file (docs/scenes.md,
-// "Your own scenes"), by block_luminance_ratios (core/image_metrics.h): the median ratio of
+// "Your own scenes"), by block_luminance_ratios (eval/image_metrics.h): the median ratio of
 // 10x10-block luminance to Cycles' and the share of blocks within 25 %. A measuring tool; the
 // ctest cross_cycles_test holds the numbers for the files it knows.
 //
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 
 using namespace sel;
 

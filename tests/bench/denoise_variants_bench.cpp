@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "core/image_metrics.h"
 #include "denoise/denoise.h"
+#include "eval/image_metrics.h"
 
 using namespace sel;
 

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 
 using namespace sel;
 

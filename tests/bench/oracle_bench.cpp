@@ -24,7 +24,7 @@
 
 #include "bundled_scenes.h"
 #include "core/image_io.h"
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 #include "selective/pipeline.h"
 #include "tracer/tracer.h"
 

@@ -19,8 +19,8 @@ find_library(TINYGLTF_LIBRARY tinygltf REQUIRED)
 
 get_filename_component(ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${ROOT}/src/core/*.cpp)
-# Images and metrics are not on the parsing path (and image_io needs OpenImageIO).
-list(REMOVE_ITEM CORE_SOURCES ${ROOT}/src/core/image_io.cpp ${ROOT}/src/core/image_metrics.cpp)
+# Image I/O is not on the parsing path (and needs OpenImageIO).
+list(REMOVE_ITEM CORE_SOURCES ${ROOT}/src/core/image_io.cpp)
 
 set(SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 add_library(fuzz_core STATIC ${CORE_SOURCES})

@@ -1,4 +1,4 @@
-#include "core/fixations.h"
+#include "eval/fixations.h"
 
 #include <algorithm>
 #include <cfloat>

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "core/fixations.h"
+#include "eval/fixations.h"
 
 namespace sel {
 namespace {

@@ -1,4 +1,4 @@
-#include "core/image_metrics.h"
+#include "eval/image_metrics.h"
 
 #include <algorithm>
 #include <array>
