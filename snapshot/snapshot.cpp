@@ -2087,7 +2087,8 @@ std::vector<bool> Snapshot::Impl::light_pass(FramePass& f) {
   return visible;
 }
 
-Snapshot::Impl::Reflections Snapshot::Impl::reflection_passes(FramePass& f, const std::vector<bool>& visible) {
+Snapshot::Impl::Reflections Snapshot::Impl::reflection_passes(FramePass& f,
+                                                               const std::vector<bool>& visible) {
   Impl& im = *this;
   const FrameView& view = f.view;
   const int width = f.width, height = f.height;

@@ -130,13 +130,16 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
   ProgressFn report;
   if (progress)
     report = [&](uint64_t done, uint64_t) { progress(std::min(all, done_before + done), all); };
+  // One render of `counts`, its features folded in and its samples counted for the progress.
+  const auto trace_pass = [&](const ImageU8& counts, const TraceOptions& t, TraceStats* ts) {
+    ImageRGB img = tracer.render(counts, t, ts, report, pf);
+    fold(counts);
+    done_before += ts->samples;
+    return img;
+  };
   TraceStats sa, sb;
-  const ImageRGB img_a = tracer.render(half_a, ta, &sa, report, pf);
-  fold(half_a);
-  done_before += sa.samples;
-  const ImageRGB img_b = tracer.render(half_b, tb, &sb, report, pf);
-  fold(half_b);
-  done_before += sb.samples;
+  const ImageRGB img_a = trace_pass(half_a, ta, &sa);
+  const ImageRGB img_b = trace_pass(half_b, tb, &sb);
   r.pilot_s = seconds_since(t_pilot);
   r.pilot_mean = pilot_stats.mean;
   r.trace = sa;
@@ -185,10 +188,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     tc.first_sample = &counts;
     TraceStats sc;
     if (final_round) {
-      last = tracer.render(top, tc, &sc, report, pf);
-      fold(top);
+      last = trace_pass(top, tc, &sc);
       last_counts = top;
-      done_before += sc.samples;
       r.trace_s += sc.trace_s;
       r.trace += sc;
       for (size_t i = 0; i < n; ++i) counts.pixels[i] = uint8_t(counts.pixels[i] + top.pixels[i]);
@@ -199,12 +200,8 @@ AdaptiveResult render_adaptive(Tracer& tracer, const ImageF& map, std::span<cons
     TraceOptions ty = trace;
     ty.first_sample = &after_x;
     TraceStats sy;
-    const ImageRGB img_x = tracer.render(to_x, tc, &sc, report, pf);
-    fold(to_x);
-    done_before += sc.samples;
-    const ImageRGB img_y = tracer.render(to_y, ty, &sy, report, pf);
-    fold(to_y);
-    done_before += sy.samples;
+    const ImageRGB img_x = trace_pass(to_x, tc, &sc);
+    const ImageRGB img_y = trace_pass(to_y, ty, &sy);
     r.trace_s += sc.trace_s + sy.trace_s;
     r.trace += sc;
     r.trace += sy;
