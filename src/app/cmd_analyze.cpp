@@ -10,9 +10,11 @@
 
 #include "app/commands.h"
 #include "app/stats_json.h"
-#include "app/two_afc.h"
+#include "eval/two_afc.h"
 
 namespace sel::app {
+
+using namespace sel::eval;  // the 2AFC analysis
 
 namespace {
 

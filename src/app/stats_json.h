@@ -19,30 +19,16 @@
 #include <string>
 #include <string_view>
 
+#include "core/files.h"
+#include "core/json_write.h"
 #include "tracer/tracer.h"
 
 namespace sel::app {
 
-// A JSON string literal (with the quotes). Control characters are escaped, and bytes that are
-// not valid UTF-8 (possible in file names) become U+FFFD so the file stays valid JSON.
-std::string json_string(std::string_view s);
-// Shortest text that reads back as the same double; null for NaN and infinities (JSON has none).
-std::string json_number(double v);
-
-// Builds one JSON object, keys in insertion order, one per line.
-class JsonObject {
- public:
-  JsonObject& add_string(std::string_view key, std::string_view value);
-  JsonObject& add_int(std::string_view key, int64_t value);
-  JsonObject& add_uint(std::string_view key, uint64_t value);
-  JsonObject& add_number(std::string_view key, double value);
-  JsonObject& add_bool(std::string_view key, bool value);
-  std::string str() const;  // ends with a newline
-
- private:
-  JsonObject& add_raw(std::string_view key, std::string value);
-  std::string body_;
-};
+// The JSON writer is core's (core/json_write.h).
+using json::json_number;
+using json::json_string;
+using json::JsonObject;
 
 struct FrameStats {
   std::string scene;
@@ -97,8 +83,5 @@ std::string frame_stats_json(const FrameStats& s);
 
 // Throws IoError (core/image_io.h) naming the path; leaves no temporary behind.
 void write_text_file_atomic(const std::string& path, std::string_view text);
-
-// The whole file; throws std::runtime_error "PATH: cannot be read" when it cannot be opened.
-std::string read_text_file(const std::string& path);
 
 }  // namespace sel::app

@@ -1,6 +1,6 @@
 // The 2AFC analysis: the exact binomial test against tail sums worked out by hand, the answer
 // and manifest readers, and the tallies per pair and per scene.
-#include "app/two_afc.h"
+#include "eval/two_afc.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-namespace sel::app {
+namespace sel::eval {
 namespace {
 
 namespace fs = std::filesystem;
@@ -133,4 +133,4 @@ TEST(TwoAfc, BadInputNamesFileAndLine) {
 }
 
 }  // namespace
-}  // namespace sel::app
+}  // namespace sel::eval

@@ -1,4 +1,4 @@
-#include "app/two_afc.h"
+#include "eval/two_afc.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,10 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "app/stats_json.h"
+#include "core/files.h"
 #include "core/json.h"
 
-namespace sel::app {
+namespace sel::eval {
 
 namespace {
 
@@ -293,4 +293,4 @@ std::string analysis_svg(const Analysis& a, double alpha) {
   return o.str();
 }
 
-}  // namespace sel::app
+}  // namespace sel::eval

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace sel::app {
+namespace sel::eval {
 
 // P(X <= k) for X ~ Binomial(n, 1/2), exactly (sums of binomial coefficients in long double;
 // n up to 1000).
@@ -75,4 +75,4 @@ std::string analysis_csv(const Analysis& a, double alpha);
 // the reference, with the 50 % line and the binomial test's verdict.
 std::string analysis_svg(const Analysis& a, double alpha);
 
-}  // namespace sel::app
+}  // namespace sel::eval
