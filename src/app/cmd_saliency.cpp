@@ -21,6 +21,7 @@
 #include "app/progress.h"
 #include "app/saliency_options.h"
 #include "app/stats_json.h"
+#include "core/colour.h"
 #include "core/image_io.h"
 #include "core/timing.h"
 #include "saliency/saliency.h"
@@ -92,19 +93,6 @@ std::string fixed_seconds(double s) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f", s);
   return b;
-}
-
-// viridis (matplotlib's, sampled at nine points, sRGB display values), linear between them.
-vec3 viridis(float v) {
-  static const vec3 k[] = {{0.267f, 0.005f, 0.329f}, {0.283f, 0.141f, 0.458f},
-                           {0.254f, 0.265f, 0.530f}, {0.207f, 0.372f, 0.553f},
-                           {0.164f, 0.471f, 0.558f}, {0.128f, 0.567f, 0.551f},
-                           {0.135f, 0.659f, 0.518f}, {0.478f, 0.821f, 0.318f},
-                           {0.993f, 0.906f, 0.144f}};
-  v = std::clamp(std::isfinite(v) ? v : 0.f, 0.f, 1.f) * 8.f;
-  const int i = std::min(int(v), 7);
-  const vec3 c = glm::mix(k[i], k[i + 1], v - float(i));
-  return vec3(srgb_decode(c.x), srgb_decode(c.y), srgb_decode(c.z));  // write_png encodes
 }
 
 void write_map(const std::string& base, std::string_view name, const ImageF& map, bool colormap) {

@@ -12,6 +12,7 @@
 #include "app/commands.h"
 #include "app/output_paths.h"
 #include "app/stats_json.h"
+#include "core/colour.h"
 #include "core/image_io.h"
 #include "core/timing.h"
 #include "snapshot/gl_context.h"
@@ -59,22 +60,7 @@ const std::string kHelp =
     "<scene>.<frame>.visibility.json (visible pixels per object, lights, shadow and\n"
     "environment map work, times).\n\noptions:\n";
 
-// A distinct, stable colour per object id (0 black).
-vec3 id_colour(uint32_t id) {
-  if (id == 0) return vec3(0.f);
-  uint32_t h = id * 0x9e3779b9U;
-  h ^= h >> 15;
-  h *= 0x85ebca6bU;
-  h ^= h >> 13;
-  return vec3(0.25f) +
-         0.75f * vec3(float(h & 255), float((h >> 8) & 255), float((h >> 16) & 255)) / 255.f;
-}
 
-vec3 hsv(float h, float s, float v) {
-  const vec3 k =
-      glm::clamp(glm::abs(glm::mod(vec3(h * 6.f) + vec3(0, 4, 2), 6.f) - 3.f) - 1.f, 0.f, 1.f);
-  return v * glm::mix(vec3(1.f), k, s);
-}
 
 }  // namespace
 

@@ -23,18 +23,6 @@ namespace sel {
 
 namespace fs = std::filesystem;
 
-// IEC 61966-2-1: a linear segment below the knee avoids the infinite slope of a pure power law
-// at 0, so dark values do not get quantised to a few codes.
-float srgb_encode(float linear) {
-  if (linear <= 0.0031308f) return 12.92f * linear;
-  return 1.055f * std::pow(linear, 1.f / 2.4f) - 0.055f;
-}
-
-float srgb_decode(float encoded) {
-  if (encoded <= 0.04045f) return encoded / 12.92f;
-  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
-}
-
 namespace {
 
 // Files larger than this are refused before anything is allocated: 2^28 pixels is 16x the

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/colour.h"
 #include "core/image.h"
 #include "core/texture.h"
 
@@ -18,9 +19,6 @@ class IoError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The sRGB transfer function (IEC 61966-2-1), not a 2.2 gamma.
-float srgb_encode(float linear);  // linear [0,1] -> encoded [0,1]
-float srgb_decode(float encoded);
 
 void write_exr(const std::string& path, const ImageRGB& image);  // linear float32 RGB
 void write_exr(const std::string& path, const ImageF& image);    // float32 single channel "Y"

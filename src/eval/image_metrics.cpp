@@ -7,16 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "core/colour.h"
+
 namespace sel {
 
 namespace {
-
-// Same constants and float arithmetic as srgb_encode in image_io.cpp, which is not in sel_core
-// (it links OpenImageIO).
-float srgb_encode(float linear) {
-  if (linear <= 0.0031308f) return 12.92f * linear;
-  return 1.055f * std::pow(linear, 1.f / 2.4f) - 0.055f;
-}
 
 float clamp01(float v) { return v > 0.f ? (v < 1.f ? v : 1.f) : 0.f; }  // NaN -> 0
 
