@@ -19,6 +19,7 @@
 #include "app/commands.h"
 #include "app/experiment_page.h"
 #include "app/stats_json.h"
+#include "core/image_filter.h"
 #include "core/image_io.h"
 #include "eval/image_metrics.h"
 #include "selective/adaptive.h"
@@ -152,34 +153,6 @@ VariantRender render_variant(const Variant& v, Tracer& tracer, SelectivePipeline
   return r;
 }
 
-// Area filtering: each display pixel is the mean of the render over its footprint, partial
-// pixels weighted by the area covered (a box filter the size of a display pixel), in linear
-// radiance. For the 1.5x reduction this averages 2.25 render pixels per display pixel, so the
-// noise the observers see is what the renders have, not aliasing.
-ImageRGB area_filter(const ImageRGB& in, int w, int h) {
-  ImageRGB out(w, h);
-  const double sx = double(in.width) / w, sy = double(in.height) / h;
-  for (int y = 0; y < h; ++y) {
-    const double y0 = y * sy, y1 = (y + 1) * sy;
-    for (int x = 0; x < w; ++x) {
-      const double x0 = x * sx, x1 = (x + 1) * sx;
-      glm::dvec3 sum(0.0);
-      double area = 0;
-      for (int v = int(y0); v < std::min(in.height, int(std::ceil(y1))); ++v) {
-        const double wy = std::min(y1, v + 1.0) - std::max(y0, double(v));
-        if (wy <= 0) continue;
-        for (int u = int(x0); u < std::min(in.width, int(std::ceil(x1))); ++u) {
-          const double wx = std::min(x1, u + 1.0) - std::max(x0, double(u));
-          if (wx <= 0) continue;
-          sum += wx * wy * glm::dvec3(in.at(u, v));
-          area += wx * wy;
-        }
-      }
-      out.at(x, y) = vec3(area > 0 ? sum / area : glm::dvec3(0.0));
-    }
-  }
-  return out;
-}
 
 // The selective render's errors against its reference, summed over a sequence's frames.
 struct Errors {
@@ -350,7 +323,7 @@ int cmd_pairs(std::span<const std::string> argv) {
         const std::string rel = moving ? p.id + "/" + std::to_string(slot) + "/" + frame_name
                                        : p.id + "/" + std::to_string(slot) + ".png";
         ensure_parent_dir(out + "/" + rel);
-        write_png(out + "/" + rel, area_filter(image, DW, DH));
+        write_png(out + "/" + rel, area_resample(image, DW, DH));
         (slot == 1 ? p.first : p.second).push_back(rel);
       }
       if (!quiet)
