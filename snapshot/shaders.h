@@ -207,6 +207,7 @@ in vec2 tex_uv;
 uniform sampler2D colour_map;    // a white texel where the material has none
 uniform sampler2D emission_map;
 uniform sampler2D metal_rough_map;
+uniform bool has_metal_rough;
 layout(location = 3) out uvec4 out_texture;
 #endif
 #if defined(NORMALS) && defined(TEXTURED)
@@ -245,7 +246,8 @@ void main() {
 #endif
 #ifdef TEXTURED
   vec3 c = texture(colour_map, tex_uv).rgb, e = texture(emission_map, tex_uv).rgb;
-  vec2 mr = texture(metal_rough_map, tex_uv).bg;  // metallic, roughness (white: none)
+  // Metallic, roughness; only materials with the map pay its fetch.
+  vec2 mr = has_metal_rough ? texture(metal_rough_map, tex_uv).bg : vec2(1.0);
   out_texture = uvec4(packHalf2x16(c.rg), packHalf2x16(vec2(c.b, e.r)), packHalf2x16(e.gb),
                       packHalf2x16(mr));
 #endif

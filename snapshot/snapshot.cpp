@@ -365,7 +365,7 @@ struct Program {
         normal_matrix = -1, object_id = -1, has_normals = -1, material = -1, face_base = -1,
         colour_map = -1, emission_map = -1, alpha_map = -1, alpha_factor = -1, alpha_cutoff = -1,
         alpha_dither = -1, normal_map = -1, normal_scale = -1, tangent_matrix = -1,
-        tangent_hand = -1, metal_rough_map = -1;
+        tangent_hand = -1, metal_rough_map = -1, has_metal_rough = -1;
   GLint loc(const char* name) const { return glGetUniformLocation(id, name); }
   void find_draw_uniforms() {
     model = loc("model");
@@ -388,6 +388,7 @@ struct Program {
     tangent_matrix = loc("tangent_matrix");
     tangent_hand = loc("tangent_hand");
     metal_rough_map = loc("metal_rough_map");
+    has_metal_rough = loc("has_metal_rough");
   }
 };
 
@@ -744,10 +745,8 @@ std::vector<MaterialGpu> Snapshot::Impl::upload_materials(const Scene& scene,
     if (!colour && !emission && !normal && !metal_rough) continue;
     // The tracer's stand-in where there is no uv, Texture::mean.
     im.forward_material.back() = uint32_t(mats.size());
-    Material mean = single[k];
-    if (colour) mean.colour *= colour->mean();
-    if (emission) mean.emission *= emission->mean();
-    mats.push_back(gpu_material(mean));  // mean_material, without scanning the data maps again
+    // mean_material, without scanning the data maps again.
+    mats.push_back(gpu_material(with_texture_means(scene.textures, single[k])));
   }
   if (mats.empty()) mats.push_back({});
   return mats;
@@ -1248,6 +1247,7 @@ void Snapshot::Impl::draw_surface(const Program& p, const GpuMesh& mesh, size_t 
       glBindTexture(GL_TEXTURE_2D, material_maps[r.material][1]);
       if (p.metal_rough_map >= 0) {
         glUniform1i(p.metal_rough_map, 13);
+        glUniform1i(p.has_metal_rough, material_maps[r.material][3] != white_texture ? 1 : 0);
         glActiveTexture(GL_TEXTURE13);
         glBindTexture(GL_TEXTURE_2D, material_maps[r.material][3]);
       }

@@ -79,7 +79,7 @@ struct ShadingMaterial {
   const Texture* normal_texture = nullptr;
   float normal_scale = 1.f;
   vec3 metal_rough_mean{1.f};  // stand-ins without uvs, as colour_mean
-  float transmission_mean = 1.f;
+  vec3 transmission_mean{1.f};
 };
 
 // The flags of plastic's and metal's lobes from kd, ks and alpha.
@@ -178,16 +178,13 @@ inline ShadingMaterial make_shading_material(const Material& m,
         s.normal_texture = material_texture(textures, m.normal_texture);
         s.normal_scale = m.normal_scale;
         if (s.metal_rough_texture) s.metal_rough_mean = s.metal_rough_texture->mean();
-        if (s.transmission_texture) s.transmission_mean = s.transmission_texture->mean().r;
+        if (s.transmission_texture) s.transmission_mean = s.transmission_texture->mean();
         const float w_glass = (1.f - s.metallic) * s.glass;
         // Per hit when something varies (a map) or the glass share is neither none nor all;
         // otherwise the one material it always is.
         s.blend = s.colour_texture || s.metal_rough_texture || s.transmission_texture ||
                   s.normal_texture || (w_glass > 0.f && w_glass < 1.f);
-        if (!s.blend && w_glass >= 1.f) {
-          const ShadingMaterial g = blend_at(s, BlendMaps{}, 0.f);
-          s = g;
-        }
+        if (!s.blend && w_glass >= 1.f) s = blend_at(s, BlendMaps{}, 0.f);
       }
       break;
     }

@@ -63,6 +63,9 @@ struct ObjectGeometry {
   RTCGeometry instance = nullptr;
   uint32_t instance_id = RTC_INVALID_GEOMETRY_ID;
   bool enabled = true;  // the instance is in the scene this frame (set_frame)
+  // Instanced: to_world mirrors this frame (set_frame), which flips a tangent frame's
+  // handedness; static objects have it folded into world_tangents.
+  bool mirrored = false;
   // Per scene material, when some triangle of this object is masked (its Embree geometry then
   // has the alpha filters, with this object as user data); null for the others.
   const AlphaMaterial* alpha = nullptr;
@@ -215,6 +218,12 @@ inline float power_heuristic(float pa, float pb) {
   return a / (a + b);
 }
 
+// A lane's rough-glass index for smooth_lobes' Fresnel term: transmitted over incident, as seen
+// from the side the ray arrived on (`front`); 0 for every other material.
+inline float rough_glass_eta(const ShadingMaterial& m, bool front) {
+  return m.type == MaterialType::Glass && m.ggx ? (front ? m.ior : 1.f / m.ior) : 0.f;
+}
+
 // The reflectance a feature buffer records for a material: what it reflects in all, diffuse
 // and specular (or transmitted, for glass), clamped to 1 per channel.
 inline vec3 material_albedo(const ShadingMaterial& m) {
@@ -292,7 +301,7 @@ struct alignas(64) Lanes {
   int pending[kLanes];
   // Feature buffers (Tracer::PixelFeatures), when asked for: open until the path's first
   // non-delta vertex; f_now marks the lanes that took theirs at this vertex (their albedo is
-  // textured in apply_colour_textures).
+  // textured in apply_hit_materials).
   int f_open[kLanes];
   int f_now[kLanes];
   float f_albedo[3][kLanes];
@@ -406,7 +415,7 @@ inline vec3 mapped_normal(const ShadingMaterial& m, const ObjectGeometry& og, ui
   float hand = og.tangents[tri.x].w < 0.f ? -1.f : 1.f;
   if (og.instanced) {
     t = mat3(og.to_world) * t;
-    if (glm::determinant(mat3(og.to_world)) < 0.f) hand = -hand;
+    if (og.mirrored) hand = -hand;
   }
   const vec3 n = side * ns;  // the interpolated normal's own orientation
   t -= n * glm::dot(n, t);
@@ -450,8 +459,8 @@ inline vec3 mapped_normal(const ShadingMaterial& m, const ObjectGeometry& og, ui
         maps.metal = mr.b;
       }
       if (m.transmission_texture)
-        maps.transmission = og.uvs ? m.transmission_texture->sample(uv_at(og, prim, u, v)).r
-                                   : m.transmission_mean;
+        maps.transmission =
+            texture_at(*m.transmission_texture, m.transmission_mean, og, prim, u, v).r;
       // The part of the blend this path takes here: a number of its own for each vertex, from
       // the pixel's seed and the sample's index (apart from the sampler's dimensions).
       const uint32_t seed = hash_combine(L.pixel_seed[k], 0x80000000u + uint32_t(depth));
@@ -477,7 +486,7 @@ inline vec3 mapped_normal(const ShadingMaterial& m, const ObjectGeometry& og, ui
     L.nee[k] = L.nee[k] && t.has_smooth;  // stage_hits set it from nee && the base's has_smooth
     L.lobe[k] = t.lobe_choice;
     L.lambert[k] = t.lambertian;
-    L.eta[k] = t.type == MaterialType::Glass && t.ggx ? (L.front[k] ? t.ior : 1.f / t.ior) : 0.f;
+    L.eta[k] = rough_glass_eta(t, L.front[k]);
     if (L.f_now[k]) {
       const vec3 a = material_albedo(t);
       for (int c = 0; c < 3; ++c) L.f_albedo[c][k] = L.beta[c][k] * a[c];
@@ -585,7 +594,7 @@ inline void stage_hits(const Tracer::Impl& im, const TraceOptions& options, bool
     L.nee[k] = nee && (m.has_smooth || m.blend);
     L.lobe[k] = m.lobe_choice;
     L.lambert[k] = m.lambertian;
-    L.eta[k] = m.type == MaterialType::Glass && m.ggx ? (front ? m.ior : 1.f / m.ior) : 0.f;
+    L.eta[k] = rough_glass_eta(m, front);
     L.scatter[k] = true;
   }
   // Colour textures and blends in a pass of their own, so that scenes without them run the

@@ -241,6 +241,7 @@ void Tracer::set_frame(const FrameView& view) {
     // volume to show anyway. Denormal determinants count as none too.
     const float det = glm::determinant(mat3(og.to_world));
     const bool invertible = std::isfinite(det) && std::abs(det) >= FLT_MIN;
+    og.mirrored = det < 0.f;
     if (og.instance && invertible != og.enabled) {
       if (invertible)
         rtcEnableGeometry(og.instance);

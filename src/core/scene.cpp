@@ -184,11 +184,14 @@ Material single_material(const std::vector<Texture>& textures, const Material& m
   return out;
 }
 
+Material with_texture_means(const std::vector<Texture>& textures, Material m) {
+  if (const Texture* t = material_texture(textures, m.colour_texture)) m.colour *= t->mean();
+  if (const Texture* t = material_texture(textures, m.emission_texture)) m.emission *= t->mean();
+  return m;
+}
+
 Material mean_material(const std::vector<Texture>& textures, const Material& m) {
-  Material out = single_material(textures, m);
-  if (const Texture* t = material_texture(textures, m.colour_texture)) out.colour *= t->mean();
-  if (const Texture* t = material_texture(textures, m.emission_texture)) out.emission *= t->mean();
-  return out;
+  return with_texture_means(textures, single_material(textures, m));
 }
 
 const char* punctual_type_name(PunctualType t) {

@@ -103,6 +103,9 @@ Material single_material(const std::vector<Texture>& textures, const Material& m
 // what it reflects and emits on average over its surface, the stand-in where a mesh has no uvs
 // (and for the preview's ambient term and light groups). Call it once per scene.
 Material mean_material(const std::vector<Texture>& textures, const Material& m);
+// `m` with its colour and emission textures' means folded in (mean_material's last step, for a
+// caller that has single_material's result already).
+Material with_texture_means(const std::vector<Texture>& textures, Material m);
 
 // An indexed triangle mesh in object space. Optional per-vertex shading normals.
 struct Mesh {
