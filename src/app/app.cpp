@@ -63,11 +63,20 @@ std::string help_of(const CommandInfo& c) {
     std::fclose(tmp);
     throw std::runtime_error("help --markdown: cannot redirect stdout");
   }
+  const auto restore = [&] {
+    std::fflush(stdout);
+    dup2(saved, STDOUT_FILENO);
+    close(saved);
+  };
   const std::vector<std::string> args = {"--help"};
-  c.run(args);
-  std::fflush(stdout);
-  dup2(saved, STDOUT_FILENO);
-  close(saved);
+  try {
+    c.run(args);
+  } catch (...) {
+    restore();  // stdout back before anything reports the error
+    std::fclose(tmp);
+    throw;
+  }
+  restore();
   std::string text;
   std::rewind(tmp);
   char buf[4096];
