@@ -140,7 +140,7 @@ TEST(FixationMetrics, GainByHand) {
   EXPECT_NEAR(allocation_gain(row({0, 40}), row({1, 1}), GainMapping::kLinear), 7.0 / 16.0, 1e-9);
 }
 
-// The pruned bisection gives human_gain.py's k: the same 100 halvings over every pixel.
+// The budget solver gives human_gain.py's k: its 100 halvings of [0, 1e6] over every pixel.
 TEST(FixationMetrics, AllocationScaleMatchesPlainBisection) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0, 1);

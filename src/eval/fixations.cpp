@@ -8,6 +8,8 @@
 #include <span>
 #include <system_error>
 
+#include "core/budget.h"
+
 namespace sel {
 
 namespace {
@@ -478,103 +480,16 @@ double concentration(const ImageD& w) {
 }
 
 double allocation_scale(const std::vector<double>& x, double mean_spp, double lo, double hi) {
-  // human_gain.py's bisection: 100 halvings of [0, 1e6], keeping the lower end a while
-  // mean(clamp(lo + k x)) <= mean. Done over all pixels that is 100 passes; here a pixel leaves
-  // the sum once the bracket decides it (clamped at hi for every k in [a, b], or linear for
-  // every k), and a histogram settles the first, far-off steps. The decisions, and so k, are the
-  // same up to rounding in the sums.
+  // The renderer's budget solver, to the last bit rather than the renderer's thousandth of a
+  // sample: human_gain.py bisects [0, 1e6] 100 times, which pins the same k.
   const size_t n = x.size();
   if (n == 0) return NAN;
-  double a = 0, b = 1e6;
-  int iteration = 0;
-  // Histogram phase: x is in [0, 1] and v * 4096 is exact, so bin j holds exactly the values in
-  // [j, j + 1) / 4096 (the last bin also 1). Two interleaved histograms halve the chains of
-  // updates to one bin that a smooth map makes.
-  constexpr int kBins = 4096;
-  std::vector<double> count(2 * kBins, 0), sum(2 * kBins, 0);
-  for (size_t i = 0; i < n; ++i) {
-    const double v = x[i];
-    const size_t bin = size_t(std::clamp(int(v * kBins), 0, kBins - 1)) * 2 + (i & 1);
-    count[bin] += 1;
-    sum[bin] += v;
-  }
-  for (int j = 0; j < kBins; ++j) {
-    count[size_t(j)] = count[size_t(2 * j)] + count[size_t(2 * j + 1)];
-    sum[size_t(j)] = sum[size_t(2 * j)] + sum[size_t(2 * j + 1)];
-  }
-  count.resize(kBins);
-  sum.resize(kBins);
-  auto edge = [](int j) { return double(j) / kBins; };
-  for (; iteration < 100; ++iteration) {
-    const double k = (a + b) / 2;
-    double low = 0, high = 0;  // bounds on sum(n)
-    for (int j = 0; j < kBins; ++j) {
-      const double c = count[size_t(j)];
-      if (c == 0) continue;
-      const double top = j + 1 == kBins ? 1.0 : edge(j + 1);
-      if (lo + k * top <= hi) {
-        low += lo * c + k * sum[size_t(j)];
-        high += lo * c + k * sum[size_t(j)];
-      } else if (lo + k * edge(j) >= hi) {
-        low += hi * c;
-        high += hi * c;
-      } else {
-        low += c * (lo + k * edge(j));
-        high += std::min(hi * c, lo * c + k * sum[size_t(j)]);
-      }
-    }
-    // A margin of rounding: only a clear decision is taken here.
-    const double margin = 1e-9 * mean_spp;
-    if (low / double(n) > mean_spp + margin)
-      b = k;
-    else if (high / double(n) < mean_spp - margin)
-      a = k;
-    else
-      break;
-  }
-  if (iteration == 100) return a;
-  // Exact phase. Bins the bracket [a, b] decides (linear for every k up to b, or clamped at hi
-  // for every k from a) count from the histogram; the pixels of the others are summed one by
-  // one and leave that sum once decided.
-  uint64_t saturated = 0, linear_count = 0;
-  double linear_sum = 0;
-  std::vector<char> open_bin(kBins, 0);
-  for (int j = 0; j < kBins; ++j) {
-    const double top = j + 1 == kBins ? 1.0 : edge(j + 1);
-    if (lo + b * top <= hi) {
-      linear_count += uint64_t(count[size_t(j)]);
-      linear_sum += sum[size_t(j)];
-    } else if (lo + a * edge(j) >= hi) {
-      saturated += uint64_t(count[size_t(j)]);
-    } else {
-      open_bin[size_t(j)] = 1;
-    }
-  }
-  std::vector<double> open;
-  for (double v : x)
-    if (open_bin[size_t(std::clamp(int(v * kBins), 0, kBins - 1))]) open.push_back(v);
-  for (; iteration < 100; ++iteration) {
-    const double k = (a + b) / 2;
-    double s = hi * double(saturated) + lo * double(linear_count) + k * linear_sum;
-    for (double v : open) s += std::min(lo + k * v, hi);
-    if (s / double(n) > mean_spp)
-      b = k;
-    else
-      a = k;
-    size_t keep = 0;
-    for (double v : open) {
-      if (lo + a * v >= hi) {
-        saturated += 1;
-      } else if (lo + b * v <= hi) {
-        linear_count += 1;
-        linear_sum += v;
-      } else {
-        open[keep++] = v;
-      }
-    }
-    open.resize(keep);
-  }
-  return a;
+  auto total = [&](double k) {
+    double s = 0;
+    for (double v : x) s += std::min(lo + k * v, hi);
+    return s;
+  };
+  return budget_scale(total, mean_spp * double(n), 0.0, 1e6);
 }
 
 double allocation_gain(const ImageD& map, const ImageD& count_density, GainMapping mapping,

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "core/budget.h"
+
 namespace sel::selective {
 
 void validate(const AllocationOptions& o) {
@@ -25,6 +27,9 @@ void validate(const AllocationOptions& o) {
 }
 
 namespace {
+
+// The budget's largest scale on S (4^20): a pixel with S above 1e-12 of the peak is at max_spp.
+constexpr double kMaxScale = 0x1p40;
 
 // Separable Gaussian, radius ceil(3 sigma), indices clamped to the image. Each row is padded
 // (clamped) once and the taps run over whole rows, so both passes vectorise; the per-pixel
@@ -85,33 +90,6 @@ void cap_jumps(std::vector<T>* values, int w, int h, T jump) {
           if (x + dx >= 0 && x + dx < w) m = std::max(m, at(x + dx, y + 1) - jump);
       at(x, y) = m;
     }
-}
-
-// The smallest x in [lo, hi] with f(x) >= 0, to within f(x) <= tol, for f continuous and
-// non-decreasing with f(lo) < 0 <= f(hi) (a total of samples minus its goal, piecewise linear
-// in a scale): regula falsi with the Illinois halving, a few passes where bisection to 1e-14
-// took about 50. The halving weights the stored end values; the stop tests the true one.
-template <class F>
-double illinois_root(double lo, double hi, const F& f, double tol) {
-  double flo = f(lo), fhi = f(hi), at_hi = fhi;
-  int side = 0;
-  for (int it = 0; it < 100 && at_hi > tol && hi - lo > 1e-14 * hi; ++it) {
-    double mid = hi - fhi * (hi - lo) / (fhi - flo);
-    if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-    const double fm = f(mid);
-    if (fm < 0) {
-      lo = mid;
-      flo = fm;
-      if (side == -1) fhi *= 0.5;
-      side = -1;
-    } else {
-      hi = mid;
-      fhi = at_hi = fm;
-      if (side == 1) flo *= 0.5;
-      side = 1;
-    }
-  }
-  return hi;
 }
 
 // The map as the counts follow it: clamped to [0, 1] (NaN as 0), blurred (--smooth), through
@@ -232,11 +210,9 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
     };
     auto integer_counts = [&](double goal) {
       lift = 0.0;
-      double lo = 0.0, hi = 1.0;
-      while (fill(hi) < goal && hi < 1e12) {
-        lo = hi;
-        hi *= 4.0;
-      }
+      // The total is monotone and piecewise linear in k. Stop once it is within a thousandth
+      // of a sample of the goal (the counts are integers).
+      const double hi = budget_scale(fill, goal, 1e-3, kMaxScale);
       if (fill(hi) < goal) {
         // Every pixel with S > 0 is at the maximum: lift the others.
         double tlo = 0.0, thi = 1.0;
@@ -245,10 +221,6 @@ ImageU8 allocate(const ImageF& map, const AllocationOptions& o, std::span<const 
           (fill(hi) < goal ? tlo : thi) = lift;
         }
         lift = thi;
-      } else {
-        // The total is monotone and piecewise linear in k. Stop once it is within a
-        // thousandth of a sample of the goal (the counts are integers).
-        hi = illinois_root(lo, hi, [&](double k) { return fill(k) - goal; }, 1e-3);
       }
       const double reached = fill(hi);  // >= goal unless the goal is out of reach
       st.scale = hi;
@@ -399,14 +371,10 @@ ImageU8 allocate_top_up(const ImageF& weights, const ImageF& variance, const Ima
       level = hi;
     }
   } else if (goal > 0) {
-    // The total is continuous, non-decreasing and piecewise linear in k: bracket it, then
-    // find it to a thousandth of a sample.
-    double lo = 0, hi = 1;
-    while (total(hi, 0) < goal && hi < 1e30) {
-      lo = hi;
-      hi *= 4;
-    }
-    k = illinois_root(lo, hi, [&](double x) { return total(x, 0) - goal; }, 1e-3);
+    // The total is continuous, non-decreasing and piecewise linear in k, and reachable (the
+    // goal is under the scored pixels' room): to a thousandth of a sample. The bound, 4^50,
+    // only brackets.
+    k = budget_scale([&](double x) { return total(x, 0); }, goal, 1e-3, 0x1p100);
   }
   const double reached = goal > 0 ? fill(k, level) : fill(0, 0);
   // Integers: floors, then one more to the largest fractional parts until the total is met.
