@@ -4,7 +4,7 @@
 // The saliency map of frames of a scene (from the snapshot's preview and buffers, with the
 // habituation history of the frames before) or of pictures (image-space channels only): every
 // channel computed and the composite, as float EXR and grey PNG, with the statistics; with
-// --fixations, each picture's maps scored against where people looked (fixation_report.h).
+// --fixations, each picture's maps scored against where people looked (eval/fixation_report.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "app/fixation_report.h"
+#include "eval/fixation_report.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/saliency_options.h"
@@ -33,6 +33,9 @@
 namespace sel::app {
 
 using namespace sel::selective;  // the method (src/selective)
+using eval::FixationScorer;
+using eval::FixationScoringOptions;
+using eval::ScoredPicture;
 
 namespace {
 

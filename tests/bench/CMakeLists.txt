@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 
-# Google Benchmark programs; built with the tests, run by hand (see README "Benchmarks").
+# Google Benchmark programs; built with the tests, run by hand (docs/benchmarks.md).
 file(GLOB bench_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(file ${bench_files})
   get_filename_component(name ${file} NAME_WE)

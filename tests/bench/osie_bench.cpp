@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "app/fixation_report.h"
+#include "eval/fixation_report.h"
 #include "core/image_io.h"
 #include "saliency/saliency.h"
 
@@ -31,7 +31,7 @@ struct Target {
 };
 
 int run_split(const fs::path& data, int first, int last, const char* label) {
-  std::vector<app::ScoredPicture> pictures;
+  std::vector<eval::ScoredPicture> pictures;
   std::vector<std::string> paths;
   for (int stem = first; stem <= last; ++stem) {
     const fs::path p = data / "images" / (std::to_string(stem) + ".jpg");
@@ -44,9 +44,9 @@ int run_split(const fs::path& data, int first, int last, const char* label) {
     std::printf("%s: no images %d-%d in %s\n", label, first, last, (data / "images").c_str());
     return 1;
   }
-  app::FixationScoringOptions fo;
+  eval::FixationScoringOptions fo;
   fo.csv_path = (data / "fixations.csv").string();
-  app::FixationScorer scorer(fo, pictures);
+  eval::FixationScorer scorer(fo, pictures);
   saliency::Options attention, classic = saliency::Options::classic();
   attention.channel_maps = classic.channel_maps = false;
   saliency::Engine engine;

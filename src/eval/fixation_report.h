@@ -11,7 +11,7 @@
 #include "core/image.h"
 #include "eval/fixations.h"
 
-namespace sel::app {
+namespace sel::eval {
 
 struct FixationScoringOptions {
   std::string csv_path;
@@ -70,4 +70,4 @@ class FixationScorer {
   int observers_max_ = 0;
 };
 
-}  // namespace sel::app
+}  // namespace sel::eval

@@ -1,4 +1,4 @@
-#include "app/fixation_report.h"
+#include "eval/fixation_report.h"
 
 #include <tbb/parallel_for.h>
 
@@ -8,10 +8,13 @@
 #include <cstdio>
 #include <functional>
 
-#include "app/stats_json.h"
+#include "core/json_write.h"
 #include "core/timing.h"
 
-namespace sel::app {
+namespace sel::eval {
+
+using json::json_number;
+using json::json_string;
 
 namespace {
 
@@ -297,4 +300,4 @@ std::string FixationScorer::markdown() const {
   return md;
 }
 
-}  // namespace sel::app
+}  // namespace sel::eval
