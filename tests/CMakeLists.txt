@@ -98,6 +98,16 @@ add_test(NAME house.Functions.AtMost150Lines
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/long_functions.sh 150)
 set_tests_properties(house.Functions.AtMost150Lines PROPERTIES SKIP_RETURN_CODE 77)
 
+# The includes follow the layers (core below eval, tracer, snapshot, saliency and denoise, those
+# below selective, selective below app; no GL or Embree where they do not belong).
+add_test(NAME house.Includes.FollowTheLayers
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/layers.sh)
+
+# The README is at most 400 lines, no page carries issue numbers, every relative link resolves
+# and no file cites a design document that is not in the repository.
+add_test(NAME docs.Pages.FollowTheHouseRules
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_check.sh)
+
 # docs/commands.md is generated from the commands' option tables: it must be what
 # `selective help --markdown` prints (regenerate it with that command when an option changes).
 add_test(NAME docs.Commands.MatchesTheHelp
