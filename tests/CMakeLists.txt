@@ -114,6 +114,10 @@ add_test(NAME docs.Commands.MatchesTheHelp
          COMMAND sh -c "$<TARGET_FILE:selective> help --markdown | \
                         diff -u ${PROJECT_SOURCE_DIR}/docs/commands.md - && echo up to date")
 
+# The README and the docs' examples use only options their command's --help lists.
+add_test(NAME docs.Examples.UseOptionsTheHelpLists
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/readme_options.sh $<TARGET_FILE:selective>)
+
 # The bundled glTF scene is generated: the file in the repository must be what its script writes
 # (pure Python, no packages), so an edit to one without the other is caught.
 if(EXISTS /usr/bin/python3)

@@ -58,9 +58,23 @@ TEST(Args, ParsesValuesFlagsAndPositionals) {
   EXPECT_TRUE(parse({"-h"}).help);
 }
 
+// A slip of a letter or two gets the nearest name; a word far from every name gets none.
+TEST(Args, SuggestsTheNearestName) {
+  const std::vector<std::string_view> names = {"--out", "--spp", "--max-spp", "--frames"};
+  EXPECT_EQ(did_you_mean("--outt", names), " (did you mean \"--out\"?)");
+  EXPECT_EQ(did_you_mean("--max-sp", names), " (did you mean \"--max-spp\"?)");
+  EXPECT_EQ(did_you_mean("--frame", names), " (did you mean \"--frames\"?)");
+  EXPECT_EQ(did_you_mean("--bogus", names), "");
+  EXPECT_EQ(did_you_mean("--out", names), "");  // not a slip: the name itself
+  const std::vector<std::string_view> commands = {"render", "info", "snapshot", "saliency"};
+  EXPECT_EQ(did_you_mean("rendr", commands), " (did you mean \"render\"?)");
+  EXPECT_EQ(did_you_mean("salency", commands), " (did you mean \"saliency\"?)");
+  EXPECT_EQ(did_you_mean("zzz", commands), "");
+}
+
 TEST(Args, RejectsBadCommandLines) {
-  EXPECT_EQ(usage_message({"--bogus"}), "unknown option \"--bogus\"");
-  EXPECT_EQ(usage_message({"--bogus=3"}), "unknown option \"--bogus\"");
+  EXPECT_EQ(usage_message({"--bogus"}), "unknown option \"--bogus\" (see --help)");
+  EXPECT_EQ(usage_message({"--bogus=3"}), "unknown option \"--bogus\" (see --help)");
   EXPECT_EQ(usage_message({"-x"}), "unknown option \"-x\" (options start with --)");
   EXPECT_EQ(usage_message({"--spp"}), "--spp: missing value N");
   EXPECT_EQ(usage_message({"--spp", "--quiet"}), "--spp: missing value N");

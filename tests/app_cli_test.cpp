@@ -24,154 +24,19 @@
 
 #include "core/image_io.h"
 #include "eval/image_metrics.h"
+#include "cli_harness.h"
 #include "gltf_samples.h"
 
-extern char** environ;
-
 namespace fs = std::filesystem;
-
-namespace {
-
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-  std::string first_err_line() const { return err.substr(0, err.find('\n')); }
-  size_t err_lines() const { return size_t(std::count(err.begin(), err.end(), '\n')); }
-};
-
-std::string slurp(const fs::path& p) {
-  std::stringstream s;
-  s << std::ifstream(p, std::ios::binary).rdbuf();
-  return s.str();
-}
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& tag) {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = "selective-cli-" + tag + "-" + info->name() + "-" + std::to_string(getpid());
-    std::replace(name.begin(), name.end(), '/', '_');
-    path_ = fs::temp_directory_path() / name;
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& s) const { return path_ / s; }
-
- private:
-  fs::path path_;
-};
-
-// A started selective process whose stdout and stderr go to files.
-struct Spawned {
-  pid_t pid = -1;
-  std::string out_path, err_path;
-};
-
-Spawned spawn_selective(const std::vector<std::string>& args, const fs::path& cwd) {
-  static int counter = 0;
-  const std::string capture =
-      (fs::temp_directory_path() /
-       ("selective-capture-" + std::to_string(getpid()) + "-" + std::to_string(counter++)))
-          .string();
-  Spawned s{-1, capture + ".out", capture + ".err"};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, s.out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_addopen(&actions, 2, s.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_addchdir_np(&actions, cwd.c_str());
-  std::vector<std::string> all = {SELECTIVE_EXE};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> cargs;
-  for (std::string& a : all) cargs.push_back(a.data());
-  cargs.push_back(nullptr);
-  const int rc = posix_spawn(&s.pid, SELECTIVE_EXE, &actions, nullptr, cargs.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  EXPECT_EQ(rc, 0) << "cannot start " << SELECTIVE_EXE;
-  if (rc != 0) s.pid = -1;
-  return s;
-}
-
-RunResult finish(const Spawned& s) {
-  RunResult r;
-  if (s.pid > 0) {
-    int status = 0;
-    waitpid(s.pid, &status, 0);
-    // A crash must fail the test visibly, not look like some exit code.
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-  r.out = slurp(s.out_path);
-  r.err = slurp(s.err_path);
-  fs::remove(s.out_path);
-  fs::remove(s.err_path);
-  return r;
-}
-
-RunResult run_selective(const std::vector<std::string>& args, const fs::path& cwd) {
-  return finish(spawn_selective(args, cwd));
-}
-
-// A floor lit by a small downward-facing lamp, seen from above and in front.
-std::string tiny_scene(int frames) {
-  std::string s = R"({
-  "render": { "width": 16, "height": 16, "spp": 2, "max_depth": 2 },
-  "camera": { "eye": [0, 1.5, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50 },
-  "materials": {
-    "grey": { "type": "plastic", "colour": [0.5, 0.5, 0.5] },
-    "lamp": { "type": "light", "emission": [10, 10, 10] }
-  },
-  "objects": [
-    { "name": "floor", "material": "grey", "shape": "quad",
-      "vertices": [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]] },
-    { "name": "lamp", "material": "lamp", "shape": "quad",
-      "vertices": [[-0.2, 1, -0.2], [0.2, 1, -0.2], [0.2, 1, 0.2], [-0.2, 1, 0.2]])";
-  if (frames > 1)
-    s += R"(,
-      "animation": [ { "frame": 0, "translate": [0, 0, 0] },
-                     { "frame": )" +
-         std::to_string(frames - 1) + R"(, "translate": [0.3, 0, 0] } ])";
-  s += " }\n  ]";
-  if (frames > 1)
-    s += ",\n  \"animation\": { \"frames\": " + std::to_string(frames) + ", \"fps\": 24 }";
-  s += "\n}\n";
-  return s;
-}
-
-fs::path write_scene(const TempDir& dir, const std::string& name, int frames) {
-  const fs::path p = dir / name;
-  std::ofstream(p) << tiny_scene(frames);
-  return p;
-}
-
-std::vector<std::string> entries(const fs::path& dir) {
-  std::vector<std::string> names;
-  if (!fs::exists(dir)) return names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
-// The number after "key": in a flat JSON object, or NaN.
-double json_value(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)[,\n]");
-  std::smatch m;
-  return std::regex_search(json, m, re) ? std::stod(m[1]) : NAN;
-}
-
-}  // namespace
+using namespace sel::test;  // the harness: TempDir, run_selective, tiny_scene, ...
 
 // ---- bad command lines ----------------------------------------------------------------------
 
 struct BadCase {
   const char* label;
-  std::vector<std::string> args;  // "SCENE" is replaced by a valid scene, "OUT" by a fresh folder
+  // "SCENE" is replaced by a valid scene, "OUT" by a file in a fresh folder for render (whose
+  // --out names the frame's files) and by the fresh folder itself for the others.
+  std::vector<std::string> args;
   const char* expected;           // substring of the single stderr line
 };
 
@@ -185,8 +50,11 @@ TEST_P(BadCommandLine, ExitsTwoWithOneLine) {
   const fs::path scene = write_scene(dir, "tiny.json", 1);
   const fs::path out = dir / "out";
   std::vector<std::string> args;
+  const bool file_out = c.args[0] == "render" || c.args[0] == "farm";
   for (const std::string& a : c.args)
-    args.push_back(a == "SCENE" ? scene.string() : a == "OUT" ? (out / "x.exr").string() : a);
+    args.push_back(a == "SCENE" ? scene.string()
+                   : a == "OUT" ? (file_out ? out / "x.exr" : out / "x").string()
+                                : a);
   const RunResult r = run_selective(args, dir.path());
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
@@ -244,7 +112,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"out_unwritable",
                 {"render", "SCENE", "--out", "/proc/forbidden/x.exr"},
                 "/proc/forbidden"},
-        BadCase{"out_png", {"render", "SCENE", "--out", "OUT.png"}, "--out"},
+        BadCase{"out_jpg", {"render", "SCENE", "--out", "OUT.jpg"}, "ends in .exr, .png or no extension"},
         BadCase{"missing_scene_file",
                 {"render", "/nonexistent/dir/scene.json", "--out", "OUT"},
                 "/nonexistent/dir/scene.json"},
@@ -255,7 +123,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "--spp: applies to --mode uniform"},
         BadCase{"uniform_with_min_spp",
                 {"render", "SCENE", "--spp", "4", "--min-spp", "2"},
-                "--min-spp: applies to --mode selective"},
+                "--min-spp: applies to selective sampling, but --spp asks for uniform sampling"},
         BadCase{"min_spp_zero",
                 {"render", "SCENE", "--min-spp", "0"},
                 "--min-spp: expected an integer from 1 to 255, got \"0\""},
@@ -279,10 +147,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "--adaptive: contradicts --allocation paper"},
         BadCase{"allocation_uniform",
                 {"render", "SCENE", "--allocation", "paper", "--spp", "4"},
-                "--allocation: applies to --mode selective"},
+                "--allocation: applies to selective sampling, but --spp asks for uniform sampling"},
         BadCase{"adaptive_uniform",
                 {"render", "SCENE", "--adaptive", "--spp", "4"},
-                "--adaptive: applies to --mode selective"},
+                "--adaptive: applies to selective sampling, but --spp asks for uniform sampling"},
         BadCase{"adaptive_mean_above_max",
                 {"render", "SCENE", "--adaptive", "--max-spp", "8", "--mean-spp", "9"},
                 "--mean-spp: expected a mean from 1 to 8 (--min-spp to --max-spp), got 9"},
@@ -315,7 +183,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "--visibility: expected histogram or queries, got \"fast\""},
         BadCase{"snapshot_frame_past_end",
                 {"snapshot", "SCENE", "--frame", "5"},
-                "--frame: 5 is past the scene's last frame 0"},
+                "--frame: expected a frame from 0 to 0 (the scene has 1 frame)"},
         BadCase{"snapshot_lights_zero",
                 {"snapshot", "SCENE", "--lights", "0"},
                 "--lights: expected an integer from 1 to 64, got \"0\""},
@@ -376,7 +244,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "--curve: expected linear or sqrt"},
         BadCase{"render_curve_uniform",
                 {"render", "SCENE", "--mode", "uniform", "--curve", "sqrt"},
-                "--curve: applies to --mode selective"},
+                "--curve: applies to selective sampling, not to --mode uniform"},
         BadCase{"saliency_model",
                 {"saliency", "SCENE", "--model", "itti"},
                 "--model: expected attention or classic"},
@@ -487,11 +355,13 @@ TEST(Cli, MalformedScenesReportTheirPath) {
       const fs::path& f = files[i];
       const RunResult r = finish(running[i - begin]);
       EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
+      // "selective info: FILE:LINE:COL: ..." (the command, then where).
+      const std::string where = "selective info: " + f.string() + ":";
       const std::string line = r.first_err_line();
-      EXPECT_EQ(line.rfind(f.string() + ":", 0), 0u) << f << "\n" << r.err;
+      EXPECT_EQ(line.rfind(where, 0), 0u) << f << "\n" << r.err;
       // A line number follows, except for the whole-file problems of a scene.
-      const bool numbered = line.size() > f.string().size() + 1 &&
-                            std::isdigit(static_cast<unsigned char>(line[f.string().size() + 1]));
+      const bool numbered = line.size() > where.size() &&
+                            std::isdigit(static_cast<unsigned char>(line[where.size()]));
       EXPECT_TRUE(numbered) << line;
       EXPECT_EQ(r.err.find("terminate called"), std::string::npos) << r.err;
     }
@@ -514,7 +384,7 @@ TEST(Cli, MalformedGltfSamplesExitTwoNamingTheFile) {
       const std::string f = (sel::test::kGltfSamples / files[i]).string();
       const RunResult r = finish(running[i - begin]);
       EXPECT_EQ(r.exit_code, 2) << f << "\n" << r.err;
-      EXPECT_EQ(r.first_err_line().rfind(f + ":", 0), 0u) << r.err;
+      EXPECT_EQ(r.first_err_line().rfind("selective info: " + f + ":", 0), 0u) << r.err;
       EXPECT_EQ(r.err_lines(), 1u) << r.err;
     }
   }
@@ -538,7 +408,10 @@ TEST(Cli, GltfWithAMissingOrBrokenTextureExitsTwoNamingTheImage) {
       const RunResult r = run_selective(args, dir.path());
       EXPECT_EQ(r.exit_code, 2) << r.err;
       EXPECT_EQ(r.err_lines(), 1u) << r.err;
-      EXPECT_EQ(r.first_err_line().rfind(gltf + ": image 0 \"CesiumLogoFlat.png\": ", 0), 0u)
+      EXPECT_EQ(r.first_err_line().rfind("selective " + std::string(command) + ": " + gltf +
+                                             ": image 0 \"CesiumLogoFlat.png\": ",
+                                         0),
+                0u)
           << r.err;
       EXPECT_NE(r.err.find(present ? "not a PNG or JPEG image" : "missing or unreadable"),
                 std::string::npos)
@@ -943,7 +816,7 @@ TEST(Cli, SaliencyOfAPictureRunsTheImageChannels) {
   r = run_selective({"saliency", "--image", (dir / "missing.png").string(), "--out",
                      out.string()},
                     dir.path());
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, 2) << r.err;  // bad input, as a missing scene is
   EXPECT_NE(r.err.find("missing.png"), std::string::npos) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
 }
@@ -994,7 +867,7 @@ TEST(Cli, CompareReportsEveryMetric) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--map: "), std::string::npos) << r.err;
   r = run_selective({"compare", (dir / "missing.exr").string(), b.string()}, dir.path());
-  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("missing.exr"), std::string::npos) << r.err;
   EXPECT_EQ(r.err_lines(), 1u) << r.err;
 }
@@ -1202,10 +1075,11 @@ TEST(Cli, AnalyzeTalliesAnswersAgainstTheManifest) {
 
 // ---- selective rendering ----------------------------------------------------------------------
 
-std::vector<uint64_t> spp_counts(const fs::path& spp_png, int max_spp) {
+// The counts of a .spp.png whose white is `white` samples (its stats.json's spp_png_white).
+std::vector<uint64_t> spp_counts(const fs::path& spp_png, int white) {
   const sel::ImageF m = sel::read_grey(spp_png.string());
   std::vector<uint64_t> n;
-  for (float v : m.pixels) n.push_back(uint64_t(std::lround(v * float(max_spp))));
+  for (float v : m.pixels) n.push_back(uint64_t(std::lround(v * float(white))));
   return n;
 }
 
@@ -1225,9 +1099,15 @@ TEST(Cli, RenderSelectiveSharesSamplesByTheMap) {
   EXPECT_NE(json.find("\"mode\": \"selective\""), std::string::npos) << json;
   EXPECT_NE(json.find("motion (still frame)"), std::string::npos) << json;
   EXPECT_NE(json.find("\"motion_pass\": \"no\""), std::string::npos) << json;
-  const std::vector<uint64_t> n = spp_counts(dir / "a" / "shot.spp.png", 16);
+  // A selective frame's stats name its cap max_spp, and no "spp" that could pass for its count.
+  EXPECT_EQ(json_value(json, "max_spp"), 16);
+  EXPECT_EQ(json.find("\"spp\":"), std::string::npos) << json;
+  // The sample map's white is the frame's most samples, so its brightest pixel is white.
+  const int white = int(json_value(json, "spp_png_white"));
+  const std::vector<uint64_t> n = spp_counts(dir / "a" / "shot.spp.png", white);
   uint64_t sum = 0, lo = 255, hi = 0;
   for (uint64_t v : n) sum += v, lo = std::min(lo, v), hi = std::max(hi, v);
+  EXPECT_EQ(hi, uint64_t(white));
   EXPECT_EQ(lo, 1u);
   // The composite is the weighted mean of the channels, so its peak (and the count there) is
   // below the maximum unless every channel peaks at one pixel.
@@ -1588,9 +1468,13 @@ TEST(Cli, ExistingOutputsAreKeptWithoutForce) {
     EXPECT_EQ(entries(out), files);
     for (const std::string& f : files) EXPECT_EQ(slurp(out / f), before[f]) << f;
     if (c[0] == "render") {
+      // The marked stats file no longer says how the frame was made: --resume refuses it
+      // rather than count the frame complete, and keeps every file.
       std::vector<std::string> resume = args;
       resume.push_back("--resume");
-      EXPECT_EQ(run_selective(resume, dir.path()).exit_code, 0);
+      r = run_selective(resume, dir.path());
+      EXPECT_EQ(r.exit_code, 2) << r.err;
+      EXPECT_NE(r.err.find("it cannot be read"), std::string::npos) << r.err;
       for (const std::string& f : files) EXPECT_EQ(slurp(out / f), before[f]) << f;
     }
     args.push_back("--force");
@@ -1618,9 +1502,17 @@ TEST(Cli, RenderAnimationNamesFramesAndSummarises) {
   EXPECT_EQ(json_value(json, "frame"), 2);
   EXPECT_EQ(json_value(json, "width"), 8);
   EXPECT_EQ(json_value(json, "samples"), 8 * 6);
-  // Without --quiet: one summary line (stderr is not a terminal here, so no progress bar).
-  EXPECT_EQ(r.err_lines(), 1u) << r.err;
-  EXPECT_EQ(r.err.rfind("selective render: tiny, 3 frames of 8x6 at 1 spp, denoised", 0), 0u)
+  // Without --quiet, and stderr not a terminal (a log): a line per frame, then the summary,
+  // which says the render is uniform (--spp alone asks for it). No bar, no \r.
+  EXPECT_EQ(r.err_lines(), 4u) << r.err;
+  EXPECT_EQ(r.err.rfind("selective render: frame 0 (1/3) -> out/tiny.0000.exr in ", 0), 0u)
+      << r.err;
+  EXPECT_NE(r.err.find(", ETA "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\nselective render: frame 2 (3/3) -> out/tiny.0002.exr in "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("\nselective render: tiny, 3 frames of 8x6, uniform 1 spp, denoised"),
+            std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find('\r'), std::string::npos);
 

@@ -188,10 +188,12 @@ TEST_F(FarmDir, DryRunPrintsTheScriptAndSubmitsNothing) {
     EXPECT_NE(r.out.find(line), std::string::npos) << line << "\nin\n" << r.out;
   EXPECT_NE(r.err.find("dry run, nothing submitted"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(jobdir)) << "a dry run writes no script";
-  // Frames already complete are left out of the script.
-  for (int f : {2, 3, 4})
-    for (const char* ext : {".exr", ".png", ".spp.png", ".stats.json"})
-      std::ofstream(out("anim.000" + std::to_string(f) + ext)) << "x";
+  // Frames already complete (rendered with the job's settings, which --resume checks) are left
+  // out of the script.
+  const ProcessResult rendered = run_process({SELECTIVE_EXE, "render", kScene, "--frames", "2-4",
+                                              "--width", "16", "--height", "12", "--quiet",
+                                              "--out", out()});
+  ASSERT_EQ(rendered.exit_code, 0) << rendered.err;
   const ProcessResult again = farm({kScene, "--frames", "0-7", "--chunk", "2", "--out", out(),
                                     "--width", "16", "--height", "12", "--dry-run"});
   ASSERT_EQ(again.exit_code, 0) << again.err;

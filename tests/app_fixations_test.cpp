@@ -237,8 +237,7 @@ TEST(SaliencyFixations, BadInputExitsTwoWithOneLine) {
     args.insert(args.end(), c.args.begin(), c.args.end());
     args.insert(args.end(), {"--out", out});
     const RunResult r = run_selective(args, f.dir.path());
-    const bool missing_file = c.expected == "no such file";
-    EXPECT_EQ(r.exit_code, missing_file ? 1 : 2) << c.expected << ": " << r.err;
+    EXPECT_EQ(r.exit_code, 2) << c.expected << ": " << r.err;  // a missing picture too
     EXPECT_EQ(r.err_lines(), 1u) << r.err;
     EXPECT_NE(r.err.find(c.expected), std::string::npos)
         << "expected \"" << c.expected << "\" in: " << r.err;

@@ -73,8 +73,15 @@ TEST(OutputPaths, HashInSceneNameIsLiteral) {
   EXPECT_EQ(exr("", true, 5, false, "room#2"), "out/room#2.0005.exr");
 }
 
+// The PNG is one of the frame's files, so .png names the same base as .exr does.
+TEST(OutputPaths, PngNamesTheBaseAsExrDoes) {
+  EXPECT_EQ(make_output_pattern("out/a.png", "x", false, false).paths(0).exr, "out/a.exr");
+  EXPECT_EQ(make_output_pattern("out/a.PNG", "x", false, false).paths(0).png, "out/a.png");
+  EXPECT_EQ(make_output_pattern("out/a.####.png", "x", true, false).paths(3).exr,
+            "out/a.0003.exr");
+}
+
 TEST(OutputPaths, OtherImageExtensionsAreRefused) {
-  EXPECT_THROW(make_output_pattern("out/a.png", "x", false, false), UsageError);
   EXPECT_THROW(make_output_pattern("out/a.JPG", "x", false, false), UsageError);
   try {
     make_output_pattern("a.tiff", "x", false, false);

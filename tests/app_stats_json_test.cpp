@@ -75,7 +75,9 @@ TEST(StatsJson, FrameStatsHasEveryKeyOnce) {
                           "nonfinite_samples",
                           "exr",
                           "png",
-                          "spp_png"}) {
+                          "spp_png",
+                          "spp_png_white",
+                          "settings"}) {
     std::string quoted = "\"";  // built in steps: GCC 12 warns falsely (-Wrestrict) on "x" + s
     quoted += key;
     quoted += "\": ";

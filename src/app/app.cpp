@@ -37,7 +37,7 @@ std::string usage() {
   std::string s = std::string(version_string()) +
                   ": a saliency-guided selective path tracer\n\n"
                   "usage: selective COMMAND [ARGS...]\n"
-                  "       selective COMMAND --help   options of one command\n"
+                  "       selective COMMAND --help   options of one command (or selective help COMMAND)\n"
                   "       selective help --markdown  every command's options (docs/commands.md)\n"
                   "       selective --version\n\ncommands:\n";
   for (const CommandInfo& c : kCommands) {
@@ -123,6 +123,24 @@ int run(int argc, const char* const* argv) {
     }
     return kExitOk;
   }
+  const auto find_command = [](std::string_view name) -> const CommandInfo* {
+    for (const CommandInfo& c : kCommands)
+      if (c.name == name) return &c;
+    return nullptr;
+  };
+  const auto unknown_command = [](std::string_view name) {
+    std::vector<std::string_view> names;
+    for (const CommandInfo& c : kCommands) names.push_back(c.name);
+    std::fprintf(stderr, "selective: unknown command \"%.*s\"%s (see selective --help)\n",
+                 int(name.size()), name.data(), did_you_mean(name, names).c_str());
+    return kExitUsage;
+  };
+  if (first == "help" && argc == 3) {  // selective help COMMAND: that command's --help
+    const CommandInfo* c = find_command(argv[2]);
+    if (!c) return unknown_command(argv[2]);
+    const std::vector<std::string> args = {"--help"};
+    return c->run(args);
+  }
   if (first == "--help" || first == "-h" || first == "help") {
     std::fputs(usage().c_str(), stdout);
     return kExitOk;
@@ -131,13 +149,8 @@ int run(int argc, const char* const* argv) {
     std::printf("%s\n", version_string());
     return kExitOk;
   }
-  const CommandInfo* command = nullptr;
-  for (const CommandInfo& c : kCommands)
-    if (c.name == first) command = &c;
-  if (!command) {
-    std::fprintf(stderr, "selective: unknown command \"%s\" (see selective --help)\n", argv[1]);
-    return kExitUsage;
-  }
+  const CommandInfo* command = find_command(first);
+  if (!command) return unknown_command(first);
   const std::vector<std::string> args(argv + 2, argv + argc);
   // scancel, kill or Ctrl-C while a file is being written leaves no temporary behind.
   remove_temporaries_on_termination();
@@ -146,9 +159,9 @@ int run(int argc, const char* const* argv) {
   } catch (const UsageError& e) {
     return report(first, e.what(), kExitUsage);
   } catch (const SceneError& e) {
-    // Already "file:line:col: message"; a prefix would hide the location at the line start.
-    std::fprintf(stderr, "%s\n", e.what());
-    return kExitUsage;
+    // "selective render: file:line:col: message", as every other error: the command that
+    // failed first, then where.
+    return report(first, e.what(), kExitUsage);
   } catch (const IoError& e) {
     return report(first, e.what(), kExitFailure);
   } catch (const std::bad_alloc&) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 #include <system_error>
+#include <vector>
 
 namespace sel::app {
 
@@ -42,6 +43,39 @@ std::optional<std::string> ParsedArgs::get(std::string_view name) const {
   return it->second;
 }
 
+namespace {
+
+// Levenshtein distance, one row at a time.
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string did_you_mean(std::string_view given, std::span<const std::string_view> candidates) {
+  const std::string_view* best = nullptr;
+  size_t best_distance = 0;
+  for (const std::string_view& c : candidates) {
+    const size_t d = edit_distance(given, c);
+    if (!best || d < best_distance) best = &c, best_distance = d;
+  }
+  const size_t letters = size_t(std::count_if(given.begin(), given.end(), [](char c) { return c != '-'; }));
+  const size_t near_enough = std::max<size_t>(1, letters / 3);
+  if (!best || best_distance == 0 || best_distance > near_enough) return {};
+  return " (did you mean \"" + std::string(*best) + "\"?)";
+}
+
 ParsedArgs parse_args(std::span<const std::string> args, std::span<const OptionSpec> specs) {
   ParsedArgs parsed;
   bool options_done = false;  // after "--" everything is positional
@@ -68,7 +102,12 @@ ParsedArgs parse_args(std::span<const std::string> args, std::span<const OptionS
       inline_value = a.substr(eq + 1);
     }
     const OptionSpec* spec = find_spec(specs, name);
-    if (!spec) throw UsageError("unknown option " + quoted(name));
+    if (!spec) {
+      std::vector<std::string_view> names;
+      for (const OptionSpec& o : specs) names.push_back(o.name);
+      throw UsageError("unknown option " + quoted(name) + did_you_mean(name, names) +
+                       " (see --help)");
+    }
     if (parsed.has(name)) throw UsageError(name + ": given more than once");
 
     if (spec->value_name.empty()) {

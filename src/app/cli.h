@@ -46,6 +46,10 @@ struct ParsedArgs {
 // Throws UsageError on an unknown option, a missing value or a repeated option.
 ParsedArgs parse_args(std::span<const std::string> args, std::span<const OptionSpec> specs);
 
+// " (did you mean \"--out\"?)" for the candidate nearest to `given` by edit distance, when it is
+// near enough to be a slip (at most a third of its letters, and at least one, changed); "".
+std::string did_you_mean(std::string_view given, std::span<const std::string_view> candidates);
+
 // "  --spp N          samples per pixel ..." lines, aligned.
 std::string format_options(std::span<const OptionSpec> specs);
 

@@ -42,6 +42,7 @@
 #include "app/saliency_options.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/scene_hash.h"
 #include "core/timing.h"
 #include "eval/bench_report.h"
 #include "eval/image_metrics.h"
@@ -65,7 +66,8 @@ constexpr OptionSpec kOptions[] = {
     {"--out", "DIR",
      "folder for bench.csv, bench.md, the SVG plots and the reference cache "
      "(required)"},
-    {"--width", "W", "image width, 16 to 16384 (default 900)"},
+    {"--width", "W", "image width, 16 to 16384 (at least 16: SSIM's window is 11 pixels; render "
+                     "takes 1 and up; default 900)"},
     {"--height", "H", "image height, 16 to 16384 (default 900)"},
     {"--frame", "N", "the frame to render (default: the middle one)"},
     {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
@@ -109,86 +111,23 @@ struct Settings {
 
 
 // The reference's seed, and its way of sampling: 2 since the tracer's own passes (render_uniform
-// above 255 spp) replaced passes of seeds 1000, 1001, ... here, so older cache entries miss.
+// above 255 spp) replaced passes of seeds 1000, 1001, ... here; 3 since the key covers every
+// material field and the whole scene (it missed the glTF maps and blend), so older entries miss.
 constexpr uint32_t kReferenceSeed = 1000;
-constexpr uint32_t kReferenceVersion = 2;
+constexpr uint32_t kReferenceVersion = 3;
 
-// FNV-1a, 64 bits, over the bytes of what decides the reference.
-struct Hash {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  }
-  template <class T>
-  void value(const T& v) {
-    bytes(&v, sizeof v);
-  }
-  template <class T>
-  void array(const std::vector<T>& v) {
-    value(v.size());
-    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
-  }
-};
-
-// The reference depends on the geometry, the materials and their textures, the frame's camera,
-// transforms and punctual lights, the background, the size, the samples and the depth (not on
-// file names or formatting).
+// The reference depends on what the scene renders (core/scene_hash.h: geometry, materials and
+// their maps, textures, lights, camera, animation, background), the frame, the size, the
+// samples and the depth (not on file names or formatting).
 uint64_t reference_key(const Scene& scene, int frame, int width, int height, int spp,
                        const TraceOptions& o) {
-  Hash k;
-  for (const Object& obj : scene.objects) {
-    k.array(obj.mesh.positions);
-    k.array(obj.mesh.normals);
-    k.array(obj.mesh.triangles);
-    k.array(obj.mesh.material);
-    k.array(obj.mesh.uvs);
-  }
-  for (const Material& m : scene.materials) {
-    k.value(int(m.type));
-    k.value(m.colour);
-    k.value(m.specularity);
-    k.value(m.roughness);
-    k.value(m.ior);
-    k.value(m.emission);
-    k.value(m.two_sided);
-    k.value(m.colour_texture);
-    k.value(m.emission_texture);
-    k.value(m.alpha);
-    k.value(m.alpha_cutoff);
-  }
-  for (const Texture& t : scene.textures) {
-    k.value(t.width);
-    k.value(t.height);
-    k.array(t.rgba);
-    for (int v : {int(t.wrap_u), int(t.wrap_v), int(t.nearest)}) k.value(v);
-  }
-  const FrameView view = scene.frame_view(frame);
-  k.value(view.camera.eye);
-  k.value(view.camera.look_at);
-  k.value(view.camera.up);
-  k.value(view.camera.fov_deg);
-  k.value(view.camera.znear);
-  k.array(view.object_to_world);
-  for (const PunctualLightView& l : view.lights) {  // by field: the struct has padding bytes
-    k.value(int(l.type));
-    k.value(l.position);
-    k.value(l.direction);
-    k.value(l.intensity);
-    k.value(l.cos_inner);
-    k.value(l.cos_outer);
-  }
-  k.value(scene.background);
+  ContentHash k;
+  k.value(scene_content_hash(scene));
+  hash_frame_view(scene.frame_view(frame), &k);
   for (int v : {width, height, spp, o.max_depth, int(o.light_sampling), int(o.russian_roulette)})
     k.value(v);
   k.value(kReferenceVersion);
-  return k.h;
-}
-
-std::string hex(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)v);
-  return buf;
+  return k.digest();
 }
 
 // The tracer's uniform render (passes of at most 255 spp above 255, Tracer::render_uniform) with
@@ -219,7 +158,7 @@ ImageRGB bench_reference(const Settings& s, const Scene& scene, const std::strin
   const int W = s.width, H = s.height;
   const uint64_t key = reference_key(scene, frame, W, H, s.reference_spp, options);
   const std::string cached =
-      s.out + "/references/" + name + "." + std::to_string(frame) + "." + hex(key) + ".exr";
+      s.out + "/references/" + name + "." + std::to_string(frame) + "." + hex64(key) + ".exr";
   if (!s.fresh && fs::is_regular_file(cached)) {
     if (!s.quiet) std::fprintf(stderr, "%s: reference from %s\n", name.c_str(), cached.c_str());
     return read_rgb(cached);
@@ -246,12 +185,8 @@ ReportSetup report_setup(const Settings& s) {
   return r;
 }
 
-std::vector<Row> bench_scene(const Settings& s, const std::string& path) {
-  const Scene scene = load_scene_reporting(path, {}, s.width, s.height, 0.f, s.gltf_lights);
+std::vector<Row> bench_scene(const Settings& s, const Scene& scene, const std::string& path) {
   const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
-  if (s.frame && (*s.frame < 0 || *s.frame >= scene.frame_count))
-    throw UsageError("--frame: expected a frame from 0 to " + std::to_string(scene.frame_count - 1) +
-                     " of " + path + ", got " + std::to_string(*s.frame));
   const int frame = s.frame.value_or(scene.frame_count / 2);
   const int W = s.width, H = s.height;
   Tracer tracer(scene);
@@ -399,9 +334,7 @@ int cmd_bench(std::span<const std::string> argv) {
   Settings s;
   s.scenes = args.positionals;
   if (s.scenes.empty()) throw UsageError("missing SCENE (one or more .json scenes or .obj files)");
-  const auto out = args.get("--out");
-  if (!out || out->empty()) throw UsageError("--out DIR is required");
-  s.out = *out;
+  s.out = folder_option(args, "bench", "");
   s.width = int_option(args, "--width", 16, 16384).value_or(s.width);
   s.height = int_option(args, "--height", 16, 16384).value_or(s.height);
   check_image_size(s.width, s.height);
@@ -414,6 +347,16 @@ int cmd_bench(std::span<const std::string> argv) {
   s.gltf_lights = parse_model_options(args);
   for (const std::string& scene : s.scenes)
     if (!fs::is_regular_file(scene)) throw UsageError(scene + ": file not found or not a regular file");
+  // Every scene loaded and its frame checked before any work: a bad scene named last must not
+  // cost the others' run and leave a report without it.
+  std::vector<Scene> scenes;
+  for (const std::string& path : s.scenes) {
+    scenes.push_back(load_scene_reporting(path, {}, s.width, s.height, 0.f, s.gltf_lights));
+    const int count = scenes.back().frame_count;
+    if (s.frame && *s.frame >= count)
+      throw UsageError("--frame: expected a frame from 0 to " + std::to_string(count - 1) +
+                       " of " + path + ", got " + std::to_string(*s.frame));
+  }
   check_output_folder(s.out);
   {
     std::vector<std::string> outputs = {s.out + "/bench.csv", s.out + "/bench.md"};
@@ -425,8 +368,8 @@ int cmd_bench(std::span<const std::string> argv) {
 
   std::vector<Row> rows;
   std::vector<std::string> names;
-  for (const std::string& path : s.scenes) {
-    std::vector<Row> r = bench_scene(s, path);
+  for (size_t i = 0; i < s.scenes.size(); ++i) {
+    std::vector<Row> r = bench_scene(s, scenes[i], s.scenes[i]);
     if (!r.empty()) names.push_back(r.front().scene);
     rows.insert(rows.end(), r.begin(), r.end());
     // Written after every scene: a long run stopped part way keeps what it measured.

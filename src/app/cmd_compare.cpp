@@ -54,12 +54,13 @@ int cmd_compare(std::span<const std::string> argv) {
   if (auto j = args.get("--json")) {
     if (j->empty()) throw UsageError("--json: expected a file, got \"\"");
     json_path = *j;
+    check_output_file("--json", json_path);
     claim_outputs({json_path}, args.has("--force"));
   }
   const std::string& image_path = args.positionals[0];
   const std::string& reference_path = args.positionals[1];
-  const ImageRGB image = read_rgb(image_path);
-  const ImageRGB reference = read_rgb(reference_path);
+  const ImageRGB image = read_input_rgb(image_path);
+  const ImageRGB reference = read_input_rgb(reference_path);
   if (image.width != reference.width || image.height != reference.height)
     throw UsageError(image_path + " is " + size_text(image.width, image.height) + " but " +
                      reference_path + " is " + size_text(reference.width, reference.height));
@@ -67,7 +68,7 @@ int cmd_compare(std::span<const std::string> argv) {
   ImageF weights;
   std::string weights_source;
   if (auto m = args.get("--map")) {
-    weights = read_grey(*m);
+    weights = read_input_grey(*m);
     if (weights.width != image.width || weights.height != image.height)
       throw UsageError("--map: " + *m + " is " + size_text(weights.width, weights.height) +
                        ", the images " + size_text(image.width, image.height));

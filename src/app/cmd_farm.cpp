@@ -174,6 +174,15 @@ std::vector<int> missing_frames(const OutputPattern& pattern, const FrameRange& 
   return missing;
 }
 
+// The frames a task's --resume would not skip (check_render refused complete frames made with
+// other settings).
+std::vector<int> frames_to_render(const RenderPlan& plan) {
+  std::vector<int> missing;
+  for (int f = plan.frames.first; f <= plan.frames.last; ++f)
+    if (!plan.complete[size_t(f - plan.frames.first)]) missing.push_back(f);
+  return missing;
+}
+
 // The summary from the frames' stats files, printed and written beside the script.
 AnimationSummary write_summary(const RenderPlan& plan, const std::string& job_name,
                                const std::string& job_dir, double wall_s) {
@@ -427,7 +436,7 @@ int cmd_farm(std::span<const std::string> argv) {
   const std::string job_dir = out_dir + "/" + job_name;
   const std::string script_path = job_dir + "/" + job_name + ".sbatch";
 
-  const std::vector<int> missing = missing_frames(plan.pattern, plan.frames);
+  const std::vector<int> missing = frames_to_render(plan);
   const std::string frames_text = frame_range_text(plan.frames);
   if (missing.empty()) {
     std::printf("farm: all %d frames (%s) of %s are complete; nothing to submit\n",

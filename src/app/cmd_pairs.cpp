@@ -43,8 +43,9 @@ constexpr OptionSpec kOptions[] = {
      "frames of animated scenes, one sequence per scene (default 0-23, cut "
      "to the scene's length); still scenes give frame 0"},
     {"--seed", "S", "seed of the order within each pair (default 1)"},
-    {"--width", "W", "render width, 16 to 4096 (default 900)"},
-    {"--height", "H", "render height, 16 to 4096 (default 900)"},
+    {"--width", "W", "render width, 16 to 16384 as bench's (at least 16: the pairs' error metrics "
+                     "include SSIM's 11-pixel window; default 900)"},
+    {"--height", "H", "render height, 16 to 16384 (default 900)"},
     {"--display-width", "W",
      "display width the renders are filtered to (default 2/3 of the "
      "render: 600)"},
@@ -255,11 +256,10 @@ int cmd_pairs(std::span<const std::string> argv) {
     return kExitOk;
   }
   if (args.positionals.empty()) throw UsageError("missing SCENE (one or more .json scenes)");
-  const auto out_opt = args.get("--out");
-  if (!out_opt || out_opt->empty()) throw UsageError("--out DIR is required");
-  const std::string out = *out_opt;
-  const int W = int_option(args, "--width", 16, 4096).value_or(900);
-  const int H = int_option(args, "--height", 16, 4096).value_or(900);
+  const std::string out = folder_option(args, "pairs", "");
+  const int W = int_option(args, "--width", 16, 16384).value_or(900);
+  const int H = int_option(args, "--height", 16, 16384).value_or(900);
+  check_image_size(W, H);
   const int DW = int_option(args, "--display-width", 1, W).value_or(std::max(1, W * 2 / 3));
   const int DH = int_option(args, "--display-height", 1, H).value_or(std::max(1, H * 2 / 3));
   const uint32_t seed = uint32_t(int_option(args, "--seed", 0, 0x7fffffff).value_or(1));
@@ -272,13 +272,19 @@ int cmd_pairs(std::span<const std::string> argv) {
   const ModelOptions gltf_lights = parse_model_options(args);
   for (const std::string& s : args.positionals)
     if (!fs::is_regular_file(s)) throw UsageError(s + ": file not found or not a regular file");
+  // Every scene is loaded and checked before anything is written: a bad one named last must not
+  // leave an experiment without its pair.
+  std::vector<Scene> scenes;
+  for (const std::string& path : args.positionals)
+    scenes.push_back(load_scene_reporting(path, {}, W, H, 0.f, gltf_lights));
   check_output_folder(out);
   claim_outputs({out + "/manifest.json", out + "/manifest.csv", out + "/experiment.html"},
                 args.has("--force"));
 
   std::vector<Pair> pairs;
-  for (const std::string& path : args.positionals) {
-    const Scene scene = load_scene_reporting(path, {}, W, H, 0.f, gltf_lights);
+  for (size_t scene_index = 0; scene_index < scenes.size(); ++scene_index) {
+    const Scene& scene = scenes[scene_index];
+    const std::string& path = args.positionals[scene_index];
     const std::string name = scene.name.empty() ? fs::path(path).stem().string() : scene.name;
     const bool moving = scene.frame_count > 1;
     Pair p;
@@ -333,16 +339,16 @@ int cmd_pairs(std::span<const std::string> argv) {
     }
     p.mean_spp = spp_sum / double(p.frames.size());
     pairs.push_back(p);
-    // Rewritten after every scene: a run stopped part way keeps a manifest of what it made.
-    write_text_file_atomic(out + "/manifest.json",
-                           manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
-    write_text_file_atomic(out + "/manifest.csv", manifest_csv(pairs));
-    std::string page = kExperimentPage;
-    const size_t at = page.find("MANIFEST_JSON");
-    page.replace(at, std::strlen("MANIFEST_JSON"),
-                 manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
-    write_text_file_atomic(out + "/experiment.html", page);
   }
+  // The manifest and the page once every pair is there: an experiment is never run on a part.
+  write_text_file_atomic(out + "/manifest.json",
+                         manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
+  write_text_file_atomic(out + "/manifest.csv", manifest_csv(pairs));
+  std::string page = kExperimentPage;
+  const size_t at = page.find("MANIFEST_JSON");
+  page.replace(at, std::strlen("MANIFEST_JSON"),
+               manifest_json(pairs, seed, W, H, DW, DH, ref_variant, test_variant));
+  write_text_file_atomic(out + "/experiment.html", page);
   if (!quiet)
     std::fprintf(stderr, "selective pairs: %zu pairs -> %s/manifest.json\n", pairs.size(),
                  out.c_str());

@@ -33,9 +33,11 @@
 #include "app/commands.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
+#include "app/render_settings.h"
 #include "app/saliency_options.h"
 #include "app/stats_json.h"
 #include "core/image_io.h"
+#include "core/scene_hash.h"
 #include "core/timing.h"
 #include "denoise/denoise.h"
 #include "eval/image_metrics.h"
@@ -109,14 +111,17 @@ constexpr OptionSpec kRenderOptions[] = {
     {"--map", "FILE",
      "selective: use this saliency map (grey EXR or PNG, values 0 to 1, the "
      "image's size; a run of # is the frame number) instead of computing one"},
-    {"--resume", "", "skip frames whose files are all complete"},
+    {"--resume", "",
+     "skip frames whose files are all there and whose stats.json records these settings "
+     "(scene content, size, sampling, seed, depth, model, denoising); frames made otherwise "
+     "are refused, or rendered again with --force"},
     kForceOption,
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
     {"--out", "PATH",
-     "output EXR; a run of # is the frame number; a folder or PATH/ means "
-     "PATH/<scene>.exr (default out/<scene>.exr, out/<scene>.####.exr for "
-     "several frames)"},
+     "the frame's files, <base>.exr and the others beside it (.exr or .png optional); a run "
+     "of # is the frame number; a folder or PATH/ means PATH/<scene>.exr (default "
+     "out/<scene>.exr, out/<scene>.####.exr when the scene has several frames)"},
     {"--seed", "S", "random seed, 0 to 4294967295 (default 0); with the frame it fixes the image"},
     {"--threads", "N", "worker threads, 0 = all cores (default 0), at most 1024"},
     {"--max-depth", "D",
@@ -143,8 +148,9 @@ const std::string kHelp =
     "out by the map and by each pixel's measured noise, and the result denoised; with\n"
     "--mode uniform every pixel gets --spp samples. Per frame it writes <base>.exr (linear,\n"
     "denoised), <base>.noisy.exr (the raw render), <base>.png (sRGB), <base>.spp.png (samples\n"
-    "per pixel, the maximum white) and <base>.stats.json (written last: its presence marks a\n"
-    "complete frame).\n\noptions:\n";
+    "per pixel, the frame's most white) and <base>.stats.json (written last, with the settings\n"
+    "--resume compares). A scene with several frames gives every frame its number in the\n"
+    "names.\n\noptions:\n";
 
 // The EXR with the feature buffers as named channels (--aovs): the colour as R, G, B, then
 // albedo.R/G/B, normal.X/Y/Z, depth.Z, emitted.R/G/B, variance.Y (the variance of the pixel's
@@ -195,6 +201,7 @@ struct Request {
   AdaptiveOptions adaptive_options;
   saliency::Options model;
   std::string map_arg;
+  std::string model_args;  // the saliency model's options as given ("" = its defaults)
   std::string scene_path;
   std::string out_arg;
   FrameChoice frame_choice;
@@ -218,13 +225,17 @@ void parse_mode(const ParsedArgs& args, Request* r) {
   const char* selective_only[] = {"--min-spp",  "--max-spp",   "--mean-spp", "--smooth",
                                   "--max-jump", "--map",       "--stretch",  "--curve",
                                   "--adaptive", "--allocation"};
+  // Uniform because of --mode uniform, or because --spp alone asks for it: say which.
+  const std::string why_uniform =
+      args.has("--mode") ? "applies to selective sampling, not to --mode uniform"
+                         : "applies to selective sampling, but --spp asks for uniform sampling "
+                           "(the same count in every pixel; a selective budget is --mean-spp)";
   if (!r->selective)
     for (const char* name : selective_only)
-      if (args.has(name)) throw UsageError(std::string(name) + ": applies to --mode selective");
+      if (args.has(name)) throw UsageError(std::string(name) + ": " + why_uniform);
   if (!r->selective)
     for (const OptionSpec& o : saliency_model_option_specs())
-      if (args.has(o.name))
-        throw UsageError(std::string(o.name) + ": applies to --mode selective");
+      if (args.has(o.name)) throw UsageError(std::string(o.name) + ": " + why_uniform);
   r->adaptive = r->selective;
   if (auto a = args.get("--allocation")) {
     if (*a != "adaptive" && *a != "paper")
@@ -286,6 +297,11 @@ Request parse_request(const ParsedArgs& args) {
   r.aovs = args.has("--aovs");
   parse_allocation(args, &r);
   r.model = r.selective ? parse_saliency_model_options(args) : saliency::Options{};
+  for (const OptionSpec& o : saliency_model_option_specs())
+    if (const auto v = args.get(o.name)) {
+      if (!r.model_args.empty()) r.model_args += ' ';
+      r.model_args.append(o.name).append(" ").append(*v);
+    }
   // The counts need the composite alone; render writes no channel map, so none is upsampled.
   r.model.channel_maps = false;
   r.map_arg = args.get("--map").value_or("");
@@ -327,13 +343,87 @@ ImageF read_map(const std::string& path, int width, int height) {
 // stops the command before any work).
 struct Prepared {
   Scene scene;
+  uint64_t content_hash = 0;  // core/scene_hash.h
   double load_s = 0;
   Settings s;
   OutputPattern pattern;
   OutputPattern map_pattern;  // a run of # = frame number
   bool map_per_frame = false;
   std::optional<ImageF> fixed_map;
+  std::vector<bool> skip;  // per frame from frames.first: --resume found it complete
 };
+
+std::string yes_no(bool b) { return b ? "yes" : "no"; }
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+// What stats.json records as the frame's settings, and --resume compares (app/render_settings.h).
+RenderSettings frame_settings(const Request& r, const Prepared& p, int frame) {
+  ContentHash scene;
+  scene.value(p.content_hash);
+  hash_frame_view(p.scene.frame_view(frame), &scene);
+  const Settings& s = p.s;
+  RenderSettings st;
+  st.add("scene", hex64(scene.digest()))
+      .add("width", std::to_string(s.width))
+      .add("height", std::to_string(s.height))
+      .add("mode", r.selective ? "selective" : "uniform");
+  if (r.selective) {
+    const selective::AllocationOptions& a = r.alloc;
+    st.add("allocation", r.adaptive ? "adaptive" : "paper")
+        .add("min_spp", std::to_string(a.min_spp))
+        .add("max_spp", std::to_string(a.max_spp))
+        .add("mean_spp", number_text(a.mean_spp));
+    if (!r.adaptive)
+      st.add("smooth", number_text(a.smooth))
+          .add("max_jump", std::to_string(a.max_jump))
+          .add("stretch", yes_no(a.stretch))
+          .add("curve", a.curve == selective::AllocationOptions::Curve::kSqrt ? "sqrt" : "linear");
+    st.add("map", r.map_arg.empty() ? "saliency" : r.map_arg)
+        .add("model", r.model_args.empty() ? "default" : r.model_args);
+  } else {
+    st.add("spp", std::to_string(s.spp));
+  }
+  st.add("max_depth", std::to_string(s.max_depth))
+      .add("seed", std::to_string(s.seed))
+      .add("denoise", yes_no(r.denoise))
+      .add("aovs", yes_no(r.aovs));
+  return st;
+}
+
+// --resume: which frames are complete and were rendered with these settings (skipped), and a
+// refusal naming the differences for those made otherwise, unless --force renders them again.
+void check_resume(const Request& r, bool force, Prepared* p) {
+  const FrameRange& frames = p->s.frames;
+  p->skip.assign(size_t(frames.count()), false);
+  if (!r.resume) return;
+  std::vector<std::string> mismatched;
+  for (int f = frames.first; f <= frames.last; ++f) {
+    if (!frame_complete(p->pattern, f)) continue;
+    const std::string stats = p->pattern.paths(f).stats_json;
+    std::string why;
+    const std::optional<RenderSettings> was = recorded_settings(stats, &why);
+    if (was) why = was->differences(frame_settings(r, *p, f));
+    if (why.empty())
+      p->skip[size_t(f - frames.first)] = true;
+    else if (!force)
+      mismatched.push_back(stats + ": " + why);
+  }
+  if (mismatched.empty()) return;
+  std::string msg = "--resume: " + std::to_string(mismatched.size()) + " complete frame" +
+                    (mismatched.size() == 1 ? " was" : "s were") +
+                    " rendered with other settings; --force renders ";
+  msg += mismatched.size() == 1 ? "it" : "them";
+  msg += " again, or choose another --out:";
+  const size_t shown = std::min<size_t>(mismatched.size(), 3);
+  for (size_t i = 0; i < shown; ++i) msg += (i ? " | " : " ") + mismatched[i];
+  if (mismatched.size() > shown) msg += " | and " + std::to_string(mismatched.size() - shown) + " more";
+  throw UsageError(msg);
+}
 
 Prepared prepare(const ParsedArgs& args, const Request& r) {
   Prepared p;
@@ -343,6 +433,7 @@ Prepared prepare(const ParsedArgs& args, const Request& r) {
   p.scene = load_scene_reporting(r.scene_path, r.camera, r.width.value_or(0), r.height.value_or(0),
                                  r.model.fps, r.gltf_lights);
   p.load_s = seconds_since(t_load);
+  p.content_hash = scene_content_hash(p.scene);
   const Scene& scene = p.scene;
   Settings& s = p.s;
   s.width = r.width.value_or(scene.settings.width);
@@ -363,6 +454,7 @@ Prepared prepare(const ParsedArgs& args, const Request& r) {
     if (r.denoise) outputs.push_back(fp.noisy_exr);
   }
   claim_outputs(outputs, args.has("--force") || r.resume, ", --resume skips complete frames");
+  check_resume(r, args.has("--force"), &p);
 
   p.map_pattern = split_frame_field(r.map_arg);
   p.map_per_frame = p.map_pattern.digits > 0;
@@ -403,8 +495,12 @@ class FrameRenderer {
     pixels_ = uint64_t(s_.width) * uint64_t(s_.height);
     const uint64_t samples_per_frame =
         pixels_ * uint64_t(r_.selective && r_.alloc.mean_spp > 0 ? r_.alloc.mean_spp : s_.spp);
-    progress_ = std::make_unique<Progress>(!s_.quiet && ::isatty(STDERR_FILENO), s_.frames.count(),
-                                           samples_per_frame);
+    // A bar on a terminal; in a log a line per frame, when there are several.
+    const Progress::Style style = s_.quiet                 ? Progress::Style::kNone
+                                  : ::isatty(STDERR_FILENO) ? Progress::Style::kBar
+                                  : s_.frames.count() > 1   ? Progress::Style::kLines
+                                                            : Progress::Style::kNone;
+    progress_ = std::make_unique<Progress>(style, s_.frames.count(), samples_per_frame);
     on_progress_ = [this](uint64_t done, uint64_t) { progress_->update(done); };
     // Selective: the snapshot, the saliency engine, and each object's time on screen before the
     // first frame (a shard starting at frame N draws 0..N-1 for visibility only, so it gives
@@ -430,10 +526,10 @@ class FrameRenderer {
  private:
   void frame(int f, Totals* totals) {
     const FramePaths paths = p_.pattern.paths(f);
-    if (r_.resume && frame_complete(p_.pattern, f)) {
+    if (p_.skip[size_t(f - s_.frames.first)]) {
       ++totals->skipped;
       if (pipeline_) pipeline_->skip(f);  // its visibility still counts for habituation
-      progress_->frame_finished();
+      progress_->frame_finished(f, "complete, skipped", false);
       return;
     }
     if (r_.resume)  // a run killed while writing this frame left its temporaries beside it
@@ -454,13 +550,14 @@ class FrameRenderer {
     const ImageRGB& final_image = r_.denoise ? denoised : sampled.image;
     const double write_s = write_images(paths, final_image, sampled, features, &record);
     describe(f, paths, set_frame_s, write_s, sampled.stats, &record);
+    record.settings = frame_settings(r_, p_, f).str();
     write_text_file_atomic(paths.stats_json, frame_stats_json(record));
     warn_if_nonfinite(f, sampled.stats);
     totals->trace += sampled.stats;
     totals->set_frame_s += set_frame_s;
     totals->write_s += write_s;
     ++totals->rendered;
-    progress_->frame_finished();
+    progress_->frame_finished(f, "-> " + paths.exr, true);
   }
 
   // The selective frame: the snapshot and its map (or the given one), the counts, and the
@@ -600,14 +697,22 @@ class FrameRenderer {
       write_exr(paths.exr, final_image);
     }
     write_png(paths.png, final_image);
+    // The sample map: white is the most samples a pixel of this frame got (spp_png_white in
+    // stats.json), so a frame's map uses the whole grey range whatever the cap.
     if (r_.selective) {
       ImageF spp_map(s_.width, s_.height);
-      for (size_t i = 0; i < pixels_; ++i) spp_map.pixels[i] = float(sampled.counts.pixels[i]);
-      write_png(paths.spp_png, spp_map, 1.f / float(r_.alloc.max_spp));
+      int most = 1;
+      for (size_t i = 0; i < pixels_; ++i) {
+        spp_map.pixels[i] = float(sampled.counts.pixels[i]);
+        most = std::max(most, int(sampled.counts.pixels[i]));
+      }
+      write_png(paths.spp_png, spp_map, 1.f / float(most));
+      record->spp_png_white = most;
     } else {
-      // The sample map of a uniform render is the same for every frame.
+      // The sample map of a uniform render is the same for every frame, and white.
       if (uniform_spp_map_.empty()) uniform_spp_map_ = ImageF(s_.width, s_.height, float(s_.spp));
       write_png(paths.spp_png, uniform_spp_map_, 1.f / float(s_.spp));
+      record->spp_png_white = s_.spp;
     }
     return seconds_since(t_write);
   }
@@ -675,8 +780,13 @@ void print_summary(const Request& r, const Prepared& p, const Totals& t, double 
       t.skipped ? ", " + std::to_string(t.skipped) + " complete frame" +
                       (t.skipped == 1 ? "" : "s") + " skipped"
                 : "";
+  if (n == 0) {  // --resume found every frame complete
+    std::fprintf(stderr, "selective render: %s, no frame rendered%s in %.2f s -> %s\n",
+                 p.scene.name.c_str(), skipped_text.c_str(), total_s, where.c_str());
+    return;
+  }
   if (r.selective) {
-    const double mean = n ? double(t.trace.samples) / (double(pixels) * n) : 0.0;
+    const double mean = double(t.trace.samples) / (double(pixels) * n);
     std::fprintf(stderr,
                  "selective render: %s, %d frame%s of %dx%d, selective%s %d-%d spp (mean %.2f, "
                  "%.0f%% fewer samples than %d spp)%s in %.2f s (load %.2f s, build %.2f s, "
@@ -690,7 +800,7 @@ void print_summary(const Request& r, const Prepared& p, const Totals& t, double 
                  where.c_str());
   } else {
     std::fprintf(stderr,
-                 "selective render: %s, %d frame%s of %dx%d at %d spp%s in %.2f s (load %.2f s, "
+                 "selective render: %s, %d frame%s of %dx%d, uniform %d spp%s in %.2f s (load %.2f s, "
                  "build %.2f s, trace %.2f s, denoise %.2f s, write %.2f s), %.1f Mrays/s%s -> "
                  "%s\n",
                  p.scene.name.c_str(), n, n == 1 ? "" : "s", s.width, s.height, s.spp,
@@ -720,6 +830,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     plan->width = p.s.width;
     plan->height = p.s.height;
     plan->spp = p.s.spp;
+    plan->complete = p.skip;
     return kExitOk;
   }
   FrameRenderer renderer(r, p, t_start);

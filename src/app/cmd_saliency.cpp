@@ -201,7 +201,7 @@ std::vector<std::string> picture_paths(const std::string& first,
       files.insert(files.end(), found.begin(), found.end());
       continue;
     }
-    if (!std::filesystem::exists(a, ec)) throw IoError("cannot read \"" + a + "\": no such file");
+    if (!std::filesystem::exists(a, ec)) throw UsageError("--image: " + a + ": no such file");
     files.push_back(a);
   }
   return files;
@@ -285,6 +285,26 @@ std::vector<std::string> select_pictures(const ParsedArgs& args, const std::stri
   return files;
 }
 
+// Every picture decodes, before any output is made: a missing, empty, foreign or cut-short file
+// stops the command with all such files named. Each picture is decoded twice (here and for its
+// maps), a small cost beside its maps; in exchange a bad file never leaves a batch half done.
+void check_pictures(const std::vector<std::string>& files) {
+  std::vector<std::string> bad;
+  for (const std::string& f : files) {
+    try {
+      read_rgb(f);
+    } catch (const IoError& e) {
+      bad.push_back(e.what());
+    }
+  }
+  if (bad.empty()) return;
+  std::string msg = "--image: " + std::to_string(bad.size()) + " of " +
+                    std::to_string(files.size()) + " pictures cannot be read, nothing was written:";
+  for (size_t i = 0; i < std::min<size_t>(bad.size(), 3); ++i) msg += (i ? " | " : " ") + bad[i];
+  if (bad.size() > 3) msg += " | and " + std::to_string(bad.size() - 3) + " more";
+  throw UsageError(msg);
+}
+
 // The fixation scorer of --fixations FILE.csv for these pictures; refused when the file has no
 // fixations on any of them.
 FixationScorer make_scorer(const ParsedArgs& args, const std::string& fixations_path,
@@ -340,6 +360,7 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
     sigma_px = parse_number_open("--fixation-sigma", *s, 0, 1000);
   std::vector<std::string> stems;
   const std::vector<std::string> files = select_pictures(args, first, &stems);
+  check_pictures(files);
   std::optional<FixationScorer> scorer;
   if (fixations_path) scorer = make_scorer(args, *fixations_path, sigma_px, files, stems);
 
@@ -371,7 +392,7 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
   sal::Stats st;
   for (size_t i = 0; i < files.size(); ++i) {
     const std::string& file = files[i];
-    const ImageRGB image = read_rgb(file);
+    const ImageRGB image = read_rgb(file);  // decoded once already (check_pictures)
     const std::string base = out_dir + "/" + stems[i];
     sal::Input in;
     in.width = image.width;
@@ -446,8 +467,7 @@ int cmd_saliency(std::span<const std::string> argv) {
   }
   const bool colormap = args.has("--colormap");
   sal::Options o = parse_saliency_model_options(args);
-  const std::string out_dir = args.get("--out").value_or("out");
-  if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
+  const std::string out_dir = folder_option(args, "saliency", "out");
   const bool quiet = args.has("--quiet");
   if (auto file = args.get("--image")) return run_images(args, *file, out_dir, o, colormap, quiet);
   for (const char* image_only :

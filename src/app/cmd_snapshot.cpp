@@ -1,12 +1,13 @@
-// selective snapshot SCENE [--frame N] [--out DIR] [--width W --height H] [--visibility M]
+// selective snapshot SCENE [--frame N | --frames A-B] [--out DIR] [--width W --height H] ...
 //
-// The rasterized preview of one frame, lined up pixel for pixel with the path-traced image: the
+// The rasterized preview of frames, lined up pixel for pixel with the path-traced image: the
 // shaded colour, object ids, linear view depth, screen motion, and per-object visible pixel
 // counts with the snapshot's statistics.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "app/commands.h"
@@ -23,7 +24,8 @@ namespace sel::app {
 namespace {
 
 constexpr OptionSpec kOwnOptions[] = {
-    {"--frame", "N", "frame to draw (default 0)"},
+    {"--frame", "N", "frame to draw (default: frame 0 of a still, every frame of an animation)"},
+    {"--frames", "A-B", "frames A to B inclusive"},
     {"--out", "DIR", "output folder (default out)"},
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
@@ -51,7 +53,7 @@ const std::vector<OptionSpec>& snapshot_options() {
 
 const std::string kHelp =
     "usage: selective snapshot SCENE [options]\n\n"
-    "Rasterizes one frame of SCENE with OSMesa and writes, in the output folder,\n"
+    "Rasterizes frames of SCENE with OSMesa and writes, per frame, in the output folder,\n"
     "<scene>.<frame>.preview.exr/.png (the shaded preview: linear radiance; PNG sRGB),\n"
     "<scene>.<frame>.ids.exr/.png (object index + 1, 0 background; PNG in false colour),\n"
     "<scene>.<frame>.depth.exr/.png (linear view depth; PNG near white, far dark),\n"
@@ -60,81 +62,48 @@ const std::string kHelp =
     "<scene>.<frame>.visibility.json (visible pixels per object, lights, shadow and\n"
     "environment map work, times).\n\noptions:\n";
 
-
-
-}  // namespace
-
-int cmd_snapshot(std::span<const std::string> argv) {
-  const auto t_start = std::chrono::steady_clock::now();
-  const ParsedArgs args = parse_args(argv, snapshot_options());
-  if (args.help) {
-    std::printf("%s%s", kHelp.c_str(), format_options(snapshot_options()).c_str());
-    return kExitOk;
-  }
-  const std::string& scene_path = scene_argument(args);
-  const int frame = int_option(args, "--frame", 0, 1 << 30).value_or(0);
-  const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);
-  const std::optional<int> height_opt = int_option(args, "--height", 1, 16384);
+// What the command line asks of every frame.
+struct SnapshotJob {
+  int width = 0, height = 0;
   VisibilityMethod visibility = VisibilityMethod::kHistogram;
+  SnapshotOptions options;
+  std::string out_dir;
+  bool quiet = false;
+};
+
+// The options that need no scene.
+SnapshotJob parse_job(const ParsedArgs& args) {
+  SnapshotJob job;
   if (auto v = args.get("--visibility")) {
     if (*v == "queries")
-      visibility = VisibilityMethod::kQueries;
+      job.visibility = VisibilityMethod::kQueries;
     else if (*v != "histogram")
       throw UsageError("--visibility: expected histogram or queries, got \"" + std::string(*v) +
                        "\"");
   }
-  const std::string out_dir = args.get("--out").value_or("out");
-  if (out_dir.empty()) throw UsageError("--out: expected a folder, got \"\"");
-  const bool quiet = args.has("--quiet");
-  SnapshotOptions snapshot_options;
-  snapshot_options.max_lights =
-      int_option(args, "--lights", 1, SnapshotOptions::kMaxLights).value_or(32);
-  snapshot_options.shadow_resolution =
-      int_option(args, "--shadow-resolution", 8, 4096).value_or(256);
-  snapshot_options.environment_resolution =
-      int_option(args, "--environment-resolution", 8, 4096).value_or(128);
+  job.out_dir = folder_option(args, "snapshot", "out");
+  job.quiet = args.has("--quiet");
+  SnapshotOptions& o = job.options;
+  o.max_lights = int_option(args, "--lights", 1, SnapshotOptions::kMaxLights).value_or(32);
+  o.shadow_resolution = int_option(args, "--shadow-resolution", 8, 4096).value_or(256);
+  o.environment_resolution = int_option(args, "--environment-resolution", 8, 4096).value_or(128);
   if (auto m = args.get("--shading")) {
     if (*m == "full")
-      snapshot_options.shading_step = 1;
+      o.shading_step = 1;
     else if (*m != "half")
       throw UsageError("--shading: expected half or full, got \"" + *m + "\"");
   }
-  if (auto a = args.get("--ambient")) {
-    snapshot_options.ambient_scale = float(parse_number_from("--ambient", *a, 0.0, 100.0));
-  }
-  const CameraOverrides camera = parse_camera_overrides(args);
+  if (auto a = args.get("--ambient"))
+    o.ambient_scale = float(parse_number_from("--ambient", *a, 0.0, 100.0));
+  return job;
+}
 
-  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
-                                           height_opt.value_or(0), 0.f, parse_model_options(args));
-  if (frame >= scene.frame_count)
-    throw UsageError("--frame: " + std::to_string(frame) + " is past the scene's last frame " +
-                     std::to_string(scene.frame_count - 1));
-  const int width = width_opt.value_or(scene.settings.width);
-  const int height = height_opt.value_or(scene.settings.height);
-  check_image_size(width, height);
-  check_output_folder(out_dir);
-  const std::string base = out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
-  {
-    std::vector<std::string> outputs;
-    for (const char* kind : {"preview", "ids", "depth", "motion"})
-      for (const char* ext : {".exr", ".png"}) outputs.push_back(base + "." + kind + ext);
-    outputs.push_back(base + ".visibility.json");
-    claim_outputs(outputs, args.has("--force"));
-  }
+std::string frame_base(const SnapshotJob& job, const Scene& scene, int frame) {
+  return job.out_dir + "/" + scene.name + "." + zero_padded(frame, 4);
+}
 
-  SnapshotStats stats;
-  SnapshotBuffers b;
-  std::string renderer;
-  try {
-    Snapshot snap(scene, snapshot_options);
-    renderer = snap.renderer();
-    b = snap.render(scene.frame_view(frame), width, height, visibility, &stats);
-  } catch (const GlError& e) {
-    std::fprintf(stderr, "selective snapshot: %s\n", e.what());
-    return kExitFailure;
-  }
-
-  const auto t_write = std::chrono::steady_clock::now();
+// The preview, ids, depth and motion as EXR and as PNGs to look at.
+void write_buffers(const SnapshotBuffers& b, int width, int height, const std::string& base) {
   ImageF ids(width, height), depth(width, height), depth_vis(width, height);
   ImageRGB ids_png(width, height), motion(width, height), motion_png(width, height);
   float dmin = INFINITY, dmax = 0.f, mmax = 0.f;
@@ -168,11 +137,17 @@ int cmd_snapshot(std::span<const std::string> argv) {
   write_png(base + ".depth.png", depth_vis);
   write_exr(base + ".motion.exr", motion);
   write_png(base + ".motion.png", motion_png);
+}
 
+// <base>.visibility.json: the frame's statistics and visible pixels per object; returns the
+// number of visible objects.
+uint64_t write_visibility(const SnapshotJob& job, const Scene& scene, int frame,
+                          const std::string& renderer, const SnapshotBuffers& b,
+                          const SnapshotStats& stats, const std::string& base) {
   JsonObject j;
-  j.add_string("scene", scene.name).add_int("frame", frame).add_int("width", width);
-  j.add_int("height", height);
-  j.add_string("visibility", visibility == VisibilityMethod::kQueries ? "queries" : "histogram");
+  j.add_string("scene", scene.name).add_int("frame", frame).add_int("width", job.width);
+  j.add_int("height", job.height);
+  j.add_string("visibility", job.visibility == VisibilityMethod::kQueries ? "queries" : "histogram");
   j.add_string("renderer", renderer);
   j.add_number("total_s", stats.total_s).add_number("draw_s", stats.draw_s);
   j.add_number("readback_s", stats.readback_s).add_number("shadow_s", stats.shadow_s);
@@ -185,7 +160,7 @@ int cmd_snapshot(std::span<const std::string> argv) {
   j.add_uint("lights_used", stats.lights_used).add_uint("shadow_maps", stats.shadow_maps);
   j.add_uint("shadow_faces", stats.shadow_faces).add_uint("shadow_triangles", stats.shadow_triangles);
   j.add_uint("sun_maps", stats.sun_maps);
-  j.add_string("shading", snapshot_options.shading_step == 1 ? "full" : "half");
+  j.add_string("shading", job.options.shading_step == 1 ? "full" : "half");
   j.add_uint("pixels_shaded", stats.pixels_shaded);
   j.add_uint("environment_maps", stats.environment_maps)
       .add_uint("environment_triangles", stats.environment_triangles);
@@ -199,18 +174,77 @@ int cmd_snapshot(std::span<const std::string> argv) {
   }
   j.add_uint("visible_objects", visible_objects);
   write_text_file_atomic(base + ".visibility.json", j.str());
-  if (!quiet)
-    std::fprintf(stderr,
-                 "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, %u of %u "
-                 "lights used, %u shadow faces, %u environment maps, %u planar mirrors; preview "
-                 "%.1f ms (G-buffer %.1f, shadows %.1f, reflections %.1f, shading %.1f), write "
-                 "%.2f s, total %.2f s -> %s.*\n",
-                 scene.name.c_str(), frame, width, height, (unsigned long long)visible_objects,
-                 scene.objects.size(), stats.lights_used, stats.lights, stats.shadow_faces,
-                 stats.environment_maps, stats.planar_mirrors, 1e3 * stats.total_s,
-                 1e3 * (stats.draw_s + stats.readback_s), 1e3 * stats.shadow_s,
-                 1e3 * stats.environment_s, 1e3 * stats.shade_s, seconds_since(t_write),
-                 seconds_since(t_start), base.c_str());
+  return visible_objects;
+}
+
+
+
+}  // namespace
+
+int cmd_snapshot(std::span<const std::string> argv) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const ParsedArgs args = parse_args(argv, snapshot_options());
+  if (args.help) {
+    std::printf("%s%s", kHelp.c_str(), format_options(snapshot_options()).c_str());
+    return kExitOk;
+  }
+  const std::string& scene_path = scene_argument(args);
+  const FrameChoice frame_choice = parse_frame_choice(args);
+  const std::optional<int> width_opt = int_option(args, "--width", 1, 16384);
+  const std::optional<int> height_opt = int_option(args, "--height", 1, 16384);
+  SnapshotJob job = parse_job(args);
+  const CameraOverrides camera = parse_camera_overrides(args);
+
+  const Scene scene = load_scene_reporting(scene_path, camera, width_opt.value_or(0),
+                                           height_opt.value_or(0), 0.f, parse_model_options(args));
+  const FrameRange frames = select_frames(frame_choice, args, scene);
+  job.width = width_opt.value_or(scene.settings.width);
+  job.height = height_opt.value_or(scene.settings.height);
+  check_image_size(job.width, job.height);
+  check_output_folder(job.out_dir);
+  {
+    std::vector<std::string> outputs;
+    for (int f = frames.first; f <= frames.last; ++f) {
+      const std::string base = frame_base(job, scene, f);
+      for (const char* kind : {"preview", "ids", "depth", "motion"})
+        for (const char* ext : {".exr", ".png"}) outputs.push_back(base + "." + kind + ext);
+      outputs.push_back(base + ".visibility.json");
+    }
+    claim_outputs(outputs, args.has("--force"));
+  }
+
+  std::unique_ptr<Snapshot> snap;
+  try {
+    snap = std::make_unique<Snapshot>(scene, job.options);
+  } catch (const GlError& e) {
+    throw IoError(std::string("the snapshot needs OpenGL: ") + e.what());
+  }
+  for (int f = frames.first; f <= frames.last; ++f) {
+    const auto t_frame = std::chrono::steady_clock::now();
+    SnapshotStats stats;
+    const SnapshotBuffers b =
+        snap->render(scene.frame_view(f), job.width, job.height, job.visibility, &stats);
+    const auto t_write = std::chrono::steady_clock::now();
+    const std::string base = frame_base(job, scene, f);
+    write_buffers(b, job.width, job.height, base);
+    const uint64_t visible_objects =
+        write_visibility(job, scene, f, snap->renderer(), b, stats, base);
+    if (!job.quiet)
+      std::fprintf(stderr,
+                   "selective snapshot: %s frame %d, %dx%d, %llu of %zu objects visible, %u of %u "
+                   "lights used, %u shadow faces, %u environment maps, %u planar mirrors; preview "
+                   "%.1f ms (G-buffer %.1f, shadows %.1f, reflections %.1f, shading %.1f), write "
+                   "%.2f s, frame %.2f s -> %s.*\n",
+                   scene.name.c_str(), f, job.width, job.height,
+                   (unsigned long long)visible_objects, scene.objects.size(), stats.lights_used,
+                   stats.lights, stats.shadow_faces, stats.environment_maps, stats.planar_mirrors,
+                   1e3 * stats.total_s, 1e3 * (stats.draw_s + stats.readback_s),
+                   1e3 * stats.shadow_s, 1e3 * stats.environment_s, 1e3 * stats.shade_s,
+                   seconds_since(t_write), seconds_since(t_frame), base.c_str());
+  }
+  if (!job.quiet && frames.count() > 1)
+    std::fprintf(stderr, "selective snapshot: %s, %d frames in %.2f s -> %s\n", scene.name.c_str(),
+                 frames.count(), seconds_since(t_start), job.out_dir.c_str());
   return kExitOk;
 }
 

@@ -11,6 +11,7 @@
 
 #include "app/cli.h"
 #include "app/output_paths.h"
+#include "core/image.h"
 #include "core/scene_load.h"
 
 namespace sel::app {
@@ -45,6 +46,9 @@ struct RenderPlan {
   OutputPattern pattern;
   bool selective = true;
   int width = 0, height = 0, spp = 0;  // spp: uniform's count, selective's --max-spp
+  // Per frame from frames.first, with --resume: complete, with these settings (what a task's
+  // --resume will skip). All false without --resume.
+  std::vector<bool> complete;
 };
 void check_render(std::span<const std::string> args, RenderPlan* plan);
 
@@ -85,8 +89,8 @@ struct FrameChoice {
 };
 FrameChoice parse_frame_choice(const ParsedArgs& args);
 // The frames to work on: the choice checked against the scene, or by default frame 0 of a still
-// and every frame of an animation. *several: a range was asked for or the default covers more
-// than one frame (output names then carry frame numbers).
+// and every frame of an animation. *several: the names carry frame numbers, because the scene
+// has more than one frame or a range was asked for.
 FrameRange select_frames(const FrameChoice& choice, const ParsedArgs& args, const Scene& scene,
                          bool* several = nullptr);
 
@@ -102,6 +106,23 @@ Scene load_scene_reporting(const std::string& path, const CameraOverrides& camer
 // An integer option in [lo, hi], if given (UsageError naming the option otherwise).
 std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int64_t lo,
                               int64_t hi);
+
+// The --out of a command that writes a set of files into a folder (snapshot, saliency, bench,
+// pairs, analyze): its value, or `fallback` when not given (empty: --out is required). A value
+// that looks like a file (an image, JSON, CSV, Markdown, SVG or HTML extension, or a run of #)
+// is refused with a UsageError, unless it is an existing folder: render and farm take file
+// patterns, these commands do not, and a folder named x.exr is never what was meant.
+std::string folder_option(const ParsedArgs& args, std::string_view command,
+                          std::string_view fallback);
+
+// An input picture: read_rgb/read_grey with a file that is missing, empty, not an image or cut
+// short turned into a UsageError ("cannot read "a.exr": ..."), bad input rather than failed work.
+ImageRGB read_input_rgb(const std::string& path);
+ImageF read_input_grey(const std::string& path);
+
+// An output file named by `option` (e.g. --json): its folder must exist and be writable, checked
+// before the work so that the results are not computed and then lost.
+void check_output_file(std::string_view option, const std::string& path);
 
 // Creates the output folder and a probe file in it, so that a read-only or full location is
 // reported before the work rather than after (UsageError pointing at --out).

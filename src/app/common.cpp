@@ -1,6 +1,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -98,13 +100,14 @@ FrameRange select_frames(const FrameChoice& choice, const ParsedArgs& args, cons
                                 std::to_string(scene.frame_count) +
                                 (scene.frame_count == 1 ? " frame)" : " frames)");
   FrameRange frames{0, scene.animated() ? last : 0};
-  bool range = frames.count() > 1;
+  // A frame of a scene with several frames always carries its number, however it was chosen,
+  // so frames rendered one at a time never overwrite each other or pass for one another.
+  bool range = scene.frame_count > 1;
   if (choice.frame) {
     if (*choice.frame > last)
       throw UsageError("--frame: expected a frame " + available + ", got \"" +
                        *args.get("--frame") + "\"");
     frames = {*choice.frame, *choice.frame};
-    range = false;
   } else if (choice.range) {
     if (choice.range->last > last)
       throw UsageError("--frames: expected frames " + available + ", got \"" +
@@ -146,6 +149,77 @@ std::optional<int> int_option(const ParsedArgs& args, std::string_view name, int
   return std::nullopt;
 }
 
+std::string folder_option(const ParsedArgs& args, std::string_view command,
+                          std::string_view fallback) {
+  const std::optional<std::string> given = args.get("--out");
+  if (!given) {
+    if (fallback.empty()) throw UsageError("--out DIR is required");
+    return std::string(fallback);
+  }
+  const std::string& out = *given;
+  if (out.empty()) throw UsageError("--out: expected a folder, got \"\"");
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) return out;
+  const fs::path last = fs::path(out).filename();
+  std::string ext = last.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  static constexpr std::string_view kFileExtensions[] = {
+      ".exr", ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga",
+      ".json", ".csv", ".md", ".svg", ".html", ".txt"};
+  const bool file_like = std::find(std::begin(kFileExtensions), std::end(kFileExtensions), ext) !=
+                         std::end(kFileExtensions);
+  if (file_like || last.string().find('#') != std::string::npos)
+    throw UsageError("--out: names the folder " + std::string(command) +
+                     " writes its files into (only render and farm take a file name or a # "
+                     "pattern), got \"" + out + "\"");
+  return out;
+}
+
+ImageRGB read_input_rgb(const std::string& path) {
+  try {
+    return read_rgb(path);
+  } catch (const IoError& e) {
+    throw UsageError(e.what());
+  }
+}
+
+ImageF read_input_grey(const std::string& path) {
+  try {
+    return read_grey(path);
+  } catch (const IoError& e) {
+    throw UsageError(e.what());
+  }
+}
+
+namespace {
+
+// Whether a file can be created in `dir` (an existing folder), by creating and removing one.
+bool folder_writable(const std::string& dir, std::string* why) {
+  const std::string probe = dir + "/.selective-probe-" + std::to_string(::getpid());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    *why = std::strerror(errno);
+    return false;
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return true;
+}
+
+}  // namespace
+
+void check_output_file(std::string_view option, const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  const std::string dir = parent.empty() ? "." : parent.string();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw UsageError(std::string(option) + ": the folder \"" + dir + "\" of \"" + path +
+                     "\" does not exist");
+  std::string why;
+  if (!folder_writable(dir, &why))
+    throw UsageError(std::string(option) + ": cannot write to the folder \"" + dir + "\": " + why);
+}
+
 // Creates the output folder and a probe file in it, so that a read-only or full location is
 // reported before minutes of rendering rather than after.
 void check_output_folder(const std::string& folder) {
@@ -158,13 +232,10 @@ void check_output_folder(const std::string& folder) {
   if (!fs::is_directory(dir, ec))
     throw UsageError("the output folder \"" + dir +
                      "\" is not a folder (choose another with --out)");
-  const std::string probe = dir + "/.selective-probe-" + std::to_string(::getpid());
-  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw UsageError("cannot write to the output folder \"" + dir + "\": " + std::strerror(errno) +
+  std::string why;
+  if (!folder_writable(dir, &why))
+    throw UsageError("cannot write to the output folder \"" + dir + "\": " + why +
                      " (choose another with --out)");
-  ::close(fd);
-  ::unlink(probe.c_str());
 }
 
 bool frame_complete(const OutputPattern& pattern, int frame) {

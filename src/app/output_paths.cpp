@@ -90,15 +90,16 @@ OutputPattern make_output_pattern(std::string_view out, std::string_view scene_n
                                                         : out.substr(0, slash + 1));
   std::string file(slash == std::string_view::npos ? out : out.substr(slash + 1));
 
+  // The extension of one of the frame's images picks their shared base name; any other image
+  // format is refused, since render writes EXR and PNG only.
   const std::string ext = lower(extension(file));
-  static constexpr std::array<std::string_view, 8> kOtherImages = {
-      ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga"};
+  static constexpr std::array<std::string_view, 7> kOtherImages = {
+      ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga"};
   if (std::find(kOtherImages.begin(), kOtherImages.end(), ext) != kOtherImages.end())
-    throw UsageError(
-        "--out: names the EXR (the PNG, sample map and stats are written beside "
-        "it), so it must end in .exr or have no extension, got \"" +
-        std::string(out) + "\"");
-  if (ext == ".exr") file.resize(file.size() - ext.size());
+    throw UsageError("--out: names the frame's files (<base>.exr, <base>.png, <base>.spp.png, "
+                     "<base>.stats.json), so it ends in .exr, .png or no extension, got \"" +
+                     std::string(out) + "\"");
+  if (ext == ".exr" || ext == ".png") file.resize(file.size() - ext.size());
 
   if (file.find('#') != std::string::npos) {
     p = split_frame_field(dir + file);

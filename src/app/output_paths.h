@@ -1,14 +1,15 @@
 // Output file names for rendered frames. Pure functions (the one fact they need from the file
 // system, whether --out names an existing directory, is passed in) so the rules are unit-tested.
 //
-// Rules for `--out PATH` (PATH names the EXR; the other files are written beside it):
-// - not given: out/<scene>.exr for one frame, out/<scene>.####.exr for a frame range;
+// Rules for `--out PATH` in render and farm (PATH names the frame's files; every other command's
+// --out is a folder, folder_option in app/commands.h):
+// - not given: out/<scene>.exr, or out/<scene>.####.exr when the scene has several frames;
 // - an existing directory, or ending in '/': PATH/<scene>.exr (or PATH/<scene>.####.exr);
 // - a run of '#' in the file name (the last run, if several) is replaced by the frame number,
 //   zero-padded to the run's length (wider numbers are not cut);
-// - a range without '#' gets ".####" inserted before the extension;
-// - ".exr" is optional; another image extension (.png, .jpg, ...) is refused, since the EXR, the
-//   PNG and the sample map must share one base name.
+// - a scene with several frames (or a range) without '#' gets ".####" before the extension;
+// - ".exr" or ".png" is optional and only names the base; another image extension (.jpg, ...)
+//   is refused, since render writes EXR and PNG only.
 // Each frame writes <base>.exr, <base>.png, <base>.spp.png and <base>.stats.json, and when the
 // frame is denoised its raw render as <base>.noisy.exr.
 #pragma once

@@ -45,16 +45,32 @@ bool ProgressThrottle::due(double elapsed_s) {
   return true;
 }
 
-Progress::Progress(bool enabled, int frame_count, uint64_t samples_per_frame)
-    : enabled_(enabled),
+std::string format_frame_line(int frame, int done, int count, std::string_view note,
+                              double frame_s, double elapsed_s, double eta_s) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "selective render: frame %d (%d/%d) ", frame, done, count);
+  std::string line = buf;
+  line += note;
+  if (frame_s >= 0) {
+    std::snprintf(buf, sizeof buf, " in %.2f s", frame_s);
+    line += buf;
+  }
+  line += ", elapsed " + format_duration(elapsed_s);
+  if (eta_s >= 0) line += ", ETA " + format_duration(eta_s);
+  return line;
+}
+
+Progress::Progress(Style style, int frame_count, uint64_t samples_per_frame)
+    : style_(style),
       frame_count_(frame_count),
       samples_per_frame_(samples_per_frame),
-      start_(std::chrono::steady_clock::now()) {}
+      start_(std::chrono::steady_clock::now()),
+      frame_start_(start_) {}
 
 Progress::~Progress() { clear(); }
 
 void Progress::update(uint64_t samples_done_in_frame) {
-  if (!enabled_) return;
+  if (style_ != Style::kBar) return;
   const double elapsed = seconds_since(start_);
   if (!throttle_.due(elapsed)) return;
   ProgressState s;
@@ -69,8 +85,26 @@ void Progress::update(uint64_t samples_done_in_frame) {
   drawn_ = true;
 }
 
-void Progress::frame_finished() {
+void Progress::frame_finished(int frame, std::string_view note, bool rendered) {
   ++frames_done_;
+  const double frame_s = seconds_since(frame_start_);
+  frame_start_ = std::chrono::steady_clock::now();
+  if (rendered) {
+    ++frames_rendered_;
+    rendered_s_ += frame_s;
+  }
+  if (style_ == Style::kLines) {
+    // The ETA from the rendered frames' mean: skipped frames took no time.
+    const int to_come = frame_count_ - frames_done_;
+    const double eta =
+        frames_rendered_ > 0 && to_come > 0 ? rendered_s_ / frames_rendered_ * to_come : -1.0;
+    const std::string line = format_frame_line(frame, frames_done_, frame_count_, note,
+                                               rendered ? frame_s : -1.0, seconds_since(start_),
+                                               eta);
+    std::fprintf(stderr, "%s\n", line.c_str());
+    std::fflush(stderr);
+    return;
+  }
   update(0);
 }
 

@@ -1,11 +1,14 @@
-// A one-line progress bar on stderr for long renders. It stays silent for the first second (short
-// renders and tests print nothing), redraws at most ten times a second (a terminal that scrolls
-// costs real time), and erases itself at the end so the summary line stands alone.
+// Progress of a long render on stderr. On a terminal, a one-line bar: silent for the first
+// second (short renders and tests print nothing), redrawn at most ten times a second (a terminal
+// that scrolls costs real time), and erased at the end so the summary line stands alone. In a
+// log (stderr not a terminal: nohup, a farm task, CI), one line per finished frame with the
+// elapsed time and an ETA, as Blender prints one per saved frame.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace sel::app {
 
@@ -36,10 +39,16 @@ class ProgressThrottle {
   double last_s_ = -1e300;
 };
 
+// "selective render: frame 3 (2/10) -> out/a.0003.exr in 1.20 s, elapsed 0:05, ETA 0:20";
+// frame_s < 0 (a skipped frame) and eta_s < 0 (nothing to estimate from, or nothing left) are
+// left out.
+std::string format_frame_line(int frame, int done, int count, std::string_view note,
+                              double frame_s, double elapsed_s, double eta_s);
+
 class Progress {
  public:
-  // `enabled` is false for --quiet and when stderr is not a terminal; then nothing is printed.
-  Progress(bool enabled, int frame_count, uint64_t samples_per_frame);
+  enum class Style { kNone, kBar, kLines };
+  Progress(Style style, int frame_count, uint64_t samples_per_frame);
   ~Progress();
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
@@ -48,17 +57,21 @@ class Progress {
   // The current frame's sample count, once known (selective frames differ); the ETA takes the
   // frames still to come as this size.
   void set_samples_per_frame(uint64_t samples) { samples_per_frame_ = samples; }
-  void frame_finished();
-  void clear();  // erases the line if one was drawn
+  // `note` is what a line says of the frame: where it went, or that it was skipped (a skipped
+  // frame does not count towards the ETA's mean).
+  void frame_finished(int frame, std::string_view note, bool rendered);
+  void clear();  // erases the bar if one was drawn
 
  private:
-  bool enabled_;
+  Style style_;
   int frame_count_;
   uint64_t samples_per_frame_;
   int frames_done_ = 0;
+  int frames_rendered_ = 0;
+  double rendered_s_ = 0;  // wall time of the rendered frames
   bool drawn_ = false;
   ProgressThrottle throttle_;
-  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point start_, frame_start_;
 };
 
 }  // namespace sel::app

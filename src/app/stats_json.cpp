@@ -26,9 +26,11 @@ std::string frame_stats_json(const FrameStats& s) {
       .add_string("mode", s.mode)
       .add_int("frame", s.frame)
       .add_int("width", s.width)
-      .add_int("height", s.height)
-      .add_int("spp", s.spp)
-      .add_int("max_depth", s.max_depth)
+      .add_int("height", s.height);
+  // Uniform: the count of every pixel. A selective frame's counts are min_spp, max_spp and
+  // mean_spp below; one "spp" there would be read as its count.
+  if (s.mode != "selective") j.add_int("spp", s.spp);
+  j.add_int("max_depth", s.max_depth)
       .add_uint("seed", s.seed)
       .add_int("threads", s.threads)
       .add_number("load_s", s.load_s)
@@ -49,7 +51,9 @@ std::string frame_stats_json(const FrameStats& s) {
       .add_int("first_nonfinite_y", s.trace.first_nonfinite_y)
       .add_string("exr", s.exr)
       .add_string("png", s.png)
-      .add_string("spp_png", s.spp_png);
+      .add_string("spp_png", s.spp_png)
+      .add_int("spp_png_white", s.spp_png_white)
+      .add_string("settings", s.settings);
   if (s.mode == "selective") {
     j.add_number("snapshot_s", s.snapshot_s)
         .add_number("saliency_s", s.saliency_s)

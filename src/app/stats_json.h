@@ -3,13 +3,16 @@
 // subtle part, escaping, is tested on its own.
 //
 // <base>.stats.json keys (times in seconds, wall clock):
-//   scene, scene_path, mode, frame, width, height, spp, max_depth, seed, threads (threads used,
+//   scene, scene_path, mode, frame, width, height, spp (uniform only: every pixel's count),
+//   max_depth, seed, threads (threads used,
 //   after resolving 0 = all cores), load_s and build_s (once per run: scene load, BVH build; the
 //   same in every frame's file), set_frame_s, trace_s, write_s (images of this frame), total_s
 //   (wall time from the start of the run to the end of this frame's images), samples,
 //   camera_rays, extension_rays, shadow_rays, rays, rays_per_s, nonfinite_samples,
 //   nonfinite_pixels, first_nonfinite_x, first_nonfinite_y (-1 when none),
-//   exr, png, spp_png (file names); in selective mode also snapshot_s, saliency_s,
+//   exr, png, spp_png (file names), spp_png_white (the count the sample map draws white: the
+//   most any pixel of the frame got), settings (what --resume compares: "key=value; ..." of
+//   the scene's content hash and every setting that changes the frame); in selective mode also snapshot_s, saliency_s,
 //   allocation_s, min_spp, max_spp, mean_spp, samples_saved, fixed_pixels, map, channels,
 //   lights_used, shadow_maps, environment_maps, motion_pass ("yes", or "no" when nothing moved
 //   since the previous frame: the snapshot then draws no motion).
@@ -48,6 +51,8 @@ struct FrameStats {
   double total_s = 0;
   TraceStats trace;  // trace_s and ray counts
   std::string exr, png, spp_png;
+  int spp_png_white = 0;  // <base>.spp.png's scale: this count is white, 0 black
+  std::string settings;   // render_settings (app/render_settings.h): what --resume compares
   // Selective mode only (written when mode is "selective"): the stages before the trace, the
   // allocation, and what was skipped.
   double snapshot_s = 0, saliency_s = 0, allocation_s = 0;

@@ -126,12 +126,56 @@ struct RawImage {
 };
 
 // Opens `path` and checks its size against the readers' limits.
+// libpng prints a damaged file's errors straight to stderr ("libpng error: IDAT: ..."), and
+// OpenImageIO prints at exit the errors nobody fetched. Our message already says what went
+// wrong, once, so stderr is muted while a file is decoded (from the first reader in to the last
+// out, so readers on several threads nest) and every failure's error is fetched.
+class MutedStderr {
+ public:
+  MutedStderr() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (count()++ > 0) return;
+    std::fflush(stderr);
+    saved() = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved() >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~MutedStderr() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (--count() > 0) return;
+    if (saved() >= 0) {
+      ::dup2(saved(), STDERR_FILENO);
+      ::close(saved());
+    }
+  }
+  MutedStderr(const MutedStderr&) = delete;
+  MutedStderr& operator=(const MutedStderr&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& count() {
+    static int n = 0;
+    return n;
+  }
+  static int& saved() {
+    static int fd = -1;
+    return fd;
+  }
+};
+
 std::unique_ptr<OIIO::ImageInput> open_checked(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
+  std::unique_ptr<OIIO::ImageInput> in;
+  {
+    const MutedStderr muted;
+    in = OIIO::ImageInput::open(path);
+  }
   if (!in) {
-    std::string msg = OIIO::geterror();
-    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
-    throw IoError("cannot read " + quoted(path) + ": " + (msg.empty() ? "cannot open" : msg));
+    const std::string msg = OIIO::geterror();
+    throw IoError("cannot read " + quoted(path) + ": " + (msg.empty() ? "cannot open" : one_line(msg)));
   }
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth != 1 ||
@@ -164,10 +208,22 @@ RawImage read_raw(const std::string& path, int max_channels, bool single_channel
   img.srgb = integer && !tagged_linear && !(single_channel_is_data && spec.nchannels == 1);
 
   img.pixels.resize(size_t(img.width) * size_t(img.height) * size_t(img.channels));
-  if (!in->read_image(0, 0, 0, img.channels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
-    std::string msg = in->geterror();
-    while (!msg.empty() && msg.back() == '\n') msg.pop_back();
-    throw IoError("cannot read " + quoted(path) + ": " + msg);
+  // A truncated JPEG or PNG decodes "successfully" with the missing rows grey, and says so only
+  // as an error message left on the reader: a picture with one is refused, not used.
+  bool read = false;
+  {
+    const MutedStderr muted;
+    read = in->read_image(0, 0, 0, img.channels, OIIO::TypeDesc::FLOAT, img.pixels.data());
+  }
+  if (!read || in->has_error()) {
+    const std::string msg = one_line(in->geterror());  // a damaged file's errors, one line
+    {
+      // Closing a damaged file raises more errors, which the reader would print as it goes.
+      const MutedStderr muted;
+      in.reset();
+      OIIO::geterror();  // the global copy: fetched, so not printed at exit
+    }
+    throw IoError("cannot read " + quoted(path) + ": " + (msg.empty() ? "cannot decode" : msg));
   }
   in->close();
   return img;

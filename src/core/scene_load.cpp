@@ -4,6 +4,7 @@
 #include "core/scene_load.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cfloat>
 #include <filesystem>
 #include <fstream>
@@ -1061,6 +1062,24 @@ Scene parse_scene_json(std::string_view text, const std::string& path,
   return JsonLoader(path, options, warnings).load(text);
 }
 
+namespace {
+
+// What a file that is not a scene is, from its first bytes ("" when nothing is recognised).
+std::string known_file_kind(std::string_view head) {
+  const auto starts = [&](std::string_view magic) { return head.substr(0, magic.size()) == magic; };
+  if (starts("\x89PNG")) return "a PNG image";
+  if (starts("\xff\xd8\xff")) return "a JPEG image";
+  if (starts("\x76\x2f\x31\x01")) return "an OpenEXR image";
+  if (starts("II*") || starts("MM\0*")) return "a TIFF image";
+  if (starts("#?RADIANCE") || starts("#?RGBE")) return "a Radiance HDR image";
+  if (starts("glTF")) return "a binary glTF file without the .glb extension";
+  if (starts("%PDF")) return "a PDF document";
+  if (starts("PK\x03\x04")) return "a ZIP archive";
+  return {};
+}
+
+}  // namespace
+
 Scene load_scene(const std::string& path, const SceneLoadOptions& options,
                  std::vector<std::string>* warnings) {
   if (has_gltf_extension(path)) return load_bare_gltf(path, options, warnings);
@@ -1069,7 +1088,19 @@ Scene load_scene(const std::string& path, const SceneLoadOptions& options,
                      ": --camera NAME chooses among a glTF file's cameras; this scene has "
                      "one camera");
   if (has_obj_extension(path)) return load_bare_obj(path, options, warnings);
-  return parse_scene_json(read_scene_file(path), path, options, warnings);
+  const std::string text = read_scene_file(path);
+  // A picture or another file given as SCENE gets what it is, not a JSON parser's complaint
+  // about its first byte; a file with another extension is still read when it looks like JSON.
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  const bool looks_json = first != std::string::npos &&
+                          (text[first] == '{' || text.compare(first, 3, "\xef\xbb\xbf") == 0);
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const std::string kind = known_file_kind(text);
+  if (!kind.empty() || (!looks_json && ext != ".json" && !text.empty()))
+    throw SceneError(path + ": not a scene" + (kind.empty() ? "" : " (it is " + kind + ")") +
+                     "; a scene is a .json scene, an .obj mesh, or a .gltf or .glb file");
+  return parse_scene_json(text, path, options, warnings);
 }
 
 }  // namespace sel

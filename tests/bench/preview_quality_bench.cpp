@@ -126,7 +126,7 @@ std::vector<Scene> load_scenes(const Settings& s) {
 ImageRGB trace_reference(Tracer& tracer, const Scene& scene, const Settings& s, double* trace_s) {
   const int passes = (s.spp + kMaxPassSpp - 1) / kMaxPassSpp;
   const uint64_t total = uint64_t(s.width) * uint64_t(s.height) * uint64_t(s.spp);
-  app::Progress progress(::isatty(STDERR_FILENO), 1, total);
+  app::Progress progress(::isatty(STDERR_FILENO) ? app::Progress::Style::kBar : app::Progress::Style::kNone, 1, total);
   TraceOptions options;
   options.max_depth = scene.settings.max_depth;
   ImageRGB sum(s.width, s.height);
