@@ -43,7 +43,9 @@ endif()
 # One library per part, each linked only to what it may use, so the build keeps the design's
 # dependency direction: core <- eval, tracer, snapshot, saliency, denoise <- selective <- app.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
-list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
+list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io_module.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io_loader.cpp)
 add_library(sel_core STATIC ${CORE_SOURCES})
 target_include_directories(sel_core PUBLIC src)
 target_link_libraries(sel_core PUBLIC glm::glm PRIVATE ${TINYGLTF_LIBRARY})
@@ -51,6 +53,23 @@ target_include_directories(sel_core PRIVATE ${TINYGLTF_INCLUDE_DIR})
 
 add_library(sel_core_io STATIC src/core/image_io.cpp)
 target_link_libraries(sel_core_io PUBLIC sel_core PRIVATE OpenImageIO::OpenImageIO)
+
+# The selective binary loads OpenImageIO only when it first reads or writes an image: linked, it
+# pulls in about 260 shared libraries (its codecs' OpenCV, FFmpeg, GDAL, OpenVDB, DCMTK...) that
+# cost 0.35 s of CPU and 130 MB at every start, --version and info included (docs/benchmarks.md,
+# "Start-up"). image_io.cpp goes into a module beside the binary, and the binary gets
+# image_io.h's functions from image_io_loader.cpp, which opens the module at the first call.
+# Tests and benchmarks keep linking sel_core_io.
+add_library(selective_image_io MODULE src/core/image_io.cpp src/core/image_io_module.cpp
+            src/core/colour.cpp)
+target_include_directories(selective_image_io PRIVATE src)
+target_link_libraries(selective_image_io PRIVATE glm::glm OpenImageIO::OpenImageIO)
+# Its own definitions bind inside it, whatever the binary that loads it defines.
+target_link_options(selective_image_io PRIVATE LINKER:-Bsymbolic)
+set_target_properties(selective_image_io PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY
+                      ${CMAKE_BINARY_DIR})
+add_library(sel_core_io_loader OBJECT src/core/image_io_loader.cpp)
+target_link_libraries(sel_core_io_loader PUBLIC sel_core ${CMAKE_DL_LIBS})
 
 file(GLOB TRACER_SOURCES CONFIGURE_DEPENDS tracer/*.cpp)
 add_library(sel_tracer STATIC ${TRACER_SOURCES})
@@ -98,7 +117,12 @@ add_library(sel_app STATIC ${APP_SOURCES})
 target_link_libraries(sel_app PUBLIC sel_core sel_core_io sel_eval sel_selective PRIVATE embree TBB::tbb)
 
 add_executable(selective src/app/main.cpp)
-target_link_libraries(selective PRIVATE sel_app)
+# The loader's objects come first, so image_io.h's functions are its and sel_core_io's
+# image_io.o is never pulled in; --as-needed then drops OpenImageIO (and any other library the
+# binary does not call) from its start-up.
+target_link_libraries(selective PRIVATE sel_core_io_loader sel_app)
+target_link_options(selective PRIVATE LINKER:--as-needed)
+add_dependencies(selective selective_image_io)
 set_target_properties(selective PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 if(SELECTIVE_TESTS)
