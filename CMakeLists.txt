@@ -128,6 +128,10 @@ set_target_properties(selective PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINA
 if(SELECTIVE_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # The binary starts without OpenImageIO (it loads selective_image_io.so at its first image):
+  # linked again, directly or through another library, it would cost every start 0.35 s.
+  add_test(NAME startup.Binary.LoadsNoOpenImageIOAtStart
+           COMMAND sh -c "! ldd $<TARGET_FILE:selective> | grep OpenImageIO")
 endif()
 
 # The fuzz targets need clang (libFuzzer, AddressSanitizer, UBSan) while the rest is built with
