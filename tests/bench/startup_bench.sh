@@ -4,9 +4,9 @@
 # binary loads. Public tools only (bash's EPOCHREALTIME, /usr/bin/time, ldd). Run on an idle machine, from
 # the repository root:
 #   bash tests/bench/startup_bench.sh [BINARY] [N]        (BINARY defaults to build/selective)
-#   bash tests/bench/startup_bench.sh --deps [N]
-# --deps instead times an empty C program (int main(){return 0;}) linked to each of the binary's
-# direct dependencies alone, then to all of them, then to none: what each one costs at start-up
+#   bash tests/bench/startup_bench.sh --deps [BINARY] [N]
+# --deps instead times an empty C program (int main(){return 0;}) linked to none of the
+# binary's direct dependencies, to each of them alone, then to all of them: what each one costs at start-up
 # whatever the program does (needs cc).
 # Not run by ctest: the numbers go to docs/benchmarks.md ("Start-up"), never into a test.
 set -euo pipefail
@@ -14,7 +14,6 @@ deps=0
 if [ "${1:-}" = --deps ]; then deps=1; shift; fi
 bin="${1:-build/selective}"
 runs="${2:-20}"
-if (( deps )); then runs="${1:-20}"; bin=build/selective; fi
 [ -x "$bin" ] || { echo "startup_bench: $bin is not an executable (build first)" >&2; exit 1; }
 [ -x /usr/bin/time ] || { echo "startup_bench: needs /usr/bin/time (Debian package time)" >&2; exit 1; }
 
