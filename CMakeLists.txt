@@ -43,9 +43,7 @@ endif()
 # One library per part, each linked only to what it may use, so the build keeps the design's
 # dependency direction: core <- eval, tracer, snapshot, saliency, denoise <- selective <- app.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
-list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io_module.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io_loader.cpp)
+list(REMOVE_ITEM CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/image_io.cpp)
 add_library(sel_core STATIC ${CORE_SOURCES})
 target_include_directories(sel_core PUBLIC src)
 target_link_libraries(sel_core PUBLIC glm::glm PRIVATE ${TINYGLTF_LIBRARY})
@@ -58,9 +56,9 @@ target_link_libraries(sel_core_io PUBLIC sel_core PRIVATE OpenImageIO::OpenImage
 # pulls in about 260 shared libraries (its codecs' OpenCV, FFmpeg, GDAL, OpenVDB, DCMTK...) that
 # cost 0.35 s of CPU and 130 MB at every start, --version and info included (docs/benchmarks.md,
 # "Start-up"). image_io.cpp goes into a module beside the binary, and the binary gets
-# image_io.h's functions from image_io_loader.cpp, which opens the module at the first call.
-# Tests and benchmarks keep linking sel_core_io.
-add_library(selective_image_io MODULE src/core/image_io.cpp src/core/image_io_module.cpp
+# image_io.h's functions from src/core/image_io_lazy/loader.cpp, which opens the module at the
+# first call. Tests and benchmarks keep linking sel_core_io.
+add_library(selective_image_io MODULE src/core/image_io.cpp src/core/image_io_lazy/module.cpp
             src/core/colour.cpp)
 target_include_directories(selective_image_io PRIVATE src)
 target_link_libraries(selective_image_io PRIVATE glm::glm OpenImageIO::OpenImageIO)
@@ -68,7 +66,7 @@ target_link_libraries(selective_image_io PRIVATE glm::glm OpenImageIO::OpenImage
 target_link_options(selective_image_io PRIVATE LINKER:-Bsymbolic)
 set_target_properties(selective_image_io PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY
                       ${CMAKE_BINARY_DIR})
-add_library(sel_core_io_loader OBJECT src/core/image_io_loader.cpp)
+add_library(sel_core_io_loader OBJECT src/core/image_io_lazy/loader.cpp)
 target_link_libraries(sel_core_io_loader PUBLIC sel_core ${CMAKE_DL_LIBS})
 
 file(GLOB TRACER_SOURCES CONFIGURE_DEPENDS tracer/*.cpp)

@@ -1,5 +1,5 @@
 // core/image_io.h for the selective binary: each function loads selective_image_io.so (and so
-// OpenImageIO) on its first call and calls the module's (core/image_io_module.h), so a command
+// OpenImageIO) on its first call and calls the module's (core/image_io_lazy/module.h), so a command
 // that reads or writes no image (--version, help, info) starts without OpenImageIO's ~260
 // libraries. Two settings need no image and are kept here until the module is loaded: the
 // overwrite rule and the request for the termination handlers (which only remove temporaries,
@@ -10,7 +10,7 @@
 #include <mutex>
 #include <system_error>
 
-#include "core/image_io_module.h"
+#include "core/image_io_lazy/module.h"
 
 namespace sel {
 

@@ -1,5 +1,5 @@
-// The table of selective_image_io.so (core/image_io_module.h): image_io.cpp's functions.
-#include "core/image_io_module.h"
+// The table of selective_image_io.so (core/image_io_lazy/module.h): image_io.cpp's functions.
+#include "core/image_io_lazy/module.h"
 
 #include <new>
 

@@ -1,9 +1,10 @@
 // core/image_io.h's functions as a table, so that the selective binary can load OpenImageIO
 // (about 260 shared libraries, 0.35 s of CPU at start-up) when it first reads or writes an image
-// rather than at every start. The module selective_image_io.so (image_io.cpp and
-// image_io_module.cpp, linked to OpenImageIO) exports the table; the binary's
-// image_io_loader.cpp defines image_io.h's functions by calling through it. Tests and
-// benchmarks link image_io.cpp directly (sel_core_io).
+// rather than at every start. The module selective_image_io.so (core/image_io.cpp and
+// module.cpp, linked to OpenImageIO) exports the table; the binary's loader.cpp defines
+// image_io.h's functions by calling through it. Tests and benchmarks link image_io.cpp directly
+// (sel_core_io). A folder of its own, so that the globs of src/core/*.cpp (sel_core, the fuzz
+// targets' core) do not take these files.
 #pragma once
 
 #include <cstddef>
