@@ -109,6 +109,26 @@ TEST(FarmScript, QuotesAndLinesAreAsDocumented) {
     EXPECT_NE(s.find(line), std::string::npos) << line << "\nin\n" << s;
 }
 
+// sbatch splits an #SBATCH line at spaces, takes '#' as a comment and a backslash as an escape
+// (its _get_argument): a log folder or an --sbatch-arg with those is double-quoted, escaped.
+TEST(FarmScript, SbatchLinesQuoteSpacesHashesAndPercents) {
+  EXPECT_EQ(sbatch_quote("--qos=x"), "--qos=x");
+  EXPECT_EQ(sbatch_quote("/o/my dir/j-%A_%a.log"), "\"/o/my dir/j-%A_%a.log\"");
+  EXPECT_EQ(sbatch_quote("--comment=a \"b\" #1 c\\d 'e'"),
+            "\"--comment=a \\\"b\\\" \\#1 c\\\\d 'e'\"");
+  EXPECT_EQ(slurm_pattern_folder("/o/100% done"), "/o/100%% done");
+  BatchJob job;
+  job.job_name = "j";
+  job.log_pattern = slurm_pattern_folder("/o/my 100%") + "/j-%A_%a.log";
+  job.ranges = {{0, 1}};
+  job.sbatch_options = {"--comment=two words"};
+  job.render_command = {"/bin/selective", "render", "/s.json"};
+  const std::string s = batch_script(job);
+  for (const char* line :
+       {"#SBATCH --output=\"/o/my 100%%/j-%A_%a.log\"\n", "#SBATCH \"--comment=two words\"\n"})
+    EXPECT_NE(s.find(line), std::string::npos) << line << "\nin\n" << s;
+}
+
 TEST(FarmQueue, ParsesSqueueTaskLines) {
   EXPECT_EQ(parse_squeue_tasks("12_0\n12_3\n"), (std::set<int>{0, 3}));
   EXPECT_EQ(parse_squeue_tasks("12_[4-6%2]\n12_1\n"), (std::set<int>{1, 4, 5, 6}));
@@ -198,6 +218,66 @@ TEST_F(FarmDir, DryRunPrintsTheScriptAndSubmitsNothing) {
   EXPECT_NE(again.out.find("ranges=(0-1 5-6 7)\n"), std::string::npos) << again.out;
 }
 
+// A scene and outputs in folders with spaces (and a quote): the task's command line, as bash
+// reads it, gives render each path as one word, and sbatch's --output line is quoted for sbatch.
+TEST_F(FarmDir, PathsWithSpacesAreQuotedInTheScript) {
+  const fs::path scenes = dir_ / "my scenes";
+  fs::create_directories(scenes);
+  fs::copy_file(kScene, scenes / "test room.json");
+  fs::create_directory_symlink(fs::path(kScene).parent_path() / "meshes", scenes / "meshes");
+  const std::string scene = (scenes / "test room.json").string();
+  const std::string pattern = (dir_ / "out put's" / "anim ####.exr").string();
+  const ProcessResult r = farm({scene, "--frames", "0-3", "--chunk", "2", "--out", pattern,
+                                "--width", "16", "--height", "12", "--dry-run"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string jobdir = (dir_ / "out put's" / "selective-test_room").string();
+  EXPECT_NE(r.out.find("#SBATCH --output=\"" + jobdir + "/selective-test_room-%A_%a.log\"\n"),
+            std::string::npos)
+      << r.out;
+  const size_t exec = r.out.find("\nexec ");
+  ASSERT_NE(exec, std::string::npos) << r.out;
+  const std::string command = first_line(r.out.substr(exec + 6));
+  // The command's words as bash splits them, with the variables the script sets.
+  const ProcessResult words = run_process(
+      {"/bin/bash", "-c",
+       "frames=0-1; SLURM_CPUS_PER_TASK=3; printf '%s\\n' " + command.substr(command.find(' '))});
+  ASSERT_EQ(words.exit_code, 0) << words.err;
+  EXPECT_EQ(words.out, "render\n" + scene + "\n--out\n" + pattern +
+                           "\n--width\n16\n--height\n12\n--resume\n--frames\n0-1\n--threads\n3\n")
+      << command;
+}
+
+// Options render has but farm sets itself are refused with what farm does instead.
+TEST_F(FarmDir, RefusesTheRenderOptionsFarmSets) {
+  fake_sbatch("must not be called", 1);
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--threads", "4"},
+       "--threads: farm sets it from each task's --cpus-per-task; leave it out"},
+      {{"--threads=4"}, "--threads: farm sets it from each task's --cpus-per-task"},
+      {{"--resume"}, "--resume: every task resumes"},
+      {{"--force"}, "--force: farm renders only the frames not complete on disk"},
+      {{"--quiet"}, "--quiet: each task's progress goes to its log"},
+      {{"--frame", "2"}, "--frame: farm takes --frames A-B"},
+  };
+  for (const auto& [extra, message] : cases) {
+    std::vector<std::string> args = {kScene, "--out", out()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const ProcessResult r = farm(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(first_line(r.err).rfind("selective farm: " + message, 0), 0u) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "sbatch-called"));
+}
+
+// The usage line and the option list name --out's value alike.
+TEST_F(FarmDir, HelpNamesOutPatternAlike) {
+  const ProcessResult r = farm({"--help"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--out PATTERN [options]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n  --out PATTERN "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("--out PATH"), std::string::npos) << r.out;
+}
+
 TEST_F(FarmDir, WithoutSbatchSaysSlurmIsNeededAndHowToRenderHere) {
   const ProcessResult r = farm({kScene, "--frames", "0-3", "--out", out(), "--spp", "2"});
   EXPECT_EQ(r.exit_code, 2);
@@ -233,6 +313,9 @@ TEST_F(FarmDir, RefusesBadChunksFramesScenesAndFoldersBeforeSubmitting) {
       {{kScene, "--out", out(), "--sbatch-arg", "qos"}, "--sbatch-arg: expected one sbatch option"},
       {{kScene, "--out", out(), "--job-name", "a/b%c"}, "--job-name: expected letters, digits"},
       {{kScene, "--out", out(), "--spp", "70000"}, "--spp: expected an integer from 1 to 65536"},
+      {{kScene, "--out", out("a\nb.####.exr")}, "--out: a path with a line break cannot go"},
+      {{kScene, "--out", (dir_ / "back\\slash" / "a.####.exr").string()},
+       "--out: the folder of the logs cannot hold a backslash"},
   };
   for (const Case& c : cases) {
     const ProcessResult r = farm(c.args);

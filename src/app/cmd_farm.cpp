@@ -52,7 +52,7 @@ constexpr int kDefaultChunk = 8;
 constexpr OptionSpec kFarmOptions[] = {
     {"--frames", "A-B", "frames to render (default: every frame of the scene)"},
     {"--chunk", "N", "frames per array task, 1 to 100000 (default 8)"},
-    {"--out", "PATH",
+    {"--out", "PATTERN",
      "output EXR pattern as for render (a run of # is the frame number); required. The job's "
      "script and logs go to <its folder>/<job name>/"},
     {"--job-name", "NAME",
@@ -85,6 +85,22 @@ bool forwarded(std::string_view name) {
          std::end(kNotForwarded);
 }
 
+// Why farm refuses the render options it sets itself (its own --frames and --out aside): a user
+// who gives one is told what farm does instead, not that the option is unknown.
+struct SetByFarm {
+  std::string_view name;
+  std::string_view why;
+};
+constexpr SetByFarm kSetByFarm[] = {
+    {"--threads", "farm sets it from each task's --cpus-per-task; leave it out"},
+    {"--resume", "every task resumes (only frames not complete on disk are submitted); leave "
+                 "it out"},
+    {"--force", "farm renders only the frames not complete on disk; to render frames again, "
+                "delete their files first"},
+    {"--quiet", "each task's progress goes to its log; leave it out"},
+    {"--frame", "farm takes --frames A-B (one frame: --frames N)"},
+};
+
 const std::vector<OptionSpec>& farm_options() {
   static const std::vector<OptionSpec> options = [] {
     std::vector<OptionSpec> o(std::begin(kFarmOptions), std::end(kFarmOptions));
@@ -95,6 +111,24 @@ const std::vector<OptionSpec>& farm_options() {
   return options;
 }
 
+// The table parse_args reads: farm's options and the render options it sets itself, so that
+// those are taken with their values and refused by name (refuse_set_by_farm).
+const std::vector<OptionSpec>& parsed_options() {
+  static const std::vector<OptionSpec> options = [] {
+    std::vector<OptionSpec> o = farm_options();
+    for (const OptionSpec& r : render_option_specs())
+      for (const SetByFarm& f : kSetByFarm)
+        if (r.name == f.name) o.push_back(r);
+    return o;
+  }();
+  return options;
+}
+
+void refuse_set_by_farm(const ParsedArgs& args) {
+  for (const SetByFarm& f : kSetByFarm)
+    if (args.has(f.name)) throw UsageError(std::string(f.name) + ": " + std::string(f.why));
+}
+
 const std::string kHelp =
     "usage: selective farm SCENE [--frames A-B] [--chunk N] --out PATTERN [options]\n\n"
     "Renders the frames of SCENE on a Slurm cluster: one job array submitted with sbatch, one\n"
@@ -102,7 +136,10 @@ const std::string kHelp =
     "render options given here and one thread per allocated CPU. Only frames whose files are\n"
     "not all there are submitted: run the same command again to finish what failed. The batch\n"
     "script and the logs go to <output folder>/<job name>/. The scene and the outputs must be\n"
-    "on a file system every node sees, and the same selective build on every node.\n\n"
+    "on a file system every node sees, and the same selective build on every node. Paths may\n"
+    "hold spaces and quotes (the script quotes them), not line breaks, and the output folder\n"
+    "no backslash. Render's --threads, --resume, --force, --quiet and --frame are farm's to\n"
+    "set and refused here.\n\n"
     "options (then render's, passed to every task):\n";
 
 
@@ -204,14 +241,25 @@ AnimationSummary write_summary(const RenderPlan& plan, const std::string& job_na
 struct Submitted {
   std::string job_id;
   std::vector<FrameRange> ranges;
-  std::string log_pattern;  // with %A and %a
+  std::string job_dir, job_name;  // the logs are <job_dir>/<job_name>-<job id>_<task>.log
   std::string log(int task) const {
-    std::string l = log_pattern;
-    l.replace(l.find("%A"), 2, job_id);
-    l.replace(l.find("%a"), 2, std::to_string(task));
-    return l;
+    return job_dir + "/" + job_name + "-" + job_id + "_" + std::to_string(task) + ".log";
   }
 };
+
+// Paths go into the batch script: into a comment and #SBATCH --output, which a line break
+// would end, and into --output's pattern, where a backslash turns off %A and %a (every task
+// would write one log).
+void check_script_paths(const std::string& scene_arg, const std::string& out_arg) {
+  for (const auto& [name, path] : {std::pair{"SCENE", &scene_arg}, std::pair{"--out", &out_arg}})
+    if (path->find_first_of("\n\r") != std::string::npos)
+      throw UsageError(std::string(name) + ": a path with a line break cannot go into the "
+                       "batch script, got \"" + *path + "\"");
+  const std::string folder = fs::absolute(out_arg).parent_path().string();
+  if (folder.find('\\') != std::string::npos)
+    throw UsageError("--out: the folder of the logs cannot hold a backslash (sbatch's --output "
+                     "pattern takes it to mean no %A and %a), got \"" + folder + "\"");
+}
 
 // Follows the array until no task is queued or running. Returns the tasks that ended without
 // their frames.
@@ -352,11 +400,12 @@ void report_failed_tasks(const Submitted& sub, const AnimationSummary& summary,
 int cmd_farm(std::span<const std::string> argv) {
   std::vector<std::string> rest;
   const std::vector<std::string> sbatch_extra = take_sbatch_args(argv, &rest);
-  const ParsedArgs args = parse_args(rest, farm_options());
+  const ParsedArgs args = parse_args(rest, parsed_options());
   if (args.help) {
     std::printf("%s%s", kHelp.c_str(), format_options(farm_options()).c_str());
     return kExitOk;
   }
+  refuse_set_by_farm(args);
 
   // What needs no scene.
   const std::string& scene_arg = scene_argument(args);
@@ -374,6 +423,7 @@ int cmd_farm(std::span<const std::string> argv) {
         "system all nodes share, e.g. --out /shared/shots/anim.####.exr)");
   const std::string out_arg = *args.get("--out");
   if (out_arg.empty()) throw UsageError("--out: expected a path, got \"\"");
+  check_script_paths(scene_arg, out_arg);
   std::optional<FrameRange> frames_arg;
   if (auto v = args.get("--frames")) frames_arg = parse_frame_range("--frames", *v);
   std::vector<std::string> sbatch_options;
@@ -438,7 +488,7 @@ int cmd_farm(std::span<const std::string> argv) {
 
   BatchJob job;
   job.job_name = job_name;
-  job.log_pattern = job_dir + "/" + job_name + "-%A_%a.log";
+  job.log_pattern = slurm_pattern_folder(job_dir) + "/" + job_name + "-%A_%a.log";
   job.ranges = chunk_frames(missing, chunk);
   job.array_limit = array_limit;
   job.sbatch_options = sbatch_options;
@@ -476,7 +526,8 @@ int cmd_farm(std::span<const std::string> argv) {
   Submitted sub;
   sub.job_id = trimmed(r.out.substr(0, r.out.find_first_of(";\n")));
   sub.ranges = job.ranges;
-  sub.log_pattern = job.log_pattern;
+  sub.job_dir = job_dir;
+  sub.job_name = job_name;
   std::printf(
       "farm: submitted job %s: %zu tasks for %zu frames (%s of %s, chunks of %d); "
       "script and logs in %s\n",

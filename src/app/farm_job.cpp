@@ -12,6 +12,18 @@
 
 namespace sel::app {
 
+namespace {
+
+// Characters neither bash nor sbatch's #SBATCH parser gives a meaning.
+bool safe_word(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
+    return std::isalnum(c) ||
+           std::string_view("/._-+=:,@%").find(char(c)) != std::string_view::npos;
+  });
+}
+
+}  // namespace
+
 std::vector<FrameRange> chunk_frames(const std::vector<int>& missing, int chunk) {
   std::vector<FrameRange> ranges;
   for (size_t i = 0; i < missing.size(); i += size_t(chunk)) {
@@ -39,14 +51,30 @@ std::string frame_list_text(const std::vector<int>& frames) {
 }
 
 std::string shell_quote(std::string_view s) {
-  const bool safe = !s.empty() && std::all_of(s.begin(), s.end(), [](unsigned char c) {
-    return std::isalnum(c) ||
-           std::string_view("/._-+=:,@%").find(char(c)) != std::string_view::npos;
-  });
-  if (safe) return std::string(s);
+  if (safe_word(s)) return std::string(s);
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
+}
+
+std::string sbatch_quote(std::string_view s) {
+  if (safe_word(s)) return std::string(s);
+  // Old sbatch versions end the line at '#' even between quotes; an escaped one is kept by all.
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '\\' || c == '"' || c == '#') q += '\\';
+    q += c;
+  }
+  return q + "\"";
+}
+
+std::string slurm_pattern_folder(std::string_view folder) {
+  std::string out;
+  for (char c : folder) {
+    out += c;
+    if (c == '%') out += '%';
+  }
+  return out;
 }
 
 std::string job_name_for(std::string_view scene_name) {
@@ -72,8 +100,8 @@ std::string batch_script(const BatchJob& job) {
     array += std::to_string(job.array_limit);
   }
   line("#SBATCH --array=0-", array);
-  line("#SBATCH --output=", job.log_pattern);
-  for (const std::string& o : job.sbatch_options) line("#SBATCH ", o);
+  line("#SBATCH --output=", sbatch_quote(job.log_pattern));
+  for (const std::string& o : job.sbatch_options) line("#SBATCH ", sbatch_quote(o));
   s += "set -euo pipefail\n\n# The frames of each array task.\nranges=(";
   for (size_t i = 0; i < job.ranges.size(); ++i) {
     if (i) s += ' ';

@@ -26,13 +26,22 @@ std::string frame_list_text(const std::vector<int>& frames);
 
 // `s` as one word for bash: single-quoted unless it is made of safe characters only.
 std::string shell_quote(std::string_view s);
+// `s` as one word of an #SBATCH line, which sbatch splits by its own rules, not bash's: at
+// spaces, with '#' starting a comment, quotes grouping and a backslash escaping the next
+// character. Double-quoted with backslashes, '"' and '#' escaped, unless it is made of safe
+// characters only.
+std::string sbatch_quote(std::string_view s);
+// A folder as the start of an sbatch --output pattern: '%' doubled, since "%A" and the like are
+// fields there and "%%" is a '%'.
+std::string slurm_pattern_folder(std::string_view folder);
 
 // A job name Slurm and file names take: letters, digits, '.', '_' and '-'; others become '_'.
 std::string job_name_for(std::string_view scene_name);
 
 struct BatchJob {
   std::string job_name;
-  std::string log_pattern;                  // --output, with %A (job id) and %a (task index)
+  // --output, with %A (job id) and %a (task index); the folder through slurm_pattern_folder
+  std::string log_pattern;
   std::vector<FrameRange> ranges;           // one per array task
   int array_limit = 0;                      // 0: no % throttle
   std::vector<std::string> sbatch_options;  // "--partition=gpu", ... one #SBATCH line each
