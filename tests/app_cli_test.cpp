@@ -1185,7 +1185,8 @@ TEST(Cli, AnalyzeTalliesAnswersAgainstTheManifest) {
                               dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("4 answers from 2 participants"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("| a-0 | a | 2 | 1 | 0.50 | 1 | indistinguishable at alpha = 0.05 |"),
+  EXPECT_NE(r.out.find("| a-0 | a | 2 | 1 | 0.50 | 1 | too few answers to test at alpha = 0.05 "
+                       "(6 needed) |"),
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("| b | 2 | 2 | 1.00 | 0.5 |"), std::string::npos) << r.out;

@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <string>
+#include <vector>
 
 namespace sel::eval {
 namespace {
@@ -130,6 +133,146 @@ TEST(TwoAfc, BadInputNamesFileAndLine) {
     EXPECT_NE(std::string(e.what()).find("\"reference\" must be 1 or 2"), std::string::npos)
         << e.what();
   }
+}
+
+// Too few answers for the test to reach alpha whatever they say (fewer than 6 at 0.05: the
+// least p of n is 2^(1 - n)) are reported as such, not as "indistinguishable".
+TEST(TwoAfc, TooFewAnswersToTestAreSaidSo) {
+  EXPECT_EQ(answers_needed(0.05), 6);
+  EXPECT_EQ(answers_needed(0.2), 4);
+  EXPECT_EQ(answers_needed(0.5), 3);
+  const auto manifest = read_manifest(write("m4.json", kManifest).string());
+  const Analysis one = analyze(manifest, {{"p1", "cornell-0", 2}});
+  EXPECT_EQ(verdict(one.pairs[0], 0.05), "too few answers to test at alpha = 0.05 (6 needed)");
+  EXPECT_EQ(verdict(one.scenes[0], 0.05), "too few answers to test at alpha = 0.05 (6 needed)");
+  EXPECT_EQ(verdict(one.pairs[1], 0.05), "no answers");
+  EXPECT_NE(analysis_markdown(one, 0.05).find("too few answers to test"), std::string::npos);
+  EXPECT_NE(analysis_csv(one, 0.05).find("too few answers to test"), std::string::npos);
+  std::vector<Answer> five, six;
+  for (int i = 0; i < 6; ++i) {
+    const Answer a{"p" + std::to_string(i), "cornell-0", 2};
+    if (i < 5) five.push_back(a);
+    six.push_back(a);
+  }
+  EXPECT_EQ(verdict(analyze(manifest, five).pairs[0], 0.05),
+            "too few answers to test at alpha = 0.05 (6 needed)");
+  EXPECT_EQ(verdict(analyze(manifest, six).pairs[0], 0.05), "distinguishable at alpha = 0.05");
+}
+
+// An unknown pair and a second answer to a pair name the answer's file and line (and, for the
+// second answer, where the first was).
+TEST(TwoAfc, AnswersThatDoNotFitTheManifestNameFileAndLine) {
+  const auto manifest = read_manifest(write("m5.json", kManifest).string());
+  const std::string one = write("one.csv", "participant,pair,picked\np1,cornell-0,1\n").string();
+  const std::string two =
+      write("two.csv", "participant,pair,picked\np2,tables-12,1\np1,cornell-0,2\n").string();
+  const std::string odd =
+      write("odd.csv", "participant,pair,picked\np3,tables-12,1\n\np3,nowhere,2\n").string();
+  const auto error = [&](const std::vector<std::string>& files) {
+    std::vector<Answer> all;
+    for (const std::string& f : files) {
+      const std::vector<Answer> a = read_answers(f);
+      all.insert(all.end(), a.begin(), a.end());
+    }
+    try {
+      analyze(manifest, all);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error({odd}), odd + ":4: answer of p3 names pair \"nowhere\", which the manifest "
+                                "does not have");
+  EXPECT_EQ(error({one, two}),
+            two + ":3: p1 answered pair cornell-0 twice (first at " + one + ":2)");
+}
+
+// The chart's layout, read back from the SVG: every text inside the picture, none across one of
+// its lines, whatever the number of scenes and the length of their names. Text boxes are
+// estimated as the chart estimates them (0.62 em a character, 0.8 em above the baseline and
+// 0.25 em below).
+struct SvgBox {
+  double x0, x1, y0, y1;
+  std::string what;
+};
+
+double attribute(const std::string& attrs, const std::string& name, double fallback) {
+  std::smatch m;
+  if (std::regex_search(attrs, m, std::regex("\\b" + name + "=\"([-0-9.]+)\"")))
+    return std::stod(m[1]);
+  return fallback;
+}
+
+void expect_laid_out(const std::string& svg) {
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(svg, m, std::regex("<svg[^>]*>"))) << svg;
+  const double W = attribute(m[0], "width", 0), H = attribute(m[0], "height", 0);
+  std::vector<SvgBox> texts, lines;
+  const std::regex text_re("<text([^>]*)>([^<]*)</text>");
+  const std::sregex_iterator end;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), text_re); it != end; ++it) {
+    const std::string attrs = (*it)[1];
+    // An entity (&amp;) is one character wide.
+    const std::string content =
+        std::regex_replace(std::string((*it)[2]), std::regex("&[a-z]+;"), "_");
+    const double size = attribute(attrs, "font-size", 12), x = attribute(attrs, "x", 0),
+                 y = attribute(attrs, "y", 0), w = 0.62 * size * double(content.size());
+    const double x0 = attrs.find("\"middle\"") != std::string::npos ? x - w / 2
+                      : attrs.find("\"end\"") != std::string::npos  ? x - w
+                                                                    : x;
+    texts.push_back({x0, x0 + w, y - 0.8 * size, y + 0.25 * size, content});
+  }
+  const std::regex line_re("<line([^>]*)>");
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), line_re); it != end; ++it) {
+    const std::string attrs = (*it)[1];
+    const double x1 = attribute(attrs, "x1", 0), x2 = attribute(attrs, "x2", 0);
+    const double y1 = attribute(attrs, "y1", 0), y2 = attribute(attrs, "y2", 0);
+    lines.push_back({std::min(x1, x2), std::max(x1, x2), std::min(y1, y2), std::max(y1, y2), ""});
+  }
+  ASSERT_FALSE(texts.empty()) << svg;
+  for (const SvgBox& t : texts) {
+    EXPECT_TRUE(t.x0 >= 0 && t.x1 <= W && t.y0 >= 0 && t.y1 <= H)
+        << "\"" << t.what << "\" spans x " << t.x0 << " to " << t.x1 << ", y " << t.y0 << " to "
+        << t.y1 << " in a " << W << " x " << H << " picture";
+    for (const SvgBox& l : lines)
+      EXPECT_FALSE(t.x0 < l.x1 && l.x0 < t.x1 && t.y0 <= l.y1 && l.y0 <= t.y1)
+          << "\"" << t.what << "\" lies across the line at y " << l.y0;
+  }
+}
+
+TEST(TwoAfcChart, LaysOutForAnyNumberOfScenes) {
+  // Two scenes (the title and legend once overflowed 300 px), a 45 % share just under the 50 %
+  // line, a long name, a scene nobody answered, one answer only; then twelve scenes.
+  std::vector<ManifestPair> manifest = {{"a-0", "cornell", "still", 1},
+                                        {"b-0", "a rather long scene name & more", "still", 1}};
+  std::vector<Answer> answers;
+  for (int i = 0; i < 20; ++i)
+    answers.push_back({"p" + std::to_string(i), "a-0", i < 9 ? 1 : 2});
+  answers.push_back({"p0", "b-0", 1});
+  Analysis a = analyze(manifest, answers);
+  std::string svg = analysis_svg(a, 0.05);
+  expect_laid_out(svg);
+  EXPECT_NE(svg.find(">45 % (9 of 20)<"), std::string::npos) << svg;
+  EXPECT_NE(svg.find("a rather long scene name &amp; more"), std::string::npos) << svg;
+  EXPECT_NE(svg.find("too few answers to test"), std::string::npos) << svg;
+  expect_laid_out(analysis_svg(analyze({{"a-0", "x", "still", 1}}, {}), 0.05));
+  expect_laid_out(analysis_svg(analyze({}, {}), 0.05));
+  // Twelve scenes, scene s with s + 1 answers. (Names appended, not "q" + to_string(i): GCC 12
+  // warns falsely on that, -Wrestrict.)
+  std::vector<ManifestPair> twelve;
+  std::vector<Answer> theirs;
+  for (int s = 0; s < 12; ++s) {
+    std::string id = "s", scene = "scene-";
+    id += std::to_string(s);
+    scene += std::to_string(s);
+    twelve.push_back({id, scene, "still", 1});
+    for (int i = 0; i < s + 1; ++i) {
+      std::string who = "q";
+      who += std::to_string(i);
+      theirs.push_back({who, id, 1 + (i % 2)});
+    }
+  }
+  expect_laid_out(analysis_svg(analyze(twelve, theirs), 0.05));
 }
 
 }  // namespace

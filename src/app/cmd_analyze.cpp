@@ -3,7 +3,7 @@
 // The 2AFC experiment's statistics: per pair and per scene, the share of observers who picked
 // the reference and a two-sided exact binomial test against 50 %, with a plain verdict. Prints
 // the Markdown table and writes analysis.md, analysis.csv and analysis.svg (a bar chart like the
-// paper's Figures 5 and 6) into DIR (default: the manifest's folder).
+// paper's Figures 5 and 6) into DIR (default: the manifest's folder), naming them on stderr.
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -31,7 +31,10 @@ const std::string kHelp =
     "Reads the answers of a 2AFC experiment (CSV files with participant, pair and picked\n"
     "columns, as the experiment page saves them) and reports, per pair and per scene, the share\n"
     "of answers that picked the reference, a two-sided exact binomial test against 50 % and the\n"
-    "verdict.\n\noptions:\n";
+    "verdict: indistinguishable or distinguishable at alpha, or too few answers to test when\n"
+    "no outcome of so few could be distinguishable (fewer than 6 at alpha = 0.05). Prints the\n"
+    "table on stdout and the files it wrote on stderr. An unknown pair, or a participant\n"
+    "answering a pair twice, is an error naming the answer's file and line.\n\noptions:\n";
 
 }  // namespace
 
@@ -79,6 +82,11 @@ int cmd_analyze(std::span<const std::string> argv) {
   write_text_file_atomic(out + "/analysis.csv", analysis_csv(a, alpha));
   write_text_file_atomic(out + "/analysis.svg", analysis_svg(a, alpha));
   std::printf("%s", analysis_markdown(a, alpha).c_str());
+  std::fflush(stdout);
+  std::fprintf(stderr,
+               "selective analyze: %d answers from %d participants -> %s/analysis.md, "
+               "analysis.csv, analysis.svg\n",
+               a.answers, a.participants, out.c_str());
   return kExitOk;
 }
 

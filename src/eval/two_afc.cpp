@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 #include "core/files.h"
 #include "core/json.h"
@@ -154,14 +155,36 @@ std::vector<Answer> read_answers(const std::string& path) {
       throw std::runtime_error(path + ":" + std::to_string(line_no) +
                                ": picked must be 1 or 2, got \"" + picked + "\"");
     a.picked = picked[0] - '0';
+    a.file = path;
+    a.line = line_no;
     if (a.participant.empty() || a.pair.empty())
       throw std::runtime_error(path + ":" + std::to_string(line_no) +
                                ": empty participant or pair");
     out.push_back(a);
   }
-  if (col_pair < 0) throw std::runtime_error(path + ": empty (no header)");
+  if (col_pair < 0)
+    throw std::runtime_error(path + ":1: empty file (expected a header with participant, pair "
+                             "and picked)");
   return out;
 }
+
+namespace {
+
+// "file:line: " of an answer read from a file, "" otherwise.
+std::string where(const Answer& a) {
+  return a.file.empty() ? "" : a.file + ":" + std::to_string(a.line) + ": ";
+}
+
+}  // namespace
+
+int answers_needed(double alpha) {
+  int n = 1;
+  // The least p of n answers is 2^(1 - n); 1100 answers reach any alpha a double holds.
+  while (n < 1100 && std::ldexp(1.0, 1 - n) >= alpha) ++n;
+  return n;
+}
+
+bool Tally::testable(double alpha) const { return n > 0 && std::ldexp(1.0, 1 - n) < alpha; }
 
 Analysis analyze(const std::vector<ManifestPair>& manifest, const std::vector<Answer>& answers) {
   Analysis a;
@@ -175,18 +198,23 @@ Analysis analyze(const std::vector<ManifestPair>& manifest, const std::vector<An
       a.scenes.push_back({p.scene, p.scene});
     }
   }
-  std::set<std::pair<std::string, std::string>> seen;
+  std::map<std::pair<std::string, std::string>, const Answer*> seen;  // the first answer
   std::set<std::string> participants;
   for (const Answer& ans : answers) {
     const auto it = pair_index.find(ans.pair);
     if (it == pair_index.end())
-      throw std::runtime_error("answer of " + ans.participant + " names pair \"" + ans.pair +
-                               "\", which the manifest does not have");
+      throw std::runtime_error(where(ans) + "answer of " + ans.participant + " names pair \"" +
+                               ans.pair + "\", which the manifest does not have");
     if (ans.picked != 1 && ans.picked != 2)
-      throw std::runtime_error("answer of " + ans.participant + " to " + ans.pair +
+      throw std::runtime_error(where(ans) + "answer of " + ans.participant + " to " + ans.pair +
                                ": picked must be 1 or 2");
-    if (!seen.insert({ans.participant, ans.pair}).second)
-      throw std::runtime_error(ans.participant + " answered pair " + ans.pair + " twice");
+    const auto [first, fresh] = seen.emplace(std::pair{ans.participant, ans.pair}, &ans);
+    if (!fresh) {
+      const std::string before = where(*first->second);
+      throw std::runtime_error(
+          where(ans) + ans.participant + " answered pair " + ans.pair + " twice" +
+          (before.empty() ? "" : " (first at " + before.substr(0, before.size() - 2) + ")"));
+    }
     participants.insert(ans.participant);
     const ManifestPair& p = manifest[it->second];
     const int hit = ans.picked == p.reference ? 1 : 0;
@@ -209,6 +237,9 @@ std::string verdict(const Tally& t, double alpha) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%g", alpha);
   if (t.n == 0) return "no answers";
+  if (!t.testable(alpha))
+    return std::string("too few answers to test at alpha = ") + buf + " (" +
+           std::to_string(answers_needed(alpha)) + " needed)";
   return std::string(t.indistinguishable(alpha) ? "indistinguishable" : "distinguishable") +
          " at alpha = " + buf;
 }
@@ -248,49 +279,154 @@ std::string analysis_csv(const Analysis& a, double alpha) {
   return o.str();
 }
 
+namespace {
+
+std::string xml_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// A line's width in a sans-serif font of `size` px, estimated without font metrics: 0.62 em a
+// character, more than Helvetica's digits (0.56) or its average lowercase letter (about 0.5),
+// so that what is laid out by it fits.
+double text_width(std::string_view s, double size) {
+  size_t chars = 0;
+  for (unsigned char c : s) chars += (c & 0xC0) != 0x80;  // UTF-8: count the lead bytes
+  return 0.62 * size * double(chars);
+}
+
+std::string svg_text(double x, double y, std::string_view text, double size = 12,
+                     const char* anchor = "start") {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"%g\" text-anchor=\"%s\">",
+                x, y, size, anchor);
+  return buf + xml_escape(text) + "</text>\n";
+}
+
+std::string svg_line(double x1, double y1, double x2, double y2, const char* style) {
+  char buf[192];
+  std::snprintf(buf, sizeof buf, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" %s/>\n",
+                x1, y1, x2, y2, style);
+  return buf;
+}
+
+std::string svg_rect(double x, double y, double w, double h, const char* fill) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"%s\"/>\n", x, y,
+                w, h, fill);
+  return buf;
+}
+
+constexpr const char* kBlue = "#1f77b4";
+constexpr const char* kOrange = "#ff7f0e";
+constexpr const char* kGrey = "#999";
+constexpr const char* kChanceLine =
+    "stroke=\"#d62728\" stroke-dasharray=\"6 4\" stroke-width=\"2\"";
+
+// What goes under a scene's bar: its name, share and p.
+struct BarLabels {
+  std::string name, share, p;
+  const char* fill;
+};
+
+BarLabels bar_labels(const Tally& t, double alpha) {
+  char buf[96];
+  BarLabels b{t.name, "no answers", "", kGrey};
+  if (t.n == 0) return b;
+  std::snprintf(buf, sizeof buf, "%.0f %% (%d of %d)", 100 * t.share(), t.reference, t.n);
+  b.share = buf;
+  std::snprintf(buf, sizeof buf, "p = %.3g", t.p);
+  b.p = buf;
+  b.fill = !t.testable(alpha) ? kGrey : t.indistinguishable(alpha) ? kBlue : kOrange;
+  return b;
+}
+
+}  // namespace
+
 std::string analysis_svg(const Analysis& a, double alpha) {
-  const double W = 120 + 90.0 * double(std::max<size_t>(a.scenes.size(), 1)), H = 340;
-  const double left = 60, top = 40, bottom = 80, plot_h = H - top - bottom;
-  std::ostringstream o;
-  char buf[512];
+  constexpr double margin = 16, left = 56, top = 44, plot_h = 220, row = 16, legend_row = 18;
+  std::vector<BarLabels> labels;
+  std::vector<double> column;  // each scene's width, from its labels
+  double plot_w = 0;
+  bool grey = false;
+  for (const Tally& t : a.scenes) {
+    labels.push_back(bar_labels(t, alpha));
+    const BarLabels& b = labels.back();
+    grey = grey || b.fill == kGrey;
+    column.push_back(std::max({64.0, text_width(b.name, 12) + 16, text_width(b.share, 12) + 16,
+                               text_width(b.p, 11) + 16}));
+    plot_w += column.back();
+  }
+  plot_w = std::max(plot_w, 64.0);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "Share of answers that picked the reference (%d answers)",
+                a.answers);
+  const std::string title = buf;
+  std::vector<std::pair<const char*, std::string>> legend;  // swatch (nullptr: the line), text
+  std::snprintf(buf, sizeof buf, "indistinguishable at alpha = %g (p >= alpha)", alpha);
+  legend.emplace_back(kBlue, buf);
+  legend.emplace_back(kOrange, "distinguishable (p < alpha)");
+  if (grey) {
+    std::snprintf(buf, sizeof buf, "too few answers to test at alpha = %g (%d needed), or none",
+                  alpha, answers_needed(alpha));
+    legend.emplace_back(kGrey, buf);
+  }
+  legend.emplace_back(nullptr, "50 %: chance; p from the two-sided exact binomial test against it");
+  double legend_w = 0;
+  for (const auto& [swatch, text] : legend) legend_w = std::max(legend_w, text_width(text, 12));
+
+  const double base = top + plot_h;  // the 0 % line
+  const double legend_top = base + 3 * row + 24;
+  const double W = std::ceil(std::max({left + plot_w + margin, 2 * margin + text_width(title, 14),
+                                       2 * margin + 24 + legend_w}));
+  const double H = std::ceil(legend_top + double(legend.size()) * legend_row + 8);
+  const auto y_of = [&](double share) { return top + (1.0 - share) * plot_h; };
+
   std::snprintf(buf, sizeof buf,
                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
-                "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" "
-                "height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"20\" font-size=\"14\">"
-                "Share of answers that picked the reference (%d answers)</text>\n",
-                W, H, left, a.answers);
-  o << buf;
-  const auto y_of = [&](double share) { return top + (1.0 - share) * plot_h; };
+                "font-family=\"sans-serif\">\n<rect width=\"100%%\" height=\"100%%\" "
+                "fill=\"white\"/>\n",
+                W, H);
+  std::string o = buf;
+  o += svg_text(margin, 24, title, 14);
+  // The grid, then the bars, then the 50 % line over them; the axis labels left of the lines.
+  for (double s : {0.0, 0.25, 0.75, 1.0})
+    o += svg_line(left, y_of(s), left + plot_w, y_of(s), "stroke=\"#ccc\"");
   for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) {
-    std::snprintf(buf, sizeof buf,
-                  "<line x1=\"%.0f\" y1=\"%.1f\" x2=\"%.0f\" y2=\"%.1f\" stroke=\"%s\"%s/>"
-                  "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%.0f %%</text>\n",
-                  left, y_of(s), W - 20, y_of(s), s == 0.5 ? "#d62728" : "#ccc",
-                  s == 0.5 ? " stroke-dasharray=\"6 4\" stroke-width=\"2\"" : "", left - 6,
-                  y_of(s) + 4, 100 * s);
-    o << buf;
+    std::snprintf(buf, sizeof buf, "%.0f %%", 100 * s);
+    o += svg_text(left - 6, y_of(s) + 4, buf, 12, "end");
   }
+  double x = left;
   for (size_t i = 0; i < a.scenes.size(); ++i) {
     const Tally& t = a.scenes[i];
-    const double x = left + 30 + 90.0 * double(i);
-    const bool same = t.n > 0 && t.indistinguishable(alpha);
-    std::snprintf(buf, sizeof buf,
-                  "<rect x=\"%.0f\" y=\"%.1f\" width=\"50\" height=\"%.1f\" fill=\"%s\"/>"
-                  "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"middle\">%.0f %%</text>"
-                  "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">%s</text>"
-                  "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\" font-size=\"10\">p = %.3g"
-                  "</text>\n",
-                  x, y_of(t.share()), plot_h * t.share(), same ? "#1f77b4" : "#ff7f0e", x + 25,
-                  y_of(t.share()) - 4, 100 * t.share(), x + 25, H - bottom + 18,
-                  t.name.c_str(), x + 25, H - bottom + 34, t.p);
-    o << buf;
+    const double centre = x + column[i] / 2, bar = std::min(48.0, column[i] - 16);
+    if (t.n > 0) o += svg_rect(centre - bar / 2, y_of(t.share()), bar, plot_h * t.share(),
+                               labels[i].fill);
+    o += svg_text(centre, base + row, labels[i].name, 12, "middle");
+    o += svg_text(centre, base + 2 * row, labels[i].share, 12, "middle");
+    if (!labels[i].p.empty()) o += svg_text(centre, base + 3 * row, labels[i].p, 11, "middle");
+    x += column[i];
   }
-  std::snprintf(buf, sizeof buf,
-                "<text x=\"%.0f\" y=\"%.0f\">blue: indistinguishable at alpha = %g (two-sided "
-                "exact binomial test against 50 %%); orange: distinguishable</text>\n</svg>\n",
-                left, H - 12, alpha);
-  o << buf;
-  return o.str();
+  o += svg_line(left, y_of(0.5), left + plot_w, y_of(0.5), kChanceLine);
+  for (size_t i = 0; i < legend.size(); ++i) {
+    const double y = legend_top + double(i) * legend_row;
+    if (legend[i].first)
+      o += svg_rect(margin, y - 10, 16, 10, legend[i].first);
+    else
+      o += svg_line(margin, y - 5, margin + 16, y - 5, kChanceLine);
+    o += svg_text(margin + 24, y, legend[i].second);
+  }
+  return o + "</svg>\n";
 }
 
 }  // namespace sel::eval
