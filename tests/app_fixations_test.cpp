@@ -174,6 +174,73 @@ TEST(SaliencyFixations, ScoresAFolderAndAFileInOneRun) {
   EXPECT_NE(r.err.find("fixations.json\" exists"), std::string::npos) << r.err;
 }
 
+// The rows of fixation_rows with the columns in another order and one more column.
+std::string reordered(const std::string& rows) {
+  std::string out = "x,y,trial,image,subject,index,duration_ms\n";
+  std::istringstream in(rows);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::istringstream fields(line);
+    for (std::string v; std::getline(fields, v, ',');) f.push_back(v);
+    out += f[3] + "," + f[4] + ",7," + f[0] + "," + f[1] + "," + f[2] + "," + f[5] + "\n";
+  }
+  return out;
+}
+
+// The JSON's means, which do not name the file.
+std::string means_of(const std::string& json) {
+  const size_t from = json.find("\"means\"");
+  return json.substr(from, json.find("\"images\": [") - from);
+}
+
+TEST(SaliencyFixations, ColumnsInAnyOrderScoreAlike) {
+  Fixture f;
+  std::ofstream(f.dir / "reordered.csv")
+      << reordered(fixation_rows("a", 10, 10) + fixation_rows("b", 60, 40));
+  const std::string pics = (f.dir / "pictures").string();
+  RunResult r = run_selective({"saliency", "--image", pics, "--fixations", f.csv.string(),
+                               "--out", (f.dir / "plain").string(), "--quiet"},
+                              f.dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_selective({"saliency", "--image", pics, "--fixations",
+                     (f.dir / "reordered.csv").string(), "--out", (f.dir / "reordered").string(),
+                     "--quiet"},
+                    f.dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string plain = slurp(f.dir / "plain" / "fixations.json");
+  EXPECT_EQ(means_of(slurp(f.dir / "reordered" / "fixations.json")), means_of(plain));
+  EXPECT_NE(means_of(plain).find("\"saliency\": {\"images\": 2"), std::string::npos) << plain;
+}
+
+// A fixation outside its picture (x = 5680 in a 96 px wide one) counts at the edge, as in the
+// reference scripts, with one warning line per picture and the count in fixations.json.
+TEST(SaliencyFixations, FixationsOutsideAPictureAreWarnedAndCounted) {
+  Fixture f;
+  const fs::path csv = f.dir / "outside.csv";
+  std::ofstream(csv) << "image,subject,index,x,y,duration_ms\n"
+                     << fixation_rows("a", 10, 10) << fixation_rows("b", 60, 40)
+                     << "a,9,0,5680,12,100\na,9,1,20,72,100\na,9,2,95.9,71.9,100\n";
+  const fs::path out = f.dir / "out";
+  const RunResult r = run_selective({"saliency", "--image", (f.dir / "pictures").string(),
+                                     "--fixations", csv.string(), "--out", out.string()},
+                                    f.dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<std::string> warnings;
+  std::istringstream lines(r.err);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("warning: ", 0) == 0) warnings.push_back(line);
+  ASSERT_EQ(warnings.size(), 1u) << r.err;
+  EXPECT_EQ(warnings[0], "warning: " + (f.dir / "pictures" / "a.png").string() +
+                             ": 2 of its 28 fixations in " + csv.string() +
+                             " are outside its 96x72 pixels, the first at x=5680, y=12 (subject "
+                             "9, index 0); they count at the nearest edge pixel");
+  const std::string json = slurp(out / "fixations.json");
+  EXPECT_EQ(json_number_after(json, "\n  \"fixations_outside\": "), 2) << json;
+  EXPECT_EQ(json_number_after(json, "\"image\": \"a\", [^\n]*\"fixations_outside\": "), 2) << json;
+  EXPECT_EQ(json_number_after(json, "\"image\": \"b\", [^\n]*\"fixations_outside\": "), 0) << json;
+  EXPECT_NE(r.out.find("fixations outside their pictures: 2"), std::string::npos) << r.out;
+}
+
 TEST(SaliencyFixations, MapsAndStemsChooseWhatIsWrittenAndScored) {
   Fixture f;
   const fs::path out = f.dir / "out";

@@ -182,6 +182,24 @@ TEST(FixationDensity, RoundsHalfToEvenAndClamps) {
 
 // sigma 1: radius int(3.5 + 0.5) = 4, kernel exp(-i^2 / 2) / Z over -4..4; zero outside the
 // image (a point in the corner keeps only the inside of its kernel; nothing is renormalised).
+// A fixation outside the picture (x >= width or y >= height) is clamped to the edge, as the
+// reference scripts do, and fixations_outside counts it and keeps the first for the warning. One
+// that only rounds to the edge (x = width - 0.4) is inside.
+TEST(FixationDensity, OutsideFixationsAreCountedAndClampedToTheEdge) {
+  const std::vector<Fixation> f = {
+      {0, 0, 10, 10, 100}, {1, 0, 5680, 12, 100}, {1, 1, 799.6, 599.4, 100}, {2, 0, 3, 600, 100}};
+  const OutsideFixations o = fixations_outside(f, 800, 600);
+  EXPECT_EQ(o.count, 2u);
+  EXPECT_DOUBLE_EQ(o.first.x, 5680);
+  EXPECT_DOUBLE_EQ(o.first.y, 12);
+  EXPECT_EQ(o.first.subject, 1);
+  EXPECT_EQ(fixations_outside(f, 6000, 601).count, 0u);
+  const FixationPixels p = fixation_pixels(f, 800, 600);
+  EXPECT_EQ(p.fixations, 4u);
+  EXPECT_NE(std::find(p.pixels.begin(), p.pixels.end(), uint32_t(12 * 800 + 799)), p.pixels.end());
+  EXPECT_NE(std::find(p.pixels.begin(), p.pixels.end(), uint32_t(599 * 800 + 3)), p.pixels.end());
+}
+
 TEST(FixationDensity, GaussianLikeScipyConstantMode) {
   double z = 0;
   for (int i = -4; i <= 4; ++i) z += std::exp(-0.5 * i * i);
@@ -361,6 +379,40 @@ TEST(FixationCsv, ReadsGroupsAndSkipsFirst) {
   const FixationSet later = parse_fixations(text, "f.csv", {.skip_first = true});
   ASSERT_EQ(later.size(), 1u);
   EXPECT_EQ(later.at("a").size(), 1u);
+}
+
+// The header names the columns; their order is the file's, and other columns are ignored (as
+// analyze reads its answers).
+TEST(FixationCsv, ColumnsInAnyOrderOthersIgnored) {
+  const FixationSet plain = parse_fixations(
+      "image,subject,index,x,y,duration_ms\na,0,0,1.5,2,100\na,1,1,3,4,50\n", "f.csv");
+  const FixationSet shuffled = parse_fixations(
+      "duration_ms, y ,trial,x,subject,index,image\n100,2,7,1.5,0,0,a\n50,4,8,3,1,1,a\n", "g.csv");
+  ASSERT_EQ(shuffled.size(), 1u);
+  ASSERT_EQ(shuffled.at("a").size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    const Fixation &p = plain.at("a")[i], &q = shuffled.at("a")[i];
+    EXPECT_EQ(q.subject, p.subject);
+    EXPECT_EQ(q.index, p.index);
+    EXPECT_DOUBLE_EQ(q.x, p.x);
+    EXPECT_DOUBLE_EQ(q.y, p.y);
+    EXPECT_DOUBLE_EQ(q.duration_ms, p.duration_ms);
+  }
+  const auto message = [](const std::string& text) {
+    try {
+      parse_fixations(text, "f.csv");
+    } catch (const FixationError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("image,subject,index,x,y,x,duration_ms\n"),
+            "f.csv:1: the header names column x twice");
+  EXPECT_EQ(message("y,image,subject,index,duration_ms,note\n"),
+            "f.csv:1: expected the header \"image,subject,index,x,y,duration_ms\" (columns in any "
+            "order), got \"y,image,subject,index,duration_ms,note\" (no x)");
+  EXPECT_EQ(message("x,y,image,subject,index,duration_ms,note\n1,2,a,0,0,5\n"),
+            "f.csv:2: expected 7 columns (as the header), got 6");
 }
 
 struct BadCsv {

@@ -52,8 +52,9 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
     {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
     {"--fixations", "FILE", "with --image: score each picture's maps against FILE.csv's "
-                            "fixations (image,subject,index,x,y,duration_ms; image = file "
-                            "stem); writes <out>/fixations.json and fixations.md"},
+                            "fixations (columns image,subject,index,x,y,duration_ms in any "
+                            "order; image = file stem; one outside its picture counts at the "
+                            "edge, with a warning); writes <out>/fixations.json and fixations.md"},
     {"--maps", "M", "with --image: maps to write: all, saliency (the composite only) or none "
                     "(default all; none with --fixations)"},
     {"--stems", "LIST", "with --image: only the pictures with these stems, e.g. 1351-1500 "
@@ -293,7 +294,7 @@ FixationScorer make_scorer(const ParsedArgs& args, const std::string& fixations_
   std::vector<ScoredPicture> pictures;
   for (size_t i = 0; i < files.size(); ++i) {
     const ImageSize size = read_image_size(files[i]);
-    pictures.push_back({stems[i], size.width, size.height});
+    pictures.push_back({stems[i], size.width, size.height, files[i]});
   }
   FixationScoringOptions so;
   so.csv_path = fixations_path;
@@ -360,6 +361,9 @@ int run_images(const ParsedArgs& args, const std::string& first, const std::stri
     for (const std::string& stem : scorer->stems_without_fixations())
       std::fprintf(stderr, "warning: %s: no fixations in %s (not scored)\n", stem.c_str(),
                    fixations_path->c_str());
+  if (scorer && !quiet)
+    for (const std::string& w : scorer->outside_warnings())
+      std::fprintf(stderr, "warning: %s\n", w.c_str());
 
   if (o.fps <= 0.f) o.fps = 24.f;
   const bool several = files.size() > 1;

@@ -68,8 +68,31 @@ FixationScorer::FixationScorer(const FixationScoringOptions& options,
                                std::vector<ScoredPicture> pictures)
     : options_(options), pictures_(std::move(pictures)) {
   fixations_ = read_fixations(options_.csv_path, {.skip_first = options_.skip_first});
+  outside_.resize(pictures_.size());
   for (size_t i = 0; i < pictures_.size(); ++i)
-    if (has_fixations(pictures_[i].stem)) pool_.push_back(i);
+    if (has_fixations(pictures_[i].stem)) {
+      pool_.push_back(i);
+      outside_[i] = sel::fixations_outside(fixations_.find(pictures_[i].stem)->second,
+                                           pictures_[i].width, pictures_[i].height);
+    }
+}
+
+std::vector<std::string> FixationScorer::outside_warnings() const {
+  std::vector<std::string> lines;
+  for (size_t i = 0; i < pictures_.size(); ++i) {
+    const OutsideFixations& o = outside_[i];
+    if (o.count == 0) continue;
+    const ScoredPicture& p = pictures_[i];
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  ": %llu of its %zu fixations in %s are outside its %dx%d pixels, the first at "
+                  "x=%g, y=%g (subject %d, index %d); they count at the nearest edge pixel",
+                  static_cast<unsigned long long>(o.count), fixations_.find(p.stem)->second.size(),
+                  options_.csv_path.c_str(), p.width, p.height, o.first.x, o.first.y,
+                  o.first.subject, o.first.index);
+    lines.push_back((p.path.empty() ? p.stem : p.path) + b);
+  }
+  return lines;
 }
 
 bool FixationScorer::has_fixations(const std::string& stem) const {
@@ -113,6 +136,7 @@ void FixationScorer::score(size_t index,
   row.width = w;
   row.height = h;
   row.fixations = f.points.fixations;
+  row.fixations_outside = outside_[index].count;
   {
     std::vector<int> subjects;
     for (const Fixation& x : list) subjects.push_back(x.subject);
@@ -146,6 +170,12 @@ void FixationScorer::score(size_t index,
   }
   scored_.push_back(std::move(row));
   scoring_s_ += seconds_since(t0);
+}
+
+uint64_t FixationScorer::fixations_outside() const {
+  uint64_t n = 0;
+  for (const ImageScores& r : scored_) n += r.fixations_outside;
+  return n;
 }
 
 std::vector<std::pair<std::string, MeanScores>> FixationScorer::means() const {
@@ -190,6 +220,9 @@ std::string FixationScorer::table() const {
                 options_.skip_first ? "dropped" : "kept", sigma_text(options_.sigma_px).c_str(),
                 options_.score.mean_spp, options_.score.min_spp, options_.score.max_spp);
   s += b;
+  if (const uint64_t outside = fixations_outside())
+    s += "fixations outside their pictures: " + std::to_string(outside) +
+         ", counted at the nearest edge pixel\n";
   s += pad_right("map", 12) + pad_left("images", 7);
   for (const Column& c : kColumns) s += pad_left(c.title, 10);
   s += "\n";
@@ -205,6 +238,7 @@ std::string FixationScorer::json() const {
   std::string j = "{\n";
   j += "  \"fixations\": " + json_string(options_.csv_path) + ",\n";
   j += "  \"images_scored\": " + std::to_string(scored_.size()) + ",\n";
+  j += "  \"fixations_outside\": " + std::to_string(fixations_outside()) + ",\n";
   j += "  \"images_without_fixations\": [";
   {
     bool first = true;
@@ -240,6 +274,7 @@ std::string FixationScorer::json() const {
     j += "    {\"image\": " + json_string(r.stem) + ", \"width\": " + std::to_string(r.width) +
          ", \"height\": " + std::to_string(r.height) +
          ", \"fixations\": " + std::to_string(r.fixations) +
+         ", \"fixations_outside\": " + std::to_string(r.fixations_outside) +
          ", \"observers\": " + std::to_string(r.observers) + ",\n";
     size_t k = 0;
     for (const auto& [name, s] : r.maps)
@@ -262,6 +297,9 @@ std::string FixationScorer::markdown() const {
                 options_.skip_first ? "dropped" : "kept", sigma_text(options_.sigma_px).c_str(),
                 options_.score.mean_spp, options_.score.min_spp, options_.score.max_spp);
   md += b;
+  if (const uint64_t outside = fixations_outside())
+    md += std::to_string(outside) +
+          " fixations outside their pictures count at the nearest edge pixel.\n\n";
   md += "| map | images |";
   for (const Column& c : kColumns) {
     md += ' ';

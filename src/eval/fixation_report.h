@@ -26,12 +26,14 @@ struct FixationScoringOptions {
 struct ScoredPicture {
   std::string stem;
   int width = 0, height = 0;
+  std::string path;  // the file, for messages (the stem when empty)
 };
 
 struct ImageScores {
   std::string stem;
   int width = 0, height = 0;
   uint64_t fixations = 0;
+  uint64_t fixations_outside = 0;  // of those, outside the picture (counted at its edge)
   int observers = 0;
   std::map<std::string, MapScores> maps;  // model maps, "centre", "humans"
 };
@@ -44,6 +46,9 @@ class FixationScorer {
   bool has_fixations(const std::string& stem) const;
   // The stems of `pictures` without fixations, in order.
   std::vector<std::string> stems_without_fixations() const;
+  // One line per picture with fixations outside it (they count at its nearest edge pixel, as in
+  // the reference scripts): the picture, how many, the first one's x, y. Without "warning: ".
+  std::vector<std::string> outside_warnings() const;
 
   // Scores `maps` (name, map at the picture's size) of picture `index`, and the centre and humans
   // baselines; maps in parallel.
@@ -56,6 +61,7 @@ class FixationScorer {
   std::string json() const;      // fixations.json
   std::string markdown() const;  // fixations.md
   size_t images_scored() const { return scored_.size(); }
+  uint64_t fixations_outside() const;  // over the images scored
   double scoring_s() const { return scoring_s_; }
 
  private:
@@ -63,6 +69,7 @@ class FixationScorer {
   std::vector<ScoredPicture> pictures_;
   FixationSet fixations_;
   std::vector<size_t> pool_;  // pictures with fixations: sAUC's other images come from these
+  std::vector<OutsideFixations> outside_;  // per picture
   std::vector<std::string> map_order_;
   std::vector<ImageScores> scored_;
   std::map<std::pair<int, int>, ImageD> centre_;  // by size

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <fstream>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <system_error>
 
@@ -20,6 +21,9 @@ constexpr int kMaxSubjectOrIndex = 1'000'000;
 constexpr double kMaxCoordinatePx = 1e6;
 constexpr double kMaxDurationMs = 1e9;
 constexpr std::string_view kHeader = "image,subject,index,x,y,duration_ms";
+// The columns the header must name, in kHeader's order.
+constexpr std::string_view kColumnNames[] = {"image", "subject", "index", "x", "y", "duration_ms"};
+constexpr size_t kColumns = std::size(kColumnNames);
 
 // splitmix64: a small, fast, well-mixed generator; the metrics need reproducible draws, not a
 // particular stream.
@@ -221,11 +225,55 @@ int kernel_radius(double sigma) { return int(3.5 * sigma + 0.5); }
 
 }  // namespace
 
+namespace {
+
+// The header's columns: where each of kColumnNames is (the file may order them as it likes and
+// add others, which are ignored), and how many fields every row has.
+struct Header {
+  size_t at[kColumns] = {};
+  size_t fields = 0;
+};
+
+Header parse_header(const std::vector<std::string_view>& fields, std::string_view line,
+                    const Reader& r) {
+  Header h;
+  h.fields = fields.size();
+  bool found[kColumns] = {};
+  for (size_t i = 0; i < fields.size(); ++i)
+    for (size_t c = 0; c < kColumns; ++c)
+      if (fields[i] == kColumnNames[c]) {
+        if (found[c]) r.fail("the header names column " + std::string(kColumnNames[c]) + " twice");
+        found[c] = true;
+        h.at[c] = i;
+      }
+  std::string missing;
+  for (size_t c = 0; c < kColumns; ++c)
+    if (!found[c]) missing += (missing.empty() ? "" : ", ") + std::string(kColumnNames[c]);
+  if (!missing.empty())
+    r.fail("expected the header \"" + std::string(kHeader) + "\" (columns in any order), got " +
+           shown(line) + " (no " + missing + ")");
+  return h;
+}
+
+void split_fields(std::string_view line, std::vector<std::string_view>* fields) {
+  fields->clear();
+  for (size_t start = 0;;) {
+    const size_t comma = line.find(',', start);
+    fields->push_back(
+        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+}
+
+}  // namespace
+
 FixationSet parse_fixations(std::string_view text, const std::string& name,
                             const FixationReadOptions& options) {
   FixationSet set;
   size_t line_no = 0, rows = 0;
-  bool header_seen = false;
+  std::optional<Header> header;
+  std::vector<std::string_view> fields;
   size_t pos = 0;
   while (pos < text.size()) {
     size_t end = text.find('\n', pos);
@@ -237,36 +285,20 @@ FixationSet parse_fixations(std::string_view text, const std::string& name,
     if (line.size() > kMaxLineBytes)
       r.fail("line longer than " + std::to_string(kMaxLineBytes) + " bytes");
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (!header_seen && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
+    if (!header && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (trim(line).empty()) continue;
-
-    std::string_view fields[6];
-    size_t count = 0;
-    for (size_t start = 0;;) {
-      const size_t comma = line.find(',', start);
-      const std::string_view f =
-          trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start));
-      if (count < 6) fields[count] = f;
-      ++count;
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
-    if (!header_seen) {
-      std::string got;
-      for (size_t i = 0; i < std::min<size_t>(count, 6); ++i) {
-        if (i) got += ',';
-        got.append(fields[i]);
-      }
-      if (count != 6 || got != kHeader)
-        r.fail("expected the header \"" + std::string(kHeader) + "\", got " + shown(line));
-      header_seen = true;
+    split_fields(line, &fields);
+    if (!header) {
+      header = parse_header(fields, line, r);
       continue;
     }
-    if (count != 6)
-      r.fail("expected 6 columns (" + std::string(kHeader) + "), got " + std::to_string(count));
+    if (fields.size() != header->fields)
+      r.fail("expected " + std::to_string(header->fields) + " columns (as the header), got " +
+             std::to_string(fields.size()));
     if (++rows > kMaxFixationRows)
       r.fail("more than " + std::to_string(kMaxFixationRows) + " fixations");
-    const std::string_view stem = fields[0];
+    const auto field = [&](size_t column) { return fields[header->at[column]]; };
+    const std::string_view stem = field(0);
     if (stem.empty()) r.fail("image: empty name");
     if (stem.size() > kMaxStemBytes)
       r.fail("image: name longer than " + std::to_string(kMaxStemBytes) + " bytes");
@@ -274,17 +306,17 @@ FixationSet parse_fixations(std::string_view text, const std::string& name,
       if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f || c == '/' || c == '"')
         r.fail("image: " + shown(stem) + " is not a file stem (control character, '/' or '\"')");
     Fixation f;
-    f.subject = r.integer("subject", fields[1]);
-    f.index = r.integer("index", fields[2]);
-    f.x = r.number("x", fields[3], kMaxCoordinatePx);
-    f.y = r.number("y", fields[4], kMaxCoordinatePx);
-    f.duration_ms = r.number("duration_ms", fields[5], kMaxDurationMs);
+    f.subject = r.integer("subject", field(1));
+    f.index = r.integer("index", field(2));
+    f.x = r.number("x", field(3), kMaxCoordinatePx);
+    f.y = r.number("y", field(4), kMaxCoordinatePx);
+    f.duration_ms = r.number("duration_ms", field(5), kMaxDurationMs);
     if (options.skip_first && f.index == 0) continue;
     auto it = set.find(stem);
     if (it == set.end()) it = set.emplace(std::string(stem), std::vector<Fixation>{}).first;
     it->second.push_back(f);
   }
-  if (!header_seen)
+  if (!header)
     throw FixationError(name + ":1: empty file (expected the header \"" + std::string(kHeader) +
                         "\")");
   return set;
@@ -328,6 +360,15 @@ FixationPixels fixation_pixels(const std::vector<Fixation>& fixations, int width
   }
   p.fixations = all.size();
   return p;
+}
+
+OutsideFixations fixations_outside(const std::vector<Fixation>& fixations, int width,
+                                   int height) {
+  OutsideFixations out;
+  for (const Fixation& f : fixations)
+    if (f.x >= width || f.y >= height)
+      if (out.count++ == 0) out.first = f;
+  return out;
 }
 
 ImageD fixation_density(const FixationPixels& p, double sigma_px, bool counts) {

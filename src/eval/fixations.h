@@ -6,7 +6,10 @@
 // human_gain.py), the independent implementation the cross-check test runs where a machine has
 // them (docs/usage.md, "Against human fixations"):
 // - a fixation at sub-pixel (x, y) falls on pixel (round(x), round(y)), rounded half to even as
-//   Python's round() does, clamped into the image;
+//   Python's round() does, clamped into the image (one outside it, x >= width or y >= height,
+//   counts at the nearest edge pixel as in those scripts; fixations_outside finds them, so that
+//   the report can warn: eye trackers record looks off the picture, and a file whose coordinates
+//   are for another size shows as many of them);
 // - the density is those pixels blurred by a Gaussian (scipy's gaussian_filter, mode 'constant':
 //   zero outside the image, truncated at 3.5 sigma). fixation_eval.py blurs a 0/1 map (a pixel
 //   fixated twice counts once); human_gain.py blurs the counts. Both are here: FixationPixels
@@ -58,10 +61,12 @@ struct FixationReadOptions {
 inline constexpr uint64_t kMaxFixationFileBytes = uint64_t(1) << 30;
 inline constexpr size_t kMaxFixationRows = 50'000'000;
 
-// The CSV `image,subject,index,x,y,duration_ms` (that header first; fields may be surrounded by
-// spaces; blank lines and a UTF-8 byte-order mark are ignored; no quoting). `name` is the file
-// name messages start with. Throws FixationError for a missing header, a wrong column count,
-// an empty image name, a non-numeric or non-finite number, a negative or too large value.
+// The CSV `image,subject,index,x,y,duration_ms`: a header first that names those columns, in
+// any order (other columns are ignored); fields may be surrounded by spaces; blank lines and a
+// UTF-8 byte-order mark are ignored; no quoting. `name` is the file name messages start with.
+// Throws FixationError for a header without one of the columns or with one twice, a row with
+// another number of fields than the header, an empty image name, a non-numeric or non-finite
+// number, a negative or too large value.
 FixationSet parse_fixations(std::string_view text, const std::string& name,
                             const FixationReadOptions& options = {});
 // The same from a file; FixationError also when it cannot be read or is too large.
@@ -77,6 +82,15 @@ struct FixationPixels {
 // Each (x * scale_x, y * scale_y) rounded half to even and clamped into width x height.
 FixationPixels fixation_pixels(const std::vector<Fixation>& fixations, int width, int height,
                                double scale_x = 1.0, double scale_y = 1.0);
+
+// The fixations outside a width x height picture (x >= width or y >= height; negative ones are
+// refused by the reader), which fixation_pixels clamps to its edge: how many, and the first in
+// file order.
+struct OutsideFixations {
+  uint64_t count = 0;
+  Fixation first;
+};
+OutsideFixations fixations_outside(const std::vector<Fixation>& fixations, int width, int height);
 
 // The density: each pixel's weight (1, or its count when `counts`) blurred by a Gaussian of
 // `sigma_px` truncated at radius int(3.5 sigma + 0.5), normalised to sum 1 over that radius, zero

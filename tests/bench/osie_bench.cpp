@@ -37,7 +37,7 @@ int run_split(const fs::path& data, int first, int last, const char* label) {
     const fs::path p = data / "images" / (std::to_string(stem) + ".jpg");
     if (!fs::exists(p)) continue;
     const ImageSize size = read_image_size(p.string());
-    pictures.push_back({std::to_string(stem), size.width, size.height});
+    pictures.push_back({std::to_string(stem), size.width, size.height, p.string()});
     paths.push_back(p.string());
   }
   if (pictures.empty()) {
