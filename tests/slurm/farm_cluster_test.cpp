@@ -9,6 +9,8 @@
 // - One array task cancelled while it renders leaves no temporary and no frame without its
 //   stats; --wait then names the missing frames and the log; the same command again renders
 //   only those, and the result equals the uninterrupted render.
+// - A scene and outputs in folders with spaces, '#' and '%': sbatch reads the quoted #SBATCH
+//   --output (its log per task, with the job id and task filled in), bash the quoted command.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -173,6 +175,31 @@ TEST_F(FarmCluster, ChunksOfTwoEqualASingleProcessRender) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   expect_same_frames(dir_ / "ref", dir_ / "farm");
+}
+
+TEST_F(FarmCluster, PathsWithSpacesHashesAndPercentsReachTheTasks) {
+  const fs::path scenes = dir_ / "my scenes #2";
+  fs::create_directories(scenes);
+  fs::copy_file(kScene, scenes / "test room.json");
+  fs::create_directory_symlink(fs::path(kScene).parent_path() / "meshes", scenes / "meshes");
+  const fs::path out = dir_ / "out put #1 100%";
+  const ProcessResult f = selective(
+      {"farm", (scenes / "test room.json").string(), "--frames", "0-1", "--chunk", "1", "--out",
+       (out / "anim ####.exr").string(), "--wait", "--poll", "0.5", "--job-name", "farm-paths",
+       "--width", "16", "--height", "12", "--max-spp", "2"});
+  ASSERT_EQ(f.exit_code, 0) << f.out << f.err;
+  for (int frame : {0, 1})
+    for (const char* ext : {".exr", ".png", ".spp.png", ".stats.json"})
+      EXPECT_TRUE(fs::exists(out / ("anim 000" + std::to_string(frame) + ext))) << frame << ext;
+  std::vector<std::string> logs;
+  for (const auto& e : fs::directory_iterator(out / "farm-paths"))
+    if (e.path().extension() == ".log") logs.push_back(e.path().filename().string());
+  std::sort(logs.begin(), logs.end());
+  ASSERT_EQ(logs.size(), 2u) << "logs in " << (out / "farm-paths");
+  for (size_t t = 0; t < 2; ++t)
+    EXPECT_TRUE(std::regex_match(logs[t], std::regex("farm-paths-[0-9]+_" + std::to_string(t) +
+                                                     "\\.log")))
+        << logs[t];
 }
 
 TEST_F(FarmCluster, CancelledTaskIsFinishedByRunningTheSameCommandAgain) {
