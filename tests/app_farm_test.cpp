@@ -322,6 +322,7 @@ TEST_F(FarmDir, RefusesBadChunksFramesScenesAndFoldersBeforeSubmitting) {
     EXPECT_EQ(r.exit_code, 2) << c.message << "\n" << r.err;
     EXPECT_NE(first_line(r.err).find(c.message), std::string::npos)
         << "expected \"" << c.message << "\" in: " << r.err;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
   }
   EXPECT_FALSE(fs::exists(dir_ / "sbatch-called"));
 }

@@ -247,18 +247,31 @@ struct Submitted {
   }
 };
 
+// A path for a one-line message: line breaks shown as \n and \r.
+std::string one_line_path(const std::string& path) {
+  std::string out;
+  for (char c : path) out += c == '\n' ? "\\n" : c == '\r' ? "\\r" : std::string(1, c);
+  return out;
+}
+
 // Paths go into the batch script: into a comment and #SBATCH --output, which a line break
-// would end, and into --output's pattern, where a backslash turns off %A and %a (every task
-// would write one log).
+// would end.
 void check_script_paths(const std::string& scene_arg, const std::string& out_arg) {
   for (const auto& [name, path] : {std::pair{"SCENE", &scene_arg}, std::pair{"--out", &out_arg}})
     if (path->find_first_of("\n\r") != std::string::npos)
       throw UsageError(std::string(name) + ": a path with a line break cannot go into the "
-                       "batch script, got \"" + *path + "\"");
-  const std::string folder = fs::absolute(out_arg).parent_path().string();
-  if (folder.find('\\') != std::string::npos)
+                       "batch script, got \"" + one_line_path(*path) + "\"");
+}
+
+// The job folder (the logs' folder, also when it is the current one) goes into --output's
+// pattern, where a backslash turns off %A and %a (every task would write one log).
+void check_log_folder(const std::string& job_dir) {
+  if (job_dir.find_first_of("\n\r") != std::string::npos)
+    throw UsageError("the folder of the script and logs has a line break, which cannot go into "
+                     "the batch script: \"" + one_line_path(job_dir) + "\"");
+  if (job_dir.find('\\') != std::string::npos)
     throw UsageError("--out: the folder of the logs cannot hold a backslash (sbatch's --output "
-                     "pattern takes it to mean no %A and %a), got \"" + folder + "\"");
+                     "pattern takes it to mean no %A and %a), got \"" + job_dir + "\"");
 }
 
 // Follows the array until no task is queued or running. Returns the tasks that ended without
@@ -475,6 +488,7 @@ int cmd_farm(std::span<const std::string> argv) {
   const std::string out_dir =
       plan.pattern.directory().empty() ? fs::current_path().string() : plan.pattern.directory();
   const std::string job_dir = out_dir + "/" + job_name;
+  check_log_folder(job_dir);
   const std::string script_path = job_dir + "/" + job_name + ".sbatch";
 
   const std::vector<int> missing = missing_frames(plan.pattern, plan.frames);
