@@ -378,6 +378,20 @@ std::vector<std::string> task_render_command(const ParsedArgs& args, const std::
   return render;
 }
 
+// --job-name, or selective-<scene>. It names a folder and is part of sbatch's --output pattern
+// (where % is a field): the characters job_name_for keeps, and not "." or "..".
+std::string job_name_of(const ParsedArgs& args, const std::string& scene_name) {
+  const std::string job_name =
+      args.has("--job-name") ? *text_option(args, "--job-name") : job_name_for(scene_name);
+  if (job_name != job_name_for(job_name).substr(std::string_view("selective-").size()) ||
+      job_name == "." || job_name == "..")
+    throw UsageError(
+        "--job-name: expected letters, digits, '.', '_' and '-' (it names the "
+        "folder of the script and logs), got \"" +
+        job_name + "\"");
+  return job_name;
+}
+
 // A job of the same name still queued or running would render the same frames twice.
 void refuse_duplicate_job(const std::string& job_name) {
   if (!find_on_path("squeue")) return;
@@ -475,16 +489,7 @@ int cmd_farm(std::span<const std::string> argv) {
     if (frames_arg) check.insert(check.end(), {"--frames", frame_range_text(*frames_arg)});
     check_render(check, &plan);
   }
-  const std::string job_name =
-      args.has("--job-name") ? *text_option(args, "--job-name") : job_name_for(plan.scene_name);
-  // It names a folder and is part of sbatch's --output pattern (where % is a field): the
-  // characters job_name_for keeps, and not "." or "..".
-  if (job_name != job_name_for(job_name).substr(std::string_view("selective-").size()) ||
-      job_name == "." || job_name == "..")
-    throw UsageError(
-        "--job-name: expected letters, digits, '.', '_' and '-' (it names the "
-        "folder of the script and logs), got \"" +
-        job_name + "\"");
+  const std::string job_name = job_name_of(args, plan.scene_name);
   const std::string out_dir =
       plan.pattern.directory().empty() ? fs::current_path().string() : plan.pattern.directory();
   const std::string job_dir = out_dir + "/" + job_name;
