@@ -429,6 +429,16 @@ std::vector<BadInput> bad_inputs() {
   add("analyze_missing", {"analyze", "MISSING", "--manifest", "MISSING", "--out", "OUT"},
       "missing.csv");
   add("analyze_unknown_option", {"analyze", "answers.csv", "--bogus-option"}, "--bogus-option");
+  // ... and a manifest: empty, a picture, cut short; and a bad level.
+  add("analyze_manifest_empty", {"analyze", "answers.csv", "--manifest", "EMPTY", "--out", "OUT"},
+      "empty.json");
+  add("analyze_manifest_wrong_kind",
+      {"analyze", "answers.csv", "--manifest", "WRONG", "--out", "OUT"}, "good.png");
+  add("analyze_manifest_truncated",
+      {"analyze", "answers.csv", "--manifest", "CUT", "--out", "OUT"}, "cut.json:");
+  add("analyze_bad_value",
+      {"analyze", "answers.csv", "--manifest", "GOOD", "--out", "OUT", "--alpha", "2"},
+      "--alpha");
   return cases;
 }
 
