@@ -77,7 +77,8 @@ TEST(StatsJson, FrameStatsHasEveryKeyOnce) {
                           "png",
                           "spp_png",
                           "spp_png_white",
-                          "settings"}) {
+                          "settings",
+                          "files"}) {
     std::string quoted = "\"";  // built in steps: GCC 12 warns falsely (-Wrestrict) on "x" + s
     quoted += key;
     quoted += "\": ";

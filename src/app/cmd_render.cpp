@@ -32,6 +32,7 @@
 
 #include "app/commands.h"
 #include "app/output_paths.h"
+#include "app/frame_lock.h"
 #include "app/progress.h"
 #include "app/render_settings.h"
 #include "app/saliency_options.h"
@@ -395,22 +396,41 @@ RenderSettings frame_settings(const Request& r, const Prepared& p, int frame) {
   return st;
 }
 
+// What a frame's files on disk are, for --resume.
+enum class FrameState { kMissing, kComplete, kOtherSettings, kBroken };
+
+// kComplete: its files are all there, its stats record these settings, and every file is the
+// one the frame wrote (a file cut short by a full disk, or replaced by another run's, is
+// kBroken: rendered again). *why says what differs for kOtherSettings and kBroken.
+FrameState frame_state(const Request& r, const Prepared& p, int f, std::string* why) {
+  if (!frame_complete(p.pattern, f)) return FrameState::kMissing;
+  const FramePaths paths = p.pattern.paths(f);
+  std::string files;
+  const std::optional<RenderSettings> was = recorded_settings(paths.stats_json, why, &files);
+  if (was) *why = was->differences(frame_settings(r, p, f));
+  if (!why->empty()) return FrameState::kOtherSettings;
+  *why = check_files(files, p.pattern.directory());
+  return why->empty() ? FrameState::kComplete : FrameState::kBroken;
+}
+
 // --resume: which frames are complete and were rendered with these settings (skipped), and a
 // refusal naming the differences for those made otherwise, unless --force renders them again.
+// A broken frame (a file cut short or not its own) is rendered again, with a warning.
 void check_resume(const Request& r, bool force, Prepared* p) {
   const FrameRange& frames = p->s.frames;
   p->skip.assign(size_t(frames.count()), false);
   if (!r.resume) return;
   std::vector<std::string> mismatched;
   for (int f = frames.first; f <= frames.last; ++f) {
-    if (!frame_complete(p->pattern, f)) continue;
-    const std::string stats = p->pattern.paths(f).stats_json;
     std::string why;
-    const std::optional<RenderSettings> was = recorded_settings(stats, &why);
-    if (was) why = was->differences(frame_settings(r, *p, f));
-    if (why.empty())
+    const FrameState state = frame_state(r, *p, f, &why);
+    const std::string stats = p->pattern.paths(f).stats_json;
+    if (state == FrameState::kComplete)
       p->skip[size_t(f - frames.first)] = true;
-    else if (!force)
+    else if (state == FrameState::kBroken)
+      std::fprintf(stderr, "warning: frame %d is not complete (%s): rendering it again\n", f,
+                   why.c_str());
+    else if (state == FrameState::kOtherSettings && !force)
       mismatched.push_back(stats + ": " + why);
   }
   if (mismatched.empty()) return;
@@ -477,13 +497,14 @@ struct Totals {
   TraceStats trace;
   double set_frame_s = 0, write_s = 0, before_trace_s = 0, denoise_s = 0;
   int rendered = 0, skipped = 0;
+  int busy = 0;  // of the skipped: left to another run that was rendering them
 };
 
 // The frame loop's state and its stages, frame by frame.
 class FrameRenderer {
  public:
   FrameRenderer(const Request& r, const Prepared& p, std::chrono::steady_clock::time_point t_start)
-      : r_(r), p_(p), s_(p.s), scene_(p.scene), t_start_(t_start) {
+      : r_(r), p_(p), s_(p.s), scene_(p.scene), t_start_(t_start), locks_(p.pattern) {
     const auto t_build = Clock::now();
     tracer_ = std::make_unique<Tracer>(scene_);
     // Wall time of the whole construction, which includes what tracer.build_s() counts.
@@ -524,14 +545,46 @@ class FrameRenderer {
   double build_s() const { return build_s_; }
 
  private:
+  // A frame this run does not render: its visibility still counts for habituation.
+  void pass_over(int f, const char* why, Totals* totals) {
+    ++totals->skipped;
+    if (pipeline_) pipeline_->skip(f);
+    progress_->frame_finished(f, why, false);
+  }
+
+  // The frame's lock (app/frame_lock.h), or false when it is not to be rendered here: with
+  // --resume another run holding it renders it, or finished it meanwhile; without, this run
+  // waits its turn and then writes the frame whole.
+  bool take_frame(int f, Totals* totals) {
+    if (!r_.resume) {
+      locks_.lock(f);
+      return true;
+    }
+    pid_t holder = 0;
+    if (!locks_.try_lock(f, &holder)) {
+      ++totals->busy;
+      pass_over(f, ("being rendered by another run (pid " + std::to_string(holder) + "), left to it")
+                       .c_str(),
+                totals);
+      return false;
+    }
+    std::string why;
+    if (frame_state(r_, p_, f, &why) == FrameState::kComplete) {  // another run just made it
+      locks_.unlock(f);
+      pass_over(f, "complete, skipped", totals);
+      return false;
+    }
+    return true;
+  }
+
   void frame(int f, Totals* totals) {
     const FramePaths paths = p_.pattern.paths(f);
-    if (p_.skip[size_t(f - s_.frames.first)]) {
-      ++totals->skipped;
-      if (pipeline_) pipeline_->skip(f);  // its visibility still counts for habituation
-      progress_->frame_finished(f, "complete, skipped", false);
-      return;
-    }
+    if (p_.skip[size_t(f - s_.frames.first)]) return pass_over(f, "complete, skipped", totals);
+    if (!take_frame(f, totals)) return;
+    // The completeness marker goes first and comes back last: a frame interrupted anywhere in
+    // between (a kill, a full disk) has no stats, so --resume renders it again.
+    std::error_code ec;
+    fs::remove(paths.stats_json, ec);
     if (r_.resume)  // a run killed while writing this frame left its temporaries beside it
       for (const std::string& file :
            {paths.exr, paths.png, paths.spp_png, paths.stats_json, paths.noisy_exr})
@@ -551,7 +604,11 @@ class FrameRenderer {
     const double write_s = write_images(paths, final_image, sampled, features, &record);
     describe(f, paths, set_frame_s, write_s, sampled.stats, &record);
     record.settings = frame_settings(r_, p_, f).str();
+    std::vector<std::string> written = {paths.exr, paths.png, paths.spp_png};
+    if (r_.denoise) written.push_back(paths.noisy_exr);
+    record.files = files_record(written);
     write_text_file_atomic(paths.stats_json, frame_stats_json(record));
+    locks_.unlock(f);
     warn_if_nonfinite(f, sampled.stats);
     totals->trace += sampled.stats;
     totals->set_frame_s += set_frame_s;
@@ -756,6 +813,7 @@ class FrameRenderer {
   const Settings& s_;
   const Scene& scene_;
   const std::chrono::steady_clock::time_point t_start_;
+  FrameLocks locks_;
   std::unique_ptr<Tracer> tracer_;
   double build_s_ = 0;
   TraceOptions options_;
@@ -776,10 +834,14 @@ void print_summary(const Request& r, const Prepared& p, const Totals& t, double 
   const uint64_t pixels = uint64_t(s.width) * uint64_t(s.height);
   const std::string where =
       s.frames.count() == 1 ? p.pattern.paths(s.frames.first).exr : p.pattern.describe();
-  const std::string skipped_text =
-      t.skipped ? ", " + std::to_string(t.skipped) + " complete frame" +
-                      (t.skipped == 1 ? "" : "s") + " skipped"
-                : "";
+  const int complete = t.skipped - t.busy;
+  std::string skipped_text =
+      complete ? ", " + std::to_string(complete) + " complete frame" +
+                     (complete == 1 ? "" : "s") + " skipped"
+               : "";
+  if (t.busy)
+    skipped_text += ", " + std::to_string(t.busy) + " left to another run rendering " +
+                    (t.busy == 1 ? "it" : "them");
   if (n == 0) {  // --resume found every frame complete
     std::fprintf(stderr, "selective render: %s, no frame rendered%s in %.2f s -> %s\n",
                  p.scene.name.c_str(), skipped_text.c_str(), total_s, where.c_str());

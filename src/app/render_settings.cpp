@@ -1,9 +1,14 @@
 #include "app/render_settings.h"
 
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include "core/files.h"
+#include "core/image_io.h"
 #include "core/json.h"
+#include "core/scene_hash.h"
 
 namespace sel::app {
 
@@ -57,9 +62,14 @@ std::string RenderSettings::differences(const RenderSettings& now) const {
   return out;
 }
 
-std::optional<RenderSettings> recorded_settings(const std::string& stats_json, std::string* why) {
+std::optional<RenderSettings> recorded_settings(const std::string& stats_json, std::string* why,
+                                                std::string* files) {
   try {
     const json::Value v = json::parse(read_text_file(stats_json));
+    if (files) {
+      const json::Value* f = v.is(json::Type::Object) ? v.find("files") : nullptr;
+      *files = f && f->is(json::Type::String) ? f->string : "";
+    }
     const json::Value* s = v.is(json::Type::Object) ? v.find("settings") : nullptr;
     if (!s || !s->is(json::Type::String)) {
       *why = "it records no settings (written by an older selective)";
@@ -72,6 +82,64 @@ std::optional<RenderSettings> recorded_settings(const std::string& stats_json, s
     *why = std::string("it cannot be read: ") + e.what();
     return std::nullopt;
   }
+}
+
+namespace {
+
+// Size and hash of a file's bytes; false when it cannot be read.
+bool file_digest(const std::string& path, uint64_t* size, uint64_t* hash) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  ContentHash h;
+  char buf[1 << 16];
+  uint64_t n = 0;
+  while (in) {
+    in.read(buf, sizeof buf);
+    const std::streamsize got = in.gcount();
+    if (got <= 0) break;
+    h.bytes(buf, size_t(got));
+    n += uint64_t(got);
+  }
+  if (in.bad()) return false;
+  *size = n;
+  *hash = h.digest();
+  return true;
+}
+
+}  // namespace
+
+std::string files_record(const std::vector<std::string>& paths) {
+  RenderSettings r;
+  for (const std::string& p : paths) {
+    uint64_t size = 0, hash = 0;
+    if (!file_digest(p, &size, &hash)) throw IoError("cannot read back \"" + p + "\"");
+    r.add(std::filesystem::path(p).filename().string(),
+          std::to_string(size) + ":" + hex64(hash));
+  }
+  return r.str();
+}
+
+std::string check_files(const std::string& record, const std::string& folder) {
+  if (record.empty()) return {};
+  const std::optional<RenderSettings> files = RenderSettings::parse(record);
+  if (!files) return "its record of the frame's files cannot be read";
+  std::string out;
+  for (const auto& [name, value] : files->items()) {
+    const std::string path = (folder.empty() ? "" : folder + "/") + name;
+    uint64_t size = 0, hash = 0;
+    std::string what;
+    if (!file_digest(path, &size, &hash)) {
+      what = name + " is missing";
+    } else {
+      const std::string was_size = value.substr(0, value.find(':'));
+      if (std::to_string(size) != was_size)
+        what = name + " is " + std::to_string(size) + " bytes, recorded " + was_size;
+      else if (value.substr(value.find(':') + 1) != hex64(hash))
+        what = name + " is not the file the frame wrote (another run's, or changed)";
+    }
+    if (!what.empty()) out += (out.empty() ? "" : "; ") + what;
+  }
+  return out;
 }
 
 }  // namespace sel::app

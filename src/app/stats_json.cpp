@@ -53,7 +53,8 @@ std::string frame_stats_json(const FrameStats& s) {
       .add_string("png", s.png)
       .add_string("spp_png", s.spp_png)
       .add_int("spp_png_white", s.spp_png_white)
-      .add_string("settings", s.settings);
+      .add_string("settings", s.settings)
+      .add_string("files", s.files);
   if (s.mode == "selective") {
     j.add_number("snapshot_s", s.snapshot_s)
         .add_number("saliency_s", s.saliency_s)

@@ -12,7 +12,8 @@
 //   nonfinite_pixels, first_nonfinite_x, first_nonfinite_y (-1 when none),
 //   exr, png, spp_png (file names), spp_png_white (the count the sample map draws white: the
 //   most any pixel of the frame got), settings (what --resume compares: "key=value; ..." of
-//   the scene's content hash and every setting that changes the frame); in selective mode also snapshot_s, saliency_s,
+//   the scene's content hash and every setting that changes the frame), files (each other file
+//   of the frame: name=size:hash, verified by --resume); in selective mode also snapshot_s, saliency_s,
 //   allocation_s, min_spp, max_spp, mean_spp, samples_saved, fixed_pixels, map, channels,
 //   lights_used, shadow_maps, environment_maps, motion_pass ("yes", or "no" when nothing moved
 //   since the previous frame: the snapshot then draws no motion).
@@ -53,6 +54,7 @@ struct FrameStats {
   std::string exr, png, spp_png;
   int spp_png_white = 0;  // <base>.spp.png's scale: this count is white, 0 black
   std::string settings;   // render_settings (app/render_settings.h): what --resume compares
+  std::string files;      // files_record of the frame's other files: what --resume verifies
   // Selective mode only (written when mode is "selective"): the stages before the trace, the
   // allocation, and what was skipped.
   double snapshot_s = 0, saliency_s = 0, allocation_s = 0;
