@@ -1344,7 +1344,8 @@ TEST(Cli, RenderResumesAfterAKill) {
   const fs::path first = dir / "killed" / "f.0000.stats.json";
   for (int i = 0; i < 6000 && !fs::exists(first); ++i) usleep(5000);
   kill(s.pid, SIGKILL);
-  finish(s);
+  // The kill must land while it renders, or this test tests nothing.
+  ASSERT_EQ(finish(s).exit_code, 128 + SIGKILL) << "the render ended before the kill";
   ASSERT_TRUE(fs::exists(first));
   // What the kill left: complete frames, perhaps a frame's first files or temporaries.
   // Simulate the worst case too: a temporary of frame 2 and frame 3's EXR without its stats.
@@ -1434,6 +1435,9 @@ TEST(Cli, RenderSurvivesKillsAtRandomMoments) {
   EXPECT_EQ(entries(out), expected);  // every frame, no temporaries
   check_complete(kills);
   std::printf("[ kills    ] %d of %d landed while the render ran\n", killed_mid_run, kills);
+  // The first kill comes before a whole run's time, into a run with every frame to do: at least
+  // that one lands, or the test interrupted nothing.
+  EXPECT_GE(killed_mid_run, 1);
 }
 
 // A second run into the same place stops before any work (exit 2, naming a file) and leaves

@@ -354,7 +354,23 @@ TEST(FixationMetrics, DeterministicForASeed) {
   const Synthetic s = synthetic_image(96, 72, 6);
   const ImageD d = fixation_density(s.f.points, 9.0, false);
   EXPECT_EQ(auc_judd(d, s.f.points.pixels, 3), auc_judd(d, s.f.points.pixels, 3));
+  // The seed must matter where it is used: on a map of four levels, almost all ties, the
+  // jitter that breaks them changes the score for some other seed (a seed ignored would not).
+  ImageD steps = d;
+  double top = 0;
+  for (double v : steps.pixels) top = std::max(top, v);
+  for (double& v : steps.pixels) v = std::floor(4.0 * v / top) / 4.0;
+  const double at3 = auc_judd(steps, s.f.points.pixels, 3);
+  EXPECT_EQ(auc_judd(steps, s.f.points.pixels, 3), at3);
+  bool seed_matters = false;
+  for (uint64_t seed = 4; seed < 24 && !seed_matters; ++seed)
+    seed_matters = auc_judd(steps, s.f.points.pixels, seed) != at3;
+  EXPECT_TRUE(seed_matters) << "auc_judd gives " << at3 << " whatever the seed";
   EXPECT_EQ(pick_others(50, 3, 10, 8), pick_others(50, 3, 10, 8));
+  bool picks_differ = false;
+  for (uint64_t seed = 9; seed < 29 && !picks_differ; ++seed)
+    picks_differ = pick_others(50, 3, 10, seed) != pick_others(50, 3, 10, 8);
+  EXPECT_TRUE(picks_differ) << "pick_others ignores its seed";
   const std::vector<size_t> others = pick_others(5, 2, 10, 8);
   EXPECT_EQ(others.size(), 4u);
   EXPECT_EQ(std::count(others.begin(), others.end(), size_t(2)), 0);

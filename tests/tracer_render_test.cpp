@@ -234,6 +234,9 @@ TEST(Estimators, NeeMisAgreesWithBsdfSamplingOnly) {
     const MeanAndError ma = image_mean(ia, c), mb = image_mean(ib, c);
     const test::PairedDifference d = test::paired_difference(ia, ib, c);
     const double mean_d = d.mean, se_d = d.se;
+    // Its power first: at 3 standard errors it must see a bias of 2 % of the mean (it sees
+    // 1.5 to 1.7 %), or agreeing within noise would say nothing.
+    ASSERT_LT(3 * se_d, 0.02 * ma.mean) << "channel " << c << ": too noisy to test";
     EXPECT_LT(std::abs(mean_d), 3 * se_d)
         << "channel " << c << ": " << ma.mean << " vs " << mb.mean;
     EXPECT_GT(ma.mean, 0.01);
