@@ -1395,7 +1395,8 @@ TEST(Cli, RenderSurvivesKillsAtRandomMoments) {
   std::mt19937 rng(20261216);
   // Up to the length of a whole run: early kills land in start-up and the first frame, later
   // ones in the writes; every run resumes from where the last one stopped.
-  std::uniform_real_distribution<double> delay(0.0, run_us);
+  // (0.8 of it: a run as quick as the timed one would otherwise finish before the latest kills.)
+  std::uniform_real_distribution<double> delay(0.0, 0.8 * run_us);
   const fs::path out = dir / "killed";
   const std::vector<std::string> expected = entries(dir / "whole");
   const auto check_complete = [&](int round) {
