@@ -234,6 +234,9 @@ TEST(PunctualLights, TexturedPlaneUnderAPointLightIsKdICosOverPiD2) {
       compare(img, cam, radiance, [&](int x, int y) { return inside_one_texel(f, cam, x, y); });
   EXPECT_GT(c.pixels, kSize * kSize / 2);
   std::printf("point light: %d pixels, max relative error %.2e\n", c.pixels, c.max_rel_error);
+  // What the docs claim (measured 1.2e-4: the texture's 8-bit codes and float sums), with room
+  // for another machine's rounding.
+  EXPECT_LT(c.max_rel_error, 5e-4);
 }
 
 TEST(PunctualLights, TexturedPlaneUnderADirectionalLightIsKdECosOverPi) {
@@ -253,6 +256,7 @@ TEST(PunctualLights, TexturedPlaneUnderADirectionalLightIsKdECosOverPi) {
       compare(img, cam, radiance, [&](int x, int y) { return inside_one_texel(f, cam, x, y); });
   EXPECT_GT(c.pixels, kSize * kSize / 2);
   std::printf("directional light: %d pixels, max relative error %.2e\n", c.pixels, c.max_rel_error);
+  EXPECT_LT(c.max_rel_error, 1e-6);  // the docs' claim (measured 7e-8)
 }
 
 TEST(PunctualLights, MeshWithoutUvsTakesTheTexturesMeanColour) {
