@@ -294,9 +294,16 @@ TEST(Attention, DepthAndHabituationMultiplyTheMap) {
   in.motion = still_motion;
   e.compute(in, o, &scaled);
   int checked = 0;
+  // The depth factor from the paper's formula, written out here rather than read from the
+  // engine: D over the visible range (z from 1 at x = 0 to 1 + 4 (w - 1) / w), then
+  // S_D = exp(-(D / A_D)^2 / (2 d^2)).
+  const double z_max = 1.0 + 4.0 * double(w - 1) / double(w);
   for (int y = 0; y < h; y += 7)
     for (int x = 0; x < w; x += 5) {
-      const float d = scaled.channel[size_t(Channel::kDepth)].at(x, y);
+      const double D = (4.0 * double(x) / double(w)) / (z_max - 1.0);
+      const double a = D / double(o.depth_a);
+      const float d = float(std::exp(-a * a / (2.0 * double(o.depth_d) * double(o.depth_d))));
+      EXPECT_NEAR(scaled.channel[size_t(Channel::kDepth)].at(x, y), d, 1e-5f) << x << "," << y;
       const float t = scaled.channel[size_t(Channel::kHabituation)].at(x, y);
       EXPECT_NEAR(t, y < h / 2 ? 1.f : habituation_saliency(6.f, o), 1e-6f);
       EXPECT_NEAR(scaled.composite.at(x, y), plain.composite.at(x, y) * d * t, 1e-5f)
@@ -304,6 +311,44 @@ TEST(Attention, DepthAndHabituationMultiplyTheMap) {
       ++checked;
     }
   EXPECT_GT(checked, 200);
+}
+
+// The calibration: the map is (map / max)^gamma, so gamma 0.6 lifts every value below the
+// peak as x^0.6 does (up to the upsampling from the working grid, bilinear between the grid's
+// values), and leaves the peak at 1.
+TEST(Attention, CalibrationRaisesTheMapToGamma) {
+  const int w = 128, h = 96;
+  Picture p(w, h, vec3(0.2f));
+  p.disc(40, 40, 12, vec3(0.9f, 0.2f, 0.1f));
+  p.disc(90, 60, 8, vec3(0.1f, 0.3f, 0.9f));
+  Options linear;
+  linear.calibration_gamma = 1.f;
+  const Options fitted;  // the default model's 0.6
+  ASSERT_FLOAT_EQ(fitted.calibration_gamma, 0.6f);
+  Engine e;
+  Maps a, b;
+  e.compute(p.input(), linear, &a);
+  e.compute(p.input(), fitted, &b);
+  float peak_a = 0, peak_b = 0, worst = 0;
+  int compared = 0;
+  for (size_t i = 0; i < a.composite.pixels.size(); ++i) {
+    peak_a = std::max(peak_a, a.composite.pixels[i]);
+    peak_b = std::max(peak_b, b.composite.pixels[i]);
+    const float x = a.composite.pixels[i];
+    if (x < 0.05f || x > 0.95f) continue;
+    // Between x and x^0.6: bilinear weights of a concave x^0.6 fall below it (Jensen), and
+    // above x, as every grid value is above its own x.
+    const float y = b.composite.pixels[i], lifted = std::pow(x, 0.6f);
+    EXPECT_GT(y, x + 0.25f * (lifted - x)) << i;
+    EXPECT_LE(y, lifted + 1e-4f) << i;
+    worst = std::max(worst, lifted - y);
+    ++compared;
+  }
+  std::printf("calibration: %d pixels, at most %.3f under x^0.6\n", compared, worst);
+  // The working grid's peak is 1; upsampled, the nearest pixels lie just off it.
+  EXPECT_NEAR(peak_a, 1.f, 0.02f);
+  EXPECT_NEAR(peak_b, 1.f, 0.02f);
+  EXPECT_GT(compared, 500);
 }
 
 // Object pooling: at 1 every pixel of an object carries the object's mean; at 0.5 it is halfway.
