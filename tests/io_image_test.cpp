@@ -342,11 +342,15 @@ TEST(ImageIo, EnsureParentDirCreatesAndReports) {
   }
 }
 
-// scancel sends SIGTERM: a writer's temporary marked in flight is removed before the process
-// ends by the signal (the child's exit status says SIGTERM, as without the handler).
-TEST(ImageIo, TerminationSignalRemovesTemporariesInFlight) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("selective-sigterm-" + std::to_string(getpid()));
+// scancel sends SIGTERM, Ctrl-C SIGINT, a closed terminal SIGHUP: for each, a writer's
+// temporary marked in flight is removed before the process ends by the signal (the child's exit
+// status names the signal, as without the handler).
+class TerminationSignal : public ::testing::TestWithParam<int> {};
+
+TEST_P(TerminationSignal, RemovesTemporariesInFlight) {
+  const int sig = GetParam();
+  const fs::path dir = fs::temp_directory_path() /
+                       ("selective-signal-" + std::to_string(sig) + "-" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string in_flight = (dir / ".f.tmp-1-0.exr").string();
@@ -359,13 +363,20 @@ TEST(ImageIo, TerminationSignalRemovesTemporariesInFlight) {
     { const sel::InFlightTemporary finished(done); }
     std::ofstream(in_flight) << "half an image";
     const sel::InFlightTemporary marked(in_flight);
-    ::raise(SIGTERM);
+    ::raise(sig);
     _exit(3);  // not reached
   }
   int status = 0;
   ASSERT_EQ(waitpid(child, &status, 0), child);
-  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << "status " << status;
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == sig) << "status " << status;
   EXPECT_FALSE(fs::exists(in_flight));
   EXPECT_TRUE(fs::exists(done)) << "only temporaries in flight are removed";
   fs::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(ImageIo, TerminationSignal, ::testing::Values(SIGTERM, SIGINT, SIGHUP),
+                         [](const ::testing::TestParamInfo<int>& i) {
+                           return std::string(i.param == SIGTERM  ? "SIGTERM"
+                                              : i.param == SIGINT ? "SIGINT"
+                                                                  : "SIGHUP");
+                         });
