@@ -103,6 +103,16 @@ TEST(Frames, ForceInterruptedAnywhereNeverLeavesAMixedFrame) {
     }
     finish(sp);
     check_frames(t);
+    // A termination signal (not SIGKILL) leaves no frame with some files and no stats: the frame
+    // it stopped in is removed whole.
+    if (t % 3 != 0)
+      for (int f = 0; f < 6; ++f) {
+        const std::string n = "f.000" + std::to_string(f);
+        const bool complete = fs::exists(out / (n + ".stats.json"));
+        for (const char* ext : {".exr", ".png", ".spp.png", ".noisy.exr"})
+          EXPECT_EQ(fs::exists(out / (n + ext)), complete)
+              << "trial " << t << ": " << n << ext << (complete ? " missing" : " without stats");
+      }
     if (HasFatalFailure()) return;
   }
   const RunResult r = run_selective(

@@ -583,6 +583,15 @@ class FrameRenderer {
     if (!take_frame(f, totals)) return;
     // The completeness marker goes first and comes back last: a frame interrupted anywhere in
     // between (a kill, a full disk) has no stats, so --resume renders it again.
+    // From the stats' removal until they are written again the frame's files (old ones being
+    // replaced, or new ones) are as good as temporaries: a termination signal (scancel, Ctrl-C)
+    // removes them with the writers' temporaries, so that no frame is left with some files and
+    // no stats. They are marked first: marking loads the image module, which installs the
+    // handlers. (SIGKILL cannot be caught: --resume renders such a frame again.)
+    std::vector<std::unique_ptr<InFlightTemporary>> unfinished;
+    for (const std::string* file : {&paths.exr, &paths.png, &paths.spp_png, &paths.noisy_exr})
+      if (file != &paths.noisy_exr || r_.denoise)
+        unfinished.push_back(std::make_unique<InFlightTemporary>(*file));
     std::error_code ec;
     fs::remove(paths.stats_json, ec);
     if (r_.resume)  // a run killed while writing this frame left its temporaries beside it
@@ -608,6 +617,7 @@ class FrameRenderer {
     if (r_.denoise) written.push_back(paths.noisy_exr);
     record.files = files_record(written);
     write_text_file_atomic(paths.stats_json, frame_stats_json(record));
+    unfinished.clear();  // the frame is complete
     locks_.unlock(f);
     warn_if_nonfinite(f, sampled.stats);
     totals->trace += sampled.stats;

@@ -102,10 +102,13 @@ void expect_no_partial_files(const fs::path& folder) {
     const std::string name = e.path().filename().string();
     EXPECT_EQ(name.find(".tmp-"), std::string::npos) << "temporary left: " << name;
   }
+  // Both ways: a frame with stats has every file, and one without (a task cancelled in its
+  // writes) has none: the cancelled render removed what it had written of it.
   for (int f = 0; f < 8; ++f) {
-    if (!fs::exists(frame_file(folder, f, ".stats.json"))) continue;
+    const bool complete = fs::exists(frame_file(folder, f, ".stats.json"));
     for (const char* ext : {".exr", ".png", ".spp.png"})
-      EXPECT_TRUE(fs::exists(frame_file(folder, f, ext))) << "frame " << f << ext;
+      EXPECT_EQ(fs::exists(frame_file(folder, f, ext)), complete)
+          << "frame " << f << ext << (complete ? " missing beside its stats" : " without stats");
   }
 }
 
