@@ -1,23 +1,14 @@
 #include "app/stats_json.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include <system_error>
 
 #include "core/image_io.h"
 
 namespace sel::app {
-
-namespace fs = std::filesystem;
 
 std::string frame_stats_json(const FrameStats& s) {
   JsonObject j;
@@ -93,33 +84,8 @@ std::string frame_stats_json(const FrameStats& s) {
 }
 
 void write_text_file_atomic(const std::string& path, std::string_view text) {
-  const fs::path target(path);
-  const fs::path temp(temporary_path_for(path));  // the image writers' naming
-  const InFlightTemporary in_flight(temp.string());
-  const auto fail = [&](const std::string& reason) {
-    std::error_code ec;
-    fs::remove(temp, ec);
-    throw IoError("cannot write \"" + path + "\": " + reason);
-  };
-
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    // Nothing was created, but the message must name the target, not the temporary.
-    throw IoError("cannot write \"" + path + "\": " + std::strerror(errno));
-  }
-  size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      fail(std::strerror(err));
-    }
-    done += size_t(n);
-  }
-  if (::close(fd) != 0) fail(std::strerror(errno));
-  commit_temporary(temp.string(), path);
+  // The image writers' path: each write, the fsync, the close and the folder's sync checked.
+  write_file_atomic(path, text.data(), text.size());
 }
 
 }  // namespace sel::app

@@ -10,12 +10,14 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <set>
 #include <system_error>
 
@@ -48,16 +50,51 @@ std::string one_line(std::string msg) {
   return msg.empty() ? "unknown OpenImageIO error" : msg;
 }
 
-// The counter keeps two threads of one process that write the same name apart.
-fs::path temp_path_for(const fs::path& target) {
+// A temporary's name carries its writer: host and pid say whether the writer still runs (so
+// remove_stale_temporaries leaves a live run's file alone, also one on another node of a shared
+// folder), and a random part keeps two writers apart that see the same pid (threads of one
+// process, or pid namespaces of containers).
+std::string host_tag() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof(host) - 1) != 0) return "host";
+  std::string tag(host, ::strnlen(host, sizeof(host)));
+  if (tag.size() > 32) tag.resize(32);
+  // Only letters, digits and '_': the clean-up splits the name at its dashes.
+  for (char& c : tag)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return tag.empty() ? "host" : tag;
+}
+
+const std::string& this_host() {
+  static const std::string host = host_tag();
+  return host;
+}
+
+std::string random_hex() {
   static std::atomic<uint64_t> counter{0};
-  const uint64_t n = counter.fetch_add(1, std::memory_order_relaxed);
+  static const uint64_t seed = [] {
+    std::random_device rd;
+    return (uint64_t(rd()) << 32) ^ rd();
+  }();
+  // splitmix64 of seed + counter: distinct per call, unpredictable across processes.
+  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (counter.fetch_add(1) + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(z));
+  return buf;
+}
+
+fs::path temp_path_for(const fs::path& target) {
   std::string name = ".";
   name += target.stem().string();
   name += ".tmp-";
+  name += this_host();
+  name += "-";
   name += std::to_string(::getpid());
   name += "-";
-  name += std::to_string(n);
+  name += random_hex();
   name += target.extension().string();
   return target.parent_path() / name;
 }
@@ -67,42 +104,66 @@ void remove_quietly(const fs::path& p) {
   fs::remove(p, ec);
 }
 
+// Renames `temporary` onto `target` (commit_temporary's rule) and syncs the folder's entry.
+void rename_into_place(const std::string& temporary, const std::string& target);
+
+// Writes `size` bytes to `fd`, retrying short writes; false with errno set when one fails.
+bool write_all(int fd, const unsigned char* data, size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    data += n;
+    size -= size_t(n);
+  }
+  return true;
+}
+
+// The file's bytes, written by OpenImageIO into memory: its writers lose the error of the last
+// flush of a file (fclose), so they never touch the disk; write_file_atomic checks every step.
+bool encode_image(const std::string& name, int width, int height, int channels,
+                  OIIO::TypeDesc type, const void* data, const std::vector<std::string>& names,
+                  const char* colour_space, std::vector<unsigned char>* bytes,
+                  std::string* reason) {
+  // Declared first so that it outlives the writer that holds a pointer to it.
+  OIIO::Filesystem::IOVecOutput memory(*bytes);
+  auto out = OIIO::ImageOutput::create(name);
+  if (!out) {
+    *reason = oiio_error(nullptr);
+    return false;
+  }
+  if (!out->supports("ioproxy")) {
+    *reason = "OpenImageIO cannot write this format to memory";
+    return false;
+  }
+  OIIO::ImageSpec spec(width, height, channels, type);
+  spec.channelnames = names;
+  if (colour_space) spec.attribute("oiio:ColorSpace", colour_space);
+  bool ok = out->set_ioproxy(&memory) && out->open(name, spec);
+  ok = ok && out->write_image(type, data);
+  // close() writes the file's last part (EXR's offset table, PNG's end); has_error() catches
+  // a failure a call reported only as a message.
+  const bool closed = out->close();
+  if (ok && (!closed || out->has_error())) ok = false;
+  if (!ok) *reason = oiio_error(out.get());
+  return ok;
+}
+
 // Writes `data` (tightly packed, `channels` per pixel, of `type`) to `path` via a temporary.
 void write_atomic(const std::string& path, int width, int height, int channels, OIIO::TypeDesc type,
                   const void* data, const std::vector<std::string>& channel_names,
                   const char* colour_space) {
   if (width <= 0 || height <= 0)
     throw IoError("cannot write " + quoted(path) + ": the image is empty");
-  const fs::path target(path);
-  const fs::path temp = temp_path_for(target);
-  const InFlightTemporary in_flight(temp.string());
-
-  auto out = OIIO::ImageOutput::create(temp.string());
-  if (!out) throw IoError("cannot write " + quoted(path) + ": " + oiio_error(nullptr));
-
-  OIIO::ImageSpec spec(width, height, channels, type);
-  spec.channelnames = channel_names;
-  if (colour_space) spec.attribute("oiio:ColorSpace", colour_space);
-
-  bool ok = out->open(temp.string(), spec);
+  std::vector<unsigned char> bytes;
   std::string reason;
-  if (!ok) {
-    reason = oiio_error(out.get());
-  } else {
-    ok = out->write_image(type, data);
-    if (!ok) reason = oiio_error(out.get());
-    // close() flushes; a full disk shows up here, not in write_image().
-    if (!out->close() && ok) {
-      ok = false;
-      reason = oiio_error(out.get());
-    }
-  }
-  out.reset();
-  if (!ok) {
-    remove_quietly(temp);
+  // The name only tells OpenImageIO the format: nothing is opened under it.
+  if (!encode_image(path, width, height, channels, type, data, channel_names, colour_space,
+                    &bytes, &reason))
     throw IoError("cannot write " + quoted(path) + ": " + reason);
-  }
-  commit_temporary(temp.string(), path);
+  write_file_atomic(path, bytes.data(), bytes.size());
 }
 
 std::atomic<bool> g_overwrite_allowed{false};
@@ -455,6 +516,12 @@ void commit_temporary(const std::string& temporary, const std::string& target) {
     remove_quietly(temporary);
     throw IoError("cannot write " + quoted(target) + ": " + std::strerror(err));
   }
+  rename_into_place(temporary, target);
+}
+
+namespace {
+
+void rename_into_place(const std::string& temporary, const std::string& target) {
   {
     // Held over the rename only: the check of the written set and the rename must not be split.
     std::lock_guard<std::mutex> lock(g_written_mutex);
@@ -471,13 +538,66 @@ void commit_temporary(const std::string& temporary, const std::string& target) {
     }
     g_written.insert(target);
   }
+  // Until the folder is synced the new name may not survive a power cut: a frame whose stats
+  // say complete must have it, so a failure here is the write's failure too.
   const std::string folder = fs::path(target).parent_path().string();
-  sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY);  // best effort
+  if (!sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY))
+    throw IoError("cannot write " + quoted(target) + ": cannot sync its folder: " +
+                  std::strerror(errno));
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, const void* data, size_t size) {
+  const std::string temp = temp_path_for(fs::path(path)).string();
+  const InFlightTemporary in_flight(temp);
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  // Nothing was created, but the message must name the target, not the temporary.
+  if (fd < 0) throw IoError("cannot write " + quoted(path) + ": " + std::strerror(errno));
+  // Each step's error counts: a write, the fsync (a full disk or a lost write-back shows up
+  // there), and the close (some file systems, NFS among them, report it only there).
+  bool ok = write_all(fd, static_cast<const unsigned char*>(data), size) && ::fsync(fd) == 0;
+  int err = errno;
+  if (::close(fd) != 0 && ok) {
+    ok = false;
+    err = errno;
+  }
+  if (!ok) {
+    remove_quietly(temp);
+    throw IoError("cannot write " + quoted(path) + ": " + std::strerror(err));
+  }
+  rename_into_place(temp, path);
 }
 
 std::string temporary_path_for(const std::string& target) {
   return temp_path_for(fs::path(target)).string();
 }
+
+namespace {
+
+// Whether the temporary named "<host>-<pid>-<random>" (`middle`) belongs to a writer that is
+// gone: one of this host whose pid no longer runs. Another host's cannot be told, and a name of
+// another shape is not a temporary of ours: both are kept. Names from before the host was added
+// ("<pid>-<n>") count as this host's.
+bool writer_is_gone(std::string_view middle) {
+  const size_t last = middle.rfind('-');
+  if (last == std::string_view::npos || last + 1 >= middle.size()) return false;
+  const std::string_view random = middle.substr(last + 1), rest = middle.substr(0, last);
+  const size_t before = rest.rfind('-');
+  const std::string_view pid_text = before == std::string_view::npos ? rest : rest.substr(before + 1);
+  const std::string_view host =
+      before == std::string_view::npos ? std::string_view(this_host()) : rest.substr(0, before);
+  if (random.find_first_not_of("0123456789abcdef") != std::string_view::npos) return false;
+  if (pid_text.empty() || pid_text.size() > 9 ||
+      pid_text.find_first_not_of("0123456789") != std::string_view::npos)
+    return false;
+  if (host != this_host()) return false;
+  const pid_t pid = static_cast<pid_t>(std::stol(std::string(pid_text)));
+  // EPERM: the process runs under another user; only ESRCH says it is gone.
+  return pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH;
+}
+
+}  // namespace
 
 void remove_stale_temporaries(const std::string& target) {
   const fs::path t(target);
@@ -493,17 +613,10 @@ void remove_stale_temporaries(const std::string& target) {
     if (name.size() <= prefix.size() + ext.size() || name.rfind(prefix, 0) != 0 ||
         name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
       continue;
-    // Between prefix and extension: <pid>-<n>, digits only (".f.0002.tmp-" must not take
-    // ".f.0002.spp.tmp-...", whose middle starts differently anyway).
+    // Between prefix and extension: <host>-<pid>-<random>, of exactly that shape (another
+    // file that happens to share the prefix is not touched).
     const std::string middle = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
-    const size_t dash = middle.find('-');
-    const auto digits = [](std::string_view v) {
-      return !v.empty() && v.find_first_not_of("0123456789") == std::string_view::npos;
-    };
-    if (dash == std::string::npos || !digits(std::string_view(middle).substr(0, dash)) ||
-        !digits(std::string_view(middle).substr(dash + 1)))
-      continue;
-    fs::remove(entry.path(), ec);
+    if (writer_is_gone(middle)) fs::remove(entry.path(), ec);
   }
 }
 

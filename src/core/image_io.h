@@ -54,11 +54,21 @@ constexpr size_t kMaxTexels = size_t(1) << 28;
 bool decode_image(const unsigned char* data, size_t size, DecodedImage* out, std::string* error);
 
 // The temporary a writer uses for `target` before renaming it into place:
-// ".<stem>.tmp-<pid>-<n><ext>" in the same directory (rename() is then atomic; hidden, so a
-// crash leaves nothing that looks like a result; the extension kept for OpenImageIO).
+// ".<stem>.tmp-<host>-<pid>-<random><ext>" in the same directory (rename() is then atomic;
+// hidden, so a crash leaves nothing that looks like a result; the extension kept for
+// OpenImageIO; host and pid name the writer, the random part keeps writers of one pid apart).
 std::string temporary_path_for(const std::string& target);
-// Removes the temporaries of `target` that killed writers left behind (that naming, any pid).
+// Removes the temporaries of `target` that writers which are gone left behind: those of this
+// host whose pid no longer runs (kill(pid, 0) fails with ESRCH). A live process's temporary,
+// one of another host, and any other file are kept, so concurrent --resume runs on one folder
+// do not delete each other's files.
 void remove_stale_temporaries(const std::string& target);
+
+// Writes `size` bytes to `path` through a temporary: every write, the fsync and the close of
+// the temporary are checked, then it is renamed into place (commit_temporary's rule) and the
+// folder is synced. Any failure removes the temporary and throws IoError naming `path`. The
+// image writers above and the text files of the commands all go through here.
+void write_file_atomic(const std::string& path, const void* data, size_t size);
 
 // A termination signal (SIGTERM from scancel or kill, SIGINT, SIGHUP) while a writer has its
 // temporary open would leave the temporary behind. This installs handlers (once, for the whole

@@ -115,5 +115,8 @@ void commit_temporary(const std::string& temporary, const std::string& target) {
   io().commit_temporary(temporary, target);
 }
 void ensure_parent_dir(const std::string& path) { io().ensure_parent_dir(path); }
+void write_file_atomic(const std::string& path, const void* data, size_t size) {
+  io().write_file_atomic(path, data, size);
+}
 
 }  // namespace sel

@@ -29,6 +29,7 @@ const sel::ImageIoTable kTable = {
     .set_overwrite_allowed = &sel::set_overwrite_allowed,
     .commit_temporary = &sel::commit_temporary,
     .ensure_parent_dir = &sel::ensure_parent_dir,
+    .write_file_atomic = &sel::write_file_atomic,
 };
 
 }  // namespace

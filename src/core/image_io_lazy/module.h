@@ -40,6 +40,7 @@ struct ImageIoTable {
   void (*set_overwrite_allowed)(bool);
   void (*commit_temporary)(const std::string&, const std::string&);
   void (*ensure_parent_dir)(const std::string&);
+  void (*write_file_atomic)(const std::string&, const void*, size_t);
 };
 
 }  // namespace sel
