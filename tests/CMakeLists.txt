@@ -131,3 +131,31 @@ endif()
 if(SELECTIVE_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# Reliability under faults (tests/fault). temporaries_test: render --resume's clean-up keeps a
+# live process's temporaries. disk_full_test: a frame written while the disk fills (an
+# LD_PRELOAD shim fails each of its writes in turn) is never left broken and marked complete.
+# The shim interposes glibc's calls, so it is built only on Linux with GCC.
+add_executable(fault_temporaries_test fault/temporaries_test.cpp)
+target_link_libraries(fault_temporaries_test PRIVATE sel_core_io GTest::gtest GTest::gtest_main)
+gtest_discover_tests(fault_temporaries_test TEST_PREFIX "fault_temporaries_test."
+                     DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  include(CheckLanguage)
+  check_language(C)
+endif()
+if(CMAKE_C_COMPILER)
+  enable_language(C)
+  find_package(Threads REQUIRED)
+  add_library(fail_writes SHARED fault/fail_writes.c)
+  target_link_libraries(fail_writes PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+  add_executable(fault_disk_full_test fault/disk_full_test.cpp)
+  target_link_libraries(fault_disk_full_test PRIVATE sel_core_io GTest::gtest GTest::gtest_main)
+  target_compile_definitions(fault_disk_full_test PRIVATE
+    SELECTIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SELECTIVE_EXE="$<TARGET_FILE:selective>"
+    FAIL_WRITES_SHIM="$<TARGET_FILE:fail_writes>")
+  add_dependencies(fault_disk_full_test selective fail_writes)
+  gtest_discover_tests(fault_disk_full_test TEST_PREFIX "fault_disk_full_test."
+                       DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endif()
