@@ -3,8 +3,8 @@
 #   bash tests/stress/run.sh [BUILD_DIR] [MINUTES]
 # BUILD_DIR defaults to build (configured with the tests and SELECTIVE_FUZZ on, and built);
 # MINUTES (default 5) is each fuzz target's time (0 skips the fuzzing). It then kills an animation render 50 times at
-# random moments, resuming each time, and runs the numerical stress tests and the malformed
-# corpus. Exits non-zero at the first failure; a fuzzer's crashing input is left in
+# random moments, resuming each time, fails each write of a frame in turn as a full disk would,
+# and runs the numerical stress tests and the malformed corpus. Exits non-zero at the first failure; a fuzzer's crashing input is left in
 # BUILD_DIR/fuzz/artifacts-<target>/.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -27,6 +27,14 @@ done
 
 step "kill -9 at 50 random moments of an animation render, resumed each time"
 SELECTIVE_STRESS_KILLS=50 "$build/tests/app_cli_test" --gtest_filter='Cli.RenderSurvivesKillsAtRandomMoments'
+
+step "disk full at each write of a frame (every write, flush, sync and close), and temporaries"
+if [ -x "$build/tests/fault_disk_full_test" ]; then
+  "$build/tests/fault_disk_full_test"
+else
+  echo "skipped: fault_disk_full_test is built only on Linux with GCC"
+fi
+"$build/tests/fault_temporaries_test"
 
 step "numerical stress: tracer, snapshot, saliency"
 "$build/tests/tracer_stress_test"
