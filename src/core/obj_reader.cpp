@@ -22,13 +22,45 @@ namespace fs = std::filesystem;
   throw SceneError(file.string() + ":" + std::to_string(line) + ": " + message);
 }
 
-std::string read_all(const fs::path& file) {
+// The whole file, refused when it is larger than kMaxObjFileBytes or has a line longer than
+// kMaxObjLineBytes: read in blocks and checked as it comes, so a huge file without newlines (not
+// an OBJ) fails at its first megabyte instead of after being read whole.
+std::string read_all(const fs::path& file, size_t max_line) {
+  std::error_code ec;
+  const uintmax_t size = fs::file_size(file, ec);
+  if (!ec && size > kMaxObjFileBytes)
+    throw SceneError(file.string() + ": is " + std::to_string(size) + " bytes, more than the " +
+                     std::to_string(kMaxObjFileBytes >> 30) + " GiB an OBJ or MTL file may be");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw SceneError(file.string() + ": cannot open file");
-  std::ostringstream s;
-  s << in.rdbuf();
+  std::string text;
+  if (!ec) text.reserve(size_t(size));
+  std::vector<char> block(size_t(1) << 20);
+  size_t line = 1, line_start = 0;
+  for (;;) {
+    in.read(block.data(), std::streamsize(block.size()));
+    const size_t got = size_t(in.gcount());
+    if (got == 0) break;
+    const size_t from = text.size();
+    text.append(block.data(), got);
+    const auto too_long = [&] {
+      fail(file, line,
+           "a line longer than " + std::to_string(max_line) +
+               " bytes (an OBJ or MTL file has one statement a line; is this one?)");
+    };
+    for (size_t i = from; i < text.size(); ++i)
+      if (text[i] == '\n') {
+        if (i - line_start > max_line) too_long();
+        ++line;
+        line_start = i + 1;
+      }
+    if (text.size() - line_start > max_line) too_long();  // the line still being read
+    if (text.size() > kMaxObjFileBytes)  // grew while being read
+      throw SceneError(file.string() + ": more than the " +
+                       std::to_string(kMaxObjFileBytes >> 30) + " GiB an OBJ or MTL file may be");
+  }
   if (in.bad()) throw SceneError(file.string() + ": cannot read file");
-  return s.str();
+  return text;
 }
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
@@ -132,8 +164,8 @@ const std::set<std::string_view> kIgnoredMtl = {
 
 void read_mtl(const fs::path& file, std::vector<MtlMaterial>& out,
               std::map<std::string, size_t, std::less<>>& by_name,
-              std::vector<std::string>* warnings) {
-  const std::string text = read_all(file);
+              std::vector<std::string>* warnings, size_t max_line) {
+  const std::string text = read_all(file, max_line);
   std::set<std::string, std::less<>> warned;
   MtlMaterial* m = nullptr;
   std::vector<MtlMaterial> local;
@@ -289,8 +321,8 @@ void triangulate(const std::vector<Polygon>& polygons, const std::vector<ObjCorn
 }  // namespace
 
 ObjData read_obj_file(const fs::path& file, size_t max_triangles,
-                      std::vector<std::string>* warnings) {
-  const std::string text = read_all(file);
+                      std::vector<std::string>* warnings, size_t max_line) {
+  const std::string text = read_all(file, max_line);
   ObjData out;
   std::map<std::string, size_t, std::less<>> by_name;
   std::set<fs::path> libraries;
@@ -387,7 +419,7 @@ ObjData read_obj_file(const fs::path& file, size_t max_triangles,
           continue;
         }
         try {
-          read_mtl(lib, out.materials, by_name, warnings);
+          read_mtl(lib, out.materials, by_name, warnings, max_line);
         } catch (const SceneError& e) {
           fail(file, line_no, e.what());
         }

@@ -42,13 +42,20 @@ struct ObjData {
   std::vector<MtlMaterial> materials;
 };
 
+// What an OBJ or MTL file may be: at most 2 GiB (a 2 GiB OBJ is tens of millions of triangles,
+// more than most machines have the memory to render), and no line longer than 1 MiB (a polygon of 100,000
+// corners), so that a large file that is not an OBJ, with no newlines, is refused at its first
+// megabyte rather than read whole. Both refusals are a SceneError naming the file.
+inline constexpr uint64_t kMaxObjFileBytes = uint64_t(2) << 30;
+inline constexpr size_t kMaxObjLineBytes = size_t(1) << 20;
+
 // Reads `file` and the MTL files it names (relative to its folder). Triangles stay as they are,
 // quads are split along their shorter diagonal, larger polygons are fanned from their first
 // corner (convex polygons assumed). `max_triangles` bounds the result. Warnings (a material
 // library that cannot be opened, an undefined material, ignored MTL statements) are appended as
-// full "file:line: ..." lines.
+// full "file:line: ..." lines. `max_line` (bytes) is lowered by tests only.
 ObjData read_obj_file(const std::filesystem::path& file, size_t max_triangles,
-                      std::vector<std::string>* warnings);
+                      std::vector<std::string>* warnings, size_t max_line = kMaxObjLineBytes);
 
 // A file's bytes, safe to quote in a one-line message: printable ASCII kept, anything else as
 // \xNN, cut to `max` characters.

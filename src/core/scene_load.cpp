@@ -1050,6 +1050,14 @@ std::string read_scene_file(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw SceneError(path + ": file not found or not a regular file");
+  // A scene file is read whole, so a huge one would take that much memory before its first
+  // error. 4 GiB is a .glb's own limit (its header's length is 32 bits), and the external
+  // buffers' (gltf_load.cpp).
+  constexpr uintmax_t kMaxSceneFileBytes = uintmax_t(4) << 30;
+  const uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxSceneFileBytes)
+    throw SceneError(path + ": is " + std::to_string(size) +
+                     " bytes, more than the 4 GiB a scene file may be");
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();
