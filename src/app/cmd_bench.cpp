@@ -67,8 +67,8 @@ constexpr OptionSpec kOptions[] = {
      "folder for bench.csv, bench.md, the SVG plots and the reference cache "
      "(required)"},
     {"--width", "W", "image width, 16 to 16384 (at least 16: SSIM's window is 11 pixels; render "
-                     "takes 1 and up; default 900)"},
-    {"--height", "H", "image height, 16 to 16384 (default 900)"},
+                     "takes 1 and up; default 900), with width x height at most 2^26 (67 Mpixel)"},
+    {"--height", "H", "image height, 16 to 16384, with width x height at most 2^26 (default 900)"},
     {"--frame", "N", "the frame to render (default: the middle one)"},
     {"--reference-spp", "N", "samples per pixel of the reference, 16 to 65536 (default 512)"},
     {"--fresh-reference", "",

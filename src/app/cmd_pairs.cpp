@@ -45,7 +45,8 @@ constexpr OptionSpec kOptions[] = {
     {"--seed", "S", "seed of the order within each pair (default 1)"},
     {"--width", "W", "render width, 16 to 16384 as bench's (at least 16: the pairs' error metrics "
                      "include SSIM's 11-pixel window; default 900)"},
-    {"--height", "H", "render height, 16 to 16384 (default 900)"},
+    {"--height", "H", "render height, 16 to 16384, with width x height at most 2^26 (67 Mpixel; "
+                      "default 900)"},
     {"--display-width", "W",
      "display width the renders are filtered to (default 2/3 of the "
      "render: 600)"},

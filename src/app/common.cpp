@@ -43,7 +43,8 @@ void check_image_size(int width, int height) {
   constexpr int64_t kMaxPixels = int64_t(1) << 26;  // as the scene format's render.width x height
   if (int64_t(width) * height > kMaxPixels)
     throw UsageError("--width/--height: " + std::to_string(width) + "x" + std::to_string(height) +
-                     " is more than " + std::to_string(kMaxPixels) + " pixels");
+                     " is more than " + std::to_string(kMaxPixels) +
+                     " pixels (2^26, 67 Mpixel: 8192x8192, or 16384x4096)");
 }
 
 CameraOverrides parse_camera_overrides(const ParsedArgs& args) {
