@@ -31,6 +31,7 @@
 #include <system_error>
 
 #include "app/commands.h"
+#include "app/memory_limit.h"
 #include "app/output_paths.h"
 #include "app/progress.h"
 #include "app/render_settings.h"
@@ -45,6 +46,7 @@
 #include "selective/adaptive.h"
 #include "selective/allocation.h"
 #include "selective/denoised_frame.h"
+#include "selective/memory_estimate.h"
 #include "selective/pipeline.h"
 #include "snapshot/gl_context.h"
 #include "snapshot/snapshot.h"
@@ -116,8 +118,16 @@ constexpr OptionSpec kRenderOptions[] = {
      "(scene content, size, sampling, seed, depth, model, denoising); frames made otherwise "
      "are refused, or rendered again with --force"},
     kForceOption,
-    {"--width", "W", "image width in pixels, 1 to 16384 (default: the scene's render.width)"},
-    {"--height", "H", "image height in pixels, 1 to 16384 (default: the scene's render.height)"},
+    {"--width", "W",
+     "image width in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
+     "the scene's render.width)"},
+    {"--height", "H",
+     "image height in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
+     "the scene's render.height)"},
+    {"--memory-limit", "SIZE",
+     "the memory the render may use, e.g. 4G or 512M (K, M, G, T: powers of 1024; default: "
+     "what the machine has available, MemAvailable or the cgroup's limit if smaller); a frame "
+     "whose estimated need is larger is refused before any work"},
     {"--out", "PATH",
      "the frame's files, <base>.exr and the others beside it (.exr or .png optional); a run "
      "of # is the frame number; a folder or PATH/ means PATH/<scene>.exr (default "
@@ -206,6 +216,7 @@ struct Request {
   std::string out_arg;
   FrameChoice frame_choice;
   std::optional<int> spp, width, height, depth;
+  std::optional<uint64_t> memory_limit;  // --memory-limit, bytes
   Settings s;  // threads, seed and quiet so far
   CameraOverrides camera;
   ModelOptions gltf_lights;
@@ -313,6 +324,7 @@ Request parse_request(const ParsedArgs& args) {
   r.width = int_option(args, "--width", 1, kMaxSide);
   r.height = int_option(args, "--height", 1, kMaxSide);
   r.depth = int_option(args, "--max-depth", 0, kMaxDepth);
+  if (auto v = args.get("--memory-limit")) r.memory_limit = parse_memory_size("--memory-limit", *v);
   r.s.threads = int_option(args, "--threads", 0, kMaxThreads).value_or(0);
   if (auto v = args.get("--seed")) r.s.seed = uint32_t(parse_integer("--seed", *v, 0, UINT32_MAX));
   r.s.quiet = args.has("--quiet");
@@ -425,7 +437,29 @@ void check_resume(const Request& r, bool force, Prepared* p) {
   throw UsageError(msg);
 }
 
-Prepared prepare(const ParsedArgs& args, const Request& r) {
+// The frame's estimated memory against --memory-limit, or else, when `machine`, against what this
+// machine has free (not when the farm plans a job that another machine runs), before any output.
+void check_render_memory(const Request& r, const Settings& s, const Scene& scene, bool machine) {
+  std::optional<MemoryLimit> limit;
+  if (r.memory_limit)
+    limit = MemoryLimit{*r.memory_limit, "--memory-limit"};
+  else if (machine)
+    limit = machine_memory_limit();
+  if (!limit) return;
+  selective::MemoryRequest m;
+  m.width = s.width;
+  m.height = s.height;
+  m.selective = r.selective;
+  m.adaptive = r.adaptive;
+  m.denoise = r.denoise;
+  m.aovs = r.aovs;
+  m.uniform_passes = !r.selective && s.spp > 255;
+  m.scene = selective::scene_size(scene);
+  check_memory(s.width, s.height, r.selective ? "selective" : "uniform",
+               selective::estimate_memory(m), *limit);
+}
+
+Prepared prepare(const ParsedArgs& args, const Request& r, bool machine_memory) {
   Prepared p;
   p.s = r.s;
   const auto t_load = Clock::now();
@@ -441,6 +475,7 @@ Prepared prepare(const ParsedArgs& args, const Request& r) {
   s.max_depth = r.depth.value_or(scene.settings.max_depth);
   s.spp = r.selective ? r.alloc.max_spp : r.spp.value_or(scene.settings.spp);
   check_image_size(s.width, s.height);
+  check_render_memory(r, s, scene, machine_memory);
   s.frames = select_frames(r.frame_choice, args, scene, &s.frame_range);
 
   std::error_code ec;
@@ -820,7 +855,7 @@ int render_command(std::span<const std::string> argv, RenderPlan* plan) {
     return kExitOk;
   }
   const Request r = parse_request(args);  // everything that can be checked without the scene
-  const Prepared p = prepare(args, r);
+  const Prepared p = prepare(args, r, /*machine_memory=*/plan == nullptr);
   if (plan) {
     plan->scene_name = p.scene.name;
     plan->frames = p.s.frames;
