@@ -28,11 +28,12 @@ void expect_same_frames(const fs::path& got, const fs::path& want, int frames) {
   EXPECT_EQ(entries(got), names) << "files differ (temporaries or lock files left?)";
   for (const std::string& name : names) {
     SCOPED_TRACE(name);
-    if (name.ends_with(".exr"))
+    if (name.ends_with(".exr")) {
       EXPECT_EQ(sel::read_rgb((got / name).string()).pixels,
                 sel::read_rgb((want / name).string()).pixels);
-    else if (name.ends_with(".png"))
+    } else if (name.ends_with(".png")) {
       EXPECT_EQ(slurp(got / name), slurp(want / name));
+    }
   }
   int stats = 0;
   for (const std::string& name : names) stats += name.ends_with(".stats.json");
@@ -84,28 +85,34 @@ TEST(Frames, ForceInterruptedAnywhereNeverLeavesAMixedFrame) {
   std::mt19937 rng(20261224);
   std::uniform_real_distribution<double> delay(0.0, run_us);
   int landed = 0;
+  bool no_sigkill_leftovers = true;  // no SIGKILL since the folder was last whole
   for (int t = 0; t < trials; ++t) {
     // Every other trial starts again from the old seed's frames, so that the interruptions land
     // in --force's rewrites of old frames.
-    if (t % 2 == 0)
+    if (t % 2 == 0) {
       ASSERT_EQ(run_selective(with(base, {"--seed", "0", "--out", pattern("out"), "--force"}),
                               dir.path())
                     .exit_code,
                 0);
+      no_sigkill_leftovers = true;
+    }
     const Spawned sp =
         spawn_selective(with(base, {"--seed", "1", "--out", pattern("out"), "--force"}), dir.path());
     ASSERT_GT(sp.pid, 0);
     usleep(useconds_t(delay(rng)));
     int status = 0;
+    const bool sigkill = t % 3 == 0;
     if (waitpid(sp.pid, &status, WNOHANG) == 0) {
-      kill(sp.pid, t % 3 == 0 ? SIGKILL : SIGTERM);
+      kill(sp.pid, sigkill ? SIGKILL : SIGTERM);
       ++landed;
+      if (sigkill) no_sigkill_leftovers = false;
     }
     finish(sp);
     check_frames(t);
-    // A termination signal (not SIGKILL) leaves no frame with some files and no stats: the frame
-    // it stopped in is removed whole.
-    if (t % 3 != 0)
+    // A termination signal (not SIGKILL, which cannot be caught) leaves no frame with some files
+    // and no stats: the frame it stopped in is removed whole. (A SIGKILL's leftovers stay until
+    // a run rewrites or resumes that frame.)
+    if (!sigkill && no_sigkill_leftovers)
       for (int f = 0; f < 6; ++f) {
         const std::string n = "f.000" + std::to_string(f);
         const bool complete = fs::exists(out / (n + ".stats.json"));

@@ -182,9 +182,11 @@ Tally fail_every_write(const fs::path& work, const fs::path& ref, bool force) {
     const std::string path = rest.substr(rest.find(' ', rest.find(' ') + 1) + 1);
     const std::string first_line = r.err.substr(0, r.err.find('\n'));
     if (r.exit_code != 0) ++t.failed_runs;
-    // The render's check that the folder is writable closes an empty probe file: its failure
-    // loses nothing, so it need not fail the run (the frame is still checked below).
-    if (fs::path(path).filename().string().rfind(".selective-probe-", 0) != 0) {
+    // The render's check that the folder is writable closes an empty probe file, and the
+    // frames' lock file (app/frame_lock.h) is never written: a failed close of either loses
+    // nothing, so it need not fail the run (the frame is still checked below).
+    const std::string file = fs::path(path).filename().string();
+    if (file.rfind(".selective-probe-", 0) != 0 && !file.ends_with(".lock")) {
       EXPECT_NE(r.exit_code, 0) << where << "exited 0 after a failed write";
       EXPECT_NE(first_line.find(target_of(path, out)), std::string::npos)
           << where << "the error does not name " << target_of(path, out) << ": " << first_line;

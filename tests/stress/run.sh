@@ -28,6 +28,10 @@ done
 step "kill -9 at 50 random moments of an animation render, resumed each time"
 SELECTIVE_STRESS_KILLS=50 "$build/tests/app_cli_test" --gtest_filter='Cli.RenderSurvivesKillsAtRandomMoments'
 
+step "SIGTERM and SIGKILL at 50 random moments of --force over frames of another seed"
+SELECTIVE_STRESS_KILLS=50 "$build/tests/app_frames_test" \
+  --gtest_filter='Frames.ForceInterruptedAnywhereNeverLeavesAMixedFrame'
+
 step "disk full at each write of a frame (every write, flush, sync and close), and temporaries"
 if [ -x "$build/tests/fault_disk_full_test" ]; then
   "$build/tests/fault_disk_full_test"
