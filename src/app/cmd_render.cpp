@@ -119,12 +119,8 @@ constexpr OptionSpec kRenderOptions[] = {
      "(scene content, size, sampling, seed, depth, model, denoising); frames made otherwise "
      "are refused, or rendered again with --force"},
     kForceOption,
-    {"--width", "W",
-     "image width in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.width)"},
-    {"--height", "H",
-     "image height in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.height)"},
+    kWidthOption,
+    kHeightOption,
     {"--memory-limit", "SIZE",
      "the memory the render may use, e.g. 4G or 512M (K, M, G, T: powers of 1024; default: "
      "what the machine has available, MemAvailable or the cgroup's limit if smaller); a frame "

@@ -49,12 +49,8 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--frame", "N", "frame to analyse (default: frame 0 of a still, every frame of an animation)"},
     {"--frames", "A-B", "frames A to B inclusive"},
     {"--out", "DIR", "output folder (default out)"},
-    {"--width", "W",
-     "image width in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.width)"},
-    {"--height", "H",
-     "image height in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.height)"},
+    kWidthOption,
+    kHeightOption,
     {"--fixations", "FILE", "with --image: score each picture's maps against FILE.csv's "
                             "fixations (columns image,subject,index,x,y,duration_ms in any "
                             "order; image = file stem; one outside its picture counts at the "

@@ -27,12 +27,8 @@ constexpr OptionSpec kOwnOptions[] = {
     {"--frame", "N", "frame to draw (default: frame 0 of a still, every frame of an animation)"},
     {"--frames", "A-B", "frames A to B inclusive"},
     {"--out", "DIR", "output folder (default out)"},
-    {"--width", "W",
-     "image width in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.width)"},
-    {"--height", "H",
-     "image height in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
-     "the scene's render.height)"},
+    kWidthOption,
+    kHeightOption,
     {"--visibility", "M",
      "how visible pixels per object are counted: histogram (default, of the id buffer) or "
      "queries (depth pre-pass and one occlusion query per object)"},

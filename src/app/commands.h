@@ -128,6 +128,17 @@ void check_output_file(std::string_view option, const std::string& path);
 // reported before the work rather than after (UsageError pointing at --out).
 void check_output_folder(const std::string& folder);
 
+// --width and --height of the commands that take a scene's image size (render, snapshot,
+// saliency): the side's range and the scene format's pixel cap (check_image_size).
+inline constexpr OptionSpec kWidthOption = {
+    "--width", "W",
+    "image width in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
+    "the scene's render.width)"};
+inline constexpr OptionSpec kHeightOption = {
+    "--height", "H",
+    "image height in pixels, 1 to 16384, with width x height at most 2^26 (67 Mpixel; default: "
+    "the scene's render.height)"};
+
 // The --force option of every command that writes files.
 inline constexpr OptionSpec kForceOption = {
     "--force", "", "replace existing output files (without it the command stops if one exists)"};
