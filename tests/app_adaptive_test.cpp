@@ -66,6 +66,36 @@ TEST(AdaptiveRender, FurnaceMeanIsTheClosedFormAndTheBudgetIsMet) {
   for (size_t i = 0; i < r.image.size(); ++i) ASSERT_EQ(again.image.pixels[i], r.image.pixels[i]);
 }
 
+// The rounds are consecutive parts of each pixel's one sample sequence: the image equals one
+// render of the final counts (to float rounding: the rounds' means are weighted by their counts
+// in double, one render sums all samples at once), on a room with shadows, gloss and a lamp,
+// where a top-up dropped or written to other pixels would show.
+TEST(AdaptiveRender, TheImageIsOneRenderOfTheFinalCounts) {
+  const Scene scene = test::stress_room(1.f, vec3(0.f));
+  Tracer tracer(scene);
+  tracer.set_frame(scene.frame_view(0));
+  TraceOptions t;
+  t.seed = 5;
+  const int w = 40, h = 30;
+  ImageF map(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) map.at(x, y) = float((x * 7 + y * 3) % 11) / 10.f;
+  AdaptiveOptions o;
+  o.mean_spp = 6;
+  const AdaptiveResult r = render_adaptive(tracer, map, {}, o, t);
+  const ImageRGB once = tracer.render(r.counts, t);
+  double worst = 0;
+  int lit = 0;
+  for (size_t i = 0; i < once.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      const double a = r.image.pixels[i][c], b = once.pixels[i][c];
+      worst = std::max(worst, std::abs(a - b) / std::max(1e-3, std::abs(b)));
+      lit += b > 1e-3;
+    }
+  EXPECT_GT(lit, int(once.size()));  // over a third of the values are lit, not black
+  EXPECT_LT(worst, 1e-5) << "the adaptive image is not the render of its counts";
+}
+
 // The white furnace of albedo and emission 0.5, set to its frame.
 class Furnace : public ::testing::Test {
  protected:
