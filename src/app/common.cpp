@@ -164,11 +164,10 @@ std::string folder_option(const ParsedArgs& args, std::string_view command,
   const fs::path last = fs::path(out).filename();
   std::string ext = last.extension().string();
   for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  static constexpr std::string_view kFileExtensions[] = {
-      ".exr", ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga",
-      ".json", ".csv", ".md", ".svg", ".html", ".txt"};
-  const bool file_like = std::find(std::begin(kFileExtensions), std::end(kFileExtensions), ext) !=
-                         std::end(kFileExtensions);
+  static constexpr std::string_view kTextFiles[] = {".json", ".csv", ".md", ".svg", ".html", ".txt"};
+  const bool file_like =
+      is_image_extension(ext) ||
+      std::find(std::begin(kTextFiles), std::end(kTextFiles), ext) != std::end(kTextFiles);
   if (file_like || last.string().find('#') != std::string::npos)
     throw UsageError("--out: names the folder " + std::string(command) +
                      " writes its files into (only render and farm take a file name or a # "

@@ -28,6 +28,13 @@ std::string_view extension(std::string_view file_name) {
 
 }  // namespace
 
+bool is_image_extension(std::string_view ext) {
+  static constexpr std::array<std::string_view, 9> kImages = {
+      ".exr", ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga"};
+  const std::string e = lower(ext);
+  return std::find(kImages.begin(), kImages.end(), e) != kImages.end();
+}
+
 std::string zero_padded(int value, int digits) {
   std::string s = std::to_string(value);
   if (int(s.size()) < digits) s.insert(0, size_t(digits) - s.size(), '0');
@@ -93,9 +100,7 @@ OutputPattern make_output_pattern(std::string_view out, std::string_view scene_n
   // The extension of one of the frame's images picks their shared base name; any other image
   // format is refused, since render writes EXR and PNG only.
   const std::string ext = lower(extension(file));
-  static constexpr std::array<std::string_view, 7> kOtherImages = {
-      ".jpg", ".jpeg", ".tif", ".tiff", ".hdr", ".bmp", ".tga"};
-  if (std::find(kOtherImages.begin(), kOtherImages.end(), ext) != kOtherImages.end())
+  if (is_image_extension(ext) && ext != ".exr" && ext != ".png")
     throw UsageError("--out: names the frame's files (<base>.exr, <base>.png, <base>.spp.png, "
                      "<base>.stats.json), so it ends in .exr, .png or no extension, got \"" +
                      std::string(out) + "\"");

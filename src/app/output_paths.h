@@ -48,6 +48,11 @@ OutputPattern split_frame_field(std::string_view path);
 OutputPattern make_output_pattern(std::string_view out, std::string_view scene_name,
                                   bool frame_range, bool out_is_directory);
 
+// Whether `ext` (".JPG", ".exr", ...; any case) is an image format's: the one list behind both
+// --out rules (render refuses the formats it does not write; the folder commands refuse every
+// file-like name).
+bool is_image_extension(std::string_view ext);
+
 // "0042" for (42, 4); "12345" for (12345, 4).
 std::string zero_padded(int value, int digits);
 
