@@ -887,7 +887,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   std::ifstream csv(out / "bench.csv");
   std::string line;
   std::vector<std::string> strategies;
-  std::map<std::string, double> rmse, salient, vs_uniform, denoise_s;
+  std::map<std::string, double> rmse, weighted, salient, vs_uniform, denoise_s;
   std::getline(csv, line);
   EXPECT_EQ(line.rfind("scene,strategy,family,", 0), 0u) << line;
   EXPECT_NE(line.find(",weighted_rmse,salient_rmse,weighted_rmse_vs_uniform"), std::string::npos)
@@ -900,6 +900,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     ASSERT_EQ(cells.size(), 19u) << line;
     strategies.push_back(cells[1]);
     rmse[cells[1]] = std::stod(cells[12]);
+    weighted[cells[1]] = std::stod(cells[16]);
     salient[cells[1]] = std::stod(cells[17]);
     denoise_s[cells[1]] = std::stod(cells[10]);
     if (!cells[18].empty()) vs_uniform[cells[1]] = std::stod(cells[18]);
@@ -928,8 +929,17 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
        {"selective@2", "selective@4", "selective@8", "adaptive@4", "hybrid@4", "adaptive@8",
         "hybrid@8", "hybrid@4 +dn", "selective@8 +dn"}) {
     ASSERT_EQ(vs_uniform.count(strategy), 1u) << strategy;
-    EXPECT_TRUE(std::isfinite(vs_uniform[strategy])) << strategy;
-    EXPECT_GT(vs_uniform[strategy], 0.0) << strategy;
+    // Over uniform at the budget's spp, raw over raw and denoised over denoised: recomputed
+    // from the rows' own weighted RMSE, so that a ratio taken the wrong way up or against
+    // another row fails. Whether selective is below 1 is a claim about real scenes at a real
+    // size, which this 24x20 floor cannot carry: app_headline_test's EqualWork gates it.
+    const std::string s = strategy;
+    const std::string budget = s.substr(s.find('@') + 1, s.find(' ') - s.find('@') - 1);
+    const std::string uniform = "uniform " + budget + (s.ends_with(" +dn") ? " +dn" : "");
+    ASSERT_GT(weighted[uniform], 0.0) << uniform;
+    EXPECT_NEAR(vs_uniform[strategy], weighted[strategy] / weighted[uniform],
+                1e-4 * vs_uniform[strategy])
+        << strategy << " against " << uniform;
   }
   for (const char* strategy : {"uniform 4", "uniform 16", "selective", "uniform 4 +dn"})
     EXPECT_EQ(vs_uniform.count(strategy), 0u) << strategy;

@@ -1,6 +1,6 @@
-// Issue 17's benchmark against human eye tracking: the attention model (the default map) and
+// The benchmark against human eye tracking: the attention model (the default map) and
 // the classic one scored on OSIE's fitting split (1001-1350) and its held-out split
-// (1351-1500), with the centre-Gaussian floor, the humans ceiling and issue 17's targets.
+// (1351-1500), with the centre-Gaussian floor, the humans ceiling and the targets set for the model.
 //
 //   ./build/bench/osie_bench [--data DIR] [--split train|test|both]
 //
@@ -9,7 +9,8 @@
 // beyond pixels", Journal of Vision 14(1):28; MIT licence). Without it the program says so and
 // exits 0. The same numbers come from `selective saliency --image DIR/images --fixations
 // DIR/fixations.csv --stems 1351-1500`; this program adds the classic model, the targets and
-// the map's own time.
+// the map's own time. Exit status 1 when the attention map misses a target on a split scored
+// (or a split has no images), 0 when it meets them all or the data is absent.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -82,13 +83,20 @@ int run_split(const fs::path& data, int first, int last, const char* label) {
   const Target targets[] = {{"AUC-Judd", 0.80}, {"sAUC", 0.66}, {"NSS", 1.3}, {"CC", 0.42},
                             {"gain", 1.5}};
   const double got[] = {model.auc_judd, model.sauc, model.nss, model.cc, model.gain_linear};
-  std::printf("\nissue 17's targets for the attention map:");
-  for (int k = 0; k < 5; ++k)
-    std::printf(" %s %.3f %s %.2f%s", targets[k].name, got[k], got[k] >= targets[k].value ? ">=" : "<",
-                targets[k].value, k < 4 ? "," : "");
+  std::printf("\nthe targets for the attention map:");
+  int missed = 0;
+  for (int k = 0; k < 5; ++k) {
+    const bool met = got[k] >= targets[k].value;
+    missed += !met;
+    std::printf(" %s %.3f %s %.2f%s", targets[k].name, got[k], met ? ">=" : "<", targets[k].value,
+                k < 4 ? "," : "");
+  }
   std::printf("\nattention map: %.1f ms per picture on average (composite only)\n\n",
               1e3 * map_s / double(pictures.size()));
-  return 0;
+  // A missed target is a failed run, as the ctest gate (app_headline_test) fails on the README's
+  // numbers less a margin: a script that runs the bench sees it in the exit status.
+  if (missed) std::printf("%s split: %d of 5 targets missed\n", label, missed);
+  return missed ? 1 : 0;
 }
 
 }  // namespace
