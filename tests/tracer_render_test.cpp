@@ -4,6 +4,7 @@
 // makes the stated tolerance at least a 4-sigma bound before comparing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -77,48 +78,152 @@ TEST(WhiteFurnace, TruncatedSumAtMaxDepth) {
   EXPECT_NEAR(m.mean, expected, 0.005 * expected);
 }
 
-void expect_plane_matches_analytic(float scale) {
-  const test::PlaneUnderLight p = test::plane_under_light(scale);
-  Tracer tracer(p.scene);
-  TraceOptions opt;
-  opt.seed = 3;
-  const int w = 48, h = 48;
-  const ImageRGB img = tracer.render_uniform(w, h, 32, opt);
-  opt.seed = 4;
-  const ImageRGB img2 = tracer.render_uniform(w, h, 32, opt);
-  // Expected: the analytic radiance averaged over each pixel's footprint (4x4 points), where
-  // the camera ray meets the floor.
-  const CameraBasis cam(p.scene.camera.at(0), w, h);
-  double expected = 0;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      for (int j = 0; j < 4; ++j)
-        for (int i = 0; i < 4; ++i) {
-          const vec3 d = cam.direction(x + (i + 0.5f) / 4, y + (j + 0.5f) / 4);
-          const double t = -double(cam.eye.y) / d.y;
-          expected += test::floor_radiance(p, cam.eye.x + t * d.x, cam.eye.z + t * d.z) / 16;
-        }
-  expected /= w * h;
-  // The floor's radiance varies across the image, so the noise comes from two independent
-  // renders: their mean has standard error std(a - b) / (2 sqrt(P)).
-  double s = 0, d2 = 0;
-  for (size_t i = 0; i < img.size(); ++i) {
-    s += 0.5 * (img.pixels[i].x + img2.pixels[i].x);
-    const double d = img.pixels[i].x - img2.pixels[i].x;
-    d2 += d * d;
+// ---- A diffuse floor under a tilted square light, region by region ------------------------------
+// A light parallel to the floor has the same cosine at the light and at the receiver for every
+// pair of points, so a next-event estimator that used one cosine for the other, or one of them
+// twice, would still match the closed form in the image mean. Tilted, the two cosines differ
+// across the floor, and in different ways in different parts of the image, so the image is
+// compared region by region with the irradiance of a polygon seen from each point.
+
+// Irradiance at p (normal n) from a Lambertian polygon of radiance L, by Lambert's formula:
+// E = (L / 2) sum_i Theta_i (n . Gamma_i), Theta_i the angle the edge V_i V_i+1 subtends at p and
+// Gamma_i the unit normal of the plane through p and that edge (Lambert 1760; Arvo 1995, eq. 1).
+// Vertices counter-clockwise seen from the emitting side, where the sum is positive; from
+// behind it is negative, and a one-sided emitter gives nothing there. Valid while the whole
+// polygon is above p's horizon, which the scene below keeps.
+double polygon_irradiance(const glm::dvec3* v, int count, const glm::dvec3& p, const glm::dvec3& n,
+                          double radiance) {
+  double sum = 0;
+  for (int i = 0; i < count; ++i) {
+    const glm::dvec3 a = glm::normalize(v[i] - p), b = glm::normalize(v[(i + 1) % count] - p);
+    const glm::dvec3 g = glm::cross(b, a);
+    const double theta = std::atan2(glm::length(g), glm::dot(a, b));  // acos loses digits
+    sum += theta * glm::dot(n, g) / glm::length(g);
   }
-  const double n = double(img.size());
-  const double mean = s / n, se = std::sqrt(d2 / n) / (2 * std::sqrt(n));
-  ASSERT_LT(4 * se, 0.01 * expected) << "too few samples for a 1 % test";
-  EXPECT_NEAR(mean, expected, 0.01 * expected) << "scene scale " << scale;
+  return std::max(0.0, 0.5 * radiance * sum);
 }
 
-TEST(AnalyticDirectLight, DiffusePlaneUnderSquareLight) { expect_plane_matches_analytic(1.f); }
+struct TiltedLight {
+  Scene scene;
+  double albedo = 0.6, radiance = 5;
+  glm::dvec3 corners[4];  // at scale 1, counter-clockwise from the emitting side
+};
+
+// The floor y = 0 (albedo 0.6) seen straight down from height 0.8 over |x|, |z| <= 1, lit by a
+// square of half-size 0.3 centred at (0.15, 1, 0.1) whose normal leans 40 degrees from straight
+// down, towards -z and +x (azimuth 30 degrees off the z axis), so neither image axis is a
+// symmetry. The light's plane crosses the floor in one corner of the view (x = -1, z > 0.8),
+// where the floor sees its back and gets nothing; the light is wholly above every floor point's
+// horizon and above the camera, which sees no part of it. Everything times `scale`.
+TiltedLight tilted_light(float scale) {
+  TiltedLight t;
+  const double tilt = 40 * M_PI / 180, az = 30 * M_PI / 180, half = 0.3;
+  const glm::dvec3 c(0.15, 1.0, 0.1);
+  const glm::dvec3 nl(std::sin(tilt) * std::sin(az), -std::cos(tilt),
+                      -std::sin(tilt) * std::cos(az));
+  const glm::dvec3 u = half * glm::normalize(glm::cross(glm::dvec3(0, 1, 0), nl));
+  const glm::dvec3 v = glm::cross(nl, u);  // u x v = |u|^2 nl: (b - a) x (c - a) along nl
+  t.corners[0] = c - u - v, t.corners[1] = c + u - v, t.corners[2] = c + u + v,
+  t.corners[3] = c - u + v;
+  Scene& s = t.scene;
+  s.name = "tilted light";
+  Material floor;
+  floor.name = "floor";
+  floor.colour = vec3(float(t.albedo));
+  const uint32_t fm = test::add_material(s, floor);
+  const uint32_t lm = test::add_material(s, test::light(vec3(float(t.radiance))));
+  const float f = 4.f * scale;
+  Mesh plane, light;
+  test::add_quad(plane, {-f, 0, -f}, {-f, 0, f}, {f, 0, f}, {f, 0, -f}, fm);  // normal +y
+  const auto at = [&](int i) { return vec3(t.corners[i] * double(scale)); };
+  test::add_quad(light, at(0), at(1), at(2), at(3), lm);
+  s.objects.push_back(test::make_object("floor", std::move(plane)));
+  s.objects.push_back(test::make_object("light", std::move(light)));
+  const float fov = float(2 * std::atan(1.0 / 0.8) * 180 / M_PI);
+  s.camera.keys.push_back(
+      {0.f, Camera{vec3(0.f, 0.8f, 0.f) * scale, vec3(0.f), vec3(0.f, 0.f, 1.f), fov}});
+  return t;
+}
+
+// Radiance leaving floor point (x, 0, z) at scale 1: rho / pi times the irradiance.
+double tilted_floor_radiance(const TiltedLight& t, double x, double z) {
+  return t.albedo / M_PI * polygon_irradiance(t.corners, 4, {x, 0, z}, {0, 1, 0}, t.radiance);
+}
+
+// Lambert's formula is the test's own: on a light parallel to the floor it must give the
+// rectangle form factor of tracer_test_scenes.h (a different closed form), at every point.
+TEST(AnalyticDirectLight, PolygonFormulaMatchesTheRectangleFormFactor) {
+  const test::PlaneUnderLight p = test::plane_under_light(1.f);
+  const double a = p.light_half, h = p.light_height;
+  const glm::dvec3 corners[4] = {{-a, h, -a}, {a, h, -a}, {a, h, a}, {-a, h, a}};
+  for (double x : {-1.5, -0.3, 0.0, 0.05, 0.7})
+    for (double z : {-0.9, -0.1, 0.0, 0.2, 2.0}) {
+      const double expected = test::floor_radiance(p, x, z);
+      const double got =
+          p.albedo / M_PI * polygon_irradiance(corners, 4, {x, 0, z}, {0, 1, 0}, p.radiance);
+      // 1e-7: floor_radiance multiplies albedo and radiance in float.
+      EXPECT_NEAR(got, expected, 1e-7 * expected) << x << ", " << z;
+    }
+  // From behind a one-sided emitter: nothing.
+  EXPECT_EQ(polygon_irradiance(corners, 4, {0, 2 * h, 0}, {0, -1, 0}, 1.0), 0.0);
+}
+
+constexpr int kGrid = 4;  // regions per image side
+// Points per pixel side for the closed form's footprint average: 8 x 8 is within 2e-5 of
+// 16 x 16 in every region.
+constexpr int kSub = 8;
+
+void expect_tilted_light_matches_analytic(float scale) {
+  const TiltedLight t = tilted_light(scale);
+  Tracer tracer(t.scene);
+  TraceOptions opt;
+  opt.seed = 3;
+  const int w = 48, h = 48, spp = 64;
+  const ImageRGB img = tracer.render_uniform(w, h, spp, opt);
+  opt.seed = 4;
+  const ImageRGB img2 = tracer.render_uniform(w, h, spp, opt);
+  // Each pixel's expected value: the closed form averaged over its footprint where the camera
+  // ray meets the floor, at scale 1 (the answer does not depend on the scale).
+  const CameraBasis cam(tilted_light(1.f).scene.camera.at(0), w, h);
+  const int rw = w / kGrid, rh = h / kGrid;
+  for (int ry = 0; ry < kGrid; ++ry)
+    for (int rx = 0; rx < kGrid; ++rx) {
+      double expected = 0, s = 0, d2 = 0;
+      for (int y = ry * rh; y < (ry + 1) * rh; ++y)
+        for (int x = rx * rw; x < (rx + 1) * rw; ++x) {
+          for (int j = 0; j < kSub; ++j)
+            for (int i = 0; i < kSub; ++i) {
+              const vec3 d = cam.direction(x + (i + 0.5f) / kSub, y + (j + 0.5f) / kSub);
+              const double k = -double(cam.eye.y) / d.y;
+              expected += tilted_floor_radiance(t, cam.eye.x + k * d.x, cam.eye.z + k * d.z);
+            }
+          const double a = img.at(x, y).x, b = img2.at(x, y).x;
+          s += 0.5 * (a + b);
+          d2 += (a - b) * (a - b);
+        }
+      const double n = double(rw * rh);
+      expected /= n * kSub * kSub;
+      // Two independent renders: the region's mean has standard error std(a - b) / (2 sqrt(n)).
+      const double mean = s / n, se = std::sqrt(d2 / n) / (2 * std::sqrt(n));
+      // 4 standard errors and the footprint average's error; small enough to see a region 2 %
+      // off, or agreeing would say nothing.
+      const double tol = 4 * se + 1e-4 * expected;
+      ASSERT_LT(tol, 0.02 * expected)
+          << "region " << rx << ", " << ry << ": too few samples for a 2 % test";
+      EXPECT_NEAR(mean, expected, tol)
+          << "scene scale " << scale << ", region " << rx << ", " << ry << " (expected " << expected
+          << ", relative error " << (mean - expected) / expected << ")";
+    }
+}
+
+TEST(AnalyticDirectLight, DiffusePlaneUnderTiltedLightPerRegion) {
+  expect_tilted_light_matches_analytic(1.f);
+}
 
 // Self-intersection shows as darkening (shadow rays hitting their own surface): the same
 // scene at very different scales must give the same answer.
-TEST(AnalyticDirectLight, NoAcneAtSmallScale) { expect_plane_matches_analytic(1e-3f); }
-TEST(AnalyticDirectLight, NoAcneAtLargeScale) { expect_plane_matches_analytic(1e4f); }
+TEST(AnalyticDirectLight, NoAcneAtSmallScale) { expect_tilted_light_matches_analytic(1e-3f); }
+TEST(AnalyticDirectLight, NoAcneAtLargeScale) { expect_tilted_light_matches_analytic(1e4f); }
 
 // A room with a large ceiling light and glossy objects: every estimator must agree.
 Scene glossy_room() {
