@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iomanip>
+#include <ostream>
 #include <regex>
 #include <string>
 #include <vector>
@@ -86,7 +88,7 @@ TEST(Headline, AttentionMapPredictsHeldOutFixationsAsTheReadmeSays) {
     const double got = mean_score(json, "saliency", s.key);
     const double floor = mean_score(json, "centre-baseline", s.key);
     EXPECT_GE(got, claimed - s.margin)
-        << s.readme << ": the README says " << claimed << ", measured " << got << " (margin "
+        << std::setprecision(4) << s.readme << ": the README says " << claimed << ", measured " << got << " (margin "
         << s.margin << ")";
     // And above the centred Gaussian, the floor any model must clear.
     EXPECT_GT(got, floor) << s.readme;
@@ -106,6 +108,9 @@ struct EqualWorkCase {
   const char* scene;
   int frame;  // the middle one, as bench takes
 };
+
+// For ctest's listing: the case, not its bytes.
+void PrintTo(const EqualWorkCase& c, std::ostream* os) { *os << c.scene << ", frame " << c.frame; }
 
 class EqualWork : public ::testing::TestWithParam<EqualWorkCase> {};
 
