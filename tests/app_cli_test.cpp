@@ -888,6 +888,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
   std::string line;
   std::vector<std::string> strategies;
   std::map<std::string, double> rmse, weighted, salient, vs_uniform, denoise_s;
+  std::map<std::string, std::string> budget;  // budget_spp as the CSV writes it, e.g. "4"
   std::getline(csv, line);
   EXPECT_EQ(line.rfind("scene,strategy,family,", 0), 0u) << line;
   EXPECT_NE(line.find(",weighted_rmse,salient_rmse,weighted_rmse_vs_uniform"), std::string::npos)
@@ -900,6 +901,7 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     ASSERT_EQ(cells.size(), 19u) << line;
     strategies.push_back(cells[1]);
     rmse[cells[1]] = std::stod(cells[12]);
+    budget[cells[1]] = cells[3];
     weighted[cells[1]] = std::stod(cells[16]);
     salient[cells[1]] = std::stod(cells[17]);
     denoise_s[cells[1]] = std::stod(cells[10]);
@@ -933,9 +935,8 @@ TEST(Cli, BenchComparesEveryStrategyAndCachesTheReference) {
     // from the rows' own weighted RMSE, so that a ratio taken the wrong way up or against
     // another row fails. Whether selective is below 1 is a claim about real scenes at a real
     // size, which this 24x20 floor cannot carry: app_headline_test's EqualWork gates it.
-    const std::string s = strategy;
-    const std::string budget = s.substr(s.find('@') + 1, s.find(' ') - s.find('@') - 1);
-    const std::string uniform = "uniform " + budget + (s.ends_with(" +dn") ? " +dn" : "");
+    const std::string uniform = "uniform " + budget[strategy] +
+                                (std::string_view(strategy).ends_with(" +dn") ? " +dn" : "");
     ASSERT_GT(weighted[uniform], 0.0) << uniform;
     EXPECT_NEAR(vs_uniform[strategy], weighted[strategy] / weighted[uniform],
                 1e-4 * vs_uniform[strategy])

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "cli_harness.h"
+#include "core/json.h"
 
 namespace {
 
@@ -52,15 +53,12 @@ double readme_score(const std::string& row, const std::string& name) {
                                                                               : NAN;
 }
 
-// The value of `key` in the object that follows `"name": {` in fixations.json, or NaN.
-double mean_score(const std::string& json, const std::string& name, const std::string& key) {
-  const size_t at = json.find("\"" + name + "\": {\"images\"");
-  if (at == std::string::npos) return NAN;
-  const std::string object = json.substr(at, json.find('}', at) - at);
-  std::smatch m;
-  return std::regex_search(object, m, std::regex("\"" + key + "\": (-?[0-9.eE+-]+)"))
-             ? std::stod(m[1])
-             : NAN;
+// means.<map>.<key> of fixations.json (read with the project's JSON reader), or NaN.
+double mean_score(const sel::json::Value& report, const std::string& map, const std::string& key) {
+  const sel::json::Value* means = report.find("means");
+  const sel::json::Value* scores = means ? means->find(map) : nullptr;
+  const sel::json::Value* v = scores ? scores->find(key) : nullptr;
+  return v && v->is(sel::json::Type::Number) ? v->number : NAN;
 }
 
 TEST(Headline, AttentionMapPredictsHeldOutFixationsAsTheReadmeSays) {
@@ -80,13 +78,15 @@ TEST(Headline, AttentionMapPredictsHeldOutFixationsAsTheReadmeSays) {
        (dir / "scores").string(), "--quiet"},
       dir.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string json = slurp(dir / "scores" / "fixations.json");
-  EXPECT_EQ(json_value(json, "images_scored"), 150.0) << json.substr(0, 400);
+  const sel::json::Value report = sel::json::parse(slurp(dir / "scores" / "fixations.json"));
+  const sel::json::Value* scored = report.find("images_scored");
+  ASSERT_TRUE(scored && scored->is(sel::json::Type::Number));
+  EXPECT_EQ(scored->number, 150.0);
   for (const Score& s : kScores) {
     const double claimed = readme_score(row, s.readme);
     ASSERT_TRUE(std::isfinite(claimed)) << "README's row gives no " << s.readme << ": " << row;
-    const double got = mean_score(json, "saliency", s.key);
-    const double floor = mean_score(json, "centre-baseline", s.key);
+    const double got = mean_score(report, "saliency", s.key);
+    const double floor = mean_score(report, "centre-baseline", s.key);
     EXPECT_GE(got, claimed - s.margin)
         << std::setprecision(4) << s.readme << ": the README says " << claimed << ", measured " << got << " (margin "
         << s.margin << ")";
