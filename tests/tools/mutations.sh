@@ -42,14 +42,14 @@ mutations=(
 )
 
 field() { awk -F ' :: ' -v k="$2" '{ print $k }' <<<"$1"; }
-# ctest's summary of a log: "<run> <failed> <skipped>", from "N% tests passed, F tests failed
-# out of M" and the "(Skipped)" lines.
+# Sets run, failed and skipped from a ctest log: its "N% tests passed, F tests failed out of M"
+# line (none when nothing matched -R: run=0) and its "(Skipped)" lines.
 summary() {
-  local line
-  line=$(grep -E 'tests passed, [0-9]+ tests? failed out of [0-9]+' "$1" | tail -1)
-  echo "$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"${line:-out of 0}")" \
-       "$(sed -E 's/.*, ([0-9]+) tests? failed.*/\1/' <<<"${line:-, 0 tests failed}")" \
-       "$(grep -c '(Skipped)$' "$1" || true)"
+  run=0 failed=0
+  if [[ $(grep -E 'tests? failed out of' "$1" | tail -1) =~ ([0-9]+)\ tests?\ failed\ out\ of\ ([0-9]+) ]]; then
+    failed=${BASH_REMATCH[1]} run=${BASH_REMATCH[2]}
+  fi
+  skipped=$(grep -c '(Skipped)$' "$1" || true)
 }
 wanted() {
   [ ${#only[@]} -eq 0 ] && return 0
@@ -73,7 +73,7 @@ regexes=()
 for m in "${mutations[@]}"; do wanted "$(field "$m" 1)" && regexes+=("$(field "$m" 5)"); done
 all=$(IFS='|'; echo "${regexes[*]}")
 ctest --test-dir "$build" -j2 -R "$all" --output-on-failure >"$base/unbroken.log" 2>&1 || true
-read -r run failed skipped <<<"$(summary "$base/unbroken.log")"
+summary "$base/unbroken.log"
 if [ "$run" -eq 0 ] || [ "$failed" -ne 0 ] || [ "$skipped" -ne 0 ]; then
   echo "mutations: unbroken, $run tests ran, $failed failed, $skipped skipped: each must run and pass ($base/unbroken.log)"
   exit 1
@@ -96,7 +96,7 @@ for m in "${mutations[@]}"; do
     echo "caught         $name (it no longer builds: $log)"
   else
     ctest --test-dir "$build" -j2 -R "$re" --output-on-failure >>"$log" 2>&1 || true
-    read -r run failed skipped <<<"$(summary "$log")"
+    summary "$log"
     if [ "$run" -eq 0 ] || [ "$skipped" -ne 0 ]; then
       echo "NOT RUN        $name: $run tests of $re ran, $skipped skipped ($log)"
       missed=1
