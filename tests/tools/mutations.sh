@@ -66,6 +66,7 @@ git -C "$root" worktree add --detach "$work" HEAD >/dev/null
 # The data the headline gate reads in place (SELECTIVE_SOURCE_DIR/../shared), where it is.
 [ -d "$root/../shared" ] && [ ! -e "$base/shared" ] && ln -s "$(cd "$root/../shared" && pwd)" "$base/shared"
 echo "mutations: worktree $work at $(git -C "$work" rev-parse --short HEAD), build $build"
+echo "mutations: building HEAD (several minutes; log $base/build.log), then ${#mutations[@]} mutations"
 cmake -S "$work" -B "$build" -DCMAKE_BUILD_TYPE=Release >"$base/cmake.log"
 cmake --build "$build" -j2 >"$base/build.log" 2>&1 || { echo "mutations: the unbroken build failed ($base/build.log)"; exit 1; }
 
